@@ -1,0 +1,93 @@
+cmake_minimum_required(VERSION 3.18)
+# VTK 9.1's config needs the C language enabled (SPEC §4).
+project(pcl_neural_sdf VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(PCL_NEURAL_SDF_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(PCL_NEURAL_SDF_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(PCL_NEURAL_SDF_BUILD_TOOLS "Build the pcl_* command-line tools" ON)
+
+include(GNUInstallDirs)
+
+find_package(PCL REQUIRED COMPONENTS common io kdtree search surface)
+find_package(Eigen3 REQUIRED NO_MODULE)
+find_package(Torch REQUIRED)
+find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel FiltersCore FiltersGeneral)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+
+set(PNS_WARNINGS -Wall -Wextra)
+
+# ---- the library -----------------------------------------------------------------------------
+add_library(pcl_neural_sdf SHARED
+  src/sdf/neural_sdf_options.cpp
+  src/sdf/query_sampling.cpp
+  src/sdf/normalisation.cpp
+  src/sdf/sdf_network.cpp
+  src/sdf/neural_sdf_field.cpp
+  src/sdf/neural_sdf_trainer.cpp
+  src/meshing/sdf_mesher.cpp
+  src/evaluation/mesh_topology.cpp
+  src/surface/neural_implicit_surface.cpp
+)
+add_library(pcl_neural_sdf::pcl_neural_sdf ALIAS pcl_neural_sdf)
+target_include_directories(pcl_neural_sdf
+  PUBLIC  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+          $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+          ${PCL_INCLUDE_DIRS}
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_definitions(pcl_neural_sdf PUBLIC ${PCL_DEFINITIONS})
+target_compile_options(pcl_neural_sdf PRIVATE ${PNS_WARNINGS})
+# LibTorch, VTK and OpenMP are private: public headers never include them (pimpl).
+target_link_libraries(pcl_neural_sdf
+  PUBLIC  ${PCL_LIBRARIES} Eigen3::Eigen
+  PRIVATE ${TORCH_LIBRARIES} ${VTK_LIBRARIES} OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
+set_target_properties(pcl_neural_sdf PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
+vtk_module_autoinit(TARGETS pcl_neural_sdf MODULES ${VTK_LIBRARIES})
+
+# ---- tools -----------------------------------------------------------------------------------
+set(PNS_TOOLS pcl_neural_surface)
+if(PCL_NEURAL_SDF_BUILD_TOOLS)
+  foreach(tool ${PNS_TOOLS})
+    add_executable(${tool} tools/${tool}.cpp tools/tool_common.cpp)
+    target_include_directories(${tool} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tools)
+    target_compile_options(${tool} PRIVATE ${PNS_WARNINGS})
+    target_link_libraries(${tool} PRIVATE pcl_neural_sdf)
+  endforeach()
+  install(TARGETS ${PNS_TOOLS} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
+
+# ---- tests and benchmarks --------------------------------------------------------------------
+if(PCL_NEURAL_SDF_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(test)
+endif()
+if(PCL_NEURAL_SDF_BUILD_BENCHMARKS)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_subdirectory(benchmarks)
+  endif()
+endif()
+
+# ---- install and package config --------------------------------------------------------------
+include(CMakePackageConfigHelpers)
+install(TARGETS pcl_neural_sdf EXPORT pcl_neural_sdfTargets
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/pcl_neural_sdf DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT pcl_neural_sdfTargets NAMESPACE pcl_neural_sdf::
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pcl_neural_sdf)
+configure_package_config_file(cmake/pcl_neural_sdfConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/pcl_neural_sdfConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pcl_neural_sdf)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/pcl_neural_sdfConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/pcl_neural_sdfConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/pcl_neural_sdfConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/pcl_neural_sdf)

@@ -1,0 +1,87 @@
+/*
+ * pcl_neural_sdf — neural implicit surface reconstruction for freehand 3D ultrasound.
+ * BSD-3-Clause.
+ */
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace pcl_neural_sdf
+{
+/** How a cloud larger than NeuralSdfOptions::downsample_limit is reduced before sampling. */
+enum class DownsampleMethod
+{
+  FarthestPoint,  ///< the reference code: farthest-point samples of each size in fps_sizes, concatenated
+  Random          ///< the paper's text: a seeded random subset of sum(fps_sizes) points
+};
+
+/** Every hyperparameter of the method (SPEC §2). The defaults are the reference code's (preset "funsr").
+  * Lengths marked "normalised" are in the unit box the cloud is mapped to ([-0.5, 0.5]³ along its
+  * largest extent); lengths marked "input" are in the input cloud's units (mm for ultrasound). */
+struct NeuralSdfOptions
+{
+  // ---- SDF network: 3 → hidden_layers × hidden_width (ReLU) → 1 ------------------------------------------
+  int hidden_layers = 8;
+  int hidden_width = 256;
+  int skip_layer = 4;          ///< layer whose input is concat(h, x)/√2; < 0 disables the skip
+  bool weight_norm = true;     ///< w = g·v/‖v‖ per output row on every layer
+  double init_radius = 0.5;    ///< geometric init: the initial zero set is a sphere of this radius (normalised)
+
+  // ---- discriminator (OSC-ADL): 1 → disc_hidden_layers × disc_width (LeakyReLU) → 1, sigmoid ---------------
+  int disc_hidden_layers = 3;
+  int disc_width = 256;
+  double disc_leaky_slope = 0.2;
+
+  // ---- query sampling ---------------------------------------------------------------------------------
+  int knn_k = 50;                ///< σ of a point = distance to its k-th neighbour (self excluded)
+  double sigma_scale = 1.0;      ///< queries ~ p + sigma_scale·σ·N(0, I)
+  int queries_per_point = 20;
+  int uniform_queries = 30000;   ///< drawn from the union of the two lattices below
+  int inner_lattice = 70;        ///< n³ lattice on [-0.5, 0.5]³ (normalised)
+  int outer_lattice = 50;        ///< n³ lattice on [-1, 1]³ (normalised)
+  std::size_t downsample_limit = 60000;  ///< clouds with more points are downsampled
+  std::vector<int> fps_sizes{5000, 15000};
+  DownsampleMethod downsample_method = DownsampleMethod::FarthestPoint;
+
+  // ---- losses -----------------------------------------------------------------------------------------
+  bool squared_pull = false;     ///< ‖q′−t‖² (paper Eq. 4) instead of ‖q′−t‖ (reference code)
+  bool use_scc = true;           ///< sign consistency constraint (Eq. 5)
+  bool use_adl = true;           ///< on-surface constraint with adversarial learning
+  double lambda_scc = 0.005;
+  double lambda_adv = 0.005;
+  bool half_adversarial = false; ///< the paper's ½ factors in L_G and L_D (the code has none)
+
+  // ---- optimisation -----------------------------------------------------------------------------------
+  int iterations = 15000;
+  int batch_size = 5000;
+  int batch_residue_classes = 10; ///< a batch = batch_size random queries of one random residue class mod this
+  double learning_rate = 1e-3;
+  int warmup_iterations = 1000;   ///< linear warm-up, then cosine decay to 0
+  double disc_learning_rate = 1e-3;
+  double adam_beta1 = 0.9;
+  double adam_beta2 = 0.999;
+
+  // ---- runtime ----------------------------------------------------------------------------------------
+  std::uint64_t seed = 2024;
+  std::string device = "cpu";     ///< "cpu", "cuda" or "cuda:N"
+  int threads = 0;                ///< 0 = all cores
+
+  // ---- meshing ----------------------------------------------------------------------------------------
+  int resolution = 256;           ///< grid cells along the padded box's largest extent (cubic voxels)
+  double padding = 0.05;          ///< box padding on each side, as a fraction of the cloud's largest extent
+  double iso_level = 0.0;         ///< level of the extracted surface, input units
+  double band_factor = 1.5;       ///< coarse-to-fine: refine cells with |sdf| < band_factor × cell diagonal
+  bool close_at_boundary = true;  ///< treat the box border as outside so meshes are always closed
+
+  /** Named presets: "funsr" (reference code, the default), "paper" (the paper's text), "neural_pull"
+    * (pull loss only), "scc_only", "adl_only". Throws std::invalid_argument on an unknown name. */
+  static NeuralSdfOptions preset (const std::string &name);
+  static std::vector<std::string> presetNames ();
+
+  /** Throws std::invalid_argument naming the first setting that is out of range. */
+  void validate () const;
+};
+
+} // namespace pcl_neural_sdf

@@ -1,0 +1,70 @@
+#pragma once
+
+#include <pcl_neural_sdf/sdf/neural_sdf_field.h>
+#include <pcl_neural_sdf/sdf/neural_sdf_options.h>
+
+#include <functional>
+
+namespace pcl_neural_sdf
+{
+/** What the progress callback sees. Losses are those of the current iteration. */
+struct TrainingProgress
+{
+  int iteration = 0;          ///< 1-based: iterations done so far
+  int iterations = 0;         ///< planned total
+  double loss_total = 0;      ///< the generator objective: pull + λ_scc·SCC + λ_adv·adversarial
+  double loss_pull = 0;
+  double loss_scc = 0;        ///< 0 when SCC is off
+  double loss_adv = 0;        ///< generator's adversarial term; 0 when ADL is off
+  double loss_disc = 0;       ///< discriminator loss; 0 when ADL is off
+  double learning_rate = 0;
+  double elapsed_s = 0;
+  double eta_s = 0;
+};
+
+/** Return false to stop training; the field keeps the state reached so far. */
+using ProgressCallback = std::function<bool (const TrainingProgress &)>;
+
+struct TrainingReport
+{
+  std::size_t input_points = 0;      ///< points given
+  std::size_t training_points = 0;   ///< after downsampling
+  std::size_t num_queries = 0;
+  std::size_t num_uniform_queries = 0;
+  int iterations_run = 0;
+  bool stopped_early = false;
+  TrainingProgress last;             ///< losses of the last iteration run
+  double sampling_s = 0;
+  double training_s = 0;
+};
+
+/** Learns a NeuralSdfField from a point cloud with the pull loss, SCC and the on-surface adversarial
+  * constraint (SPEC §2). LibTorch stays inside the implementation. */
+class NeuralSdfTrainer
+{
+public:
+  explicit NeuralSdfTrainer (const NeuralSdfOptions &options = NeuralSdfOptions ()) : options_ (options) {}
+
+  void setOptions (const NeuralSdfOptions &options) { options_ = options; }
+  const NeuralSdfOptions &getOptions () const { return options_; }
+  /** Called every `interval` iterations and after the last one. */
+  void setProgressCallback (ProgressCallback cb, int interval = 10)
+  {
+    callback_ = std::move (cb);
+    callback_interval_ = std::max (1, interval);
+  }
+
+  /** Points in the input frame. Throws std::invalid_argument on bad input (empty, non-finite, too few points)
+    * and std::runtime_error on a bad device. */
+  NeuralSdfField train (const PointMatrix &points, TrainingReport *report = nullptr) const;
+
+  /** Continues training an existing field (same normalisation) for options.iterations more steps. */
+  NeuralSdfField train (const PointMatrix &points, const NeuralSdfField &start, TrainingReport *report) const;
+
+private:
+  NeuralSdfOptions options_;
+  ProgressCallback callback_;
+  int callback_interval_ = 10;
+};
+
+} // namespace pcl_neural_sdf

@@ -1,0 +1,55 @@
+#pragma once
+
+#include <pcl_neural_sdf/sdf/neural_sdf_options.h>
+#include <pcl_neural_sdf/sdf/normalisation.h>
+
+#include <cstdint>
+#include <vector>
+
+namespace pcl_neural_sdf
+{
+/** The training set of the pull loss: queries q and their nearest cloud point t, precomputed once. */
+struct QuerySamples
+{
+  PointMatrix centres;       ///< the (possibly downsampled) cloud the queries are drawn around; targets come from it
+  Eigen::VectorXf sigma;     ///< per centre: distance to its k-th neighbour
+  PointMatrix queries;       ///< near queries first (queries_per_point per centre, centre-major), then uniform ones
+  PointMatrix targets;       ///< nearest centre of each query
+  std::size_t num_near = 0;
+  std::size_t num_uniform = 0;
+};
+
+/** Query sampling of the reference code (SPEC §2), with FLANN kd-trees through PCL for σ and the targets.
+  * Works in normalised coordinates. Deterministic for a given seed. */
+class QuerySampler
+{
+public:
+  explicit QuerySampler (const NeuralSdfOptions &options = NeuralSdfOptions ()) : options_ (options) {}
+
+  void setOptions (const NeuralSdfOptions &options) { options_ = options; }
+  const NeuralSdfOptions &getOptions () const { return options_; }
+
+  /** Throws std::invalid_argument when the cloud has no more than knn_k points. */
+  QuerySamples sample (const PointMatrix &normalised_points, std::uint64_t seed) const;
+
+  /** The downsampling step alone: the cloud itself when at most downsample_limit points. */
+  PointMatrix downsample (const PointMatrix &points, std::uint64_t seed) const;
+
+  /** The uniform lattice: inner_lattice³ points on [-0.5,0.5]³ followed by outer_lattice³ on [-1,1]³. */
+  PointMatrix lattice () const;
+
+private:
+  NeuralSdfOptions options_;
+};
+
+/** Indices of m farthest-point samples of `points` (first index drawn from the seed). O(N·m).
+  * `threads` = 0 uses all cores; the result does not depend on it. */
+std::vector<int> farthestPointSampling (const PointMatrix &points, int m, std::uint64_t seed, int threads = 0);
+
+/** For each query, the index of its nearest point in `cloud` (FLANN kd-tree). */
+std::vector<int> nearestNeighbours (const PointMatrix &cloud, const PointMatrix &queries, int threads = 0);
+
+/** For each point of `cloud`, the distance to its k-th nearest other point. */
+Eigen::VectorXf kthNeighbourDistance (const PointMatrix &cloud, int k, int threads = 0);
+
+} // namespace pcl_neural_sdf

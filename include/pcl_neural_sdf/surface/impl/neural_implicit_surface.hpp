@@ -1,0 +1,87 @@
+#pragma once
+
+#include <pcl_neural_sdf/surface/neural_implicit_surface.h>
+
+#include <pcl/conversions.h>
+
+#include <chrono>
+#include <cmath>
+
+template <typename PointInT>
+pcl::NeuralImplicitSurface<PointInT>::NeuralImplicitSurface ()
+{
+  // The learner builds its own kd-trees on the normalised cloud; no search method is needed from the base.
+  this->check_tree_ = false;
+}
+
+template <typename PointInT> pcl_neural_sdf::PointMatrix
+pcl::NeuralImplicitSurface<PointInT>::inputMatrix () const
+{
+  const auto &idx = *indices_;
+  pcl_neural_sdf::PointMatrix m (idx.size (), 3);
+  std::size_t bad = 0;
+  for (std::size_t i = 0; i < idx.size (); ++i)
+  {
+    const PointInT &p = (*input_)[idx[i]];
+    bad += !(std::isfinite (p.x) && std::isfinite (p.y) && std::isfinite (p.z));
+    m.row (i) << p.x, p.y, p.z;
+  }
+  if (bad > 0)
+    throw pcl_neural_sdf::ReconstructionError ("the input cloud has " + std::to_string (bad) +
+                                               " non-finite (NaN/Inf) points; remove them first (pcl::removeNaNFromPointCloud)");
+  return m;
+}
+
+template <typename PointInT> void
+pcl::NeuralImplicitSurface<PointInT>::performReconstruction (PolygonMesh &output)
+{
+  try
+  {
+    options_.validate ();
+    if (train_)
+    {
+      const pcl_neural_sdf::PointMatrix pts = inputMatrix ();
+      pcl_neural_sdf::NeuralSdfTrainer trainer (options_);
+      trainer.setProgressCallback (callback_, callback_interval_);
+      field_ = trainer.train (pts, &training_report_);
+    }
+    else if (field_.empty ())
+      throw pcl_neural_sdf::ReconstructionError ("training is disabled but no field was set (setField)");
+    const auto t0 = std::chrono::steady_clock::now ();
+    pcl_neural_sdf::meshField (field_, options_, output, &meshing_report_);
+    meshing_s_ = std::chrono::duration<double> (std::chrono::steady_clock::now () - t0).count ();
+  }
+  catch (const pcl_neural_sdf::ReconstructionError &)
+  {
+    throw;
+  }
+  catch (const std::exception &e)
+  {
+    throw pcl_neural_sdf::ReconstructionError (e.what ());
+  }
+}
+
+template <typename PointInT> void
+pcl::NeuralImplicitSurface<PointInT>::performReconstruction (PointCloud<PointInT> &points,
+                                                             std::vector<Vertices> &polygons)
+{
+  PolygonMesh mesh;
+  performReconstruction (mesh);
+  PointCloud<PointXYZ> xyz;
+  fromPCLPointCloud2 (mesh.cloud, xyz);
+  points.clear ();
+  points.resize (xyz.size ());
+  for (std::size_t i = 0; i < xyz.size (); ++i)
+  {
+    points[i] = PointInT ();
+    points[i].x = xyz[i].x;
+    points[i].y = xyz[i].y;
+    points[i].z = xyz[i].z;
+  }
+  points.width = static_cast<std::uint32_t> (points.size ());
+  points.height = 1;
+  points.is_dense = true;
+  polygons = std::move (mesh.polygons);
+}
+
+#define PCL_INSTANTIATE_NeuralImplicitSurface(T) template class PCL_EXPORTS pcl::NeuralImplicitSurface<T>;

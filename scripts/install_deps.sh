@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages pcl_neural_sdf needs and selects OpenBLAS as the system BLAS.
+# Idempotent: packages already present are left alone; safe to run again.
+set -euo pipefail
+SUDO=""
+if [ "$(id -u)" != "0" ]; then SUDO="sudo"; fi
+PKGS=(build-essential cmake pkg-config
+      libpcl-dev libflann-dev libeigen3-dev libceres-dev libtorch-dev libvtk9-dev
+      libgtest-dev libbenchmark-dev zlib1g-dev libopenmpi-dev
+      libopenblas0-pthread xvfb xauth)
+missing=()
+for p in "${PKGS[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "[install_deps] installing: ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  $SUDO apt-get update -qq
+  $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+else
+  echo "[install_deps] all packages present"
+fi
+# libpcl-dev pulls in ATLAS; LibTorch is ~3x faster with OpenBLAS (SPEC §4).
+arch=$(dpkg-architecture -qDEB_HOST_MULTIARCH 2>/dev/null || echo x86_64-linux-gnu)
+for lib in libblas.so.3 liblapack.so.3; do
+  target=/usr/lib/$arch/openblas-pthread/$lib
+  if [ -e "$target" ]; then
+    $SUDO update-alternatives --set "$lib-$arch" "$target" >/dev/null 2>&1 || true
+  fi
+done
+echo "[install_deps] BLAS: $(readlink -f /usr/lib/$arch/libblas.so.3)"

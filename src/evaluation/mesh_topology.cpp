@@ -1,0 +1,244 @@
+#include <pcl_neural_sdf/evaluation/mesh_topology.h>
+
+#include <pcl/conversions.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <Eigen/Geometry>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <numeric>
+#include <sstream>
+#include <stdexcept>
+#include <unordered_map>
+
+namespace pcl_neural_sdf
+{
+namespace
+{
+struct UnionFind
+{
+  std::vector<std::size_t> p;
+  explicit UnionFind (std::size_t n) : p (n) { std::iota (p.begin (), p.end (), 0); }
+  std::size_t find (std::size_t x)
+  {
+    while (p[x] != x)
+      x = p[x] = p[p[x]];
+    return x;
+  }
+  void unite (std::size_t a, std::size_t b) { p[find (a)] = find (b); }
+};
+
+std::uint64_t
+edgeKey (std::uint32_t a, std::uint32_t b)
+{
+  return (std::uint64_t (std::min (a, b)) << 32) | std::max (a, b);
+}
+} // namespace
+
+std::string
+MeshTopology::summary () const
+{
+  std::ostringstream s;
+  s << "V=" << vertices << " E=" << edges << " F=" << faces << " components=" << components
+    << " chi=" << euler_characteristic << " genus=" << genus << " boundary_loops=" << boundary_loops
+    << " non_manifold_edges=" << non_manifold_edges << " non_manifold_vertices=" << non_manifold_vertices
+    << " watertight=" << (watertight ? "yes" : "no") << " oriented=" << (consistently_oriented ? "yes" : "no")
+    << " area=" << area << " volume=" << volume;
+  return s.str ();
+}
+
+MeshTopology
+computeMeshTopology (const pcl::PolygonMesh &mesh, double weld_tolerance)
+{
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  pcl::fromPCLPointCloud2 (mesh.cloud, cloud);
+  const std::size_t n = cloud.size ();
+  for (const auto &p : cloud)
+    if (!std::isfinite (p.x) || !std::isfinite (p.y) || !std::isfinite (p.z))
+      throw std::invalid_argument ("mesh has a non-finite vertex");
+
+  // Weld: vertices in the same cell of a grid of size tolerance (or at identical positions) merge.
+  std::vector<std::uint32_t> remap (n);
+  {
+    std::map<std::array<std::int64_t, 3>, std::uint32_t> seen;
+    const double q = weld_tolerance > 0 ? 1.0 / weld_tolerance : 0.0;
+    for (std::size_t i = 0; i < n; ++i)
+    {
+      std::array<std::int64_t, 3> key;
+      if (q > 0)
+        key = {std::llround (cloud[i].x * q), std::llround (cloud[i].y * q), std::llround (cloud[i].z * q)};
+      else
+      {
+        // Exact positions: use the float bit patterns (+0 and −0 unified).
+        auto bits = [] (float f) {
+          if (f == 0.f)
+            f = 0.f;
+          std::int32_t b;
+          std::memcpy (&b, &f, 4);
+          return std::int64_t (b);
+        };
+        key = {bits (cloud[i].x), bits (cloud[i].y), bits (cloud[i].z)};
+      }
+      auto it = seen.emplace (key, static_cast<std::uint32_t> (i)).first;
+      remap[i] = it->second;
+    }
+  }
+
+  MeshTopology t;
+  std::vector<std::array<std::uint32_t, 3>> tris;
+  tris.reserve (mesh.polygons.size ());
+  for (const auto &poly : mesh.polygons)
+  {
+    if (poly.vertices.size () != 3)
+      throw std::invalid_argument ("mesh has a face with " + std::to_string (poly.vertices.size ()) +
+                                   " vertices; only triangles are supported");
+    std::array<std::uint32_t, 3> f;
+    for (int c = 0; c < 3; ++c)
+    {
+      if (poly.vertices[c] < 0 || static_cast<std::size_t> (poly.vertices[c]) >= n)
+        throw std::invalid_argument ("mesh face references vertex " + std::to_string (poly.vertices[c]) +
+                                     " of " + std::to_string (n));
+      f[c] = remap[poly.vertices[c]];
+    }
+    if (f[0] == f[1] || f[1] == f[2] || f[0] == f[2])
+    {
+      ++t.degenerate_faces;
+      continue;
+    }
+    tris.push_back (f);
+  }
+
+  std::vector<char> used (n, 0);
+  for (const auto &f : tris)
+    for (auto v : f)
+      used[v] = 1;
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    t.vertices += used[i];
+    t.welded_vertices += (remap[i] != i);
+  }
+  t.faces = tris.size ();
+
+  // Edges: use count and direction balance (+1 for a→b with a<b, −1 otherwise).
+  struct EdgeInfo
+  {
+    int count = 0, balance = 0;
+  };
+  std::unordered_map<std::uint64_t, EdgeInfo> edges;
+  edges.reserve (tris.size () * 2);
+  for (const auto &f : tris)
+    for (int c = 0; c < 3; ++c)
+    {
+      const std::uint32_t a = f[c], b = f[(c + 1) % 3];
+      auto &e = edges[edgeKey (a, b)];
+      ++e.count;
+      e.balance += (a < b) ? 1 : -1;
+    }
+  t.edges = edges.size ();
+  t.consistently_oriented = true;
+  UnionFind boundary_uf (n);
+  std::vector<char> on_boundary (n, 0);
+  for (const auto &kv : edges)
+  {
+    const auto a = static_cast<std::uint32_t> (kv.first >> 32), b = static_cast<std::uint32_t> (kv.first & 0xffffffffu);
+    if (kv.second.count == 1)
+    {
+      ++t.boundary_edges;
+      boundary_uf.unite (a, b);
+      on_boundary[a] = on_boundary[b] = 1;
+    }
+    else if (kv.second.count > 2)
+    {
+      ++t.non_manifold_edges;
+      t.consistently_oriented = false;
+    }
+    else if (kv.second.balance != 0)
+      t.consistently_oriented = false;
+  }
+
+  // Components over faces (through shared vertices).
+  UnionFind uf (n);
+  for (const auto &f : tris)
+  {
+    uf.unite (f[0], f[1]);
+    uf.unite (f[1], f[2]);
+  }
+  std::unordered_map<std::size_t, std::size_t> comp_of_root;
+  for (std::size_t i = 0; i < n; ++i)
+    if (used[i])
+      comp_of_root.emplace (uf.find (i), comp_of_root.size ());
+  t.components = comp_of_root.size ();
+  std::vector<long> cv (t.components, 0), ce (t.components, 0), cf (t.components, 0), cb (t.components, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    if (used[i])
+      ++cv[comp_of_root[uf.find (i)]];
+  for (const auto &f : tris)
+    ++cf[comp_of_root[uf.find (f[0])]];
+  for (const auto &kv : edges)
+    ++ce[comp_of_root[uf.find (static_cast<std::size_t> (kv.first >> 32))]];
+  std::unordered_map<std::size_t, std::size_t> loop_roots;
+  for (std::size_t i = 0; i < n; ++i)
+    if (on_boundary[i] && loop_roots.emplace (boundary_uf.find (i), i).second)
+      ++cb[comp_of_root[uf.find (i)]];
+  t.boundary_loops = loop_roots.size ();
+
+  t.component_genus.resize (t.components);
+  t.component_faces.resize (t.components);
+  for (std::size_t c = 0; c < t.components; ++c)
+  {
+    const long chi = cv[c] - ce[c] + cf[c];
+    t.euler_characteristic += chi;
+    t.component_genus[c] = (2 - chi - cb[c]) / 2;
+    t.component_faces[c] = static_cast<std::size_t> (cf[c]);
+    t.genus += t.component_genus[c];
+  }
+
+  // Non-manifold vertices: the faces around a vertex form more than one fan (joined through shared edges).
+  {
+    std::vector<std::vector<std::uint32_t>> vf (n);
+    for (std::uint32_t fi = 0; fi < tris.size (); ++fi)
+      for (auto v : tris[fi])
+        vf[v].push_back (fi);
+    for (std::size_t v = 0; v < n; ++v)
+    {
+      const auto &fs = vf[v];
+      if (fs.size () < 2)
+        continue;
+      // Each incident face contributes the two other vertices; faces sharing one are in the same fan.
+      UnionFind fan (fs.size ());
+      std::unordered_map<std::uint32_t, std::size_t> first_face_of;
+      for (std::size_t a = 0; a < fs.size (); ++a)
+        for (auto w : tris[fs[a]])
+        {
+          if (w == v)
+            continue;
+          auto it = first_face_of.emplace (w, a);
+          if (!it.second)
+            fan.unite (a, it.first->second);
+        }
+      std::size_t roots = 0;
+      for (std::size_t a = 0; a < fs.size (); ++a)
+        roots += (fan.find (a) == a);
+      if (roots > 1)
+        ++t.non_manifold_vertices;
+    }
+  }
+
+  for (const auto &f : tris)
+  {
+    const Eigen::Vector3d a = cloud[f[0]].getVector3fMap ().cast<double> ();
+    const Eigen::Vector3d b = cloud[f[1]].getVector3fMap ().cast<double> ();
+    const Eigen::Vector3d c = cloud[f[2]].getVector3fMap ().cast<double> ();
+    t.area += 0.5 * (b - a).cross (c - a).norm ();
+    t.volume += a.dot (b.cross (c)) / 6.0;
+  }
+  t.watertight = t.faces > 0 && t.boundary_edges == 0 && t.non_manifold_edges == 0;
+  return t;
+}
+
+} // namespace pcl_neural_sdf

@@ -1,0 +1,251 @@
+#include <pcl_neural_sdf/meshing/sdf_mesher.h>
+
+#include <pcl/conversions.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <vtkCellArray.h>
+#include <vtkCleanPolyData.h>
+#include <vtkFlyingEdges3D.h>
+#include <vtkFloatArray.h>
+#include <vtkIdList.h>
+#include <vtkImageData.h>
+#include <vtkPointData.h>
+#include <vtkPoints.h>
+#include <vtkPolyData.h>
+#include <vtkSmartPointer.h>
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+namespace pcl_neural_sdf
+{
+namespace
+{
+using Clock = std::chrono::steady_clock;
+
+struct Grid
+{
+  std::int64_t n[3];
+  double h;
+  Eigen::Vector3d origin;
+  std::int64_t index (std::int64_t i, std::int64_t j, std::int64_t k) const { return i + n[0] * (j + n[1] * k); }
+  std::int64_t size () const { return n[0] * n[1] * n[2]; }
+};
+
+/** Evaluates the nodes listed in `nodes` and writes them into `values`. */
+void
+evaluateNodes (const SdfMesher::BatchEvaluator &field, const Grid &g, const std::vector<std::int64_t> &nodes,
+               std::vector<float> &values)
+{
+  constexpr std::size_t kBatch = 1 << 16;
+  std::vector<float> xyz, out;
+  for (std::size_t start = 0; start < nodes.size (); start += kBatch)
+  {
+    const std::size_t m = std::min (kBatch, nodes.size () - start);
+    xyz.resize (3 * m);
+    out.resize (m);
+    for (std::size_t r = 0; r < m; ++r)
+    {
+      const std::int64_t id = nodes[start + r];
+      const std::int64_t i = id % g.n[0], j = (id / g.n[0]) % g.n[1], k = id / (g.n[0] * g.n[1]);
+      xyz[3 * r + 0] = static_cast<float> (g.origin.x () + i * g.h);
+      xyz[3 * r + 1] = static_cast<float> (g.origin.y () + j * g.h);
+      xyz[3 * r + 2] = static_cast<float> (g.origin.z () + k * g.h);
+    }
+    field (xyz.data (), m, out.data ());
+    for (std::size_t r = 0; r < m; ++r)
+    {
+      if (!std::isfinite (out[r]))
+        throw std::runtime_error ("the field returned a non-finite value during meshing");
+      values[nodes[start + r]] = out[r];
+    }
+  }
+}
+} // namespace
+
+void
+SdfMesher::extract (const BatchEvaluator &field, const Eigen::Vector3d &box_min, const Eigen::Vector3d &box_max,
+                    pcl::PolygonMesh &mesh, Report *report) const
+{
+  if (resolution_ < 2)
+    throw std::invalid_argument ("meshing resolution must be >= 2");
+  const Eigen::Vector3d extent = box_max - box_min;
+  if (!(extent.minCoeff () >= 0) || !(extent.maxCoeff () > 0) || !extent.allFinite ())
+    throw std::invalid_argument ("meshing box is empty or not finite");
+
+  Report rep;
+  // Coarsest stride: 2^levels with about 16 cells along the largest extent at the coarsest level.
+  int levels = 0;
+  while (!dense_ && (resolution_ >> (levels + 1)) >= 16)
+    ++levels;
+  const std::int64_t s0 = std::int64_t (1) << levels;
+
+  Grid g;
+  g.h = extent.maxCoeff () / resolution_;
+  for (int a = 0; a < 3; ++a)
+  {
+    const std::int64_t cells = std::max<std::int64_t> (1, std::int64_t (std::ceil (extent[a] / g.h - 1e-9)));
+    g.n[a] = ((cells + s0 - 1) / s0) * s0 + 1;
+    // Centre the (slightly larger) grid on the box.
+    g.origin[a] = box_min[a] - 0.5 * ((g.n[a] - 1) * g.h - extent[a]);
+  }
+  for (int a = 0; a < 3; ++a)
+    rep.dims[a] = static_cast<int> (g.n[a]);
+  rep.voxel_size = g.h;
+
+  const auto t_eval = Clock::now ();
+  std::vector<float> values (g.size (), 0.f);
+  std::vector<std::int64_t> nodes;
+  // Level 0: every node on the coarse lattice.
+  for (std::int64_t k = 0; k < g.n[2]; k += s0)
+    for (std::int64_t j = 0; j < g.n[1]; j += s0)
+      for (std::int64_t i = 0; i < g.n[0]; i += s0)
+        nodes.push_back (g.index (i, j, k));
+  evaluateNodes (field, g, nodes, values);
+  rep.evaluations_per_level.push_back (nodes.size ());
+
+  const float iso = static_cast<float> (iso_);
+  std::vector<std::uint8_t> refine;
+  for (std::int64_t s = s0; s >= 2; s /= 2)
+  {
+    const std::int64_t hs = s / 2;
+    const float band = static_cast<float> (band_factor_ * std::sqrt (3.0) * s * g.h);
+    refine.assign (g.size (), 0);
+    // Mark the half-stride nodes of every cell that may hold the surface.
+    for (std::int64_t k = 0; k + s < g.n[2]; k += s)
+      for (std::int64_t j = 0; j + s < g.n[1]; j += s)
+        for (std::int64_t i = 0; i + s < g.n[0]; i += s)
+        {
+          bool pos = false, neg = false, near = false;
+          for (int c = 0; c < 8; ++c)
+          {
+            const float v = values[g.index (i + (c & 1) * s, j + ((c >> 1) & 1) * s, k + ((c >> 2) & 1) * s)] - iso;
+            pos |= v > 0;
+            neg |= v <= 0;
+            near |= std::fabs (v) < band;
+          }
+          if (!(near || (pos && neg)))
+            continue;
+          for (std::int64_t dk = 0; dk <= s; dk += hs)
+            for (std::int64_t dj = 0; dj <= s; dj += hs)
+              for (std::int64_t di = 0; di <= s; di += hs)
+                refine[g.index (i + di, j + dj, k + dk)] = 1;
+        }
+    // New nodes: evaluate where marked, interpolate (trilinear, weights 0, ½, 1) elsewhere.
+    nodes.clear ();
+    for (std::int64_t k = 0; k < g.n[2]; k += hs)
+      for (std::int64_t j = 0; j < g.n[1]; j += hs)
+        for (std::int64_t i = 0; i < g.n[0]; i += hs)
+        {
+          if (i % s == 0 && j % s == 0 && k % s == 0)
+            continue;
+          const std::int64_t id = g.index (i, j, k);
+          if (refine[id])
+          {
+            nodes.push_back (id);
+            continue;
+          }
+          const std::int64_t i0 = i - i % s, j0 = j - j % s, k0 = k - k % s;
+          const std::int64_t i1 = (i % s) ? i0 + s : i0, j1 = (j % s) ? j0 + s : j0, k1 = (k % s) ? k0 + s : k0;
+          values[id] = 0.125f * (values[g.index (i0, j0, k0)] + values[g.index (i1, j0, k0)] +
+                                 values[g.index (i0, j1, k0)] + values[g.index (i1, j1, k0)] +
+                                 values[g.index (i0, j0, k1)] + values[g.index (i1, j0, k1)] +
+                                 values[g.index (i0, j1, k1)] + values[g.index (i1, j1, k1)]);
+        }
+    evaluateNodes (field, g, nodes, values);
+    rep.evaluations_per_level.push_back (nodes.size ());
+  }
+  for (auto c : rep.evaluations_per_level)
+    rep.evaluations += c;
+
+  // Values exactly at the iso-level make marching cubes emit coincident vertices and pinched (non-manifold)
+  // triangles; nudge them outward. The border is outside when asked, so every surface closes.
+  const float nudge = std::max (1e-7f, std::fabs (iso) * 1e-6f);
+  for (auto &v : values)
+    if (v == iso)
+      v = iso + nudge;
+  if (close_at_boundary_)
+  {
+    const float outside = iso + static_cast<float> (0.5 * g.h);
+    for (std::int64_t k = 0; k < g.n[2]; ++k)
+      for (std::int64_t j = 0; j < g.n[1]; ++j)
+        for (std::int64_t i = 0; i < g.n[0]; ++i)
+          if (i == 0 || j == 0 || k == 0 || i == g.n[0] - 1 || j == g.n[1] - 1 || k == g.n[2] - 1)
+          {
+            float &v = values[g.index (i, j, k)];
+            v = std::max (v, outside);
+          }
+  }
+  rep.evaluation_s = std::chrono::duration<double> (Clock::now () - t_eval).count ();
+
+  const auto t_mc = Clock::now ();
+  auto image = vtkSmartPointer<vtkImageData>::New ();
+  image->SetDimensions (static_cast<int> (g.n[0]), static_cast<int> (g.n[1]), static_cast<int> (g.n[2]));
+  image->SetSpacing (g.h, g.h, g.h);
+  image->SetOrigin (g.origin.x (), g.origin.y (), g.origin.z ());
+  auto scalars = vtkSmartPointer<vtkFloatArray>::New ();
+  scalars->SetNumberOfComponents (1);
+  scalars->SetArray (values.data (), static_cast<vtkIdType> (values.size ()), 1 /* do not free */);
+  scalars->SetName ("sdf");
+  image->GetPointData ()->SetScalars (scalars);
+
+  auto mc = vtkSmartPointer<vtkFlyingEdges3D>::New ();
+  mc->SetInputData (image);
+  mc->SetValue (0, iso_);
+  mc->ComputeNormalsOff ();
+  mc->ComputeGradientsOff ();
+  mc->ComputeScalarsOff ();
+  auto clean = vtkSmartPointer<vtkCleanPolyData>::New ();
+  clean->SetInputConnection (mc->GetOutputPort ());
+  clean->PointMergingOn ();
+  clean->SetTolerance (0.0);
+  clean->ConvertPolysToLinesOff ();
+  clean->ConvertLinesToPointsOff ();
+  clean->ConvertStripsToPolysOff ();
+  clean->Update ();
+  vtkPolyData *poly = clean->GetOutput ();
+
+  // Outward orientation: the signed volume of a closed, outward-oriented surface is positive.
+  vtkPoints *pts = poly->GetPoints ();
+  const vtkIdType npts = pts ? pts->GetNumberOfPoints () : 0;
+  std::vector<Eigen::Vector3d> verts (npts);
+  for (vtkIdType i = 0; i < npts; ++i)
+    pts->GetPoint (i, verts[i].data ());
+  std::vector<pcl::Vertices> polygons;
+  polygons.reserve (poly->GetNumberOfPolys ());
+  double volume6 = 0;
+  auto ids = vtkSmartPointer<vtkIdList>::New ();
+  vtkCellArray *cells = poly->GetPolys ();
+  for (cells->InitTraversal (); cells->GetNextCell (ids);)
+  {
+    if (ids->GetNumberOfIds () != 3)
+      continue;
+    pcl::Vertices tri;
+    tri.vertices = {static_cast<pcl::index_t> (ids->GetId (0)), static_cast<pcl::index_t> (ids->GetId (1)),
+                    static_cast<pcl::index_t> (ids->GetId (2))};
+    if (tri.vertices[0] == tri.vertices[1] || tri.vertices[1] == tri.vertices[2] || tri.vertices[0] == tri.vertices[2])
+      continue;
+    volume6 += verts[tri.vertices[0]].dot (verts[tri.vertices[1]].cross (verts[tri.vertices[2]]));
+    polygons.push_back (std::move (tri));
+  }
+  if (volume6 < 0)
+    for (auto &t : polygons)
+      std::swap (t.vertices[1], t.vertices[2]);
+
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  cloud.resize (npts);
+  for (vtkIdType i = 0; i < npts; ++i)
+  {
+    const Eigen::Vector3d p = verts[i] * out_scale_ + out_offset_;
+    cloud[i] = pcl::PointXYZ (static_cast<float> (p.x ()), static_cast<float> (p.y ()), static_cast<float> (p.z ()));
+  }
+  pcl::toPCLPointCloud2 (cloud, mesh.cloud);
+  mesh.polygons = std::move (polygons);
+  rep.marching_s = std::chrono::duration<double> (Clock::now () - t_mc).count ();
+  if (report)
+    *report = rep;
+}
+
+} // namespace pcl_neural_sdf

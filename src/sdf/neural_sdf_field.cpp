@@ -1,0 +1,216 @@
+#include "sdf/neural_sdf_field_impl.h"
+#include "sdf/losses.h"
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace pcl_neural_sdf
+{
+namespace
+{
+constexpr std::int64_t kChunk = 1 << 16;  // points per forward pass when evaluating
+
+void
+requireField (const NeuralSdfField::Impl *impl)
+{
+  if (!impl)
+    throw std::logic_error ("NeuralSdfField is empty: train or load a field first");
+}
+} // namespace
+
+NeuralSdfField::NeuralSdfField () = default;
+NeuralSdfField::NeuralSdfField (std::shared_ptr<Impl> impl) : impl_ (std::move (impl)) {}
+NeuralSdfField::~NeuralSdfField () = default;
+
+const UnitBoxNormalisation &
+NeuralSdfField::normalisation () const
+{
+  requireField (impl_.get ());
+  return impl_->norm;
+}
+
+std::map<std::string, std::string>
+NeuralSdfField::architecture () const
+{
+  requireField (impl_.get ());
+  return impl_->model->architecture ();
+}
+
+std::string
+NeuralSdfField::device () const
+{
+  requireField (impl_.get ());
+  return impl_->device.str ();
+}
+
+void
+NeuralSdfField::evaluateNormalised (const float *xyz, std::size_t n, float *sdf) const
+{
+  requireField (impl_.get ());
+  torch::NoGradGuard ng;
+  impl_->model->eval ();
+  for (std::size_t start = 0; start < n; start += kChunk)
+  {
+    const std::int64_t m = std::min<std::int64_t> (kChunk, n - start);
+    torch::Tensor x = torch::from_blob (const_cast<float *> (xyz + 3 * start), {m, 3}, torch::kFloat32).to (impl_->device);
+    torch::Tensor s = impl_->model->forward (x).reshape ({m}).to (torch::kCPU).contiguous ();
+    std::copy (s.data_ptr<float> (), s.data_ptr<float> () + m, sdf + start);
+  }
+}
+
+Eigen::VectorXf
+NeuralSdfField::evaluate (const PointMatrix &points) const
+{
+  requireField (impl_.get ());
+  const PointMatrix pn = impl_->norm.toNormalised (points);
+  Eigen::VectorXf out (points.rows ());
+  evaluateNormalised (pn.data (), pn.rows (), out.data ());
+  return out * static_cast<float> (impl_->norm.scale);
+}
+
+void
+NeuralSdfField::evaluateWithGradient (const PointMatrix &points, Eigen::VectorXf &sdf, PointMatrix &gradient) const
+{
+  requireField (impl_.get ());
+  const PointMatrix pn = impl_->norm.toNormalised (points);
+  const std::int64_t n = pn.rows ();
+  sdf.resize (n);
+  gradient.resize (n, 3);
+  for (std::int64_t start = 0; start < n; start += kChunk)
+  {
+    const std::int64_t m = std::min<std::int64_t> (kChunk, n - start);
+    torch::Tensor x = torch::from_blob (const_cast<float *> (pn.data () + 3 * start), {m, 3}, torch::kFloat32)
+                          .to (impl_->device)
+                          .clone ()
+                          .requires_grad_ (true);
+    torch::Tensor s = impl_->model->forward (x);
+    torch::Tensor g = detail::sdfGradient (s, x, false).to (torch::kCPU).contiguous ();
+    torch::Tensor sc = s.detach ().reshape ({m}).to (torch::kCPU).contiguous ();
+    std::copy (sc.data_ptr<float> (), sc.data_ptr<float> () + m, sdf.data () + start);
+    std::copy (g.data_ptr<float> (), g.data_ptr<float> () + 3 * m, gradient.data () + 3 * start);
+  }
+  // d(sdf·scale)/d(x_input) = scale · ∂s/∂x_n · 1/scale: the gradient is unchanged.
+  sdf *= static_cast<float> (impl_->norm.scale);
+}
+
+void
+NeuralSdfField::save (const std::string &path) const
+{
+  requireField (impl_.get ());
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f (tmp, std::ios::binary);
+    if (!f)
+      throw std::runtime_error (path + ": cannot open for writing");
+    f << "PCL_NEURAL_SDF_FIELD 1\n";
+    for (const auto &kv : impl_->model->architecture ())
+      f << kv.first << ' ' << kv.second << '\n';
+    f.precision (17);
+    f << "centre_x " << impl_->norm.centre.x () << "\ncentre_y " << impl_->norm.centre.y () << "\ncentre_z "
+      << impl_->norm.centre.z () << "\nscale " << impl_->norm.scale << '\n';
+    for (int a = 0; a < 3; ++a)
+      f << "box_min_" << "xyz"[a] << ' ' << impl_->norm.box_min[a] << "\nbox_max_" << "xyz"[a] << ' '
+        << impl_->norm.box_max[a] << '\n';
+    const auto params = impl_->model->named_parameters ();
+    f << "num_tensors " << params.size () << "\nend_header\n";
+    for (const auto &p : params)
+    {
+      torch::Tensor t = p.value ().detach ().to (torch::kCPU).to (torch::kFloat32).contiguous ();
+      f << p.key () << ' ' << t.dim ();
+      for (auto d : t.sizes ())
+        f << ' ' << d;
+      f << '\n';
+      f.write (reinterpret_cast<const char *> (t.data_ptr<float> ()), t.numel () * sizeof (float));
+    }
+    if (!f)
+    {
+      f.close ();
+      std::remove (tmp.c_str ());
+      throw std::runtime_error (path + ": write failed");
+    }
+  }
+  if (std::rename (tmp.c_str (), path.c_str ()) != 0)
+  {
+    std::remove (tmp.c_str ());
+    throw std::runtime_error (path + ": cannot rename the temporary file into place");
+  }
+}
+
+NeuralSdfField
+NeuralSdfField::load (const std::string &path, const std::string &device)
+{
+  std::ifstream f (path, std::ios::binary);
+  if (!f)
+    throw std::runtime_error (path + ": cannot open for reading");
+  std::string line;
+  if (!std::getline (f, line) || line != "PCL_NEURAL_SDF_FIELD 1")
+    throw std::runtime_error (path + ": not a pcl_neural_sdf field file (bad magic line)");
+  std::map<std::string, std::string> header;
+  while (std::getline (f, line) && line != "end_header")
+  {
+    std::istringstream ls (line);
+    std::string k, v;
+    ls >> k >> v;
+    header[k] = v;
+  }
+  if (line != "end_header")
+    throw std::runtime_error (path + ": truncated header");
+  auto impl = std::make_shared<Impl> ();
+  try
+  {
+    impl->norm.centre = Eigen::Vector3d (std::stod (header.at ("centre_x")), std::stod (header.at ("centre_y")),
+                                         std::stod (header.at ("centre_z")));
+    impl->norm.scale = std::stod (header.at ("scale"));
+    for (int a = 0; a < 3; ++a)
+    {
+      impl->norm.box_min[a] = std::stod (header.at (std::string ("box_min_") + "xyz"[a]));
+      impl->norm.box_max[a] = std::stod (header.at (std::string ("box_max_") + "xyz"[a]));
+    }
+    impl->model = detail::makeSdfModel (header);
+  }
+  catch (const std::out_of_range &)
+  {
+    throw std::runtime_error (path + ": header lacks a required key");
+  }
+  catch (const std::exception &e)
+  {
+    throw std::runtime_error (path + ": " + e.what ());
+  }
+  if (!(impl->norm.scale > 0) || !impl->norm.centre.allFinite ())
+    throw std::runtime_error (path + ": invalid normalisation");
+  auto params = impl->model->named_parameters ();
+  const std::size_t count = std::stoul (header.count ("num_tensors") ? header["num_tensors"] : "0");
+  if (count != params.size ())
+    throw std::runtime_error (path + ": tensor count " + std::to_string (count) + " does not match the architecture (" +
+                              std::to_string (params.size ()) + ")");
+  torch::NoGradGuard ng;
+  for (std::size_t i = 0; i < count; ++i)
+  {
+    if (!std::getline (f, line))
+      throw std::runtime_error (path + ": truncated (tensor " + std::to_string (i) + " missing)");
+    std::istringstream ls (line);
+    std::string name;
+    int ndim = 0;
+    ls >> name >> ndim;
+    std::vector<int64_t> dims (std::max (0, ndim));
+    for (auto &d : dims)
+      ls >> d;
+    torch::Tensor *target = params.find (name);
+    if (!target || !ls || target->sizes () != torch::IntArrayRef (dims))
+      throw std::runtime_error (path + ": tensor '" + name + "' unknown or of the wrong shape");
+    torch::Tensor t = torch::empty (dims, torch::kFloat32);
+    f.read (reinterpret_cast<char *> (t.data_ptr<float> ()), t.numel () * sizeof (float));
+    if (!f)
+      throw std::runtime_error (path + ": truncated data of tensor '" + name + "'");
+    if (!torch::isfinite (t).all ().item<bool> ())
+      throw std::runtime_error (path + ": tensor '" + name + "' holds non-finite values");
+    target->copy_ (t);
+  }
+  impl->device = detail::parseDevice (device);
+  impl->model->to (impl->device);
+  return NeuralSdfField (impl);
+}
+
+} // namespace pcl_neural_sdf

@@ -1,0 +1,16 @@
+// Internal: what a NeuralSdfField holds.
+#pragma once
+
+#include <pcl_neural_sdf/sdf/neural_sdf_field.h>
+
+#include "sdf/sdf_network.h"
+
+namespace pcl_neural_sdf
+{
+struct NeuralSdfField::Impl
+{
+  std::shared_ptr<detail::SdfModel> model;
+  UnitBoxNormalisation norm;
+  torch::Device device{torch::kCPU};
+};
+} // namespace pcl_neural_sdf

@@ -1,0 +1,83 @@
+#include <pcl_neural_sdf/sdf/neural_sdf_options.h>
+
+#include <stdexcept>
+
+namespace pcl_neural_sdf
+{
+NeuralSdfOptions
+NeuralSdfOptions::preset (const std::string &name)
+{
+  NeuralSdfOptions o;
+  if (name == "funsr")
+    return o;
+  if (name == "paper")
+  {
+    o.iterations = 20000;
+    o.lambda_scc = 0.01;
+    o.lambda_adv = 0.01;
+    o.queries_per_point = 25;
+    o.squared_pull = true;
+    o.half_adversarial = true;
+    o.downsample_limit = 70000;
+    o.downsample_method = DownsampleMethod::Random;
+    return o;
+  }
+  if (name == "neural_pull")
+  {
+    o.use_scc = false;
+    o.use_adl = false;
+    return o;
+  }
+  if (name == "scc_only")
+  {
+    o.use_adl = false;
+    return o;
+  }
+  if (name == "adl_only")
+  {
+    o.use_scc = false;
+    return o;
+  }
+  throw std::invalid_argument ("unknown preset '" + name + "' (known: funsr, paper, neural_pull, scc_only, adl_only)");
+}
+
+std::vector<std::string>
+NeuralSdfOptions::presetNames ()
+{
+  return {"funsr", "paper", "neural_pull", "scc_only", "adl_only"};
+}
+
+void
+NeuralSdfOptions::validate () const
+{
+  auto require = [] (bool ok, const char *what) {
+    if (!ok)
+      throw std::invalid_argument (std::string ("invalid setting: ") + what);
+  };
+  require (hidden_layers >= 1, "hidden_layers must be >= 1");
+  require (hidden_width >= 4, "hidden_width must be >= 4");
+  require (skip_layer <= hidden_layers, "skip_layer must be <= hidden_layers (or negative to disable)");
+  require (skip_layer != 0, "skip_layer must not be 0");
+  require (disc_hidden_layers >= 1 && disc_width >= 1, "discriminator needs at least one hidden layer");
+  require (knn_k >= 1, "knn_k must be >= 1");
+  require (sigma_scale > 0, "sigma_scale must be > 0");
+  require (queries_per_point >= 1, "queries_per_point must be >= 1");
+  require (uniform_queries >= 0, "uniform_queries must be >= 0");
+  require (uniform_queries == 0 || inner_lattice >= 2 || outer_lattice >= 2, "lattices must have >= 2 points per axis");
+  require (!fps_sizes.empty (), "fps_sizes must not be empty");
+  for (int s : fps_sizes)
+    require (s >= 1, "fps_sizes entries must be >= 1");
+  require (lambda_scc >= 0 && lambda_adv >= 0, "loss weights must be >= 0");
+  require (iterations >= 0, "iterations must be >= 0");
+  require (batch_size >= 1, "batch_size must be >= 1");
+  require (batch_residue_classes >= 1, "batch_residue_classes must be >= 1");
+  require (learning_rate > 0 && disc_learning_rate > 0, "learning rates must be > 0");
+  require (warmup_iterations >= 0, "warmup_iterations must be >= 0");
+  require (adam_beta1 >= 0 && adam_beta1 < 1 && adam_beta2 >= 0 && adam_beta2 < 1, "Adam betas must be in [0, 1)");
+  require (threads >= 0, "threads must be >= 0");
+  require (resolution >= 8 && resolution <= 2048, "resolution must be in [8, 2048]");
+  require (padding >= 0, "padding must be >= 0");
+  require (band_factor > 0, "band_factor must be > 0");
+}
+
+} // namespace pcl_neural_sdf

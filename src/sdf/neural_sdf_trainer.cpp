@@ -1,0 +1,191 @@
+#include <pcl_neural_sdf/sdf/neural_sdf_trainer.h>
+#include <pcl_neural_sdf/sdf/query_sampling.h>
+
+#include "sdf/losses.h"
+#include "sdf/neural_sdf_field_impl.h"
+
+#include <chrono>
+#include <cmath>
+#include <random>
+
+namespace pcl_neural_sdf
+{
+namespace
+{
+using Clock = std::chrono::steady_clock;
+
+double
+secondsSince (Clock::time_point t0)
+{
+  return std::chrono::duration<double> (Clock::now () - t0).count ();
+}
+
+/** Linear warm-up then cosine decay to 0 (the reference schedule). */
+double
+scheduledRate (const NeuralSdfOptions &o, int it)
+{
+  if (it < o.warmup_iterations)
+    return o.learning_rate * double (it + 1) / double (o.warmup_iterations);
+  const int span = std::max (1, o.iterations - o.warmup_iterations);
+  const double progress = std::min (1.0, double (it - o.warmup_iterations) / double (span));
+  return o.learning_rate * 0.5 * (1.0 + std::cos (M_PI * progress));
+}
+
+/** A batch as in the reference: a random residue class mod m, then batch_size random indices of it. */
+class BatchSelector
+{
+public:
+  BatchSelector (std::int64_t num_queries, const NeuralSdfOptions &o, std::uint64_t seed)
+    : n_ (num_queries), m_ (std::min<std::int64_t> (o.batch_residue_classes, num_queries)), batch_ (o.batch_size),
+      rng_ (seed)
+  {
+  }
+  void next (std::vector<std::int64_t> &idx)
+  {
+    const std::int64_t r = std::uniform_int_distribution<std::int64_t> (0, m_ - 1) (rng_);
+    const std::int64_t cls = (n_ - r + m_ - 1) / m_;  // size of residue class r
+    idx.resize (batch_);
+    std::uniform_int_distribution<std::int64_t> pick (0, cls - 1);
+    for (auto &i : idx)
+      i = r + m_ * pick (rng_);
+  }
+
+private:
+  std::int64_t n_, m_, batch_;
+  std::mt19937_64 rng_;
+};
+
+torch::Tensor
+toTensor (const PointMatrix &m, const torch::Device &device)
+{
+  return torch::from_blob (const_cast<float *> (m.data ()), {m.rows (), 3}, torch::kFloat32).clone ().to (device);
+}
+} // namespace
+
+NeuralSdfField
+NeuralSdfTrainer::train (const PointMatrix &points, TrainingReport *report) const
+{
+  return train (points, NeuralSdfField (), report);
+}
+
+NeuralSdfField
+NeuralSdfTrainer::train (const PointMatrix &points, const NeuralSdfField &start, TrainingReport *report) const
+{
+  const NeuralSdfOptions &o = options_;
+  o.validate ();
+  TrainingReport local;
+  TrainingReport &rep = report ? *report : local;
+  rep = TrainingReport ();
+  rep.input_points = points.rows ();
+
+  // Validate and normalise before any LibTorch work, so bad input fails fast.
+  const UnitBoxNormalisation norm = start.empty () ? UnitBoxNormalisation::fromPoints (points) : start.normalisation ();
+  if (points.rows () <= o.knn_k)
+    throw std::invalid_argument ("the point cloud has " + std::to_string (points.rows ()) +
+                                 " points; at least knn_k + 1 = " + std::to_string (o.knn_k + 1) + " are needed");
+  const torch::Device device = detail::parseDevice (o.device);
+  detail::configureThreads (o.threads);
+  torch::manual_seed (o.seed);
+
+  const auto t_sampling = Clock::now ();
+  const QuerySamples samples = QuerySampler (o).sample (norm.toNormalised (points), o.seed);
+  rep.training_points = samples.centres.rows ();
+  rep.num_queries = samples.queries.rows ();
+  rep.num_uniform_queries = samples.num_uniform;
+  const torch::Tensor queries = toTensor (samples.queries, device);
+  const torch::Tensor targets = toTensor (samples.targets, device);
+  rep.sampling_s = secondsSince (t_sampling);
+
+  auto impl = std::make_shared<NeuralSdfField::Impl> ();
+  impl->norm = norm;
+  impl->device = device;
+  if (start.empty ())
+    impl->model = detail::makeSdfModel (o);
+  else
+  {
+    // Continue from a copy so the caller's field is left as it was.
+    impl->model = detail::makeSdfModel (start.architecture ());
+    torch::NoGradGuard ng;
+    auto dst = impl->model->named_parameters ();
+    for (const auto &p : start.impl ()->model->named_parameters ())
+      dst[p.key ()].copy_ (p.value ().to (torch::kCPU));
+  }
+  impl->model->to (device);
+  impl->model->train ();
+
+  detail::Discriminator disc (o.disc_hidden_layers, o.disc_width, o.disc_leaky_slope);
+  disc.to (device);
+  torch::optim::Adam opt_sdf (impl->model->parameters (),
+                              torch::optim::AdamOptions (o.learning_rate).betas ({o.adam_beta1, o.adam_beta2}));
+  torch::optim::Adam opt_disc (disc.parameters (),
+                               torch::optim::AdamOptions (o.disc_learning_rate).betas ({o.adam_beta1, o.adam_beta2}));
+  const torch::Tensor real_input = torch::zeros ({1, 1}, torch::TensorOptions ().device (device));
+
+  BatchSelector batches (samples.queries.rows (), o, o.seed + 1);
+  std::vector<std::int64_t> idx;
+  const auto t_train = Clock::now ();
+  TrainingProgress prog;
+  prog.iterations = o.iterations;
+  for (int it = 0; it < o.iterations; ++it)
+  {
+    const double lr = scheduledRate (o, it);
+    static_cast<torch::optim::AdamOptions &> (opt_sdf.param_groups ()[0].options ()).lr (lr);
+
+    batches.next (idx);
+    const torch::Tensor bi = torch::from_blob (idx.data (), {std::int64_t (idx.size ())}, torch::kInt64).to (device);
+    const torch::Tensor q = queries.index_select (0, bi).requires_grad_ (true);
+    const torch::Tensor t = targets.index_select (0, bi);
+
+    const torch::Tensor s = impl->model->forward (q);
+    const torch::Tensor grad = detail::sdfGradient (s, q, true);
+    const torch::Tensor q_proj = detail::projectQueries (q, s, grad);
+    const torch::Tensor pull = detail::pullLoss (q_proj, t, o.squared_pull);
+    torch::Tensor loss = pull;
+    prog.loss_pull = pull.item<double> ();
+    prog.loss_scc = prog.loss_adv = prog.loss_disc = 0;
+    if (o.use_scc)
+    {
+      const torch::Tensor scc = detail::signConsistencyLoss (grad, q_proj, t);
+      loss = loss + o.lambda_scc * scc;
+      prog.loss_scc = scc.item<double> ();
+    }
+    if (o.use_adl)
+    {
+      // Discriminator step: "real" is the on-surface prior s = 0, "fake" the SDF at the batch's queries.
+      opt_disc.zero_grad ();
+      const torch::Tensor l_disc = detail::discriminatorLoss (disc.forward (real_input), disc.forward (s.detach ()),
+                                                              o.half_adversarial);
+      l_disc.backward ();
+      opt_disc.step ();
+      const torch::Tensor l_adv = detail::generatorAdversarialLoss (disc.forward (s), o.half_adversarial);
+      loss = loss + o.lambda_adv * l_adv;
+      prog.loss_disc = l_disc.item<double> ();
+      prog.loss_adv = l_adv.item<double> ();
+    }
+    opt_sdf.zero_grad ();
+    loss.backward ();
+    opt_sdf.step ();
+
+    prog.iteration = it + 1;
+    prog.loss_total = loss.item<double> ();
+    prog.learning_rate = lr;
+    rep.iterations_run = it + 1;
+    if (callback_ && (prog.iteration % callback_interval_ == 0 || prog.iteration == o.iterations))
+    {
+      prog.elapsed_s = secondsSince (t_train);
+      prog.eta_s = prog.elapsed_s / prog.iteration * (o.iterations - prog.iteration);
+      if (!callback_ (prog))
+      {
+        rep.stopped_early = prog.iteration < o.iterations;
+        break;
+      }
+    }
+  }
+  prog.elapsed_s = secondsSince (t_train);
+  rep.last = prog;
+  rep.training_s = prog.elapsed_s;
+  impl->model->eval ();
+  return NeuralSdfField (impl);
+}
+
+} // namespace pcl_neural_sdf

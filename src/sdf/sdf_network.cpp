@@ -1,0 +1,261 @@
+#include "sdf/sdf_network.h"
+#include "sdf/losses.h"
+
+#include <dlfcn.h>
+#include <malloc.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <stdexcept>
+#include <thread>
+
+namespace pcl_neural_sdf
+{
+namespace detail
+{
+// ---- layers ---------------------------------------------------------------------------------------
+
+WeightNormLinearImpl::WeightNormLinearImpl (int in, int out, bool weight_norm) : use_weight_norm (weight_norm)
+{
+  v = register_parameter ("v", torch::empty ({out, in}));
+  if (use_weight_norm)
+    g = register_parameter ("g", torch::ones ({out, 1}));
+  b = register_parameter ("b", torch::zeros ({out}));
+  // PyTorch's default Linear init; the SDF network overrides it with the geometric init.
+  torch::NoGradGuard ng;
+  const double bound = 1.0 / std::sqrt (double (in));
+  v.uniform_ (-bound, bound);
+  reset (v.clone (), b.clone ().uniform_ (-bound, bound));
+}
+
+torch::Tensor
+WeightNormLinearImpl::weight () const
+{
+  if (!use_weight_norm)
+    return v;
+  return v * (g / v.norm (2, 1, true));
+}
+
+torch::Tensor
+WeightNormLinearImpl::forward (const torch::Tensor &x)
+{
+  return torch::addmm (b, x, weight ().t ());
+}
+
+void
+WeightNormLinearImpl::reset (const torch::Tensor &new_v, const torch::Tensor &new_b)
+{
+  torch::NoGradGuard ng;
+  v.copy_ (new_v);
+  b.copy_ (new_b);
+  if (use_weight_norm)
+    g.copy_ (v.norm (2, 1, true));
+}
+
+// ---- the SDF MLP ----------------------------------------------------------------------------------
+
+MlpSdf::MlpSdf (int hidden_layers, int width, int skip_layer, bool weight_norm, double init_radius)
+  : hidden_layers_ (hidden_layers), width_ (width), skip_layer_ (skip_layer), weight_norm_ (weight_norm)
+{
+  // dims = [3, width × hidden_layers, 1]; layer l maps dims[l] → dims[l+1] (minus 3 before the skip).
+  for (int l = 0; l <= hidden_layers; ++l)
+  {
+    const int in = (l == 0) ? 3 : width;
+    int out = (l == hidden_layers) ? 1 : width;
+    if (l + 1 == skip_layer)
+      out = width - 3;
+    layers_.push_back (register_module ("lin" + std::to_string (l), WeightNormLinear (in, out, weight_norm)));
+  }
+  geometricInit (init_radius);
+}
+
+void
+MlpSdf::geometricInit (double init_radius)
+{
+  torch::NoGradGuard ng;
+  for (std::size_t l = 0; l < layers_.size (); ++l)
+  {
+    auto &lin = layers_[l];
+    const auto out = lin->v.size (0), in = lin->v.size (1);
+    torch::Tensor v = torch::empty ({out, in}), b = torch::zeros ({out});
+    if (l + 1 == layers_.size ())
+    {
+      v.normal_ (std::sqrt (M_PI) / std::sqrt (double (in)), 1e-4);
+      b.fill_ (-init_radius);
+    }
+    else
+      v.normal_ (0.0, std::sqrt (2.0) / std::sqrt (double (out)));
+    lin->reset (v, b);
+  }
+}
+
+torch::Tensor
+MlpSdf::forward (const torch::Tensor &input)
+{
+  static const double inv_sqrt2 = 1.0 / std::sqrt (2.0);
+  torch::Tensor x = input;
+  for (std::size_t l = 0; l < layers_.size (); ++l)
+  {
+    if (static_cast<int> (l) == skip_layer_)
+      x = torch::cat ({x, input}, 1) * inv_sqrt2;
+    x = layers_[l]->forward (x);
+    if (l + 1 < layers_.size ())
+      x = torch::relu (x);
+  }
+  return x;
+}
+
+std::map<std::string, std::string>
+MlpSdf::architecture () const
+{
+  return {{"type", "mlp"},
+          {"hidden_layers", std::to_string (hidden_layers_)},
+          {"hidden_width", std::to_string (width_)},
+          {"skip_layer", std::to_string (skip_layer_)},
+          {"weight_norm", weight_norm_ ? "1" : "0"}};
+}
+
+// ---- the discriminator ----------------------------------------------------------------------------
+
+Discriminator::Discriminator (int hidden_layers, int width, double leaky_slope) : slope_ (leaky_slope)
+{
+  torch::NoGradGuard ng;
+  for (int l = 0; l <= hidden_layers; ++l)
+  {
+    const int in = (l == 0) ? 1 : width, out = (l == hidden_layers) ? 1 : width;
+    auto lin = register_module ("fc" + std::to_string (l + 1), torch::nn::Linear (in, out));
+    // SPEC §2: fc1–3 W ~ N(0, √2/√width), b = −0.5; fc4 W ~ N(√π, 1e-4), b = −0.5.
+    if (l == hidden_layers)
+      lin->weight.normal_ (std::sqrt (M_PI), 1e-4);
+    else
+      lin->weight.normal_ (0.0, std::sqrt (2.0) / std::sqrt (double (width)));
+    lin->bias.fill_ (-0.5);
+    layers_.push_back (lin);
+  }
+}
+
+torch::Tensor
+Discriminator::forward (const torch::Tensor &s)
+{
+  torch::Tensor x = s;
+  for (std::size_t l = 0; l < layers_.size (); ++l)
+  {
+    x = layers_[l]->forward (x);
+    x = (l + 1 < layers_.size ()) ? torch::leaky_relu (x, slope_) : torch::sigmoid (x);
+  }
+  return x;
+}
+
+// ---- factories and runtime ------------------------------------------------------------------------
+
+std::shared_ptr<SdfModel>
+makeSdfModel (const NeuralSdfOptions &o)
+{
+  return std::make_shared<MlpSdf> (o.hidden_layers, o.hidden_width, o.skip_layer, o.weight_norm, o.init_radius);
+}
+
+std::shared_ptr<SdfModel>
+makeSdfModel (const std::map<std::string, std::string> &a)
+{
+  auto get = [&] (const std::string &k) {
+    auto it = a.find (k);
+    if (it == a.end ())
+      throw std::runtime_error ("field architecture lacks '" + k + "'");
+    return it->second;
+  };
+  if (get ("type") != "mlp")
+    throw std::runtime_error ("unknown field architecture '" + get ("type") + "'");
+  return std::make_shared<MlpSdf> (std::stoi (get ("hidden_layers")), std::stoi (get ("hidden_width")),
+                                   std::stoi (get ("skip_layer")), get ("weight_norm") == "1", 0.5);
+}
+
+torch::Device
+parseDevice (const std::string &name)
+{
+  if (name == "cpu")
+    return torch::Device (torch::kCPU);
+  if (name.rfind ("cuda", 0) == 0)
+  {
+    if (!torch::cuda::is_available ())
+      throw std::runtime_error ("device '" + name + "' requested, but this LibTorch has no CUDA or no GPU is visible");
+    return torch::Device (name);
+  }
+  throw std::runtime_error ("unknown device '" + name + "' (use cpu, cuda or cuda:N)");
+}
+
+void
+configureThreads (int threads)
+{
+  const int cores = std::max (1u, std::thread::hardware_concurrency ());
+  const int n = threads > 0 ? threads : cores;
+  // Every training step allocates and frees the same few-MB activations; glibc would hand them back to the
+  // kernel each time and page-fault them in again (16 % of a step measured). Keep them in the heap.
+  static const bool heap_tuned = [] {
+    mallopt (M_MMAP_THRESHOLD, 32 << 20);
+    mallopt (M_TRIM_THRESHOLD, 1 << 30);
+    return true;
+  }();
+  (void) heap_tuned;
+  // The GEMMs are where the time goes, and OpenBLAS threads them. LibTorch's own OpenMP pool spins after each
+  // elementwise op and starves OpenBLAS's threads: measured on 2 cores (funsr step, batch 5000) LibTorch 1 ×
+  // BLAS 2 = 361 ms, 1 × 1 = 490 ms, 2 × 1 = 497 ms, 2 × 2 = 792 ms. So BLAS gets the threads, LibTorch one.
+  // PCL_NEURAL_SDF_TORCH_THREADS / PCL_NEURAL_SDF_BLAS_THREADS override this for experiments.
+  int torch_threads = 1, blas_threads = n;
+  if (const char *e = std::getenv ("PCL_NEURAL_SDF_TORCH_THREADS"))
+    torch_threads = std::max (1, std::atoi (e));
+  if (const char *e = std::getenv ("PCL_NEURAL_SDF_BLAS_THREADS"))
+    blas_threads = std::max (1, std::atoi (e));
+  torch::set_num_threads (torch_threads);
+  using SetThreads = void (*) (int);
+  if (auto f = reinterpret_cast<SetThreads> (dlsym (RTLD_DEFAULT, "openblas_set_num_threads")))
+    f (blas_threads);
+}
+
+// ---- losses ---------------------------------------------------------------------------------------
+
+torch::Tensor
+sdfGradient (const torch::Tensor &s, const torch::Tensor &q, bool create_graph)
+{
+  return torch::autograd::grad ({s}, {q}, {torch::ones_like (s)}, create_graph, create_graph)[0];
+}
+
+torch::Tensor
+projectQueries (const torch::Tensor &q, const torch::Tensor &s, const torch::Tensor &grad)
+{
+  // F.normalize semantics: a zero gradient does not produce NaN.
+  const torch::Tensor n = grad / grad.norm (2, 1, true).clamp_min (1e-12);
+  return q - s * n;
+}
+
+torch::Tensor
+pullLoss (const torch::Tensor &q_proj, const torch::Tensor &t, bool squared)
+{
+  const torch::Tensor d = q_proj - t;
+  return squared ? d.pow (2).sum (1).mean () : d.norm (2, 1).mean ();
+}
+
+torch::Tensor
+signConsistencyLoss (const torch::Tensor &grad, const torch::Tensor &q_proj, const torch::Tensor &t)
+{
+  const torch::Tensor dir = q_proj - t;
+  const auto cos = torch::nn::functional::cosine_similarity (
+      grad, dir, torch::nn::functional::CosineSimilarityFuncOptions ().dim (1).eps (1e-8));
+  return (1.0 - cos).mean ();
+}
+
+torch::Tensor
+discriminatorLoss (const torch::Tensor &d_real, const torch::Tensor &d_fake, bool half)
+{
+  const torch::Tensor l = (d_real - 1.0).pow (2).mean () + d_fake.pow (2).mean ();
+  return half ? 0.5 * l : l;
+}
+
+torch::Tensor
+generatorAdversarialLoss (const torch::Tensor &d_fake, bool half)
+{
+  const torch::Tensor l = (d_fake - 1.0).pow (2).mean ();
+  return half ? 0.5 * l : l;
+}
+
+} // namespace detail
+} // namespace pcl_neural_sdf

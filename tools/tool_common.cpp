@@ -1,0 +1,322 @@
+#include "tool_common.h"
+
+#include <pcl/console/print.h>
+#include <pcl/io/obj_io.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/io/ply_io.h>
+#include <pcl/io/vtk_io.h>
+#include <pcl/io/vtk_lib_io.h>
+
+#include <algorithm>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <unistd.h>
+
+namespace pcl_neural_sdf
+{
+namespace tools
+{
+namespace
+{
+std::atomic<bool> g_interrupted{false};
+
+void
+onInterrupt (int)
+{
+  g_interrupted = true;
+  std::signal (SIGINT, SIG_DFL);  // a second Ctrl-C ends the process
+}
+
+std::string
+folderOf (const std::string &path)
+{
+  const auto slash = path.find_last_of ('/');
+  return slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr (0, slash));
+}
+
+/** A sibling of `path` with the same extension, so writers that look at the extension still work. */
+std::string
+temporaryName (const std::string &path)
+{
+  const auto slash = path.find_last_of ('/');
+  const std::string dir = slash == std::string::npos ? "" : path.substr (0, slash + 1);
+  const std::string base = slash == std::string::npos ? path : path.substr (slash + 1);
+  return dir + "." + base + ".partial." + std::to_string (::getpid ()) + lowerExtension (path);
+}
+
+std::string
+quote (const std::string &s)
+{
+  std::ostringstream o;
+  o << '"';
+  for (char c : s)
+  {
+    switch (c)
+    {
+    case '"': o << "\\\""; break;
+    case '\\': o << "\\\\"; break;
+    case '\n': o << "\\n"; break;
+    case '\t': o << "\\t"; break;
+    default:
+      if (static_cast<unsigned char> (c) < 0x20)
+        o << "\\u" << std::hex << std::setw (4) << std::setfill ('0') << int (c) << std::dec;
+      else
+        o << c;
+    }
+  }
+  o << '"';
+  return o.str ();
+}
+} // namespace
+
+std::string
+lowerExtension (const std::string &path)
+{
+  const auto dot = path.find_last_of ('.');
+  const auto slash = path.find_last_of ('/');
+  if (dot == std::string::npos || (slash != std::string::npos && dot < slash))
+    return "";
+  std::string e = path.substr (dot);
+  std::transform (e.begin (), e.end (), e.begin (), [] (unsigned char c) { return std::tolower (c); });
+  return e;
+}
+
+void
+rejectUnknownOptions (int argc, char **argv, const std::vector<std::string> &known)
+{
+  for (int i = 1; i < argc; ++i)
+  {
+    const std::string a = argv[i];
+    if (a.size () < 2 || a[0] != '-')
+      continue;
+    // Negative numbers are values, not options.
+    if (std::isdigit (static_cast<unsigned char> (a[1])) || a[1] == '.')
+      continue;
+    if (std::find (known.begin (), known.end (), a) == known.end ())
+      throw ToolError ("unknown option '" + a + "' (see -h)");
+  }
+}
+
+pcl::PointCloud<pcl::PointXYZ>::Ptr
+loadPointCloud (const std::string &path)
+{
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);
+  {
+    std::ifstream probe (path);
+    if (!probe)
+      throw ToolError (path + ": cannot open for reading");
+  }
+  const std::string ext = lowerExtension (path);
+  int rc = 0;
+  if (ext == ".pcd")
+    rc = pcl::io::loadPCDFile (path, *cloud);
+  else if (ext == ".ply")
+    rc = pcl::io::loadPLYFile (path, *cloud);
+  else if (ext == ".xyz" || ext == ".txt")
+  {
+    std::ifstream f (path);
+    std::string line;
+    std::size_t lineno = 0;
+    while (std::getline (f, line))
+    {
+      ++lineno;
+      const auto first = line.find_first_not_of (" \t\r");
+      if (first == std::string::npos || line[first] == '#')
+        continue;
+      std::replace (line.begin (), line.end (), ',', ' ');
+      std::istringstream ls (line);
+      pcl::PointXYZ p;
+      if (!(ls >> p.x >> p.y >> p.z))
+        throw ToolError (path + ": line " + std::to_string (lineno) + " is not 'x y z'");
+      cloud->push_back (p);
+    }
+  }
+  else
+    throw ToolError (path + ": unsupported point cloud format '" + ext + "' (use .pcd, .ply or .xyz)");
+  if (rc < 0)
+    throw ToolError (path + ": cannot parse as " + ext.substr (1) + " (corrupt or not a point cloud)");
+  if (cloud->empty ())
+    throw ToolError (path + ": the point cloud is empty");
+  return cloud;
+}
+
+void
+checkWritable (const std::string &path, const std::vector<std::string> &extensions)
+{
+  const std::string ext = lowerExtension (path);
+  if (std::find (extensions.begin (), extensions.end (), ext) == extensions.end ())
+  {
+    std::string list;
+    for (const auto &e : extensions)
+      list += (list.empty () ? "" : ", ") + e;
+    throw ToolError (path + ": unsupported output format '" + ext + "' (use " + list + ")");
+  }
+  const std::string tmp = temporaryName (path);
+  std::ofstream f (tmp);
+  if (!f)
+    throw ToolError (path + ": cannot write in folder '" + folderOf (path) + "'");
+  f.close ();
+  std::remove (tmp.c_str ());
+}
+
+void
+saveMesh (const std::string &path, const pcl::PolygonMesh &mesh)
+{
+  const std::string ext = lowerExtension (path);
+  const std::string tmp = temporaryName (path);
+  int rc = -1;
+  if (ext == ".ply")
+    rc = pcl::io::savePLYFileBinary (tmp, mesh);
+  else if (ext == ".stl")
+    rc = pcl::io::savePolygonFileSTL (tmp, mesh, true) ? 0 : -1;
+  else if (ext == ".obj")
+    rc = pcl::io::saveOBJFile (tmp, mesh);
+  else if (ext == ".vtk")
+    rc = pcl::io::saveVTKFile (tmp, mesh);
+  else
+    throw ToolError (path + ": unsupported mesh format '" + ext + "' (use .ply, .stl, .obj or .vtk)");
+  if (rc < 0)
+  {
+    std::remove (tmp.c_str ());
+    throw ToolError (path + ": writing the mesh failed");
+  }
+  if (std::rename (tmp.c_str (), path.c_str ()) != 0)
+  {
+    std::remove (tmp.c_str ());
+    throw ToolError (path + ": cannot move the written file into place");
+  }
+}
+
+void
+saveText (const std::string &path, const std::string &text)
+{
+  const std::string tmp = temporaryName (path);
+  {
+    std::ofstream f (tmp);
+    if (!f || !(f << text) || !(f.flush ()))
+    {
+      std::remove (tmp.c_str ());
+      throw ToolError (path + ": cannot write");
+    }
+  }
+  if (std::rename (tmp.c_str (), path.c_str ()) != 0)
+  {
+    std::remove (tmp.c_str ());
+    throw ToolError (path + ": cannot move the written file into place");
+  }
+}
+
+void
+installInterruptHandler ()
+{
+  std::signal (SIGINT, onInterrupt);
+}
+
+bool
+interrupted ()
+{
+  return g_interrupted;
+}
+
+std::string
+formatDuration (double s)
+{
+  char buf[64];
+  if (!std::isfinite (s) || s < 0)
+    return "?";
+  if (s >= 3600)
+    std::snprintf (buf, sizeof buf, "%dh%02dm", int (s / 3600), int (std::fmod (s, 3600) / 60));
+  else if (s >= 60)
+    std::snprintf (buf, sizeof buf, "%dm%02ds", int (s / 60), int (std::fmod (s, 60)));
+  else
+    std::snprintf (buf, sizeof buf, "%.1fs", s);
+  return buf;
+}
+
+Json &
+Json::set (const std::string &key, double v)
+{
+  std::ostringstream o;
+  if (std::isfinite (v))
+    o << std::setprecision (10) << v;
+  else
+    o << "null";
+  items_.emplace_back (key, o.str ());
+  return *this;
+}
+
+Json &
+Json::set (const std::string &key, long v)
+{
+  items_.emplace_back (key, std::to_string (v));
+  return *this;
+}
+
+Json &
+Json::set (const std::string &key, bool v)
+{
+  items_.emplace_back (key, v ? "true" : "false");
+  return *this;
+}
+
+Json &
+Json::set (const std::string &key, const std::string &v)
+{
+  items_.emplace_back (key, quote (v));
+  return *this;
+}
+
+Json &
+Json::set (const std::string &key, const Json &v)
+{
+  items_.emplace_back (key, "\x01");  // placeholder: nested objects are serialised with indentation in str()
+  nested_.push_back (v);
+  return *this;
+}
+
+std::string
+Json::str (int indent) const
+{
+  const std::string pad (indent + 2, ' '), end_pad (indent, ' ');
+  std::ostringstream o;
+  o << "{\n";
+  std::size_t nested = 0;
+  for (std::size_t i = 0; i < items_.size (); ++i)
+  {
+    o << pad << quote (items_[i].first) << ": ";
+    if (items_[i].second == "\x01")
+      o << nested_[nested++].str (indent + 2);
+    else
+      o << items_[i].second;
+    o << (i + 1 < items_.size () ? ",\n" : "\n");
+  }
+  o << end_pad << "}";
+  return o.str ();
+}
+
+void
+PhaseTimer::start (const std::string &what)
+{
+  current_ = what;
+  t0_ = std::chrono::steady_clock::now ();
+  std::fprintf (stderr, "> %s ", what.c_str ());
+  std::fflush (stderr);
+}
+
+double
+PhaseTimer::stop (const std::string &detail)
+{
+  const double s = std::chrono::duration<double> (std::chrono::steady_clock::now () - t0_).count ();
+  phases_[current_] += s;
+  std::fprintf (stderr, "[done, ");
+  std::fprintf (stderr, "%.3f", s);
+  std::fprintf (stderr, " s%s%s]\n", detail.empty () ? "" : " : ", detail.c_str ());
+  return s;
+}
+
+} // namespace tools
+} // namespace pcl_neural_sdf

@@ -1,0 +1,85 @@
+// Shared helpers of the pcl_* tools: argument checks, file I/O with clear errors and atomic writes, JSON, Ctrl-C.
+#pragma once
+
+#include <pcl/PolygonMesh.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <atomic>
+#include <chrono>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace pcl_neural_sdf
+{
+namespace tools
+{
+/** A user-facing error: main() prints "tool: error: <what>" and exits non-zero. */
+struct ToolError : std::runtime_error
+{
+  using std::runtime_error::runtime_error;
+};
+
+std::string lowerExtension (const std::string &path);
+
+/** Exits with an error naming the first argument that starts with '-' and is not in `known` (flags and options). */
+void rejectUnknownOptions (int argc, char **argv, const std::vector<std::string> &known);
+
+/** .pcd, .ply or .xyz (whitespace-separated x y z per line, '#' comments) → points. Throws ToolError. */
+pcl::PointCloud<pcl::PointXYZ>::Ptr loadPointCloud (const std::string &path);
+
+/** .ply, .stl, .obj or .vtk. Checks the extension; writes to a temporary name, then renames. Throws ToolError. */
+void saveMesh (const std::string &path, const pcl::PolygonMesh &mesh);
+
+/** Fails early (before hours of training) when `path` cannot be created: extension unsupported or folder not
+  * writable. Leaves nothing behind. */
+void checkWritable (const std::string &path, const std::vector<std::string> &extensions);
+
+/** Writes text to a temporary name, then renames. Throws ToolError. */
+void saveText (const std::string &path, const std::string &text);
+
+/** Ctrl-C sets the flag (a second Ctrl-C terminates as usual). */
+void installInterruptHandler ();
+bool interrupted ();
+
+/** "1h02m", "3m05s", "12.3s". */
+std::string formatDuration (double seconds);
+
+/** A minimal JSON object writer (values are numbers, strings, booleans or nested objects). */
+class Json
+{
+public:
+  Json &set (const std::string &key, double v);
+  Json &set (const std::string &key, long v);
+  Json &set (const std::string &key, int v) { return set (key, static_cast<long> (v)); }
+  Json &set (const std::string &key, std::size_t v) { return set (key, static_cast<long> (v)); }
+  Json &set (const std::string &key, bool v);
+  Json &set (const std::string &key, const std::string &v);
+  Json &set (const std::string &key, const char *v) { return set (key, std::string (v)); }
+  Json &set (const std::string &key, const Json &v);
+  std::string str (int indent = 0) const;
+
+private:
+  std::vector<std::pair<std::string, std::string>> items_;  // key, serialised value
+  std::vector<Json> nested_;
+};
+
+/** Wall-clock phase timer printing PCL-tool style lines. */
+class PhaseTimer
+{
+public:
+  void start (const std::string &what);
+  double stop (const std::string &detail = "");  ///< returns and prints the phase's seconds
+  const std::map<std::string, double> &phases () const { return phases_; }
+
+private:
+  std::string current_;
+  std::chrono::steady_clock::time_point t0_;
+  std::map<std::string, double> phases_;
+};
+
+} // namespace tools
+} // namespace pcl_neural_sdf
