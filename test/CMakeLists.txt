@@ -1,0 +1,24 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# test_losses reaches into the library's internal LibTorch headers; the others use the public API only.
+add_executable(test_losses test_losses.cpp)
+target_include_directories(test_losses PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(test_losses PRIVATE pcl_neural_sdf ${TORCH_LIBRARIES} GTest::gtest_main)
+
+add_executable(test_core test_core.cpp)
+target_link_libraries(test_core PRIVATE pcl_neural_sdf GTest::gtest_main)
+
+add_executable(test_reconstruction test_reconstruction.cpp)
+target_link_libraries(test_reconstruction PRIVATE pcl_neural_sdf GTest::gtest_main)
+
+add_executable(test_tools test_tools.cpp)
+target_link_libraries(test_tools PRIVATE pcl_neural_sdf GTest::gtest_main)
+target_compile_definitions(test_tools PRIVATE PCL_NEURAL_SURFACE_TOOL="$<TARGET_FILE:pcl_neural_surface>")
+add_dependencies(test_tools pcl_neural_surface)
+
+foreach(t test_losses test_core test_reconstruction test_tools)
+  target_compile_options(${t} PRIVATE ${PNS_WARNINGS})
+  target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+endforeach()

@@ -103,20 +103,23 @@ positionalArguments (int argc, char **argv)
   return out;
 }
 
+/** Every occurrence is checked; the last one wins (as when a script appends an override). */
 template <typename T>
 void
 parseValue (int argc, char **argv, const char *name, T &value)
 {
-  const int idx = pcl::console::find_argument (argc, argv, name);
-  if (idx < 0)
-    return;
-  if (idx + 1 >= argc)
-    throw ToolError (std::string ("option ") + name + " needs a value");
-  std::istringstream s (argv[idx + 1]);
-  T v;
-  if (!(s >> v) || !s.eof ())
-    throw ToolError (std::string ("option ") + name + ": cannot parse '" + argv[idx + 1] + "'");
-  value = v;
+  for (int idx = 1; idx < argc; ++idx)
+  {
+    if (std::string (argv[idx]) != name)
+      continue;
+    if (idx + 1 >= argc)
+      throw ToolError (std::string ("option ") + name + " needs a value");
+    std::istringstream s (argv[idx + 1]);
+    T v;
+    if (!(s >> v) || !s.eof ())
+      throw ToolError (std::string ("option ") + name + ": cannot parse '" + argv[idx + 1] + "'");
+    value = v;
+  }
 }
 
 NeuralSdfOptions
@@ -222,8 +225,8 @@ run (int argc, char **argv)
   for (const auto &o : optionDocs ())
     known.push_back (o.name);
   rejectUnknownOptions (argc, argv, known);
-  if (!pcl::console::find_switch (argc, argv, "-v"))
-    pcl::console::setVerbosityLevel (pcl::console::L_ERROR);
+  if (pcl::console::find_switch (argc, argv, "-v"))
+    pcl::console::setVerbosityLevel (pcl::console::L_DEBUG);
 
   const NeuralSdfOptions options = parseOptions (argc, argv);
   std::string preset = "funsr", save_model, load_model, json_path;

@@ -12,6 +12,9 @@
 #include <csignal>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
+#include <set>
+#include <cstdlib>
 #include <iomanip>
 #include <iostream>
 #include <unistd.h>
@@ -47,6 +50,51 @@ temporaryName (const std::string &path)
   const std::string base = slash == std::string::npos ? path : path.substr (slash + 1);
   return dir + "." + base + ".partial." + std::to_string (::getpid ()) + lowerExtension (path);
 }
+
+/** PCL's PCD reader crashes on some garbage; check the header's shape before handing the file to it. */
+void
+checkPcdHeader (const std::string &path)
+{
+  static const std::vector<std::string> keys{"VERSION", "FIELDS", "SIZE", "TYPE", "COUNT", "WIDTH",
+                                             "HEIGHT",  "VIEWPOINT", "POINTS", "DATA"};
+  std::ifstream f (path, std::ios::binary);
+  std::string line;
+  bool has_xyz = false;
+  for (int n = 0; n < 32 && std::getline (f, line); ++n)
+  {
+    if (line.empty () || line[0] == '#')
+      continue;
+    std::istringstream ls (line);
+    std::string key;
+    ls >> key;
+    if (std::find (keys.begin (), keys.end (), key) == keys.end ())
+      throw ToolError (path + ": not a PCD file (unexpected header line " + std::to_string (n + 1) + ")");
+    if (key == "FIELDS")
+    {
+      std::set<std::string> fields{std::istream_iterator<std::string> (ls), std::istream_iterator<std::string> ()};
+      has_xyz = fields.count ("x") && fields.count ("y") && fields.count ("z");
+    }
+    if (key == "DATA")
+    {
+      if (!has_xyz)
+        throw ToolError (path + ": the PCD file has no x y z fields");
+      return;
+    }
+  }
+  throw ToolError (path + ": not a PCD file (no DATA line in the header)");
+}
+
+/** PCL's readers print their own multi-line diagnostics; the tools print one line of their own instead. */
+struct QuietPcl
+{
+  pcl::console::VERBOSITY_LEVEL saved = pcl::console::getVerbosityLevel ();
+  QuietPcl ()
+  {
+    if (saved < pcl::console::L_DEBUG)
+      pcl::console::setVerbosityLevel (pcl::console::L_ALWAYS);
+  }
+  ~QuietPcl () { pcl::console::setVerbosityLevel (saved); }
+};
 
 std::string
 quote (const std::string &s)
@@ -112,8 +160,12 @@ loadPointCloud (const std::string &path)
   }
   const std::string ext = lowerExtension (path);
   int rc = 0;
+  QuietPcl quiet;
   if (ext == ".pcd")
+  {
+    checkPcdHeader (path);
     rc = pcl::io::loadPCDFile (path, *cloud);
+  }
   else if (ext == ".ply")
     rc = pcl::io::loadPLYFile (path, *cloud);
   else if (ext == ".xyz" || ext == ".txt")
@@ -128,11 +180,18 @@ loadPointCloud (const std::string &path)
       if (first == std::string::npos || line[first] == '#')
         continue;
       std::replace (line.begin (), line.end (), ',', ' ');
-      std::istringstream ls (line);
-      pcl::PointXYZ p;
-      if (!(ls >> p.x >> p.y >> p.z))
-        throw ToolError (path + ": line " + std::to_string (lineno) + " is not 'x y z'");
-      cloud->push_back (p);
+      // strtof, unlike operator>>, reads "nan" and "inf": those are reported as non-finite points later.
+      float v[3];
+      const char *c = line.c_str ();
+      for (float &x : v)
+      {
+        char *end = nullptr;
+        x = std::strtof (c, &end);
+        if (end == c)
+          throw ToolError (path + ": line " + std::to_string (lineno) + " is not 'x y z'");
+        c = end;
+      }
+      cloud->push_back (pcl::PointXYZ (v[0], v[1], v[2]));
     }
   }
   else

@@ -1,0 +1,128 @@
+// Each loss term and network piece against hand-computed values (SPEC §2).
+#include "sdf/losses.h"
+#include "sdf/sdf_network.h"
+
+#include <gtest/gtest.h>
+
+using namespace pcl_neural_sdf::detail;
+
+namespace
+{
+torch::Tensor
+rows (std::initializer_list<std::initializer_list<float>> r)
+{
+  std::vector<float> flat;
+  std::int64_t n = 0, m = 0;
+  for (auto row : r)
+  {
+    m = static_cast<std::int64_t> (row.size ());
+    flat.insert (flat.end (), row.begin (), row.end ());
+    ++n;
+  }
+  return torch::from_blob (flat.data (), {n, m}, torch::kFloat32).clone ();
+}
+} // namespace
+
+TEST (Losses, ProjectionMovesAlongTheNormalisedGradient)
+{
+  // q' = q − s·∇f/‖∇f‖: q = (1,0,0), s = 0.5, ∇f = (2,0,0) → (0.5,0,0); q = (0,1,0), s = −1, ∇f = (0,0,3) → (0,1,1).
+  const auto q = rows ({{1, 0, 0}, {0, 1, 0}});
+  const auto s = rows ({{0.5f}, {-1.f}});
+  const auto g = rows ({{2, 0, 0}, {0, 0, 3}});
+  const auto p = projectQueries (q, s, g);
+  EXPECT_TRUE (torch::allclose (p, rows ({{0.5f, 0, 0}, {0, 1, 1}})));
+  // A zero gradient leaves the query where it is instead of producing NaN.
+  const auto p0 = projectQueries (rows ({{1, 2, 3}}), rows ({{0.3f}}), rows ({{0, 0, 0}}));
+  EXPECT_TRUE (torch::allclose (p0, rows ({{1, 2, 3}})));
+}
+
+TEST (Losses, PullLossIsTheMeanDistanceOrSquaredDistance)
+{
+  const auto qp = rows ({{0.5f, 0, 0}, {0, 0, 0}});
+  const auto t = rows ({{0, 0, 0}, {0, 3, 4}});
+  EXPECT_NEAR (pullLoss (qp, t, false).item<double> (), (0.5 + 5.0) / 2, 1e-6);
+  EXPECT_NEAR (pullLoss (qp, t, true).item<double> (), (0.25 + 25.0) / 2, 1e-5);
+}
+
+TEST (Losses, SignConsistencyIsOneMinusCosine)
+{
+  // Parallel → 0, perpendicular → 1, opposite → 2.
+  const auto g = rows ({{1, 0, 0}, {1, 0, 0}, {0, 2, 0}});
+  const auto qp = rows ({{0.5f, 0, 0}, {0, -3, -4}, {0, -1, 0}});
+  const auto t = rows ({{0, 0, 0}, {0, 0, 0}, {0, 0, 0}});
+  EXPECT_NEAR (signConsistencyLoss (g, qp, t).item<double> (), (0.0 + 1.0 + 2.0) / 3, 1e-6);
+}
+
+TEST (Losses, LeastSquaresAdversarialTerms)
+{
+  const auto d_real = rows ({{0.2f}});
+  const auto d_fake = rows ({{0.5f}, {0.1f}});
+  // (0.2−1)² + mean(0.25, 0.01) = 0.64 + 0.13.
+  EXPECT_NEAR (discriminatorLoss (d_real, d_fake, false).item<double> (), 0.77, 1e-6);
+  EXPECT_NEAR (discriminatorLoss (d_real, d_fake, true).item<double> (), 0.385, 1e-6);
+  // mean((0.5−1)², (0.1−1)²) = (0.25 + 0.81)/2.
+  EXPECT_NEAR (generatorAdversarialLoss (d_fake, false).item<double> (), 0.53, 1e-6);
+  EXPECT_NEAR (generatorAdversarialLoss (d_fake, true).item<double> (), 0.265, 1e-6);
+}
+
+TEST (Losses, GradientOfAnAnalyticFunctionAndItsDoubleBackward)
+{
+  const auto q = rows ({{1, 2, 3}, {-1, 0, 0.5f}}).requires_grad_ (true);
+  const auto s = (q * q).sum (1, true);  // s = ‖q‖², ∇s = 2q
+  const auto g = sdfGradient (s, q, true);
+  EXPECT_TRUE (torch::allclose (g, 2 * q.detach ()));
+  // d/dq Σ‖∇s‖ = d/dq Σ 2‖q‖ = 2 q/‖q‖: the graph of the gradient is differentiable.
+  const auto dg = torch::autograd::grad ({g.norm (2, 1).sum ()}, {q})[0];
+  EXPECT_TRUE (torch::allclose (dg, 2 * q.detach () / q.detach ().norm (2, 1, true), 1e-5, 1e-6));
+}
+
+TEST (Network, WeightNormalisationStartsAtVAndScalesWithG)
+{
+  torch::manual_seed (3);
+  WeightNormLinear lin (3, 4, true);
+  const auto x = torch::randn ({5, 3});
+  const auto y0 = lin->forward (x);
+  EXPECT_TRUE (torch::allclose (y0, torch::addmm (lin->b, x, lin->v.t ()), 1e-5, 1e-6));
+  {
+    torch::NoGradGuard ng;
+    lin->g.mul_ (2.0);
+  }
+  EXPECT_TRUE (torch::allclose (lin->forward (x) - lin->b, 2 * (y0 - lin->b), 1e-5, 1e-5));
+  // ‖w_row‖ = g whatever v's scale.
+  {
+    torch::NoGradGuard ng;
+    lin->v.mul_ (7.0);
+  }
+  EXPECT_TRUE (torch::allclose (lin->weight ().norm (2, 1, true), lin->g, 1e-5, 1e-5));
+}
+
+TEST (Network, GeometricInitIsASphereOfTheInitRadius)
+{
+  torch::manual_seed (1);
+  MlpSdf net (8, 256, 4, true, 0.5);
+  // Inside the sphere negative, outside positive, roughly the signed distance.
+  // Along a ray: negative inside r = 0.5, positive outside, increasing outward.
+  const auto x = rows ({{0, 0, 0.05f}, {0, 0, 0.3f}, {0, 0, 0.7f}, {0, 0, 0.95f}, {0.6f, 0.6f, 0.6f}});
+  const auto s = net.forward (x).reshape ({5});
+  EXPECT_LT (s[0].item<float> (), 0.f);
+  EXPECT_LT (s[1].item<float> (), 0.f);
+  EXPECT_GT (s[2].item<float> (), 0.f);
+  EXPECT_GT (s[3].item<float> (), s[2].item<float> ());
+  EXPECT_GT (s[4].item<float> (), 0.f);
+  EXPECT_LT (s[0].item<float> (), s[1].item<float> ());
+  // Layer 3 outputs width − 3 so that concat(h, x) is width wide at the skip.
+  const auto params = net.named_parameters ();
+  EXPECT_EQ (params["lin3.v"].size (0), 253);
+  EXPECT_EQ (params["lin4.v"].size (1), 256);
+  EXPECT_EQ (params["lin8.v"].size (0), 1);
+}
+
+TEST (Network, ReferenceDiscriminatorInitIsSaturated)
+{
+  // Documents a property of the reference code's discriminator init (SPEC §2): the pre-sigmoid output is about
+  // −45 for any input, so D ≈ 0, both adversarial losses ≈ 1 and their gradients vanish. See docs/method.md.
+  torch::manual_seed (5);
+  Discriminator d (3, 256, 0.2);
+  const auto s = torch::linspace (-1, 1, 11).reshape ({11, 1});
+  EXPECT_LT (d.forward (s).max ().item<float> (), 1e-6f);
+}

@@ -1,0 +1,99 @@
+// End to end: an off-centre solid torus filled with points (a volumetric cloud) → mesh in the input frame.
+#include "test_shapes.h"
+
+#include <pcl_neural_sdf/evaluation/mesh_topology.h>
+#include <pcl_neural_sdf/surface/neural_implicit_surface.h>
+
+#include <gtest/gtest.h>
+
+using namespace pcl_neural_sdf;
+
+namespace
+{
+constexpr double kR = 10.0, kr = 4.0, kSpacing = 0.7;  // mm
+const Eigen::Vector3d kCentre (30.0, -20.0, 5.0);
+
+/** A small configuration of the method that runs in well under a minute on 2 cores. */
+NeuralSdfOptions
+smallOptions (const std::string &preset)
+{
+  NeuralSdfOptions o = NeuralSdfOptions::preset (preset);
+  o.hidden_layers = 4;
+  o.hidden_width = 128;
+  o.skip_layer = 2;
+  o.disc_width = 64;
+  o.batch_size = 2000;
+  o.iterations = 600;
+  o.warmup_iterations = 60;
+  o.resolution = 96;
+  o.seed = 2024;
+  return o;
+}
+
+struct Result
+{
+  MeshTopology topo;
+  double mean_error = 0, max_error = 0;
+  Eigen::Vector3d lo, hi;
+};
+
+Result
+reconstruct (const std::string &preset)
+{
+  const auto cloud = test_shapes::solidTorus (kR, kr, kSpacing, kCentre);
+  pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
+  nis.setOptions (smallOptions (preset));
+  nis.setInputCloud (cloud);
+  pcl::PolygonMesh mesh;
+  nis.reconstruct (mesh);
+  Result r;
+  r.topo = computeMeshTopology (mesh);
+  const auto v = test_shapes::meshVertices (mesh);
+  r.lo = Eigen::Vector3d::Constant (1e9);
+  r.hi = Eigen::Vector3d::Constant (-1e9);
+  for (const auto &p : v)
+  {
+    const Eigen::Vector3d q (p.x, p.y, p.z);
+    const double d = test_shapes::torusDistance (q, kR, kr, kCentre);
+    r.mean_error += d / v.size ();
+    r.max_error = std::max (r.max_error, d);
+    r.lo = r.lo.cwiseMin (q);
+    r.hi = r.hi.cwiseMax (q);
+  }
+  return r;
+}
+} // namespace
+
+TEST (TorusEndToEnd, FunsrRecoversTopologyAndSurfaceInTheInputFrame)
+{
+  const Result r = reconstruct ("funsr");
+  std::cout << "funsr: " << r.topo.summary () << "\n  mean error " << r.mean_error << " mm, max " << r.max_error
+            << " mm\n";
+  EXPECT_EQ (r.topo.components, 1u);
+  EXPECT_EQ (r.topo.genus, 1);
+  EXPECT_TRUE (r.topo.watertight);
+  EXPECT_TRUE (r.topo.consistently_oriented);
+  EXPECT_GT (r.topo.volume, 0.0);  // outward normals
+  // In the input frame: the mesh's box is the torus's box (centre kCentre, half-extents R+r, R+r, r).
+  const Eigen::Vector3d half (kR + kr, kR + kr, kr);
+  EXPECT_LT (((r.lo + r.hi) / 2 - kCentre).norm (), 1.0);
+  EXPECT_LT (((r.hi - r.lo) / 2 - half).cwiseAbs ().maxCoeff (), 1.5);
+  // The cloud's outermost lattice points lie up to one spacing inside the true surface (on average about half of
+  // it), and the pull loss puts the zero level set on them; the grid adds ≈ 0.1 mm. One lattice spacing on average
+  // is therefore a faithful reconstruction of this cloud (measured 0.56 mm).
+  EXPECT_LT (r.mean_error, kSpacing);
+  EXPECT_LT (r.max_error, 3 * kSpacing);
+  // Volume 2π²Rr'²: between the tube radii r − spacing (2219 mm³) and r (3158 mm³); measured 2367 mm³.
+  EXPECT_GT (r.topo.volume, 2 * M_PI * M_PI * kR * (kr - kSpacing) * (kr - kSpacing));
+  EXPECT_LT (r.topo.volume, 2 * M_PI * M_PI * kR * kr * kr);
+}
+
+TEST (TorusEndToEnd, PullLossAloneIsWorse)
+{
+  // The paper's claim in small (SPEC §3): without SCC (and ADL) the same configuration breaks the surface apart.
+  // Seeded, so the outcome is fixed for this build; measured: 4 components, genus 2, mean error 1.37 mm.
+  const Result np = reconstruct ("neural_pull");
+  std::cout << "neural_pull: " << np.topo.summary () << "\n  mean error " << np.mean_error << " mm\n";
+  EXPECT_TRUE (np.topo.components != 1 || np.topo.genus != 1);
+  EXPECT_GT (np.mean_error, 1.5 * kSpacing);
+}

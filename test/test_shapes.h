@@ -1,0 +1,71 @@
+// Analytic shapes for the tests.
+#pragma once
+
+#include <pcl_neural_sdf/sdf/normalisation.h>
+
+#include <pcl/PolygonMesh.h>
+#include <pcl/conversions.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <cmath>
+#include <random>
+#include <vector>
+
+namespace test_shapes
+{
+/** A solid torus (ring radius R, tube radius r, axis z) filled with points on a lattice of spacing h, shifted to c:
+  * the shape of a volumetric point cloud from voxelised masks. */
+inline pcl::PointCloud<pcl::PointXYZ>::Ptr
+solidTorus (double R, double r, double h, const Eigen::Vector3d &c)
+{
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);
+  const int n = int ((R + r) / h) + 2, nz = int (r / h) + 2;
+  for (int i = -n; i <= n; ++i)
+    for (int j = -n; j <= n; ++j)
+      for (int k = -nz; k <= nz; ++k)
+      {
+        const double x = i * h, y = j * h, z = k * h;
+        const double a = std::hypot (x, y) - R;
+        if (a * a + z * z <= r * r)
+          cloud->push_back (pcl::PointXYZ (float (x + c.x ()), float (y + c.y ()), float (z + c.z ())));
+      }
+  return cloud;
+}
+
+/** Unsigned distance from p to the torus surface. */
+inline double
+torusDistance (const Eigen::Vector3d &p, double R, double r, const Eigen::Vector3d &c)
+{
+  const Eigen::Vector3d q = p - c;
+  return std::fabs (std::hypot (std::hypot (q.x (), q.y ()) - R, q.z ()) - r);
+}
+
+inline pcl_neural_sdf::PointMatrix
+toMatrix (const pcl::PointCloud<pcl::PointXYZ> &cloud)
+{
+  pcl_neural_sdf::PointMatrix m (cloud.size (), 3);
+  for (std::size_t i = 0; i < cloud.size (); ++i)
+    m.row (i) << cloud[i].x, cloud[i].y, cloud[i].z;
+  return m;
+}
+
+inline pcl_neural_sdf::PointMatrix
+randomPoints (std::size_t n, std::uint64_t seed, float lo = -1.f, float hi = 1.f)
+{
+  std::mt19937_64 rng (seed);
+  std::uniform_real_distribution<float> u (lo, hi);
+  pcl_neural_sdf::PointMatrix m (n, 3);
+  for (std::size_t i = 0; i < n; ++i)
+    m.row (i) << u (rng), u (rng), u (rng);
+  return m;
+}
+
+inline pcl::PointCloud<pcl::PointXYZ>
+meshVertices (const pcl::PolygonMesh &mesh)
+{
+  pcl::PointCloud<pcl::PointXYZ> v;
+  pcl::fromPCLPointCloud2 (mesh.cloud, v);
+  return v;
+}
+} // namespace test_shapes

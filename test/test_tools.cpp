@@ -1,0 +1,220 @@
+// The pcl_neural_surface tool: bad input gives a one-line error naming the file, a non-zero exit, and leaves no
+// partial file (and never destroys an existing one); Ctrl-C stops training and still writes the mesh.
+#include "test_shapes.h"
+
+#include <gtest/gtest.h>
+
+#include <pcl/io/pcd_io.h>
+
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace
+{
+const std::string kTool = PCL_NEURAL_SURFACE_TOOL;
+const std::string kSmall = " -hidden_layers 2 -hidden_width 32 -batch 256 -iterations 20 -warmup 5 -knn 10 "
+                           "-queries_per_point 5 -uniform_queries 200 -resolution 24 -threads 1";
+
+struct RunResult
+{
+  int rc = -1;
+  std::string err;
+};
+
+RunResult
+runTool (const std::string &args)
+{
+  const std::string errfile = ::testing::TempDir () + "pns_tool_stderr_" + std::to_string (::getpid ());
+  RunResult r;
+  const int status = std::system ((kTool + " " + args + " >/dev/null 2>" + errfile).c_str ());
+  r.rc = WIFEXITED (status) ? WEXITSTATUS (status) : -1;
+  std::ifstream f (errfile);
+  std::stringstream ss;
+  ss << f.rdbuf ();
+  r.err = ss.str ();
+  std::remove (errfile.c_str ());
+  return r;
+}
+
+bool
+exists (const std::string &p)
+{
+  struct stat st;
+  return ::stat (p.c_str (), &st) == 0;
+}
+
+std::string
+dir ()
+{
+  static const std::string d = [] {
+    const std::string p = ::testing::TempDir () + "pns_tools_" + std::to_string (::getpid ());
+    ::mkdir (p.c_str (), 0755);
+    return p + "/";
+  }();
+  return d;
+}
+
+void
+writeText (const std::string &path, const std::string &text)
+{
+  std::ofstream (path) << text;
+}
+
+/** The last line of stderr holds the error, and it is one line naming `needle`. */
+void
+expectCleanFailure (const RunResult &r, const std::string &needle, const std::string &output)
+{
+  EXPECT_NE (r.rc, 0);
+  EXPECT_NE (r.err.find ("error: "), std::string::npos) << r.err;
+  EXPECT_NE (r.err.find (needle), std::string::npos) << r.err;
+  const auto line = r.err.substr (r.err.find ("error: "));
+  EXPECT_EQ (std::count (line.begin (), line.end (), '\n'), 1) << r.err;
+  EXPECT_FALSE (exists (output)) << output;
+  // No temporary file left behind either.
+  const std::string cmd = "ls -a " + dir () + " | grep -q partial";
+  EXPECT_NE (std::system (cmd.c_str ()), 0) << "a partial file was left in " << dir ();
+}
+
+std::string
+torusFile ()
+{
+  const std::string p = dir () + "torus.pcd";
+  if (!exists (p))
+    pcl::io::savePCDFileBinary (p, *test_shapes::solidTorus (6, 2.5, 0.8, Eigen::Vector3d (1, 2, 3)));
+  return p;
+}
+} // namespace
+
+TEST (Tool, HelpListsEveryOptionWithDefault)
+{
+  const auto r = runTool ("-h");
+  EXPECT_EQ (r.rc, 0);
+  for (const char *o : {"-preset", "-iterations", "-batch", "-resolution", "-seed", "-device", "-threads", "-no_scc",
+                        "-no_adl", "-iso", "-save_model", "-load_model", "-json"})
+    EXPECT_NE (r.err.find (o), std::string::npos) << o;
+  EXPECT_NE (r.err.find ("[15000]"), std::string::npos);
+  EXPECT_NE (r.err.find ("[256]"), std::string::npos);
+}
+
+TEST (Tool, ReconstructsWritesJsonAndRemeshesASavedField)
+{
+  const std::string out = dir () + "ok.ply", json = dir () + "ok.json", model = dir () + "ok.nsdf";
+  auto r = runTool (torusFile () + " " + out + kSmall + " -json " + json + " -save_model " + model);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  EXPECT_TRUE (exists (out));
+  std::ifstream jf (json);
+  std::stringstream js;
+  js << jf.rdbuf ();
+  for (const char *k : {"\"settings\"", "\"timings\"", "\"training_s\"", "\"meshing_s\"", "\"final_losses\"",
+                        "\"pull\"", "\"mesh_faces\"", "\"genus\""})
+    EXPECT_NE (js.str ().find (k), std::string::npos) << k;
+  EXPECT_NE (r.err.find ("sampling"), std::string::npos);
+  EXPECT_NE (r.err.find ("training"), std::string::npos);
+  EXPECT_NE (r.err.find ("meshing"), std::string::npos);
+  const std::string out2 = dir () + "remesh.stl";
+  r = runTool ("-load_model " + model + " " + out2 + " -resolution 32");
+  EXPECT_EQ (r.rc, 0) << r.err;
+  EXPECT_TRUE (exists (out2));
+}
+
+TEST (Tool, UnreadableMissingOrCorruptInput)
+{
+  const std::string out = dir () + "never.ply";
+  expectCleanFailure (runTool (dir () + "missing.pcd " + out + kSmall), "missing.pcd", out);
+  writeText (dir () + "corrupt.pcd", "this is not a PCD file\n\x01\x02");
+  expectCleanFailure (runTool (dir () + "corrupt.pcd " + out + kSmall), "corrupt.pcd", out);
+  writeText (dir () + "bad.xyz", "1 2 3\n4 five 6\n");
+  expectCleanFailure (runTool (dir () + "bad.xyz " + out + kSmall), "bad.xyz", out);
+  expectCleanFailure (runTool (dir () + "cloud.las " + out + kSmall), "cloud.las", out);
+}
+
+TEST (Tool, EmptyNanAndTooFewPoints)
+{
+  const std::string out = dir () + "never.ply";
+  writeText (dir () + "empty.xyz", "# no points\n");
+  expectCleanFailure (runTool (dir () + "empty.xyz " + out + kSmall), "empty", out);
+  std::string nan;
+  for (int i = 0; i < 50; ++i)
+    nan += std::to_string (i) + " " + std::to_string (i % 7) + " " + (i == 20 ? "nan" : std::to_string (i % 3)) + "\n";
+  writeText (dir () + "nan.xyz", nan);
+  expectCleanFailure (runTool (dir () + "nan.xyz " + out + kSmall), "non-finite", out);
+  writeText (dir () + "few.xyz", "0 0 0\n1 0 0\n0 1 0\n0 0 1\n");
+  expectCleanFailure (runTool (dir () + "few.xyz " + out + kSmall), "few.xyz", out);
+}
+
+TEST (Tool, UnwritableOutputUnknownOptionAndBadValues)
+{
+  expectCleanFailure (runTool (torusFile () + " /nonexistent_dir_pns/out.ply" + kSmall), "/nonexistent_dir_pns/out.ply",
+                      "/nonexistent_dir_pns/out.ply");
+  const std::string out = dir () + "never.ply";
+  expectCleanFailure (runTool (torusFile () + " " + dir () + "out.xyzw" + kSmall), "out.xyzw", dir () + "out.xyzw");
+  expectCleanFailure (runTool (torusFile () + " " + out + kSmall + " -frobnicate 3"), "-frobnicate", out);
+  expectCleanFailure (runTool (torusFile () + " " + out + kSmall + " -iterations lots"), "-iterations", out);
+  expectCleanFailure (runTool (torusFile () + " " + out + kSmall + " -preset magic"), "magic", out);
+  expectCleanFailure (runTool (torusFile () + " " + out + kSmall + " -device cuda:3"), "cuda", out);
+  expectCleanFailure (runTool ("-load_model " + dir () + "nothing.nsdf " + out), "nothing.nsdf", out);
+}
+
+TEST (Tool, FailureNeverDestroysAnExistingOutput)
+{
+  const std::string out = dir () + "keep.ply";
+  writeText (out, "precious");
+  writeText (dir () + "nan2.xyz", "0 0 0\nnan 1 1\n");
+  const auto r = runTool (dir () + "nan2.xyz " + out + kSmall);
+  EXPECT_NE (r.rc, 0);
+  std::ifstream f (out);
+  std::string s;
+  std::getline (f, s);
+  EXPECT_EQ (s, "precious");
+}
+
+TEST (Tool, CtrlCStopsTrainingAndStillWritesTheMesh)
+{
+  const std::string out = dir () + "interrupted.ply", json = dir () + "interrupted.json";
+  int pipefd[2];
+  ASSERT_EQ (::pipe (pipefd), 0);
+  const pid_t pid = ::fork ();
+  ASSERT_GE (pid, 0);
+  if (pid == 0)
+  {
+    ::dup2 (pipefd[1], STDERR_FILENO);
+    ::close (pipefd[0]);
+    const std::string cmd = "exec " + kTool + " " + torusFile () + " " + out +
+                            " -hidden_layers 2 -hidden_width 32 -batch 256 -knn 10 -queries_per_point 5"
+                            " -uniform_queries 200 -resolution 24 -threads 1 -iterations 100000000 -progress 10 -json " +
+                            json;
+    ::execl ("/bin/sh", "sh", "-c", cmd.c_str (), static_cast<char *> (nullptr));
+    _exit (127);
+  }
+  ::close (pipefd[1]);
+  // Wait for the first progress lines, then interrupt.
+  std::string seen;
+  char buf[256];
+  while (seen.find ("iter") == std::string::npos || std::count (seen.begin (), seen.end (), '\n') < 3)
+  {
+    const ssize_t n = ::read (pipefd[0], buf, sizeof buf);
+    if (n <= 0)
+      break;
+    seen.append (buf, n);
+  }
+  ::kill (pid, SIGINT);
+  ssize_t n;
+  while ((n = ::read (pipefd[0], buf, sizeof buf)) > 0)
+    seen.append (buf, n);
+  int status = 0;
+  ::waitpid (pid, &status, 0);
+  ::close (pipefd[0]);
+  ASSERT_TRUE (WIFEXITED (status)) << seen;
+  EXPECT_EQ (WEXITSTATUS (status), 0) << seen;
+  EXPECT_TRUE (exists (out));
+  EXPECT_NE (seen.find ("interrupted"), std::string::npos) << seen;
+  std::ifstream jf (json);
+  std::stringstream js;
+  js << jf.rdbuf ();
+  EXPECT_NE (js.str ().find ("\"stopped_early\": true"), std::string::npos) << js.str ();
+}
