@@ -1,0 +1,4 @@
+add_executable(bench_core bench_core.cpp)
+target_include_directories(bench_core PRIVATE ${PROJECT_SOURCE_DIR}/test)
+target_link_libraries(bench_core PRIVATE pcl_neural_sdf benchmark::benchmark)
+target_compile_options(bench_core PRIVATE ${PNS_WARNINGS})

@@ -1,0 +1,100 @@
+// Speed of the core phases (never part of the tests). Run: build/benchmarks/bench_core
+//   BM_TrainingStep/<preset>: one optimisation step, batch 5000 (manual time: steps 2..N of a short run)
+//   BM_QuerySampling:         74 000-point cloud → farthest-point downsampling to 20 000 + queries + nearest targets
+//   BM_NearestTargets:        nearest-target precomputation alone (kd-tree), 430 000 queries into 20 000 points
+//   BM_Meshing256:            coarse-to-fine marching cubes of the funsr network at 256 cells
+#include "test_shapes.h"
+
+#include <pcl_neural_sdf/sdf/neural_sdf_trainer.h>
+#include <pcl_neural_sdf/sdf/query_sampling.h>
+#include <pcl_neural_sdf/surface/neural_implicit_surface.h>
+
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+
+using namespace pcl_neural_sdf;
+
+namespace
+{
+const PointMatrix &
+torusCloud ()
+{
+  // A solid torus on a 0.4 mm lattice: about 74 000 points, above the reference's downsampling limit (60 000).
+  static const PointMatrix m = test_shapes::toMatrix (*test_shapes::solidTorus (12, 4.5, 0.4, Eigen::Vector3d (30, -20, 5)));
+  return m;
+}
+
+void
+trainingStep (benchmark::State &state, const std::string &preset)
+{
+  NeuralSdfOptions o = NeuralSdfOptions::preset (preset);
+  const int steps = 6;
+  o.iterations = steps;
+  // 10 000 points: no downsampling, so the sampling stays short; the step cost does not depend on it.
+  const PointMatrix cloud = torusCloud ().topRows (10000);
+  for (auto _ : state)
+  {
+    using Clock = std::chrono::steady_clock;
+    Clock::time_point first, last;
+    NeuralSdfTrainer trainer (o);
+    trainer.setProgressCallback (
+        [&] (const TrainingProgress &p) {
+          (p.iteration == 1 ? first : last) = Clock::now ();
+          return true;
+        },
+        1);
+    trainer.train (cloud);
+    state.SetIterationTime (std::chrono::duration<double> (last - first).count () / (steps - 1));
+  }
+  state.counters["points"] = double (cloud.rows ());
+}
+
+void
+BM_QuerySampling (benchmark::State &state)
+{
+  NeuralSdfOptions o;
+  const PointMatrix cloud = UnitBoxNormalisation::fromPoints (torusCloud ()).toNormalised (torusCloud ());
+  for (auto _ : state)
+    benchmark::DoNotOptimize (QuerySampler (o).sample (cloud, 1));
+  state.counters["points"] = double (cloud.rows ());
+}
+
+void
+BM_NearestTargets (benchmark::State &state)
+{
+  NeuralSdfOptions o;
+  const PointMatrix cloud = UnitBoxNormalisation::fromPoints (torusCloud ()).toNormalised (torusCloud ());
+  const PointMatrix centres = QuerySampler (o).downsample (cloud, 1);
+  const QuerySamples s = QuerySampler (o).sample (cloud, 1);
+  for (auto _ : state)
+    benchmark::DoNotOptimize (nearestNeighbours (centres, s.queries));
+  state.counters["queries"] = double (s.queries.rows ());
+}
+
+void
+BM_Meshing256 (benchmark::State &state)
+{
+  // The funsr network (8×256) after 300 steps on the torus, meshed at 256 cells along the largest side.
+  NeuralSdfOptions o;
+  o.iterations = 300;
+  o.warmup_iterations = 30;
+  static const NeuralSdfField field = NeuralSdfTrainer (o).train (torusCloud ().topRows (20000));
+  for (auto _ : state)
+  {
+    pcl::PolygonMesh mesh;
+    SdfMesher::Report rep;
+    meshField (field, o, mesh, &rep);
+    state.counters["evaluations"] = double (rep.evaluations);
+    state.counters["faces"] = double (mesh.polygons.size ());
+  }
+}
+} // namespace
+
+BENCHMARK_CAPTURE (trainingStep, funsr, std::string ("funsr"))->UseManualTime ()->Unit (benchmark::kMillisecond)->Iterations (3);
+BENCHMARK_CAPTURE (trainingStep, neural_pull, std::string ("neural_pull"))->UseManualTime ()->Unit (benchmark::kMillisecond)->Iterations (3);
+BENCHMARK_CAPTURE (trainingStep, paper, std::string ("paper"))->UseManualTime ()->Unit (benchmark::kMillisecond)->Iterations (3);
+BENCHMARK (BM_QuerySampling)->Unit (benchmark::kMillisecond)->Iterations (2);
+BENCHMARK (BM_NearestTargets)->Unit (benchmark::kMillisecond)->Iterations (3);
+BENCHMARK (BM_Meshing256)->Unit (benchmark::kMillisecond)->Iterations (1);
+BENCHMARK_MAIN ();
