@@ -18,7 +18,10 @@ include(GNUInstallDirs)
 find_package(PCL REQUIRED COMPONENTS common io kdtree search surface)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(Torch REQUIRED)
-find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel FiltersCore FiltersGeneral)
+find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel FiltersCore FiltersGeneral IOImage IOXML IOGeometry
+  IOPLY IOLegacy ImagingGeneral ImagingMorphological)
+find_package(ZLIB REQUIRED)
+find_package(Boost REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 
 set(PNS_WARNINGS -Wall -Wextra)
@@ -33,6 +36,12 @@ add_library(pcl_neural_sdf SHARED
   src/sdf/neural_sdf_trainer.cpp
   src/meshing/sdf_mesher.cpp
   src/evaluation/mesh_topology.cpp
+  src/meshing/iso_surface.cpp
+  src/freehand/tracked_sequence.cpp
+  src/freehand/mask_to_points.cpp
+  src/filters/voxel_occupancy.cpp
+  src/simulation/phantom.cpp
+  src/simulation/sweep_simulator.cpp
   src/surface/neural_implicit_surface.cpp
 )
 add_library(pcl_neural_sdf::pcl_neural_sdf ALIAS pcl_neural_sdf)
@@ -46,7 +55,7 @@ target_compile_options(pcl_neural_sdf PRIVATE ${PNS_WARNINGS})
 # LibTorch, VTK and OpenMP are private: public headers never include them (pimpl).
 target_link_libraries(pcl_neural_sdf
   PUBLIC  ${PCL_LIBRARIES} Eigen3::Eigen
-  PRIVATE ${TORCH_LIBRARIES} ${VTK_LIBRARIES} OpenMP::OpenMP_CXX ${CMAKE_DL_LIBS})
+  PRIVATE ${TORCH_LIBRARIES} ${VTK_LIBRARIES} OpenMP::OpenMP_CXX ZLIB::ZLIB ${CMAKE_DL_LIBS})
 set_target_properties(pcl_neural_sdf PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
 vtk_module_autoinit(TARGETS pcl_neural_sdf MODULES ${VTK_LIBRARIES})
 

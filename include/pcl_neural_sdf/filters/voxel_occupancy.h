@@ -1,0 +1,89 @@
+#pragma once
+
+#include <pcl/filters/filter.h>
+#include <pcl/point_cloud.h>
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace pcl_neural_sdf
+{
+/** A dense voxel occupancy volume: counts of input points per voxel. Voxel (i,j,k) spans
+  * grid_origin + [i, i+1)·spacing (same for j, k); its centre is `centre(i,j,k)`. Counts are stored x fastest. */
+struct OccupancyVolume
+{
+  Eigen::Vector3i dims = Eigen::Vector3i::Zero ();
+  Eigen::Vector3i first_index = Eigen::Vector3i::Zero ();  ///< global grid index of voxel (0,0,0)
+  Eigen::Vector3d grid_origin = Eigen::Vector3d::Zero ();  ///< the fixed origin of the global grid
+  double spacing = 1.0;
+  std::vector<std::uint32_t> counts;
+
+  std::size_t index (int i, int j, int k) const { return std::size_t (i) + std::size_t (dims.x ()) * (j + std::size_t (dims.y ()) * k); }
+  std::uint32_t count (int i, int j, int k) const
+  {
+    if (i < 0 || j < 0 || k < 0 || i >= dims.x () || j >= dims.y () || k >= dims.z ())
+      return 0;
+    return counts[index (i, j, k)];
+  }
+  Eigen::Vector3d centre (int i, int j, int k) const
+  {
+    return grid_origin + (Eigen::Vector3d (i, j, k) + first_index.cast<double> () + Eigen::Vector3d::Constant (0.5)) * spacing;
+  }
+  /** Occupied (count >= min_count) with at least one of its 6 neighbours empty. */
+  bool isBoundary (int i, int j, int k, std::uint32_t min_count) const;
+
+  /** Builds the volume of `points` (x y z rows) on the grid of the given spacing and origin, with a one-voxel empty
+    * margin. Throws std::invalid_argument on spacing <= 0, no points or non-finite coordinates. */
+  static OccupancyVolume fromPoints (const std::vector<Eigen::Vector3f> &points, double spacing,
+                                     const Eigen::Vector3d &grid_origin = Eigen::Vector3d::Zero ());
+
+  /** VTK XML image (.vti) or MetaImage (.mha): counts as unsigned int, origin at the first voxel's centre, in mm.
+    * Writes to a temporary name, then renames. Throws std::runtime_error naming the file. */
+  void write (const std::string &path) const;
+};
+} // namespace pcl_neural_sdf
+
+namespace pcl
+{
+/** \brief Voxel-grid discretisation of a (freehand ultrasound) point cloud into the paper's volumetric point cloud:
+  * one point per occupied voxel, at the voxel centre, on a grid with a fixed origin (so sweeps of one scene share a
+  * grid). Voxels with fewer than `minimum count` points are dropped (speckle). With setBoundaryOnly(true) only
+  * occupied voxels with an empty 6-neighbour are kept: the surface point cloud (SPC). The occupancy counts stay
+  * available (getOccupancy()) for export and for the ISO-surface baseline. */
+template <typename PointT>
+class VoxelGridOccupancy : public Filter<PointT>
+{
+public:
+  using PointCloud = typename Filter<PointT>::PointCloud;
+  using Filter<PointT>::input_;
+  using Filter<PointT>::indices_;
+
+  VoxelGridOccupancy () { this->filter_name_ = "VoxelGridOccupancy"; }
+
+  void setLeafSize (double s) { leaf_ = s; }
+  double getLeafSize () const { return leaf_; }
+  void setGridOrigin (const Eigen::Vector3d &o) { origin_ = o; }
+  const Eigen::Vector3d &getGridOrigin () const { return origin_; }
+  void setMinimumCount (std::uint32_t n) { min_count_ = n < 1 ? 1 : n; }
+  std::uint32_t getMinimumCount () const { return min_count_; }
+  void setBoundaryOnly (bool b) { boundary_only_ = b; }
+  bool getBoundaryOnly () const { return boundary_only_; }
+  /** The counts of the last filter() call. */
+  const pcl_neural_sdf::OccupancyVolume &getOccupancy () const { return volume_; }
+
+protected:
+  void applyFilter (PointCloud &output) override;
+
+private:
+  double leaf_ = 0.5;
+  Eigen::Vector3d origin_ = Eigen::Vector3d::Zero ();
+  std::uint32_t min_count_ = 1;
+  bool boundary_only_ = false;
+  pcl_neural_sdf::OccupancyVolume volume_;
+};
+} // namespace pcl
+
+#include <pcl_neural_sdf/filters/impl/voxel_occupancy.hpp>

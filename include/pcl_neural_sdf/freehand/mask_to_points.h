@@ -1,0 +1,71 @@
+#pragma once
+
+#include <pcl_neural_sdf/freehand/tracked_sequence.h>
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <Eigen/Core>
+
+#include <string>
+#include <vector>
+
+namespace pcl_neural_sdf
+{
+/** Eq. 1 of the paper (SPEC §1): every selected mask pixel v_s = [x, y, 0, 1]ᵀ (x = column, y = row, in pixels)
+  * maps to v_t = M_t · M_c · v_s, with M_c = ImageToProbe (pixel spacing in its column norms) and M_t = the frame's
+  * ProbeToTracker. In the Reference frame: ImageToReference = ReferenceToTracker⁻¹ · ProbeToTracker · ImageToProbe.
+  * Frames whose needed transform is missing or INVALID, or whose image status is INVALID, are skipped and counted. */
+class MaskToPointCloud
+{
+public:
+  enum class Frame
+  {
+    Tracker,
+    Reference
+  };
+
+  struct Stats
+  {
+    std::size_t frames_total = 0, frames_used = 0, frames_invalid = 0, frames_skipped_interval = 0;
+    std::size_t frames_empty = 0;  ///< used, but no selected pixel
+    std::size_t points = 0;
+  };
+
+  void setImageToProbe (const Eigen::Matrix4d &m) { image_to_probe_ = m; }
+  const Eigen::Matrix4d &getImageToProbe () const { return image_to_probe_; }
+  void setCoordinateFrame (Frame f) { frame_ = f; }
+  Frame getCoordinateFrame () const { return frame_; }
+  /** Use every n-th frame (1 = all). */
+  void setFrameInterval (int n) { interval_ = n < 1 ? 1 : n; }
+  int getFrameInterval () const { return interval_; }
+  /** Only pixels inside [x0, x0+w) × [y0, y0+h); w or h <= 0: the whole image. */
+  void setClipRectangle (int x0, int y0, int w, int h) { clip_ = {x0, y0, w, h}; }
+  /** A convex probe's fan: pixels within radii [r_min, r_max] of the apex (pixels) and angles [a_min, a_max]
+    * (degrees from the image's +y axis, positive towards +x). r_max <= 0 disables it. */
+  void setFanMask (double apex_x, double apex_y, double r_min, double r_max, double a_min_deg, double a_max_deg)
+  {
+    fan_ = {apex_x, apex_y, r_min, r_max, a_min_deg, a_max_deg};
+  }
+  /** Pixel values that count as the object; empty = any non-zero value. */
+  void setLabels (const std::vector<int> &labels) { labels_ = labels; }
+  const std::vector<int> &getLabels () const { return labels_; }
+
+  /** Throws std::runtime_error on a non-rigid ImageToProbe. */
+  pcl::PointCloud<pcl::PointXYZ>::Ptr compute (const TrackedSequence &seq, Stats *stats = nullptr) const;
+
+  /** The image-to-output matrix of one frame, or false when its transforms are not usable. */
+  bool frameMatrix (const TrackedFrame &f, Eigen::Matrix4d &image_to_out) const;
+
+private:
+  bool selected (int x, int y, std::uint8_t v) const;
+
+  Eigen::Matrix4d image_to_probe_ = Eigen::Matrix4d::Identity ();
+  Frame frame_ = Frame::Tracker;
+  int interval_ = 1;
+  std::vector<int> clip_{0, 0, 0, 0};
+  std::vector<double> fan_{0, 0, 0, 0, 0, 0};
+  std::vector<int> labels_;
+};
+
+} // namespace pcl_neural_sdf

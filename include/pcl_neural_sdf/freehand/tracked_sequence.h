@@ -1,0 +1,64 @@
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace pcl_neural_sdf
+{
+/** One frame of a tracked ultrasound sequence: a W×H 8-bit image (a mask or label map) and its tracking data. */
+struct TrackedFrame
+{
+  std::vector<std::uint8_t> pixels;                ///< row-major, W×H, first pixel in memory first
+  std::map<std::string, Eigen::Matrix4d> transforms;  ///< e.g. "ProbeToTracker" (without the "Transform" suffix)
+  std::map<std::string, bool> transform_ok;        ///< the TransformStatus of each (OK ⇒ true)
+  double timestamp = 0;
+  bool image_ok = true;
+  std::map<std::string, std::string> fields;       ///< other per-frame fields, kept verbatim
+
+  /** The transform `name` ("ProbeToTracker"), or nullptr when missing or its status is not OK. */
+  const Eigen::Matrix4d *validTransform (const std::string &name) const;
+};
+
+/** A PLUS tracked sequence (SPEC §5): frames of equal size plus sequence-level fields. */
+struct TrackedSequence
+{
+  int width = 0, height = 0;
+  std::string orientation = "MF";                  ///< UltrasoundImageOrientation
+  std::vector<TrackedFrame> frames;
+  std::map<std::string, std::string> fields;       ///< other header fields, kept verbatim
+
+  /** Throws std::runtime_error naming the problem: sizes, pixel counts, non-rigid or non-finite transforms. */
+  void validate () const;
+};
+
+/** Reads .mha/.igs.mha/.seq.mha (MetaImage) or .nrrd/.igs.nrrd/.seq.nrrd (NRRD), raw or zlib/gzip compressed.
+  * Throws std::runtime_error("<path>: <problem>") on any inconsistency: truncated data, a wrong
+  * CompressedDataSize, an element type other than MET_UCHAR/uint8, a malformed transform. */
+TrackedSequence readTrackedSequence (const std::string &path);
+
+/** Writes the format the extension names (.mha or .nrrd), compressed or not. Writes to a temporary name, then
+  * renames. Throws std::runtime_error on failure. */
+void writeTrackedSequence (const std::string &path, const TrackedSequence &sequence, bool compress = true);
+
+/** A transform From→To from a PLUS device-set config (<CoordinateDefinitions><Transform From=… To=… Matrix=…>).
+  * Throws std::runtime_error naming the file when it is unreadable or lacks the transform. */
+Eigen::Matrix4d readConfigTransform (const std::string &config_path, const std::string &from, const std::string &to,
+                                     double *error = nullptr);
+
+/** Writes a minimal PLUS device-set config holding the given transforms ("From", "To", matrix). */
+void writeConfig (const std::string &path, const std::vector<std::pair<std::pair<std::string, std::string>, Eigen::Matrix4d>> &transforms);
+
+/** A folder of PNG masks plus a CSV of poses, for users without PLUS. poses.csv has a header line and one line per
+  * frame: `file,timestamp,m00,m01,…,m33` (ProbeToTracker row-major, 16 numbers); the PNGs are 8-bit grey. */
+TrackedSequence readPngFolder (const std::string &folder);
+
+/** Checks that the 3×3 part of `m` is a rotation (orthonormal columns, det +1) within `tol`, and the last row is
+  * 0 0 0 1. With `allow_scale`, columns may have any positive lengths (ImageToProbe holds the pixel spacing) but
+  * must stay orthogonal. */
+bool isRigid (const Eigen::Matrix4d &m, bool allow_scale = false, double tol = 1e-3);
+
+} // namespace pcl_neural_sdf

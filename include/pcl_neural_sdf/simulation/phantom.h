@@ -1,0 +1,36 @@
+#pragma once
+
+#include <pcl/PolygonMesh.h>
+
+#include <Eigen/Core>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace pcl_neural_sdf
+{
+/** A solid object with a signed distance (mm, negative inside) for the sweep simulator and as ground truth. */
+class Phantom
+{
+public:
+  virtual ~Phantom () = default;
+  /** Signed distance (exact or a conservative bound) at a point of the phantom's frame. */
+  virtual double sdf (const Eigen::Vector3d &p) const = 0;
+  virtual Eigen::Vector3d boxMin () const = 0;
+  virtual Eigen::Vector3d boxMax () const = 0;
+  virtual std::string name () const = 0;
+  /** The topology the phantom has by construction (components, genus), for tests and reports. */
+  virtual int expectedGenus () const { return 0; }
+
+  /** The surface as a mesh (marching cubes of the SDF at `voxel` mm), in the phantom's frame. */
+  pcl::PolygonMesh groundTruthMesh (double voxel = 0.25) const;
+
+  /** Built-ins: sphere, ellipsoid, torus, vertebra, carotid, hip. Throws std::invalid_argument on another name. */
+  static std::shared_ptr<Phantom> builtIn (const std::string &name);
+  static std::vector<std::string> builtInNames ();
+  /** A closed triangle mesh file (.stl, .ply, .obj, .vtk) as a phantom (VTK's implicit poly-data distance).
+    * Throws std::runtime_error naming the file when it cannot be read or is empty. */
+  static std::shared_ptr<Phantom> fromMeshFile (const std::string &path);
+};
+} // namespace pcl_neural_sdf

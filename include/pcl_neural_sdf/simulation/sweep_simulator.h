@@ -1,0 +1,61 @@
+#pragma once
+
+#include <pcl_neural_sdf/freehand/tracked_sequence.h>
+#include <pcl_neural_sdf/simulation/phantom.h>
+
+#include <cstdint>
+#include <memory>
+
+namespace pcl_neural_sdf
+{
+/** Ultrasound-like corruption of the simulated masks and tracking; every parameter is seeded and documented.
+  * Presets: "none", "mild", "default" (the simulator's default corruption). */
+struct SweepCorruption
+{
+  double boundary_jitter_mm = 0.3;   ///< amplitude of a smooth random offset of the mask boundary
+  double boundary_jitter_scale_mm = 4.0;  ///< spatial wavelength of that offset
+  double dropout_holes_per_frame = 0.3;   ///< mean number of holes (discs cleared inside the mask) per frame
+  double dropout_radius_mm = 1.5;
+  double speckle_per_frame = 1.0;    ///< mean number of false-positive blobs outside the object per frame
+  double speckle_radius_mm = 0.6;
+  double shadow_depth_mm = 0.0;      ///< > 0: in each image column, mask pixels deeper than this below the first one are lost
+  double dropped_frame_probability = 0.02;  ///< frames missing from the sequence
+  double tracking_noise_mm = 1.0;    ///< EM-like per-frame position noise (standard deviation per axis)
+  double tracking_noise_deg = 0.5;   ///< per-frame rotation noise (standard deviation of the angle)
+  double calibration_error_mm = 0.0; ///< error of the reported ImageToProbe: translation…
+  double calibration_error_deg = 0.0;  ///< …and rotation (fixed for the whole sweep)
+
+  static SweepCorruption preset (const std::string &name);
+};
+
+/** A linear probe swept along a phantom: each frame's mask is the phantom cut by its image plane. Probe frame:
+  * x lateral, y elevation (the sweep direction), z depth; image columns run along x, rows along z. The true
+  * ImageToProbe is [sx·x − W·sx/2, 0, sy·y]; the probe looks down the world −z axis from above the phantom. */
+struct SweepSettings
+{
+  int image_width = 0, image_height = 0;  ///< pixels; 0 = fit the phantom (plus margins)
+  double pixel_spacing_mm = 0.2;
+  double frame_spacing_mm = 0.5;          ///< probe travel between frames
+  double standoff_mm = 5.0;               ///< probe face above the phantom's top
+  double tremor_mm = 0.5;                 ///< hand tremor: lateral and vertical wander of the path
+  double tilt_deg = 3.0;                  ///< slow tilt about the probe's x and z axes along the sweep
+  double frame_rate_hz = 20.0;
+  Eigen::Vector3d phantom_offset_mm{40.0, -25.0, 60.0};  ///< where the phantom sits in the tracker frame
+  std::uint64_t seed = 1;
+  SweepCorruption corruption;
+};
+
+struct SimulatedSweep
+{
+  TrackedSequence sequence;            ///< reported (noisy) poses, masks with corruption
+  Eigen::Matrix4d image_to_probe_true; ///< the calibration used to cut the masks
+  Eigen::Matrix4d image_to_probe_reported;  ///< what the config holds (true × calibration error)
+  std::vector<Eigen::Matrix4d> probe_to_tracker_true;  ///< per frame of `sequence`
+  pcl::PolygonMesh ground_truth;       ///< the phantom's surface in the tracker frame
+  std::size_t dropped_frames = 0;
+};
+
+/** Throws std::invalid_argument on settings out of range. Deterministic for a given seed. */
+SimulatedSweep simulateSweep (const Phantom &phantom, const SweepSettings &settings);
+
+} // namespace pcl_neural_sdf

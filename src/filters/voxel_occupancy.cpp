@@ -1,0 +1,114 @@
+#include <pcl_neural_sdf/filters/voxel_occupancy.h>
+
+#include <pcl/point_types.h>
+
+#include <vtkImageData.h>
+#include <vtkPointData.h>
+#include <vtkSmartPointer.h>
+#include <vtkUnsignedIntArray.h>
+#include <vtkXMLImageDataWriter.h>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <stdexcept>
+
+namespace pcl_neural_sdf
+{
+bool
+OccupancyVolume::isBoundary (int i, int j, int k, std::uint32_t min_count) const
+{
+  if (count (i, j, k) < min_count)
+    return false;
+  return count (i - 1, j, k) < min_count || count (i + 1, j, k) < min_count || count (i, j - 1, k) < min_count ||
+         count (i, j + 1, k) < min_count || count (i, j, k - 1) < min_count || count (i, j, k + 1) < min_count;
+}
+
+OccupancyVolume
+OccupancyVolume::fromPoints (const std::vector<Eigen::Vector3f> &points, double spacing, const Eigen::Vector3d &grid_origin)
+{
+  if (!(spacing > 0))
+    throw std::invalid_argument ("voxel size must be > 0");
+  if (points.empty ())
+    throw std::invalid_argument ("no points to voxelise");
+  Eigen::Vector3i lo = Eigen::Vector3i::Constant (std::numeric_limits<int>::max ());
+  Eigen::Vector3i hi = Eigen::Vector3i::Constant (std::numeric_limits<int>::min ());
+  std::vector<Eigen::Vector3i> idx (points.size ());
+  for (std::size_t n = 0; n < points.size (); ++n)
+  {
+    if (!points[n].allFinite ())
+      throw std::invalid_argument ("non-finite point coordinates");
+    const Eigen::Vector3d q = (points[n].cast<double> () - grid_origin) / spacing;
+    idx[n] = Eigen::Vector3i (int (std::floor (q.x ())), int (std::floor (q.y ())), int (std::floor (q.z ())));
+    lo = lo.cwiseMin (idx[n]);
+    hi = hi.cwiseMax (idx[n]);
+  }
+  OccupancyVolume v;
+  v.spacing = spacing;
+  v.grid_origin = grid_origin;
+  v.first_index = lo - Eigen::Vector3i::Ones ();  // one empty voxel of margin on every side
+  v.dims = hi - lo + Eigen::Vector3i::Constant (3);
+  const double cells = double (v.dims.x ()) * v.dims.y () * v.dims.z ();
+  if (cells > 2e9)
+    throw std::invalid_argument ("the voxel grid would have " + std::to_string (cells) + " voxels; use a larger voxel size");
+  v.counts.assign (std::size_t (cells), 0);
+  for (const auto &i : idx)
+  {
+    const Eigen::Vector3i l = i - v.first_index;
+    ++v.counts[v.index (l.x (), l.y (), l.z ())];
+  }
+  return v;
+}
+
+void
+OccupancyVolume::write (const std::string &path) const
+{
+  const auto dot = path.find_last_of ('.');
+  const std::string ext = dot == std::string::npos ? "" : path.substr (dot);
+  const std::string tmp = path + ".partial" + ext;
+  const Eigen::Vector3d first = centre (0, 0, 0);
+  if (ext == ".vti")
+  {
+    auto img = vtkSmartPointer<vtkImageData>::New ();
+    img->SetDimensions (dims.x (), dims.y (), dims.z ());
+    img->SetSpacing (spacing, spacing, spacing);
+    img->SetOrigin (first.x (), first.y (), first.z ());
+    auto arr = vtkSmartPointer<vtkUnsignedIntArray>::New ();
+    arr->SetName ("occupancy");
+    arr->SetArray (const_cast<std::uint32_t *> (counts.data ()), static_cast<vtkIdType> (counts.size ()), 1);
+    img->GetPointData ()->SetScalars (arr);
+    auto w = vtkSmartPointer<vtkXMLImageDataWriter>::New ();
+    w->SetFileName (tmp.c_str ());
+    w->SetInputData (img);
+    if (w->Write () != 1)
+    {
+      std::remove (tmp.c_str ());
+      throw std::runtime_error (path + ": cannot write");
+    }
+  }
+  else if (ext == ".mha")
+  {
+    std::ofstream f (tmp, std::ios::binary);
+    f << "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\nCompressedData = False\n"
+      << "TransformMatrix = 1 0 0 0 1 0 0 0 1\nOffset = " << first.x () << " " << first.y () << " " << first.z ()
+      << "\nElementSpacing = " << spacing << " " << spacing << " " << spacing << "\nDimSize = " << dims.x () << " "
+      << dims.y () << " " << dims.z () << "\nElementType = MET_UINT\nElementDataFile = LOCAL\n";
+    f.write (reinterpret_cast<const char *> (counts.data ()), counts.size () * sizeof (std::uint32_t));
+    if (!f.flush ())
+    {
+      std::remove (tmp.c_str ());
+      throw std::runtime_error (path + ": cannot write");
+    }
+  }
+  else
+    throw std::runtime_error (path + ": unsupported volume format (use .vti or .mha)");
+  if (std::rename (tmp.c_str (), path.c_str ()) != 0)
+  {
+    std::remove (tmp.c_str ());
+    throw std::runtime_error (path + ": cannot move the written file into place");
+  }
+}
+} // namespace pcl_neural_sdf
+
+template class pcl::VoxelGridOccupancy<pcl::PointXYZ>;
+template class pcl::VoxelGridOccupancy<pcl::PointXYZI>;

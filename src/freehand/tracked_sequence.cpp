@@ -1,0 +1,646 @@
+#include <pcl_neural_sdf/freehand/tracked_sequence.h>
+
+#include <boost/property_tree/ptree.hpp>
+#include <boost/property_tree/xml_parser.hpp>
+
+#include <vtkImageData.h>
+#include <vtkPNGReader.h>
+#include <vtkSmartPointer.h>
+
+#include <Eigen/Dense>
+#include <zlib.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+#include <stdexcept>
+
+namespace pcl_neural_sdf
+{
+namespace
+{
+[[noreturn]] void
+fail (const std::string &path, const std::string &what)
+{
+  throw std::runtime_error (path + ": " + what);
+}
+
+std::string
+trim (const std::string &s)
+{
+  const auto a = s.find_first_not_of (" \t\r\n");
+  if (a == std::string::npos)
+    return "";
+  const auto b = s.find_last_not_of (" \t\r\n");
+  return s.substr (a, b - a + 1);
+}
+
+bool
+endsWith (const std::string &s, const std::string &suffix)
+{
+  return s.size () >= suffix.size () && s.compare (s.size () - suffix.size (), suffix.size (), suffix) == 0;
+}
+
+std::string
+lower (std::string s)
+{
+  std::transform (s.begin (), s.end (), s.begin (), [] (unsigned char c) { return std::tolower (c); });
+  return s;
+}
+
+Eigen::Matrix4d
+parseMatrix (const std::string &text, const std::string &path, const std::string &field)
+{
+  std::istringstream s (text);
+  Eigen::Matrix4d m;
+  for (int i = 0; i < 16; ++i)
+  {
+    std::string tok;
+    if (!(s >> tok))
+      fail (path, "field " + field + " has fewer than 16 numbers");
+    char *end = nullptr;
+    m (i / 4, i % 4) = std::strtod (tok.c_str (), &end);
+    if (end == tok.c_str () || *end != '\0')
+      fail (path, "field " + field + " has a non-number '" + tok + "'");
+  }
+  if (!m.allFinite ())
+    fail (path, "field " + field + " has non-finite values");
+  return m;
+}
+
+std::string
+formatMatrix (const Eigen::Matrix4d &m)
+{
+  std::ostringstream s;
+  s << std::setprecision (12);
+  for (int i = 0; i < 16; ++i)
+    s << (i ? " " : "") << m (i / 4, i % 4);
+  return s.str ();
+}
+
+std::vector<std::uint8_t>
+inflateAll (const std::string &path, const std::uint8_t *data, std::size_t size, std::size_t expected)
+{
+  std::vector<std::uint8_t> out (expected);
+  z_stream zs{};
+  if (inflateInit2 (&zs, 15 + 32) != Z_OK)  // +32: accept zlib and gzip headers
+    fail (path, "zlib initialisation failed");
+  zs.next_in = const_cast<Bytef *> (data);
+  zs.avail_in = static_cast<uInt> (size);
+  zs.next_out = out.data ();
+  zs.avail_out = static_cast<uInt> (out.size ());
+  const int rc = inflate (&zs, Z_FINISH);
+  const std::size_t produced = zs.total_out;
+  inflateEnd (&zs);
+  if (rc == Z_BUF_ERROR && produced == expected)
+    fail (path, "compressed data holds more than DimSize announces");
+  if (rc != Z_STREAM_END)
+    fail (path, "compressed image data is corrupt or truncated (zlib: " + std::string (zs.msg ? zs.msg : "error") + ")");
+  if (produced != expected)
+    fail (path, "decompressed image data has " + std::to_string (produced) + " bytes, DimSize needs " +
+                    std::to_string (expected));
+  return out;
+}
+
+std::vector<std::uint8_t>
+deflateAll (const std::vector<std::uint8_t> &in, bool gzip)
+{
+  z_stream zs{};
+  deflateInit2 (&zs, Z_DEFAULT_COMPRESSION, Z_DEFLATED, 15 + (gzip ? 16 : 0), 8, Z_DEFAULT_STRATEGY);
+  std::vector<std::uint8_t> out (deflateBound (&zs, in.size ()) + 64);
+  zs.next_in = const_cast<Bytef *> (in.data ());
+  zs.avail_in = static_cast<uInt> (in.size ());
+  zs.next_out = out.data ();
+  zs.avail_out = static_cast<uInt> (out.size ());
+  deflate (&zs, Z_FINISH);
+  out.resize (zs.total_out);
+  deflateEnd (&zs);
+  return out;
+}
+
+/** Splits "Seq_Frame0012_ProbeToTrackerTransform" into frame 12 and "ProbeToTrackerTransform". */
+bool
+frameField (const std::string &key, int &frame, std::string &name)
+{
+  if (key.rfind ("Seq_Frame", 0) != 0)
+    return false;
+  const auto us = key.find ('_', 9);
+  if (us == std::string::npos)
+    return false;
+  const std::string num = key.substr (9, us - 9);
+  if (num.empty () || !std::all_of (num.begin (), num.end (), ::isdigit))
+    return false;
+  frame = std::stoi (num);
+  name = key.substr (us + 1);
+  return true;
+}
+
+void
+assignFrameField (TrackedSequence &seq, int frame, const std::string &name, const std::string &value,
+                  const std::string &path)
+{
+  if (frame < 0 || frame >= static_cast<int> (seq.frames.size ()))
+    fail (path, "per-frame field for frame " + std::to_string (frame) + " beyond the " +
+                    std::to_string (seq.frames.size ()) + " frames of DimSize");
+  TrackedFrame &f = seq.frames[frame];
+  if (endsWith (name, "TransformStatus"))
+    f.transform_ok[name.substr (0, name.size () - 15)] = (value == "OK");
+  else if (endsWith (name, "Transform"))
+    f.transforms[name.substr (0, name.size () - 9)] = parseMatrix (value, path, "Seq_Frame" + std::to_string (frame) + "_" + name);
+  else if (name == "Timestamp")
+  {
+    char *end = nullptr;
+    f.timestamp = std::strtod (value.c_str (), &end);
+    if (end == value.c_str ())
+      fail (path, "frame " + std::to_string (frame) + " has a malformed Timestamp");
+  }
+  else if (name == "ImageStatus")
+    f.image_ok = (value == "OK");
+  else
+    f.fields[name] = value;
+}
+
+struct Header
+{
+  std::vector<std::pair<std::string, std::string>> entries;  // in file order
+  std::size_t data_offset = 0;
+};
+
+std::string
+readAll (const std::string &path)
+{
+  std::ifstream f (path, std::ios::binary);
+  if (!f)
+    fail (path, "cannot open for reading");
+  std::ostringstream s;
+  s << f.rdbuf ();
+  return s.str ();
+}
+
+TrackedSequence
+finishSequence (TrackedSequence seq, const std::string &path)
+{
+  // Frames must carry a ProbeToTracker (or ImageToReference) transform field, whatever its status.
+  for (std::size_t i = 0; i < seq.frames.size (); ++i)
+    if (seq.frames[i].transforms.empty ())
+      fail (path, "frame " + std::to_string (i) + " has no transform field");
+  try
+  {
+    seq.validate ();
+  }
+  catch (const std::exception &e)
+  {
+    fail (path, e.what ());
+  }
+  return seq;
+}
+
+TrackedSequence
+readMha (const std::string &path)
+{
+  const std::string all = readAll (path);
+  Header h;
+  std::size_t pos = 0;
+  bool local = false;
+  while (pos < all.size ())
+  {
+    const auto eol = all.find ('\n', pos);
+    if (eol == std::string::npos)
+      fail (path, "header does not end with ElementDataFile = LOCAL");
+    const std::string line = all.substr (pos, eol - pos);
+    pos = eol + 1;
+    const auto eq = line.find ('=');
+    if (eq == std::string::npos)
+    {
+      if (trim (line).empty ())
+        continue;
+      fail (path, "malformed header line '" + trim (line).substr (0, 60) + "'");
+    }
+    const std::string key = trim (line.substr (0, eq)), value = trim (line.substr (eq + 1));
+    if (key == "ElementDataFile")
+    {
+      if (value != "LOCAL")
+        fail (path, "only ElementDataFile = LOCAL is supported, not '" + value + "'");
+      local = true;
+      break;
+    }
+    h.entries.emplace_back (key, value);
+  }
+  if (!local)
+    fail (path, "header does not end with ElementDataFile = LOCAL");
+  h.data_offset = pos;
+
+  TrackedSequence seq;
+  std::map<std::string, std::string> m;
+  for (const auto &e : h.entries)
+    m[e.first] = e.second;
+  if (!m.count ("DimSize"))
+    fail (path, "no DimSize field");
+  std::istringstream ds (m["DimSize"]);
+  long w = 0, hh = 0, n = 1;
+  ds >> w >> hh;
+  if (!(ds >> n))
+    n = 1;
+  if (w <= 0 || hh <= 0 || n < 0)
+    fail (path, "invalid DimSize '" + m["DimSize"] + "'");
+  if (m.count ("ElementType") && m["ElementType"] != "MET_UCHAR")
+    fail (path, "ElementType " + m["ElementType"] + " is not supported (masks must be MET_UCHAR)");
+  if (m.count ("ElementNumberOfChannels") && m["ElementNumberOfChannels"] != "1")
+    fail (path, "multi-channel images are not supported");
+  seq.width = int (w);
+  seq.height = int (hh);
+  seq.frames.resize (n);
+  if (m.count ("UltrasoundImageOrientation"))
+    seq.orientation = m["UltrasoundImageOrientation"];
+  for (const auto &e : h.entries)
+  {
+    int frame;
+    std::string name;
+    if (frameField (e.first, frame, name))
+      assignFrameField (seq, frame, name, e.second, path);
+    else if (e.first != "DimSize" && e.first != "UltrasoundImageOrientation" && e.first != "CompressedData" &&
+             e.first != "CompressedDataSize" && e.first != "ElementType" && e.first != "NDims")
+      seq.fields[e.first] = e.second;
+  }
+  const std::size_t expected = std::size_t (w) * hh * n;
+  const std::uint8_t *data = reinterpret_cast<const std::uint8_t *> (all.data ()) + h.data_offset;
+  const std::size_t avail = all.size () - h.data_offset;
+  std::vector<std::uint8_t> pixels;
+  if (m.count ("CompressedData") && lower (m["CompressedData"]) == "true")
+  {
+    if (!m.count ("CompressedDataSize"))
+      fail (path, "CompressedData = True without CompressedDataSize");
+    const long cs = std::atol (m["CompressedDataSize"].c_str ());
+    if (cs <= 0 || std::size_t (cs) != avail)
+      fail (path, "CompressedDataSize = " + m["CompressedDataSize"] + " but " + std::to_string (avail) +
+                      " bytes of data follow the header");
+    pixels = inflateAll (path, data, avail, expected);
+  }
+  else
+  {
+    if (avail < expected)
+      fail (path, "truncated: " + std::to_string (avail) + " bytes of image data, DimSize needs " + std::to_string (expected));
+    pixels.assign (data, data + expected);
+  }
+  const std::size_t fs = std::size_t (w) * hh;
+  for (long i = 0; i < n; ++i)
+    seq.frames[i].pixels.assign (pixels.begin () + i * fs, pixels.begin () + (i + 1) * fs);
+  return finishSequence (std::move (seq), path);
+}
+
+TrackedSequence
+readNrrd (const std::string &path)
+{
+  const std::string all = readAll (path);
+  if (all.rfind ("NRRD", 0) != 0)
+    fail (path, "not a NRRD file (no NRRD magic)");
+  std::size_t pos = all.find ('\n');
+  if (pos == std::string::npos)
+    fail (path, "truncated header");
+  ++pos;
+  std::map<std::string, std::string> fields;
+  std::vector<std::pair<std::string, std::string>> kv;
+  bool ended = false;
+  while (pos < all.size ())
+  {
+    auto eol = all.find ('\n', pos);
+    if (eol == std::string::npos)
+      break;
+    std::string line = all.substr (pos, eol - pos);
+    pos = eol + 1;
+    if (!line.empty () && line.back () == '\r')
+      line.pop_back ();
+    if (line.empty ())
+    {
+      ended = true;
+      break;
+    }
+    if (line[0] == '#')
+      continue;
+    const auto kvpos = line.find (":=");
+    if (kvpos != std::string::npos)
+    {
+      kv.emplace_back (trim (line.substr (0, kvpos)), trim (line.substr (kvpos + 2)));
+      continue;
+    }
+    const auto c = line.find (':');
+    if (c == std::string::npos)
+      fail (path, "malformed header line '" + line.substr (0, 60) + "'");
+    fields[trim (line.substr (0, c))] = trim (line.substr (c + 1));
+  }
+  if (!ended)
+    fail (path, "header does not end with a blank line");
+  if (fields.count ("data file"))
+    fail (path, "detached NRRD data files are not supported");
+  if (fields["type"] != "uint8" && fields["type"] != "uchar" && fields["type"] != "unsigned char")
+    fail (path, "type '" + fields["type"] + "' is not supported (masks must be uint8)");
+  std::istringstream ss (fields["sizes"]);
+  long w = 0, h = 0, n = 1;
+  ss >> w >> h;
+  if (!(ss >> n))
+    n = 1;
+  if (w <= 0 || h <= 0 || n < 0)
+    fail (path, "invalid sizes '" + fields["sizes"] + "'");
+  TrackedSequence seq;
+  seq.width = int (w);
+  seq.height = int (h);
+  seq.frames.resize (n);
+  for (const auto &e : kv)
+  {
+    int frame;
+    std::string name;
+    if (frameField (e.first, frame, name))
+      assignFrameField (seq, frame, name, e.second, path);
+    else if (lower (e.first) == "ultrasound image orientation" || e.first == "UltrasoundImageOrientation")
+      seq.orientation = e.second;
+    else
+      seq.fields[e.first] = e.second;
+  }
+  const std::size_t expected = std::size_t (w) * h * n;
+  const std::uint8_t *data = reinterpret_cast<const std::uint8_t *> (all.data ()) + pos;
+  const std::size_t avail = all.size () - pos;
+  std::vector<std::uint8_t> pixels;
+  const std::string enc = fields["encoding"];
+  if (enc == "gz" || enc == "gzip")
+    pixels = inflateAll (path, data, avail, expected);
+  else if (enc == "raw")
+  {
+    if (avail < expected)
+      fail (path, "truncated: " + std::to_string (avail) + " bytes of image data, sizes need " + std::to_string (expected));
+    pixels.assign (data, data + expected);
+  }
+  else
+    fail (path, "encoding '" + enc + "' is not supported (raw or gz)");
+  const std::size_t fs = std::size_t (w) * h;
+  for (long i = 0; i < n; ++i)
+    seq.frames[i].pixels.assign (pixels.begin () + i * fs, pixels.begin () + (i + 1) * fs);
+  return finishSequence (std::move (seq), path);
+}
+
+void
+atomicWrite (const std::string &path, const std::string &bytes)
+{
+  const std::string tmp = path + ".partial";
+  {
+    std::ofstream f (tmp, std::ios::binary);
+    if (!f || !f.write (bytes.data (), bytes.size ()) || !f.flush ())
+    {
+      std::remove (tmp.c_str ());
+      fail (path, "cannot write");
+    }
+  }
+  if (std::rename (tmp.c_str (), path.c_str ()) != 0)
+  {
+    std::remove (tmp.c_str ());
+    fail (path, "cannot move the written file into place");
+  }
+}
+} // namespace
+
+const Eigen::Matrix4d *
+TrackedFrame::validTransform (const std::string &name) const
+{
+  auto it = transforms.find (name);
+  if (it == transforms.end ())
+    return nullptr;
+  auto st = transform_ok.find (name);
+  if (st != transform_ok.end () && !st->second)
+    return nullptr;
+  return &it->second;
+}
+
+bool
+isRigid (const Eigen::Matrix4d &m, bool allow_scale, double tol)
+{
+  if (!m.allFinite () || (m.row (3) - Eigen::RowVector4d (0, 0, 0, 1)).cwiseAbs ().maxCoeff () > 1e-9)
+    return false;
+  const Eigen::Matrix3d r = m.topLeftCorner<3, 3> ();
+  if (allow_scale)
+  {
+    const Eigen::Vector3d len = r.colwise ().norm ();
+    if (!(len.minCoeff () > 0))
+      return false;
+    const Eigen::Matrix3d u = r * len.cwiseInverse ().asDiagonal ();
+    // Calibrations estimated with free scales carry a small shear; allow about 3 degrees.
+    return ((u.transpose () * u) - Eigen::Matrix3d::Identity ()).cwiseAbs ().maxCoeff () < std::max (tol, 0.05);
+  }
+  return ((r.transpose () * r) - Eigen::Matrix3d::Identity ()).cwiseAbs ().maxCoeff () < tol &&
+         std::fabs (r.determinant () - 1.0) < 3 * tol;
+}
+
+void
+TrackedSequence::validate () const
+{
+  if (width <= 0 || height <= 0)
+    throw std::runtime_error ("image size must be positive");
+  const std::size_t fs = std::size_t (width) * height;
+  for (std::size_t i = 0; i < frames.size (); ++i)
+  {
+    if (frames[i].pixels.size () != fs)
+      throw std::runtime_error ("frame " + std::to_string (i) + " has " + std::to_string (frames[i].pixels.size ()) +
+                                " pixels, the sequence's size needs " + std::to_string (fs));
+    for (const auto &t : frames[i].transforms)
+    {
+      const bool scaled = t.first.rfind ("Image", 0) == 0;  // ImageTo* holds the pixel spacing
+      if (frames[i].validTransform (t.first) && !isRigid (t.second, scaled))
+        throw std::runtime_error ("frame " + std::to_string (i) + ": " + t.first + "Transform is not rigid" +
+                                  (scaled ? " (columns not orthogonal)" : " (rotation part not orthonormal)"));
+    }
+  }
+}
+
+TrackedSequence
+readTrackedSequence (const std::string &path)
+{
+  const std::string l = lower (path);
+  if (endsWith (l, ".mha") || endsWith (l, ".mhd"))
+    return readMha (path);
+  if (endsWith (l, ".nrrd") || endsWith (l, ".nhdr"))
+    return readNrrd (path);
+  fail (path, "unsupported sequence format (use .mha or .nrrd, e.g. .igs.mha, .seq.nrrd)");
+}
+
+void
+writeTrackedSequence (const std::string &path, const TrackedSequence &seq, bool compress)
+{
+  seq.validate ();
+  const bool nrrd = endsWith (lower (path), ".nrrd");
+  if (!nrrd && !endsWith (lower (path), ".mha"))
+    fail (path, "unsupported sequence format (use .mha or .nrrd)");
+  std::vector<std::uint8_t> pixels;
+  pixels.reserve (std::size_t (seq.width) * seq.height * seq.frames.size ());
+  for (const auto &f : seq.frames)
+    pixels.insert (pixels.end (), f.pixels.begin (), f.pixels.end ());
+  const std::vector<std::uint8_t> payload = compress ? deflateAll (pixels, nrrd) : pixels;
+
+  std::ostringstream h;
+  const std::string sep = nrrd ? ":=" : " = ";
+  auto frameLines = [&] {
+    for (std::size_t i = 0; i < seq.frames.size (); ++i)
+    {
+      char prefix[32];
+      std::snprintf (prefix, sizeof prefix, "Seq_Frame%04zu_", i);
+      const auto &f = seq.frames[i];
+      for (const auto &t : f.transforms)
+      {
+        h << prefix << t.first << "Transform" << sep << formatMatrix (t.second) << "\n";
+        auto st = f.transform_ok.find (t.first);
+        h << prefix << t.first << "TransformStatus" << sep << ((st == f.transform_ok.end () || st->second) ? "OK" : "INVALID") << "\n";
+      }
+      for (const auto &kv : f.fields)
+        h << prefix << kv.first << sep << kv.second << "\n";
+      h << prefix << "Timestamp" << sep << std::setprecision (12) << f.timestamp << "\n";
+      h << prefix << "ImageStatus" << sep << (f.image_ok ? "OK" : "INVALID") << "\n";
+    }
+  };
+  if (nrrd)
+  {
+    h << "NRRD0004\n# written by pcl_neural_sdf\ndimension: 3\nencoding: " << (compress ? "gz" : "raw")
+      << "\nendian: little\nkinds: domain domain list\nsizes: " << seq.width << " " << seq.height << " "
+      << seq.frames.size () << "\nspace dimension: 2\nspace directions: (1,0) (0,1) none\nspace origin: (0,0)\ntype: uint8\n";
+    h << "ultrasound image orientation:=" << seq.orientation << "\n";
+    for (const auto &kv : seq.fields)
+      h << kv.first << ":=" << kv.second << "\n";
+    frameLines ();
+    h << "\n";
+  }
+  else
+  {
+    h << "ObjectType = Image\nNDims = 3\nAnatomicalOrientation = RAI\nBinaryData = True\nBinaryDataByteOrderMSB = False\n"
+      << "CenterOfRotation = 0 0 0\nCompressedData = " << (compress ? "True" : "False") << "\n";
+    if (compress)
+      h << "CompressedDataSize = " << payload.size () << "\n";
+    h << "DimSize = " << seq.width << " " << seq.height << " " << seq.frames.size ()
+      << "\nKinds = domain domain list\nElementSpacing = 1 1 1\nElementType = MET_UCHAR\nOffset = 0 0 0\n"
+      << "TransformMatrix = 1 0 0 0 1 0 0 0 1\nUltrasoundImageOrientation = " << seq.orientation << "\n";
+    for (const auto &kv : seq.fields)
+      if (kv.first != "ObjectType" && kv.first != "NDims" && kv.first != "AnatomicalOrientation" &&
+          kv.first != "BinaryData" && kv.first != "BinaryDataByteOrderMSB" && kv.first != "CenterOfRotation" &&
+          kv.first != "Kinds" && kv.first != "ElementSpacing" && kv.first != "Offset" && kv.first != "TransformMatrix")
+        h << kv.first << " = " << kv.second << "\n";
+    frameLines ();
+    h << "ElementDataFile = LOCAL\n";
+  }
+  std::string bytes = h.str ();
+  bytes.append (reinterpret_cast<const char *> (payload.data ()), payload.size ());
+  atomicWrite (path, bytes);
+}
+
+Eigen::Matrix4d
+readConfigTransform (const std::string &config_path, const std::string &from, const std::string &to, double *error)
+{
+  namespace pt = boost::property_tree;
+  pt::ptree tree;
+  try
+  {
+    pt::read_xml (config_path, tree);
+  }
+  catch (const pt::xml_parser_error &e)
+  {
+    fail (config_path, std::string ("cannot parse XML: ") + e.message () + " (line " + std::to_string (e.line ()) + ")");
+  }
+  const auto root = tree.get_child_optional ("PlusConfiguration");
+  if (!root)
+    fail (config_path, "not a PLUS configuration (no <PlusConfiguration>)");
+  const auto defs = root->get_child_optional ("CoordinateDefinitions");
+  if (defs)
+    for (const auto &c : *defs)
+    {
+      if (c.first != "Transform")
+        continue;
+      const auto attrs = c.second.get_child_optional ("<xmlattr>");
+      if (!attrs)
+        continue;
+      const pt::ptree &a = *attrs;
+      if (a.get<std::string> ("From", "") == from && a.get<std::string> ("To", "") == to)
+      {
+        const Eigen::Matrix4d m = parseMatrix (a.get<std::string> ("Matrix", ""), config_path, from + "To" + to);
+        if (error)
+          *error = a.get<double> ("Error", -1.0);
+        return m;
+      }
+      if (a.get<std::string> ("From", "") == to && a.get<std::string> ("To", "") == from)
+      {
+        const Eigen::Matrix4d m = parseMatrix (a.get<std::string> ("Matrix", ""), config_path, to + "To" + from);
+        if (error)
+          *error = a.get<double> ("Error", -1.0);
+        return m.inverse ();
+      }
+    }
+  fail (config_path, "no <Transform From=\"" + from + "\" To=\"" + to + "\"> in <CoordinateDefinitions>");
+}
+
+void
+writeConfig (const std::string &path,
+             const std::vector<std::pair<std::pair<std::string, std::string>, Eigen::Matrix4d>> &transforms)
+{
+  std::ostringstream s;
+  s << "<PlusConfiguration version=\"2.1\">\n  <CoordinateDefinitions>\n";
+  for (const auto &t : transforms)
+    s << "    <Transform From=\"" << t.first.first << "\" To=\"" << t.first.second << "\" Matrix=\""
+      << formatMatrix (t.second) << "\" Error=\"0\" />\n";
+  s << "  </CoordinateDefinitions>\n</PlusConfiguration>\n";
+  atomicWrite (path, s.str ());
+}
+
+TrackedSequence
+readPngFolder (const std::string &folder)
+{
+  const std::string csv = folder + "/poses.csv";
+  std::ifstream f (csv);
+  if (!f)
+    fail (csv, "cannot open for reading");
+  TrackedSequence seq;
+  std::string line;
+  std::getline (f, line);  // header
+  std::size_t lineno = 1;
+  while (std::getline (f, line))
+  {
+    ++lineno;
+    if (trim (line).empty ())
+      continue;
+    std::replace (line.begin (), line.end (), ',', ' ');
+    std::istringstream ls (line);
+    std::string file;
+    TrackedFrame fr;
+    ls >> file >> fr.timestamp;
+    std::string rest ((std::istreambuf_iterator<char> (ls)), std::istreambuf_iterator<char> ());
+    fr.transforms["ProbeToTracker"] = parseMatrix (rest, csv, "line " + std::to_string (lineno));
+    const std::string png = folder + "/" + file;
+    if (!std::ifstream (png))
+      fail (png, "cannot open for reading (listed on line " + std::to_string (lineno) + " of poses.csv)");
+    auto reader = vtkSmartPointer<vtkPNGReader>::New ();
+    if (!reader->CanReadFile (png.c_str ()))
+      fail (png, "not a PNG file");
+    reader->SetFileName (png.c_str ());
+    reader->Update ();
+    vtkImageData *img = reader->GetOutput ();
+    int dims[3];
+    img->GetDimensions (dims);
+    if (img->GetScalarType () != VTK_UNSIGNED_CHAR)
+      fail (png, "only 8-bit PNG masks are supported");
+    if (seq.frames.empty ())
+    {
+      seq.width = dims[0];
+      seq.height = dims[1];
+    }
+    else if (dims[0] != seq.width || dims[1] != seq.height)
+      fail (png, "mask size " + std::to_string (dims[0]) + "x" + std::to_string (dims[1]) + " differs from the first mask's");
+    const int nc = img->GetNumberOfScalarComponents ();
+    const auto *p = static_cast<const std::uint8_t *> (img->GetScalarPointer ());
+    fr.pixels.resize (std::size_t (dims[0]) * dims[1]);
+    // VTK's image origin is the bottom-left pixel; the mask's first row in memory is the top one.
+    for (int y = 0; y < dims[1]; ++y)
+      for (int x = 0; x < dims[0]; ++x)
+        fr.pixels[std::size_t (y) * dims[0] + x] = p[(std::size_t (dims[1] - 1 - y) * dims[0] + x) * nc];
+    seq.frames.push_back (std::move (fr));
+  }
+  if (seq.frames.empty ())
+    fail (csv, "lists no frames");
+  return finishSequence (std::move (seq), csv);
+}
+
+} // namespace pcl_neural_sdf

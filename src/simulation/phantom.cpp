@@ -1,0 +1,275 @@
+#include <pcl_neural_sdf/simulation/phantom.h>
+#include <pcl_neural_sdf/meshing/sdf_mesher.h>
+
+#include <vtkCleanPolyData.h>
+#include <vtkImplicitPolyDataDistance.h>
+#include <vtkOBJReader.h>
+#include <vtkPLYReader.h>
+#include <vtkPolyData.h>
+#include <vtkPolyDataAlgorithm.h>
+#include <vtkAbstractPolyDataReader.h>
+#include <vtkPolyDataNormals.h>
+#include <vtkPolyDataReader.h>
+#include <vtkSTLReader.h>
+#include <vtkSmartPointer.h>
+#include <vtkTriangleFilter.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <stdexcept>
+
+namespace pcl_neural_sdf
+{
+namespace
+{
+using V = Eigen::Vector3d;
+
+double
+smoothUnion (double a, double b, double k)
+{
+  const double h = std::clamp (0.5 + 0.5 * (b - a) / k, 0.0, 1.0);
+  return b + (a - b) * h - k * h * (1.0 - h);
+}
+
+double
+roundedBox (const V &p, const V &half, double round)
+{
+  const V q = p.cwiseAbs () - half + V::Constant (round);
+  return q.cwiseMax (0.0).norm () + std::min (q.maxCoeff (), 0.0) - round;
+}
+
+double
+capsule (const V &p, const V &a, const V &b, double r)
+{
+  const V pa = p - a, ba = b - a;
+  const double h = std::clamp (pa.dot (ba) / ba.squaredNorm (), 0.0, 1.0);
+  return (pa - ba * h).norm () - r;
+}
+
+/** Torus around `axis` (0 = x, 2 = z) through the origin. */
+double
+torus (const V &p, double R, double r, int axis)
+{
+  const double b = std::hypot (p[(axis + 1) % 3], p[(axis + 2) % 3]);
+  return std::hypot (b - R, p[axis]) - r;
+}
+
+/** A capped cylinder along x. */
+double
+cylinderX (const V &p, double radius, double half_length)
+{
+  const double dr = std::hypot (p.y (), p.z ()) - radius, dx = std::fabs (p.x ()) - half_length;
+  return std::min (std::max (dr, dx), 0.0) + std::hypot (std::max (dr, 0.0), std::max (dx, 0.0));
+}
+
+class AnalyticPhantom : public Phantom
+{
+public:
+  AnalyticPhantom (std::string name, std::function<double (const V &)> f, V lo, V hi, int genus)
+    : name_ (std::move (name)), f_ (std::move (f)), lo_ (lo), hi_ (hi), genus_ (genus)
+  {
+  }
+  double sdf (const V &p) const override { return f_ (p); }
+  V boxMin () const override { return lo_; }
+  V boxMax () const override { return hi_; }
+  std::string name () const override { return name_; }
+  int expectedGenus () const override { return genus_; }
+
+private:
+  std::string name_;
+  std::function<double (const V &)> f_;
+  V lo_, hi_;
+  int genus_;
+};
+
+/** A closed mesh: VTK's signed distance, sampled once on a grid and interpolated trilinearly (the simulator
+  * evaluates millions of pixels; the exact distance costs microseconds each). */
+class MeshPhantom : public Phantom
+{
+public:
+  MeshPhantom (const std::string &path, vtkSmartPointer<vtkPolyData> poly) : name_ (path)
+  {
+    double b[6];
+    poly->GetBounds (b);
+    lo_ = V (b[0], b[2], b[4]);
+    hi_ = V (b[1], b[3], b[5]);
+    const double ext = (hi_ - lo_).maxCoeff ();
+    h_ = ext / 96.0;
+    origin_ = lo_ - V::Constant (3 * h_);
+    for (int a = 0; a < 3; ++a)
+      n_[a] = int (std::ceil ((hi_[a] - lo_[a]) / h_)) + 7;
+    auto dist = vtkSmartPointer<vtkImplicitPolyDataDistance>::New ();
+    dist->SetInput (poly);
+    grid_.resize (std::size_t (n_[0]) * n_[1] * n_[2]);
+    for (int k = 0; k < n_[2]; ++k)
+      for (int j = 0; j < n_[1]; ++j)
+        for (int i = 0; i < n_[0]; ++i)
+        {
+          const V p = origin_ + V (i, j, k) * h_;
+          grid_[idx (i, j, k)] = float (dist->EvaluateFunction (p.x (), p.y (), p.z ()));
+        }
+  }
+  double sdf (const V &p) const override
+  {
+    const V q = (p - origin_) / h_;
+    const V c = q.cwiseMax (0.0).cwiseMin ((Eigen::Vector3i (n_[0], n_[1], n_[2]) - Eigen::Vector3i::Constant (2)).cast<double> ());
+    const int i = int (c.x ()), j = int (c.y ()), k = int (c.z ());
+    const double fx = c.x () - i, fy = c.y () - j, fz = c.z () - k;
+    auto g = [&] (int a, int b, int d) { return double (grid_[idx (i + a, j + b, k + d)]); };
+    const double v = (1 - fz) * ((1 - fy) * ((1 - fx) * g (0, 0, 0) + fx * g (1, 0, 0)) + fy * ((1 - fx) * g (0, 1, 0) + fx * g (1, 1, 0))) +
+                     fz * ((1 - fy) * ((1 - fx) * g (0, 0, 1) + fx * g (1, 0, 1)) + fy * ((1 - fx) * g (0, 1, 1) + fx * g (1, 1, 1)));
+    // Outside the sampled box: add the distance to it, so far points stay outside.
+    return v + (q - c).norm () * h_;
+  }
+  V boxMin () const override { return lo_; }
+  V boxMax () const override { return hi_; }
+  std::string name () const override { return name_; }
+
+private:
+  std::size_t idx (int i, int j, int k) const { return std::size_t (i) + std::size_t (n_[0]) * (j + std::size_t (n_[1]) * k); }
+  std::string name_;
+  V lo_, hi_, origin_;
+  double h_ = 1;
+  int n_[3];
+  std::vector<float> grid_;
+};
+} // namespace
+
+pcl::PolygonMesh
+Phantom::groundTruthMesh (double voxel) const
+{
+  const V pad = V::Constant (3 * voxel);
+  const V lo = boxMin () - pad, hi = boxMax () + pad;
+  SdfMesher mesher;
+  mesher.setResolution (std::max (8, int (std::ceil ((hi - lo).maxCoeff () / voxel))));
+  mesher.setDense (false);
+  pcl::PolygonMesh mesh;
+  mesher.extract (
+      [this] (const float *x, std::size_t n, float *out) {
+        for (std::size_t i = 0; i < n; ++i)
+          out[i] = float (sdf (V (x[3 * i], x[3 * i + 1], x[3 * i + 2])));
+      },
+      lo, hi, mesh);
+  return mesh;
+}
+
+std::vector<std::string>
+Phantom::builtInNames ()
+{
+  return {"sphere", "ellipsoid", "torus", "vertebra", "carotid", "hip"};
+}
+
+std::shared_ptr<Phantom>
+Phantom::builtIn (const std::string &name)
+{
+  // Sizes in mm, of the order of the paper's phantoms; x is the long axis (the sweep direction).
+  if (name == "sphere")
+    return std::make_shared<AnalyticPhantom> (
+        name, [] (const V &p) { return p.norm () - 12.0; }, V::Constant (-12), V::Constant (12), 0);
+  if (name == "ellipsoid")
+    return std::make_shared<AnalyticPhantom> (
+        name,
+        [] (const V &p) {
+          const V r (20, 12, 9);
+          const double k0 = p.cwiseQuotient (r).norm (), k1 = p.cwiseQuotient (r.cwiseProduct (r)).norm ();
+          return k1 > 0 ? k0 * (k0 - 1.0) / k1 : -r.minCoeff ();
+        },
+        V (-20, -12, -9), V (20, 12, 9), 0);
+  if (name == "torus")
+    return std::make_shared<AnalyticPhantom> (
+        name, [] (const V &p) { return torus (p, 14.0, 5.0, 2); }, V (-19, -19, -5), V (19, 19, 5), 1);
+  if (name == "vertebra")
+    return std::make_shared<AnalyticPhantom> (
+        name,
+        [] (const V &p) {
+          // Body (a cylinder along the spine, deep), the neural arch (a ring around the canal: the foramen),
+          // the spinous process (towards the probe) and two transverse processes.
+          const double body = cylinderX (p - V (0, 0, -11), 12.0, 8.0);
+          const double arch = std::max (torus (p - V (0, 0, 3), 9.0, 3.0, 0), std::fabs (p.x ()) - 6.0);
+          const double spinous = roundedBox (p - V (0, 0, 16), V (3.5, 2.5, 5.0), 1.5);
+          const double transverse = roundedBox (V (p.x (), std::fabs (p.y ()), p.z ()) - V (0, 14.5, 5), V (3.0, 6.0, 2.2), 1.5);
+          double d = smoothUnion (body, arch, 2.0);
+          d = smoothUnion (d, spinous, 2.0);
+          return smoothUnion (d, transverse, 2.0);
+        },
+        V (-8, -21.5, -23), V (8, 21.5, 21), 1);
+  if (name == "carotid")
+    return std::make_shared<AnalyticPhantom> (
+        name,
+        [] (const V &p) {
+          // A Y: common carotid into internal and external branches (lumen filled, as a segmentation mask).
+          const double cca = capsule (p, V (-26, 0, 0), V (0, 0, 0), 4.0);
+          const double ica = capsule (p, V (0, 0, 0), V (26, 7, 1.5), 3.2);
+          const double eca = capsule (p, V (0, 0, 0), V (26, -7, -1.5), 2.6);
+          return smoothUnion (smoothUnion (cca, ica, 2.0), eca, 2.0);
+        },
+        V (-30, -11, -6), V (29.2, 11, 6), 0);
+  if (name == "hip")
+    return std::make_shared<AnalyticPhantom> (
+        name,
+        [] (const V &p) {
+          // A curved plate with a hole (the obturator foramen): genus 1.
+          V q = p;
+          q.z () -= 0.012 * (p.x () * p.x () + p.y () * p.y ());
+          const double plate = roundedBox (q, V (22, 15, 3.0), 2.0);
+          const double hole = std::hypot (p.x () - 5.0, p.y () / 0.8) - 6.0;
+          return std::max (plate, -hole);
+        },
+        V (-22, -15, -3), V (22, 15, 3 + 0.012 * (22 * 22 + 15 * 15)), 1);
+  throw std::invalid_argument ("unknown phantom '" + name + "' (built-in: sphere, ellipsoid, torus, vertebra, carotid, hip; or a mesh file)");
+}
+
+std::shared_ptr<Phantom>
+Phantom::fromMeshFile (const std::string &path)
+{
+  if (!std::ifstream (path))
+    throw std::runtime_error (path + ": cannot open for reading");
+  const auto dot = path.find_last_of ('.');
+  std::string ext = dot == std::string::npos ? "" : path.substr (dot);
+  std::transform (ext.begin (), ext.end (), ext.begin (), ::tolower);
+  vtkSmartPointer<vtkAlgorithm> reader;
+  if (ext == ".stl")
+  {
+    auto r = vtkSmartPointer<vtkSTLReader>::New ();
+    r->SetFileName (path.c_str ());
+    reader = r;
+  }
+  else if (ext == ".ply")
+  {
+    auto r = vtkSmartPointer<vtkPLYReader>::New ();
+    r->SetFileName (path.c_str ());
+    reader = r;
+  }
+  else if (ext == ".obj")
+  {
+    auto r = vtkSmartPointer<vtkOBJReader>::New ();
+    r->SetFileName (path.c_str ());
+    reader = r;
+  }
+  else if (ext == ".vtk")
+  {
+    auto r = vtkSmartPointer<vtkPolyDataReader>::New ();
+    r->SetFileName (path.c_str ());
+    reader = r;
+  }
+  else
+    throw std::runtime_error (path + ": unsupported mesh format '" + ext + "' (use .stl, .ply, .obj or .vtk)");
+  auto tri = vtkSmartPointer<vtkTriangleFilter>::New ();
+  tri->SetInputConnection (reader->GetOutputPort ());
+  auto clean = vtkSmartPointer<vtkCleanPolyData>::New ();
+  clean->SetInputConnection (tri->GetOutputPort ());
+  auto normals = vtkSmartPointer<vtkPolyDataNormals>::New ();
+  normals->SetInputConnection (clean->GetOutputPort ());
+  normals->ConsistencyOn ();
+  normals->AutoOrientNormalsOn ();
+  normals->SplittingOff ();
+  normals->Update ();
+  vtkSmartPointer<vtkPolyData> poly = normals->GetOutput ();
+  if (poly->GetNumberOfPolys () == 0)
+    throw std::runtime_error (path + ": the mesh has no triangles (unreadable or empty)");
+  return std::make_shared<MeshPhantom> (path, poly);
+}
+
+} // namespace pcl_neural_sdf

@@ -1,0 +1,237 @@
+#include <pcl_neural_sdf/simulation/sweep_simulator.h>
+
+#include <pcl/conversions.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <Eigen/Geometry>
+
+#include <cmath>
+#include <random>
+#include <stdexcept>
+
+namespace pcl_neural_sdf
+{
+namespace
+{
+using V = Eigen::Vector3d;
+
+Eigen::Matrix4d
+rigid (const Eigen::Matrix3d &r, const V &t)
+{
+  Eigen::Matrix4d m = Eigen::Matrix4d::Identity ();
+  m.topLeftCorner<3, 3> () = r;
+  m.topRightCorner<3, 1> () = t;
+  return m;
+}
+
+/** A random rigid perturbation: rotation by N(0, deg) about a random axis, translation N(0, mm) per axis. */
+Eigen::Matrix4d
+randomPerturbation (std::mt19937_64 &rng, double mm, double deg)
+{
+  std::normal_distribution<double> n (0.0, 1.0);
+  V axis (n (rng), n (rng), n (rng));
+  if (axis.norm () < 1e-12)
+    axis = V::UnitZ ();
+  const double angle = deg * M_PI / 180.0 * n (rng);
+  const V t (mm * n (rng), mm * n (rng), mm * n (rng));
+  return rigid (Eigen::AngleAxisd (angle, axis.normalized ()).toRotationMatrix (), t);
+}
+
+/** Smooth band-limited noise: a few plane waves of the given wavelength with random directions and phases. */
+struct SmoothNoise
+{
+  std::vector<V> k;
+  std::vector<double> phase;
+  double amplitude = 0;
+  SmoothNoise (std::mt19937_64 &rng, double amp, double wavelength) : amplitude (amp)
+  {
+    std::normal_distribution<double> n (0.0, 1.0);
+    std::uniform_real_distribution<double> u (0.0, 2 * M_PI);
+    for (int i = 0; i < 6; ++i)
+    {
+      V d (n (rng), n (rng), n (rng));
+      k.push_back (d.normalized () * (2 * M_PI / std::max (1e-6, wavelength)));
+      phase.push_back (u (rng));
+    }
+  }
+  double operator() (const V &p) const
+  {
+    if (amplitude == 0)
+      return 0;
+    double s = 0;
+    for (std::size_t i = 0; i < k.size (); ++i)
+      s += std::sin (k[i].dot (p) + phase[i]);
+    return amplitude * s / std::sqrt (0.5 * k.size ());  // unit variance before scaling
+  }
+};
+
+void
+disc (std::vector<std::uint8_t> &px, int w, int h, int cx, int cy, double r, std::uint8_t value)
+{
+  const int ir = int (std::ceil (r));
+  for (int y = std::max (0, cy - ir); y <= std::min (h - 1, cy + ir); ++y)
+    for (int x = std::max (0, cx - ir); x <= std::min (w - 1, cx + ir); ++x)
+      if ((x - cx) * (x - cx) + (y - cy) * (y - cy) <= r * r)
+        px[std::size_t (y) * w + x] = value;
+}
+} // namespace
+
+SweepCorruption
+SweepCorruption::preset (const std::string &name)
+{
+  SweepCorruption c;
+  if (name == "default")
+    return c;
+  if (name == "none")
+  {
+    c.boundary_jitter_mm = c.dropout_holes_per_frame = c.speckle_per_frame = c.shadow_depth_mm = 0;
+    c.dropped_frame_probability = c.tracking_noise_mm = c.tracking_noise_deg = 0;
+    return c;
+  }
+  if (name == "mild")
+  {
+    c.boundary_jitter_mm = 0.15;
+    c.dropout_holes_per_frame = 0.1;
+    c.speckle_per_frame = 0.3;
+    c.dropped_frame_probability = 0.01;
+    c.tracking_noise_mm = 0.3;
+    c.tracking_noise_deg = 0.15;
+    return c;
+  }
+  throw std::invalid_argument ("unknown corruption preset '" + name + "' (none, mild, default)");
+}
+
+SimulatedSweep
+simulateSweep (const Phantom &phantom, const SweepSettings &s)
+{
+  if (!(s.pixel_spacing_mm > 0) || !(s.frame_spacing_mm > 0) || s.standoff_mm < 0 || s.frame_rate_hz <= 0)
+    throw std::invalid_argument ("sweep settings: spacings and frame rate must be > 0, standoff >= 0");
+  const SweepCorruption &c = s.corruption;
+  std::mt19937_64 rng (s.seed);
+  std::uniform_real_distribution<double> uni (0.0, 1.0);
+
+  const V lo = phantom.boxMin () + s.phantom_offset_mm, hi = phantom.boxMax () + s.phantom_offset_mm;
+  const double sp = s.pixel_spacing_mm;
+  const int W = s.image_width > 0 ? s.image_width : int (std::ceil ((hi.y () - lo.y () + 20.0) / sp));
+  const int H = s.image_height > 0 ? s.image_height : int (std::ceil ((hi.z () - lo.z () + s.standoff_mm + 10.0) / sp));
+  if (W < 2 || H < 2)
+    throw std::invalid_argument ("sweep settings: image must be at least 2x2 pixels");
+
+  SimulatedSweep out;
+  // Image → probe: column x → lateral X (centred), row y → depth Z; the third column keeps it right-handed.
+  Eigen::Matrix4d mc = Eigen::Matrix4d::Zero ();
+  mc (0, 0) = sp;
+  mc (0, 3) = -0.5 * W * sp;
+  mc (1, 2) = -1.0;
+  mc (2, 1) = sp;
+  mc (3, 3) = 1.0;
+  out.image_to_probe_true = mc;
+  out.image_to_probe_reported = randomPerturbation (rng, c.calibration_error_mm, c.calibration_error_deg) * mc;
+
+  // Probe axes in the tracker frame: X = world y, Y (sweep) = world x, Z (depth) = world −z.
+  Eigen::Matrix3d r0;
+  r0.col (0) = V::UnitY ();
+  r0.col (1) = V::UnitX ();
+  r0.col (2) = -V::UnitZ ();
+  const double x0 = lo.x () - 2.0, x1 = hi.x () + 2.0;
+  const int frames = std::max (2, int (std::floor ((x1 - x0) / s.frame_spacing_mm)) + 1);
+  // Tremor and tilt: slow sinusoids with random phases along the sweep.
+  double ph[6];
+  for (double &p : ph)
+    p = 2 * M_PI * uni (rng);
+  const SmoothNoise jitter (rng, c.boundary_jitter_mm, c.boundary_jitter_scale_mm);
+  std::poisson_distribution<int> holes (std::max (0.0, c.dropout_holes_per_frame)),
+      specks (std::max (0.0, c.speckle_per_frame));
+
+  TrackedSequence &seq = out.sequence;
+  seq.width = W;
+  seq.height = H;
+  seq.orientation = "MF";
+  seq.fields["SimulatedPhantom"] = phantom.name ();
+  const double hole_r = c.dropout_radius_mm / sp, speck_r = c.speckle_radius_mm / sp;
+  for (int f = 0; f < frames; ++f)
+  {
+    const double u = double (f) / (frames - 1);
+    const double lateral = s.tremor_mm * (std::sin (2 * M_PI * 1.3 * u + ph[0]) + 0.5 * std::sin (2 * M_PI * 4.1 * u + ph[1]));
+    const double vertical = s.tremor_mm * 0.5 * (std::sin (2 * M_PI * 2.2 * u + ph[2]) + std::sin (2 * M_PI * 5.3 * u + ph[3]));
+    const double tilt_x = s.tilt_deg * M_PI / 180.0 * std::sin (2 * M_PI * 0.8 * u + ph[4]);
+    const double tilt_z = s.tilt_deg * M_PI / 180.0 * std::sin (2 * M_PI * 1.1 * u + ph[5]);
+    const Eigen::Matrix3d r = r0 * Eigen::AngleAxisd (tilt_x, V::UnitX ()).toRotationMatrix () *
+                              Eigen::AngleAxisd (tilt_z, V::UnitZ ()).toRotationMatrix ();
+    const V t (x0 + u * (x1 - x0), 0.5 * (lo.y () + hi.y ()) + lateral, hi.z () + s.standoff_mm + vertical);
+    const Eigen::Matrix4d p2t = rigid (r, t);
+    // Draw every random number of the frame before deciding to drop it, so dropping keeps the others' streams.
+    const bool dropped = uni (rng) < c.dropped_frame_probability;
+    const Eigen::Matrix4d noise = randomPerturbation (rng, c.tracking_noise_mm, c.tracking_noise_deg);
+
+    TrackedFrame fr;
+    fr.pixels.assign (std::size_t (W) * H, 0);
+    const Eigen::Matrix4d i2t = p2t * mc;
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x)
+      {
+        const V p = (i2t * Eigen::Vector4d (x, y, 0, 1)).head<3> ();
+        if ((p.array () < lo.array () - 2.0).any () || (p.array () > hi.array () + 2.0).any ())
+          continue;
+        if (phantom.sdf (p - s.phantom_offset_mm) + jitter (p) < 0)
+          fr.pixels[std::size_t (y) * W + x] = 1;
+      }
+    if (c.shadow_depth_mm > 0)
+      for (int x = 0; x < W; ++x)
+      {
+        int first = -1;
+        for (int y = 0; y < H; ++y)
+        {
+          auto &v = fr.pixels[std::size_t (y) * W + x];
+          if (v && first < 0)
+            first = y;
+          if (first >= 0 && (y - first) * sp > c.shadow_depth_mm)
+            v = 0;
+        }
+      }
+    std::vector<std::pair<int, int>> inside;
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x)
+        if (fr.pixels[std::size_t (y) * W + x])
+          inside.emplace_back (x, y);
+    const int nh = holes (rng), ns = specks (rng);
+    for (int i = 0; i < nh && !inside.empty (); ++i)
+    {
+      const auto &cxy = inside[std::size_t (uni (rng) * inside.size ()) % inside.size ()];
+      disc (fr.pixels, W, H, cxy.first, cxy.second, hole_r, 0);
+    }
+    for (int i = 0; i < ns; ++i)
+    {
+      const int x = int (uni (rng) * W), y = int (uni (rng) * H);
+      if (!fr.pixels[std::size_t (y) * W + x])
+        disc (fr.pixels, W, H, x, y, speck_r, 1);
+    }
+    if (dropped)
+    {
+      ++out.dropped_frames;
+      continue;
+    }
+    fr.transforms["ProbeToTracker"] = rigid (noise.topLeftCorner<3, 3> () * r, t + noise.topRightCorner<3, 1> ());
+    fr.transform_ok["ProbeToTracker"] = true;
+    fr.transforms["ReferenceToTracker"] = Eigen::Matrix4d::Identity ();
+    fr.transform_ok["ReferenceToTracker"] = true;
+    fr.timestamp = f / s.frame_rate_hz;
+    seq.frames.push_back (std::move (fr));
+    out.probe_to_tracker_true.push_back (p2t);
+  }
+
+  out.ground_truth = phantom.groundTruthMesh (0.25);
+  pcl::PointCloud<pcl::PointXYZ> v;
+  pcl::fromPCLPointCloud2 (out.ground_truth.cloud, v);
+  for (auto &p : v)
+  {
+    p.x += float (s.phantom_offset_mm.x ());
+    p.y += float (s.phantom_offset_mm.y ());
+    p.z += float (s.phantom_offset_mm.z ());
+  }
+  pcl::toPCLPointCloud2 (v, out.ground_truth.cloud);
+  return out;
+}
+
+} // namespace pcl_neural_sdf
