@@ -60,13 +60,17 @@ set_target_properties(pcl_neural_sdf PROPERTIES VERSION ${PROJECT_VERSION} SOVER
 vtk_module_autoinit(TARGETS pcl_neural_sdf MODULES ${VTK_LIBRARIES})
 
 # ---- tools -----------------------------------------------------------------------------------
-set(PNS_TOOLS pcl_neural_surface)
+set(PNS_TOOLS pcl_neural_surface pcl_us_simulate pcl_us_reconstruct pcl_iso_surface)
 if(PCL_NEURAL_SDF_BUILD_TOOLS)
+  # The tools' shared helpers, compiled once.
+  add_library(pns_tool_common STATIC tools/tool_common.cpp tools/neural_options.cpp tools/freehand_input.cpp)
+  target_link_libraries(pns_tool_common PUBLIC pcl_neural_sdf)
+  target_compile_options(pns_tool_common PRIVATE ${PNS_WARNINGS})
   foreach(tool ${PNS_TOOLS})
-    add_executable(${tool} tools/${tool}.cpp tools/tool_common.cpp)
+    add_executable(${tool} tools/${tool}.cpp)
     target_include_directories(${tool} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tools)
     target_compile_options(${tool} PRIVATE ${PNS_WARNINGS})
-    target_link_libraries(${tool} PRIVATE pcl_neural_sdf)
+    target_link_libraries(${tool} PRIVATE pns_tool_common)
   endforeach()
   install(TARGETS ${PNS_TOOLS} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()

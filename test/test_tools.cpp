@@ -27,11 +27,11 @@ struct RunResult
 };
 
 RunResult
-runTool (const std::string &args)
+runTool (const std::string &args, const std::string &tool = kTool)
 {
   const std::string errfile = ::testing::TempDir () + "pns_tool_stderr_" + std::to_string (::getpid ());
   RunResult r;
-  const int status = std::system ((kTool + " " + args + " >/dev/null 2>" + errfile).c_str ());
+  const int status = std::system ((tool + " " + args + " >/dev/null 2>" + errfile).c_str ());
   r.rc = WIFEXITED (status) ? WEXITSTATUS (status) : -1;
   std::ifstream f (errfile);
   std::stringstream ss;
@@ -217,4 +217,75 @@ TEST (Tool, CtrlCStopsTrainingAndStillWritesTheMesh)
   std::stringstream js;
   js << jf.rdbuf ();
   EXPECT_NE (js.str ().find ("\"stopped_early\": true"), std::string::npos) << js.str ();
+}
+
+// ---- the freehand tools -------------------------------------------------------------------------------------
+
+namespace
+{
+const std::string kSimulate = PCL_US_SIMULATE_TOOL, kReconstruct = PCL_US_RECONSTRUCT_TOOL, kIso = PCL_ISO_SURFACE_TOOL;
+
+std::string
+simulatedSphere ()
+{
+  const std::string d = dir () + "sim";
+  if (!exists (d + "/sphere.igs.mha"))
+  {
+    const auto r = runTool (d + " -phantom sphere -corruption mild -pixel_spacing 0.4 -frame_spacing 1", kSimulate);
+    EXPECT_EQ (r.rc, 0) << r.err;
+  }
+  return d;
+}
+} // namespace
+
+TEST (FreehandTools, SimulateThenReconstructIsoAndNeural)
+{
+  const std::string d = simulatedSphere ();
+  ASSERT_TRUE (exists (d + "/sphere.igs.mha"));
+  ASSERT_TRUE (exists (d + "/sphere_config.xml"));
+  ASSERT_TRUE (exists (d + "/sphere_truth.ply"));
+  const std::string seq = d + "/sphere.igs.mha -config " + d + "/sphere_config.xml";
+  auto r = runTool (seq + " " + d + "/iso.ply -method iso -hole_radius 2 -json " + d + "/iso.json -save_volume " + d +
+                        "/occ.vti -save_cloud " + d + "/vpc.pcd",
+                    kReconstruct);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  EXPECT_TRUE (exists (d + "/iso.ply"));
+  EXPECT_TRUE (exists (d + "/occ.vti"));
+  EXPECT_TRUE (exists (d + "/vpc.pcd"));
+  EXPECT_NE (r.err.find ("1 component(s), genus 0"), std::string::npos) << r.err;
+  r = runTool (seq + " " + d + "/neural.ply -spc -grid 1" + kSmall + " -knn 5", kReconstruct);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  EXPECT_TRUE (exists (d + "/neural.ply"));
+  r = runTool (seq + " " + d + "/iso2.stl -sigma 0.5", kIso);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  EXPECT_TRUE (exists (d + "/iso2.stl"));
+}
+
+TEST (FreehandTools, BadSequencesAndOptionsAreClearErrors)
+{
+  const std::string d = simulatedSphere ();
+  const std::string out = dir () + "never.ply";
+  // No calibration given and none in the sequence.
+  // (frames 1 mm apart on a 0.5 mm grid leave empty layers: the ISO-surface needs a closing of 2 voxels)
+  expectCleanFailure (runTool (d + "/sphere.igs.mha " + out + " -method iso", kReconstruct), "ImageToProbe", out);
+  // A truncated sequence.
+  {
+    std::ifstream in (d + "/sphere.igs.mha", std::ios::binary);
+    std::string all ((std::istreambuf_iterator<char> (in)), std::istreambuf_iterator<char> ());
+    writeText (dir () + "cut.igs.mha", all.substr (0, all.size () * 2 / 3));
+  }
+  expectCleanFailure (runTool (dir () + "cut.igs.mha -config " + d + "/sphere_config.xml " + out + " -method iso", kReconstruct),
+                      "cut.igs.mha", out);
+  // Labels that select nothing: an empty mask set.
+  expectCleanFailure (runTool (d + "/sphere.igs.mha -config " + d + "/sphere_config.xml " + out + " -method iso -labels 7", kReconstruct),
+                      "select no pixel", out);
+  // A degenerate calibration.
+  writeText (dir () + "zero.xml", "<PlusConfiguration><CoordinateDefinitions><Transform From=\"Image\" To=\"Probe\" "
+                                  "Matrix=\"0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 1\"/></CoordinateDefinitions></PlusConfiguration>");
+  expectCleanFailure (runTool (d + "/sphere.igs.mha -config " + dir () + "zero.xml " + out + " -method iso", kReconstruct),
+                      "degenerate", out);
+  expectCleanFailure (runTool (d + "/sphere.igs.mha -config " + dir () + "missing.xml " + out, kReconstruct), "missing.xml", out);
+  expectCleanFailure (runTool (d + "/sphere.igs.mha -config " + d + "/sphere_config.xml " + out + " -method magic", kReconstruct),
+                      "-method", out);
+  expectCleanFailure (runTool (dir () + "simx -phantom teapot", kSimulate), "teapot", out);
 }

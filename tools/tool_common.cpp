@@ -269,6 +269,25 @@ saveText (const std::string &path, const std::string &text)
   }
 }
 
+MeshTopology
+reportMesh (const pcl::PolygonMesh &mesh)
+{
+  const MeshTopology t = computeMeshTopology (mesh);
+  std::fprintf (stderr, "Mesh: %zu vertices, %zu triangles, %zu component(s), genus %ld, %s\n", t.vertices, t.faces,
+                t.components, t.genus, t.watertight ? "watertight" : "NOT watertight");
+  return t;
+}
+
+void
+addTopologyJson (Json &j, const MeshTopology &t)
+{
+  j.set ("mesh_vertices", t.vertices)
+      .set ("mesh_faces", t.faces)
+      .set ("components", t.components)
+      .set ("genus", t.genus)
+      .set ("watertight", t.watertight);
+}
+
 void
 installInterruptHandler ()
 {
@@ -358,9 +377,9 @@ Json::str (int indent) const
 }
 
 void
-PhaseTimer::start (const std::string &what)
+PhaseTimer::start (const std::string &key, const std::string &what)
 {
-  current_ = what;
+  current_ = key;
   t0_ = std::chrono::steady_clock::now ();
   std::fprintf (stderr, "> %s ", what.c_str ());
   std::fflush (stderr);
@@ -370,7 +389,7 @@ double
 PhaseTimer::stop (const std::string &detail)
 {
   const double s = std::chrono::duration<double> (std::chrono::steady_clock::now () - t0_).count ();
-  phases_[current_] += s;
+  phases_[current_ + "_s"] += s;
   std::fprintf (stderr, "[done, ");
   std::fprintf (stderr, "%.3f", s);
   std::fprintf (stderr, " s%s%s]\n", detail.empty () ? "" : " : ", detail.c_str ());

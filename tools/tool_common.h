@@ -1,6 +1,8 @@
 // Shared helpers of the pcl_* tools: argument checks, file I/O with clear errors and atomic writes, JSON, Ctrl-C.
 #pragma once
 
+#include <pcl_neural_sdf/evaluation/mesh_topology.h>
+
 #include <pcl/PolygonMesh.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -41,6 +43,9 @@ void checkWritable (const std::string &path, const std::vector<std::string> &ext
 /** Writes text to a temporary name, then renames. Throws ToolError. */
 void saveText (const std::string &path, const std::string &text);
 
+/** Prints "Mesh: V vertices, F triangles, components, genus, watertight" and returns the topology. */
+MeshTopology reportMesh (const pcl::PolygonMesh &mesh);
+
 /** Ctrl-C sets the flag (a second Ctrl-C terminates as usual). */
 void installInterruptHandler ();
 bool interrupted ();
@@ -67,11 +72,15 @@ private:
   std::vector<Json> nested_;
 };
 
+/** mesh_vertices, mesh_faces, components, genus, watertight. */
+void addTopologyJson (Json &j, const MeshTopology &t);
+
 /** Wall-clock phase timer printing PCL-tool style lines. */
 class PhaseTimer
 {
 public:
-  void start (const std::string &what);
+  /** `key` names the phase in phases() (and JSON); `what` is printed. */
+  void start (const std::string &key, const std::string &what);
   double stop (const std::string &detail = "");  ///< returns and prints the phase's seconds
   const std::map<std::string, double> &phases () const { return phases_; }
 

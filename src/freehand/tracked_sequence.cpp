@@ -5,6 +5,9 @@
 
 #include <vtkImageData.h>
 #include <vtkPNGReader.h>
+#include <vtkPNGWriter.h>
+#include <vtkPointData.h>
+#include <vtkUnsignedCharArray.h>
 #include <vtkSmartPointer.h>
 
 #include <Eigen/Dense>
@@ -641,6 +644,42 @@ readPngFolder (const std::string &folder)
   if (seq.frames.empty ())
     fail (csv, "lists no frames");
   return finishSequence (std::move (seq), csv);
+}
+
+void
+writePngFolder (const std::string &folder, const TrackedSequence &seq)
+{
+  seq.validate ();
+  std::ostringstream csv;
+  csv << "file,timestamp,m00,m01,m02,m03,m10,m11,m12,m13,m20,m21,m22,m23,m30,m31,m32,m33\n";
+  for (std::size_t i = 0; i < seq.frames.size (); ++i)
+  {
+    const TrackedFrame &f = seq.frames[i];
+    const Eigen::Matrix4d *m = f.validTransform ("ProbeToTracker");
+    if (!m)
+      continue;
+    char name[32];
+    std::snprintf (name, sizeof name, "frame_%04zu.png", i);
+    auto img = vtkSmartPointer<vtkImageData>::New ();
+    img->SetDimensions (seq.width, seq.height, 1);
+    img->AllocateScalars (VTK_UNSIGNED_CHAR, 1);
+    auto *p = static_cast<std::uint8_t *> (img->GetScalarPointer ());
+    for (int y = 0; y < seq.height; ++y)
+      for (int x = 0; x < seq.width; ++x)
+        p[std::size_t (seq.height - 1 - y) * seq.width + x] = f.pixels[std::size_t (y) * seq.width + x];
+    auto w = vtkSmartPointer<vtkPNGWriter>::New ();
+    const std::string path = folder + "/" + name;
+    w->SetFileName (path.c_str ());
+    w->SetInputData (img);
+    w->Write ();
+    if (w->GetErrorCode () != 0)
+      fail (path, "cannot write");
+    csv << name << "," << std::setprecision (12) << f.timestamp;
+    for (int k = 0; k < 16; ++k)
+      csv << "," << (*m) (k / 4, k % 4);
+    csv << "\n";
+  }
+  atomicWrite (folder + "/poses.csv", csv.str ());
 }
 
 } // namespace pcl_neural_sdf

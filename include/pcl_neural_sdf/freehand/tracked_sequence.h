@@ -56,6 +56,9 @@ void writeConfig (const std::string &path, const std::vector<std::pair<std::pair
   * frame: `file,timestamp,m00,m01,…,m33` (ProbeToTracker row-major, 16 numbers); the PNGs are 8-bit grey. */
 TrackedSequence readPngFolder (const std::string &folder);
 
+/** Writes frame_0000.png … and poses.csv (ProbeToTracker of each frame) into an existing folder. */
+void writePngFolder (const std::string &folder, const TrackedSequence &sequence);
+
 /** Checks that the 3×3 part of `m` is a rotation (orthonormal columns, det +1) within `tol`, and the last row is
   * 0 0 0 1. With `allow_scale`, columns may have any positive lengths (ImageToProbe holds the pixel spacing) but
   * must stay orthogonal. */

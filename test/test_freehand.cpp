@@ -1,0 +1,482 @@
+// Freehand input: sequence I/O (and the real PLUS files), Eq. 1, the voxel filters, the simulator, the ISO-surface.
+#include "test_shapes.h"
+
+#include <pcl_neural_sdf/evaluation/mesh_topology.h>
+#include <pcl_neural_sdf/filters/voxel_occupancy.h>
+#include <pcl_neural_sdf/freehand/mask_to_points.h>
+#include <pcl_neural_sdf/freehand/tracked_sequence.h>
+#include <pcl_neural_sdf/meshing/iso_surface.h>
+#include <pcl_neural_sdf/simulation/sweep_simulator.h>
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include <cstdio>
+#include <fstream>
+#include <set>
+#include <tuple>
+#include <sstream>
+#include <sys/stat.h>
+#include <unistd.h>
+
+using namespace pcl_neural_sdf;
+
+namespace
+{
+const std::string kPlusData = PNS_SHARED_DATA;
+
+bool
+exists (const std::string &p)
+{
+  struct stat st;
+  return ::stat (p.c_str (), &st) == 0;
+}
+
+std::string
+tempPath (const std::string &name)
+{
+  return ::testing::TempDir () + "pns_fh_" + std::to_string (::getpid ()) + "_" + name;
+}
+
+TrackedSequence
+smallSequence (int frames = 3)
+{
+  TrackedSequence s;
+  s.width = 7;
+  s.height = 5;
+  s.orientation = "MFA";
+  for (int f = 0; f < frames; ++f)
+  {
+    TrackedFrame fr;
+    fr.pixels.resize (35);
+    for (int i = 0; i < 35; ++i)
+      fr.pixels[i] = std::uint8_t ((i * 7 + f) % 3);
+    Eigen::Matrix4d m = Eigen::Matrix4d::Identity ();
+    m.topLeftCorner<3, 3> () = Eigen::AngleAxisd (0.1 * f, Eigen::Vector3d (1, 2, 3).normalized ()).toRotationMatrix ();
+    m.topRightCorner<3, 1> () = Eigen::Vector3d (10.5 + f, -20.25, 3.125);
+    fr.transforms["ProbeToTracker"] = m;
+    fr.transform_ok["ProbeToTracker"] = true;
+    fr.transforms["StylusToTracker"] = Eigen::Matrix4d::Identity ();
+    fr.transform_ok["StylusToTracker"] = false;
+    fr.timestamp = 100.0 + 0.05 * f;
+    s.frames.push_back (fr);
+  }
+  return s;
+}
+
+std::string
+readFile (const std::string &p)
+{
+  std::ifstream f (p, std::ios::binary);
+  std::stringstream s;
+  s << f.rdbuf ();
+  return s.str ();
+}
+
+void
+writeFile (const std::string &p, const std::string &s)
+{
+  std::ofstream (p, std::ios::binary) << s;
+}
+
+void
+expectErrorMentions (const std::string &path, const std::string &needle)
+{
+  try
+  {
+    readTrackedSequence (path);
+    FAIL () << "no error for " << path << " (" << needle << ")";
+  }
+  catch (const std::runtime_error &e)
+  {
+    const std::string w = e.what ();
+    EXPECT_NE (w.find (path), std::string::npos) << w;
+    EXPECT_NE (w.find (needle), std::string::npos) << w;
+  }
+}
+} // namespace
+
+// ---- sequence I/O ---------------------------------------------------------------------------------------------
+
+TEST (SequenceIO, RoundTripMhaAndNrrdRawAndCompressed)
+{
+  const TrackedSequence s = smallSequence ();
+  for (const std::string &ext : {std::string (".mha"), std::string (".nrrd")})
+    for (bool compress : {false, true})
+    {
+      const std::string p = tempPath (std::string ("rt") + (compress ? "z" : "r") + ".igs" + ext);
+      writeTrackedSequence (p, s, compress);
+      const TrackedSequence r = readTrackedSequence (p);
+      ASSERT_EQ (r.width, 7);
+      ASSERT_EQ (r.height, 5);
+      ASSERT_EQ (r.frames.size (), 3u);
+      EXPECT_EQ (r.orientation, "MFA");
+      for (int f = 0; f < 3; ++f)
+      {
+        EXPECT_EQ (r.frames[f].pixels, s.frames[f].pixels);
+        EXPECT_LT ((r.frames[f].transforms.at ("ProbeToTracker") - s.frames[f].transforms.at ("ProbeToTracker")).norm (), 1e-9);
+        EXPECT_NE (r.frames[f].validTransform ("ProbeToTracker"), nullptr);
+        EXPECT_EQ (r.frames[f].validTransform ("StylusToTracker"), nullptr);  // INVALID kept
+        EXPECT_NEAR (r.frames[f].timestamp, s.frames[f].timestamp, 1e-9);
+      }
+      std::remove (p.c_str ());
+    }
+}
+
+TEST (SequenceIO, PngFolderRoundTrip)
+{
+  const std::string dir = tempPath ("png");
+  ::mkdir (dir.c_str (), 0755);
+  const TrackedSequence s = smallSequence ();
+  writePngFolder (dir, s);
+  const TrackedSequence r = readPngFolder (dir);
+  ASSERT_EQ (r.frames.size (), 3u);
+  EXPECT_EQ (r.width, 7);
+  for (int f = 0; f < 3; ++f)
+  {
+    EXPECT_EQ (r.frames[f].pixels, s.frames[f].pixels);
+    EXPECT_LT ((r.frames[f].transforms.at ("ProbeToTracker") - s.frames[f].transforms.at ("ProbeToTracker")).norm (), 1e-9);
+  }
+  EXPECT_THROW (readPngFolder (dir + "/nothing_here"), std::runtime_error);
+}
+
+TEST (SequenceIO, BadFilesAreClearErrors)
+{
+  const TrackedSequence s = smallSequence ();
+  const std::string good = tempPath ("good.igs.mha");
+  writeTrackedSequence (good, s, true);
+  const std::string bytes = readFile (good);
+  // Truncated compressed data.
+  const std::string trunc = tempPath ("trunc.igs.mha");
+  writeFile (trunc, bytes.substr (0, bytes.size () - 10));
+  expectErrorMentions (trunc, "CompressedDataSize");
+  // Wrong CompressedDataSize.
+  std::string wrong = bytes;
+  const auto pos = wrong.find ("CompressedDataSize = ");
+  wrong.replace (pos, wrong.find ('\n', pos) - pos, "CompressedDataSize = 12");
+  const std::string wrong_p = tempPath ("wrongsize.igs.mha");
+  writeFile (wrong_p, wrong);
+  expectErrorMentions (wrong_p, "CompressedDataSize");
+  // Raw data too short for DimSize (a mask size mismatch).
+  const std::string raw = tempPath ("raw.igs.mha");
+  writeTrackedSequence (raw, s, false);
+  std::string rb = readFile (raw);
+  const auto d = rb.find ("DimSize = 7 5 3");
+  rb.replace (d, 15, "DimSize = 9 5 3");
+  writeFile (raw, rb);
+  expectErrorMentions (raw, "truncated");
+  // A transform with 15 numbers, and a non-rigid one.
+  std::string bad = readFile (good);
+  const auto t = bad.find ("Seq_Frame0001_ProbeToTrackerTransform = ");
+  const auto e = bad.find ('\n', t);
+  const std::string orig = bad.substr (t, e - t);
+  bad.replace (t, e - t, "Seq_Frame0001_ProbeToTrackerTransform = 1 0 0 0 0 1 0 0 0 0 1 0 0 0 0");
+  const std::string p15 = tempPath ("fifteen.igs.mha");
+  writeFile (p15, bad);
+  expectErrorMentions (p15, "fewer than 16");
+  bad = readFile (good);
+  bad.replace (t, e - t, "Seq_Frame0001_ProbeToTrackerTransform = 2 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1");
+  const std::string pscale = tempPath ("scaled.igs.mha");
+  writeFile (pscale, bad);
+  expectErrorMentions (pscale, "not rigid");
+  // A frame with no transform field at all.
+  bad = readFile (good);
+  std::string out;
+  std::istringstream in (bad.substr (0, bad.find ("ElementDataFile")));
+  for (std::string line; std::getline (in, line);)
+    if (line.find ("Seq_Frame0002_ProbeToTracker") == std::string::npos && line.find ("Seq_Frame0002_StylusToTracker") == std::string::npos)
+      out += line + "\n";
+  out += bad.substr (bad.find ("ElementDataFile"));
+  const std::string pmiss = tempPath ("missing.igs.mha");
+  writeFile (pmiss, out);
+  expectErrorMentions (pmiss, "no transform field");
+  expectErrorMentions (tempPath ("does_not_exist.igs.mha"), "cannot open");
+  for (const auto &p : {good, trunc, wrong_p, raw, p15, pscale, pmiss})
+    std::remove (p.c_str ());
+}
+
+TEST (SequenceIO, RealPlusNwireSequence)
+{
+  const std::string mha = kPlusData + "/NwirePhantomFreehand.igs.mha";
+  if (!exists (mha))
+    GTEST_SKIP () << "no ../shared/data/plus";
+  for (const std::string &p : {mha, kPlusData + "/NwirePhantomFreehand.igs.nrrd"})
+  {
+    const TrackedSequence s = readTrackedSequence (p);
+    EXPECT_EQ (s.frames.size (), 97u) << p;
+    EXPECT_EQ (s.width, 820);
+    EXPECT_EQ (s.height, 616);
+    EXPECT_EQ (s.orientation, "MFA");
+    const Eigen::Matrix4d &m = s.frames[0].transforms.at ("ProbeToTracker");
+    EXPECT_NEAR (m (0, 3), -190.886, 1e-9);
+    EXPECT_NEAR (m (2, 3), -1949.07, 1e-9);
+    EXPECT_NEAR (m (1, 1), 0.962616, 1e-9);
+    EXPECT_NEAR (s.frames[0].timestamp, 345.627957, 1e-9);
+    std::size_t stylus_invalid = 0;
+    for (const auto &f : s.frames)
+      stylus_invalid += (f.validTransform ("StylusToTracker") == nullptr);
+    EXPECT_EQ (stylus_invalid, 97u);
+  }
+  // The mha and the nrrd hold the same pixels.
+  const auto a = readTrackedSequence (mha), b = readTrackedSequence (kPlusData + "/NwirePhantomFreehand.igs.nrrd");
+  EXPECT_EQ (a.frames[50].pixels, b.frames[50].pixels);
+  double err = 0;
+  const Eigen::Matrix4d i2p = readConfigTransform (kPlusData + "/PlusDeviceSet_NwirePhantomFreehand_vtkVolumeReconstructorTest2.xml",
+                                                   "Image", "Probe", &err);
+  EXPECT_NEAR (i2p (0, 3), -103.5322, 1e-9);
+  EXPECT_NEAR (i2p (2, 2), 0.0760, 1e-9);
+  EXPECT_NEAR (err, 0.508027, 1e-9);
+  EXPECT_TRUE (isRigid (i2p, true));
+}
+
+TEST (SequenceIO, RealPlusSpineSequenceAndConfigErrors)
+{
+  const std::string mha = kPlusData + "/SpinePhantomFreehand.igs.mha";
+  if (!exists (mha))
+    GTEST_SKIP () << "no ../shared/data/plus";
+  const TrackedSequence s = readTrackedSequence (mha);
+  EXPECT_EQ (s.frames.size (), 21u);
+  const std::string cfg = kPlusData + "/PlusDeviceSet_SpinePhantomFreehandReconstructionOnly.xml";
+  const Eigen::Matrix4d i2p = readConfigTransform (cfg, "Image", "Probe");
+  EXPECT_NEAR (i2p (0, 3), 15.3978, 1e-9);
+  // Eq. 1 on the real data: points in the Reference frame exist and are finite.
+  MaskToPointCloud m2p;
+  m2p.setImageToProbe (i2p);
+  m2p.setCoordinateFrame (MaskToPointCloud::Frame::Reference);
+  m2p.setFrameInterval (5);
+  MaskToPointCloud::Stats st;
+  const auto cloud = m2p.compute (s, &st);
+  EXPECT_EQ (st.frames_used, 5u);
+  EXPECT_GT (cloud->size (), 0u);
+  try
+  {
+    readConfigTransform (cfg, "Image", "Elsewhere");
+    FAIL ();
+  }
+  catch (const std::runtime_error &e)
+  {
+    EXPECT_NE (std::string (e.what ()).find (cfg), std::string::npos);
+  }
+}
+
+// ---- Eq. 1 ------------------------------------------------------------------------------------------------------
+
+TEST (Eq1, HandComputedPixelAndSkippedFrames)
+{
+  TrackedSequence s;
+  s.width = 4;
+  s.height = 3;
+  TrackedFrame f;
+  f.pixels.assign (12, 0);
+  f.pixels[1 * 4 + 2] = 1;  // x = 2 (column), y = 1 (row)
+  Eigen::Matrix4d p2t = Eigen::Matrix4d::Identity ();
+  p2t.topLeftCorner<3, 3> () = Eigen::AngleAxisd (M_PI / 2, Eigen::Vector3d::UnitZ ()).toRotationMatrix ();
+  p2t.topRightCorner<3, 1> () = Eigen::Vector3d (100, 200, 300);
+  f.transforms["ProbeToTracker"] = p2t;
+  f.transform_ok["ProbeToTracker"] = true;
+  s.frames.push_back (f);
+  TrackedFrame bad = f;
+  bad.transform_ok["ProbeToTracker"] = false;
+  s.frames.push_back (bad);
+  // ImageToProbe: 0.5 mm/pixel along x, 0.25 mm along y, offset (1, 2, 3).
+  Eigen::Matrix4d mc = Eigen::Matrix4d::Identity ();
+  mc (0, 0) = 0.5;
+  mc (1, 1) = 0.25;
+  mc.topRightCorner<3, 1> () = Eigen::Vector3d (1, 2, 3);
+  MaskToPointCloud m2p;
+  m2p.setImageToProbe (mc);
+  MaskToPointCloud::Stats st;
+  const auto c = m2p.compute (s, &st);
+  ASSERT_EQ (c->size (), 1u);
+  // probe = (0.5·2 + 1, 0.25·1 + 2, 3) = (2, 2.25, 3); rotate 90° about z: (−2.25, 2, 3); + (100, 200, 300).
+  EXPECT_NEAR ((*c)[0].x, 97.75f, 1e-4);
+  EXPECT_NEAR ((*c)[0].y, 202.f, 1e-4);
+  EXPECT_NEAR ((*c)[0].z, 303.f, 1e-4);
+  EXPECT_EQ (st.frames_used, 1u);
+  EXPECT_EQ (st.frames_invalid, 1u);
+  // Reference frame: ReferenceToTracker = translation (100, 200, 300) ⇒ the point minus it.
+  Eigen::Matrix4d r2t = Eigen::Matrix4d::Identity ();
+  r2t.topRightCorner<3, 1> () = Eigen::Vector3d (100, 200, 300);
+  s.frames[0].transforms["ReferenceToTracker"] = r2t;
+  m2p.setCoordinateFrame (MaskToPointCloud::Frame::Reference);
+  const auto cr = m2p.compute (s);
+  ASSERT_EQ (cr->size (), 1u);
+  EXPECT_NEAR (cr->at (0).x, -2.25f, 1e-4);
+  // Clip rectangle and labels exclude the pixel.
+  m2p.setCoordinateFrame (MaskToPointCloud::Frame::Tracker);
+  m2p.setClipRectangle (0, 0, 2, 3);
+  EXPECT_EQ (m2p.compute (s)->size (), 0u);
+  m2p.setClipRectangle (0, 0, 0, 0);
+  m2p.setLabels ({2});
+  EXPECT_EQ (m2p.compute (s)->size (), 0u);
+  // A degenerate calibration is refused.
+  m2p.setImageToProbe (Eigen::Matrix4d::Zero ());
+  EXPECT_THROW (m2p.compute (s), std::runtime_error);
+}
+
+// ---- voxel filters ----------------------------------------------------------------------------------------------
+
+TEST (VoxelFilter, CountsCentresMinimumAndBoundary)
+{
+  pcl::PointCloud<pcl::PointXYZ>::Ptr c (new pcl::PointCloud<pcl::PointXYZ>);
+  // Three points in voxel (0,0,0) of a 0.5 grid at origin (0,0,0), one in voxel (2,0,0).
+  c->push_back (pcl::PointXYZ (0.1f, 0.1f, 0.1f));
+  c->push_back (pcl::PointXYZ (0.4f, 0.2f, 0.3f));
+  c->push_back (pcl::PointXYZ (0.2f, 0.45f, 0.01f));
+  c->push_back (pcl::PointXYZ (1.2f, 0.3f, 0.3f));
+  pcl::VoxelGridOccupancy<pcl::PointXYZ> vg;
+  vg.setInputCloud (c);
+  vg.setLeafSize (0.5);
+  pcl::PointCloud<pcl::PointXYZ> out;
+  vg.filter (out);
+  ASSERT_EQ (out.size (), 2u);
+  EXPECT_NEAR (out[0].x, 0.25f, 1e-6);
+  EXPECT_NEAR (out[0].y, 0.25f, 1e-6);
+  EXPECT_NEAR (out[1].x, 1.25f, 1e-6);
+  const auto &v = vg.getOccupancy ();
+  std::uint32_t total = 0, max = 0;
+  for (auto n : v.counts)
+  {
+    total += n;
+    max = std::max (max, n);
+  }
+  EXPECT_EQ (total, 4u);
+  EXPECT_EQ (max, 3u);
+  vg.setMinimumCount (2);
+  vg.filter (out);
+  EXPECT_EQ (out.size (), 1u);
+  // A fixed origin shifts the grid.
+  vg.setMinimumCount (1);
+  vg.setGridOrigin (Eigen::Vector3d (0.25, 0, 0));
+  vg.filter (out);
+  EXPECT_NEAR (out[0].x, 0.0f, 1e-6);  // voxel [-0.25, 0.25) holds x = 0.1 and 0.2
+}
+
+TEST (VoxelFilter, SurfacePointCloudHasNoInteriorVoxels)
+{
+  // A solid ball on a 0.5 mm lattice: boundary voxels are exactly the occupied ones with an empty 6-neighbour.
+  pcl::PointCloud<pcl::PointXYZ>::Ptr c (new pcl::PointCloud<pcl::PointXYZ>);
+  for (float x = -5; x <= 5; x += 0.25f)
+    for (float y = -5; y <= 5; y += 0.25f)
+      for (float z = -5; z <= 5; z += 0.25f)
+        if (x * x + y * y + z * z <= 16.f)
+          c->push_back (pcl::PointXYZ (x, y, z));
+  pcl::VoxelGridOccupancy<pcl::PointXYZ> vg;
+  vg.setInputCloud (c);
+  vg.setLeafSize (0.5);
+  pcl::PointCloud<pcl::PointXYZ> vpc, spc;
+  vg.filter (vpc);
+  vg.setBoundaryOnly (true);
+  vg.filter (spc);
+  EXPECT_LT (spc.size (), vpc.size () / 2);
+  EXPECT_GT (spc.size (), 0u);
+  // Every SPC voxel has a 6-neighbour outside the VPC; every VPC voxel without one is absent from the SPC.
+  std::set<std::tuple<int, int, int>> full, surface;
+  auto key = [] (const pcl::PointXYZ &p) {
+    return std::make_tuple (int (std::floor (p.x / 0.5f)), int (std::floor (p.y / 0.5f)), int (std::floor (p.z / 0.5f)));
+  };
+  for (const auto &p : vpc)
+    full.insert (key (p));
+  for (const auto &p : spc)
+    surface.insert (key (p));
+  for (const auto &k : full)
+  {
+    const auto [i, j, l] = k;
+    const bool open = !full.count ({i - 1, j, l}) || !full.count ({i + 1, j, l}) || !full.count ({i, j - 1, l}) ||
+                      !full.count ({i, j + 1, l}) || !full.count ({i, j, l - 1}) || !full.count ({i, j, l + 1});
+    EXPECT_EQ (open, surface.count (k) == 1);
+  }
+  const std::string vti = tempPath ("occ.vti"), mha = tempPath ("occ.mha");
+  vg.getOccupancy ().write (vti);
+  vg.getOccupancy ().write (mha);
+  EXPECT_TRUE (exists (vti));
+  EXPECT_TRUE (exists (mha));
+  EXPECT_THROW (vg.getOccupancy ().write (tempPath ("occ.nii")), std::runtime_error);
+}
+
+// ---- simulator and ISO-surface ---------------------------------------------------------------------------------
+
+TEST (Simulator, DeterministicBySeed)
+{
+  SweepSettings s;
+  s.frame_spacing_mm = 2.0;
+  s.pixel_spacing_mm = 0.5;
+  const auto ph = Phantom::builtIn ("vertebra");
+  const auto a = simulateSweep (*ph, s), b = simulateSweep (*ph, s);
+  s.seed = 2;
+  const auto c = simulateSweep (*ph, s);
+  ASSERT_EQ (a.sequence.frames.size (), b.sequence.frames.size ());
+  for (std::size_t i = 0; i < a.sequence.frames.size (); ++i)
+  {
+    EXPECT_EQ (a.sequence.frames[i].pixels, b.sequence.frames[i].pixels);
+    EXPECT_EQ (a.sequence.frames[i].transforms.at ("ProbeToTracker"), b.sequence.frames[i].transforms.at ("ProbeToTracker"));
+  }
+  bool differ = a.sequence.frames.size () != c.sequence.frames.size ();
+  for (std::size_t i = 0; !differ && i < a.sequence.frames.size (); ++i)
+    differ = a.sequence.frames[i].pixels != c.sequence.frames[i].pixels;
+  EXPECT_TRUE (differ);
+}
+
+TEST (Simulator, MaskPointsLieInsideThePhantomUpToTheNoise)
+{
+  for (const std::string &name : Phantom::builtInNames ())
+  {
+    SweepSettings s;
+    s.frame_spacing_mm = 1.5;
+    s.pixel_spacing_mm = 0.4;
+    s.corruption = SweepCorruption::preset ("none");
+    s.corruption.boundary_jitter_mm = 0.3;  // masks still jitter; tracking is exact here
+    const auto ph = Phantom::builtIn (name);
+    const auto sw = simulateSweep (*ph, s);
+    MaskToPointCloud m2p;
+    m2p.setImageToProbe (sw.image_to_probe_reported);
+    const auto cloud = m2p.compute (sw.sequence);
+    ASSERT_GT (cloud->size (), 100u) << name;
+    // Jitter has unit variance × amplitude over 6 waves: |offset| ≤ amplitude·6/√3.
+    const double bound = 0.3 * 6 / std::sqrt (3.0) + 1e-3;
+    for (std::size_t i = 0; i < cloud->size (); i += 7)
+    {
+      const Eigen::Vector3d p = (*cloud)[i].getVector3fMap ().cast<double> () - s.phantom_offset_mm;
+      ASSERT_LT (ph->sdf (p), bound) << name;
+    }
+  }
+  EXPECT_THROW (Phantom::builtIn ("teapot"), std::invalid_argument);
+  EXPECT_THROW (Phantom::fromMeshFile ("/nonexistent.stl"), std::runtime_error);
+}
+
+TEST (IsoSurface, SimulatedSphereSweepIsOneGenusZeroSurfaceNearTheTruth)
+{
+  SweepSettings s;
+  s.pixel_spacing_mm = 0.25;
+  s.frame_spacing_mm = 0.5;
+  s.corruption = SweepCorruption::preset ("mild");
+  const auto ph = Phantom::builtIn ("sphere");
+  const auto sw = simulateSweep (*ph, s);
+  MaskToPointCloud m2p;
+  m2p.setImageToProbe (sw.image_to_probe_reported);
+  const auto cloud = m2p.compute (sw.sequence);
+  pcl::VoxelGridOccupancy<pcl::PointXYZ> vg;
+  vg.setInputCloud (cloud);
+  vg.setLeafSize (0.5);
+  vg.setMinimumCount (2);  // speckle blobs are small
+  pcl::PointCloud<pcl::PointXYZ> vox;
+  vg.filter (vox);
+  OccupancyIsoSurface iso;
+  pcl::PolygonMesh mesh;
+  iso.reconstruct (vg.getOccupancy (), mesh);
+  const auto t = computeMeshTopology (mesh);
+  EXPECT_EQ (t.components, 1u) << t.summary ();
+  EXPECT_EQ (t.genus, 0);
+  EXPECT_TRUE (t.watertight);
+  // Mild corruption: 0.3 mm tracking noise, 0.15 mm jitter, 0.5 mm voxels: the mean vertex distance to the
+  // true sphere (r = 12) stays under one voxel.
+  double mean = 0;
+  const auto v = test_shapes::meshVertices (mesh);
+  for (const auto &p : v)
+    mean += std::fabs ((p.getVector3fMap ().cast<double> () - s.phantom_offset_mm).norm () - 12.0) / v.size ();
+  EXPECT_LT (mean, 0.5);
+  // The ground-truth mesh is the sphere, in the tracker frame.
+  for (const auto &p : test_shapes::meshVertices (sw.ground_truth))
+    ASSERT_NEAR ((p.getVector3fMap ().cast<double> () - s.phantom_offset_mm).norm (), 12.0, 0.02);
+}

@@ -1,0 +1,228 @@
+#include "freehand_input.h"
+
+#include <pcl/io/pcd_io.h>
+
+#include <cstdio>
+
+namespace pcl_neural_sdf
+{
+namespace tools
+{
+std::vector<OptionDoc>
+freehandOptionDocs ()
+{
+  return {
+      {"-config", true, "", "PLUS device-set config holding <Transform From=\"Image\" To=\"Probe\">"},
+      {"-frame", true, "tracker", "tracker | reference: the frame of the output (Eq. 1)"},
+      {"-skip", true, "1", "use every N-th frame"},
+      {"-clip", true, "", "x0,y0,w,h: only pixels in this rectangle"},
+      {"-labels", true, "", "comma-separated mask values that are the object (default: any non-zero)"},
+      {"-grid", true, "0.5", "voxel size in mm (paper Table V: 0.5 EM tracker, 0.1 optical, 0.2 carotid)"},
+      {"-grid_origin", true, "0,0,0", "fixed origin of the voxel grid, mm"},
+      {"-min_count", true, "1", "voxels with fewer points are dropped (speckle)"},
+      {"-spc", false, "off", "keep boundary voxels only (surface point cloud) instead of all (volumetric)"},
+      {"-save_cloud", true, "", "write the voxelised cloud (.pcd)"},
+      {"-save_volume", true, "", "write the occupancy volume (.vti or .mha)"},
+  };
+}
+
+namespace
+{
+std::vector<double>
+numberList (const std::string &s, const std::string &option)
+{
+  std::vector<double> out;
+  std::string t = s;
+  std::replace (t.begin (), t.end (), ',', ' ');
+  std::istringstream in (t);
+  std::string tok;
+  while (in >> tok)
+  {
+    char *end = nullptr;
+    const double v = std::strtod (tok.c_str (), &end);
+    if (end == tok.c_str () || *end)
+      throw ToolError ("option " + option + ": '" + tok + "' is not a number");
+    out.push_back (v);
+  }
+  return out;
+}
+
+bool
+isSequence (const std::string &path)
+{
+  const std::string e = lowerExtension (path);
+  return e == ".mha" || e == ".nrrd";
+}
+} // namespace
+
+FreehandInput
+loadFreehandInput (int argc, char **argv, const std::string &input, PhaseTimer &timer)
+{
+  FreehandInput in;
+  std::string config, frame = "tracker", clip, labels, grid_origin = "0,0,0", save_cloud, save_volume;
+  int skip = 1, min_count = 1;
+  double grid = 0.5;
+  parseValue (argc, argv, "-config", config);
+  parseValue (argc, argv, "-frame", frame);
+  parseValue (argc, argv, "-skip", skip);
+  parseValue (argc, argv, "-clip", clip);
+  parseValue (argc, argv, "-labels", labels);
+  parseValue (argc, argv, "-grid", grid);
+  parseValue (argc, argv, "-grid_origin", grid_origin);
+  parseValue (argc, argv, "-min_count", min_count);
+  parseValue (argc, argv, "-save_cloud", save_cloud);
+  parseValue (argc, argv, "-save_volume", save_volume);
+  if (!(grid > 0))
+    throw ToolError ("option -grid must be > 0");
+  if (frame != "tracker" && frame != "reference")
+    throw ToolError ("option -frame: use tracker or reference, not '" + frame + "'");
+  if (skip < 1 || min_count < 1)
+    throw ToolError ("options -skip and -min_count must be >= 1");
+  const auto origin = numberList (grid_origin, "-grid_origin");
+  if (origin.size () != 3)
+    throw ToolError ("option -grid_origin needs 3 numbers");
+  if (!save_cloud.empty ())
+    checkWritable (save_cloud, {".pcd"});
+  if (!save_volume.empty ())
+    checkWritable (save_volume, {".vti", ".mha"});
+
+  if (isSequence (input))
+  {
+    in.from_sequence = true;
+    timer.start ("loading", "Loading " + input);
+    TrackedSequence seq;
+    try
+    {
+      seq = readTrackedSequence (input);
+    }
+    catch (const std::exception &e)
+    {
+      throw ToolError (e.what ());
+    }
+    timer.stop (std::to_string (seq.frames.size ()) + " frames " + std::to_string (seq.width) + "x" + std::to_string (seq.height));
+    MaskToPointCloud m2p;
+    Eigen::Matrix4d i2p;
+    try
+    {
+      if (!config.empty ())
+        i2p = readConfigTransform (config, "Image", "Probe");
+      else
+      {
+        const Eigen::Matrix4d *t = seq.frames.empty () ? nullptr : seq.frames[0].validTransform ("ImageToProbe");
+        if (!t)
+          throw ToolError (input + ": no ImageToProbe in the sequence; give the calibration with -config cfg.xml");
+        i2p = *t;
+      }
+    }
+    catch (const ToolError &)
+    {
+      throw;
+    }
+    catch (const std::exception &e)
+    {
+      throw ToolError (e.what ());
+    }
+    if (!isRigid (i2p, true))
+      throw ToolError ((config.empty () ? input : config) + ": ImageToProbe is degenerate (not rotation × pixel scales)");
+    m2p.setImageToProbe (i2p);
+    m2p.setCoordinateFrame (frame == "tracker" ? MaskToPointCloud::Frame::Tracker : MaskToPointCloud::Frame::Reference);
+    m2p.setFrameInterval (skip);
+    if (!clip.empty ())
+    {
+      const auto c = numberList (clip, "-clip");
+      if (c.size () != 4)
+        throw ToolError ("option -clip needs x0,y0,w,h");
+      m2p.setClipRectangle (int (c[0]), int (c[1]), int (c[2]), int (c[3]));
+    }
+    if (!labels.empty ())
+    {
+      std::vector<int> l;
+      for (double v : numberList (labels, "-labels"))
+        l.push_back (int (v));
+      m2p.setLabels (l);
+    }
+    timer.start ("eq1", "Mapping mask pixels to 3D (Eq. 1)");
+    try
+    {
+      in.raw = m2p.compute (seq, &in.stats);
+    }
+    catch (const std::exception &e)
+    {
+      throw ToolError (input + ": " + e.what ());
+    }
+    timer.stop (std::to_string (in.stats.points) + " points from " + std::to_string (in.stats.frames_used) + " frames, " +
+                std::to_string (in.stats.frames_invalid) + " skipped (INVALID transform or image)");
+    if (in.raw->empty ())
+      throw ToolError (input + ": the masks select no pixel (empty masks, or -labels/-clip exclude everything)");
+  }
+  else
+  {
+    timer.start ("loading", "Loading " + input);
+    in.raw = loadPointCloud (input);
+    timer.stop (std::to_string (in.raw->size ()) + " points");
+  }
+
+  timer.start ("voxelising", "Voxel grid " + std::to_string (grid) + " mm" + (hasSwitch (argc, argv, "-spc") ? " (boundary voxels)" : ""));
+  pcl::VoxelGridOccupancy<pcl::PointXYZ> vg;
+  vg.setInputCloud (in.raw);
+  vg.setLeafSize (grid);
+  vg.setGridOrigin (Eigen::Vector3d (origin[0], origin[1], origin[2]));
+  vg.setMinimumCount (static_cast<std::uint32_t> (min_count));
+  vg.setBoundaryOnly (hasSwitch (argc, argv, "-spc"));
+  in.voxels.reset (new pcl::PointCloud<pcl::PointXYZ>);
+  try
+  {
+    vg.filter (*in.voxels);
+  }
+  catch (const std::exception &e)
+  {
+    throw ToolError (input + ": " + e.what ());
+  }
+  in.volume = vg.getOccupancy ();
+  timer.stop (std::to_string (in.voxels->size ()) + " voxels");
+  if (in.voxels->empty ())
+    throw ToolError (input + ": no voxel reaches -min_count " + std::to_string (min_count));
+  if (!save_cloud.empty ())
+  {
+    const std::string tmp = save_cloud + ".partial.pcd";
+    if (pcl::io::savePCDFileBinary (tmp, *in.voxels) < 0 || std::rename (tmp.c_str (), save_cloud.c_str ()) != 0)
+    {
+      std::remove (tmp.c_str ());
+      throw ToolError (save_cloud + ": cannot write");
+    }
+    std::fprintf (stderr, "Wrote %s\n", save_cloud.c_str ());
+  }
+  if (!save_volume.empty ())
+  {
+    try
+    {
+      in.volume.write (save_volume);
+    }
+    catch (const std::exception &e)
+    {
+      throw ToolError (e.what ());
+    }
+    std::fprintf (stderr, "Wrote %s\n", save_volume.c_str ());
+  }
+  return in;
+}
+
+void
+addFreehandJson (Json &j, const FreehandInput &in, int argc, char **argv)
+{
+  double grid = 0.5;
+  parseValue (argc, argv, "-grid", grid);
+  Json f;
+  f.set ("from_sequence", in.from_sequence)
+      .set ("frames_total", in.stats.frames_total)
+      .set ("frames_used", in.stats.frames_used)
+      .set ("frames_invalid", in.stats.frames_invalid)
+      .set ("frames_empty", in.stats.frames_empty)
+      .set ("mask_points", in.raw ? in.raw->size () : 0)
+      .set ("voxels", in.voxels ? in.voxels->size () : 0)
+      .set ("grid_mm", grid)
+      .set ("surface_point_cloud", hasSwitch (argc, argv, "-spc"));
+  j.set ("input_cloud", f);
+}
+} // namespace tools
+} // namespace pcl_neural_sdf

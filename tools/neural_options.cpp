@@ -1,0 +1,279 @@
+#include "neural_options.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <unistd.h>
+
+namespace pcl_neural_sdf
+{
+namespace tools
+{
+namespace
+{
+std::string
+num (double v)
+{
+  std::ostringstream o;
+  o << v;
+  return o.str ();
+}
+} // namespace
+
+std::vector<OptionDoc>
+neuralOptionDocs ()
+{
+  const NeuralSdfOptions d;
+  return {
+      {"-preset", true, "funsr", "funsr | paper | neural_pull | scc_only | adl_only (applied first; flags below override)"},
+      {"-iterations", true, num (d.iterations), "training iterations"},
+      {"-batch", true, num (d.batch_size), "queries per iteration"},
+      {"-lr", true, num (d.learning_rate), "SDF learning rate (warm-up, then cosine to 0)"},
+      {"-warmup", true, num (d.warmup_iterations), "warm-up iterations"},
+      {"-disc_lr", true, num (d.disc_learning_rate), "discriminator learning rate"},
+      {"-hidden_layers", true, num (d.hidden_layers), "SDF network hidden layers"},
+      {"-hidden_width", true, num (d.hidden_width), "SDF network width"},
+      {"-skip_layer", true, num (d.skip_layer), "layer taking the input again (negative: none; default middle if fewer layers)"},
+      {"-disc_width", true, num (d.disc_width), "discriminator width"},
+      {"-knn", true, num (d.knn_k), "sigma = distance to the k-th neighbour"},
+      {"-sigma_scale", true, num (d.sigma_scale), "queries ~ p + sigma_scale*sigma*N(0,I)"},
+      {"-queries_per_point", true, num (d.queries_per_point), "queries drawn around each point"},
+      {"-uniform_queries", true, num (d.uniform_queries), "queries drawn from the uniform lattices"},
+      {"-downsample_limit", true, num (double (d.downsample_limit)), "clouds larger than this are downsampled"},
+      {"-downsample", true, "fps", "fps (farthest point, 5000+15000) | random"},
+      {"-lambda_scc", true, num (d.lambda_scc), "weight of the sign consistency constraint"},
+      {"-lambda_adv", true, num (d.lambda_adv), "weight of the adversarial on-surface constraint"},
+      {"-no_scc", false, "off", "disable the sign consistency constraint"},
+      {"-no_adl", false, "off", "disable the adversarial on-surface constraint"},
+      {"-squared_pull", false, "off", "squared pull loss (paper Eq. 4) instead of the distance"},
+      {"-resolution", true, num (d.resolution), "marching-cubes cells along the padded box's largest side"},
+      {"-padding", true, num (d.padding), "box padding per side, fraction of the largest extent"},
+      {"-iso", true, num (d.iso_level), "iso-level of the surface, input units (mm)"},
+      {"-band", true, num (d.band_factor), "coarse-to-fine band, in cell diagonals"},
+      {"-seed", true, num (double (d.seed)), "random seed (same seed => same mesh on CPU)"},
+      {"-device", true, d.device, "cpu | cuda | cuda:N"},
+      {"-threads", true, "0", "threads (0 = all cores)"},
+  };
+}
+
+std::vector<OptionDoc>
+commonOptionDocs ()
+{
+  return {
+      {"-progress", true, "100", "print progress every N iterations"},
+      {"-json", true, "", "write settings, timings and results as JSON"},
+      {"-v", false, "off", "verbose PCL messages"},
+      {"-h", false, "", "this help"},
+  };
+}
+
+void
+printOptions (const std::vector<OptionDoc> &docs)
+{
+  for (const auto &o : docs)
+    std::fprintf (stderr, "  %-20s %s [%s]\n", (o.name + (o.takes_value ? " X" : "")).c_str (), o.help.c_str (),
+                  o.default_value.c_str ());
+}
+
+void
+rejectUnknown (int argc, char **argv, const std::vector<OptionDoc> &docs)
+{
+  std::vector<std::string> known;
+  for (const auto &d : docs)
+    known.push_back (d.name);
+  known.push_back ("--help");
+  rejectUnknownOptions (argc, argv, known);
+}
+
+std::vector<std::string>
+positionalArguments (int argc, char **argv, const std::vector<OptionDoc> &docs)
+{
+  std::vector<std::string> out;
+  for (int i = 1; i < argc; ++i)
+  {
+    const std::string a = argv[i];
+    auto it = std::find_if (docs.begin (), docs.end (), [&] (const OptionDoc &o) { return a == o.name; });
+    if (it != docs.end ())
+    {
+      i += it->takes_value ? 1 : 0;
+      continue;
+    }
+    out.push_back (a);
+  }
+  return out;
+}
+
+bool
+hasSwitch (int argc, char **argv, const std::string &name)
+{
+  for (int i = 1; i < argc; ++i)
+    if (argv[i] == name)
+      return true;
+  return false;
+}
+
+NeuralSdfOptions
+parseNeuralOptions (int argc, char **argv, const std::string &default_preset)
+{
+  std::string preset = default_preset;
+  parseValue (argc, argv, "-preset", preset);
+  NeuralSdfOptions o;
+  try
+  {
+    o = NeuralSdfOptions::preset (preset);
+  }
+  catch (const std::invalid_argument &e)
+  {
+    throw ToolError (e.what ());
+  }
+  parseValue (argc, argv, "-iterations", o.iterations);
+  parseValue (argc, argv, "-batch", o.batch_size);
+  parseValue (argc, argv, "-lr", o.learning_rate);
+  parseValue (argc, argv, "-warmup", o.warmup_iterations);
+  parseValue (argc, argv, "-disc_lr", o.disc_learning_rate);
+  parseValue (argc, argv, "-hidden_layers", o.hidden_layers);
+  parseValue (argc, argv, "-hidden_width", o.hidden_width);
+  // A smaller network without an explicit skip keeps the skip in its middle.
+  if (o.skip_layer > o.hidden_layers)
+    o.skip_layer = o.hidden_layers / 2 > 0 ? o.hidden_layers / 2 : -1;
+  parseValue (argc, argv, "-skip_layer", o.skip_layer);
+  parseValue (argc, argv, "-disc_width", o.disc_width);
+  parseValue (argc, argv, "-knn", o.knn_k);
+  parseValue (argc, argv, "-sigma_scale", o.sigma_scale);
+  parseValue (argc, argv, "-queries_per_point", o.queries_per_point);
+  parseValue (argc, argv, "-uniform_queries", o.uniform_queries);
+  parseValue (argc, argv, "-downsample_limit", o.downsample_limit);
+  std::string ds = o.downsample_method == DownsampleMethod::Random ? "random" : "fps";
+  parseValue (argc, argv, "-downsample", ds);
+  if (ds != "fps" && ds != "random")
+    throw ToolError ("option -downsample: use fps or random, not '" + ds + "'");
+  o.downsample_method = ds == "fps" ? DownsampleMethod::FarthestPoint : DownsampleMethod::Random;
+  parseValue (argc, argv, "-lambda_scc", o.lambda_scc);
+  parseValue (argc, argv, "-lambda_adv", o.lambda_adv);
+  if (hasSwitch (argc, argv, "-no_scc"))
+    o.use_scc = false;
+  if (hasSwitch (argc, argv, "-no_adl"))
+    o.use_adl = false;
+  if (hasSwitch (argc, argv, "-squared_pull"))
+    o.squared_pull = true;
+  parseValue (argc, argv, "-resolution", o.resolution);
+  parseValue (argc, argv, "-padding", o.padding);
+  parseValue (argc, argv, "-iso", o.iso_level);
+  parseValue (argc, argv, "-band", o.band_factor);
+  parseValue (argc, argv, "-seed", o.seed);
+  parseValue (argc, argv, "-device", o.device);
+  parseValue (argc, argv, "-threads", o.threads);
+  try
+  {
+    o.validate ();
+  }
+  catch (const std::invalid_argument &e)
+  {
+    throw ToolError (e.what ());
+  }
+  return o;
+}
+
+Json
+settingsJson (const NeuralSdfOptions &o, const std::string &preset)
+{
+  Json j;
+  j.set ("preset", preset)
+      .set ("iterations", o.iterations)
+      .set ("batch_size", o.batch_size)
+      .set ("learning_rate", o.learning_rate)
+      .set ("warmup_iterations", o.warmup_iterations)
+      .set ("disc_learning_rate", o.disc_learning_rate)
+      .set ("hidden_layers", o.hidden_layers)
+      .set ("hidden_width", o.hidden_width)
+      .set ("skip_layer", o.skip_layer)
+      .set ("disc_width", o.disc_width)
+      .set ("knn_k", o.knn_k)
+      .set ("sigma_scale", o.sigma_scale)
+      .set ("queries_per_point", o.queries_per_point)
+      .set ("uniform_queries", o.uniform_queries)
+      .set ("downsample_limit", o.downsample_limit)
+      .set ("downsample", o.downsample_method == DownsampleMethod::Random ? "random" : "fps")
+      .set ("use_scc", o.use_scc)
+      .set ("use_adl", o.use_adl)
+      .set ("lambda_scc", o.lambda_scc)
+      .set ("lambda_adv", o.lambda_adv)
+      .set ("squared_pull", o.squared_pull)
+      .set ("half_adversarial", o.half_adversarial)
+      .set ("resolution", o.resolution)
+      .set ("padding", o.padding)
+      .set ("iso_level", o.iso_level)
+      .set ("band_factor", o.band_factor)
+      .set ("seed", static_cast<long> (o.seed))
+      .set ("device", o.device)
+      .set ("threads", o.threads);
+  return j;
+}
+
+ProgressCallback
+progressPrinter ()
+{
+  const bool tty = ::isatty (STDERR_FILENO);
+  return [tty] (const TrainingProgress &p) {
+    std::fprintf (stderr, "%s  iter %6d/%d  loss %.5f  pull %.5f  scc %.5f  adv %.4f  disc %.4f  lr %.2e  ETA %s%s",
+                  tty ? "\r" : "", p.iteration, p.iterations, p.loss_total, p.loss_pull, p.loss_scc, p.loss_adv,
+                  p.loss_disc, p.learning_rate, formatDuration (p.eta_s).c_str (), tty ? "   " : "\n");
+    if (tty && p.iteration == p.iterations)
+      std::fprintf (stderr, "\n");
+    if (interrupted ())
+      std::fprintf (stderr, "\ninterrupted: stopping training at iteration %d, meshing the current field\n", p.iteration);
+    std::fflush (stderr);
+    return !interrupted ();
+  };
+}
+
+std::vector<std::string>
+meshExtensions ()
+{
+  return {".ply", ".stl", ".obj", ".vtk"};
+}
+
+MeshTopology
+reportReconstruction (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, const pcl::PolygonMesh &mesh)
+{
+  const auto &tr = nis.getTrainingReport ();
+  const auto &mr = nis.getMeshingReport ();
+  if (nis.getTrainingEnabled ())
+  {
+    std::fprintf (stderr, "  sampling: %.3f s (%zu points used of %zu, %zu queries)\n", tr.sampling_s, tr.training_points,
+                  tr.input_points, tr.num_queries);
+    std::fprintf (stderr, "  training: %.3f s (%d iterations, %.1f ms each%s)\n", tr.training_s, tr.iterations_run,
+                  tr.iterations_run ? 1e3 * tr.training_s / tr.iterations_run : 0.0, tr.stopped_early ? ", stopped early" : "");
+  }
+  std::fprintf (stderr, "  meshing:  %.3f s (grid %dx%dx%d, %zu field evaluations, marching cubes %.3f s)\n",
+                nis.getMeshingSeconds (), mr.dims[0], mr.dims[1], mr.dims[2], mr.evaluations, mr.marching_s);
+  return reportMesh (mesh);
+}
+
+void
+addReconstructionJson (Json &j, const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, const MeshTopology &topo,
+                       const PhaseTimer &timer)
+{
+  const auto &tr = nis.getTrainingReport ();
+  const auto &mr = nis.getMeshingReport ();
+  Json timings, losses, counts;
+  timings.set ("sampling_s", tr.sampling_s).set ("training_s", tr.training_s).set ("meshing_s", nis.getMeshingSeconds ());
+  // The tool's own phases (loading, reconstruction, saving) as measured around the calls.
+  for (const auto &kv : timer.phases ())
+    timings.set (kv.first, kv.second);
+  losses.set ("total", tr.last.loss_total)
+      .set ("pull", tr.last.loss_pull)
+      .set ("scc", tr.last.loss_scc)
+      .set ("adversarial", tr.last.loss_adv)
+      .set ("discriminator", tr.last.loss_disc);
+  counts.set ("input_points", tr.input_points)
+      .set ("training_points", tr.training_points)
+      .set ("queries", tr.num_queries)
+      .set ("iterations_run", tr.iterations_run)
+      .set ("stopped_early", tr.stopped_early)
+      .set ("field_evaluations", mr.evaluations);
+  addTopologyJson (counts, topo);
+  j.set ("timings", timings).set ("final_losses", losses).set ("counts", counts);
+}
+
+} // namespace tools
+} // namespace pcl_neural_sdf

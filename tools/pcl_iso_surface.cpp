@@ -1,0 +1,104 @@
+// pcl_iso_surface: the ISO-surface baseline — voxel occupancy → closing → Gaussian → marching cubes (mm).
+#include "freehand_input.h"
+
+#include <pcl_neural_sdf/meshing/iso_surface.h>
+
+#include <cstdio>
+
+using namespace pcl_neural_sdf;
+using namespace pcl_neural_sdf::tools;
+
+namespace
+{
+std::vector<OptionDoc>
+optionDocs ()
+{
+  std::vector<OptionDoc> d{{"-hole_radius", true, "1", "morphological closing radius, voxels (0 = off)"},
+                           {"-sigma", true, "1", "Gaussian smoothing, voxels (0 = off)"},
+                           {"-iso", true, "0.5", "iso-level on the smoothed occupancy (0..1)"}};
+  for (const auto &v : freehandOptionDocs ())
+    d.push_back (v);
+  for (const auto &v : commonOptionDocs ())
+    if (v.name != "-progress")
+      d.push_back (v);
+  return d;
+}
+
+int
+run (int argc, char **argv)
+{
+  const auto docs = optionDocs ();
+  rejectUnknown (argc, argv, docs);
+  int hole_radius = 1;
+  double sigma = 1.0, iso_level = 0.5;
+  std::string json_path;
+  parseValue (argc, argv, "-hole_radius", hole_radius);
+  parseValue (argc, argv, "-sigma", sigma);
+  parseValue (argc, argv, "-iso", iso_level);
+  parseValue (argc, argv, "-json", json_path);
+  if (!(iso_level > 0 && iso_level < 1))
+    throw ToolError ("option -iso must be in (0, 1)");
+  const auto files = positionalArguments (argc, argv, docs);
+  if (files.size () != 2)
+    throw ToolError ("expected an input sequence (or cloud) and an output mesh (see -h)");
+  checkWritable (files[1], meshExtensions ());
+  if (!json_path.empty ())
+    checkWritable (json_path, {".json"});
+  PhaseTimer timer;
+  const FreehandInput in = loadFreehandInput (argc, argv, files[0], timer);
+  OccupancyIsoSurface iso;
+  iso.setHoleFillingRadius (hole_radius);
+  iso.setGaussianSigma (sigma);
+  iso.setIsoLevel (iso_level);
+  pcl::PolygonMesh mesh;
+  timer.start ("meshing", "ISO-surface");
+  try
+  {
+    iso.reconstruct (in.volume, mesh);
+  }
+  catch (const std::exception &e)
+  {
+    throw ToolError (files[0] + ": " + e.what ());
+  }
+  timer.stop ();
+  const MeshTopology topo = reportMesh (mesh);
+  timer.start ("saving", "Saving " + files[1]);
+  saveMesh (files[1], mesh);
+  timer.stop ();
+  if (!json_path.empty ())
+  {
+    Json j, counts, timings;
+    j.set ("tool", "pcl_iso_surface").set ("input", files[0]).set ("output", files[1]);
+    addFreehandJson (j, in, argc, argv);
+    addTopologyJson (counts, topo);
+    for (const auto &kv : timer.phases ())
+      timings.set (kv.first, kv.second);
+    j.set ("timings", timings).set ("counts", counts);
+    saveText (json_path, j.str () + "\n");
+  }
+  return 0;
+}
+} // namespace
+
+int
+main (int argc, char **argv)
+{
+  if (argc < 2 || hasSwitch (argc, argv, "-h") || hasSwitch (argc, argv, "--help"))
+  {
+    std::fprintf (stderr, "ISO-surface baseline: voxel occupancy -> closing -> Gaussian smoothing -> marching cubes.\n\n"
+                          "Usage: %s sequence.igs.mha -config cfg.xml output.ply [options]\n"
+                          "       %s cloud.{pcd,ply,xyz} output.ply [options]\n\nOptions (default in brackets):\n",
+                  argv[0], argv[0]);
+    printOptions (optionDocs ());
+    return argc < 2 ? 1 : 0;
+  }
+  try
+  {
+    return run (argc, argv);
+  }
+  catch (const std::exception &e)
+  {
+    std::fprintf (stderr, "pcl_iso_surface: error: %s\n", e.what ());
+    return 1;
+  }
+}

@@ -1,0 +1,209 @@
+// pcl_us_simulate: a freehand sweep over a phantom → PLUS sequence of masks + config (ImageToProbe) + true mesh.
+#include "neural_options.h"
+
+#include <pcl_neural_sdf/simulation/sweep_simulator.h>
+
+#include <cstdio>
+#include <sys/stat.h>
+
+using namespace pcl_neural_sdf;
+using namespace pcl_neural_sdf::tools;
+
+namespace
+{
+std::vector<OptionDoc>
+optionDocs ()
+{
+  const SweepSettings s;
+  const SweepCorruption c;
+  auto num = [] (double v) {
+    std::ostringstream o;
+    o << v;
+    return o.str ();
+  };
+  return {
+      {"-phantom", true, "vertebra", "sphere | ellipsoid | torus | vertebra | carotid | hip | a closed mesh file (.stl/.ply/.obj/.vtk)"},
+      {"-name", true, "<phantom>", "file name stem of the outputs"},
+      {"-format", true, "mha", "mha | nrrd"},
+      {"-uncompressed", false, "off", "write the image data uncompressed"},
+      {"-seed", true, num (double (s.seed)), "random seed"},
+      {"-corruption", true, "default", "none | mild | default (then the flags below override)"},
+      {"-pixel_spacing", true, num (s.pixel_spacing_mm), "mm per pixel (both axes)"},
+      {"-image_size", true, "0,0", "W,H pixels (0 = fit the phantom)"},
+      {"-frame_spacing", true, num (s.frame_spacing_mm), "probe travel between frames, mm"},
+      {"-standoff", true, num (s.standoff_mm), "probe face above the phantom, mm"},
+      {"-tremor", true, num (s.tremor_mm), "hand tremor amplitude, mm"},
+      {"-tilt", true, num (s.tilt_deg), "probe tilt amplitude, degrees"},
+      {"-frame_rate", true, num (s.frame_rate_hz), "frames per second (timestamps)"},
+      {"-offset", true, "40,-25,60", "phantom position in the tracker frame, mm"},
+      {"-jitter", true, num (c.boundary_jitter_mm), "boundary jitter amplitude, mm"},
+      {"-holes", true, num (c.dropout_holes_per_frame), "dropout holes per frame (mean)"},
+      {"-hole_radius", true, num (c.dropout_radius_mm), "dropout hole radius, mm"},
+      {"-speckle", true, num (c.speckle_per_frame), "false-positive blobs per frame (mean)"},
+      {"-shadow", true, num (c.shadow_depth_mm), "acoustic shadow: keep this depth below the first boundary, mm (0 = off)"},
+      {"-drop", true, num (c.dropped_frame_probability), "probability that a frame is missing"},
+      {"-tracking_noise_mm", true, num (c.tracking_noise_mm), "tracking position noise (std per axis), mm"},
+      {"-tracking_noise_deg", true, num (c.tracking_noise_deg), "tracking rotation noise (std), degrees"},
+      {"-calibration_error_mm", true, num (c.calibration_error_mm), "error of the written ImageToProbe, mm"},
+      {"-calibration_error_deg", true, num (c.calibration_error_deg), "error of the written ImageToProbe, degrees"},
+      {"-json", true, "", "write the settings and counts as JSON"},
+      {"-h", false, "", "this help"},
+  };
+}
+
+std::vector<double>
+numbers (const std::string &s, std::size_t n, const std::string &option)
+{
+  std::string t = s;
+  std::replace (t.begin (), t.end (), ',', ' ');
+  std::istringstream in (t);
+  std::vector<double> v;
+  double x;
+  while (in >> x)
+    v.push_back (x);
+  if (v.size () != n || !in.eof ())
+    throw ToolError ("option " + option + " needs " + std::to_string (n) + " comma-separated numbers");
+  return v;
+}
+
+int
+run (int argc, char **argv)
+{
+  const auto docs = optionDocs ();
+  rejectUnknown (argc, argv, docs);
+  const auto files = positionalArguments (argc, argv, docs);
+  if (files.size () != 1)
+    throw ToolError ("expected one output folder (see -h)");
+  const std::string dir = files[0];
+  std::string phantom_name = "vertebra", name, format = "mha", corruption = "default", image_size = "0,0",
+              offset = "40,-25,60", json_path;
+  parseValue (argc, argv, "-phantom", phantom_name);
+  parseValue (argc, argv, "-format", format);
+  parseValue (argc, argv, "-corruption", corruption);
+  parseValue (argc, argv, "-json", json_path);
+  if (format != "mha" && format != "nrrd")
+    throw ToolError ("option -format: use mha or nrrd");
+  SweepSettings s;
+  try
+  {
+    s.corruption = SweepCorruption::preset (corruption);
+  }
+  catch (const std::exception &e)
+  {
+    throw ToolError (e.what ());
+  }
+  parseValue (argc, argv, "-seed", s.seed);
+  parseValue (argc, argv, "-pixel_spacing", s.pixel_spacing_mm);
+  parseValue (argc, argv, "-image_size", image_size);
+  const auto wh = numbers (image_size, 2, "-image_size");
+  s.image_width = int (wh[0]);
+  s.image_height = int (wh[1]);
+  parseValue (argc, argv, "-frame_spacing", s.frame_spacing_mm);
+  parseValue (argc, argv, "-standoff", s.standoff_mm);
+  parseValue (argc, argv, "-tremor", s.tremor_mm);
+  parseValue (argc, argv, "-tilt", s.tilt_deg);
+  parseValue (argc, argv, "-frame_rate", s.frame_rate_hz);
+  parseValue (argc, argv, "-offset", offset);
+  const auto off = numbers (offset, 3, "-offset");
+  s.phantom_offset_mm = Eigen::Vector3d (off[0], off[1], off[2]);
+  auto &c = s.corruption;
+  parseValue (argc, argv, "-jitter", c.boundary_jitter_mm);
+  parseValue (argc, argv, "-holes", c.dropout_holes_per_frame);
+  parseValue (argc, argv, "-hole_radius", c.dropout_radius_mm);
+  parseValue (argc, argv, "-speckle", c.speckle_per_frame);
+  parseValue (argc, argv, "-shadow", c.shadow_depth_mm);
+  parseValue (argc, argv, "-drop", c.dropped_frame_probability);
+  parseValue (argc, argv, "-tracking_noise_mm", c.tracking_noise_mm);
+  parseValue (argc, argv, "-tracking_noise_deg", c.tracking_noise_deg);
+  parseValue (argc, argv, "-calibration_error_mm", c.calibration_error_mm);
+  parseValue (argc, argv, "-calibration_error_deg", c.calibration_error_deg);
+
+  std::shared_ptr<Phantom> phantom;
+  PhaseTimer timer;
+  timer.start ("phantom", "Phantom " + phantom_name);
+  try
+  {
+    const auto names = Phantom::builtInNames ();
+    phantom = std::find (names.begin (), names.end (), phantom_name) != names.end () ? Phantom::builtIn (phantom_name)
+                                                                                    : Phantom::fromMeshFile (phantom_name);
+  }
+  catch (const std::exception &e)
+  {
+    throw ToolError (e.what ());
+  }
+  timer.stop ();
+  name = phantom_name.find_last_of ("/.") == std::string::npos ? phantom_name : "phantom";
+  parseValue (argc, argv, "-name", name);
+  ::mkdir (dir.c_str (), 0755);
+  const std::string seq_path = dir + "/" + name + ".igs." + format, cfg_path = dir + "/" + name + "_config.xml",
+                    truth_path = dir + "/" + name + "_truth.ply";
+  checkWritable (seq_path, {".mha", ".nrrd"});
+  checkWritable (cfg_path, {".xml"});
+  checkWritable (truth_path, {".ply"});
+
+  timer.start ("simulation", "Simulating the sweep");
+  SimulatedSweep sweep;
+  try
+  {
+    sweep = simulateSweep (*phantom, s);
+  }
+  catch (const std::exception &e)
+  {
+    throw ToolError (e.what ());
+  }
+  timer.stop (std::to_string (sweep.sequence.frames.size ()) + " frames " + std::to_string (sweep.sequence.width) + "x" +
+              std::to_string (sweep.sequence.height) + ", " + std::to_string (sweep.dropped_frames) + " dropped");
+  timer.start ("writing", "Writing");
+  try
+  {
+    writeTrackedSequence (seq_path, sweep.sequence, !hasSwitch (argc, argv, "-uncompressed"));
+    writeConfig (cfg_path, {{{"Image", "Probe"}, sweep.image_to_probe_reported},
+                            {{"Reference", "Tracker"}, Eigen::Matrix4d::Identity ()}});
+  }
+  catch (const std::exception &e)
+  {
+    throw ToolError (e.what ());
+  }
+  saveMesh (truth_path, sweep.ground_truth);
+  timer.stop ();
+  std::fprintf (stderr, "Sequence:     %s\nConfig:       %s (ImageToProbe%s)\nGround truth: %s (tracker frame, mm)\n",
+                seq_path.c_str (), cfg_path.c_str (), c.calibration_error_mm > 0 || c.calibration_error_deg > 0 ? ", with calibration error" : "",
+                truth_path.c_str ());
+  if (!json_path.empty ())
+  {
+    Json j;
+    j.set ("tool", "pcl_us_simulate").set ("phantom", phantom->name ()).set ("sequence", seq_path).set ("config", cfg_path);
+    j.set ("ground_truth", truth_path).set ("frames", sweep.sequence.frames.size ()).set ("dropped_frames", sweep.dropped_frames);
+    j.set ("image_width", sweep.sequence.width).set ("image_height", sweep.sequence.height).set ("seed", long (s.seed));
+    j.set ("expected_genus", phantom->expectedGenus ());
+    saveText (json_path, j.str () + "\n");
+  }
+  return 0;
+}
+} // namespace
+
+int
+main (int argc, char **argv)
+{
+  if (argc < 2 || hasSwitch (argc, argv, "-h") || hasSwitch (argc, argv, "--help"))
+  {
+    std::fprintf (stderr,
+                  "Freehand ultrasound sweep simulator: a linear probe swept over a phantom; each mask is the phantom cut\n"
+                  "by the image plane, with seeded ultrasound-like corruption and tracking noise.\n\n"
+                  "Usage: %s output_folder [options]\n\nWrites <name>.igs.mha (PLUS sequence: masks, ProbeToTracker,\n"
+                  "timestamps), <name>_config.xml (ImageToProbe) and <name>_truth.ply (the exact surface, tracker frame).\n\n"
+                  "Options (default in brackets):\n",
+                  argv[0]);
+    printOptions (optionDocs ());
+    return argc < 2 ? 1 : 0;
+  }
+  try
+  {
+    return run (argc, argv);
+  }
+  catch (const std::exception &e)
+  {
+    std::fprintf (stderr, "pcl_us_simulate: error: %s\n", e.what ());
+    return 1;
+  }
+}
