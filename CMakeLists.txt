@@ -15,7 +15,7 @@ option(PCL_NEURAL_SDF_BUILD_TOOLS "Build the pcl_* command-line tools" ON)
 
 include(GNUInstallDirs)
 
-find_package(PCL REQUIRED COMPONENTS common io kdtree search surface)
+find_package(PCL REQUIRED COMPONENTS common io kdtree search surface registration)
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(Torch REQUIRED)
 find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel FiltersCore FiltersGeneral IOImage IOXML IOGeometry
@@ -36,6 +36,7 @@ add_library(pcl_neural_sdf SHARED
   src/sdf/neural_sdf_trainer.cpp
   src/meshing/sdf_mesher.cpp
   src/evaluation/mesh_topology.cpp
+  src/evaluation/surface_distance.cpp
   src/meshing/iso_surface.cpp
   src/freehand/tracked_sequence.cpp
   src/freehand/mask_to_points.cpp
@@ -48,8 +49,9 @@ add_library(pcl_neural_sdf::pcl_neural_sdf ALIAS pcl_neural_sdf)
 target_include_directories(pcl_neural_sdf
   PUBLIC  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
           $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
-          ${PCL_INCLUDE_DIRS}
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+# Third-party headers as system headers: their warnings are not ours to fix.
+target_include_directories(pcl_neural_sdf SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
 target_compile_definitions(pcl_neural_sdf PUBLIC ${PCL_DEFINITIONS})
 target_compile_options(pcl_neural_sdf PRIVATE ${PNS_WARNINGS})
 # LibTorch, VTK and OpenMP are private: public headers never include them (pimpl).
@@ -60,7 +62,7 @@ set_target_properties(pcl_neural_sdf PROPERTIES VERSION ${PROJECT_VERSION} SOVER
 vtk_module_autoinit(TARGETS pcl_neural_sdf MODULES ${VTK_LIBRARIES})
 
 # ---- tools -----------------------------------------------------------------------------------
-set(PNS_TOOLS pcl_neural_surface pcl_us_simulate pcl_us_reconstruct pcl_iso_surface)
+set(PNS_TOOLS pcl_neural_surface pcl_us_simulate pcl_us_reconstruct pcl_iso_surface pcl_mesh_distance pcl_mesh_topology)
 if(PCL_NEURAL_SDF_BUILD_TOOLS)
   # The tools' shared helpers, compiled once.
   add_library(pns_tool_common STATIC tools/tool_common.cpp tools/neural_options.cpp tools/freehand_input.cpp)

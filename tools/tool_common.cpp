@@ -1,5 +1,8 @@
 #include "tool_common.h"
 
+#include <pcl_neural_sdf/evaluation/surface_distance.h>
+#include <pcl_neural_sdf/vtk_messages.h>
+
 #include <pcl/console/print.h>
 #include <pcl/io/obj_io.h>
 #include <pcl/io/pcd_io.h>
@@ -91,9 +94,16 @@ struct QuietPcl
   QuietPcl ()
   {
     if (saved < pcl::console::L_DEBUG)
+    {
       pcl::console::setVerbosityLevel (pcl::console::L_ALWAYS);
+      setVtkMessages (false);
+    }
   }
-  ~QuietPcl () { pcl::console::setVerbosityLevel (saved); }
+  ~QuietPcl ()
+  {
+    pcl::console::setVerbosityLevel (saved);
+    setVtkMessages (saved >= pcl::console::L_DEBUG);
+  }
 };
 
 std::string
@@ -201,6 +211,31 @@ loadPointCloud (const std::string &path)
   if (cloud->empty ())
     throw ToolError (path + ": the point cloud is empty");
   return cloud;
+}
+
+pcl::PolygonMesh
+loadMesh (const std::string &path)
+{
+  if (!std::ifstream (path))
+    throw ToolError (path + ": cannot open for reading");
+  const std::string ext = lowerExtension (path);
+  if (ext != ".ply" && ext != ".stl" && ext != ".obj" && ext != ".vtk")
+    throw ToolError (path + ": unsupported mesh format '" + ext + "' (use .ply, .stl, .obj or .vtk)");
+  pcl::PolygonMesh mesh;
+  {
+    QuietPcl quiet;
+    if (pcl::io::loadPolygonFile (path, mesh) <= 0 && mesh.polygons.empty ())
+      throw ToolError (path + ": cannot parse as a mesh (corrupt, or no faces)");
+  }
+  try
+  {
+    checkTriangleMesh (mesh);
+  }
+  catch (const std::exception &e)
+  {
+    throw ToolError (path + ": " + e.what ());
+  }
+  return mesh;
 }
 
 void

@@ -33,6 +33,10 @@ void rejectUnknownOptions (int argc, char **argv, const std::vector<std::string>
 /** .pcd, .ply or .xyz (whitespace-separated x y z per line, '#' comments) → points. Throws ToolError. */
 pcl::PointCloud<pcl::PointXYZ>::Ptr loadPointCloud (const std::string &path);
 
+/** .ply, .stl, .obj, .vtk (what PCL's VTK reader takes): a triangle mesh. Throws ToolError naming the file when it
+  * is missing, unreadable, empty, has non-triangle faces or non-finite vertices. */
+pcl::PolygonMesh loadMesh (const std::string &path);
+
 /** .ply, .stl, .obj or .vtk. Checks the extension; writes to a temporary name, then renames. Throws ToolError. */
 void saveMesh (const std::string &path, const pcl::PolygonMesh &mesh);
 

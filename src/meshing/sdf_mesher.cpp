@@ -1,6 +1,10 @@
 #include <pcl_neural_sdf/meshing/sdf_mesher.h>
 
 #include "meshing/marching_cubes.h"
+#include <pcl_neural_sdf/vtk_messages.h>
+
+#include <vtkLogger.h>
+#include <vtkObject.h>
 
 #include <pcl/conversions.h>
 #include <pcl/point_cloud.h>
@@ -66,6 +70,13 @@ evaluateNodes (const SdfMesher::BatchEvaluator &field, const Grid &g, const std:
   }
 }
 } // namespace
+
+void
+setVtkMessages (bool on)
+{
+  vtkObject::SetGlobalWarningDisplay (on ? 1 : 0);
+  vtkLogger::SetStderrVerbosity (on ? vtkLogger::VERBOSITY_INFO : vtkLogger::VERBOSITY_OFF);
+}
 
 void
 marchingCubes (std::vector<float> &values, const int dims[3], const Eigen::Vector3d &origin, double spacing,

@@ -1,0 +1,75 @@
+#pragma once
+
+#include <pcl_neural_sdf/sdf/normalisation.h>
+
+#include <pcl/PolygonMesh.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace pcl_neural_sdf
+{
+/** Points uniformly distributed by area on a triangle mesh (seeded); a mesh without faces gives its vertices. */
+PointMatrix sampleSurface (const pcl::PolygonMesh &mesh, std::size_t n, std::uint64_t seed);
+
+/** Exact point-to-surface distances (closest point on any triangle; VTK's static cell locator). */
+class PointToSurfaceDistance
+{
+public:
+  explicit PointToSurfaceDistance (const pcl::PolygonMesh &mesh);
+  ~PointToSurfaceDistance ();
+  PointToSurfaceDistance (const PointToSurfaceDistance &) = delete;
+  PointToSurfaceDistance &operator= (const PointToSurfaceDistance &) = delete;
+  Eigen::VectorXd distances (const PointMatrix &points) const;
+
+private:
+  struct Impl;
+  Impl *impl_;
+};
+
+/** SPEC §6. d(a, B) = min_b ‖a − b‖ over samples (kd-tree), both directions. */
+struct SurfaceDistanceMetrics
+{
+  double cd_l1 = 0;        ///< ½(mean_a d(a,B) + mean_b d(b,A))
+  double cd_l2 = 0;        ///< ½(mean d² + mean d²), mm²
+  double cd_l2_root = 0;   ///< √cd_l2, mm
+  double hausdorff = 0;    ///< max of both directed maxima
+  double hd95 = 0;         ///< max of both directed 95th percentiles
+  double aad = 0;          ///< mean over both directions of point-to-surface (triangle) distance
+  double accuracy = 0;     ///< mean d(pred → gt)
+  double completeness = 0; ///< mean d(gt → pred)
+};
+
+struct SurfaceDistanceOptions
+{
+  std::size_t samples = 100000;  ///< points sampled on each mesh
+  double keep_fraction = 0.8;    ///< the paper's protocol: keep a random 80 % of each side…
+  int repeats = 5;               ///< …R times; mean ± std reported
+  std::uint64_t seed = 1;
+};
+
+struct SurfaceDistanceReport
+{
+  SurfaceDistanceMetrics mean, stddev;  ///< over the repeats
+  SurfaceDistanceMetrics full;          ///< on all samples
+  Eigen::VectorXd pred_vertex_distance; ///< per vertex of `pred`: distance to the surface of `gt`
+};
+
+/** Throws std::invalid_argument on an empty mesh, a non-triangle face or a non-finite vertex. */
+SurfaceDistanceReport compareSurfaces (const pcl::PolygonMesh &pred, const pcl::PolygonMesh &gt,
+                                       const SurfaceDistanceOptions &options = SurfaceDistanceOptions ());
+
+/** The metrics from two directed distance sets (and their point-to-surface counterparts). */
+SurfaceDistanceMetrics metricsFromDistances (const Eigen::VectorXd &pred_to_gt, const Eigen::VectorXd &gt_to_pred,
+                                             const Eigen::VectorXd &pred_to_gt_surface,
+                                             const Eigen::VectorXd &gt_to_pred_surface);
+
+/** A .vtp (VTK XML poly data) of the mesh with a per-vertex scalar array, for 3D Slicer / ParaView. Writes to a
+  * temporary name, then renames; throws std::runtime_error naming the file. */
+void writeMeshWithScalars (const std::string &path, const pcl::PolygonMesh &mesh, const Eigen::VectorXd &values,
+                           const std::string &name);
+
+/** Throws std::invalid_argument naming the problem (empty, non-triangle face, bad index, non-finite vertex). */
+void checkTriangleMesh (const pcl::PolygonMesh &mesh);
+} // namespace pcl_neural_sdf

@@ -1,0 +1,284 @@
+#include <pcl_neural_sdf/evaluation/surface_distance.h>
+#include <pcl_neural_sdf/sdf/query_sampling.h>
+
+#include <pcl/conversions.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <vtkCellArray.h>
+#include <vtkGenericCell.h>
+#include <vtkPoints.h>
+#include <vtkPolyData.h>
+#include <vtkSmartPointer.h>
+#include <vtkStaticCellLocator.h>
+#include <vtkDoubleArray.h>
+#include <vtkPointData.h>
+#include <vtkXMLPolyDataWriter.h>
+#include <cstdio>
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <random>
+#include <stdexcept>
+
+namespace pcl_neural_sdf
+{
+namespace
+{
+pcl::PointCloud<pcl::PointXYZ>
+vertices (const pcl::PolygonMesh &mesh)
+{
+  pcl::PointCloud<pcl::PointXYZ> v;
+  pcl::fromPCLPointCloud2 (mesh.cloud, v);
+  return v;
+}
+
+double
+percentile (Eigen::VectorXd v, double q)
+{
+  if (v.size () == 0)
+    return 0;
+  const Eigen::Index k = std::min<Eigen::Index> (v.size () - 1, Eigen::Index (std::ceil (q * v.size ())) - 1);
+  std::nth_element (v.data (), v.data () + std::max<Eigen::Index> (0, k), v.data () + v.size ());
+  return v[std::max<Eigen::Index> (0, k)];
+}
+
+Eigen::VectorXd
+nearestDistances (const PointMatrix &from, const PointMatrix &to)
+{
+  const auto idx = nearestNeighbours (to, from);
+  Eigen::VectorXd d (from.rows ());
+  for (Eigen::Index i = 0; i < from.rows (); ++i)
+    d[i] = (from.row (i) - to.row (idx[i])).cast<double> ().norm ();
+  return d;
+}
+
+Eigen::VectorXd
+subset (const Eigen::VectorXd &v, const std::vector<Eigen::Index> &idx)
+{
+  Eigen::VectorXd out (idx.size ());
+  for (std::size_t i = 0; i < idx.size (); ++i)
+    out[i] = v[idx[i]];
+  return out;
+}
+
+PointMatrix
+subsetRows (const PointMatrix &m, const std::vector<Eigen::Index> &idx)
+{
+  PointMatrix out (idx.size (), 3);
+  for (std::size_t i = 0; i < idx.size (); ++i)
+    out.row (i) = m.row (idx[i]);
+  return out;
+}
+} // namespace
+
+void
+checkTriangleMesh (const pcl::PolygonMesh &mesh)
+{
+  const auto v = vertices (mesh);
+  if (v.empty () || mesh.polygons.empty ())
+    throw std::invalid_argument ("the mesh is empty (no vertices or no faces)");
+  for (const auto &p : v)
+    if (!std::isfinite (p.x) || !std::isfinite (p.y) || !std::isfinite (p.z))
+      throw std::invalid_argument ("the mesh has a non-finite vertex");
+  for (const auto &f : mesh.polygons)
+  {
+    if (f.vertices.size () != 3)
+      throw std::invalid_argument ("the mesh has a face with " + std::to_string (f.vertices.size ()) + " vertices; only triangles are supported");
+    for (auto i : f.vertices)
+      if (i < 0 || std::size_t (i) >= v.size ())
+        throw std::invalid_argument ("a face references vertex " + std::to_string (i) + " of " + std::to_string (v.size ()));
+  }
+}
+
+PointMatrix
+sampleSurface (const pcl::PolygonMesh &mesh, std::size_t n, std::uint64_t seed)
+{
+  const auto v = vertices (mesh);
+  if (mesh.polygons.empty ())
+  {
+    PointMatrix m (v.size (), 3);
+    for (std::size_t i = 0; i < v.size (); ++i)
+      m.row (i) << v[i].x, v[i].y, v[i].z;
+    return m;
+  }
+  std::vector<double> cum (mesh.polygons.size ());
+  double total = 0;
+  for (std::size_t f = 0; f < mesh.polygons.size (); ++f)
+  {
+    const auto &t = mesh.polygons[f].vertices;
+    const Eigen::Vector3d a = v[t[0]].getVector3fMap ().cast<double> (), b = v[t[1]].getVector3fMap ().cast<double> (),
+                          c = v[t[2]].getVector3fMap ().cast<double> ();
+    total += 0.5 * (b - a).cross (c - a).norm ();
+    cum[f] = total;
+  }
+  if (!(total > 0))
+    throw std::invalid_argument ("the mesh has zero area");
+  std::mt19937_64 rng (seed);
+  std::uniform_real_distribution<double> u (0.0, 1.0);
+  PointMatrix out (n, 3);
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const std::size_t f = std::min<std::size_t> (std::lower_bound (cum.begin (), cum.end (), u (rng) * total) - cum.begin (), cum.size () - 1);
+    const auto &t = mesh.polygons[f].vertices;
+    double r1 = std::sqrt (u (rng)), r2 = u (rng);
+    const Eigen::Vector3d p = (1 - r1) * v[t[0]].getVector3fMap ().cast<double> () +
+                              r1 * (1 - r2) * v[t[1]].getVector3fMap ().cast<double> () +
+                              r1 * r2 * v[t[2]].getVector3fMap ().cast<double> ();
+    out.row (i) = p.transpose ().cast<float> ();
+  }
+  return out;
+}
+
+struct PointToSurfaceDistance::Impl
+{
+  vtkSmartPointer<vtkPolyData> poly;
+  vtkSmartPointer<vtkStaticCellLocator> locator;
+};
+
+PointToSurfaceDistance::PointToSurfaceDistance (const pcl::PolygonMesh &mesh) : impl_ (new Impl)
+{
+  const auto v = vertices (mesh);
+  auto pts = vtkSmartPointer<vtkPoints>::New ();
+  pts->SetDataTypeToDouble ();
+  for (const auto &p : v)
+    pts->InsertNextPoint (p.x, p.y, p.z);
+  auto cells = vtkSmartPointer<vtkCellArray>::New ();
+  for (const auto &f : mesh.polygons)
+  {
+    vtkIdType ids[3] = {f.vertices[0], f.vertices[1], f.vertices[2]};
+    cells->InsertNextCell (3, ids);
+  }
+  impl_->poly = vtkSmartPointer<vtkPolyData>::New ();
+  impl_->poly->SetPoints (pts);
+  impl_->poly->SetPolys (cells);
+  impl_->locator = vtkSmartPointer<vtkStaticCellLocator>::New ();
+  impl_->locator->SetDataSet (impl_->poly);
+  impl_->locator->BuildLocator ();
+}
+
+PointToSurfaceDistance::~PointToSurfaceDistance () { delete impl_; }
+
+Eigen::VectorXd
+PointToSurfaceDistance::distances (const PointMatrix &points) const
+{
+  Eigen::VectorXd d (points.rows ());
+  const Eigen::Index n = points.rows ();
+#pragma omp parallel
+  {
+    auto cell = vtkSmartPointer<vtkGenericCell>::New ();
+#pragma omp for schedule(static)
+    for (Eigen::Index i = 0; i < n; ++i)
+    {
+      double x[3] = {points (i, 0), points (i, 1), points (i, 2)}, closest[3], d2 = 0;
+      vtkIdType cell_id;
+      int sub_id;
+      impl_->locator->FindClosestPoint (x, closest, cell, cell_id, sub_id, d2);
+      d[i] = std::sqrt (d2);
+    }
+  }
+  return d;
+}
+
+SurfaceDistanceMetrics
+metricsFromDistances (const Eigen::VectorXd &p2g, const Eigen::VectorXd &g2p, const Eigen::VectorXd &p2g_s,
+                      const Eigen::VectorXd &g2p_s)
+{
+  SurfaceDistanceMetrics m;
+  m.accuracy = p2g.mean ();
+  m.completeness = g2p.mean ();
+  m.cd_l1 = 0.5 * (m.accuracy + m.completeness);
+  m.cd_l2 = 0.5 * (p2g.squaredNorm () / p2g.size () + g2p.squaredNorm () / g2p.size ());
+  m.cd_l2_root = std::sqrt (m.cd_l2);
+  m.hausdorff = std::max (p2g.maxCoeff (), g2p.maxCoeff ());
+  m.hd95 = std::max (percentile (p2g, 0.95), percentile (g2p, 0.95));
+  m.aad = 0.5 * (p2g_s.mean () + g2p_s.mean ());
+  return m;
+}
+
+SurfaceDistanceReport
+compareSurfaces (const pcl::PolygonMesh &pred, const pcl::PolygonMesh &gt, const SurfaceDistanceOptions &o)
+{
+  checkTriangleMesh (pred);
+  checkTriangleMesh (gt);
+  if (o.samples < 10 || !(o.keep_fraction > 0 && o.keep_fraction <= 1) || o.repeats < 1)
+    throw std::invalid_argument ("distance options: samples >= 10, keep fraction in (0, 1], repeats >= 1");
+  const PointMatrix a = sampleSurface (pred, o.samples, o.seed), b = sampleSurface (gt, o.samples, o.seed + 1);
+  const PointToSurfaceDistance to_gt (gt), to_pred (pred);
+  const Eigen::VectorXd a_s = to_gt.distances (a), b_s = to_pred.distances (b);
+
+  SurfaceDistanceReport r;
+  r.full = metricsFromDistances (nearestDistances (a, b), nearestDistances (b, a), a_s, b_s);
+  std::mt19937_64 rng (o.seed + 2);
+  std::vector<SurfaceDistanceMetrics> runs;
+  const std::size_t keep = std::max<std::size_t> (1, std::size_t (o.keep_fraction * o.samples));
+  std::vector<Eigen::Index> ia (a.rows ()), ib (b.rows ());
+  for (int rep = 0; rep < o.repeats; ++rep)
+  {
+    std::iota (ia.begin (), ia.end (), 0);
+    std::iota (ib.begin (), ib.end (), 0);
+    std::shuffle (ia.begin (), ia.end (), rng);
+    std::shuffle (ib.begin (), ib.end (), rng);
+    const std::vector<Eigen::Index> ka (ia.begin (), ia.begin () + keep), kb (ib.begin (), ib.begin () + keep);
+    const PointMatrix sa = subsetRows (a, ka), sb = subsetRows (b, kb);
+    runs.push_back (metricsFromDistances (nearestDistances (sa, sb), nearestDistances (sb, sa), subset (a_s, ka), subset (b_s, kb)));
+  }
+  auto stat = [&] (double SurfaceDistanceMetrics::*f, double &mean, double &sd) {
+    mean = 0;
+    for (const auto &m : runs)
+      mean += m.*f / runs.size ();
+    sd = 0;
+    for (const auto &m : runs)
+      sd += (m.*f - mean) * (m.*f - mean);
+    sd = runs.size () > 1 ? std::sqrt (sd / (runs.size () - 1)) : 0.0;
+  };
+  for (auto f : {&SurfaceDistanceMetrics::cd_l1, &SurfaceDistanceMetrics::cd_l2, &SurfaceDistanceMetrics::cd_l2_root,
+                 &SurfaceDistanceMetrics::hausdorff, &SurfaceDistanceMetrics::hd95, &SurfaceDistanceMetrics::aad,
+                 &SurfaceDistanceMetrics::accuracy, &SurfaceDistanceMetrics::completeness})
+    stat (f, r.mean.*f, r.stddev.*f);
+
+  const auto v = vertices (pred);
+  PointMatrix pv (v.size (), 3);
+  for (std::size_t i = 0; i < v.size (); ++i)
+    pv.row (i) << v[i].x, v[i].y, v[i].z;
+  r.pred_vertex_distance = to_gt.distances (pv);
+  return r;
+}
+void
+writeMeshWithScalars (const std::string &path, const pcl::PolygonMesh &mesh, const Eigen::VectorXd &values,
+                      const std::string &name)
+{
+  const auto v = vertices (mesh);
+  if (std::size_t (values.size ()) != v.size ())
+    throw std::runtime_error (path + ": one value per vertex needed");
+  auto pts = vtkSmartPointer<vtkPoints>::New ();
+  for (const auto &p : v)
+    pts->InsertNextPoint (p.x, p.y, p.z);
+  auto cells = vtkSmartPointer<vtkCellArray>::New ();
+  for (const auto &f : mesh.polygons)
+  {
+    std::vector<vtkIdType> ids (f.vertices.begin (), f.vertices.end ());
+    cells->InsertNextCell (vtkIdType (ids.size ()), ids.data ());
+  }
+  auto poly = vtkSmartPointer<vtkPolyData>::New ();
+  poly->SetPoints (pts);
+  poly->SetPolys (cells);
+  auto arr = vtkSmartPointer<vtkDoubleArray>::New ();
+  arr->SetName (name.c_str ());
+  for (Eigen::Index i = 0; i < values.size (); ++i)
+    arr->InsertNextValue (values[i]);
+  poly->GetPointData ()->SetScalars (arr);
+  const std::string tmp = path + ".partial.vtp";
+  auto w = vtkSmartPointer<vtkXMLPolyDataWriter>::New ();
+  w->SetFileName (tmp.c_str ());
+  w->SetInputData (poly);
+  if (w->Write () != 1 || std::rename (tmp.c_str (), path.c_str ()) != 0)
+  {
+    std::remove (tmp.c_str ());
+    throw std::runtime_error (path + ": cannot write");
+  }
+}
+} // namespace pcl_neural_sdf

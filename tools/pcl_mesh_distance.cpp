@@ -1,0 +1,200 @@
+// pcl_mesh_distance: surface distances between a reconstruction and a reference (CAD / ground truth) mesh.
+#include "neural_options.h"
+
+#include <pcl_neural_sdf/evaluation/surface_distance.h>
+
+#include <pcl/conversions.h>
+#include <pcl/io/ply_io.h>
+#include <pcl/registration/icp.h>
+
+#include <cstdio>
+
+using namespace pcl_neural_sdf;
+using namespace pcl_neural_sdf::tools;
+
+namespace
+{
+std::vector<OptionDoc>
+optionDocs ()
+{
+  const SurfaceDistanceOptions d;
+  return {
+      {"-samples", true, std::to_string (d.samples), "points sampled uniformly by area on each mesh"},
+      {"-repeats", true, std::to_string (d.repeats), "repeats of the paper's protocol (keep a random fraction of each side)"},
+      {"-keep", true, "0.8", "fraction kept per repeat"},
+      {"-seed", true, std::to_string (d.seed), "random seed of the sampling"},
+      {"-align", false, "off", "rigidly align PRED to GT first (ICP)"},
+      {"-color", true, "", "write PRED as a PLY coloured by its distance to GT (blue 0 → red at -scale)"},
+      {"-scale", true, "2", "distance (mm) shown red in -color"},
+      {"-vtp", true, "", "write PRED as a VTP with a 'distance' point array (3D Slicer, ParaView)"},
+      {"-json", true, "", "write the metrics as JSON"},
+      {"-h", false, "", "this help"},
+  };
+}
+
+void
+printHelp (const char *prog)
+{
+  std::fprintf (stderr,
+                "Surface distances between a predicted and a reference mesh (SPEC §6), in the meshes' units (mm).\n\n"
+                "Usage: %s PRED.{ply,stl,obj,vtk} GT.{ply,stl,obj,vtk} [options]\n\n"
+                "d(a,B) = min over b in B |a-b|, on points sampled uniformly by area (seeded).\n"
+                "  CD-L1 = (mean d(pred,GT) + mean d(GT,pred))/2     CD-L2 = (mean d^2 + mean d^2)/2 (and its root)\n"
+                "  HD = max of both directed maxima                   HD95 = max of both directed 95th percentiles\n"
+                "  AAD = mean over both directions of the exact point-to-triangle distance\n"
+                "  accuracy = mean d(pred,GT)                          completeness = mean d(GT,pred)\n"
+                "Reported as mean +- std over repeats keeping a random 80%% of each side (the paper's protocol), and on\n"
+                "all samples.\n\nOptions (default in brackets):\n",
+                prog);
+  printOptions (optionDocs ());
+}
+
+int
+run (int argc, char **argv)
+{
+  const auto docs = optionDocs ();
+  rejectUnknown (argc, argv, docs);
+  const auto files = positionalArguments (argc, argv, docs);
+  if (files.size () != 2)
+    throw ToolError ("expected PRED and GT meshes (see -h)");
+  SurfaceDistanceOptions o;
+  std::string color, vtp, json_path;
+  double scale = 2.0;
+  parseValue (argc, argv, "-samples", o.samples);
+  parseValue (argc, argv, "-repeats", o.repeats);
+  parseValue (argc, argv, "-keep", o.keep_fraction);
+  parseValue (argc, argv, "-seed", o.seed);
+  parseValue (argc, argv, "-color", color);
+  parseValue (argc, argv, "-scale", scale);
+  parseValue (argc, argv, "-vtp", vtp);
+  parseValue (argc, argv, "-json", json_path);
+  if (!(scale > 0))
+    throw ToolError ("option -scale must be > 0");
+  if (!color.empty ())
+    checkWritable (color, {".ply"});
+  if (!vtp.empty ())
+    checkWritable (vtp, {".vtp"});
+  if (!json_path.empty ())
+    checkWritable (json_path, {".json"});
+
+  PhaseTimer timer;
+  timer.start ("loading", "Loading meshes");
+  pcl::PolygonMesh pred = loadMesh (files[0]);
+  const pcl::PolygonMesh gt = loadMesh (files[1]);
+  timer.stop (std::to_string (pred.polygons.size ()) + " and " + std::to_string (gt.polygons.size ()) + " triangles");
+  Eigen::Matrix4f align = Eigen::Matrix4f::Identity ();
+  if (hasSwitch (argc, argv, "-align"))
+  {
+    timer.start ("aligning", "ICP alignment of PRED to GT");
+    pcl::PointCloud<pcl::PointXYZ>::Ptr a (new pcl::PointCloud<pcl::PointXYZ>), b (new pcl::PointCloud<pcl::PointXYZ>);
+    auto fill = [&] (const pcl::PolygonMesh &m, pcl::PointCloud<pcl::PointXYZ> &c) {
+      const PointMatrix s = sampleSurface (m, 20000, o.seed);
+      for (Eigen::Index i = 0; i < s.rows (); ++i)
+        c.push_back (pcl::PointXYZ (s (i, 0), s (i, 1), s (i, 2)));
+    };
+    fill (pred, *a);
+    fill (gt, *b);
+    pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
+    icp.setInputSource (a);
+    icp.setInputTarget (b);
+    icp.setMaximumIterations (100);
+    pcl::PointCloud<pcl::PointXYZ> aligned;
+    icp.align (aligned);
+    align = icp.getFinalTransformation ();
+    pcl::PointCloud<pcl::PointXYZ> v;
+    pcl::fromPCLPointCloud2 (pred.cloud, v);
+    for (auto &p : v)
+      p.getVector3fMap () = (align * p.getVector4fMap ()).head<3> ();
+    pcl::toPCLPointCloud2 (v, pred.cloud);
+    timer.stop (icp.hasConverged () ? "converged" : "NOT converged");
+  }
+  timer.start ("distances", "Distances (" + std::to_string (o.samples) + " samples per mesh, " + std::to_string (o.repeats) + " repeats)");
+  SurfaceDistanceReport r;
+  try
+  {
+    r = compareSurfaces (pred, gt, o);
+  }
+  catch (const std::exception &e)
+  {
+    throw ToolError (e.what ());
+  }
+  timer.stop ();
+
+  std::printf ("%-14s %14s %16s %12s\n", "metric (mm)", "mean", "std", "all samples");
+  const std::pair<const char *, double SurfaceDistanceMetrics::*> rows[] = {
+      {"CD-L1", &SurfaceDistanceMetrics::cd_l1},       {"CD-L2 (mm^2)", &SurfaceDistanceMetrics::cd_l2},
+      {"sqrt CD-L2", &SurfaceDistanceMetrics::cd_l2_root}, {"HD", &SurfaceDistanceMetrics::hausdorff},
+      {"HD95", &SurfaceDistanceMetrics::hd95},          {"AAD", &SurfaceDistanceMetrics::aad},
+      {"accuracy", &SurfaceDistanceMetrics::accuracy},  {"completeness", &SurfaceDistanceMetrics::completeness}};
+  Json mean, sd, all;
+  for (const auto &row : rows)
+  {
+    std::printf ("%-14s %14.4f %16.4f %12.4f\n", row.first, r.mean.*(row.second), r.stddev.*(row.second), r.full.*(row.second));
+    mean.set (row.first, r.mean.*(row.second));
+    sd.set (row.first, r.stddev.*(row.second));
+    all.set (row.first, r.full.*(row.second));
+  }
+  if (!color.empty ())
+  {
+    pcl::PointCloud<pcl::PointXYZ> v;
+    pcl::fromPCLPointCloud2 (pred.cloud, v);
+    pcl::PointCloud<pcl::PointXYZRGB> c;
+    for (std::size_t i = 0; i < v.size (); ++i)
+    {
+      const double t = std::min (1.0, r.pred_vertex_distance[i] / scale);
+      pcl::PointXYZRGB p;
+      p.x = v[i].x;
+      p.y = v[i].y;
+      p.z = v[i].z;
+      p.r = std::uint8_t (255 * t);
+      p.g = std::uint8_t (255 * (1 - std::fabs (2 * t - 1)));
+      p.b = std::uint8_t (255 * (1 - t));
+      c.push_back (p);
+    }
+    pcl::PolygonMesh out = pred;
+    pcl::toPCLPointCloud2 (c, out.cloud);
+    saveMesh (color, out);
+    std::fprintf (stderr, "Wrote %s (colour scale: blue 0 mm -> green %.3g mm -> red >= %.3g mm)\n", color.c_str (), scale / 2, scale);
+  }
+  if (!vtp.empty ())
+  {
+    try
+    {
+      writeMeshWithScalars (vtp, pred, r.pred_vertex_distance, "distance");
+    }
+    catch (const std::exception &e)
+    {
+      throw ToolError (e.what ());
+    }
+    std::fprintf (stderr, "Wrote %s\n", vtp.c_str ());
+  }
+  if (!json_path.empty ())
+  {
+    Json j;
+    j.set ("tool", "pcl_mesh_distance").set ("pred", files[0]).set ("gt", files[1]).set ("samples", o.samples);
+    j.set ("repeats", o.repeats).set ("keep_fraction", o.keep_fraction).set ("aligned", hasSwitch (argc, argv, "-align"));
+    j.set ("mean", mean).set ("std", sd).set ("all_samples", all);
+    saveText (json_path, j.str () + "\n");
+  }
+  return 0;
+}
+} // namespace
+
+int
+main (int argc, char **argv)
+{
+  if (argc < 2 || hasSwitch (argc, argv, "-h") || hasSwitch (argc, argv, "--help"))
+  {
+    printHelp (argv[0]);
+    return argc < 2 ? 1 : 0;
+  }
+  try
+  {
+    return run (argc, argv);
+  }
+  catch (const std::exception &e)
+  {
+    std::fprintf (stderr, "pcl_mesh_distance: error: %s\n", e.what ());
+    return 1;
+  }
+}

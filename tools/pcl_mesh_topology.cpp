@@ -1,0 +1,106 @@
+// pcl_mesh_topology: components, Euler characteristic, genus, boundary loops, manifoldness, area and volume.
+#include "neural_options.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <numeric>
+
+using namespace pcl_neural_sdf;
+using namespace pcl_neural_sdf::tools;
+
+namespace
+{
+std::vector<OptionDoc>
+optionDocs ()
+{
+  return {{"-weld", true, "0", "weld vertices closer than this (mesh units) first; 0 = identical positions only"},
+          {"-json", true, "", "write the result as JSON"},
+          {"-h", false, "", "this help"}};
+}
+
+int
+run (int argc, char **argv)
+{
+  const auto docs = optionDocs ();
+  rejectUnknown (argc, argv, docs);
+  const auto files = positionalArguments (argc, argv, docs);
+  if (files.empty ())
+    throw ToolError ("expected at least one mesh (see -h)");
+  double weld = 0;
+  std::string json_path;
+  parseValue (argc, argv, "-weld", weld);
+  parseValue (argc, argv, "-json", json_path);
+  if (!json_path.empty ())
+    checkWritable (json_path, {".json"});
+  Json all;
+  std::printf ("%-40s %8s %8s %6s %6s %6s %8s %10s %12s %12s\n", "mesh", "V", "F", "comp", "chi", "genus", "b-loops",
+               "watertight", "area", "volume");
+  for (const auto &f : files)
+  {
+    const pcl::PolygonMesh mesh = loadMesh (f);
+    MeshTopology t;
+    try
+    {
+      t = computeMeshTopology (mesh, weld);
+    }
+    catch (const std::exception &e)
+    {
+      throw ToolError (f + ": " + e.what ());
+    }
+    std::printf ("%-40s %8zu %8zu %6zu %6ld %6ld %8zu %10s %12.3f %12.3f\n", f.c_str (), t.vertices, t.faces, t.components,
+                 t.euler_characteristic, t.genus, t.boundary_loops, t.watertight ? "yes" : "no", t.area, t.volume);
+    if (t.components > 1)
+    {
+      std::vector<std::size_t> order (t.components);
+      std::iota (order.begin (), order.end (), 0);
+      std::sort (order.begin (), order.end (), [&] (std::size_t a, std::size_t b) { return t.component_faces[a] > t.component_faces[b]; });
+      std::printf ("  components by size (faces, genus):");
+      for (std::size_t i = 0; i < std::min<std::size_t> (order.size (), 8); ++i)
+        std::printf (" (%zu, %ld)", t.component_faces[order[i]], t.component_genus[order[i]]);
+      std::printf ("%s\n", order.size () > 8 ? " ..." : "");
+    }
+    if (t.non_manifold_edges || t.non_manifold_vertices || !t.consistently_oriented)
+      std::printf ("  %zu non-manifold edges, %zu non-manifold vertices, orientation %s\n", t.non_manifold_edges,
+                   t.non_manifold_vertices, t.consistently_oriented ? "consistent" : "INCONSISTENT");
+    Json j;
+    addTopologyJson (j, t);
+    j.set ("euler_characteristic", t.euler_characteristic)
+        .set ("boundary_loops", t.boundary_loops)
+        .set ("boundary_edges", t.boundary_edges)
+        .set ("non_manifold_edges", t.non_manifold_edges)
+        .set ("non_manifold_vertices", t.non_manifold_vertices)
+        .set ("consistently_oriented", t.consistently_oriented)
+        .set ("welded_vertices", t.welded_vertices)
+        .set ("area", t.area)
+        .set ("volume", t.volume);
+    all.set (f, j);
+  }
+  if (!json_path.empty ())
+    saveText (json_path, all.str () + "\n");
+  return 0;
+}
+} // namespace
+
+int
+main (int argc, char **argv)
+{
+  if (argc < 2 || hasSwitch (argc, argv, "-h") || hasSwitch (argc, argv, "--help"))
+  {
+    std::fprintf (stderr,
+                  "Mesh topology: vertices are welded, degenerate triangles dropped; components by union-find over faces;\n"
+                  "chi = V - E + F per component = 2 - 2g - b (b boundary loops) gives the genus g.\n\n"
+                  "Usage: %s MESH.{ply,stl,obj,vtk} [MESH2 ...] [options]\n\nOptions (default in brackets):\n",
+                  argv[0]);
+    printOptions (optionDocs ());
+    return argc < 2 ? 1 : 0;
+  }
+  try
+  {
+    return run (argc, argv);
+  }
+  catch (const std::exception &e)
+  {
+    std::fprintf (stderr, "pcl_mesh_topology: error: %s\n", e.what ());
+    return 1;
+  }
+}
