@@ -37,6 +37,8 @@ add_library(pcl_neural_sdf SHARED
   src/meshing/sdf_mesher.cpp
   src/evaluation/mesh_topology.cpp
   src/evaluation/surface_distance.cpp
+  src/evaluation/gaussian_curvature.cpp
+  src/evaluation/contour_overlap.cpp
   src/meshing/iso_surface.cpp
   src/freehand/tracked_sequence.cpp
   src/freehand/mask_to_points.cpp
@@ -62,7 +64,8 @@ set_target_properties(pcl_neural_sdf PROPERTIES VERSION ${PROJECT_VERSION} SOVER
 vtk_module_autoinit(TARGETS pcl_neural_sdf MODULES ${VTK_LIBRARIES})
 
 # ---- tools -----------------------------------------------------------------------------------
-set(PNS_TOOLS pcl_neural_surface pcl_us_simulate pcl_us_reconstruct pcl_iso_surface pcl_mesh_distance pcl_mesh_topology)
+set(PNS_TOOLS pcl_neural_surface pcl_us_simulate pcl_us_reconstruct pcl_iso_surface pcl_mesh_distance pcl_mesh_topology
+  pcl_mesh_curvature pcl_contour_overlap)
 if(PCL_NEURAL_SDF_BUILD_TOOLS)
   # The tools' shared helpers, compiled once.
   add_library(pns_tool_common STATIC tools/tool_common.cpp tools/neural_options.cpp tools/freehand_input.cpp)
@@ -74,6 +77,8 @@ if(PCL_NEURAL_SDF_BUILD_TOOLS)
     target_compile_options(${tool} PRIVATE ${PNS_WARNINGS})
     target_link_libraries(${tool} PRIVATE pns_tool_common)
   endforeach()
+  # GCC 12 reports a false -Warray-bounds inside Eigen's Umeyama (used by PCL's ICP), inlined into our code.
+  target_compile_options(pcl_mesh_distance PRIVATE -Wno-array-bounds)
   install(TARGETS ${PNS_TOOLS} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
 

@@ -12,6 +12,9 @@ target_link_libraries(test_core PRIVATE pcl_neural_sdf GTest::gtest_main)
 add_executable(test_reconstruction test_reconstruction.cpp)
 target_link_libraries(test_reconstruction PRIVATE pcl_neural_sdf GTest::gtest_main)
 
+add_executable(test_evaluation test_evaluation.cpp)
+target_link_libraries(test_evaluation PRIVATE pcl_neural_sdf GTest::gtest_main)
+
 add_executable(test_freehand test_freehand.cpp)
 target_link_libraries(test_freehand PRIVATE pcl_neural_sdf GTest::gtest_main)
 # Real PLUS data lives beside the checkout (../shared); the tests skip when it is absent.
@@ -21,10 +24,12 @@ add_executable(test_tools test_tools.cpp)
 target_link_libraries(test_tools PRIVATE pcl_neural_sdf GTest::gtest_main)
 target_compile_definitions(test_tools PRIVATE PCL_NEURAL_SURFACE_TOOL="$<TARGET_FILE:pcl_neural_surface>"
   PCL_US_SIMULATE_TOOL="$<TARGET_FILE:pcl_us_simulate>" PCL_US_RECONSTRUCT_TOOL="$<TARGET_FILE:pcl_us_reconstruct>"
-  PCL_ISO_SURFACE_TOOL="$<TARGET_FILE:pcl_iso_surface>")
-add_dependencies(test_tools pcl_neural_surface pcl_us_simulate pcl_us_reconstruct pcl_iso_surface)
+  PCL_ISO_SURFACE_TOOL="$<TARGET_FILE:pcl_iso_surface>" PCL_MESH_DISTANCE_TOOL="$<TARGET_FILE:pcl_mesh_distance>"
+  PCL_MESH_TOPOLOGY_TOOL="$<TARGET_FILE:pcl_mesh_topology>")
+add_dependencies(test_tools pcl_neural_surface pcl_us_simulate pcl_us_reconstruct pcl_iso_surface pcl_mesh_distance
+  pcl_mesh_topology)
 
-foreach(t test_losses test_core test_reconstruction test_freehand test_tools)
+foreach(t test_losses test_core test_reconstruction test_evaluation test_freehand test_tools)
   target_compile_options(${t} PRIVATE ${PNS_WARNINGS})
   target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")

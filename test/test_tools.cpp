@@ -289,3 +289,40 @@ TEST (FreehandTools, BadSequencesAndOptionsAreClearErrors)
                       "-method", out);
   expectCleanFailure (runTool (dir () + "simx -phantom teapot", kSimulate), "teapot", out);
 }
+
+// ---- the evaluation tools -----------------------------------------------------------------------------------
+
+TEST (EvaluationTools, DistanceAndTopologyOfASimulatedReconstruction)
+{
+  const std::string d = simulatedSphere ();
+  const std::string kDist = PCL_MESH_DISTANCE_TOOL, kTopo = PCL_MESH_TOPOLOGY_TOOL;
+  auto r = runTool (d + "/sphere.igs.mha -config " + d + "/sphere_config.xml " + d + "/eval_iso.ply -method iso -hole_radius 2",
+                    kReconstruct);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  const std::string out = d + "/eval";
+  r = runTool (d + "/eval_iso.ply " + d + "/sphere_truth.ply -samples 5000 -repeats 2 -json " + out + ".json -color " + out +
+                   "_col.ply -vtp " + out + ".vtp -align",
+               kDist);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  for (const char *f : {".json", "_col.ply", ".vtp"})
+    EXPECT_TRUE (exists (out + f)) << f;
+  std::ifstream jf (out + ".json");
+  std::stringstream js;
+  js << jf.rdbuf ();
+  EXPECT_NE (js.str ().find ("\"CD-L1\""), std::string::npos);
+  r = runTool (d + "/sphere_truth.ply -json " + out + "_topo.json", kTopo);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  std::ifstream tf (out + "_topo.json");
+  std::stringstream ts;
+  ts << tf.rdbuf ();
+  EXPECT_NE (ts.str ().find ("\"genus\": 0"), std::string::npos) << ts.str ();
+  // Bad meshes: a clear one-line error naming the file.
+  writeText (dir () + "garbage.ply", "garbage");
+  const std::string never = dir () + "never.json";
+  expectCleanFailure (runTool (dir () + "garbage.ply " + d + "/sphere_truth.ply -json " + never, kDist), "garbage.ply", never);
+  expectCleanFailure (runTool (dir () + "absent.stl -json " + never, kTopo), "absent.stl", never);
+  writeText (dir () + "quad.ply", "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+                                  "property float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n"
+                                  "0 0 0\n1 0 0\n0 1 0\n1 1 0\n4 0 1 3 2\n");
+  expectCleanFailure (runTool (dir () + "quad.ply -json " + never, kTopo), "only triangles", never);
+}

@@ -52,8 +52,8 @@ MeshTopology::summary () const
   return s.str ();
 }
 
-MeshTopology
-computeMeshTopology (const pcl::PolygonMesh &mesh, double weld_tolerance)
+pcl::PolygonMesh
+weldMesh (const pcl::PolygonMesh &mesh, double weld_tolerance, std::size_t *merged, std::size_t *degenerate)
 {
   pcl::PointCloud<pcl::PointXYZ> cloud;
   pcl::fromPCLPointCloud2 (mesh.cloud, cloud);
@@ -64,6 +64,7 @@ computeMeshTopology (const pcl::PolygonMesh &mesh, double weld_tolerance)
 
   // Weld: vertices in the same cell of a grid of size tolerance (or at identical positions) merge.
   std::vector<std::uint32_t> remap (n);
+  std::size_t n_merged = 0;
   {
     std::map<std::array<std::int64_t, 3>, std::uint32_t> seen;
     const double q = weld_tolerance > 0 ? 1.0 / weld_tolerance : 0.0;
@@ -86,12 +87,12 @@ computeMeshTopology (const pcl::PolygonMesh &mesh, double weld_tolerance)
       }
       auto it = seen.emplace (key, static_cast<std::uint32_t> (i)).first;
       remap[i] = it->second;
+      n_merged += (remap[i] != i);
     }
   }
-
-  MeshTopology t;
   std::vector<std::array<std::uint32_t, 3>> tris;
   tris.reserve (mesh.polygons.size ());
+  std::size_t n_degenerate = 0;
   for (const auto &poly : mesh.polygons)
   {
     if (poly.vertices.size () != 3)
@@ -107,21 +108,56 @@ computeMeshTopology (const pcl::PolygonMesh &mesh, double weld_tolerance)
     }
     if (f[0] == f[1] || f[1] == f[2] || f[0] == f[2])
     {
-      ++t.degenerate_faces;
+      ++n_degenerate;
       continue;
     }
     tris.push_back (f);
   }
+  // Compact: keep the vertices faces use, in their original order.
+  std::vector<std::int64_t> new_index (n, -1);
+  pcl::PointCloud<pcl::PointXYZ> out_cloud;
+  for (const auto &f : tris)
+    for (auto v : f)
+      new_index[v] = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (new_index[i] == 0)
+    {
+      new_index[i] = static_cast<std::int64_t> (out_cloud.size ());
+      out_cloud.push_back (cloud[i]);
+    }
+  pcl::PolygonMesh out;
+  pcl::toPCLPointCloud2 (out_cloud, out.cloud);
+  out.header = mesh.header;
+  out.polygons.resize (tris.size ());
+  for (std::size_t t = 0; t < tris.size (); ++t)
+    out.polygons[t].vertices = {static_cast<pcl::index_t> (new_index[tris[t][0]]), static_cast<pcl::index_t> (new_index[tris[t][1]]),
+                                static_cast<pcl::index_t> (new_index[tris[t][2]])};
+  if (merged)
+    *merged = n_merged;
+  if (degenerate)
+    *degenerate = n_degenerate;
+  return out;
+}
+
+MeshTopology
+computeMeshTopology (const pcl::PolygonMesh &input, double weld_tolerance)
+{
+  MeshTopology t;
+  const pcl::PolygonMesh mesh = weldMesh (input, weld_tolerance, &t.welded_vertices, &t.degenerate_faces);
+  pcl::PointCloud<pcl::PointXYZ> cloud;
+  pcl::fromPCLPointCloud2 (mesh.cloud, cloud);
+  const std::size_t n = cloud.size ();
+  std::vector<std::array<std::uint32_t, 3>> tris (mesh.polygons.size ());
+  for (std::size_t i = 0; i < tris.size (); ++i)
+    for (int c = 0; c < 3; ++c)
+      tris[i][c] = static_cast<std::uint32_t> (mesh.polygons[i].vertices[c]);
 
   std::vector<char> used (n, 0);
   for (const auto &f : tris)
     for (auto v : f)
       used[v] = 1;
   for (std::size_t i = 0; i < n; ++i)
-  {
     t.vertices += used[i];
-    t.welded_vertices += (remap[i] != i);
-  }
   t.faces = tris.size ();
 
   // Edges: use count and direction balance (+1 for a→b with a<b, −1 otherwise).

@@ -2,6 +2,7 @@
 
 #include "meshing/marching_cubes.h"
 #include <pcl_neural_sdf/vtk_messages.h>
+#include <pcl_neural_sdf/evaluation/mesh_topology.h>
 
 #include <vtkLogger.h>
 #include <vtkObject.h>
@@ -144,6 +145,8 @@ marchingCubes (std::vector<float> &values, const int dims[3], const Eigen::Vecto
   }
   pcl::toPCLPointCloud2 (cloud, mesh.cloud);
   mesh.polygons = std::move (polygons);
+  // Distinct double vertices can round to the same float: weld those, so the mesh stays manifold and closed.
+  mesh = weldMesh (mesh);
 }
 
 void

@@ -30,6 +30,11 @@ struct MeshTopology
   std::string summary () const;
 };
 
+/** Merges vertices at identical positions (or within `tolerance`: same cell of a grid of that size), drops faces
+  * that become degenerate and vertices no face uses. Throws like computeMeshTopology. */
+pcl::PolygonMesh weldMesh (const pcl::PolygonMesh &mesh, double tolerance = 0.0, std::size_t *merged = nullptr,
+                           std::size_t *degenerate = nullptr);
+
 /** Throws std::invalid_argument on a non-triangle face, an out-of-range index or a non-finite vertex. */
 MeshTopology computeMeshTopology (const pcl::PolygonMesh &mesh, double weld_tolerance = 0.0);
 

@@ -1,0 +1,145 @@
+// pcl_contour_overlap: IoU / Dice of a mesh's cross-sections against the masks of a tracked sequence.
+#include "freehand_input.h"
+
+#include <pcl_neural_sdf/evaluation/contour_overlap.h>
+
+#include <cstdio>
+
+using namespace pcl_neural_sdf;
+using namespace pcl_neural_sdf::tools;
+
+namespace
+{
+std::vector<OptionDoc>
+optionDocs ()
+{
+  return {{"-config", true, "", "PLUS config holding <Transform From=\"Image\" To=\"Probe\">"},
+          {"-frame", true, "tracker", "tracker | reference: the frame the mesh is in"},
+          {"-skip", true, "1", "use every N-th frame"},
+          {"-labels", true, "", "mask values that are the object (default: any non-zero)"},
+          {"-csv", true, "", "per frame: frame, mesh pixels, mask pixels, intersection, IoU, Dice"},
+          {"-json", true, "", "write the result as JSON"},
+          {"-h", false, "", "this help"}};
+}
+
+int
+run (int argc, char **argv)
+{
+  const auto docs = optionDocs ();
+  rejectUnknown (argc, argv, docs);
+  const auto files = positionalArguments (argc, argv, docs);
+  if (files.size () != 2)
+    throw ToolError ("expected a mesh and a tracked sequence (see -h)");
+  std::string config, frame = "tracker", labels, csv, json_path;
+  int skip = 1;
+  parseValue (argc, argv, "-config", config);
+  parseValue (argc, argv, "-frame", frame);
+  parseValue (argc, argv, "-skip", skip);
+  parseValue (argc, argv, "-labels", labels);
+  parseValue (argc, argv, "-csv", csv);
+  parseValue (argc, argv, "-json", json_path);
+  if (frame != "tracker" && frame != "reference")
+    throw ToolError ("option -frame: use tracker or reference");
+  if (!csv.empty ())
+    checkWritable (csv, {".csv"});
+  if (!json_path.empty ())
+    checkWritable (json_path, {".json"});
+  const pcl::PolygonMesh mesh = loadMesh (files[0]);
+  TrackedSequence seq;
+  Eigen::Matrix4d i2p;
+  try
+  {
+    seq = readTrackedSequence (files[1]);
+    if (config.empty ())
+      throw ToolError (files[1] + ": give the calibration with -config cfg.xml");
+    i2p = readConfigTransform (config, "Image", "Probe");
+  }
+  catch (const ToolError &)
+  {
+    throw;
+  }
+  catch (const std::exception &e)
+  {
+    throw ToolError (e.what ());
+  }
+  if (!isRigid (i2p, true))
+    throw ToolError (config + ": ImageToProbe is degenerate");
+  MaskToPointCloud m;
+  m.setImageToProbe (i2p);
+  m.setCoordinateFrame (frame == "tracker" ? MaskToPointCloud::Frame::Tracker : MaskToPointCloud::Frame::Reference);
+  m.setFrameInterval (skip);
+  if (!labels.empty ())
+  {
+    std::vector<int> l;
+    std::string t = labels;
+    std::replace (t.begin (), t.end (), ',', ' ');
+    std::istringstream in (t);
+    int x;
+    while (in >> x)
+      l.push_back (x);
+    m.setLabels (l);
+  }
+  TrackedSequence used = seq;
+  if (skip > 1)
+  {
+    used.frames.clear ();
+    for (std::size_t i = 0; i < seq.frames.size (); i += skip)
+      used.frames.push_back (seq.frames[i]);
+    m.setFrameInterval (1);
+  }
+  ContourOverlapReport r;
+  try
+  {
+    r = contourOverlap (mesh, used, m);
+  }
+  catch (const std::exception &e)
+  {
+    throw ToolError (files[0] + ": " + e.what ());
+  }
+  std::printf ("frames compared: %zu\nIoU  (all pixels) %.4f   mean per frame %.4f\nDice (all pixels) %.4f   mean per frame %.4f\n",
+               r.frames.size (), r.iou, r.mean_iou, r.dice, r.mean_dice);
+  if (!csv.empty ())
+  {
+    std::ostringstream o;
+    o << "frame,mesh_pixels,mask_pixels,intersection,iou,dice\n";
+    for (const auto &f : r.frames)
+      o << f.frame * std::size_t (skip) << "," << f.mesh_pixels << "," << f.mask_pixels << "," << f.intersection << ","
+        << f.iou << "," << f.dice << "\n";
+    saveText (csv, o.str ());
+  }
+  if (!json_path.empty ())
+  {
+    Json j;
+    j.set ("tool", "pcl_contour_overlap").set ("mesh", files[0]).set ("sequence", files[1]);
+    j.set ("frames", r.frames.size ()).set ("iou", r.iou).set ("dice", r.dice).set ("mean_iou", r.mean_iou).set ("mean_dice", r.mean_dice);
+    saveText (json_path, j.str () + "\n");
+  }
+  return 0;
+}
+} // namespace
+
+int
+main (int argc, char **argv)
+{
+  if (argc < 2 || hasSwitch (argc, argv, "-h") || hasSwitch (argc, argv, "--help"))
+  {
+    std::fprintf (stderr,
+                  "Contour overlap: each frame's image plane cuts the mesh; the contour is filled and rasterised on the\n"
+                  "frame's pixel grid (pixel centres, even-odd rule) and compared with the frame's mask:\n"
+                  "IoU = |A and B| / |A or B|, Dice = 2|A and B| / (|A| + |B|), per frame and over all pixels.\n\n"
+                  "Usage: %s MESH.{ply,stl,obj,vtk} SEQUENCE.{igs.mha,...} -config cfg.xml [options]\n\n"
+                  "Options (default in brackets):\n",
+                  argv[0]);
+    printOptions (optionDocs ());
+    return argc < 2 ? 1 : 0;
+  }
+  try
+  {
+    return run (argc, argv);
+  }
+  catch (const std::exception &e)
+  {
+    std::fprintf (stderr, "pcl_contour_overlap: error: %s\n", e.what ());
+    return 1;
+  }
+}
