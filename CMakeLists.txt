@@ -19,7 +19,8 @@ find_package(PCL REQUIRED COMPONENTS common io kdtree search surface registratio
 find_package(Eigen3 REQUIRED NO_MODULE)
 find_package(Torch REQUIRED)
 find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel FiltersCore FiltersGeneral IOImage IOXML IOGeometry
-  IOPLY IOLegacy ImagingGeneral ImagingMorphological)
+  IOPLY IOLegacy ImagingGeneral ImagingMorphological RenderingCore RenderingOpenGL2 RenderingAnnotation
+  RenderingFreeType RenderingContext2D RenderingContextOpenGL2 ChartsCore ViewsContext2D InteractionStyle)
 find_package(ZLIB REQUIRED)
 find_package(Boost REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
@@ -39,6 +40,7 @@ add_library(pcl_neural_sdf SHARED
   src/evaluation/surface_distance.cpp
   src/evaluation/gaussian_curvature.cpp
   src/evaluation/contour_overlap.cpp
+  src/evaluation/render.cpp
   src/meshing/iso_surface.cpp
   src/freehand/tracked_sequence.cpp
   src/freehand/mask_to_points.cpp
@@ -65,7 +67,7 @@ vtk_module_autoinit(TARGETS pcl_neural_sdf MODULES ${VTK_LIBRARIES})
 
 # ---- tools -----------------------------------------------------------------------------------
 set(PNS_TOOLS pcl_neural_surface pcl_us_simulate pcl_us_reconstruct pcl_iso_surface pcl_mesh_distance pcl_mesh_topology
-  pcl_mesh_curvature pcl_contour_overlap)
+  pcl_mesh_curvature pcl_contour_overlap pcl_mesh_render)
 if(PCL_NEURAL_SDF_BUILD_TOOLS)
   # The tools' shared helpers, compiled once.
   add_library(pns_tool_common STATIC tools/tool_common.cpp tools/neural_options.cpp tools/freehand_input.cpp)

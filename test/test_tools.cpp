@@ -326,3 +326,37 @@ TEST (EvaluationTools, DistanceAndTopologyOfASimulatedReconstruction)
                                   "0 0 0\n1 0 0\n0 1 0\n1 1 0\n4 0 1 3 2\n");
   expectCleanFailure (runTool (dir () + "quad.ply -json " + never, kTopo), "only triangles", never);
 }
+
+TEST (EvaluationTools, CurvatureContourOverlapAndPictures)
+{
+  const std::string d = simulatedSphere ();
+  const std::string kCurv = PCL_MESH_CURVATURE_TOOL, kOverlap = PCL_CONTOUR_OVERLAP_TOOL, kRender = PCL_MESH_RENDER_TOOL;
+  auto r = runTool (d + "/sphere_truth.ply -csv " + d + "/curv.csv -kde " + d + "/kde.csv -json " + d + "/curv.json", kCurv);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  std::ifstream cj (d + "/curv.json");
+  std::stringstream cs;
+  cs << cj.rdbuf ();
+  EXPECT_NE (cs.str ().find ("\"euler_characteristic\": 2"), std::string::npos) << cs.str ();
+  // The true surface against the sequence's own (mildly corrupted) masks overlaps well.
+  r = runTool (d + "/sphere_truth.ply " + d + "/sphere.igs.mha -config " + d + "/sphere_config.xml -csv " + d +
+                   "/overlap.csv -json " + d + "/overlap.json",
+               kOverlap);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  std::ifstream oj (d + "/overlap.json");
+  std::stringstream os;
+  os << oj.rdbuf ();
+  const auto pos = os.str ().find ("\"dice\": ");
+  ASSERT_NE (pos, std::string::npos);
+  EXPECT_GT (std::atof (os.str ().c_str () + pos + 8), 0.85) << os.str ();
+  expectCleanFailure (runTool (d + "/sphere_truth.ply " + d + "/sphere.igs.mha -json " + dir () + "never.json", kOverlap),
+                      "-config", dir () + "never.json");
+  // Pictures need a display or xvfb-run.
+  if (!std::getenv ("DISPLAY") && !exists ("/usr/bin/xvfb-run"))
+    GTEST_SKIP () << "no display and no xvfb-run";
+  r = runTool (d + "/sphere_truth.ply " + d + "/render.png -gt " + d + "/sphere_truth.ply -title test", kRender);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  EXPECT_TRUE (exists (d + "/render.png"));
+  r = runTool ("-kde " + d + "/kde.csv " + d + "/kde.png", kRender);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  EXPECT_TRUE (exists (d + "/kde.png"));
+}

@@ -52,6 +52,20 @@ parseValue (int argc, char **argv, const std::string &name, T &value)
     value = v;
   }
 }
+/** Strings are taken whole (titles may hold spaces). */
+template <>
+inline void
+parseValue<std::string> (int argc, char **argv, const std::string &name, std::string &value)
+{
+  for (int idx = 1; idx < argc; ++idx)
+  {
+    if (argv[idx] != name)
+      continue;
+    if (idx + 1 >= argc)
+      throw ToolError ("option " + name + " needs a value");
+    value = argv[idx + 1];
+  }
+}
 bool hasSwitch (int argc, char **argv, const std::string &name);
 
 /** The preset named by -preset (default `default_preset`), then every flag of neuralOptionDocs(). */

@@ -1,0 +1,174 @@
+// pcl_mesh_render: a PNG of a mesh coloured by its distance to a reference (with a scalar bar), or a plot of the
+// curvature densities written by pcl_mesh_curvature -kde. Headless machines: re-runs itself under xvfb-run.
+#include "neural_options.h"
+
+#include <pcl_neural_sdf/evaluation/render.h>
+#include <pcl_neural_sdf/evaluation/surface_distance.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <map>
+#include <unistd.h>
+
+using namespace pcl_neural_sdf;
+using namespace pcl_neural_sdf::tools;
+
+namespace
+{
+std::vector<OptionDoc>
+optionDocs ()
+{
+  return {{"-gt", true, "", "colour MESH by its distance to this reference mesh"},
+          {"-scale", true, "2", "distance (mm) at the red end of the colour bar"},
+          {"-title", true, "", "title text"},
+          {"-size", true, "1000,800", "image size W,H"},
+          {"-azimuth", true, "30", "camera azimuth, degrees"},
+          {"-elevation", true, "20", "camera elevation, degrees"},
+          {"-kde", true, "", "instead of a mesh: plot the densities of a pcl_mesh_curvature -kde CSV"},
+          {"-h", false, "", "this help"}};
+}
+
+/** VTK's X render window aborts without a display: re-run under xvfb-run when one is installed. */
+void
+ensureDisplay (int argc, char **argv)
+{
+  const char *d = std::getenv ("DISPLAY");
+  if ((d && *d) || std::getenv ("PNS_UNDER_XVFB"))
+    return;
+  if (::access ("/usr/bin/xvfb-run", X_OK) != 0)
+    return;  // the library then reports the missing display as an error
+  ::setenv ("PNS_UNDER_XVFB", "1", 1);
+  std::vector<char *> args{const_cast<char *> ("xvfb-run"), const_cast<char *> ("-a")};
+  for (int i = 0; i < argc; ++i)
+    args.push_back (argv[i]);
+  args.push_back (nullptr);
+  ::execv ("/usr/bin/xvfb-run", args.data ());
+}
+
+int
+run (int argc, char **argv)
+{
+  const auto docs = optionDocs ();
+  rejectUnknown (argc, argv, docs);
+  const auto files = positionalArguments (argc, argv, docs);
+  std::string gt, title, size = "1000,800", kde;
+  RenderOptions o;
+  parseValue (argc, argv, "-gt", gt);
+  parseValue (argc, argv, "-scale", o.scalar_max);
+  parseValue (argc, argv, "-title", title);
+  parseValue (argc, argv, "-size", size);
+  parseValue (argc, argv, "-azimuth", o.azimuth);
+  parseValue (argc, argv, "-elevation", o.elevation);
+  parseValue (argc, argv, "-kde", kde);
+  o.title = title;
+  if (std::sscanf (size.c_str (), "%d,%d", &o.width, &o.height) != 2 || o.width < 16 || o.height < 16)
+    throw ToolError ("option -size: W,H of at least 16 pixels");
+  if (!(o.scalar_max > 0))
+    throw ToolError ("option -scale must be > 0");
+  if (!kde.empty ())
+  {
+    if (files.size () != 1)
+      throw ToolError ("expected the output PNG (see -h)");
+    checkWritable (files[0], {".png"});
+    std::ifstream f (kde);
+    if (!f)
+      throw ToolError (kde + ": cannot open for reading");
+    std::string line;
+    std::getline (f, line);
+    if (line != "radius,x,density")
+      throw ToolError (kde + ": not a pcl_mesh_curvature -kde CSV (header 'radius,x,density')");
+    std::vector<std::string> names;
+    std::map<std::string, std::pair<std::vector<double>, std::vector<double>>> curves;
+    while (std::getline (f, line))
+    {
+      const auto a = line.find (','), b = line.find (',', a + 1);
+      if (a == std::string::npos || b == std::string::npos)
+        throw ToolError (kde + ": malformed line '" + line + "'");
+      const std::string r = line.substr (0, a);
+      if (!curves.count (r))
+        names.push_back (r);
+      curves[r].first.push_back (std::atof (line.substr (a + 1, b - a - 1).c_str ()));
+      curves[r].second.push_back (std::atof (line.substr (b + 1).c_str ()));
+    }
+    std::vector<std::vector<double>> xs, ys;
+    std::vector<std::string> labels;
+    for (const auto &n : names)
+    {
+      if (n == "vertex")
+        continue;  // per-vertex K has another scale; the plot compares radii
+      labels.push_back ("r = " + n);
+      xs.push_back (curves[n].first);
+      ys.push_back (curves[n].second);
+    }
+    if (labels.empty ())
+      throw ToolError (kde + ": no ball-radius densities");
+    try
+    {
+      plotCurvesPng (files[0], labels, xs, ys, "Gaussian curvature density in the ball (unit-size mesh)", "density",
+                     title.empty () ? "Gaussian curvature across radii" : title, o.width, o.height);
+    }
+    catch (const std::exception &e)
+    {
+      throw ToolError (e.what ());
+    }
+    std::fprintf (stderr, "Wrote %s\n", files[0].c_str ());
+    return 0;
+  }
+  if (files.size () != 2)
+    throw ToolError ("expected MESH and the output PNG (see -h)");
+  checkWritable (files[1], {".png"});
+  const pcl::PolygonMesh mesh = loadMesh (files[0]);
+  Eigen::VectorXd scalars;
+  if (!gt.empty ())
+  {
+    const pcl::PolygonMesh ref = loadMesh (gt);
+    const PointToSurfaceDistance d (ref);
+    pcl::PointCloud<pcl::PointXYZ> v;
+    pcl::fromPCLPointCloud2 (mesh.cloud, v);
+    PointMatrix m (v.size (), 3);
+    for (std::size_t i = 0; i < v.size (); ++i)
+      m.row (i) << v[i].x, v[i].y, v[i].z;
+    scalars = d.distances (m);
+    std::fprintf (stderr, "distance to %s: mean %.3f mm, max %.3f mm (colour scale 0 - %.3g mm)\n", gt.c_str (), scalars.mean (),
+                  scalars.maxCoeff (), o.scalar_max);
+  }
+  try
+  {
+    renderMeshPng (files[1], mesh, scalars, o);
+  }
+  catch (const std::exception &e)
+  {
+    throw ToolError (e.what ());
+  }
+  std::fprintf (stderr, "Wrote %s\n", files[1].c_str ());
+  return 0;
+}
+} // namespace
+
+int
+main (int argc, char **argv)
+{
+  if (argc < 2 || hasSwitch (argc, argv, "-h") || hasSwitch (argc, argv, "--help"))
+  {
+    std::fprintf (stderr,
+                  "Pictures: a mesh coloured by its distance to a reference, with a fixed, printed scale; or the\n"
+                  "curvature densities across radii.\n\n"
+                  "Usage: %s MESH.{ply,stl,obj,vtk} out.png [-gt GT.ply] [options]\n"
+                  "       %s -kde curvature_kde.csv out.png\n\n"
+                  "Needs an X display; on a headless machine it re-runs itself under xvfb-run -a.\n\nOptions (default in brackets):\n",
+                  argv[0], argv[0]);
+    printOptions (optionDocs ());
+    return argc < 2 ? 1 : 0;
+  }
+  try
+  {
+    ensureDisplay (argc, argv);
+    return run (argc, argv);
+  }
+  catch (const std::exception &e)
+  {
+    std::fprintf (stderr, "pcl_mesh_render: error: %s\n", e.what ());
+    return 1;
+  }
+}
