@@ -3,8 +3,10 @@
 //   BM_QuerySampling:         74 000-point cloud → farthest-point downsampling to 20 000 + queries + nearest targets
 //   BM_NearestTargets:        nearest-target precomputation alone (kd-tree), 430 000 queries into 20 000 points
 //   BM_Meshing256:            coarse-to-fine marching cubes of the funsr network at 256 cells
+//   BM_SurfaceDistance1M:     Chamfer/Hausdorff/AAD between 10⁶ and 10⁶ sampled points
 #include "test_shapes.h"
 
+#include <pcl_neural_sdf/evaluation/surface_distance.h>
 #include <pcl_neural_sdf/sdf/neural_sdf_trainer.h>
 #include <pcl_neural_sdf/sdf/query_sampling.h>
 #include <pcl_neural_sdf/surface/neural_implicit_surface.h>
@@ -89,8 +91,39 @@ BM_Meshing256 (benchmark::State &state)
     state.counters["faces"] = double (mesh.polygons.size ());
   }
 }
+pcl::PolygonMesh
+sphereMesh (double r)
+{
+  SdfMesher m;
+  m.setResolution (200);
+  pcl::PolygonMesh mesh;
+  m.extract (
+      [r] (const float *x, std::size_t n, float *out) {
+        for (std::size_t i = 0; i < n; ++i)
+          out[i] = std::sqrt (x[3 * i] * x[3 * i] + x[3 * i + 1] * x[3 * i + 1] + x[3 * i + 2] * x[3 * i + 2]) - float (r);
+      },
+      Eigen::Vector3d::Constant (-r - 2), Eigen::Vector3d::Constant (r + 2), mesh);
+  return mesh;
+}
+
+void
+BM_SurfaceDistance1M (benchmark::State &state)
+{
+  // 10⁶ area-uniform samples on each of two spheres (r = 20, 20.3 mm: a 0.3 mm error, ~160 k triangles each); one pass of the protocol
+  // (repeats = 1): kd-tree nearest both ways + exact point-to-triangle distances both ways.
+  static const pcl::PolygonMesh a = sphereMesh (20), b = sphereMesh (20.3);
+  SurfaceDistanceOptions o;
+  o.samples = 1000000;
+  o.repeats = 1;
+  for (auto _ : state)
+  {
+    const auto r = compareSurfaces (a, b, o);
+    state.counters["cd_l1"] = r.full.cd_l1;
+  }
+}
 } // namespace
 
+BENCHMARK (BM_SurfaceDistance1M)->Unit (benchmark::kMillisecond)->Iterations (1);
 BENCHMARK_CAPTURE (trainingStep, funsr, std::string ("funsr"))->UseManualTime ()->Unit (benchmark::kMillisecond)->Iterations (3);
 BENCHMARK_CAPTURE (trainingStep, neural_pull, std::string ("neural_pull"))->UseManualTime ()->Unit (benchmark::kMillisecond)->Iterations (3);
 BENCHMARK_CAPTURE (trainingStep, paper, std::string ("paper"))->UseManualTime ()->Unit (benchmark::kMillisecond)->Iterations (3);

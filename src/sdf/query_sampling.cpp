@@ -1,6 +1,8 @@
 #include <pcl_neural_sdf/sdf/query_sampling.h>
 
 #include <pcl/kdtree/kdtree_flann.h>
+
+#include <flann/flann.hpp>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
@@ -95,22 +97,23 @@ farthestPointSampling (const PointMatrix &points, int m, std::uint64_t seed, int
 std::vector<int>
 nearestNeighbours (const PointMatrix &cloud, const PointMatrix &queries, int threads)
 {
-  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
-  tree.setInputCloud (toCloud (cloud));
+  // FLANN's single kd-tree directly, in batch: PCL's per-point wrapper costs ~3× more per query (measured on
+  // 10⁶ × 10⁶ points: 5.5 µs a query through pcl::KdTreeFLANN). Exact search (unlimited checks, eps 0).
   std::vector<int> out (queries.rows ());
-  const Eigen::Index nq = queries.rows ();
-#pragma omp parallel num_threads(threadCount (threads))
-  {
-    pcl::Indices idx (1);
-    std::vector<float> d2 (1);
-#pragma omp for schedule(static)
-    for (Eigen::Index i = 0; i < nq; ++i)
-    {
-      const pcl::PointXYZ p (queries (i, 0), queries (i, 1), queries (i, 2));
-      tree.nearestKSearch (p, 1, idx, d2);
-      out[i] = idx[0];
-    }
-  }
+  if (queries.rows () == 0)
+    return out;
+  if (cloud.rows () == 0)
+    throw std::invalid_argument ("nearest neighbours in an empty cloud");
+  flann::Matrix<float> data (const_cast<float *> (cloud.data ()), cloud.rows (), 3);
+  flann::Index<flann::L2_Simple<float>> index (data, flann::KDTreeSingleIndexParams (15));
+  index.buildIndex ();
+  flann::Matrix<float> q (const_cast<float *> (queries.data ()), queries.rows (), 3);
+  std::vector<float> d2 (queries.rows ());
+  flann::Matrix<int> idx (out.data (), queries.rows (), 1);
+  flann::Matrix<float> dist (d2.data (), queries.rows (), 1);
+  flann::SearchParams params (flann::FLANN_CHECKS_UNLIMITED, 0.0f, false);
+  params.cores = threadCount (threads);
+  index.knnSearch (q, idx, dist, 1, params);
   return out;
 }
 
