@@ -29,9 +29,14 @@ for m in neural iso; do
     -color "$out/vertebra_${m}_distance.ply" -vtp "$out/vertebra_${m}_distance.vtp" 2>/dev/null | tee "$out/distance_$m.txt"
 done
 $B/pcl_mesh_topology "$out/vertebra_neural.ply" "$out/vertebra_iso.ply" "$truth" | tee "$out/topology.txt"
+$B/pcl_contour_overlap "$out/vertebra_neural.ply" "$seq" -config "$cfg" -json "$out/overlap_neural.json" | tee "$out/overlap_neural.txt"
+echo "== 4. pictures"
+$B/pcl_mesh_render "$out/vertebra_neural.ply" "$out/vertebra_neural.png" -gt "$truth" -title "neural (reduced configuration) vs truth" \
+  || echo "   (no picture: rendering needs an X display or xvfb-run)"
 echo "== outputs (tracker frame, mm)"
 echo "   input:       $seq, $cfg (PLUS sequence + ImageToProbe), volumetric cloud $out/vertebra_vpc.pcd"
 echo "   meshes:      $out/vertebra_neural.ply, $out/vertebra_iso.ply; truth $truth"
 echo "   distances:   $out/vertebra_*_distance.ply (coloured, blue 0 -> red 2 mm), .vtp (Slicer/ParaView)"
-echo "   reports:     $out/neural.json, $out/iso.json, $out/distance_*.json, $out/topology.txt"
+echo "   reports:     $out/neural.json, $out/iso.json, $out/distance_*.json, $out/topology.txt, $out/overlap_neural.json"
+echo "   picture:     $out/vertebra_neural.png"
 echo "   field:       $out/vertebra_field.nsdf (re-mesh: build/pcl_neural_surface -load_model it out.ply -resolution 384)"
