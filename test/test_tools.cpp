@@ -245,6 +245,7 @@ TEST (FreehandTools, SimulateThenReconstructIsoAndNeural)
   ASSERT_TRUE (exists (d + "/sphere_config.xml"));
   ASSERT_TRUE (exists (d + "/sphere_truth.ply"));
   const std::string seq = d + "/sphere.igs.mha -config " + d + "/sphere_config.xml";
+  // Frames 1 mm apart on a 0.5 mm grid leave empty layers: the ISO-surface needs a closing of 2 voxels.
   auto r = runTool (seq + " " + d + "/iso.ply -method iso -hole_radius 2 -json " + d + "/iso.json -save_volume " + d +
                         "/occ.vti -save_cloud " + d + "/vpc.pcd",
                     kReconstruct);
@@ -266,7 +267,6 @@ TEST (FreehandTools, BadSequencesAndOptionsAreClearErrors)
   const std::string d = simulatedSphere ();
   const std::string out = dir () + "never.ply";
   // No calibration given and none in the sequence.
-  // (frames 1 mm apart on a 0.5 mm grid leave empty layers: the ISO-surface needs a closing of 2 voxels)
   expectCleanFailure (runTool (d + "/sphere.igs.mha " + out + " -method iso", kReconstruct), "ImageToProbe", out);
   // A truncated sequence.
   {

@@ -121,25 +121,19 @@ run (int argc, char **argv)
 int
 main (int argc, char **argv)
 {
-  if (argc < 2 || hasSwitch (argc, argv, "-h") || hasSwitch (argc, argv, "--help"))
-  {
-    std::fprintf (stderr,
-                  "Contour overlap: each frame's image plane cuts the mesh; the contour is filled and rasterised on the\n"
-                  "frame's pixel grid (pixel centres, even-odd rule) and compared with the frame's mask:\n"
-                  "IoU = |A and B| / |A or B|, Dice = 2|A and B| / (|A| + |B|), per frame and over all pixels.\n\n"
-                  "Usage: %s MESH.{ply,stl,obj,vtk} SEQUENCE.{igs.mha,...} -config cfg.xml [options]\n\n"
-                  "Options (default in brackets):\n",
-                  argv[0]);
-    printOptions (optionDocs ());
-    return argc < 2 ? 1 : 0;
-  }
-  try
-  {
-    return run (argc, argv);
-  }
-  catch (const std::exception &e)
-  {
-    std::fprintf (stderr, "pcl_contour_overlap: error: %s\n", e.what ());
-    return 1;
-  }
+  return toolMain (
+        argc, argv, "pcl_contour_overlap",
+      [&] {
+        std::fprintf (stderr,
+                      "Contour overlap: each frame's image plane cuts the mesh; the contour is filled and rasterised on the\n"
+                      "frame's pixel grid (pixel centres, even-odd rule) and compared with the frame's mask:\n"
+                      "IoU = |A and B| / |A or B|, Dice = 2|A and B| / (|A| + |B|), per frame and over all pixels.\n\n"
+                      "Usage: %s MESH.{ply,stl,obj,vtk} SEQUENCE.{igs.mha,...} -config cfg.xml [options]\n\n"
+                      "Options (default in brackets):\n",
+                      argv[0]);
+        printOptions (optionDocs ());
+      },
+      [&] {
+        return run (argc, argv);
+      });
 }

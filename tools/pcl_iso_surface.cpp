@@ -83,22 +83,16 @@ run (int argc, char **argv)
 int
 main (int argc, char **argv)
 {
-  if (argc < 2 || hasSwitch (argc, argv, "-h") || hasSwitch (argc, argv, "--help"))
-  {
-    std::fprintf (stderr, "ISO-surface baseline: voxel occupancy -> closing -> Gaussian smoothing -> marching cubes.\n\n"
-                          "Usage: %s sequence.igs.mha -config cfg.xml output.ply [options]\n"
-                          "       %s cloud.{pcd,ply,xyz} output.ply [options]\n\nOptions (default in brackets):\n",
-                  argv[0], argv[0]);
-    printOptions (optionDocs ());
-    return argc < 2 ? 1 : 0;
-  }
-  try
-  {
-    return run (argc, argv);
-  }
-  catch (const std::exception &e)
-  {
-    std::fprintf (stderr, "pcl_iso_surface: error: %s\n", e.what ());
-    return 1;
-  }
+  return toolMain (
+        argc, argv, "pcl_iso_surface",
+      [&] {
+        std::fprintf (stderr, "ISO-surface baseline: voxel occupancy -> closing -> Gaussian smoothing -> marching cubes.\n\n"
+                            "Usage: %s sequence.igs.mha -config cfg.xml output.ply [options]\n"
+                            "       %s cloud.{pcd,ply,xyz} output.ply [options]\n\nOptions (default in brackets):\n",
+                      argv[0], argv[0]);
+        printOptions (optionDocs ());
+      },
+      [&] {
+        return run (argc, argv);
+      });
 }

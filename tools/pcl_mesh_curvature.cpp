@@ -120,24 +120,18 @@ run (int argc, char **argv)
 int
 main (int argc, char **argv)
 {
-  if (argc < 2 || hasSwitch (argc, argv, "-h") || hasSwitch (argc, argv, "--help"))
-  {
-    std::fprintf (stderr,
-                  "Gaussian curvature (SPEC §6): per vertex, the angle deficit (2pi - sum of angles; pi - sum on the\n"
-                  "boundary) over the mixed Voronoi area; across radii, the integral of K in a ball of radius r on the\n"
-                  "mesh scaled to unit size, divided by pi r^2. Prints mean, median and IQR; writes CSVs.\n\n"
-                  "Usage: %s MESH.{ply,stl,obj,vtk} [options]\n\nOptions (default in brackets):\n",
-                  argv[0]);
-    printOptions (optionDocs ());
-    return argc < 2 ? 1 : 0;
-  }
-  try
-  {
-    return run (argc, argv);
-  }
-  catch (const std::exception &e)
-  {
-    std::fprintf (stderr, "pcl_mesh_curvature: error: %s\n", e.what ());
-    return 1;
-  }
+  return toolMain (
+        argc, argv, "pcl_mesh_curvature",
+      [&] {
+        std::fprintf (stderr,
+                      "Gaussian curvature (SPEC §6): per vertex, the angle deficit (2pi - sum of angles; pi - sum on the\n"
+                      "boundary) over the mixed Voronoi area; across radii, the integral of K in a ball of radius r on the\n"
+                      "mesh scaled to unit size, divided by pi r^2. Prints mean, median and IQR; writes CSVs.\n\n"
+                      "Usage: %s MESH.{ply,stl,obj,vtk} [options]\n\nOptions (default in brackets):\n",
+                      argv[0]);
+        printOptions (optionDocs ());
+      },
+      [&] {
+        return run (argc, argv);
+      });
 }

@@ -149,26 +149,20 @@ run (int argc, char **argv)
 int
 main (int argc, char **argv)
 {
-  if (argc < 2 || hasSwitch (argc, argv, "-h") || hasSwitch (argc, argv, "--help"))
-  {
-    std::fprintf (stderr,
-                  "Pictures: a mesh coloured by its distance to a reference, with a fixed, printed scale; or the\n"
-                  "curvature densities across radii.\n\n"
-                  "Usage: %s MESH.{ply,stl,obj,vtk} out.png [-gt GT.ply] [options]\n"
-                  "       %s -kde curvature_kde.csv out.png\n\n"
-                  "Needs an X display; on a headless machine it re-runs itself under xvfb-run -a.\n\nOptions (default in brackets):\n",
-                  argv[0], argv[0]);
-    printOptions (optionDocs ());
-    return argc < 2 ? 1 : 0;
-  }
-  try
-  {
-    ensureDisplay (argc, argv);
-    return run (argc, argv);
-  }
-  catch (const std::exception &e)
-  {
-    std::fprintf (stderr, "pcl_mesh_render: error: %s\n", e.what ());
-    return 1;
-  }
+  return toolMain (
+        argc, argv, "pcl_mesh_render",
+      [&] {
+        std::fprintf (stderr,
+                      "Pictures: a mesh coloured by its distance to a reference, with a fixed, printed scale; or the\n"
+                      "curvature densities across radii.\n\n"
+                      "Usage: %s MESH.{ply,stl,obj,vtk} out.png [-gt GT.ply] [options]\n"
+                      "       %s -kde curvature_kde.csv out.png\n\n"
+                      "Needs an X display; on a headless machine it re-runs itself under xvfb-run -a.\n\nOptions (default in brackets):\n",
+                      argv[0], argv[0]);
+        printOptions (optionDocs ());
+      },
+      [&] {
+        ensureDisplay (argc, argv);
+        return run (argc, argv);
+      });
 }

@@ -84,23 +84,17 @@ run (int argc, char **argv)
 int
 main (int argc, char **argv)
 {
-  if (argc < 2 || hasSwitch (argc, argv, "-h") || hasSwitch (argc, argv, "--help"))
-  {
-    std::fprintf (stderr,
-                  "Mesh topology: vertices are welded, degenerate triangles dropped; components by union-find over faces;\n"
-                  "chi = V - E + F per component = 2 - 2g - b (b boundary loops) gives the genus g.\n\n"
-                  "Usage: %s MESH.{ply,stl,obj,vtk} [MESH2 ...] [options]\n\nOptions (default in brackets):\n",
-                  argv[0]);
-    printOptions (optionDocs ());
-    return argc < 2 ? 1 : 0;
-  }
-  try
-  {
-    return run (argc, argv);
-  }
-  catch (const std::exception &e)
-  {
-    std::fprintf (stderr, "pcl_mesh_topology: error: %s\n", e.what ());
-    return 1;
-  }
+  return toolMain (
+        argc, argv, "pcl_mesh_topology",
+      [&] {
+        std::fprintf (stderr,
+                      "Mesh topology: vertices are welded, degenerate triangles dropped; components by union-find over faces;\n"
+                      "chi = V - E + F per component = 2 - 2g - b (b boundary loops) gives the genus g.\n\n"
+                      "Usage: %s MESH.{ply,stl,obj,vtk} [MESH2 ...] [options]\n\nOptions (default in brackets):\n",
+                      argv[0]);
+        printOptions (optionDocs ());
+      },
+      [&] {
+        return run (argc, argv);
+      });
 }

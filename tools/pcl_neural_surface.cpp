@@ -145,18 +145,12 @@ run (int argc, char **argv)
 int
 main (int argc, char **argv)
 {
-  if (argc < 2 || hasSwitch (argc, argv, "-h") || hasSwitch (argc, argv, "--help"))
-  {
-    printHelp (argv[0]);
-    return argc < 2 ? 1 : 0;
-  }
-  try
-  {
-    return run (argc, argv);
-  }
-  catch (const std::exception &e)
-  {
-    std::fprintf (stderr, "pcl_neural_surface: error: %s\n", e.what ());
-    return 1;
-  }
+  return toolMain (
+        argc, argv, "pcl_neural_surface",
+      [&] {
+        printHelp (argv[0]);
+      },
+      [&] {
+        return run (argc, argv);
+      });
 }

@@ -185,25 +185,19 @@ run (int argc, char **argv)
 int
 main (int argc, char **argv)
 {
-  if (argc < 2 || hasSwitch (argc, argv, "-h") || hasSwitch (argc, argv, "--help"))
-  {
-    std::fprintf (stderr,
-                  "Freehand ultrasound sweep simulator: a linear probe swept over a phantom; each mask is the phantom cut\n"
-                  "by the image plane, with seeded ultrasound-like corruption and tracking noise.\n\n"
-                  "Usage: %s output_folder [options]\n\nWrites <name>.igs.mha (PLUS sequence: masks, ProbeToTracker,\n"
-                  "timestamps), <name>_config.xml (ImageToProbe) and <name>_truth.ply (the exact surface, tracker frame).\n\n"
-                  "Options (default in brackets):\n",
-                  argv[0]);
-    printOptions (optionDocs ());
-    return argc < 2 ? 1 : 0;
-  }
-  try
-  {
-    return run (argc, argv);
-  }
-  catch (const std::exception &e)
-  {
-    std::fprintf (stderr, "pcl_us_simulate: error: %s\n", e.what ());
-    return 1;
-  }
+  return toolMain (
+        argc, argv, "pcl_us_simulate",
+      [&] {
+        std::fprintf (stderr,
+                      "Freehand ultrasound sweep simulator: a linear probe swept over a phantom; each mask is the phantom cut\n"
+                      "by the image plane, with seeded ultrasound-like corruption and tracking noise.\n\n"
+                      "Usage: %s output_folder [options]\n\nWrites <name>.igs.mha (PLUS sequence: masks, ProbeToTracker,\n"
+                      "timestamps), <name>_config.xml (ImageToProbe) and <name>_truth.ply (the exact surface, tracker frame).\n\n"
+                      "Options (default in brackets):\n",
+                      argv[0]);
+        printOptions (optionDocs ());
+      },
+      [&] {
+        return run (argc, argv);
+      });
 }

@@ -143,6 +143,31 @@ lowerExtension (const std::string &path)
   return e;
 }
 
+int
+toolMain (int argc, char **argv, const char *name, const std::function<void ()> &help, const std::function<int ()> &run)
+{
+  for (int i = 1; i < argc; ++i)
+    if (std::string (argv[i]) == "-h" || std::string (argv[i]) == "--help")
+    {
+      help ();
+      return 0;
+    }
+  if (argc < 2)
+  {
+    help ();
+    return 1;
+  }
+  try
+  {
+    return run ();
+  }
+  catch (const std::exception &e)
+  {
+    std::fprintf (stderr, "%s: error: %s\n", name, e.what ());
+    return 1;
+  }
+}
+
 void
 rejectUnknownOptions (int argc, char **argv, const std::vector<std::string> &known)
 {

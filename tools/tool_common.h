@@ -9,6 +9,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <map>
 #include <sstream>
 #include <stdexcept>
@@ -26,6 +27,10 @@ struct ToolError : std::runtime_error
 };
 
 std::string lowerExtension (const std::string &path);
+
+/** The shape of every tool's main(): -h/--help (or no argument) prints `help` (exit 0, or 1 without arguments);
+  * otherwise `run` runs and any exception becomes "<name>: error: <what>" on one line, exit 1. */
+int toolMain (int argc, char **argv, const char *name, const std::function<void ()> &help, const std::function<int ()> &run);
 
 /** Exits with an error naming the first argument that starts with '-' and is not in `known` (flags and options). */
 void rejectUnknownOptions (int argc, char **argv, const std::vector<std::string> &known);
