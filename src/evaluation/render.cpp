@@ -1,5 +1,7 @@
 #include <pcl_neural_sdf/evaluation/render.h>
 
+#include "evaluation/vtk_mesh.h"
+
 #include <pcl/conversions.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -79,18 +81,7 @@ renderMeshPng (const std::string &path, const pcl::PolygonMesh &mesh, const Eige
     throw std::runtime_error (path + ": nothing to render (empty mesh)");
   if (scalars.size () != 0 && std::size_t (scalars.size ()) != v.size ())
     throw std::runtime_error (path + ": one scalar per vertex needed");
-  auto pts = vtkSmartPointer<vtkPoints>::New ();
-  for (const auto &p : v)
-    pts->InsertNextPoint (p.x, p.y, p.z);
-  auto cells = vtkSmartPointer<vtkCellArray>::New ();
-  for (const auto &f : mesh.polygons)
-  {
-    std::vector<vtkIdType> ids (f.vertices.begin (), f.vertices.end ());
-    cells->InsertNextCell (vtkIdType (ids.size ()), ids.data ());
-  }
-  auto poly = vtkSmartPointer<vtkPolyData>::New ();
-  poly->SetPoints (pts);
-  poly->SetPolys (cells);
+  auto poly = detail::toVtkPolyData (mesh);
   if (scalars.size ())
   {
     auto arr = vtkSmartPointer<vtkFloatArray>::New ();

@@ -1,6 +1,8 @@
 #include <pcl_neural_sdf/evaluation/surface_distance.h>
 #include <pcl_neural_sdf/sdf/query_sampling.h>
 
+#include "evaluation/vtk_mesh.h"
+
 #include <pcl/conversions.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -133,13 +135,8 @@ sampleSurface (const pcl::PolygonMesh &mesh, std::size_t n, std::uint64_t seed)
   return out;
 }
 
-struct PointToSurfaceDistance::Impl
-{
-  vtkSmartPointer<vtkPolyData> poly;
-  vtkSmartPointer<vtkStaticCellLocator> locator;
-};
-
-PointToSurfaceDistance::PointToSurfaceDistance (const pcl::PolygonMesh &mesh) : impl_ (new Impl)
+vtkSmartPointer<vtkPolyData>
+detail::toVtkPolyData (const pcl::PolygonMesh &mesh)
 {
   const auto v = vertices (mesh);
   auto pts = vtkSmartPointer<vtkPoints>::New ();
@@ -149,12 +146,24 @@ PointToSurfaceDistance::PointToSurfaceDistance (const pcl::PolygonMesh &mesh) : 
   auto cells = vtkSmartPointer<vtkCellArray>::New ();
   for (const auto &f : mesh.polygons)
   {
-    vtkIdType ids[3] = {f.vertices[0], f.vertices[1], f.vertices[2]};
-    cells->InsertNextCell (3, ids);
+    std::vector<vtkIdType> ids (f.vertices.begin (), f.vertices.end ());
+    cells->InsertNextCell (vtkIdType (ids.size ()), ids.data ());
   }
-  impl_->poly = vtkSmartPointer<vtkPolyData>::New ();
-  impl_->poly->SetPoints (pts);
-  impl_->poly->SetPolys (cells);
+  auto poly = vtkSmartPointer<vtkPolyData>::New ();
+  poly->SetPoints (pts);
+  poly->SetPolys (cells);
+  return poly;
+}
+
+struct PointToSurfaceDistance::Impl
+{
+  vtkSmartPointer<vtkPolyData> poly;
+  vtkSmartPointer<vtkStaticCellLocator> locator;
+};
+
+PointToSurfaceDistance::PointToSurfaceDistance (const pcl::PolygonMesh &mesh) : impl_ (new Impl)
+{
+  impl_->poly = detail::toVtkPolyData (mesh);
   impl_->locator = vtkSmartPointer<vtkStaticCellLocator>::New ();
   impl_->locator->SetDataSet (impl_->poly);
   impl_->locator->BuildLocator ();
@@ -251,21 +260,9 @@ void
 writeMeshWithScalars (const std::string &path, const pcl::PolygonMesh &mesh, const Eigen::VectorXd &values,
                       const std::string &name)
 {
-  const auto v = vertices (mesh);
-  if (std::size_t (values.size ()) != v.size ())
+  if (std::size_t (values.size ()) != vertices (mesh).size ())
     throw std::runtime_error (path + ": one value per vertex needed");
-  auto pts = vtkSmartPointer<vtkPoints>::New ();
-  for (const auto &p : v)
-    pts->InsertNextPoint (p.x, p.y, p.z);
-  auto cells = vtkSmartPointer<vtkCellArray>::New ();
-  for (const auto &f : mesh.polygons)
-  {
-    std::vector<vtkIdType> ids (f.vertices.begin (), f.vertices.end ());
-    cells->InsertNextCell (vtkIdType (ids.size ()), ids.data ());
-  }
-  auto poly = vtkSmartPointer<vtkPolyData>::New ();
-  poly->SetPoints (pts);
-  poly->SetPolys (cells);
+  auto poly = detail::toVtkPolyData (mesh);
   auto arr = vtkSmartPointer<vtkDoubleArray>::New ();
   arr->SetName (name.c_str ());
   for (Eigen::Index i = 0; i < values.size (); ++i)
