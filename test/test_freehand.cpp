@@ -111,7 +111,7 @@ TEST (SequenceIO, RoundTripMhaAndNrrdRawAndCompressed)
       ASSERT_EQ (r.width, 7);
       ASSERT_EQ (r.height, 5);
       ASSERT_EQ (r.frames.size (), 3u);
-      EXPECT_EQ (r.orientation, "MFA");
+      EXPECT_EQ (r.orientation, "MFA");  // MF with frames ascending: no flip
       for (int f = 0; f < 3; ++f)
       {
         EXPECT_EQ (r.frames[f].pixels, s.frames[f].pixels);
@@ -122,6 +122,23 @@ TEST (SequenceIO, RoundTripMhaAndNrrdRawAndCompressed)
       }
       std::remove (p.c_str ());
     }
+}
+
+TEST (SequenceIO, OrientationIsConvertedToMF)
+{
+  TrackedSequence s = smallSequence (1);
+  s.orientation = "UN";  // columns from the unmarked side, rows towards the transducer: both axes flipped
+  const std::string p = tempPath ("un.igs.mha");
+  writeTrackedSequence (p, s, false);
+  const TrackedSequence r = readTrackedSequence (p);
+  EXPECT_EQ (r.orientation, "MF");
+  EXPECT_EQ (r.fields.at ("FileUltrasoundImageOrientation"), "UN");
+  for (int y = 0; y < 5; ++y)
+    for (int x = 0; x < 7; ++x)
+      EXPECT_EQ (r.frames[0].pixels[y * 7 + x], s.frames[0].pixels[(4 - y) * 7 + (6 - x)]);
+  s.orientation = "XY";
+  EXPECT_THROW (reorient (s, "MF"), std::runtime_error);
+  std::remove (p.c_str ());
 }
 
 TEST (SequenceIO, PngFolderRoundTrip)

@@ -186,6 +186,15 @@ readAll (const std::string &path)
 TrackedSequence
 finishSequence (TrackedSequence seq, const std::string &path)
 {
+  seq.fields["FileUltrasoundImageOrientation"] = seq.orientation;
+  try
+  {
+    reorient (seq, "MF");
+  }
+  catch (const std::exception &e)
+  {
+    fail (path, e.what ());
+  }
   // Frames must carry a ProbeToTracker (or ImageToReference) transform field, whatever its status.
   for (std::size_t i = 0; i < seq.frames.size (); ++i)
     if (seq.frames[i].transforms.empty ())
@@ -402,6 +411,32 @@ atomicWrite (const std::string &path, const std::string &bytes)
   }
 }
 } // namespace
+
+void
+reorient (TrackedSequence &seq, const std::string &target)
+{
+  auto axes = [] (const std::string &o, bool &flip_x, bool &flip_y) {
+    if (o.size () < 2 || (o[0] != 'M' && o[0] != 'U') || (o[1] != 'F' && o[1] != 'N'))
+      throw std::runtime_error ("unknown UltrasoundImageOrientation '" + o + "' (expected MF, UF, MN, UN, optionally + A/D)");
+    flip_x = o[0] == 'U';
+    flip_y = o[1] == 'N';
+  };
+  bool fx0, fy0, fx1, fy1;
+  axes (seq.orientation, fx0, fy0);
+  axes (target, fx1, fy1);
+  const bool fx = fx0 != fx1, fy = fy0 != fy1;
+  if (fx || fy)
+    for (auto &f : seq.frames)
+    {
+      std::vector<std::uint8_t> out (f.pixels.size ());
+      for (int y = 0; y < seq.height; ++y)
+        for (int x = 0; x < seq.width; ++x)
+          out[std::size_t (fy ? seq.height - 1 - y : y) * seq.width + (fx ? seq.width - 1 - x : x)] =
+              f.pixels[std::size_t (y) * seq.width + x];
+      f.pixels.swap (out);
+    }
+  seq.orientation = target.substr (0, 2) + (seq.orientation.size () > 2 ? seq.orientation.substr (2) : "");
+}
 
 const Eigen::Matrix4d *
 TrackedFrame::validTransform (const std::string &name) const

@@ -23,6 +23,9 @@ meshField (const NeuralSdfField &field, const NeuralSdfOptions &options, pcl::Po
   mesher.setOutputTransform (n.scale, n.centre);
   mesher.extract ([&field] (const float *xyz, std::size_t m, float *out) { field.evaluateNormalised (xyz, m, out); },
                   lo, hi, mesh, report);
+  if (mesh.polygons.empty ())
+    throw ReconstructionError ("no surface at iso-level " + std::to_string (options.iso_level) +
+                               ": the field does not cross it inside the padded bounding box");
 }
 } // namespace pcl_neural_sdf
 

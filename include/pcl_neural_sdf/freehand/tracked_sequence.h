@@ -27,7 +27,11 @@ struct TrackedFrame
 struct TrackedSequence
 {
   int width = 0, height = 0;
-  std::string orientation = "MF";                  ///< UltrasoundImageOrientation
+  /** UltrasoundImageOrientation: 1st letter how columns run (M: from the probe's marked side, U: from the
+    * unmarked side), 2nd how rows run (F: away from the transducer, N: towards it), an optional 3rd the frame order
+    * (A/D). readTrackedSequence converts the pixels to MF, as PLUS does before applying ImageToProbe, and keeps the
+    * file's value in fields["FileUltrasoundImageOrientation"]. */
+  std::string orientation = "MF";
   std::vector<TrackedFrame> frames;
   std::map<std::string, std::string> fields;       ///< other header fields, kept verbatim
 
@@ -35,7 +39,12 @@ struct TrackedSequence
   void validate () const;
 };
 
-/** Reads .mha/.igs.mha/.seq.mha (MetaImage) or .nrrd/.igs.nrrd/.seq.nrrd (NRRD), raw or zlib/gzip compressed.
+/** Flips the pixels of every frame so the sequence is in `target` orientation ("MF", "UF", "MN", "UN"; a third letter
+  * is ignored). Throws std::runtime_error on an orientation it does not know. */
+void reorient (TrackedSequence &sequence, const std::string &target);
+
+/** Reads .mha/.igs.mha/.seq.mha (MetaImage) or .nrrd/.igs.nrrd/.seq.nrrd (NRRD), raw or zlib/gzip compressed; the
+  * frames come out in MF orientation (see TrackedSequence::orientation).
   * Throws std::runtime_error("<path>: <problem>") on any inconsistency: truncated data, a wrong
   * CompressedDataSize, an element type other than MET_UCHAR/uint8, a malformed transform. */
 TrackedSequence readTrackedSequence (const std::string &path);
