@@ -569,3 +569,28 @@ TEST (SurfaceDistance, SamplingIsUniformByAreaAndBadMeshesAreErrors)
   EXPECT_THROW (compareSurfaces (no_faces, m), std::invalid_argument);
   EXPECT_THROW (compareSurfaces (nan, m), std::invalid_argument);
 }
+
+TEST (SurfaceDistance, BoundedSearchIsExact)
+{
+  // The bounded search (used with the nearest-sample distance) must agree with the unbounded one.
+  const auto mesh = sphereMesh (10.0, Eigen::Vector3d::Zero (), 40);
+  const PointToSurfaceDistance d (mesh);
+  const PointMatrix q = test_shapes::randomPoints (2000, 17, -14.f, 14.f);
+  const Eigen::VectorXd exact = d.distances (q);
+  // Any point of the surface gives a valid bound: the nearest mesh vertex.
+  pcl::PointCloud<pcl::PointXYZ> verts;
+  pcl::fromPCLPointCloud2 (mesh.cloud, verts);
+  Eigen::VectorXd bound (q.rows ());
+  for (Eigen::Index i = 0; i < q.rows (); ++i)
+  {
+    double best = 1e9;
+    for (const auto &p : verts)
+      best = std::min (best, double ((p.getVector3fMap () - q.row (i).transpose ()).norm ()));
+    bound[i] = best;
+  }
+  const Eigen::VectorXd bounded = d.distances (q, &bound);
+  EXPECT_LT ((bounded - exact).cwiseAbs ().maxCoeff (), 1e-5);
+  // And against the analytic sphere (marching cubes at 0.35 mm cells: within 0.01 mm).
+  for (Eigen::Index i = 0; i < q.rows (); i += 50)
+    EXPECT_NEAR (exact[i], std::fabs (q.row (i).norm () - 10.0), 0.02);
+}

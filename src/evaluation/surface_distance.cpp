@@ -13,6 +13,12 @@
 #include <vtkPolyData.h>
 #include <vtkSmartPointer.h>
 #include <vtkStaticCellLocator.h>
+
+#include <flann/flann.hpp>
+
+#include <array>
+#include <limits>
+#include <memory>
 #include <vtkDoubleArray.h>
 #include <vtkPointData.h>
 #include <vtkXMLPolyDataWriter.h>
@@ -49,12 +55,47 @@ percentile (Eigen::VectorXd v, double q)
 }
 
 Eigen::VectorXd
-nearestDistances (const PointMatrix &from, const PointMatrix &to)
+nearestDistances (const PointMatrix &from, const PointMatrix &to, std::vector<int> *indices = nullptr)
 {
   const auto idx = nearestNeighbours (to, from);
   Eigen::VectorXd d (from.rows ());
   for (Eigen::Index i = 0; i < from.rows (); ++i)
     d[i] = (from.row (i) - to.row (idx[i])).cast<double> ().norm ();
+  if (indices)
+    *indices = idx;
+  return d;
+}
+
+/** Nearest distances from the kept points of A to the kept points of B, reusing the full nearest neighbours: when a
+  * point's nearest in all of B is kept it is also its nearest among the kept (exact); only the others are searched. */
+Eigen::VectorXd
+keptDistances (const PointMatrix &a, const PointMatrix &b, const Eigen::VectorXd &full_d, const std::vector<int> &full_idx,
+               const std::vector<Eigen::Index> &ka, const std::vector<Eigen::Index> &kb)
+{
+  std::vector<char> b_kept (b.rows (), 0);
+  for (auto j : kb)
+    b_kept[j] = 1;
+  Eigen::VectorXd d (ka.size ());
+  std::vector<Eigen::Index> misses;
+  for (std::size_t i = 0; i < ka.size (); ++i)
+  {
+    if (b_kept[full_idx[ka[i]]])
+      d[i] = full_d[ka[i]];
+    else
+      misses.push_back (Eigen::Index (i));
+  }
+  if (!misses.empty ())
+  {
+    PointMatrix q (misses.size (), 3);
+    for (std::size_t m = 0; m < misses.size (); ++m)
+      q.row (m) = a.row (ka[misses[m]]);
+    PointMatrix sb (kb.size (), 3);
+    for (std::size_t j = 0; j < kb.size (); ++j)
+      sb.row (j) = b.row (kb[j]);
+    const Eigen::VectorXd dm = nearestDistances (q, sb);
+    for (std::size_t m = 0; m < misses.size (); ++m)
+      d[misses[m]] = dm[m];
+  }
   return d;
 }
 
@@ -67,14 +108,6 @@ subset (const Eigen::VectorXd &v, const std::vector<Eigen::Index> &idx)
   return out;
 }
 
-PointMatrix
-subsetRows (const PointMatrix &m, const std::vector<Eigen::Index> &idx)
-{
-  PointMatrix out (idx.size (), 3);
-  for (std::size_t i = 0; i < idx.size (); ++i)
-    out.row (i) = m.row (idx[i]);
-  return out;
-}
 } // namespace
 
 void
@@ -155,14 +188,67 @@ detail::toVtkPolyData (const pcl::PolygonMesh &mesh)
   return poly;
 }
 
+/** Exact point-to-triangle distance (Ericson, Real-Time Collision Detection, 5.1.5). */
+double
+pointTriangleDistance (const Eigen::Vector3d &p, const Eigen::Vector3d &a, const Eigen::Vector3d &b, const Eigen::Vector3d &c)
+{
+  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot (ap), d2 = ac.dot (ap);
+  if (d1 <= 0 && d2 <= 0)
+    return ap.norm ();
+  const Eigen::Vector3d bp = p - b;
+  const double d3 = ab.dot (bp), d4 = ac.dot (bp);
+  if (d3 >= 0 && d4 <= d3)
+    return bp.norm ();
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0)
+    return (p - (a + d1 / (d1 - d3) * ab)).norm ();
+  const Eigen::Vector3d cp = p - c;
+  const double d5 = ab.dot (cp), d6 = ac.dot (cp);
+  if (d6 >= 0 && d5 <= d6)
+    return cp.norm ();
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0)
+    return (p - (a + d2 / (d2 - d6) * ac)).norm ();
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return (p - (b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b))).norm ();
+  const double denom = 1.0 / (va + vb + vc);
+  return (p - (a + ab * (vb * denom) + ac * (vc * denom))).norm ();
+}
+
 struct PointToSurfaceDistance::Impl
 {
+  std::vector<Eigen::Vector3d> v;
+  std::vector<std::array<int, 3>> tris;
+  double reach = 0;  ///< the largest distance from a triangle's centroid to its points
+  PointMatrix centroids;
+  std::unique_ptr<flann::Index<flann::L2_Simple<float>>> index;
   vtkSmartPointer<vtkPolyData> poly;
-  vtkSmartPointer<vtkStaticCellLocator> locator;
+  vtkSmartPointer<vtkStaticCellLocator> locator;  ///< for points without a bound
 };
 
 PointToSurfaceDistance::PointToSurfaceDistance (const pcl::PolygonMesh &mesh) : impl_ (new Impl)
 {
+  const auto pc = vertices (mesh);
+  impl_->v.resize (pc.size ());
+  for (std::size_t i = 0; i < pc.size (); ++i)
+    impl_->v[i] = pc[i].getVector3fMap ().cast<double> ();
+  impl_->centroids.resize (mesh.polygons.size (), 3);
+  for (std::size_t f = 0; f < mesh.polygons.size (); ++f)
+  {
+    const auto &t = mesh.polygons[f].vertices;
+    const std::array<int, 3> tri{int (t[0]), int (t[1]), int (t[2])};
+    const Eigen::Vector3d c = (impl_->v[tri[0]] + impl_->v[tri[1]] + impl_->v[tri[2]]) / 3.0;
+    for (int k = 0; k < 3; ++k)
+      impl_->reach = std::max (impl_->reach, (impl_->v[tri[k]] - c).norm ());
+    impl_->centroids.row (f) = c.transpose ().cast<float> ();
+    impl_->tris.push_back (tri);
+  }
+  impl_->reach = impl_->reach * (1 + 1e-6) + 1e-5;  // float centroids
+  flann::Matrix<float> data (impl_->centroids.data (), impl_->centroids.rows (), 3);
+  impl_->index.reset (new flann::Index<flann::L2_Simple<float>> (data, flann::KDTreeSingleIndexParams (15)));
+  impl_->index->buildIndex ();
   impl_->poly = detail::toVtkPolyData (mesh);
   impl_->locator = vtkSmartPointer<vtkStaticCellLocator>::New ();
   impl_->locator->SetDataSet (impl_->poly);
@@ -172,16 +258,42 @@ PointToSurfaceDistance::PointToSurfaceDistance (const pcl::PolygonMesh &mesh) : 
 PointToSurfaceDistance::~PointToSurfaceDistance () { delete impl_; }
 
 Eigen::VectorXd
-PointToSurfaceDistance::distances (const PointMatrix &points) const
+PointToSurfaceDistance::distances (const PointMatrix &points, const Eigen::VectorXd *upper_bounds) const
 {
   Eigen::VectorXd d (points.rows ());
   const Eigen::Index n = points.rows ();
 #pragma omp parallel
   {
     auto cell = vtkSmartPointer<vtkGenericCell>::New ();
-#pragma omp for schedule(static)
+    std::vector<std::vector<int>> found (1);
+    std::vector<std::vector<float>> fd (1);
+    flann::SearchParams params (flann::FLANN_CHECKS_UNLIMITED, 0.0f, false);
+#pragma omp for schedule(dynamic, 1024)
     for (Eigen::Index i = 0; i < n; ++i)
     {
+      if (upper_bounds)
+      {
+        // With a bound D (the distance to a point of this surface), the closest point lies on a triangle whose
+        // centroid is within D + reach: those triangles are few, and exact point-to-triangle tests finish the job.
+        // Measured: the 10⁶ × 10⁶ comparison went from 21 s to 15 s against VTK's static cell locator (GetCell-bound).
+        const double bound = (*upper_bounds)[i] * (1 + 1e-6) + 1e-6;
+        float qp[3] = {points (i, 0), points (i, 1), points (i, 2)};
+        flann::Matrix<float> q (qp, 1, 3);
+        const float r = float (bound + impl_->reach);
+        impl_->index->radiusSearch (q, found, fd, r * r, params);
+        const Eigen::Vector3d p = points.row (i).transpose ().cast<double> ();
+        double best = std::numeric_limits<double>::max ();
+        for (int t : found[0])
+        {
+          const auto &tri = impl_->tris[t];
+          best = std::min (best, pointTriangleDistance (p, impl_->v[tri[0]], impl_->v[tri[1]], impl_->v[tri[2]]));
+        }
+        if (best <= bound)
+        {
+          d[i] = best;
+          continue;
+        }
+      }
       double x[3] = {points (i, 0), points (i, 1), points (i, 2)}, closest[3], d2 = 0;
       vtkIdType cell_id;
       int sub_id;
@@ -216,11 +328,13 @@ compareSurfaces (const pcl::PolygonMesh &pred, const pcl::PolygonMesh &gt, const
   if (o.samples < 10 || !(o.keep_fraction > 0 && o.keep_fraction <= 1) || o.repeats < 1)
     throw std::invalid_argument ("distance options: samples >= 10, keep fraction in (0, 1], repeats >= 1");
   const PointMatrix a = sampleSurface (pred, o.samples, o.seed), b = sampleSurface (gt, o.samples, o.seed + 1);
-  const PointToSurfaceDistance to_gt (gt), to_pred (pred);
-  const Eigen::VectorXd a_s = to_gt.distances (a), b_s = to_pred.distances (b);
-
   SurfaceDistanceReport r;
-  r.full = metricsFromDistances (nearestDistances (a, b), nearestDistances (b, a), a_s, b_s);
+  std::vector<int> ia_nn, ib_nn;
+  const Eigen::VectorXd d_ab = nearestDistances (a, b, &ia_nn), d_ba = nearestDistances (b, a, &ib_nn);
+  // The nearest sample lies on the other surface, so its distance bounds the exact point-to-surface distance.
+  const PointToSurfaceDistance to_gt (gt), to_pred (pred);
+  const Eigen::VectorXd a_s = to_gt.distances (a, &d_ab), b_s = to_pred.distances (b, &d_ba);
+  r.full = metricsFromDistances (d_ab, d_ba, a_s, b_s);
   std::mt19937_64 rng (o.seed + 2);
   std::vector<SurfaceDistanceMetrics> runs;
   const std::size_t keep = std::max<std::size_t> (1, std::size_t (o.keep_fraction * o.samples));
@@ -232,8 +346,8 @@ compareSurfaces (const pcl::PolygonMesh &pred, const pcl::PolygonMesh &gt, const
     std::shuffle (ia.begin (), ia.end (), rng);
     std::shuffle (ib.begin (), ib.end (), rng);
     const std::vector<Eigen::Index> ka (ia.begin (), ia.begin () + keep), kb (ib.begin (), ib.begin () + keep);
-    const PointMatrix sa = subsetRows (a, ka), sb = subsetRows (b, kb);
-    runs.push_back (metricsFromDistances (nearestDistances (sa, sb), nearestDistances (sb, sa), subset (a_s, ka), subset (b_s, kb)));
+    runs.push_back (metricsFromDistances (keptDistances (a, b, d_ab, ia_nn, ka, kb), keptDistances (b, a, d_ba, ib_nn, kb, ka),
+                                          subset (a_s, ka), subset (b_s, kb)));
   }
   auto stat = [&] (double SurfaceDistanceMetrics::*f, double &mean, double &sd) {
     mean = 0;

@@ -21,7 +21,9 @@ public:
   ~PointToSurfaceDistance ();
   PointToSurfaceDistance (const PointToSurfaceDistance &) = delete;
   PointToSurfaceDistance &operator= (const PointToSurfaceDistance &) = delete;
-  Eigen::VectorXd distances (const PointMatrix &points) const;
+  /** `upper_bounds` (optional, one per point): a distance known to be at least the answer — e.g. the distance to
+    * the nearest sample of this surface — which narrows the search; the result stays exact. */
+  Eigen::VectorXd distances (const PointMatrix &points, const Eigen::VectorXd *upper_bounds = nullptr) const;
 
 private:
   struct Impl;
