@@ -35,3 +35,8 @@ foreach(t test_losses test_core test_reconstruction test_evaluation test_freehan
   target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
 endforeach()
+
+# The installed package works for another CMake project.
+add_test(NAME PackageConfig.FindPackageAndLink
+  COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/package_consumer
+          -DWORK=${CMAKE_CURRENT_BINARY_DIR}/package_consumer_work -P ${CMAKE_CURRENT_SOURCE_DIR}/package_consumer/check.cmake)

@@ -1,0 +1,6 @@
+cmake_minimum_required(VERSION 3.18)
+project(consumer LANGUAGES C CXX)
+set(CMAKE_CXX_STANDARD 17)
+find_package(pcl_neural_sdf REQUIRED)
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE pcl_neural_sdf::pcl_neural_sdf)

@@ -1,0 +1,22 @@
+# ctest PackageConfig: install the build into a temporary prefix, then configure, build and run a consumer project
+# that uses find_package(pcl_neural_sdf) and links pcl_neural_sdf::pcl_neural_sdf.
+set(prefix "${WORK}/install")
+file(REMOVE_RECURSE "${WORK}")
+execute_process(COMMAND ${CMAKE_COMMAND} --install "${BUILD}" --prefix "${prefix}" RESULT_VARIABLE rc OUTPUT_QUIET)
+if(rc)
+  message(FATAL_ERROR "install failed")
+endif()
+execute_process(COMMAND ${CMAKE_COMMAND} -S "${SRC}" -B "${WORK}/consumer" -DCMAKE_PREFIX_PATH=${prefix} RESULT_VARIABLE rc)
+if(rc)
+  message(FATAL_ERROR "find_package(pcl_neural_sdf) failed")
+endif()
+execute_process(COMMAND ${CMAKE_COMMAND} --build "${WORK}/consumer" RESULT_VARIABLE rc)
+if(rc)
+  message(FATAL_ERROR "the consumer does not build")
+endif()
+execute_process(COMMAND ${CMAKE_COMMAND} -E env "LD_LIBRARY_PATH=${prefix}/lib" "${WORK}/consumer/consumer"
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out)
+if(rc OR NOT out MATCHES "NeuralImplicitSurface iterations=15000 scc=0")
+  message(FATAL_ERROR "the consumer ran wrong: ${out}")
+endif()
+message(STATUS "consumer: ${out}")
