@@ -122,7 +122,7 @@ int
 main (int argc, char **argv)
 {
   return toolMain (
-        argc, argv, "pcl_contour_overlap",
+      argc, argv, "pcl_contour_overlap",
       [&] {
         std::fprintf (stderr,
                       "Contour overlap: each frame's image plane cuts the mesh; the contour is filled and rasterised on the\n"

@@ -84,7 +84,7 @@ int
 main (int argc, char **argv)
 {
   return toolMain (
-        argc, argv, "pcl_iso_surface",
+      argc, argv, "pcl_iso_surface",
       [&] {
         std::fprintf (stderr, "ISO-surface baseline: voxel occupancy -> closing -> Gaussian smoothing -> marching cubes.\n\n"
                             "Usage: %s sequence.igs.mha -config cfg.xml output.ply [options]\n"

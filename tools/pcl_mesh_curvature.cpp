@@ -121,7 +121,7 @@ int
 main (int argc, char **argv)
 {
   return toolMain (
-        argc, argv, "pcl_mesh_curvature",
+      argc, argv, "pcl_mesh_curvature",
       [&] {
         std::fprintf (stderr,
                       "Gaussian curvature (SPEC §6): per vertex, the angle deficit (2pi - sum of angles; pi - sum on the\n"

@@ -184,7 +184,7 @@ int
 main (int argc, char **argv)
 {
   return toolMain (
-        argc, argv, "pcl_mesh_distance",
+      argc, argv, "pcl_mesh_distance",
       [&] {
         printHelp (argv[0]);
       },

@@ -150,7 +150,7 @@ int
 main (int argc, char **argv)
 {
   return toolMain (
-        argc, argv, "pcl_mesh_render",
+      argc, argv, "pcl_mesh_render",
       [&] {
         std::fprintf (stderr,
                       "Pictures: a mesh coloured by its distance to a reference, with a fixed, printed scale; or the\n"

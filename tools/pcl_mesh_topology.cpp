@@ -85,7 +85,7 @@ int
 main (int argc, char **argv)
 {
   return toolMain (
-        argc, argv, "pcl_mesh_topology",
+      argc, argv, "pcl_mesh_topology",
       [&] {
         std::fprintf (stderr,
                       "Mesh topology: vertices are welded, degenerate triangles dropped; components by union-find over faces;\n"

@@ -146,7 +146,7 @@ int
 main (int argc, char **argv)
 {
   return toolMain (
-        argc, argv, "pcl_neural_surface",
+      argc, argv, "pcl_neural_surface",
       [&] {
         printHelp (argv[0]);
       },

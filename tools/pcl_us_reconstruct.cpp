@@ -151,7 +151,7 @@ int
 main (int argc, char **argv)
 {
   return toolMain (
-        argc, argv, "pcl_us_reconstruct",
+      argc, argv, "pcl_us_reconstruct",
       [&] {
         printHelp (argv[0]);
       },

@@ -186,7 +186,7 @@ int
 main (int argc, char **argv)
 {
   return toolMain (
-        argc, argv, "pcl_us_simulate",
+      argc, argv, "pcl_us_simulate",
       [&] {
         std::fprintf (stderr,
                       "Freehand ultrasound sweep simulator: a linear probe swept over a phantom; each mask is the phantom cut\n"
