@@ -10,6 +10,8 @@
 
 #include <gtest/gtest.h>
 
+#include <pcl/io/vtk_lib_io.h>
+
 #include <Eigen/Geometry>
 
 #include <cstdio>
@@ -327,6 +329,15 @@ TEST (Eq1, HandComputedPixelAndSkippedFrames)
   m2p.setClipRectangle (0, 0, 0, 0);
   m2p.setLabels ({2});
   EXPECT_EQ (m2p.compute (s)->size (), 0u);
+  // A fan: apex at (2, -10), radii 10.5..12, ±10°: pixel (2, 1) is at radius 11, angle 0 → kept; a narrower
+  // radius range drops it.
+  m2p.setLabels ({});
+  m2p.setFanMask (2, -10, 10.5, 12, -10, 10);
+  EXPECT_EQ (m2p.compute (s)->size (), 1u);
+  m2p.setFanMask (2, -10, 11.5, 12, -10, 10);
+  EXPECT_EQ (m2p.compute (s)->size (), 0u);
+  m2p.setFanMask (2, -10, 10.5, 12, 5, 10);
+  EXPECT_EQ (m2p.compute (s)->size (), 0u);
   // A degenerate calibration is refused.
   m2p.setImageToProbe (Eigen::Matrix4d::Zero ());
   EXPECT_THROW (m2p.compute (s), std::runtime_error);
@@ -459,6 +470,15 @@ TEST (Simulator, MaskPointsLieInsideThePhantomUpToTheNoise)
     }
   }
   EXPECT_THROW (Phantom::builtIn ("teapot"), std::invalid_argument);
+  // A closed mesh file as a phantom: the torus's own surface, inside/outside right, the distance about right.
+  const auto torus = Phantom::builtIn ("torus");
+  const std::string stl = tempPath ("torus.stl");
+  ASSERT_EQ (pcl::io::savePolygonFileSTL (stl, torus->groundTruthMesh (0.5), true), true);
+  const auto mesh_phantom = Phantom::fromMeshFile (stl);
+  EXPECT_LT (mesh_phantom->sdf (Eigen::Vector3d (14, 0, 0)), -4.0);  // in the tube (R 14, r 5)
+  EXPECT_GT (mesh_phantom->sdf (Eigen::Vector3d (0, 0, 0)), 8.0);    // in the hole
+  EXPECT_NEAR (mesh_phantom->sdf (Eigen::Vector3d (14, 0, 7)), 2.0, 0.3);
+  std::remove (stl.c_str ());
   EXPECT_THROW (Phantom::fromMeshFile ("/nonexistent.stl"), std::runtime_error);
 }
 

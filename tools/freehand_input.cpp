@@ -16,6 +16,7 @@ freehandOptionDocs ()
       {"-frame", true, "tracker", "tracker | reference: the frame of the output (Eq. 1)"},
       {"-skip", true, "1", "use every N-th frame"},
       {"-clip", true, "", "x0,y0,w,h: only pixels in this rectangle"},
+      {"-fan", true, "", "ax,ay,rmin,rmax,amin,amax: convex-probe fan (apex and radii in pixels, angles in degrees from +y)"},
       {"-labels", true, "", "comma-separated mask values that are the object (default: any non-zero)"},
       {"-grid", true, "0.5", "voxel size in mm (paper Table V: 0.5 EM tracker, 0.1 optical, 0.2 carotid)"},
       {"-grid_origin", true, "0,0,0", "fixed origin of the voxel grid, mm"},
@@ -59,13 +60,14 @@ FreehandInput
 loadFreehandInput (int argc, char **argv, const std::string &input, PhaseTimer &timer)
 {
   FreehandInput in;
-  std::string config, frame = "tracker", clip, labels, grid_origin = "0,0,0", save_cloud, save_volume;
+  std::string config, frame = "tracker", clip, fan, labels, grid_origin = "0,0,0", save_cloud, save_volume;
   int skip = 1, min_count = 1;
   double grid = 0.5;
   parseValue (argc, argv, "-config", config);
   parseValue (argc, argv, "-frame", frame);
   parseValue (argc, argv, "-skip", skip);
   parseValue (argc, argv, "-clip", clip);
+  parseValue (argc, argv, "-fan", fan);
   parseValue (argc, argv, "-labels", labels);
   parseValue (argc, argv, "-grid", grid);
   parseValue (argc, argv, "-grid_origin", grid_origin);
@@ -133,6 +135,13 @@ loadFreehandInput (int argc, char **argv, const std::string &input, PhaseTimer &
       if (c.size () != 4)
         throw ToolError ("option -clip needs x0,y0,w,h");
       m2p.setClipRectangle (int (c[0]), int (c[1]), int (c[2]), int (c[3]));
+    }
+    if (!fan.empty ())
+    {
+      const auto f = numberList (fan, "-fan");
+      if (f.size () != 6 || !(f[3] > f[2]) || !(f[5] > f[4]))
+        throw ToolError ("option -fan needs ax,ay,rmin,rmax,amin,amax with rmax > rmin and amax > amin");
+      m2p.setFanMask (f[0], f[1], f[2], f[3], f[4], f[5]);
     }
     if (!labels.empty ())
     {
