@@ -29,25 +29,6 @@ freehandOptionDocs ()
 
 namespace
 {
-std::vector<double>
-numberList (const std::string &s, const std::string &option)
-{
-  std::vector<double> out;
-  std::string t = s;
-  std::replace (t.begin (), t.end (), ',', ' ');
-  std::istringstream in (t);
-  std::string tok;
-  while (in >> tok)
-  {
-    char *end = nullptr;
-    const double v = std::strtod (tok.c_str (), &end);
-    if (end == tok.c_str () || *end)
-      throw ToolError ("option " + option + ": '" + tok + "' is not a number");
-    out.push_back (v);
-  }
-  return out;
-}
-
 bool
 isSequence (const std::string &path)
 {

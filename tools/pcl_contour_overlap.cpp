@@ -71,12 +71,8 @@ run (int argc, char **argv)
   if (!labels.empty ())
   {
     std::vector<int> l;
-    std::string t = labels;
-    std::replace (t.begin (), t.end (), ',', ' ');
-    std::istringstream in (t);
-    int x;
-    while (in >> x)
-      l.push_back (x);
+    for (double v : numberList (labels, "-labels"))
+      l.push_back (int (v));
     m.setLabels (l);
   }
   TrackedSequence used = seq;

@@ -35,20 +35,12 @@ run (int argc, char **argv)
   parseValue (argc, argv, "-kde", kde);
   parseValue (argc, argv, "-vertex_csv", vcsv);
   parseValue (argc, argv, "-json", json_path);
-  std::vector<double> radii;
-  {
-    std::string t = radii_s;
-    std::replace (t.begin (), t.end (), ',', ' ');
-    std::istringstream in (t);
-    double r;
-    while (in >> r)
-      radii.push_back (r);
-    if (radii.empty () || !in.eof ())
-      throw ToolError ("option -radii: comma-separated positive numbers expected");
-    for (double x : radii)
-      if (!(x > 0))
-        throw ToolError ("option -radii: radii must be > 0");
-  }
+  const std::vector<double> radii = numberList (radii_s, "-radii");
+  if (radii.empty ())
+    throw ToolError ("option -radii: comma-separated positive numbers expected");
+  for (double x : radii)
+    if (!(x > 0))
+      throw ToolError ("option -radii: radii must be > 0");
   for (const auto &p : {csv, kde, vcsv})
     if (!p.empty ())
       checkWritable (p, {".csv"});

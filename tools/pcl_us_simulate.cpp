@@ -54,14 +54,8 @@ optionDocs ()
 std::vector<double>
 numbers (const std::string &s, std::size_t n, const std::string &option)
 {
-  std::string t = s;
-  std::replace (t.begin (), t.end (), ',', ' ');
-  std::istringstream in (t);
-  std::vector<double> v;
-  double x;
-  while (in >> x)
-    v.push_back (x);
-  if (v.size () != n || !in.eof ())
+  const std::vector<double> v = numberList (s, option);
+  if (v.size () != n)
     throw ToolError ("option " + option + " needs " + std::to_string (n) + " comma-separated numbers");
   return v;
 }

@@ -143,6 +143,25 @@ lowerExtension (const std::string &path)
   return e;
 }
 
+std::vector<double>
+numberList (const std::string &s, const std::string &option)
+{
+  std::vector<double> out;
+  std::string t = s;
+  std::replace (t.begin (), t.end (), ',', ' ');
+  std::istringstream in (t);
+  std::string tok;
+  while (in >> tok)
+  {
+    char *end = nullptr;
+    const double v = std::strtod (tok.c_str (), &end);
+    if (end == tok.c_str () || *end)
+      throw ToolError ("option " + option + ": '" + tok + "' is not a number");
+    out.push_back (v);
+  }
+  return out;
+}
+
 int
 toolMain (int argc, char **argv, const char *name, const std::function<void ()> &help, const std::function<int ()> &run)
 {

@@ -28,6 +28,9 @@ struct ToolError : std::runtime_error
 
 std::string lowerExtension (const std::string &path);
 
+/** "1,2.5,3" → numbers; throws ToolError naming `option` on a token that is not a number. */
+std::vector<double> numberList (const std::string &s, const std::string &option);
+
 /** The shape of every tool's main(): -h/--help (or no argument) prints `help` (exit 0, or 1 without arguments);
   * otherwise `run` runs and any exception becomes "<name>: error: <what>" on one line, exit 1. */
 int toolMain (int argc, char **argv, const char *name, const std::function<void ()> &help, const std::function<int ()> &run);

@@ -127,8 +127,7 @@ marchingCubes (std::vector<float> &values, const int dims[3], const Eigen::Vecto
     pcl::Vertices tri;
     tri.vertices = {static_cast<pcl::index_t> (ids->GetId (0)), static_cast<pcl::index_t> (ids->GetId (1)),
                     static_cast<pcl::index_t> (ids->GetId (2))};
-    if (tri.vertices[0] == tri.vertices[1] || tri.vertices[1] == tri.vertices[2] || tri.vertices[0] == tri.vertices[2])
-      continue;
+    // Degenerate triangles add no volume; weldMesh below drops them.
     volume6 += verts[tri.vertices[0]].dot (verts[tri.vertices[1]].cross (verts[tri.vertices[2]]));
     polygons.push_back (std::move (tri));
   }
