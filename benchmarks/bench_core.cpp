@@ -1,5 +1,5 @@
 // Speed of the core phases (never part of the tests). Run: build/benchmarks/bench_core
-//   BM_TrainingStep/<preset>: one optimisation step, batch 5000 (manual time: steps 2..N of a short run)
+//   trainingStep/<preset>:    one optimisation step, batch 5000, for every preset (manual time: steps 2..N of a short run)
 //   BM_QuerySampling:         74 000-point cloud → farthest-point downsampling to 20 000 + queries + nearest targets
 //   BM_NearestTargets:        nearest-target precomputation alone (kd-tree), 430 000 queries into 20 000 points
 //   BM_Meshing256:            coarse-to-fine marching cubes of the funsr network at 256 cells
@@ -127,6 +127,9 @@ BENCHMARK (BM_SurfaceDistance1M)->Unit (benchmark::kMillisecond)->Iterations (1)
 BENCHMARK_CAPTURE (trainingStep, funsr, std::string ("funsr"))->UseManualTime ()->Unit (benchmark::kMillisecond)->Iterations (3);
 BENCHMARK_CAPTURE (trainingStep, neural_pull, std::string ("neural_pull"))->UseManualTime ()->Unit (benchmark::kMillisecond)->Iterations (3);
 BENCHMARK_CAPTURE (trainingStep, paper, std::string ("paper"))->UseManualTime ()->Unit (benchmark::kMillisecond)->Iterations (3);
+BENCHMARK_CAPTURE (trainingStep, scc_only, std::string ("scc_only"))->UseManualTime ()->Unit (benchmark::kMillisecond)->Iterations (3);
+BENCHMARK_CAPTURE (trainingStep, adl_only, std::string ("adl_only"))->UseManualTime ()->Unit (benchmark::kMillisecond)->Iterations (3);
+BENCHMARK_CAPTURE (trainingStep, fast, std::string ("fast"))->UseManualTime ()->Unit (benchmark::kMillisecond)->Iterations (3);
 BENCHMARK (BM_QuerySampling)->Unit (benchmark::kMillisecond)->Iterations (2);
 BENCHMARK (BM_NearestTargets)->Unit (benchmark::kMillisecond)->Iterations (3);
 BENCHMARK (BM_Meshing256)->Unit (benchmark::kMillisecond)->Iterations (1);

@@ -5,19 +5,20 @@
 #   bash scripts/bench_end_to_end.sh                      # full: funsr and neural_pull at 15000 steps (hours on a CPU)
 #   ITERS=600 NET="-hidden_layers 4 -hidden_width 128" bash scripts/bench_end_to_end.sh   # a quick look
 #
-# Environment: PHANTOMS (default "vertebra torus carotid"), METHODS (default "funsr neural_pull iso"), ITERS (15000),
+# Environment: PHANTOMS (default "vertebra torus carotid"), METHODS (default "fast funsr neural_pull iso"; scc_only
+# gives funsr's mesh bit for bit at 72 % of its cost, see docs/benchmarks.md), ITERS (15000),
 # NET (extra network flags, default none = the preset's 8x256), OUT (out/bench), SEED (1).
 # Writes $OUT/results.md (a markdown table) and every mesh / JSON it made.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 [ -x build/pcl_us_reconstruct ] || bash scripts/build.sh
 PHANTOMS=${PHANTOMS:-"vertebra torus carotid"}
-METHODS=${METHODS:-"funsr neural_pull iso"}
+METHODS=${METHODS:-"fast funsr neural_pull iso"}
 ITERS=${ITERS:-15000}
 NET=${NET:-}
 OUT=${OUT:-out/bench}
 SEED=${SEED:-1}
-B=build
+B=${BUILD:-build}  # a copy of build/ lets long runs survive rebuilds
 mkdir -p "$OUT"
 table="$OUT/results.md"
 {
@@ -29,12 +30,14 @@ table="$OUT/results.md"
 } > "$table"
 for ph in $PHANTOMS; do
   d="$OUT/$ph"
+  mkdir -p "$d"
   $B/pcl_us_simulate "$d" -phantom "$ph" -seed "$SEED" -json "$d/sim.json" 2>/dev/null
   truth_genus=$(grep -o '"expected_genus": [0-9-]*' "$d/sim.json" | awk '{print $2}')
   for m in $METHODS; do
     case $m in
       iso) args=(-method iso) ;;
       funsr) args=(-method neural -preset funsr -iterations "$ITERS" $NET) ;;
+      fast) args=(-method neural -preset fast) ;;  # its own schedule (convergence detection), whatever ITERS says
       neural_pull) args=(-method neural_pull -iterations "$ITERS" $NET) ;;
       *) args=(-method neural -preset "$m" -iterations "$ITERS" $NET) ;;
     esac

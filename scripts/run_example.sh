@@ -4,8 +4,8 @@
 #   → pcl_us_reconstruct (Eq. 1, 0.5 mm voxel grid, the neural method) and the ISO-surface baseline
 #   → evaluation against the exact phantom surface (pcl_mesh_distance, pcl_mesh_topology).
 #
-# REDUCED CONFIGURATION: the reference configuration (8×256 network, 15000 steps) takes over an hour on 2 cores;
-# until the CPU fast path lands this example trains a 4×128 network for 600 steps (under a minute on 2 cores).
+# The neural method runs the CPU default, preset "fast" (a 4×128 network, convergence detection; about 1–2 min on
+# 2 cores). The reference configuration (-preset funsr: 8×256, 15000 steps) takes over an hour on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 [ -x build/pcl_us_reconstruct ] || bash scripts/build.sh
@@ -15,9 +15,8 @@ B=build
 echo "== 1. simulated sweep (vertebra phantom, seed 1, default corruption)"
 $B/pcl_us_simulate "$out" -phantom vertebra -seed 1
 seq="$out/vertebra.igs.mha"; cfg="$out/vertebra_config.xml"; truth="$out/vertebra_truth.ply"
-echo "== 2a. neural reconstruction (REDUCED configuration, see the header of this script)"
-$B/pcl_us_reconstruct "$seq" -config "$cfg" "$out/vertebra_neural.ply" -method neural \
-  -hidden_layers 4 -hidden_width 128 -batch 2000 -iterations 600 -warmup 60 -resolution 192 -progress 100 \
+echo "== 2a. neural reconstruction (preset fast, the CPU default; see the header of this script)"
+$B/pcl_us_reconstruct "$seq" -config "$cfg" "$out/vertebra_neural.ply" -method neural -progress 100 \
   -save_cloud "$out/vertebra_vpc.pcd" -save_model "$out/vertebra_field.nsdf" -json "$out/neural.json"
 echo "== 2b. ISO-surface baseline"
 $B/pcl_us_reconstruct "$seq" -config "$cfg" "$out/vertebra_iso.ply" -method iso -save_volume "$out/vertebra_occupancy.vti" \
@@ -31,7 +30,7 @@ done
 $B/pcl_mesh_topology "$out/vertebra_neural.ply" "$out/vertebra_iso.ply" "$truth" | tee "$out/topology.txt"
 $B/pcl_contour_overlap "$out/vertebra_neural.ply" "$seq" -config "$cfg" -json "$out/overlap_neural.json" | tee "$out/overlap_neural.txt"
 echo "== 4. pictures"
-$B/pcl_mesh_render "$out/vertebra_neural.ply" "$out/vertebra_neural.png" -gt "$truth" -title "neural (reduced configuration) vs truth" \
+$B/pcl_mesh_render "$out/vertebra_neural.ply" "$out/vertebra_neural.png" -gt "$truth" -title "neural (fast preset) vs truth" \
   || echo "   (no picture: rendering needs an X display or xvfb-run)"
 echo "== outputs (tracker frame, mm)"
 echo "   input:       $seq, $cfg (PLUS sequence + ImageToProbe), volumetric cloud $out/vertebra_vpc.pcd"

@@ -290,6 +290,44 @@ TEST (Reconstruction, ProgressCallbackStopsEarlyAndStillMeshes)
   EXPECT_GT (mesh.polygons.size (), 0u);
 }
 
+TEST (Reconstruction, ConvergenceDetectionEndsWithALinearDecay)
+{
+  // A huge tolerance: the first comparison after warm-up (2 windows) detects a plateau, then one more window of
+  // linear decay to 0 and the end. Off (window 0), the whole schedule runs.
+  auto cloud = test_shapes::solidTorus (6, 2.5, 0.8, Eigen::Vector3d (0, 0, 0));
+  const PointMatrix m = test_shapes::toMatrix (*cloud);
+  NeuralSdfOptions o = tinyOptions ();
+  o.iterations = 400;
+  o.warmup_iterations = 10;
+  o.plateau_window = 20;
+  o.plateau_tolerance = 10.0;
+  NeuralSdfTrainer trainer (o);
+  std::vector<TrainingProgress> seen;
+  trainer.setProgressCallback (
+      [&] (const TrainingProgress &p) {
+        seen.push_back (p);
+        return true;
+      },
+      1);
+  TrainingReport rep;
+  trainer.train (m, &rep);
+  EXPECT_EQ (rep.converged_at, 10 + 2 * 20);
+  EXPECT_EQ (rep.iterations_run, rep.converged_at + 20);
+  EXPECT_FALSE (rep.stopped_early);
+  ASSERT_EQ (int (seen.size ()), rep.iterations_run);
+  EXPECT_EQ (seen.back ().iterations, rep.iterations_run);  // the plan shrank to the new end
+  EXPECT_NEAR (seen.back ().learning_rate, seen[rep.converged_at - 1].learning_rate / 20, 1e-12);
+  for (int i = rep.converged_at; i + 1 < rep.iterations_run; ++i)
+    EXPECT_GT (seen[i].learning_rate, seen[i + 1].learning_rate);
+
+  o.plateau_window = 0;
+  trainer.setOptions (o);
+  trainer.setProgressCallback (nullptr);
+  trainer.train (m, &rep);
+  EXPECT_EQ (rep.converged_at, 0);
+  EXPECT_EQ (rep.iterations_run, 400);
+}
+
 TEST (Reconstruction, RemeshLoadedFieldWithoutTrainingAndOtherPointTypes)
 {
   auto cloud = test_shapes::solidTorus (6, 2.5, 0.8, Eigen::Vector3d (0, 0, 0));

@@ -126,3 +126,16 @@ TEST (Network, ReferenceDiscriminatorInitIsSaturated)
   const auto s = torch::linspace (-1, 1, 11).reshape ({11, 1});
   EXPECT_LT (d.forward (s).max ().item<float> (), 1e-6f);
 }
+
+TEST (Network, DefaultDiscriminatorInitHasAGradient)
+{
+  // The alternative init (-disc_init default): D starts away from 0 and 1, so the adversarial term moves s.
+  torch::manual_seed (5);
+  Discriminator d (2, 64, 0.2, pcl_neural_sdf::DiscriminatorInit::Default);
+  const auto s = torch::linspace (-1, 1, 11).reshape ({11, 1}).requires_grad_ (true);
+  const auto out = d.forward (s);
+  EXPECT_GT (out.min ().item<float> (), 0.05f);
+  EXPECT_LT (out.max ().item<float> (), 0.95f);
+  const auto g = torch::autograd::grad ({(out - 1).pow (2).mean ()}, {s})[0];
+  EXPECT_GT (g.abs ().max ().item<float> (), 1e-4f);
+}

@@ -38,14 +38,16 @@ struct Result
 };
 
 Result
-reconstruct (const std::string &preset)
+reconstruct (const NeuralSdfOptions &options, TrainingReport *report = nullptr)
 {
   const auto cloud = test_shapes::solidTorus (kR, kr, kSpacing, kCentre);
   pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
-  nis.setOptions (smallOptions (preset));
+  nis.setOptions (options);
   nis.setInputCloud (cloud);
   pcl::PolygonMesh mesh;
   nis.reconstruct (mesh);
+  if (report)
+    *report = nis.getTrainingReport ();
   Result r;
   r.topo = computeMeshTopology (mesh);
   const auto v = test_shapes::meshVertices (mesh);
@@ -61,6 +63,12 @@ reconstruct (const std::string &preset)
     r.hi = r.hi.cwiseMax (q);
   }
   return r;
+}
+
+Result
+reconstruct (const std::string &preset)
+{
+  return reconstruct (smallOptions (preset));
 }
 } // namespace
 
@@ -96,4 +104,35 @@ TEST (TorusEndToEnd, PullLossAloneIsWorse)
   std::cout << "neural_pull: " << np.topo.summary () << "\n  mean error " << np.mean_error << " mm\n";
   EXPECT_TRUE (np.topo.components != 1 || np.topo.genus != 1);
   EXPECT_GT (np.mean_error, 1.5 * kSpacing);
+}
+
+TEST (TorusEndToEnd, FastPresetAsIsRecoversTopologyAndSurface)
+{
+  // The CPU fast path exactly as a user gets it (preset "fast", the default on a CPU), nothing shrunk for the test.
+  TrainingReport rep;
+  const Result r = reconstruct (NeuralSdfOptions::preset ("fast"), &rep);
+  std::cout << "fast: " << r.topo.summary () << "\n  mean error " << r.mean_error << " mm, max " << r.max_error
+            << " mm, " << rep.iterations_run << " iterations (converged at " << rep.converged_at << ")\n";
+  EXPECT_EQ (r.topo.components, 1u);
+  EXPECT_EQ (r.topo.genus, 1);
+  EXPECT_TRUE (r.topo.watertight);
+  EXPECT_GT (r.topo.volume, 0.0);
+  // The same bounds as the reference configuration above.
+  EXPECT_LT (r.mean_error, kSpacing);
+  EXPECT_LT (r.max_error, 3 * kSpacing);
+  // Convergence detection ended the schedule before its cap.
+  EXPECT_GT (rep.converged_at, 0);
+  EXPECT_LT (rep.iterations_run, NeuralSdfOptions::preset ("fast").iterations);
+}
+
+TEST (TorusEndToEnd, FastPresetWithoutSccIsWorse)
+{
+  // The ablation switches act on the fast path too: without SCC its topology or accuracy breaks down.
+  // Capped at 600 steps to keep the suite short (with SCC the fast path is already right there: see above).
+  NeuralSdfOptions o = NeuralSdfOptions::preset ("fast");
+  o.use_scc = false;
+  o.iterations = 600;
+  const Result r = reconstruct (o);
+  std::cout << "fast without SCC: " << r.topo.summary () << "\n  mean error " << r.mean_error << " mm\n";
+  EXPECT_TRUE (r.topo.components != 1 || r.topo.genus != 1 || r.mean_error > kSpacing);
 }

@@ -22,9 +22,10 @@ num (double v)
 std::vector<OptionDoc>
 neuralOptionDocs ()
 {
-  const NeuralSdfOptions d;
+  // The defaults shown are those of the preset a plain run gets on a CPU (auto = fast).
+  const NeuralSdfOptions d = NeuralSdfOptions::preset ("auto");
   return {
-      {"-preset", true, "funsr", "funsr | paper | neural_pull | scc_only | adl_only (applied first; flags below override)"},
+      {"-preset", true, "auto", "auto (fast on cpu, funsr on cuda) | fast | funsr | paper | neural_pull | scc_only | adl_only; applied first, flags below override; [defaults] below are fast's"},
       {"-iterations", true, num (d.iterations), "training iterations"},
       {"-batch", true, num (d.batch_size), "queries per iteration"},
       {"-lr", true, num (d.learning_rate), "SDF learning rate (warm-up, then cosine to 0)"},
@@ -32,18 +33,24 @@ neuralOptionDocs ()
       {"-disc_lr", true, num (d.disc_learning_rate), "discriminator learning rate"},
       {"-hidden_layers", true, num (d.hidden_layers), "SDF network hidden layers"},
       {"-hidden_width", true, num (d.hidden_width), "SDF network width"},
-      {"-skip_layer", true, num (d.skip_layer), "layer taking the input again (negative: none; default middle if fewer layers)"},
+      {"-skip_layer", true, num (d.skip_layer), "layer taking the input again (negative: none; middle if -hidden_layers is below it)"},
       {"-disc_width", true, num (d.disc_width), "discriminator width"},
+      {"-disc_layers", true, num (d.disc_hidden_layers), "discriminator hidden layers"},
+      {"-disc_init", true, d.disc_init == DiscriminatorInit::Default ? "default" : "reference", "reference (SPEC 2; saturated, see docs/method.md) | default (LibTorch's)"},
+      {"-adl_samples", true, d.adversarial_samples == AdversarialSamples::Projected ? "projected" : "queries", "queries (reference: s at every query) | projected (s at the pulled queries, on the surface)"},
+      {"-plateau", true, num (d.plateau_window), "convergence detection window, steps (0 = off; then a final decay over one window)"},
+      {"-plateau_tol", true, num (d.plateau_tolerance), "relative pull-loss improvement per window below which training ends"},
       {"-knn", true, num (d.knn_k), "sigma = distance to the k-th neighbour"},
       {"-sigma_scale", true, num (d.sigma_scale), "queries ~ p + sigma_scale*sigma*N(0,I)"},
       {"-queries_per_point", true, num (d.queries_per_point), "queries drawn around each point"},
       {"-uniform_queries", true, num (d.uniform_queries), "queries drawn from the uniform lattices"},
       {"-downsample_limit", true, num (double (d.downsample_limit)), "clouds larger than this are downsampled"},
-      {"-downsample", true, "fps", "fps (farthest point, 5000+15000) | random"},
+      {"-downsample", true, d.downsample_method == DownsampleMethod::Random ? "random" : "fps", "fps (farthest point, 5000+15000) | random"},
       {"-lambda_scc", true, num (d.lambda_scc), "weight of the sign consistency constraint"},
       {"-lambda_adv", true, num (d.lambda_adv), "weight of the adversarial on-surface constraint"},
       {"-no_scc", false, "off", "disable the sign consistency constraint"},
-      {"-no_adl", false, "off", "disable the adversarial on-surface constraint"},
+      {"-no_adl", false, d.use_adl ? "off" : "on", "disable the adversarial on-surface constraint"},
+      {"-adl", false, d.use_adl ? "on" : "off", "enable the adversarial on-surface constraint"},
       {"-squared_pull", false, "off", "squared pull loss (paper Eq. 4) instead of the distance"},
       {"-resolution", true, num (d.resolution), "marching-cubes cells along the padded box's largest side"},
       {"-padding", true, num (d.padding), "box padding per side, fraction of the largest extent"},
@@ -112,10 +119,15 @@ hasSwitch (int argc, char **argv, const std::string &name)
 }
 
 NeuralSdfOptions
-parseNeuralOptions (int argc, char **argv, const std::string &default_preset)
+parseNeuralOptions (int argc, char **argv, const std::string &default_preset, std::string *resolved_preset)
 {
-  std::string preset = default_preset;
+  std::string preset = default_preset, device = NeuralSdfOptions ().device;
   parseValue (argc, argv, "-preset", preset);
+  parseValue (argc, argv, "-device", device);
+  if (preset == "auto")
+    preset = NeuralSdfOptions::defaultPreset (device);
+  if (resolved_preset)
+    *resolved_preset = preset;
   NeuralSdfOptions o;
   try
   {
@@ -137,6 +149,19 @@ parseNeuralOptions (int argc, char **argv, const std::string &default_preset)
     o.skip_layer = o.hidden_layers / 2 > 0 ? o.hidden_layers / 2 : -1;
   parseValue (argc, argv, "-skip_layer", o.skip_layer);
   parseValue (argc, argv, "-disc_width", o.disc_width);
+  parseValue (argc, argv, "-disc_layers", o.disc_hidden_layers);
+  std::string disc_init = o.disc_init == DiscriminatorInit::Default ? "default" : "reference";
+  parseValue (argc, argv, "-disc_init", disc_init);
+  if (disc_init != "reference" && disc_init != "default")
+    throw ToolError ("option -disc_init: use reference or default, not '" + disc_init + "'");
+  o.disc_init = disc_init == "default" ? DiscriminatorInit::Default : DiscriminatorInit::Reference;
+  std::string adl_samples = o.adversarial_samples == AdversarialSamples::Projected ? "projected" : "queries";
+  parseValue (argc, argv, "-adl_samples", adl_samples);
+  if (adl_samples != "queries" && adl_samples != "projected")
+    throw ToolError ("option -adl_samples: use queries or projected, not '" + adl_samples + "'");
+  o.adversarial_samples = adl_samples == "projected" ? AdversarialSamples::Projected : AdversarialSamples::Queries;
+  parseValue (argc, argv, "-plateau", o.plateau_window);
+  parseValue (argc, argv, "-plateau_tol", o.plateau_tolerance);
   parseValue (argc, argv, "-knn", o.knn_k);
   parseValue (argc, argv, "-sigma_scale", o.sigma_scale);
   parseValue (argc, argv, "-queries_per_point", o.queries_per_point);
@@ -151,6 +176,10 @@ parseNeuralOptions (int argc, char **argv, const std::string &default_preset)
   parseValue (argc, argv, "-lambda_adv", o.lambda_adv);
   if (hasSwitch (argc, argv, "-no_scc"))
     o.use_scc = false;
+  if (hasSwitch (argc, argv, "-adl") && hasSwitch (argc, argv, "-no_adl"))
+    throw ToolError ("options -adl and -no_adl contradict each other");
+  if (hasSwitch (argc, argv, "-adl"))
+    o.use_adl = true;
   if (hasSwitch (argc, argv, "-no_adl"))
     o.use_adl = false;
   if (hasSwitch (argc, argv, "-squared_pull"))
@@ -187,6 +216,11 @@ settingsJson (const NeuralSdfOptions &o, const std::string &preset)
       .set ("hidden_width", o.hidden_width)
       .set ("skip_layer", o.skip_layer)
       .set ("disc_width", o.disc_width)
+      .set ("disc_hidden_layers", o.disc_hidden_layers)
+      .set ("disc_init", o.disc_init == DiscriminatorInit::Default ? "default" : "reference")
+      .set ("adl_samples", o.adversarial_samples == AdversarialSamples::Projected ? "projected" : "queries")
+      .set ("plateau_window", o.plateau_window)
+      .set ("plateau_tolerance", o.plateau_tolerance)
       .set ("knn_k", o.knn_k)
       .set ("sigma_scale", o.sigma_scale)
       .set ("queries_per_point", o.queries_per_point)
@@ -241,8 +275,9 @@ reportReconstruction (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, cons
   {
     std::fprintf (stderr, "  sampling: %.3f s (%zu points used of %zu, %zu queries)\n", tr.sampling_s, tr.training_points,
                   tr.input_points, tr.num_queries);
-    std::fprintf (stderr, "  training: %.3f s (%d iterations, %.1f ms each%s)\n", tr.training_s, tr.iterations_run,
-                  tr.iterations_run ? 1e3 * tr.training_s / tr.iterations_run : 0.0, tr.stopped_early ? ", stopped early" : "");
+    std::fprintf (stderr, "  training: %.3f s (%d iterations, %.1f ms each%s%s)\n", tr.training_s, tr.iterations_run,
+                  tr.iterations_run ? 1e3 * tr.training_s / tr.iterations_run : 0.0, tr.stopped_early ? ", stopped early" : "",
+                  tr.converged_at ? (", converged at " + std::to_string (tr.converged_at)).c_str () : "");
   }
   std::fprintf (stderr, "  meshing:  %.3f s (grid %dx%dx%d, %zu field evaluations, marching cubes %.3f s)\n",
                 nis.getMeshingSeconds (), mr.dims[0], mr.dims[1], mr.dims[2], mr.evaluations, mr.marching_s);
@@ -270,6 +305,7 @@ addReconstructionJson (Json &j, const pcl::NeuralImplicitSurface<pcl::PointXYZ> 
       .set ("queries", tr.num_queries)
       .set ("iterations_run", tr.iterations_run)
       .set ("stopped_early", tr.stopped_early)
+      .set ("converged_at", tr.converged_at)
       .set ("field_evaluations", mr.evaluations);
   addTopologyJson (counts, topo);
   j.set ("timings", timings).set ("final_losses", losses).set ("counts", counts);

@@ -68,8 +68,10 @@ parseValue<std::string> (int argc, char **argv, const std::string &name, std::st
 }
 bool hasSwitch (int argc, char **argv, const std::string &name);
 
-/** The preset named by -preset (default `default_preset`), then every flag of neuralOptionDocs(). */
-NeuralSdfOptions parseNeuralOptions (int argc, char **argv, const std::string &default_preset = "funsr");
+/** The preset named by -preset (default `default_preset`; "auto" resolved for -device, the name written to
+  * `resolved_preset`), then every flag of neuralOptionDocs(). */
+NeuralSdfOptions parseNeuralOptions (int argc, char **argv, const std::string &default_preset = "auto",
+                                     std::string *resolved_preset = nullptr);
 Json settingsJson (const NeuralSdfOptions &o, const std::string &preset);
 /** A progress line (iteration, losses, lr, ETA) on stderr; returns false once Ctrl-C was pressed. */
 ProgressCallback progressPrinter ();

@@ -44,10 +44,9 @@ run (int argc, char **argv)
   if (hasSwitch (argc, argv, "-v"))
     pcl::console::setVerbosityLevel (pcl::console::L_DEBUG);
 
-  const NeuralSdfOptions options = parseNeuralOptions (argc, argv);
-  std::string preset = "funsr", save_model, load_model, json_path;
+  std::string preset, save_model, load_model, json_path;
+  const NeuralSdfOptions options = parseNeuralOptions (argc, argv, "auto", &preset);
   int progress_every = 100;
-  parseValue (argc, argv, "-preset", preset);
   parseValue (argc, argv, "-save_model", save_model);
   parseValue (argc, argv, "-load_model", load_model);
   parseValue (argc, argv, "-json", json_path);

@@ -60,9 +60,8 @@ run (int argc, char **argv)
   parseValue (argc, argv, "-sigma", sigma);
   if (method != "neural" && method != "neural_pull" && method != "iso")
     throw ToolError ("option -method: use neural, neural_pull or iso, not '" + method + "'");
-  std::string preset = method == "neural_pull" ? "neural_pull" : "funsr";
-  parseValue (argc, argv, "-preset", preset);
-  const NeuralSdfOptions options = parseNeuralOptions (argc, argv, preset);
+  std::string preset;
+  const NeuralSdfOptions options = parseNeuralOptions (argc, argv, method == "neural_pull" ? "neural_pull" : "auto", &preset);
 
   const auto files = positionalArguments (argc, argv, docs);
   if (files.size () != 2)

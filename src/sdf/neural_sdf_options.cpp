@@ -38,13 +38,46 @@ NeuralSdfOptions::preset (const std::string &name)
     o.use_scc = false;
     return o;
   }
-  throw std::invalid_argument ("unknown preset '" + name + "' (known: funsr, paper, neural_pull, scc_only, adl_only)");
+  if (name == "fast")
+  {
+    // The CPU fast path (issue 6, docs/method.md): the same pull loss and SCC on a network of 1/8 the reference's
+    // cost, a short schedule that ends when the pull loss stops improving, random downsampling, a coarser mesh.
+    // OSC-ADL is off: the reference's discriminator is saturated (inert, ~28 % of a step), and an active one
+    // (-disc_init default, at the queries or the pulled queries) made every measured phantom worse.
+    o.hidden_layers = 4;
+    o.hidden_width = 128;
+    o.skip_layer = 2;
+    o.use_adl = false;
+    o.disc_hidden_layers = 2;
+    o.disc_width = 64;
+    o.disc_init = DiscriminatorInit::Default;
+    o.adversarial_samples = AdversarialSamples::Projected;
+    o.iterations = 2000;
+    o.warmup_iterations = 100;
+    o.learning_rate = 2e-3;
+    o.plateau_window = 200;
+    o.plateau_tolerance = 0.01;
+    o.downsample_method = DownsampleMethod::Random;
+    o.resolution = 192;
+    o.band_factor = 1.0;
+    return o;
+  }
+  if (name == "auto")
+    return preset (defaultPreset (o.device));
+  throw std::invalid_argument ("unknown preset '" + name +
+                               "' (known: funsr, paper, neural_pull, scc_only, adl_only, fast, auto)");
 }
 
 std::vector<std::string>
 NeuralSdfOptions::presetNames ()
 {
-  return {"funsr", "paper", "neural_pull", "scc_only", "adl_only"};
+  return {"funsr", "paper", "neural_pull", "scc_only", "adl_only", "fast", "auto"};
+}
+
+std::string
+NeuralSdfOptions::defaultPreset (const std::string &device)
+{
+  return device.rfind ("cuda", 0) == 0 ? "funsr" : "fast";
 }
 
 void
@@ -73,6 +106,8 @@ NeuralSdfOptions::validate () const
   require (batch_residue_classes >= 1, "batch_residue_classes must be >= 1");
   require (learning_rate > 0 && disc_learning_rate > 0, "learning rates must be > 0");
   require (warmup_iterations >= 0, "warmup_iterations must be >= 0");
+  require (plateau_window >= 0, "plateau_window must be >= 0 (0 = off)");
+  require (plateau_tolerance >= 0, "plateau_tolerance must be >= 0");
   require (adam_beta1 >= 0 && adam_beta1 < 1 && adam_beta2 >= 0 && adam_beta2 < 1, "Adam betas must be in [0, 1)");
   require (threads >= 0, "threads must be >= 0");
   require (resolution >= 8 && resolution <= 2048, "resolution must be in [8, 2048]");

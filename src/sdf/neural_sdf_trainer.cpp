@@ -20,16 +20,54 @@ secondsSince (Clock::time_point t0)
   return std::chrono::duration<double> (Clock::now () - t0).count ();
 }
 
-/** Linear warm-up then cosine decay to 0 (the reference schedule). */
-double
-scheduledRate (const NeuralSdfOptions &o, int it)
+/** Linear warm-up then cosine decay to 0 (the reference schedule); with convergence detection, once the pull
+  * loss has stopped improving, a linear decay from the rate reached to 0 over one more window, then the end. */
+class LearningRateSchedule
 {
-  if (it < o.warmup_iterations)
-    return o.learning_rate * double (it + 1) / double (o.warmup_iterations);
-  const int span = std::max (1, o.iterations - o.warmup_iterations);
-  const double progress = std::min (1.0, double (it - o.warmup_iterations) / double (span));
-  return o.learning_rate * 0.5 * (1.0 + std::cos (M_PI * progress));
-}
+public:
+  explicit LearningRateSchedule (const NeuralSdfOptions &o) : o_ (o), end_ (o.iterations) {}
+
+  double rate (int it) const
+  {
+    if (decay_start_ >= 0)
+      return decay_rate_ * double (end_ - it) / double (end_ - decay_start_);
+    if (it < o_.warmup_iterations)
+      return o_.learning_rate * double (it + 1) / double (o_.warmup_iterations);
+    const int span = std::max (1, o_.iterations - o_.warmup_iterations);
+    const double progress = std::min (1.0, double (it - o_.warmup_iterations) / double (span));
+    return o_.learning_rate * 0.5 * (1.0 + std::cos (M_PI * progress));
+  }
+
+  /** Called after each step with its pull loss; returns true when convergence was detected at this step. */
+  bool observe (int it, double pull)
+  {
+    if (o_.plateau_window <= 0 || decay_start_ >= 0 || it < o_.warmup_iterations)
+      return false;
+    window_sum_ += pull;
+    if (++window_count_ < o_.plateau_window)
+      return false;
+    const double mean = window_sum_ / window_count_;
+    window_sum_ = 0;
+    window_count_ = 0;
+    const bool plateau = previous_mean_ > 0 && (previous_mean_ - mean) < o_.plateau_tolerance * previous_mean_;
+    previous_mean_ = mean;
+    if (!plateau || it + 1 >= end_)
+      return false;
+    decay_rate_ = rate (it);
+    decay_start_ = it + 1;
+    end_ = std::min (end_, decay_start_ + o_.plateau_window);
+    return true;
+  }
+  int end () const { return end_; }
+
+private:
+  const NeuralSdfOptions &o_;
+  int end_;
+  int decay_start_ = -1;
+  double decay_rate_ = 0;
+  double window_sum_ = 0, previous_mean_ = 0;
+  int window_count_ = 0;
+};
 
 /** A batch as in the reference: a random residue class mod m, then batch_size random indices of it. */
 class BatchSelector
@@ -113,7 +151,7 @@ NeuralSdfTrainer::train (const PointMatrix &points, const NeuralSdfField &start,
   impl->model->to (device);
   impl->model->train ();
 
-  detail::Discriminator disc (o.disc_hidden_layers, o.disc_width, o.disc_leaky_slope);
+  detail::Discriminator disc (o.disc_hidden_layers, o.disc_width, o.disc_leaky_slope, o.disc_init);
   disc.to (device);
   torch::optim::Adam opt_sdf (impl->model->parameters (),
                               torch::optim::AdamOptions (o.learning_rate).betas ({o.adam_beta1, o.adam_beta2}));
@@ -126,9 +164,10 @@ NeuralSdfTrainer::train (const PointMatrix &points, const NeuralSdfField &start,
   const auto t_train = Clock::now ();
   TrainingProgress prog;
   prog.iterations = o.iterations;
-  for (int it = 0; it < o.iterations; ++it)
+  LearningRateSchedule schedule (o);
+  for (int it = 0; it < schedule.end (); ++it)
   {
-    const double lr = scheduledRate (o, it);
+    const double lr = schedule.rate (it);
     static_cast<torch::optim::AdamOptions &> (opt_sdf.param_groups ()[0].options ()).lr (lr);
 
     batches.next (idx);
@@ -152,12 +191,14 @@ NeuralSdfTrainer::train (const PointMatrix &points, const NeuralSdfField &start,
     if (o.use_adl)
     {
       // Discriminator step: "real" is the on-surface prior s = 0, "fake" the SDF at the batch's queries.
+      const torch::Tensor judged =
+          o.adversarial_samples == AdversarialSamples::Projected ? impl->model->forward (q_proj) : s;
       opt_disc.zero_grad ();
-      const torch::Tensor l_disc = detail::discriminatorLoss (disc.forward (real_input), disc.forward (s.detach ()),
+      const torch::Tensor l_disc = detail::discriminatorLoss (disc.forward (real_input), disc.forward (judged.detach ()),
                                                               o.half_adversarial);
       l_disc.backward ();
       opt_disc.step ();
-      const torch::Tensor l_adv = detail::generatorAdversarialLoss (disc.forward (s), o.half_adversarial);
+      const torch::Tensor l_adv = detail::generatorAdversarialLoss (disc.forward (judged), o.half_adversarial);
       loss = loss + o.lambda_adv * l_adv;
       prog.loss_disc = l_disc.item<double> ();
       prog.loss_adv = l_adv.item<double> ();
@@ -166,17 +207,22 @@ NeuralSdfTrainer::train (const PointMatrix &points, const NeuralSdfField &start,
     loss.backward ();
     opt_sdf.step ();
 
+    if (schedule.observe (it, prog.loss_pull))
+    {
+      rep.converged_at = it + 1;
+      prog.iterations = schedule.end ();
+    }
     prog.iteration = it + 1;
     prog.loss_total = loss.item<double> ();
     prog.learning_rate = lr;
     rep.iterations_run = it + 1;
-    if (callback_ && (prog.iteration % callback_interval_ == 0 || prog.iteration == o.iterations))
+    if (callback_ && (prog.iteration % callback_interval_ == 0 || prog.iteration == prog.iterations))
     {
       prog.elapsed_s = secondsSince (t_train);
-      prog.eta_s = prog.elapsed_s / prog.iteration * (o.iterations - prog.iteration);
+      prog.eta_s = prog.elapsed_s / prog.iteration * (prog.iterations - prog.iteration);
       if (!callback_ (prog))
       {
-        rep.stopped_early = prog.iteration < o.iterations;
+        rep.stopped_early = prog.iteration < prog.iterations;
         break;
       }
     }

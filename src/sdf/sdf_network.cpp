@@ -117,20 +117,23 @@ MlpSdf::architecture () const
 
 // ---- the discriminator ----------------------------------------------------------------------------
 
-Discriminator::Discriminator (int hidden_layers, int width, double leaky_slope) : slope_ (leaky_slope)
+Discriminator::Discriminator (int hidden_layers, int width, double leaky_slope, DiscriminatorInit init)
+  : slope_ (leaky_slope)
 {
   torch::NoGradGuard ng;
   for (int l = 0; l <= hidden_layers; ++l)
   {
     const int in = (l == 0) ? 1 : width, out = (l == hidden_layers) ? 1 : width;
     auto lin = register_module ("fc" + std::to_string (l + 1), torch::nn::Linear (in, out));
+    layers_.push_back (lin);
+    if (init == DiscriminatorInit::Default)
+      continue;
     // SPEC §2: fc1–3 W ~ N(0, √2/√width), b = −0.5; fc4 W ~ N(√π, 1e-4), b = −0.5.
     if (l == hidden_layers)
       lin->weight.normal_ (std::sqrt (M_PI), 1e-4);
     else
       lin->weight.normal_ (0.0, std::sqrt (2.0) / std::sqrt (double (width)));
     lin->bias.fill_ (-0.5);
-    layers_.push_back (lin);
   }
 }
 

@@ -58,7 +58,7 @@ private:
 class Discriminator : public torch::nn::Module
 {
 public:
-  Discriminator (int hidden_layers, int width, double leaky_slope);
+  Discriminator (int hidden_layers, int width, double leaky_slope, DiscriminatorInit init = DiscriminatorInit::Reference);
   torch::Tensor forward (const torch::Tensor &s);
 
 private:

@@ -17,6 +17,20 @@ enum class DownsampleMethod
   Random          ///< the paper's text: a seeded random subset of sum(fps_sizes) points
 };
 
+/** Which SDF values the discriminator of OSC-ADL judges against the on-surface prior 0. */
+enum class AdversarialSamples
+{
+  Queries,   ///< the reference code: s at the batch's queries, off the surface as well as on it
+  Projected  ///< s at the pulled queries q′ = q − s·∇s/‖∇s‖, which the pull loss places on the surface
+};
+
+/** How the discriminator's layers start. */
+enum class DiscriminatorInit
+{
+  Reference,  ///< SPEC §2's values. They saturate the sigmoid (D ≡ 0), so OSC-ADL has no gradient: docs/method.md
+  Default     ///< LibTorch's Linear init (Kaiming-uniform): D starts near 0.5 and the adversarial term acts
+};
+
 /** Every hyperparameter of the method (SPEC §2). The defaults are the reference code's (preset "funsr").
   * Lengths marked "normalised" are in the unit box the cloud is mapped to ([-0.5, 0.5]³ along its
   * largest extent); lengths marked "input" are in the input cloud's units (mm for ultrasound). */
@@ -33,6 +47,7 @@ struct NeuralSdfOptions
   int disc_hidden_layers = 3;
   int disc_width = 256;
   double disc_leaky_slope = 0.2;
+  DiscriminatorInit disc_init = DiscriminatorInit::Reference;
 
   // ---- query sampling ---------------------------------------------------------------------------------
   int knn_k = 50;                ///< σ of a point = distance to its k-th neighbour (self excluded)
@@ -52,6 +67,7 @@ struct NeuralSdfOptions
   double lambda_scc = 0.005;
   double lambda_adv = 0.005;
   bool half_adversarial = false; ///< the paper's ½ factors in L_G and L_D (the code has none)
+  AdversarialSamples adversarial_samples = AdversarialSamples::Queries;
 
   // ---- optimisation -----------------------------------------------------------------------------------
   int iterations = 15000;
@@ -62,6 +78,11 @@ struct NeuralSdfOptions
   double disc_learning_rate = 1e-3;
   double adam_beta1 = 0.9;
   double adam_beta2 = 0.999;
+  /** Convergence detection, 0 = off (the reference runs its whole schedule). After warm-up, every plateau_window
+    * steps the window's mean pull loss is compared with the previous window's; once it improved by less than
+    * plateau_tolerance (relative), the learning rate decays linearly to 0 over one more window and training ends. */
+  int plateau_window = 0;
+  double plateau_tolerance = 0.01;
 
   // ---- runtime ----------------------------------------------------------------------------------------
   std::uint64_t seed = 2024;
@@ -76,9 +97,13 @@ struct NeuralSdfOptions
   bool close_at_boundary = true;  ///< treat the box border as outside so meshes are always closed
 
   /** Named presets: "funsr" (reference code, the default), "paper" (the paper's text), "neural_pull"
-    * (pull loss only), "scc_only", "adl_only". Throws std::invalid_argument on an unknown name. */
+    * (pull loss only), "scc_only", "adl_only", "fast" (the CPU fast path: a 4×128 network, a short schedule with
+    * convergence detection, random downsampling, an active discriminator; docs/method.md), and "auto" ("fast" on
+    * a CPU, "funsr" elsewhere; see defaultPreset). Throws std::invalid_argument on an unknown name. */
   static NeuralSdfOptions preset (const std::string &name);
   static std::vector<std::string> presetNames ();
+  /** The preset "auto" stands for on a device: "fast" on "cpu", "funsr" on a GPU. */
+  static std::string defaultPreset (const std::string &device);
 
   /** Throws std::invalid_argument naming the first setting that is out of range. */
   void validate () const;

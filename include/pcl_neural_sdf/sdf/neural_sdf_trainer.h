@@ -11,7 +11,7 @@ namespace pcl_neural_sdf
 struct TrainingProgress
 {
   int iteration = 0;          ///< 1-based: iterations done so far
-  int iterations = 0;         ///< planned total
+  int iterations = 0;         ///< planned total (shrinks when convergence detection ends training sooner)
   double loss_total = 0;      ///< the generator objective: pull + λ_scc·SCC + λ_adv·adversarial
   double loss_pull = 0;
   double loss_scc = 0;        ///< 0 when SCC is off
@@ -32,7 +32,8 @@ struct TrainingReport
   std::size_t num_queries = 0;
   std::size_t num_uniform_queries = 0;
   int iterations_run = 0;
-  bool stopped_early = false;
+  bool stopped_early = false;        ///< stopped by the progress callback
+  int converged_at = 0;              ///< iteration at which convergence detection began the final decay; 0 = never
   TrainingProgress last;             ///< losses of the last iteration run
   double sampling_s = 0;
   double training_s = 0;

@@ -41,7 +41,8 @@ public:
   // ---- all settings at once, and the named presets ------------------------------------------------------
   void setOptions (const pcl_neural_sdf::NeuralSdfOptions &o) { options_ = o; }
   const pcl_neural_sdf::NeuralSdfOptions &getOptions () const { return options_; }
-  /** funsr (default), paper, neural_pull, scc_only, adl_only. Replaces every setting. */
+  /** auto (the default: fast on a CPU), fast, funsr (the reference code), paper, neural_pull, scc_only, adl_only.
+    * Replaces every setting; set the device after it (auto resolves for the default device, the CPU). */
   void setPreset (const std::string &name) { options_ = pcl_neural_sdf::NeuralSdfOptions::preset (name); }
 
   // ---- one setter/getter per hyperparameter (SPEC §2) ------------------------------------------------------

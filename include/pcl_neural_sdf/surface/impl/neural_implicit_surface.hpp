@@ -9,6 +9,7 @@
 
 template <typename PointInT>
 pcl::NeuralImplicitSurface<PointInT>::NeuralImplicitSurface ()
+  : options_ (pcl_neural_sdf::NeuralSdfOptions::preset ("auto"))  // the CPU fast path; setPreset ("funsr") for the reference
 {
   // The learner builds its own kd-trees on the normalised cloud; no search method is needed from the base.
   this->check_tree_ = false;
