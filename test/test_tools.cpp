@@ -2,6 +2,8 @@
 // partial file (and never destroys an existing one); Ctrl-C stops training and still writes the mesh.
 #include "test_shapes.h"
 
+#include <pcl_neural_sdf/sdf/neural_sdf_options.h>
+
 #include <gtest/gtest.h>
 
 #include <pcl/io/pcd_io.h>
@@ -13,6 +15,8 @@
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
+
+using pcl_neural_sdf::NeuralSdfOptions;
 
 namespace
 {
@@ -95,10 +99,14 @@ TEST (Tool, HelpListsEveryOptionWithDefault)
   const auto r = runTool ("-h");
   EXPECT_EQ (r.rc, 0);
   for (const char *o : {"-preset", "-iterations", "-batch", "-resolution", "-seed", "-device", "-threads", "-no_scc",
-                        "-no_adl", "-iso", "-save_model", "-load_model", "-json"})
+                        "-no_adl", "-adl", "-disc_init", "-adl_samples", "-plateau", "-plateau_tol", "-iso",
+                        "-save_model", "-load_model", "-json"})
     EXPECT_NE (r.err.find (o), std::string::npos) << o;
-  EXPECT_NE (r.err.find ("[15000]"), std::string::npos);
-  EXPECT_NE (r.err.find ("[256]"), std::string::npos);
+  // The defaults shown are those a plain run on a CPU gets: preset auto = fast.
+  const NeuralSdfOptions fast = NeuralSdfOptions::preset ("fast");
+  EXPECT_NE (r.err.find ("[" + std::to_string (fast.iterations) + "]"), std::string::npos);
+  EXPECT_NE (r.err.find ("[" + std::to_string (fast.resolution) + "]"), std::string::npos);
+  EXPECT_NE (r.err.find ("[auto]"), std::string::npos);
 }
 
 TEST (Tool, ReconstructsWritesJsonAndRemeshesASavedField)

@@ -1,5 +1,4 @@
 #include <pcl_neural_sdf/evaluation/surface_distance.h>
-#include <pcl_neural_sdf/sdf/query_sampling.h>
 
 #include "evaluation/vtk_mesh.h"
 
@@ -15,6 +14,8 @@
 #include <vtkStaticCellLocator.h>
 
 #include <flann/flann.hpp>
+
+#include <Eigen/Geometry>
 
 #include <array>
 #include <limits>
@@ -54,20 +55,53 @@ percentile (Eigen::VectorXd v, double q)
   return v[std::max<Eigen::Index> (0, k)];
 }
 
-Eigen::VectorXd
-nearestDistances (const PointMatrix &from, const PointMatrix &to, std::vector<int> *indices = nullptr)
+/** Exact k-nearest samples of one surface, the kd-tree built once and reused by every query set. */
+class SampleIndex
 {
-  const auto idx = nearestNeighbours (to, from);
-  Eigen::VectorXd d (from.rows ());
-  for (Eigen::Index i = 0; i < from.rows (); ++i)
-    d[i] = (from.row (i) - to.row (idx[i])).cast<double> ().norm ();
-  if (indices)
-    *indices = idx;
-  return d;
-}
+public:
+  explicit SampleIndex (const PointMatrix &points)
+    : points_ (points), data_ (const_cast<float *> (points.data ()), points.rows (), 3),
+      index_ (data_, flann::KDTreeSingleIndexParams (15))
+  {
+    index_.buildIndex ();
+  }
+  /** k nearest (ascending) of each query: indices and distances, row-major (n × k). */
+  void knn (const PointMatrix &queries, int k, std::vector<int> &idx, std::vector<float> &dist) const
+  {
+    idx.resize (std::size_t (queries.rows ()) * k);
+    dist.resize (idx.size ());
+    if (queries.rows () == 0)
+      return;
+    flann::Matrix<float> q (const_cast<float *> (queries.data ()), queries.rows (), 3);
+    flann::Matrix<int> mi (idx.data (), queries.rows (), k);
+    flann::Matrix<float> md (dist.data (), queries.rows (), k);
+    flann::SearchParams params (flann::FLANN_CHECKS_UNLIMITED, 0.0f, k > 1);
+    params.cores = 0;  // all cores
+    const_cast<flann::Index<flann::L2_Simple<float>> &> (index_).knnSearch (q, mi, md, k, params);
+    for (auto &d : dist)
+      d = std::sqrt (d);
+  }
+  /** Distance to the nearest sample of each query, and its index. */
+  Eigen::VectorXd nearest (const PointMatrix &queries, std::vector<int> *indices = nullptr) const
+  {
+    std::vector<int> idx;
+    std::vector<float> dist;
+    knn (queries, 1, idx, dist);
+    if (indices)
+      *indices = idx;
+    return Eigen::Map<const Eigen::VectorXf> (dist.data (), Eigen::Index (dist.size ())).cast<double> ();
+  }
+  Eigen::Index size () const { return points_.rows (); }
 
-/** Nearest distances from the kept points of A to the kept points of B, reusing the full nearest neighbours: when a
-  * point's nearest in all of B is kept it is also its nearest among the kept (exact); only the others are searched. */
+private:
+  const PointMatrix &points_;
+  flann::Matrix<float> data_;
+  flann::Index<flann::L2_Simple<float>> index_;
+};
+
+/** Nearest distances from the kept points of A to the kept points of B, exact, reusing the full search: when a
+  * point's nearest in all of B is kept it is also its nearest among the kept; only the others (≈ 1 − keep of them)
+  * are searched, among the kept points. (Measured slower: taking the first kept of their 8 nearest in all of B.) */
 Eigen::VectorXd
 keptDistances (const PointMatrix &a, const PointMatrix &b, const Eigen::VectorXd &full_d, const std::vector<int> &full_idx,
                const std::vector<Eigen::Index> &ka, const std::vector<Eigen::Index> &kb)
@@ -84,18 +118,16 @@ keptDistances (const PointMatrix &a, const PointMatrix &b, const Eigen::VectorXd
     else
       misses.push_back (Eigen::Index (i));
   }
-  if (!misses.empty ())
-  {
-    PointMatrix q (misses.size (), 3);
-    for (std::size_t m = 0; m < misses.size (); ++m)
-      q.row (m) = a.row (ka[misses[m]]);
-    PointMatrix sb (kb.size (), 3);
-    for (std::size_t j = 0; j < kb.size (); ++j)
-      sb.row (j) = b.row (kb[j]);
-    const Eigen::VectorXd dm = nearestDistances (q, sb);
-    for (std::size_t m = 0; m < misses.size (); ++m)
-      d[misses[m]] = dm[m];
-  }
+  if (misses.empty ())
+    return d;
+  PointMatrix q (misses.size (), 3), sb (kb.size (), 3);
+  for (std::size_t m = 0; m < misses.size (); ++m)
+    q.row (m) = a.row (ka[misses[m]]);
+  for (std::size_t j = 0; j < kb.size (); ++j)
+    sb.row (j) = b.row (kb[j]);
+  const Eigen::VectorXd dm = SampleIndex (sb).nearest (q);
+  for (std::size_t m = 0; m < misses.size (); ++m)
+    d[misses[m]] = dm[m];
   return d;
 }
 
@@ -105,6 +137,37 @@ subset (const Eigen::VectorXd &v, const std::vector<Eigen::Index> &idx)
   Eigen::VectorXd out (idx.size ());
   for (std::size_t i = 0; i < idx.size (); ++i)
     out[i] = v[idx[i]];
+  return out;
+}
+
+/** The rows in Morton (Z-curve) order of a 2¹⁰ grid over their box. The samples are a set, so their order is free;
+  * in this order consecutive queries visit the same kd-tree leaves and triangles (cache-resident). Measured on the
+  * 10⁶ × 10⁶ comparison: see docs/benchmarks.md. */
+PointMatrix
+spatiallyOrdered (const PointMatrix &m)
+{
+  if (m.rows () < 2)
+    return m;
+  const Eigen::RowVector3f lo = m.colwise ().minCoeff (), hi = m.colwise ().maxCoeff ();
+  const Eigen::RowVector3f scale = (1023.0f / (hi - lo).array ().max (1e-12f)).matrix ();
+  auto spread = [] (std::uint64_t x) {  // 10 bits → every third bit
+    x &= 0x3ff;
+    x = (x | (x << 16)) & 0x30000ff;
+    x = (x | (x << 8)) & 0x300f00f;
+    x = (x | (x << 4)) & 0x30c30c3;
+    x = (x | (x << 2)) & 0x9249249;
+    return x;
+  };
+  std::vector<std::pair<std::uint64_t, Eigen::Index>> keys (m.rows ());
+  for (Eigen::Index i = 0; i < m.rows (); ++i)
+  {
+    const Eigen::RowVector3f c = (m.row (i) - lo).cwiseProduct (scale);
+    keys[i] = {spread (std::uint64_t (c[0])) | (spread (std::uint64_t (c[1])) << 1) | (spread (std::uint64_t (c[2])) << 2), i};
+  }
+  std::sort (keys.begin (), keys.end ());
+  PointMatrix out (m.rows (), 3);
+  for (Eigen::Index i = 0; i < m.rows (); ++i)
+    out.row (i) = m.row (keys[i].second);
   return out;
 }
 
@@ -165,7 +228,7 @@ sampleSurface (const pcl::PolygonMesh &mesh, std::size_t n, std::uint64_t seed)
                               r1 * r2 * v[t[2]].getVector3fMap ().cast<double> ();
     out.row (i) = p.transpose ().cast<float> ();
   }
-  return out;
+  return spatiallyOrdered (out);
 }
 
 vtkSmartPointer<vtkPolyData>
@@ -221,38 +284,81 @@ struct PointToSurfaceDistance::Impl
 {
   std::vector<Eigen::Vector3d> v;
   std::vector<std::array<int, 3>> tris;
-  double reach = 0;  ///< the largest distance from a triangle's centroid to its points
-  PointMatrix centroids;
-  std::unique_ptr<flann::Index<flann::L2_Simple<float>>> index;
+  /** Triangles binned by their bounding boxes on a uniform grid (CSR: cell → triangles), for bounded queries. */
+  Eigen::Vector3d lo;
+  double cell = 1;
+  std::array<int, 3> dims{1, 1, 1};
+  std::vector<std::uint32_t> cell_start, cell_tris;
+  std::vector<Eigen::AlignedBox3d> boxes;
   vtkSmartPointer<vtkPolyData> poly;
-  vtkSmartPointer<vtkStaticCellLocator> locator;  ///< for points without a bound
+  vtkSmartPointer<vtkStaticCellLocator> locator;  ///< for points without a bound, or with a far one
+
+  std::array<int, 3> cellOf (const Eigen::Vector3d &p) const
+  {
+    std::array<int, 3> c;
+    for (int k = 0; k < 3; ++k)
+      c[k] = std::clamp (int (std::floor ((p[k] - lo[k]) / cell)), 0, dims[k] - 1);
+    return c;
+  }
+  std::size_t index (int x, int y, int z) const { return (std::size_t (z) * dims[1] + y) * dims[0] + x; }
 };
 
 PointToSurfaceDistance::PointToSurfaceDistance (const pcl::PolygonMesh &mesh) : impl_ (new Impl)
 {
+  Impl &m = *impl_;
   const auto pc = vertices (mesh);
-  impl_->v.resize (pc.size ());
+  m.v.resize (pc.size ());
   for (std::size_t i = 0; i < pc.size (); ++i)
-    impl_->v[i] = pc[i].getVector3fMap ().cast<double> ();
-  impl_->centroids.resize (mesh.polygons.size (), 3);
-  for (std::size_t f = 0; f < mesh.polygons.size (); ++f)
+    m.v[i] = pc[i].getVector3fMap ().cast<double> ();
+  Eigen::AlignedBox3d all;
+  double mean_size = 0;
+  for (const auto &poly : mesh.polygons)
   {
-    const auto &t = mesh.polygons[f].vertices;
+    const auto &t = poly.vertices;
     const std::array<int, 3> tri{int (t[0]), int (t[1]), int (t[2])};
-    const Eigen::Vector3d c = (impl_->v[tri[0]] + impl_->v[tri[1]] + impl_->v[tri[2]]) / 3.0;
-    for (int k = 0; k < 3; ++k)
-      impl_->reach = std::max (impl_->reach, (impl_->v[tri[k]] - c).norm ());
-    impl_->centroids.row (f) = c.transpose ().cast<float> ();
-    impl_->tris.push_back (tri);
+    Eigen::AlignedBox3d b (m.v[tri[0]]);
+    b.extend (m.v[tri[1]]).extend (m.v[tri[2]]);
+    mean_size += b.sizes ().maxCoeff () / mesh.polygons.size ();
+    all.extend (b);
+    m.tris.push_back (tri);
+    m.boxes.push_back (b);
   }
-  impl_->reach = impl_->reach * (1 + 1e-6) + 1e-5;  // float centroids
-  flann::Matrix<float> data (impl_->centroids.data (), impl_->centroids.rows (), 3);
-  impl_->index.reset (new flann::Index<flann::L2_Simple<float>> (data, flann::KDTreeSingleIndexParams (15)));
-  impl_->index->buildIndex ();
-  impl_->poly = detail::toVtkPolyData (mesh);
-  impl_->locator = vtkSmartPointer<vtkStaticCellLocator>::New ();
-  impl_->locator->SetDataSet (impl_->poly);
-  impl_->locator->BuildLocator ();
+  // Cells about twice the typical triangle, at most 2²⁴ of them.
+  const Eigen::Vector3d extent = all.sizes ().cwiseMax (1e-9);
+  m.cell = std::max ({2 * mean_size, 1e-9, std::cbrt (extent.prod () / double (1 << 24))});
+  m.lo = all.min ();
+  for (int k = 0; k < 3; ++k)
+    m.dims[k] = std::max (1, int (std::ceil (extent[k] / m.cell)));
+  const std::size_t ncells = std::size_t (m.dims[0]) * m.dims[1] * m.dims[2];
+  m.cell_start.assign (ncells + 1, 0);
+  for (int pass = 0; pass < 2; ++pass)
+  {
+    std::vector<std::uint32_t> fill;
+    if (pass == 1)
+    {
+      for (std::size_t c = 0; c < ncells; ++c)
+        m.cell_start[c + 1] += m.cell_start[c];
+      m.cell_tris.resize (m.cell_start[ncells]);
+      fill.assign (m.cell_start.begin (), m.cell_start.end () - 1);
+    }
+    for (std::uint32_t f = 0; f < m.tris.size (); ++f)
+    {
+      const auto c0 = m.cellOf (m.boxes[f].min ()), c1 = m.cellOf (m.boxes[f].max ());
+      for (int z = c0[2]; z <= c1[2]; ++z)
+        for (int y = c0[1]; y <= c1[1]; ++y)
+          for (int x = c0[0]; x <= c1[0]; ++x)
+          {
+            if (pass == 0)
+              ++m.cell_start[m.index (x, y, z) + 1];
+            else
+              m.cell_tris[fill[m.index (x, y, z)]++] = f;
+          }
+    }
+  }
+  m.poly = detail::toVtkPolyData (mesh);
+  m.locator = vtkSmartPointer<vtkStaticCellLocator>::New ();
+  m.locator->SetDataSet (m.poly);
+  m.locator->BuildLocator ();
 }
 
 PointToSurfaceDistance::~PointToSurfaceDistance () { delete impl_; }
@@ -260,44 +366,61 @@ PointToSurfaceDistance::~PointToSurfaceDistance () { delete impl_; }
 Eigen::VectorXd
 PointToSurfaceDistance::distances (const PointMatrix &points, const Eigen::VectorXd *upper_bounds) const
 {
+  const Impl &m = *impl_;
   Eigen::VectorXd d (points.rows ());
   const Eigen::Index n = points.rows ();
 #pragma omp parallel
   {
     auto cell = vtkSmartPointer<vtkGenericCell>::New ();
-    std::vector<std::vector<int>> found (1);
-    std::vector<std::vector<float>> fd (1);
-    flann::SearchParams params (flann::FLANN_CHECKS_UNLIMITED, 0.0f, false);
+    std::vector<std::uint32_t> stamp (m.tris.size (), 0);  // dedupes triangles that span several cells
+    std::uint32_t query_id = 0;
 #pragma omp for schedule(dynamic, 1024)
     for (Eigen::Index i = 0; i < n; ++i)
     {
+      const Eigen::Vector3d p = points.row (i).transpose ().cast<double> ();
       if (upper_bounds)
       {
-        // With a bound D (the distance to a point of this surface), the closest point lies on a triangle whose
-        // centroid is within D + reach: those triangles are few, and exact point-to-triangle tests finish the job.
-        // Measured: the 10⁶ × 10⁶ comparison went from 21 s to 15 s against VTK's static cell locator (GetCell-bound).
+        // With a bound D (the distance to a point of this surface), the closest point lies on a triangle whose box
+        // is within D: the grid cells of the box p ± D hold them all; exact point-to-triangle tests finish the job.
+        // Measured on the 10⁶ × 10⁶ comparison: docs/benchmarks.md (VTK's locator alone: GetCell-bound, slower).
         const double bound = (*upper_bounds)[i] * (1 + 1e-6) + 1e-6;
-        float qp[3] = {points (i, 0), points (i, 1), points (i, 2)};
-        flann::Matrix<float> q (qp, 1, 3);
-        const float r = float (bound + impl_->reach);
-        impl_->index->radiusSearch (q, found, fd, r * r, params);
-        const Eigen::Vector3d p = points.row (i).transpose ().cast<double> ();
-        double best = std::numeric_limits<double>::max ();
-        for (int t : found[0])
+        const auto c0 = m.cellOf (p - Eigen::Vector3d::Constant (bound)), c1 = m.cellOf (p + Eigen::Vector3d::Constant (bound));
+        if (std::size_t (c1[0] - c0[0] + 1) * (c1[1] - c0[1] + 1) * (c1[2] - c0[2] + 1) <= 512)
         {
-          const auto &tri = impl_->tris[t];
-          best = std::min (best, pointTriangleDistance (p, impl_->v[tri[0]], impl_->v[tri[1]], impl_->v[tri[2]]));
-        }
-        if (best <= bound)
-        {
+          if (++query_id == 0)  // wrapped: reset the stamps
+          {
+            std::fill (stamp.begin (), stamp.end (), 0);
+            query_id = 1;
+          }
+          double best = bound, best2 = bound * bound;
+          for (int z = c0[2]; z <= c1[2]; ++z)
+            for (int y = c0[1]; y <= c1[1]; ++y)
+              for (int x = c0[0]; x <= c1[0]; ++x)
+              {
+                const std::size_t c = m.index (x, y, z);
+                for (std::uint32_t k = m.cell_start[c]; k < m.cell_start[c + 1]; ++k)
+                {
+                  const std::uint32_t f = m.cell_tris[k];
+                  if (stamp[f] == query_id || m.boxes[f].squaredExteriorDistance (p) > best2)
+                    continue;
+                  stamp[f] = query_id;
+                  const auto &tri = m.tris[f];
+                  const double dt = pointTriangleDistance (p, m.v[tri[0]], m.v[tri[1]], m.v[tri[2]]);
+                  if (dt < best)
+                  {
+                    best = dt;
+                    best2 = dt * dt;
+                  }
+                }
+              }
           d[i] = best;
           continue;
         }
       }
-      double x[3] = {points (i, 0), points (i, 1), points (i, 2)}, closest[3], d2 = 0;
+      double x[3] = {p[0], p[1], p[2]}, closest[3], d2 = 0;
       vtkIdType cell_id;
       int sub_id;
-      impl_->locator->FindClosestPoint (x, closest, cell, cell_id, sub_id, d2);
+      m.locator->FindClosestPoint (x, closest, cell, cell_id, sub_id, d2);
       d[i] = std::sqrt (d2);
     }
   }
@@ -330,7 +453,8 @@ compareSurfaces (const pcl::PolygonMesh &pred, const pcl::PolygonMesh &gt, const
   const PointMatrix a = sampleSurface (pred, o.samples, o.seed), b = sampleSurface (gt, o.samples, o.seed + 1);
   SurfaceDistanceReport r;
   std::vector<int> ia_nn, ib_nn;
-  const Eigen::VectorXd d_ab = nearestDistances (a, b, &ia_nn), d_ba = nearestDistances (b, a, &ib_nn);
+  const SampleIndex a_index (a), b_index (b);
+  const Eigen::VectorXd d_ab = b_index.nearest (a, &ia_nn), d_ba = a_index.nearest (b, &ib_nn);
   // The nearest sample lies on the other surface, so its distance bounds the exact point-to-surface distance.
   const PointToSurfaceDistance to_gt (gt), to_pred (pred);
   const Eigen::VectorXd a_s = to_gt.distances (a, &d_ab), b_s = to_pred.distances (b, &d_ba);
@@ -367,7 +491,8 @@ compareSurfaces (const pcl::PolygonMesh &pred, const pcl::PolygonMesh &gt, const
   PointMatrix pv (v.size (), 3);
   for (std::size_t i = 0; i < v.size (); ++i)
     pv.row (i) << v[i].x, v[i].y, v[i].z;
-  r.pred_vertex_distance = to_gt.distances (pv);
+  const Eigen::VectorXd pv_bound = b_index.nearest (pv);  // a sample of gt bounds each vertex's distance
+  r.pred_vertex_distance = to_gt.distances (pv, &pv_bound);
   return r;
 }
 void
