@@ -24,6 +24,7 @@ find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel FiltersCore Filt
 find_package(ZLIB REQUIRED)
 find_package(Boost REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(Ceres REQUIRED)
 
 set(PNS_WARNINGS -Wall -Wextra)
 
@@ -48,6 +49,7 @@ add_library(pcl_neural_sdf SHARED
   src/simulation/phantom.cpp
   src/simulation/sweep_simulator.cpp
   src/surface/neural_implicit_surface.cpp
+  src/calibration/nwire_calibration.cpp
 )
 add_library(pcl_neural_sdf::pcl_neural_sdf ALIAS pcl_neural_sdf)
 target_include_directories(pcl_neural_sdf
@@ -58,10 +60,10 @@ target_include_directories(pcl_neural_sdf
 target_include_directories(pcl_neural_sdf SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
 target_compile_definitions(pcl_neural_sdf PUBLIC ${PCL_DEFINITIONS})
 target_compile_options(pcl_neural_sdf PRIVATE ${PNS_WARNINGS})
-# LibTorch, VTK and OpenMP are private: public headers never include them (pimpl).
+# LibTorch, VTK, Ceres and OpenMP are private: public headers never include them (pimpl).
 target_link_libraries(pcl_neural_sdf
   PUBLIC  ${PCL_LIBRARIES} Eigen3::Eigen
-  PRIVATE ${TORCH_LIBRARIES} ${VTK_LIBRARIES} OpenMP::OpenMP_CXX ZLIB::ZLIB ${CMAKE_DL_LIBS})
+  PRIVATE ${TORCH_LIBRARIES} ${VTK_LIBRARIES} Ceres::ceres OpenMP::OpenMP_CXX ZLIB::ZLIB ${CMAKE_DL_LIBS})
 set_target_properties(pcl_neural_sdf PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
 vtk_module_autoinit(TARGETS pcl_neural_sdf MODULES ${VTK_LIBRARIES})
 

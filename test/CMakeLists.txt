@@ -20,6 +20,10 @@ target_link_libraries(test_freehand PRIVATE pcl_neural_sdf GTest::gtest_main)
 # Real PLUS data lives beside the checkout (../shared); the tests skip when it is absent.
 target_compile_definitions(test_freehand PRIVATE PNS_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data/plus")
 
+add_executable(test_calibration test_calibration.cpp)
+target_link_libraries(test_calibration PRIVATE pcl_neural_sdf GTest::gtest_main)
+target_compile_definitions(test_calibration PRIVATE PNS_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data/plus")
+
 add_executable(test_tools test_tools.cpp)
 target_link_libraries(test_tools PRIVATE pcl_neural_sdf GTest::gtest_main)
 target_compile_definitions(test_tools PRIVATE PCL_NEURAL_SURFACE_TOOL="$<TARGET_FILE:pcl_neural_surface>"
@@ -30,7 +34,7 @@ target_compile_definitions(test_tools PRIVATE PCL_NEURAL_SURFACE_TOOL="$<TARGET_
 add_dependencies(test_tools pcl_neural_surface pcl_us_simulate pcl_us_reconstruct pcl_iso_surface pcl_mesh_distance
   pcl_mesh_topology pcl_mesh_curvature pcl_contour_overlap pcl_mesh_render)
 
-foreach(t test_losses test_core test_reconstruction test_evaluation test_freehand test_tools)
+foreach(t test_losses test_core test_reconstruction test_evaluation test_freehand test_calibration test_tools)
   target_compile_options(${t} PRIVATE ${PNS_WARNINGS})
   target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")

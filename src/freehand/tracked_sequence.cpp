@@ -613,13 +613,17 @@ readConfigTransform (const std::string &config_path, const std::string &from, co
 
 void
 writeConfig (const std::string &path,
-             const std::vector<std::pair<std::pair<std::string, std::string>, Eigen::Matrix4d>> &transforms)
+             const std::vector<std::pair<std::pair<std::string, std::string>, Eigen::Matrix4d>> &transforms,
+             const std::vector<double> &errors)
 {
   std::ostringstream s;
   s << "<PlusConfiguration version=\"2.1\">\n  <CoordinateDefinitions>\n";
-  for (const auto &t : transforms)
+  for (std::size_t i = 0; i < transforms.size (); ++i)
+  {
+    const auto &t = transforms[i];
     s << "    <Transform From=\"" << t.first.first << "\" To=\"" << t.first.second << "\" Matrix=\""
-      << formatMatrix (t.second) << "\" Error=\"0\" />\n";
+      << formatMatrix (t.second) << "\" Error=\"" << (i < errors.size () ? errors[i] : 0.0) << "\" />\n";
+  }
   s << "  </CoordinateDefinitions>\n</PlusConfiguration>\n";
   atomicWrite (path, s.str ());
 }

@@ -58,8 +58,10 @@ void writeTrackedSequence (const std::string &path, const TrackedSequence &seque
 Eigen::Matrix4d readConfigTransform (const std::string &config_path, const std::string &from, const std::string &to,
                                      double *error = nullptr);
 
-/** Writes a minimal PLUS device-set config holding the given transforms ("From", "To", matrix). */
-void writeConfig (const std::string &path, const std::vector<std::pair<std::pair<std::string, std::string>, Eigen::Matrix4d>> &transforms);
+/** Writes a minimal PLUS device-set config holding the given transforms ("From", "To", matrix), each with its
+  * Error attribute (mm; 0 where `errors` has no entry). Atomic (temporary name, then rename). */
+void writeConfig (const std::string &path, const std::vector<std::pair<std::pair<std::string, std::string>, Eigen::Matrix4d>> &transforms,
+                  const std::vector<double> &errors = {});
 
 /** A folder of PNG masks plus a CSV of poses, for users without PLUS. poses.csv has a header line and one line per
   * frame: `file,timestamp,m00,m01,…,m33` (ProbeToTracker row-major, 16 numbers); the PNGs are 8-bit grey. */

@@ -1,0 +1,197 @@
+// N-wire calibration: the real fCal 2.0 data (skipped without ../shared), a simulated phantom with a known
+// calibration, degenerate input.
+#include <pcl_neural_sdf/calibration/nwire_calibration.h>
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include <fstream>
+#include <random>
+
+using namespace pcl_neural_sdf;
+
+namespace
+{
+const std::string kPlusData = PNS_SHARED_DATA;
+const std::string kResults = kPlusData + "/FreehandCalibration3NWires_fCal2.0.results.xml";
+const std::string kConfig = kPlusData + "/PlusDeviceSet_fCal_Sim_SpatialCalibration_2.0.xml";
+
+bool
+exists (const std::string &p)
+{
+  return std::ifstream (p).good ();
+}
+
+/** The fCal 2.0 phantom's three N patterns (Phantom frame, mm), as in its config. */
+std::vector<NWirePattern>
+fcalPatterns ()
+{
+  auto w = [] (const char *n, double x0, double z0, double x1, double z1) {
+    return NWire{n, Eigen::Vector3d (x0, 0, z0), Eigen::Vector3d (x1, 40, z1)};
+  };
+  return {NWirePattern{{w ("7:G1_g1", 30, 20, 30, 20), w ("8:L1_h1", 55, 20, 35, 20), w ("9:M1_m1", 60, 20, 60, 20)}},
+          NWirePattern{{w ("4:G3_g3", 30, 10, 30, 10), w ("5:H3_l3", 35, 10, 55, 10), w ("6:M3_m3", 60, 10, 60, 10)}},
+          NWirePattern{{w ("1:H5_h5", 35, 0, 35, 0), w ("2:L5_i5", 55, 0, 40, 0), w ("3:M5_m5", 60, 0, 60, 0)}}};
+}
+
+double
+maxCornerDistance (const Eigen::Matrix4d &a, const Eigen::Matrix4d &b, double w, double h)
+{
+  double worst = 0;
+  for (double u : {0.0, w - 1})
+    for (double v : {0.0, h - 1})
+      worst = std::max (worst, ((a - b) * Eigen::Vector4d (u, v, 0, 1)).norm ());
+  return worst;
+}
+
+/** Frames of a simulated N-wire phantom seen through `truth`: the image plane cuts every wire; dots get noise. */
+NWireData
+simulatedData (const ImageToProbeParameters &truth, int frames, double noise_px, bool rotate, std::uint64_t seed,
+               bool one_pattern_sliding = false)
+{
+  // one_pattern_sliding: a single N, the probe only sliding along the wires — the middle dots then lie on one
+  // image line, so the image's vertical direction is not determined.
+  NWireData d;
+  d.patterns = fcalPatterns ();
+  if (one_pattern_sliding)
+    d.patterns.resize (1);
+  std::mt19937_64 rng (seed);
+  std::uniform_real_distribution<double> u (-1, 1);
+  std::normal_distribution<double> n (0, noise_px);
+  // Nominal Image→Phantom: image x → phantom x, image y (depth) → phantom z, the image normal along −y.
+  Eigen::Matrix3d R0;
+  R0 << 1, 0, 0, 0, 0, -1, 0, 1, 0;
+  const Eigen::Matrix4d image_to_probe = truth.matrix ();
+  auto both = [&] (std::vector<NWireFrame> &out, int count) {
+    while (int (out.size ()) < count)
+    {
+      const Eigen::Matrix3d R = rotate ? (Eigen::AngleAxisd (0.25 * u (rng), Eigen::Vector3d::UnitX ()) *
+                                          Eigen::AngleAxisd (0.25 * u (rng), Eigen::Vector3d::UnitY ()) *
+                                          Eigen::AngleAxisd (0.25 * u (rng), Eigen::Vector3d::UnitZ ()))
+                                             .toRotationMatrix () * R0
+                                       : R0;
+      Eigen::Matrix4d image_to_phantom = Eigen::Matrix4d::Identity ();
+      image_to_phantom.block<3, 3> (0, 0) = R * Eigen::Vector3d (0.08, 0.08, 0.08).asDiagonal ();
+      image_to_phantom.block<3, 1> (0, 3) = one_pattern_sliding ? Eigen::Vector3d (22, 20 + 10 * u (rng), -6)
+                                                                : Eigen::Vector3d (22 + 3 * u (rng), 20 + 10 * u (rng), -6 + 2 * u (rng));
+      // The probe pose that realises it: Probe→Tracker = (Image→Phantom)·(Image→Probe)⁻¹ with Reference = Tracker.
+      const Eigen::Matrix4d phantom_image_scaled = image_to_phantom;  // defines where the plane is
+      NWireFrame f;
+      f.reference_to_tracker = Eigen::Matrix4d::Identity ();
+      // Probe→Phantom is rigid: Image→Phantom = Probe→Phantom · Image→Probe, with the same pixel scales.
+      Eigen::Matrix4d probe_to_phantom = Eigen::Matrix4d::Identity ();
+      probe_to_phantom.block<3, 3> (0, 0) = R * truth.matrix ().block<3, 3> (0, 0).colwise ().normalized ().transpose ();
+      probe_to_phantom.block<3, 1> (0, 3) =
+          phantom_image_scaled.block<3, 1> (0, 3) - probe_to_phantom.block<3, 3> (0, 0) * image_to_probe.block<3, 1> (0, 3);
+      f.probe_to_tracker = probe_to_phantom;
+      const Eigen::Matrix4d phantom_to_image = (probe_to_phantom * image_to_probe).inverse ();
+      bool ok = true;
+      for (const auto &p : d.patterns)
+        for (const auto &w : p.wires)
+        {
+          const Eigen::Vector3d a = (phantom_to_image * w.front.homogeneous ()).head<3> (),
+                                b = (phantom_to_image * w.back.homogeneous ()).head<3> ();
+          const double t = -a.z () / (b.z () - a.z ());
+          ok = ok && t > 0.02 && t < 0.98;
+          const Eigen::Vector3d hit = a + t * (b - a);
+          f.dots.push_back (hit.head<2> () + Eigen::Vector2d (n (rng), n (rng)));
+        }
+      if (ok)
+        out.push_back (f);
+    }
+  };
+  both (d.calibration, frames);
+  both (d.validation, frames / 2);
+  return d;
+}
+} // namespace
+
+TEST (NWireCalibration, MiddleWireBySimilarTriangles)
+{
+  const NWirePattern p = fcalPatterns ()[0];
+  // Dots a, b, c with ‖a−b‖/‖a−c‖ = 0.25: the diagonal's point is a quarter of the 30 mm spacing from wire 1.
+  const Eigen::Vector3d m = middleWirePoint (p, {0, 0}, {25, 0}, {100, 0});
+  EXPECT_NEAR (m.x (), 30 + 7.5, 1e-12);
+  EXPECT_NEAR (m.z (), 20, 1e-12);
+  EXPECT_NEAR (m.y (), 40 * (55 - 37.5) / 20, 1e-12);  // along the diagonal 55 → 35 over y 0 → 40
+  EXPECT_THROW (middleWirePoint (p, {1, 1}, {2, 2}, {1, 1}), std::invalid_argument);
+}
+
+TEST (NWireCalibration, RealFcalDataNoWorseThanPlus)
+{
+  if (!exists (kResults))
+    GTEST_SKIP () << "no ../shared/data/plus";
+  const NWireData d = readFcalNWireData (kResults, kConfig);
+  EXPECT_EQ (d.patterns.size (), 3u);
+  EXPECT_GT (d.calibration.size (), 100u);
+  EXPECT_GT (d.validation.size (), 50u);
+  EXPECT_NEAR (d.plus_calibration_mean_mm, 0.479116, 1e-9);
+  // The similar-triangle rule reproduces PLUS's PositionInProbeFrame of the first calibration frame's first middle
+  // wire ("24.8858 7.84206 0.7266") — and PLUS's own measure of its matrix (mean of the best 95 %).
+  const NWireFrame &f0 = d.calibration.front ();
+  const Eigen::Vector3d w = middleWirePoint (d.patterns[0], f0.dots[0], f0.dots[1], f0.dots[2]);
+  const Eigen::Vector3d probe =
+      (f0.probe_to_tracker.inverse () * f0.reference_to_tracker * d.phantom_to_reference * w.homogeneous ()).head<3> ();
+  EXPECT_LT ((probe - Eigen::Vector3d (24.8858, 7.84206, 0.7266)).norm (), 2e-3);
+  const CalibrationErrors plus_cal = nwireErrors (d, d.calibration, d.plus_image_to_probe),
+                          plus_val = nwireErrors (d, d.validation, d.plus_image_to_probe);
+  EXPECT_NEAR (plus_cal.trimmed_mean_mm, 0.479, 0.005);
+  EXPECT_NEAR (plus_val.trimmed_mean_mm, 0.539, 0.005);
+
+  const NWireCalibrationResult r = calibrateNWire (d);
+  std::cout << "calibration " << r.calibration.trimmed_mean_mm << " (all " << r.calibration.mean_mm << ") mm, validation "
+            << r.validation.trimmed_mean_mm << " (all " << r.validation.mean_mm << ") mm; PLUS "
+            << plus_cal.trimmed_mean_mm << " / " << plus_val.trimmed_mean_mm << "\n" << r.ceres_summary << "\n";
+  EXPECT_LE (r.calibration.trimmed_mean_mm, d.plus_calibration_mean_mm);
+  EXPECT_LE (r.validation.trimmed_mean_mm, d.plus_validation_mean_mm);
+  EXPECT_LT (maxCornerDistance (r.image_to_probe, d.plus_image_to_probe, 820, 616), 1.0);
+  ASSERT_EQ (r.parameter_stddev.size (), 9u);  // with the shear (the default, as PLUS)
+  EXPECT_EQ (r.calibration.wire_names.size (), 9u);
+}
+
+TEST (NWireCalibration, SimulatedPhantomRecoversTheKnownCalibration)
+{
+  ImageToProbeParameters truth;
+  truth.angle_axis = Eigen::Vector3d (0.1, -0.2, 1.6);
+  truth.translation = Eigen::Vector3d (11, 48, -0.4);
+  truth.scale = Eigen::Vector2d (0.078, 0.074);
+  const NWireData d = simulatedData (truth, 60, 0.5, true, 7);
+  const NWireCalibrationResult r = calibrateNWire (d);
+  const Eigen::Matrix3d Rt = truth.matrix ().block<3, 3> (0, 0).colwise ().normalized (),
+                        Rr = r.image_to_probe.block<3, 3> (0, 0).colwise ().normalized ();
+  const double angle_deg = Eigen::AngleAxisd (Rt.transpose () * Rr).angle () * 180 / M_PI;
+  std::cout << "rotation error " << angle_deg << " deg, translation " << (r.refined.translation - truth.translation).norm ()
+            << " mm, scales " << r.refined.scale.transpose () << "; validation " << r.validation.mean_mm << " mm\n";
+  EXPECT_LT (angle_deg, 0.5);
+  EXPECT_LT ((r.refined.translation - truth.translation).norm (), 0.5);
+  EXPECT_LT ((r.refined.scale.cwiseQuotient (truth.scale) - Eigen::Vector2d::Ones ()).cwiseAbs ().maxCoeff (), 0.01);
+  EXPECT_FALSE (r.poorly_conditioned) << r.conditioning_note;
+  EXPECT_TRUE (r.outliers.empty ());
+}
+
+TEST (NWireCalibration, DegenerateInputIsAnErrorOrAWarning)
+{
+  ImageToProbeParameters truth;
+  truth.scale = Eigen::Vector2d (0.08, 0.08);
+  NWireData few = simulatedData (truth, 2, 0.3, true, 3);
+  EXPECT_THROW (calibrateNWire (few), std::invalid_argument);
+  // Without rotation but with all three N patterns the 2D→3D map is still determined (N-wires give 3D points).
+  const NWireCalibrationResult r_flat = calibrateNWire (simulatedData (truth, 40, 0.3, false, 4));
+  EXPECT_FALSE (r_flat.poorly_conditioned) << r_flat.conditioning_note;
+  // One N, the probe only sliding along the wires: the middle dots lie on one image line; with noise the solve
+  // goes through, and the covariance says the result cannot be trusted.
+  NWireData sliding = simulatedData (truth, 40, 0.3, false, 5, true);
+  bool flagged = false;
+  try
+  {
+    const NWireCalibrationResult r = calibrateNWire (sliding);
+    flagged = r.poorly_conditioned && !r.conditioning_note.empty ();
+  }
+  catch (const std::invalid_argument &)
+  {
+    flagged = true;  // exactly collinear
+  }
+  EXPECT_TRUE (flagged);
+  EXPECT_THROW (readFcalNWireData ("/nonexistent/results.xml", kConfig), std::runtime_error);
+}
