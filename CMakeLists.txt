@@ -69,7 +69,7 @@ vtk_module_autoinit(TARGETS pcl_neural_sdf MODULES ${VTK_LIBRARIES})
 
 # ---- tools -----------------------------------------------------------------------------------
 set(PNS_TOOLS pcl_neural_surface pcl_us_simulate pcl_us_reconstruct pcl_iso_surface pcl_mesh_distance pcl_mesh_topology
-  pcl_mesh_curvature pcl_contour_overlap pcl_mesh_render)
+  pcl_mesh_curvature pcl_contour_overlap pcl_mesh_render pcl_us_calibrate)
 if(PCL_NEURAL_SDF_BUILD_TOOLS)
   # The tools' shared helpers, compiled once.
   add_library(pns_tool_common STATIC tools/tool_common.cpp tools/neural_options.cpp tools/freehand_input.cpp)

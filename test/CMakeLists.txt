@@ -30,9 +30,10 @@ target_compile_definitions(test_tools PRIVATE PCL_NEURAL_SURFACE_TOOL="$<TARGET_
   PCL_US_SIMULATE_TOOL="$<TARGET_FILE:pcl_us_simulate>" PCL_US_RECONSTRUCT_TOOL="$<TARGET_FILE:pcl_us_reconstruct>"
   PCL_ISO_SURFACE_TOOL="$<TARGET_FILE:pcl_iso_surface>" PCL_MESH_DISTANCE_TOOL="$<TARGET_FILE:pcl_mesh_distance>"
   PCL_MESH_TOPOLOGY_TOOL="$<TARGET_FILE:pcl_mesh_topology>" PCL_MESH_CURVATURE_TOOL="$<TARGET_FILE:pcl_mesh_curvature>"
-  PCL_CONTOUR_OVERLAP_TOOL="$<TARGET_FILE:pcl_contour_overlap>" PCL_MESH_RENDER_TOOL="$<TARGET_FILE:pcl_mesh_render>")
+  PCL_CONTOUR_OVERLAP_TOOL="$<TARGET_FILE:pcl_contour_overlap>" PCL_MESH_RENDER_TOOL="$<TARGET_FILE:pcl_mesh_render>"
+  PCL_US_CALIBRATE_TOOL="$<TARGET_FILE:pcl_us_calibrate>" PNS_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data/plus")
 add_dependencies(test_tools pcl_neural_surface pcl_us_simulate pcl_us_reconstruct pcl_iso_surface pcl_mesh_distance
-  pcl_mesh_topology pcl_mesh_curvature pcl_contour_overlap pcl_mesh_render)
+  pcl_mesh_topology pcl_mesh_curvature pcl_contour_overlap pcl_mesh_render pcl_us_calibrate)
 
 foreach(t test_losses test_core test_reconstruction test_evaluation test_freehand test_calibration test_tools)
   target_compile_options(${t} PRIVATE ${PNS_WARNINGS})

@@ -368,3 +368,44 @@ TEST (EvaluationTools, CurvatureContourOverlapAndPictures)
   ASSERT_EQ (r.rc, 0) << r.err;
   EXPECT_TRUE (exists (d + "/kde.png"));
 }
+
+namespace
+{
+const std::string kCalibrate = PCL_US_CALIBRATE_TOOL;
+const std::string kPlus = PNS_SHARED_DATA;
+} // namespace
+
+TEST (CalibrationTool, NWireOnRealFcalDataWritesAPlusConfig)
+{
+  const std::string results = kPlus + "/FreehandCalibration3NWires_fCal2.0.results.xml",
+                    config = kPlus + "/PlusDeviceSet_fCal_Sim_SpatialCalibration_2.0.xml";
+  const std::string out = dir () + "ImageToProbe.xml", json = dir () + "calib.json";
+  if (!exists (results))
+    GTEST_SKIP () << "no ../shared/data/plus";
+  const auto r = runTool ("-mode nwire -results " + results + " -config " + config + " -o " + out + " -json " + json, kCalibrate);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  std::ifstream f (out);
+  std::stringstream ss;
+  ss << f.rdbuf ();
+  EXPECT_NE (ss.str ().find ("<Transform From=\"Image\" To=\"Probe\" Matrix=\""), std::string::npos) << ss.str ();
+  std::ifstream jf (json);
+  std::stringstream js;
+  js << jf.rdbuf ();
+  EXPECT_NE (js.str ().find ("\"plus_mean_mm\""), std::string::npos);
+  EXPECT_NE (js.str ().find ("\"corner_distance_to_plus_mm\""), std::string::npos);
+}
+
+TEST (CalibrationTool, BadInputIsAOneLineError)
+{
+  const std::string out = dir () + "never.xml";
+  expectCleanFailure (runTool ("-mode nwire -results " + dir () + "nothere.xml -config " + dir () + "nothere_cfg.xml -o " + out,
+                               kCalibrate),
+                      "nothere", out);
+  expectCleanFailure (runTool ("-mode stylus -o " + out, kCalibrate), "stylus", out);
+  expectCleanFailure (runTool ("-mode nwire -o " + out, kCalibrate), "-results", out);
+  writeText (dir () + "corrupt.xml", "<ProbeCalibrationResult><oops>");
+  const std::string cfg = kPlus + "/PlusDeviceSet_fCal_Sim_SpatialCalibration_2.0.xml";
+  if (exists (cfg))
+    expectCleanFailure (runTool ("-mode nwire -results " + dir () + "corrupt.xml -config " + cfg + " -o " + out, kCalibrate),
+                        "corrupt.xml", out);
+}

@@ -273,7 +273,13 @@ readFcalNWireData (const std::string &results_xml, const std::string &config_xml
           ++found;
         }
       bool probe_ok = false, reference_ok = false;
-      if (const auto tf = fr.second.get_child_optional ("TrackedFrame"))
+      const auto tf = fr.second.get_child_optional ("TrackedFrame");
+      if (tf && data.image_size.x () == 0)
+      {
+        std::istringstream fs (tf->get<std::string> ("<xmlattr>.FrameSize", ""));
+        fs >> data.image_size.x () >> data.image_size.y ();
+      }
+      if (tf)
         for (const auto &c : *tf)
         {
           if (c.first != "CustomFrameField")

@@ -40,6 +40,7 @@ struct NWireData
   std::vector<NWirePattern> patterns;
   Eigen::Matrix4d phantom_to_reference = Eigen::Matrix4d::Identity ();
   std::vector<NWireFrame> calibration, validation;
+  Eigen::Vector2i image_size = Eigen::Vector2i::Zero ();  ///< FrameSize of the tracked frames (0 if absent)
   /** PLUS's own result, when the results file has one (else identity and negative errors). */
   Eigen::Matrix4d plus_image_to_probe = Eigen::Matrix4d::Identity ();
   double plus_calibration_mean_mm = -1, plus_validation_mean_mm = -1;

@@ -1,0 +1,238 @@
+// pcl_us_calibrate: refine the ultrasound image-to-probe calibration with Ceres (N-wire phantom, PLUS fCal data).
+#include "neural_options.h"
+
+#include <pcl_neural_sdf/calibration/nwire_calibration.h>
+#include <pcl_neural_sdf/freehand/tracked_sequence.h>
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+using namespace pcl_neural_sdf;
+using namespace pcl_neural_sdf::tools;
+
+namespace
+{
+std::vector<OptionDoc>
+optionDocs ()
+{
+  const NWireCalibrationOptions d;
+  auto num = [] (double v) {
+    std::ostringstream o;
+    o << v;
+    return o.str ();
+  };
+  return {{"-mode", true, "nwire", "nwire: N-wire phantom frames from a PLUS fCal results file"},
+          {"-results", true, "", "nwire: fCal results XML (segmented wire dots + tracked frames)"},
+          {"-config", true, "", "nwire: PLUS device-set config with the phantom definition and Phantom->Reference"},
+          {"-o", true, "", "write a PLUS config holding <Transform From=\"Image\" To=\"Probe\" Matrix=... Error=...>"},
+          {"-robust", true, num (d.robust_scale_mm), "Huber loss scale on the 3D residual, mm (0 = least squares)"},
+          {"-no_shear", false, "off", "8 parameters (rotation, translation, 2 scales) instead of 9 (+ shear, as PLUS)"},
+          {"-trim", true, num (d.trim_fraction), "re-solve without this worst fraction of points (0 = off)"},
+          {"-outlier", true, num (d.outlier_mm), "report calibration points with a 3D error above this, mm"},
+          {"-min_frames", true, num (double (d.min_frames)), "fewer calibration frames is an error"},
+          {"-json", true, "", "write the result as JSON"},
+          {"-h", false, "", "this help"}};
+}
+
+std::string
+matrixText (const Eigen::Matrix4d &m)
+{
+  std::ostringstream s;
+  s.precision (9);
+  for (int r = 0; r < 4; ++r)
+  {
+    s << "   ";
+    for (int c = 0; c < 4; ++c)
+      s << " " << m (r, c);
+    s << "\n";
+  }
+  return s.str ();
+}
+
+Json
+errorsJson (const CalibrationErrors &e)
+{
+  Json j;
+  j.set ("points", e.points)
+      .set ("plus_mean_mm", e.trimmed_mean_mm)
+      .set ("mean_mm", e.mean_mm)
+      .set ("stddev_mm", e.stddev_mm)
+      .set ("max_mm", e.max_mm);
+  Json wires;
+  for (std::size_t i = 0; i < e.wire_names.size (); ++i)
+  {
+    std::ostringstream v;
+    v << e.wire_mean_px[i].x () << " " << e.wire_mean_px[i].y ();
+    wires.set (e.wire_names[i], v.str ());
+  }
+  j.set ("wire_mean_error_px", wires);
+  return j;
+}
+
+double
+cornerDistance (const Eigen::Matrix4d &a, const Eigen::Matrix4d &b, const Eigen::Vector2i &size)
+{
+  double worst = 0;
+  for (double u : {0.0, double (std::max (1, size.x ()) - 1)})
+    for (double v : {0.0, double (std::max (1, size.y ()) - 1)})
+      worst = std::max (worst, ((a - b) * Eigen::Vector4d (u, v, 0, 1)).norm ());
+  return worst;
+}
+
+int
+run (int argc, char **argv)
+{
+  const auto docs = optionDocs ();
+  rejectUnknown (argc, argv, docs);
+  if (!positionalArguments (argc, argv, docs).empty ())
+    throw ToolError ("unexpected argument '" + positionalArguments (argc, argv, docs)[0] + "' (see -h)");
+  std::string mode = "nwire", results, config, out, json_path;
+  NWireCalibrationOptions o;
+  parseValue (argc, argv, "-mode", mode);
+  parseValue (argc, argv, "-results", results);
+  parseValue (argc, argv, "-config", config);
+  parseValue (argc, argv, "-o", out);
+  parseValue (argc, argv, "-json", json_path);
+  parseValue (argc, argv, "-robust", o.robust_scale_mm);
+  parseValue (argc, argv, "-trim", o.trim_fraction);
+  parseValue (argc, argv, "-outlier", o.outlier_mm);
+  parseValue (argc, argv, "-min_frames", o.min_frames);
+  o.estimate_shear = !hasSwitch (argc, argv, "-no_shear");
+  if (mode != "nwire")
+    throw ToolError ("option -mode: only nwire is available, not '" + mode + "'");
+  if (results.empty () || config.empty ())
+    throw ToolError ("-mode nwire needs -results FCAL_RESULTS.xml and -config DEVICE_SET.xml");
+  if (!(o.trim_fraction >= 0 && o.trim_fraction < 0.5))
+    throw ToolError ("option -trim: a fraction in [0, 0.5)");
+  if (!out.empty ())
+    checkWritable (out, {".xml"});
+  if (!json_path.empty ())
+    checkWritable (json_path, {".json"});
+
+  PhaseTimer timer;
+  timer.start ("loading_s", "Reading " + results + " and " + config);
+  NWireData data;
+  try
+  {
+    data = readFcalNWireData (results, config);
+  }
+  catch (const std::exception &e)
+  {
+    throw ToolError (e.what ());
+  }
+  timer.stop (std::to_string (data.calibration.size ()) + " calibration, " + std::to_string (data.validation.size ()) +
+              " validation frames, " + std::to_string (data.patterns.size ()) + " N patterns");
+  timer.start ("calibration_s", "N-wire calibration (linear start, then Ceres)");
+  NWireCalibrationResult r;
+  try
+  {
+    r = calibrateNWire (data, o);
+  }
+  catch (const std::exception &e)
+  {
+    throw ToolError (results + ": " + e.what ());
+  }
+  timer.stop (std::to_string (r.ceres_iterations) + " Ceres iterations");
+
+  const bool have_plus = data.plus_calibration_mean_mm >= 0;
+  std::printf ("N-wire calibration: minimised the 3D middle-wire residual over %s (Huber %g mm%s)\n",
+               o.estimate_shear ? "rotation, translation, 2 scales, shear" : "rotation, translation, 2 scales",
+               o.robust_scale_mm, o.trim_fraction > 0 ? (", worst " + std::to_string (o.trim_fraction) + " re-solved without").c_str () : "");
+  std::printf ("ImageToProbe:\n%s", matrixText (r.image_to_probe).c_str ());
+  std::printf ("3D reprojection error, mm (PLUS measure = mean over the best 95 %%; then all points)\n");
+  std::printf ("  calibration %4zu points: %.4f   all %.4f +- %.4f, max %.3f\n", r.calibration.points,
+               r.calibration.trimmed_mean_mm, r.calibration.mean_mm, r.calibration.stddev_mm, r.calibration.max_mm);
+  if (r.validation.points)
+    std::printf ("  validation  %4zu points: %.4f   all %.4f +- %.4f, max %.3f\n", r.validation.points,
+                 r.validation.trimmed_mean_mm, r.validation.mean_mm, r.validation.stddev_mm, r.validation.max_mm);
+  double corners = -1;
+  if (have_plus)
+  {
+    corners = cornerDistance (r.image_to_probe, data.plus_image_to_probe, data.image_size);
+    std::printf ("PLUS's result in the file: calibration %.4f, validation %.4f mm; image corners within %.3f mm of its matrix\n",
+                 data.plus_calibration_mean_mm, data.plus_validation_mean_mm, corners);
+  }
+  if (!r.parameter_stddev.empty ())
+  {
+    const auto &sd = r.parameter_stddev;
+    std::printf ("Standard deviations: rotation %.4f %.4f %.4f deg, translation %.4f %.4f %.4f mm, scales %.2e %.2e mm/px",
+                 sd[0] * 180 / M_PI, sd[1] * 180 / M_PI, sd[2] * 180 / M_PI, sd[3], sd[4], sd[5], sd[6], sd[7]);
+    if (sd.size () > 8)
+      std::printf (", shear %.2e mm/px", sd[8]);
+    std::printf ("\n");
+  }
+  std::printf ("2D mean error per wire, px (segmented - wire crossing the image plane):\n");
+  for (std::size_t i = 0; i < r.calibration.wire_names.size (); ++i)
+  {
+    std::printf ("  %-10s calibration %8.3f %8.3f", r.calibration.wire_names[i].c_str (), r.calibration.wire_mean_px[i].x (),
+                 r.calibration.wire_mean_px[i].y ());
+    if (r.validation.points)
+      std::printf ("   validation %8.3f %8.3f", r.validation.wire_mean_px[i].x (), r.validation.wire_mean_px[i].y ());
+    std::printf ("\n");
+  }
+  std::printf ("Outliers (3D error > %g mm): %zu of %zu calibration points\n", o.outlier_mm, r.outliers.size (), r.calibration.points);
+  if (r.poorly_conditioned)
+    std::fprintf (stderr, "pcl_us_calibrate: warning: poorly conditioned: %s\n", r.conditioning_note.c_str ());
+
+  if (!out.empty ())
+  {
+    timer.start ("saving_s", "Writing " + out);
+    writeConfig (out, {{{"Image", "Probe"}, r.image_to_probe}},
+                 {r.validation.points ? r.validation.trimmed_mean_mm : r.calibration.trimmed_mean_mm});
+    timer.stop ();
+  }
+  if (!json_path.empty ())
+  {
+    Json j, m;
+    for (int i = 0; i < 16; ++i)
+      m.set (std::to_string (i / 4) + std::to_string (i % 4), r.image_to_probe (i / 4, i % 4));
+    Json sd;
+    const char *names[] = {"rx_rad", "ry_rad", "rz_rad", "tx_mm", "ty_mm", "tz_mm", "sx_mm_per_px", "sy_mm_per_px", "shear_mm_per_px"};
+    for (std::size_t i = 0; i < r.parameter_stddev.size (); ++i)
+      sd.set (names[i], r.parameter_stddev[i]);
+    Json timings;
+    for (const auto &kv : timer.phases ())
+      timings.set (kv.first, kv.second);
+    j.set ("mode", mode)
+        .set ("image_to_probe", m)
+        .set ("calibration", errorsJson (r.calibration))
+        .set ("validation", errorsJson (r.validation))
+        .set ("parameter_stddev", sd)
+        .set ("poorly_conditioned", r.poorly_conditioned)
+        .set ("conditioning_note", r.conditioning_note)
+        .set ("outliers", r.outliers.size ())
+        .set ("estimate_shear", o.estimate_shear)
+        .set ("robust_scale_mm", o.robust_scale_mm)
+        .set ("trim_fraction", o.trim_fraction)
+        .set ("ceres", r.ceres_summary)
+        .set ("timings", timings);
+    if (have_plus)
+      j.set ("plus_calibration_mean_mm", data.plus_calibration_mean_mm)
+          .set ("plus_validation_mean_mm", data.plus_validation_mean_mm)
+          .set ("corner_distance_to_plus_mm", corners);
+    saveText (json_path, j.str () + "\n");
+  }
+  return 0;
+}
+} // namespace
+
+int
+main (int argc, char **argv)
+{
+  return toolMain (
+      argc, argv, "pcl_us_calibrate",
+      [&] {
+        std::fprintf (stderr,
+                      "Ultrasound image-to-probe calibration with Ceres.\n"
+                      "  -mode nwire: N-wire phantom (PLUS fCal results + device-set config): middle-wire points by\n"
+                      "  similar triangles, a linear start, then Ceres with a robust loss; PLUS-style report, covariance.\n\n"
+                      "Usage: %s -mode nwire -results fCal.results.xml -config PlusDeviceSet.xml [-o ImageToProbe.xml] [options]\n\n"
+                      "Options (default in brackets):\n",
+                      argv[0]);
+        printOptions (optionDocs ());
+      },
+      [&] {
+        return run (argc, argv);
+      });
+}
