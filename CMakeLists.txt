@@ -50,6 +50,7 @@ add_library(pcl_neural_sdf SHARED
   src/simulation/sweep_simulator.cpp
   src/surface/neural_implicit_surface.cpp
   src/calibration/nwire_calibration.cpp
+  src/calibration/target_calibration.cpp
 )
 add_library(pcl_neural_sdf::pcl_neural_sdf ALIAS pcl_neural_sdf)
 target_include_directories(pcl_neural_sdf

@@ -1,8 +1,13 @@
 // N-wire calibration: the real fCal 2.0 data (skipped without ../shared), a simulated phantom with a known
 // calibration, degenerate input.
 #include <pcl_neural_sdf/calibration/nwire_calibration.h>
+#include <pcl_neural_sdf/calibration/target_calibration.h>
+
+#include <pcl_neural_sdf/freehand/tracked_sequence.h>
 
 #include <gtest/gtest.h>
+
+#include <unistd.h>
 
 #include <Eigen/Geometry>
 
@@ -194,4 +199,174 @@ TEST (NWireCalibration, DegenerateInputIsAnErrorOrAWarning)
   }
   EXPECT_TRUE (flagged);
   EXPECT_THROW (readFcalNWireData ("/nonexistent/results.xml", kConfig), std::runtime_error);
+}
+
+namespace
+{
+/** A random rotation within `max_angle` (rad) of `base`. */
+Eigen::Matrix3d
+jitter (const Eigen::Matrix3d &base, double max_angle, std::mt19937_64 &rng)
+{
+  std::uniform_real_distribution<double> u (-1, 1);
+  const Eigen::Vector3d axis = Eigen::Vector3d (u (rng), u (rng), u (rng)).normalized ();
+  return Eigen::AngleAxisd (max_angle * u (rng), axis).toRotationMatrix () * base;
+}
+
+/** Frames seeing a point target X (Reference frame) or a plane n·x = d, through `truth`, with pixel noise. */
+std::vector<TrackedImagePoints>
+simulatedTargetFrames (const ImageToProbeParameters &truth, int frames, double noise_px, double max_angle, bool plane,
+                       std::uint64_t seed)
+{
+  std::mt19937_64 rng (seed);
+  std::uniform_real_distribution<double> u (0, 1);
+  std::normal_distribution<double> n (0, noise_px);
+  const Eigen::Vector3d X (10, -20, 150), normal = Eigen::Vector3d (0.1, 0.2, 1).normalized ();
+  const double d = normal.dot (X);
+  const Eigen::Matrix4d M = truth.matrix ();
+  Eigen::Matrix3d nominal;  // image x, y, normal in the Reference frame: looking down at the wall
+  nominal << 1, 0, 0, 0, 0, 1, 0, -1, 0;
+  std::vector<TrackedImagePoints> out;
+  Eigen::Matrix4d ref_to_tracker = Eigen::Matrix4d::Identity ();
+  ref_to_tracker.block<3, 3> (0, 0) = Eigen::AngleAxisd (0.3, Eigen::Vector3d (1, 2, 3).normalized ()).toRotationMatrix ();
+  ref_to_tracker.block<3, 1> (0, 3) = Eigen::Vector3d (100, 50, -30);
+  while (int (out.size ()) < frames)
+  {
+    const Eigen::Matrix3d R = jitter (nominal, max_angle, rng);
+    const Eigen::Vector2d centre (100 + 400 * u (rng), 100 + 300 * u (rng));
+    Eigen::Matrix4d image_to_ref = Eigen::Matrix4d::Identity ();
+    image_to_ref.block<3, 3> (0, 0) = R * Eigen::Vector3d (truth.scale[0], truth.scale[1], truth.scale.mean ()).asDiagonal ();
+    // The centre pixel lands on the target (point) or on the wall (plane, shifted along the wall at random).
+    Eigen::Vector3d anchor = X;
+    if (plane)
+    {
+      Eigen::Vector3d shift (20 * u (rng) - 10, 20 * u (rng) - 10, 0);
+      anchor += shift - normal.dot (shift) * normal;
+    }
+    image_to_ref.block<3, 1> (0, 3) = anchor - image_to_ref.block<3, 3> (0, 0) * Eigen::Vector3d (centre.x (), centre.y (), 0);
+    TrackedImagePoints f;
+    f.reference_to_tracker = ref_to_tracker;
+    f.probe_to_tracker = ref_to_tracker * image_to_ref * M.inverse ();  // Probe→Ref = Image→Ref · (Image→Probe)⁻¹
+    if (!plane)
+      f.pixels.push_back (centre + Eigen::Vector2d (n (rng), n (rng)));
+    else
+    {
+      // The wall's line in the image: a·u + b·v = c.
+      const Eigen::Vector3d e0 = image_to_ref.block<3, 1> (0, 0), e1 = image_to_ref.block<3, 1> (0, 1),
+                            o = image_to_ref.block<3, 1> (0, 3);
+      const double a = normal.dot (e0), b = normal.dot (e1), c = d - normal.dot (o);
+      if (std::fabs (b) < 1e-3 * std::fabs (a))
+        continue;
+      for (double uu = 0; uu <= 600; uu += 50)
+      {
+        const double vv = (c - a * uu) / b;
+        if (vv >= 0 && vv <= 500)
+          f.pixels.push_back (Eigen::Vector2d (uu, vv) + Eigen::Vector2d (0, n (rng)));
+      }
+      if (f.pixels.size () < 4)
+        continue;
+    }
+    out.push_back (f);
+  }
+  return out;
+}
+
+ImageToProbeParameters
+probeTruth ()
+{
+  ImageToProbeParameters t;
+  t.angle_axis = Eigen::Vector3d (0.05, -0.1, 0.2);
+  t.translation = Eigen::Vector3d (-20, 5, 3);
+  t.scale = Eigen::Vector2d (0.1, 0.095);
+  return t;
+}
+
+void
+expectRecovered (const ImageToProbeParameters &truth, const TargetCalibrationResult &r)
+{
+  const Eigen::Matrix3d Rt = truth.matrix ().block<3, 3> (0, 0).colwise ().normalized (),
+                        Rr = r.image_to_probe.block<3, 3> (0, 0).colwise ().normalized ();
+  const double angle_deg = Eigen::AngleAxisd (Rt.transpose () * Rr).angle () * 180 / M_PI;
+  std::cout << "rotation error " << angle_deg << " deg, translation " << (r.refined.translation - truth.translation).norm ()
+            << " mm, scales " << r.refined.scale.transpose () << ", mean residual " << r.mean_mm << " mm\n";
+  EXPECT_LT (angle_deg, 0.5);
+  EXPECT_LT ((r.refined.translation - truth.translation).norm (), 0.5);
+  EXPECT_LT ((r.refined.scale.cwiseQuotient (truth.scale) - Eigen::Vector2d::Ones ()).cwiseAbs ().maxCoeff (), 0.01);
+  EXPECT_FALSE (r.poorly_conditioned) << r.conditioning_note;
+  EXPECT_EQ (r.parameter_stddev.size (), 11u);
+}
+} // namespace
+
+TEST (TargetCalibration, PointTargetRecoversTheKnownCalibration)
+{
+  const ImageToProbeParameters truth = probeTruth ();
+  const auto frames = simulatedTargetFrames (truth, 60, 0.5, 0.5, false, 11);
+  const TargetCalibrationResult r = calibratePointTarget (frames);
+  expectRecovered (truth, r);
+  EXPECT_LT ((r.target - Eigen::Vector3d (10, -20, 150)).norm (), 0.5);
+}
+
+TEST (TargetCalibration, PlaneRecoversTheKnownCalibrationFromARoughStart)
+{
+  const ImageToProbeParameters truth = probeTruth ();
+  const auto frames = simulatedTargetFrames (truth, 80, 0.5, 0.5, true, 12);
+  ImageToProbeParameters start = truth;  // a nominal guess: 3 mm, ~3° and 3 % off
+  start.translation += Eigen::Vector3d (3, -2, 1);
+  start.angle_axis += Eigen::Vector3d (0.04, -0.03, 0.02);
+  start.scale *= 1.03;
+  const TargetCalibrationResult r = calibratePlane (frames, start);
+  expectRecovered (truth, r);
+  EXPECT_NEAR (std::fabs (r.target.dot (Eigen::Vector3d (0.1, 0.2, 1).normalized ())), 1.0, 1e-3);
+}
+
+TEST (TargetCalibration, DegenerateInputIsAnErrorOrAWarning)
+{
+  const ImageToProbeParameters truth = probeTruth ();
+  EXPECT_THROW (calibratePointTarget (simulatedTargetFrames (truth, 3, 0.5, 0.5, false, 13)), std::invalid_argument);
+  // Poses without rotation: the target position and the calibration's translation trade off.
+  bool flagged = false;
+  try
+  {
+    const TargetCalibrationResult r = calibratePointTarget (simulatedTargetFrames (truth, 40, 0.5, 0.0, false, 14));
+    flagged = r.poorly_conditioned && !r.conditioning_note.empty ();
+  }
+  catch (const std::invalid_argument &e)
+  {
+    flagged = std::string (e.what ()).find ("rotate") != std::string::npos;
+  }
+  EXPECT_TRUE (flagged);
+  const std::string csv = ::testing::TempDir () + "pns_points_bad.csv";
+  std::ofstream (csv) << "frame,u,v,...\n1,2,3,nan\n";
+  EXPECT_THROW (readTrackedImagePointsCsv (csv), std::runtime_error);
+  EXPECT_THROW (readTrackedImagePointsCsv ("/nonexistent/points.csv"), std::runtime_error);
+}
+
+TEST (TargetCalibration, ToolReadsCsvAndWritesThePlusConfig)
+{
+  const ImageToProbeParameters truth = probeTruth ();
+  const auto frames = simulatedTargetFrames (truth, 40, 0.3, 0.5, false, 21);
+  const std::string dir = ::testing::TempDir () + "pns_calib_" + std::to_string (::getpid ());
+  const std::string csv = dir + "_points.csv", out = dir + "_ImageToProbe.xml";
+  {
+    std::ofstream f (csv);
+    f << "frame,u,v,ProbeToTracker(16),ReferenceToTracker(16)\n";
+    f.precision (17);
+    for (std::size_t i = 0; i < frames.size (); ++i)
+      for (const auto &px : frames[i].pixels)
+      {
+        f << i << "," << px.x () << "," << px.y ();
+        for (const Eigen::Matrix4d *m : {&frames[i].probe_to_tracker, &frames[i].reference_to_tracker})
+          for (int k = 0; k < 16; ++k)
+            f << "," << (*m) (k / 4, k % 4);
+        f << "\n";
+      }
+  }
+  ASSERT_EQ (readTrackedImagePointsCsv (csv).size (), frames.size ());
+  const std::string cmd = std::string (PCL_US_CALIBRATE_TOOL) + " -mode point -points " + csv + " -o " + out + " > /dev/null 2>&1";
+  ASSERT_EQ (std::system (cmd.c_str ()), 0);
+  const Eigen::Matrix4d m = readConfigTransform (out, "Image", "Probe");
+  EXPECT_LT ((m.block<3, 1> (0, 3) - truth.translation).norm (), 0.5);
+  const Eigen::Matrix<double, 3, 2> column_error = (m - truth.matrix ()).block<3, 2> (0, 0);
+  EXPECT_LT (column_error.norm (), 0.01 * truth.scale.norm ());
+  std::remove (csv.c_str ());
+  std::remove (out.c_str ());
 }

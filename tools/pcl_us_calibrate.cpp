@@ -2,6 +2,7 @@
 #include "neural_options.h"
 
 #include <pcl_neural_sdf/calibration/nwire_calibration.h>
+#include <pcl_neural_sdf/calibration/target_calibration.h>
 #include <pcl_neural_sdf/freehand/tracked_sequence.h>
 
 #include <cmath>
@@ -22,7 +23,9 @@ optionDocs ()
     o << v;
     return o.str ();
   };
-  return {{"-mode", true, "nwire", "nwire: N-wire phantom frames from a PLUS fCal results file"},
+  return {{"-mode", true, "nwire", "nwire (N-wire phantom, PLUS fCal results) | point (cross-wire / stylus tip) | plane (single wall)"},
+          {"-points", true, "", "point, plane: CSV frame,u,v,ProbeToTracker(16),ReferenceToTracker(16), one line per segmented point"},
+          {"-init", true, "", "plane: PLUS config with the starting <Transform From=\"Image\" To=\"Probe\">"},
           {"-results", true, "", "nwire: fCal results XML (segmented wire dots + tracked frames)"},
           {"-config", true, "", "nwire: PLUS device-set config with the phantom definition and Phantom->Reference"},
           {"-o", true, "", "write a PLUS config holding <Transform From=\"Image\" To=\"Probe\" Matrix=... Error=...>"},
@@ -80,6 +83,76 @@ cornerDistance (const Eigen::Matrix4d &a, const Eigen::Matrix4d &b, const Eigen:
   return worst;
 }
 
+/** Point-target and plane modes: 11 unknowns each (ImageToProbe 8 + the target 3). */
+int
+runTarget (const std::string &mode, const std::string &points_csv, const std::string &init_config, const std::string &out,
+           const std::string &json_path, const NWireCalibrationOptions &nwire_options)
+{
+  TargetCalibrationOptions o;
+  o.robust_scale_mm = nwire_options.robust_scale_mm;
+  PhaseTimer timer;
+  timer.start ("loading_s", "Reading " + points_csv);
+  std::vector<TrackedImagePoints> frames;
+  ImageToProbeParameters init;
+  try
+  {
+    frames = readTrackedImagePointsCsv (points_csv);
+    if (mode == "plane")
+      init = ImageToProbeParameters::fromMatrix (readConfigTransform (init_config, "Image", "Probe"));
+  }
+  catch (const std::exception &e)
+  {
+    throw ToolError (e.what ());
+  }
+  timer.stop (std::to_string (frames.size ()) + " frames");
+  timer.start ("calibration_s", mode == "point" ? "Point-target calibration (linear start, then Ceres)"
+                                                : "Plane calibration (Ceres from the -init matrix)");
+  TargetCalibrationResult r;
+  try
+  {
+    r = mode == "point" ? calibratePointTarget (frames, o) : calibratePlane (frames, init, o);
+  }
+  catch (const std::exception &e)
+  {
+    throw ToolError (points_csv + ": " + e.what ());
+  }
+  timer.stop ();
+  std::printf ("%s calibration: minimised the 3D %s over rotation, translation, 2 scales and the %s (Huber %g mm)\n",
+               mode.c_str (), mode == "point" ? "distance to the target" : "distance to the wall",
+               mode == "point" ? "target position" : "plane", o.robust_scale_mm);
+  std::printf ("ImageToProbe:\n%s", matrixText (r.image_to_probe).c_str ());
+  if (mode == "point")
+    std::printf ("Target (Reference frame): %.4f %.4f %.4f mm\n", r.target.x (), r.target.y (), r.target.z ());
+  else
+    std::printf ("Wall (Reference frame): normal %.5f %.5f %.5f, offset %.4f mm\n", r.target.x (), r.target.y (), r.target.z (),
+                 r.plane_offset);
+  std::printf ("Residual over %zu points: mean %.4f, rms %.4f, max %.4f mm\n", r.points, r.mean_mm, r.rms_mm, r.max_mm);
+  if (r.poorly_conditioned)
+    std::fprintf (stderr, "pcl_us_calibrate: warning: poorly conditioned: %s\n", r.conditioning_note.c_str ());
+  if (!out.empty ())
+    writeConfig (out, {{{"Image", "Probe"}, r.image_to_probe}}, {r.rms_mm});
+  if (!json_path.empty ())
+  {
+    Json j, m, sd;
+    for (int i = 0; i < 16; ++i)
+      m.set (std::to_string (i / 4) + std::to_string (i % 4), r.image_to_probe (i / 4, i % 4));
+    for (std::size_t i = 0; i < r.parameter_stddev.size (); ++i)
+      sd.set (std::to_string (i), r.parameter_stddev[i]);
+    j.set ("mode", mode)
+        .set ("image_to_probe", m)
+        .set ("points", r.points)
+        .set ("mean_mm", r.mean_mm)
+        .set ("rms_mm", r.rms_mm)
+        .set ("max_mm", r.max_mm)
+        .set ("parameter_stddev", sd)
+        .set ("poorly_conditioned", r.poorly_conditioned)
+        .set ("conditioning_note", r.conditioning_note)
+        .set ("ceres", r.ceres_summary);
+    saveText (json_path, j.str () + "\n");
+  }
+  return 0;
+}
+
 int
 run (int argc, char **argv)
 {
@@ -99,16 +172,25 @@ run (int argc, char **argv)
   parseValue (argc, argv, "-outlier", o.outlier_mm);
   parseValue (argc, argv, "-min_frames", o.min_frames);
   o.estimate_shear = !hasSwitch (argc, argv, "-no_shear");
-  if (mode != "nwire")
-    throw ToolError ("option -mode: only nwire is available, not '" + mode + "'");
-  if (results.empty () || config.empty ())
+  std::string points_csv, init_config;
+  parseValue (argc, argv, "-points", points_csv);
+  parseValue (argc, argv, "-init", init_config);
+  if (mode != "nwire" && mode != "point" && mode != "plane")
+    throw ToolError ("option -mode: use nwire, point or plane, not '" + mode + "'");
+  if (mode == "nwire" && (results.empty () || config.empty ()))
     throw ToolError ("-mode nwire needs -results FCAL_RESULTS.xml and -config DEVICE_SET.xml");
+  if (mode != "nwire" && points_csv.empty ())
+    throw ToolError ("-mode " + mode + " needs -points FRAMES.csv");
+  if (mode == "plane" && init_config.empty ())
+    throw ToolError ("-mode plane needs -init CONFIG.xml with a starting Image->Probe transform (no linear start exists)");
   if (!(o.trim_fraction >= 0 && o.trim_fraction < 0.5))
     throw ToolError ("option -trim: a fraction in [0, 0.5)");
   if (!out.empty ())
     checkWritable (out, {".xml"});
   if (!json_path.empty ())
     checkWritable (json_path, {".json"});
+  if (mode != "nwire")
+    return runTarget (mode, points_csv, init_config, out, json_path, o);
 
   PhaseTimer timer;
   timer.start ("loading_s", "Reading " + results + " and " + config);
@@ -226,10 +308,14 @@ main (int argc, char **argv)
         std::fprintf (stderr,
                       "Ultrasound image-to-probe calibration with Ceres.\n"
                       "  -mode nwire: N-wire phantom (PLUS fCal results + device-set config): middle-wire points by\n"
-                      "  similar triangles, a linear start, then Ceres with a robust loss; PLUS-style report, covariance.\n\n"
-                      "Usage: %s -mode nwire -results fCal.results.xml -config PlusDeviceSet.xml [-o ImageToProbe.xml] [options]\n\n"
+                      "  similar triangles, a linear start, then Ceres with a robust loss; PLUS-style report, covariance.\n"
+                      "  -mode point: a fixed point target (cross-wire, stylus tip), one dot per frame; 11 unknowns.\n"
+                      "  -mode plane: a single wall, its line segmented per frame; 11 unknowns, from -init.\n\n"
+                      "Usage: %s -mode nwire -results fCal.results.xml -config PlusDeviceSet.xml [-o ImageToProbe.xml] [options]\n"
+                      "       %s -mode point -points frames.csv [-o ImageToProbe.xml]\n"
+                      "       %s -mode plane -points frames.csv -init start_config.xml [-o ImageToProbe.xml]\n\n"
                       "Options (default in brackets):\n",
-                      argv[0]);
+                      argv[0], argv[0], argv[0]);
         printOptions (optionDocs ());
       },
       [&] {

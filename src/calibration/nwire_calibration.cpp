@@ -4,6 +4,8 @@
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
 
+#include "calibration/calibration_uncertainty.h"
+
 #include <boost/property_tree/ptree.hpp>
 #include <boost/property_tree/xml_parser.hpp>
 
@@ -438,46 +440,17 @@ calibrateNWire (const NWireData &data, const NWireCalibrationOptions &o)
       res.outliers.push_back ({i, res.calibration.errors_mm[i]});
 
   // Uncertainty: (JᵀJ)⁻¹ scaled by the residual variance.
-  ceres::Covariance::Options co;
-  co.algorithm_type = ceres::DENSE_SVD;
-  co.null_space_rank = -1;  // report instead of failing on a rank-deficient problem
-  co.min_reciprocal_condition_number = 1e-12;
-  ceres::Covariance cov (co);
-  const std::vector<std::pair<const double *, const double *>> blocks{{aa, aa}, {t, t}, {s, s}};
   double sum2 = 0;
   for (double d : res.calibration.errors_mm)
     sum2 += d * d;
-  const int nparams = o.estimate_shear ? 9 : 8;
-  const double dof = std::max (1.0, 3.0 * pts.size () - nparams), sigma2 = sum2 / dof;
-  std::ostringstream note;
-  if (cov.Compute (blocks, problem.get ()))
-  {
-    double caa[9], ct[9], cs[9];
-    cov.GetCovarianceBlock (aa, aa, caa);
-    cov.GetCovarianceBlock (t, t, ct);
-    cov.GetCovarianceBlock (s, s, cs);
-    for (int k = 0; k < 3; ++k)
-      res.parameter_stddev.push_back (std::sqrt (std::max (0.0, caa[4 * k] * sigma2)));
-    for (int k = 0; k < 3; ++k)
-      res.parameter_stddev.push_back (std::sqrt (std::max (0.0, ct[4 * k] * sigma2)));
-    for (int k = 0; k < (o.estimate_shear ? 3 : 2); ++k)
-      res.parameter_stddev.push_back (std::sqrt (std::max (0.0, cs[4 * k] * sigma2)));
-    const double rot_deg = 180.0 / M_PI * std::max ({res.parameter_stddev[0], res.parameter_stddev[1], res.parameter_stddev[2]});
-    const double trans_mm = std::max ({res.parameter_stddev[3], res.parameter_stddev[4], res.parameter_stddev[5]});
-    const double scale_rel = std::max (res.parameter_stddev[6] / s[0], res.parameter_stddev[7] / s[1]);
-    if (!(rot_deg < 0.5 && trans_mm < 0.5 && scale_rel < 0.01))
-    {
-      res.poorly_conditioned = true;
-      note << "parameter standard deviations reach " << rot_deg << " deg, " << trans_mm << " mm, " << 100 * scale_rel
-           << " % of the scale (limits 0.5 deg, 0.5 mm, 1 %): vary the probe's orientation more";
-    }
-  }
-  else
-  {
-    res.poorly_conditioned = true;
-    note << "the covariance is rank deficient: the poses do not determine all 8 parameters (e.g. no rotation)";
-  }
-  res.conditioning_note = note.str ();
+  // The scale block is (sx, sy, shear) even with the shear held constant (its variance is then 0, and dropped).
+  const detail::Uncertainty u =
+      detail::calibrationUncertainty (*problem, {{aa, 3}, {t, 3}, {s, 3}}, sum2, 3 * pts.size (), o.estimate_shear ? 9 : 8, s);
+  res.parameter_stddev = u.stddev;
+  if (!o.estimate_shear && !res.parameter_stddev.empty ())
+    res.parameter_stddev.pop_back ();
+  res.poorly_conditioned = u.poorly_conditioned;
+  res.conditioning_note = u.note;
   return res;
 }
 

@@ -1,0 +1,67 @@
+// Internal: parameter standard deviations and a conditioning verdict from ceres::Covariance, shared by the
+// N-wire, point-target and plane calibrations. Includes Ceres: never included by public headers.
+#pragma once
+
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace pcl_neural_sdf
+{
+namespace detail
+{
+struct Uncertainty
+{
+  std::vector<double> stddev;  ///< per parameter block, its diagonal, in block order; empty when rank deficient
+  bool poorly_conditioned = false;
+  std::string note;
+};
+
+/** `blocks`: (pointer, size) in report order; the first three are the angle-axis, then the translation (3), then
+  * the scales (sx, sy[, shear]). σ² = Σ residual² / (residuals − parameters) scales (JᵀJ)⁻¹. */
+inline Uncertainty
+calibrationUncertainty (ceres::Problem &problem, const std::vector<std::pair<double *, int>> &blocks, double sum_squares,
+                        std::size_t residuals, int free_parameters, const double *scale)
+{
+  Uncertainty u;
+  ceres::Covariance::Options co;
+  co.algorithm_type = ceres::DENSE_SVD;
+  co.null_space_rank = -1;  // report instead of failing on a rank-deficient problem
+  co.min_reciprocal_condition_number = 1e-12;
+  ceres::Covariance cov (co);
+  std::vector<std::pair<const double *, const double *>> pairs;
+  for (const auto &b : blocks)
+    pairs.push_back ({b.first, b.first});
+  const double sigma2 = sum_squares / std::max (1.0, double (residuals) - free_parameters);
+  std::ostringstream note;
+  if (!cov.Compute (pairs, &problem))
+  {
+    u.poorly_conditioned = true;
+    u.note = "the covariance is rank deficient: the poses do not determine every parameter (e.g. no rotation)";
+    return u;
+  }
+  for (const auto &b : blocks)
+  {
+    std::vector<double> c (b.second * b.second);
+    cov.GetCovarianceBlock (b.first, b.first, c.data ());
+    for (int k = 0; k < b.second; ++k)
+      u.stddev.push_back (std::sqrt (std::max (0.0, c[k * (b.second + 1)] * sigma2)));
+  }
+  const double rot_deg = 180.0 / M_PI * std::max ({u.stddev[0], u.stddev[1], u.stddev[2]});
+  const double trans_mm = std::max ({u.stddev[3], u.stddev[4], u.stddev[5]});
+  const double scale_rel = std::max (u.stddev[6] / scale[0], u.stddev[7] / scale[1]);
+  if (!(rot_deg < 0.5 && trans_mm < 0.5 && scale_rel < 0.01))
+  {
+    u.poorly_conditioned = true;
+    note << "parameter standard deviations reach " << rot_deg << " deg, " << trans_mm << " mm, " << 100 * scale_rel
+         << " % of the scale (limits 0.5 deg, 0.5 mm, 1 %): vary the probe's orientation and position more";
+    u.note = note.str ();
+  }
+  return u;
+}
+} // namespace detail
+} // namespace pcl_neural_sdf
