@@ -49,8 +49,6 @@ add_library(pcl_neural_sdf SHARED
   src/simulation/phantom.cpp
   src/simulation/sweep_simulator.cpp
   src/surface/neural_implicit_surface.cpp
-  src/calibration/nwire_calibration.cpp
-  src/calibration/target_calibration.cpp
 )
 add_library(pcl_neural_sdf::pcl_neural_sdf ALIAS pcl_neural_sdf)
 target_include_directories(pcl_neural_sdf
@@ -64,9 +62,20 @@ target_compile_options(pcl_neural_sdf PRIVATE ${PNS_WARNINGS})
 # LibTorch, VTK, Ceres and OpenMP are private: public headers never include them (pimpl).
 target_link_libraries(pcl_neural_sdf
   PUBLIC  ${PCL_LIBRARIES} Eigen3::Eigen
-  PRIVATE ${TORCH_LIBRARIES} ${VTK_LIBRARIES} Ceres::ceres OpenMP::OpenMP_CXX ZLIB::ZLIB ${CMAKE_DL_LIBS})
+  PRIVATE ${TORCH_LIBRARIES} ${VTK_LIBRARIES} OpenMP::OpenMP_CXX ZLIB::ZLIB ${CMAKE_DL_LIBS})
 set_target_properties(pcl_neural_sdf PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
 vtk_module_autoinit(TARGETS pcl_neural_sdf MODULES ${VTK_LIBRARIES})
+
+# Calibration is its own library: Debian's Ceres pulls in ATLAS's libf77blas, whose sgemm_ then wins over OpenBLAS
+# for LibTorch in the same process (measured: the fast preset's step 3× slower). Only pcl_us_calibrate links it.
+add_library(pcl_neural_sdf_calibration SHARED
+  src/calibration/nwire_calibration.cpp
+  src/calibration/target_calibration.cpp)
+add_library(pcl_neural_sdf::pcl_neural_sdf_calibration ALIAS pcl_neural_sdf_calibration)
+target_include_directories(pcl_neural_sdf_calibration PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_options(pcl_neural_sdf_calibration PRIVATE ${PNS_WARNINGS})
+target_link_libraries(pcl_neural_sdf_calibration PUBLIC pcl_neural_sdf PRIVATE Ceres::ceres)
+set_target_properties(pcl_neural_sdf_calibration PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
 
 # ---- tools -----------------------------------------------------------------------------------
 set(PNS_TOOLS pcl_neural_surface pcl_us_simulate pcl_us_reconstruct pcl_iso_surface pcl_mesh_distance pcl_mesh_topology
@@ -82,6 +91,7 @@ if(PCL_NEURAL_SDF_BUILD_TOOLS)
     target_compile_options(${tool} PRIVATE ${PNS_WARNINGS})
     target_link_libraries(${tool} PRIVATE pns_tool_common)
   endforeach()
+  target_link_libraries(pcl_us_calibrate PRIVATE pcl_neural_sdf_calibration)
   # GCC 12 reports a false -Warray-bounds inside Eigen's Umeyama (used by PCL's ICP), inlined into our code.
   target_compile_options(pcl_mesh_distance PRIVATE -Wno-array-bounds)
   install(TARGETS ${PNS_TOOLS} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
@@ -101,7 +111,7 @@ endif()
 
 # ---- install and package config --------------------------------------------------------------
 include(CMakePackageConfigHelpers)
-install(TARGETS pcl_neural_sdf EXPORT pcl_neural_sdfTargets
+install(TARGETS pcl_neural_sdf pcl_neural_sdf_calibration EXPORT pcl_neural_sdfTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

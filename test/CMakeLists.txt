@@ -21,7 +21,7 @@ target_link_libraries(test_freehand PRIVATE pcl_neural_sdf GTest::gtest_main)
 target_compile_definitions(test_freehand PRIVATE PNS_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data/plus")
 
 add_executable(test_calibration test_calibration.cpp)
-target_link_libraries(test_calibration PRIVATE pcl_neural_sdf GTest::gtest_main)
+target_link_libraries(test_calibration PRIVATE pcl_neural_sdf_calibration GTest::gtest_main)
 target_compile_definitions(test_calibration PRIVATE PNS_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data/plus"
   PCL_US_CALIBRATE_TOOL="$<TARGET_FILE:pcl_us_calibrate>")
 add_dependencies(test_calibration pcl_us_calibrate)

@@ -290,6 +290,24 @@ TEST (Reconstruction, ProgressCallbackStopsEarlyAndStillMeshes)
   EXPECT_GT (mesh.polygons.size (), 0u);
 }
 
+TEST (Reconstruction, TrainingRunsOnOpenBlasNotAtlas)
+{
+  // libpcl-dev pulls in ATLAS and Debian's Ceres links ATLAS's libf77blas: in a process that loads either, LibTorch's
+  // sgemm_ can bind to ATLAS, 3x slower (SPEC §4). The library must not load them (calibration is a separate
+  // library for this reason), and scripts/install_deps.sh points libblas.so.3 at OpenBLAS.
+  auto cloud = test_shapes::solidTorus (6, 2.5, 0.8, Eigen::Vector3d (0, 0, 0));
+  NeuralSdfOptions o = tinyOptions ();
+  o.iterations = 2;
+  NeuralSdfTrainer (o).train (test_shapes::toMatrix (*cloud));
+  std::ifstream maps ("/proc/self/maps");
+  std::string line;
+  while (std::getline (maps, line))
+  {
+    EXPECT_EQ (line.find ("libatlas"), std::string::npos) << line;
+    EXPECT_EQ (line.find ("libf77blas"), std::string::npos) << line;
+  }
+}
+
 TEST (Reconstruction, ConvergenceDetectionEndsWithALinearDecay)
 {
   // A huge tolerance: the first comparison after warm-up (2 windows) detects a plateau, then one more window of
