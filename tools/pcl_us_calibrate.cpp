@@ -30,10 +30,10 @@ optionDocs ()
           {"-config", true, "", "nwire: PLUS device-set config with the phantom definition and Phantom->Reference"},
           {"-o", true, "", "write a PLUS config holding <Transform From=\"Image\" To=\"Probe\" Matrix=... Error=...>"},
           {"-robust", true, num (d.robust_scale_mm), "Huber loss scale on the 3D residual, mm (0 = least squares)"},
-          {"-no_shear", false, "off", "8 parameters (rotation, translation, 2 scales) instead of 9 (+ shear, as PLUS)"},
-          {"-trim", true, num (d.trim_fraction), "re-solve without this worst fraction of points (0 = off)"},
-          {"-outlier", true, num (d.outlier_mm), "report calibration points with a 3D error above this, mm"},
-          {"-min_frames", true, num (double (d.min_frames)), "fewer calibration frames is an error"},
+          {"-no_shear", false, "off", "nwire: 8 parameters (rotation, translation, 2 scales) instead of 9 (+ shear, as PLUS)"},
+          {"-trim", true, num (d.trim_fraction), "nwire: re-solve without this worst fraction of points (0 = off)"},
+          {"-outlier", true, num (d.outlier_mm), "nwire: report calibration points with a 3D error above this, mm"},
+          {"-min_frames", true, num (double (d.min_frames)), "nwire: fewer calibration frames is an error (point, plane: 6)"},
           {"-json", true, "", "write the result as JSON"},
           {"-h", false, "", "this help"}};
 }
