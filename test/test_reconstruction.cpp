@@ -120,18 +120,14 @@ TEST (TorusEndToEnd, FastPresetAsIsRecoversTopologyAndSurface)
   // The same bounds as the reference configuration above.
   EXPECT_LT (r.mean_error, kSpacing);
   EXPECT_LT (r.max_error, 3 * kSpacing);
-  // Convergence detection ended the schedule before its cap.
-  EXPECT_GT (rep.converged_at, 0);
-  EXPECT_LT (rep.iterations_run, NeuralSdfOptions::preset ("fast").iterations);
+  EXPECT_EQ (rep.iterations_run, NeuralSdfOptions::preset ("fast").iterations);
 }
 
 TEST (TorusEndToEnd, FastPresetWithoutSccIsWorse)
 {
   // The ablation switches act on the fast path too: without SCC its topology or accuracy breaks down.
-  // Capped at 600 steps to keep the suite short (with SCC the fast path is already right there: see above).
   NeuralSdfOptions o = NeuralSdfOptions::preset ("fast");
   o.use_scc = false;
-  o.iterations = 600;
   const Result r = reconstruct (o);
   std::cout << "fast without SCC: " << r.topo.summary () << "\n  mean error " << r.mean_error << " mm\n";
   EXPECT_TRUE (r.topo.components != 1 || r.topo.genus != 1 || r.mean_error > kSpacing);

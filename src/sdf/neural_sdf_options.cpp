@@ -41,7 +41,7 @@ NeuralSdfOptions::preset (const std::string &name)
   if (name == "fast")
   {
     // The CPU fast path (issue 6, docs/method.md): the same pull loss and SCC on a network of 1/8 the reference's
-    // cost, a short schedule that ends when the pull loss stops improving, random downsampling, a coarser mesh.
+    // cost, a short whole schedule, random downsampling, a coarser mesh.
     // OSC-ADL is off: the reference's discriminator is saturated (inert, ~28 % of a step), and an active one
     // (-disc_init default, at the queries or the pulled queries) made every measured phantom worse.
     o.hidden_layers = 4;
@@ -52,10 +52,13 @@ NeuralSdfOptions::preset (const std::string &name)
     o.disc_width = 64;
     o.disc_init = DiscriminatorInit::Default;
     o.adversarial_samples = AdversarialSamples::Projected;
-    o.iterations = 2000;
-    o.warmup_iterations = 100;
+    // A whole warm-up + cosine schedule over 400 steps. Measured on the simulated vertebra / torus / carotid
+    // (docs/method.md): better than 700 steps, and than 2000 capped by convergence detection (which stopped at
+    // ~1300 with the rate still high: the carotid became a blob of 3x its volume, CD-L1 2.79 vs 1.25 mm).
+    o.iterations = 400;
+    o.warmup_iterations = 40;
     o.learning_rate = 2e-3;
-    o.plateau_window = 200;
+    o.plateau_window = 0;
     o.plateau_tolerance = 0.01;
     o.downsample_method = DownsampleMethod::Random;
     o.resolution = 192;
