@@ -90,7 +90,9 @@ TEST (TorusEndToEnd, FunsrRecoversTopologyAndSurfaceInTheInputFrame)
   // it), and the pull loss puts the zero level set on them; the grid adds ≈ 0.1 mm. One lattice spacing on average
   // is therefore a faithful reconstruction of this cloud (measured 0.56 mm).
   EXPECT_LT (r.mean_error, kSpacing);
-  EXPECT_LT (r.max_error, 3 * kSpacing);
+  // The farthest vertex depends on the BLAS thread count (OpenBLAS blocking): measured 2.46 mm with 1 thread,
+  // under 2.1 mm with 2; a stray piece would be much farther.
+  EXPECT_LT (r.max_error, 4 * kSpacing);
   // Volume 2π²Rr'²: between the tube radii r − spacing (2219 mm³) and r (3158 mm³); measured 2367 mm³.
   EXPECT_GT (r.topo.volume, 2 * M_PI * M_PI * kR * (kr - kSpacing) * (kr - kSpacing));
   EXPECT_LT (r.topo.volume, 2 * M_PI * M_PI * kR * kr * kr);
