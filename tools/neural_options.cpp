@@ -10,6 +10,30 @@ namespace tools
 {
 namespace
 {
+/** The names of a two-valued setting's values, in one place for the help, the parser and the JSON. */
+template <typename E>
+struct Choices
+{
+  E first, second;
+  const char *first_name, *second_name;
+  const char *name (E v) const { return v == first ? first_name : second_name; }
+  /** The value `flag` names (default `current`); a clear error for any other word. */
+  E parse (int argc, char **argv, const std::string &flag, E current) const
+  {
+    std::string word = name (current);
+    parseValue (argc, argv, flag, word);
+    if (word == first_name)
+      return first;
+    if (word == second_name)
+      return second;
+    throw ToolError ("option " + flag + ": use " + first_name + " or " + second_name + ", not '" + word + "'");
+  }
+};
+const Choices<DownsampleMethod> kDownsample{DownsampleMethod::FarthestPoint, DownsampleMethod::Random, "fps", "random"};
+const Choices<DiscriminatorInit> kDiscInit{DiscriminatorInit::Reference, DiscriminatorInit::Default, "reference", "default"};
+const Choices<AdversarialSamples> kAdlSamples{AdversarialSamples::Queries, AdversarialSamples::Projected, "queries", "projected"};
+} // namespace
+
 std::string
 num (double v)
 {
@@ -17,7 +41,6 @@ num (double v)
   o << v;
   return o.str ();
 }
-} // namespace
 
 std::vector<OptionDoc>
 neuralOptionDocs ()
@@ -36,8 +59,8 @@ neuralOptionDocs ()
       {"-skip_layer", true, num (d.skip_layer), "layer taking the input again (negative: none; middle if -hidden_layers is below it)"},
       {"-disc_width", true, num (d.disc_width), "discriminator width"},
       {"-disc_layers", true, num (d.disc_hidden_layers), "discriminator hidden layers"},
-      {"-disc_init", true, d.disc_init == DiscriminatorInit::Default ? "default" : "reference", "reference (SPEC 2; saturated, see docs/method.md) | default (LibTorch's)"},
-      {"-adl_samples", true, d.adversarial_samples == AdversarialSamples::Projected ? "projected" : "queries", "queries (reference: s at every query) | projected (s at the pulled queries, on the surface)"},
+      {"-disc_init", true, kDiscInit.name (d.disc_init), "reference (SPEC 2; saturated, see docs/method.md) | default (LibTorch's)"},
+      {"-adl_samples", true, kAdlSamples.name (d.adversarial_samples), "queries (reference: s at every query) | projected (s at the pulled queries, on the surface)"},
       {"-plateau", true, num (d.plateau_window), "convergence detection window, steps (0 = off; then a final decay over one window)"},
       {"-plateau_tol", true, num (d.plateau_tolerance), "relative pull-loss improvement per window below which training ends"},
       {"-knn", true, num (d.knn_k), "sigma = distance to the k-th neighbour"},
@@ -45,7 +68,7 @@ neuralOptionDocs ()
       {"-queries_per_point", true, num (d.queries_per_point), "queries drawn around each point"},
       {"-uniform_queries", true, num (d.uniform_queries), "queries drawn from the uniform lattices"},
       {"-downsample_limit", true, num (double (d.downsample_limit)), "clouds larger than this are downsampled"},
-      {"-downsample", true, d.downsample_method == DownsampleMethod::Random ? "random" : "fps", "fps (farthest point, 5000+15000) | random"},
+      {"-downsample", true, kDownsample.name (d.downsample_method), "fps (farthest point, 5000+15000) | random"},
       {"-lambda_scc", true, num (d.lambda_scc), "weight of the sign consistency constraint"},
       {"-lambda_adv", true, num (d.lambda_adv), "weight of the adversarial on-surface constraint"},
       {"-no_scc", false, "off", "disable the sign consistency constraint"},
@@ -150,16 +173,8 @@ parseNeuralOptions (int argc, char **argv, const std::string &default_preset, st
   parseValue (argc, argv, "-skip_layer", o.skip_layer);
   parseValue (argc, argv, "-disc_width", o.disc_width);
   parseValue (argc, argv, "-disc_layers", o.disc_hidden_layers);
-  std::string disc_init = o.disc_init == DiscriminatorInit::Default ? "default" : "reference";
-  parseValue (argc, argv, "-disc_init", disc_init);
-  if (disc_init != "reference" && disc_init != "default")
-    throw ToolError ("option -disc_init: use reference or default, not '" + disc_init + "'");
-  o.disc_init = disc_init == "default" ? DiscriminatorInit::Default : DiscriminatorInit::Reference;
-  std::string adl_samples = o.adversarial_samples == AdversarialSamples::Projected ? "projected" : "queries";
-  parseValue (argc, argv, "-adl_samples", adl_samples);
-  if (adl_samples != "queries" && adl_samples != "projected")
-    throw ToolError ("option -adl_samples: use queries or projected, not '" + adl_samples + "'");
-  o.adversarial_samples = adl_samples == "projected" ? AdversarialSamples::Projected : AdversarialSamples::Queries;
+  o.disc_init = kDiscInit.parse (argc, argv, "-disc_init", o.disc_init);
+  o.adversarial_samples = kAdlSamples.parse (argc, argv, "-adl_samples", o.adversarial_samples);
   parseValue (argc, argv, "-plateau", o.plateau_window);
   parseValue (argc, argv, "-plateau_tol", o.plateau_tolerance);
   parseValue (argc, argv, "-knn", o.knn_k);
@@ -167,11 +182,7 @@ parseNeuralOptions (int argc, char **argv, const std::string &default_preset, st
   parseValue (argc, argv, "-queries_per_point", o.queries_per_point);
   parseValue (argc, argv, "-uniform_queries", o.uniform_queries);
   parseValue (argc, argv, "-downsample_limit", o.downsample_limit);
-  std::string ds = o.downsample_method == DownsampleMethod::Random ? "random" : "fps";
-  parseValue (argc, argv, "-downsample", ds);
-  if (ds != "fps" && ds != "random")
-    throw ToolError ("option -downsample: use fps or random, not '" + ds + "'");
-  o.downsample_method = ds == "fps" ? DownsampleMethod::FarthestPoint : DownsampleMethod::Random;
+  o.downsample_method = kDownsample.parse (argc, argv, "-downsample", o.downsample_method);
   parseValue (argc, argv, "-lambda_scc", o.lambda_scc);
   parseValue (argc, argv, "-lambda_adv", o.lambda_adv);
   if (hasSwitch (argc, argv, "-no_scc"))
@@ -217,8 +228,8 @@ settingsJson (const NeuralSdfOptions &o, const std::string &preset)
       .set ("skip_layer", o.skip_layer)
       .set ("disc_width", o.disc_width)
       .set ("disc_hidden_layers", o.disc_hidden_layers)
-      .set ("disc_init", o.disc_init == DiscriminatorInit::Default ? "default" : "reference")
-      .set ("adl_samples", o.adversarial_samples == AdversarialSamples::Projected ? "projected" : "queries")
+      .set ("disc_init", kDiscInit.name (o.disc_init))
+      .set ("adl_samples", kAdlSamples.name (o.adversarial_samples))
       .set ("plateau_window", o.plateau_window)
       .set ("plateau_tolerance", o.plateau_tolerance)
       .set ("knn_k", o.knn_k)
@@ -226,7 +237,7 @@ settingsJson (const NeuralSdfOptions &o, const std::string &preset)
       .set ("queries_per_point", o.queries_per_point)
       .set ("uniform_queries", o.uniform_queries)
       .set ("downsample_limit", o.downsample_limit)
-      .set ("downsample", o.downsample_method == DownsampleMethod::Random ? "random" : "fps")
+      .set ("downsample", kDownsample.name (o.downsample_method))
       .set ("use_scc", o.use_scc)
       .set ("use_adl", o.use_adl)
       .set ("lambda_scc", o.lambda_scc)

@@ -26,6 +26,8 @@ struct OptionDoc
 
 /** The learner's and mesher's options with their defaults. */
 std::vector<OptionDoc> neuralOptionDocs ();
+/** A number as the help prints defaults (shortest form: 0.005, 15000). */
+std::string num (double v);
 /** "-h", "-v", "-json", "-progress": options every tool has. */
 std::vector<OptionDoc> commonOptionDocs ();
 void printOptions (const std::vector<OptionDoc> &docs);

@@ -18,11 +18,6 @@ std::vector<OptionDoc>
 optionDocs ()
 {
   const NWireCalibrationOptions d;
-  auto num = [] (double v) {
-    std::ostringstream o;
-    o << v;
-    return o.str ();
-  };
   return {{"-mode", true, "nwire", "nwire (N-wire phantom, PLUS fCal results) | point (cross-wire / stylus tip) | plane (single wall)"},
           {"-points", true, "", "point, plane: CSV frame,u,v,ProbeToTracker(16),ReferenceToTracker(16), one line per segmented point"},
           {"-init", true, "", "plane: PLUS config with the starting <Transform From=\"Image\" To=\"Probe\">"},
@@ -51,6 +46,16 @@ matrixText (const Eigen::Matrix4d &m)
     s << "\n";
   }
   return s.str ();
+}
+
+/** Keys "00" … "33": row, column. */
+Json
+matrixJson (const Eigen::Matrix4d &m)
+{
+  Json j;
+  for (int i = 0; i < 16; ++i)
+    j.set (std::to_string (i / 4) + std::to_string (i % 4), m (i / 4, i % 4));
+  return j;
 }
 
 Json
@@ -133,9 +138,8 @@ runTarget (const std::string &mode, const std::string &points_csv, const std::st
     writeConfig (out, {{{"Image", "Probe"}, r.image_to_probe}}, {r.rms_mm});
   if (!json_path.empty ())
   {
-    Json j, m, sd;
-    for (int i = 0; i < 16; ++i)
-      m.set (std::to_string (i / 4) + std::to_string (i % 4), r.image_to_probe (i / 4, i % 4));
+    Json j, sd;
+    const Json m = matrixJson (r.image_to_probe);
     for (std::size_t i = 0; i < r.parameter_stddev.size (); ++i)
       sd.set (std::to_string (i), r.parameter_stddev[i]);
     j.set ("mode", mode)
@@ -266,9 +270,8 @@ run (int argc, char **argv)
   }
   if (!json_path.empty ())
   {
-    Json j, m;
-    for (int i = 0; i < 16; ++i)
-      m.set (std::to_string (i / 4) + std::to_string (i % 4), r.image_to_probe (i / 4, i % 4));
+    Json j;
+    const Json m = matrixJson (r.image_to_probe);
     Json sd;
     const char *names[] = {"rx_rad", "ry_rad", "rz_rad", "tx_mm", "ty_mm", "tz_mm", "sx_mm_per_px", "sy_mm_per_px", "shear_mm_per_px"};
     for (std::size_t i = 0; i < r.parameter_stddev.size (); ++i)

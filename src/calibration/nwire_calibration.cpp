@@ -58,15 +58,6 @@ parseNumbers (const std::string &text, const std::string &path, const std::strin
   return v;
 }
 
-Eigen::Matrix4d
-parseMatrix4 (const std::string &text, const std::string &path, const std::string &what)
-{
-  const Eigen::Matrix<double, 16, 1> v = parseNumbers<16> (text, path, what);
-  Eigen::Matrix4d m;
-  for (int i = 0; i < 16; ++i)
-    m (i / 4, i % 4) = v[i];
-  return m;
-}
 
 /** Phantom → Probe for one frame: ProbeToTracker⁻¹ · ReferenceToTracker · PhantomToReference. */
 Eigen::Matrix4d
@@ -243,7 +234,7 @@ readFcalNWireData (const std::string &results_xml, const std::string &config_xml
   if (!root)
     fail (results_xml, "not an fCal results file (no <ProbeCalibrationResult>)");
   if (const auto tr = root->get_child_optional ("CalibrationResults.Transform"))
-    data.plus_image_to_probe = parseMatrix4 (tr->get<std::string> ("<xmlattr>.Matrix", ""), results_xml, "ImageToProbe");
+    data.plus_image_to_probe = parsePlusMatrix (tr->get<std::string> ("<xmlattr>.Matrix", ""), results_xml, "ImageToProbe");
   if (const auto st = root->get_child_optional ("ErrorReport.ReprojectionError3DStatistics.<xmlattr>"))
   {
     data.plus_calibration_mean_mm = st->get<double> ("CalibrationMeanMm", -1);
@@ -289,9 +280,9 @@ readFcalNWireData (const std::string &results_xml, const std::string &config_xml
           const std::string name = c.second.get<std::string> ("<xmlattr>.Name", ""),
                             value = c.second.get<std::string> ("<xmlattr>.Value", "");
           if (name == "ProbeToTrackerTransform")
-            f.probe_to_tracker = parseMatrix4 (value, results_xml, name), probe_ok = true;
+            f.probe_to_tracker = parsePlusMatrix (value, results_xml, name), probe_ok = true;
           else if (name == "ReferenceToTrackerTransform")
-            f.reference_to_tracker = parseMatrix4 (value, results_xml, name), reference_ok = true;
+            f.reference_to_tracker = parsePlusMatrix (value, results_xml, name), reference_ok = true;
           else if ((name == "ProbeToTrackerTransformStatus" || name == "ReferenceToTrackerTransformStatus") && value != "OK")
             probe_ok = reference_ok = false;
         }

@@ -18,7 +18,6 @@
 #include <Eigen/Geometry>
 
 #include <array>
-#include <limits>
 #include <memory>
 #include <vtkDoubleArray.h>
 #include <vtkPointData.h>
@@ -60,7 +59,7 @@ class SampleIndex
 {
 public:
   explicit SampleIndex (const PointMatrix &points)
-    : points_ (points), data_ (const_cast<float *> (points.data ()), points.rows (), 3),
+    : data_ (const_cast<float *> (points.data ()), points.rows (), 3),
       index_ (data_, flann::KDTreeSingleIndexParams (15))
   {
     index_.buildIndex ();
@@ -91,10 +90,7 @@ public:
       *indices = idx;
     return Eigen::Map<const Eigen::VectorXf> (dist.data (), Eigen::Index (dist.size ())).cast<double> ();
   }
-  Eigen::Index size () const { return points_.rows (); }
-
 private:
-  const PointMatrix &points_;
   flann::Matrix<float> data_;
   flann::Index<flann::L2_Simple<float>> index_;
 };

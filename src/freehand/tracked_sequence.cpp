@@ -54,25 +54,6 @@ lower (std::string s)
   return s;
 }
 
-Eigen::Matrix4d
-parseMatrix (const std::string &text, const std::string &path, const std::string &field)
-{
-  std::istringstream s (text);
-  Eigen::Matrix4d m;
-  for (int i = 0; i < 16; ++i)
-  {
-    std::string tok;
-    if (!(s >> tok))
-      fail (path, "field " + field + " has fewer than 16 numbers");
-    char *end = nullptr;
-    m (i / 4, i % 4) = std::strtod (tok.c_str (), &end);
-    if (end == tok.c_str () || *end != '\0')
-      fail (path, "field " + field + " has a non-number '" + tok + "'");
-  }
-  if (!m.allFinite ())
-    fail (path, "field " + field + " has non-finite values");
-  return m;
-}
 
 std::string
 formatMatrix (const Eigen::Matrix4d &m)
@@ -152,7 +133,7 @@ assignFrameField (TrackedSequence &seq, int frame, const std::string &name, cons
   if (endsWith (name, "TransformStatus"))
     f.transform_ok[name.substr (0, name.size () - 15)] = (value == "OK");
   else if (endsWith (name, "Transform"))
-    f.transforms[name.substr (0, name.size () - 9)] = parseMatrix (value, path, "Seq_Frame" + std::to_string (frame) + "_" + name);
+    f.transforms[name.substr (0, name.size () - 9)] = parsePlusMatrix (value, path, "Seq_Frame" + std::to_string (frame) + "_" + name);
   else if (name == "Timestamp")
   {
     char *end = nullptr;
@@ -412,6 +393,26 @@ atomicWrite (const std::string &path, const std::string &bytes)
 }
 } // namespace
 
+Eigen::Matrix4d
+parsePlusMatrix (const std::string &text, const std::string &path, const std::string &field)
+{
+  std::istringstream s (text);
+  Eigen::Matrix4d m;
+  for (int i = 0; i < 16; ++i)
+  {
+    std::string tok;
+    if (!(s >> tok))
+      fail (path, "field " + field + " has fewer than 16 numbers");
+    char *end = nullptr;
+    m (i / 4, i % 4) = std::strtod (tok.c_str (), &end);
+    if (end == tok.c_str () || *end != '\0')
+      fail (path, "field " + field + " has a non-number '" + tok + "'");
+  }
+  if (!m.allFinite ())
+    fail (path, "field " + field + " has non-finite values");
+  return m;
+}
+
 void
 reorient (TrackedSequence &seq, const std::string &target)
 {
@@ -595,14 +596,14 @@ readConfigTransform (const std::string &config_path, const std::string &from, co
       const pt::ptree &a = *attrs;
       if (a.get<std::string> ("From", "") == from && a.get<std::string> ("To", "") == to)
       {
-        const Eigen::Matrix4d m = parseMatrix (a.get<std::string> ("Matrix", ""), config_path, from + "To" + to);
+        const Eigen::Matrix4d m = parsePlusMatrix (a.get<std::string> ("Matrix", ""), config_path, from + "To" + to);
         if (error)
           *error = a.get<double> ("Error", -1.0);
         return m;
       }
       if (a.get<std::string> ("From", "") == to && a.get<std::string> ("To", "") == from)
       {
-        const Eigen::Matrix4d m = parseMatrix (a.get<std::string> ("Matrix", ""), config_path, to + "To" + from);
+        const Eigen::Matrix4d m = parsePlusMatrix (a.get<std::string> ("Matrix", ""), config_path, to + "To" + from);
         if (error)
           *error = a.get<double> ("Error", -1.0);
         return m.inverse ();
@@ -650,7 +651,7 @@ readPngFolder (const std::string &folder)
     TrackedFrame fr;
     ls >> file >> fr.timestamp;
     std::string rest ((std::istreambuf_iterator<char> (ls)), std::istreambuf_iterator<char> ());
-    fr.transforms["ProbeToTracker"] = parseMatrix (rest, csv, "line " + std::to_string (lineno));
+    fr.transforms["ProbeToTracker"] = parsePlusMatrix (rest, csv, "line " + std::to_string (lineno));
     const std::string png = folder + "/" + file;
     if (!std::ifstream (png))
       fail (png, "cannot open for reading (listed on line " + std::to_string (lineno) + " of poses.csv)");

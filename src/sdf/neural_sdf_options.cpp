@@ -57,9 +57,7 @@ NeuralSdfOptions::preset (const std::string &name)
     // ~1300 with the rate still high: the carotid became a blob of 3x its volume, CD-L1 2.79 vs 1.25 mm).
     o.iterations = 400;
     o.warmup_iterations = 40;
-    o.learning_rate = 2e-3;
-    o.plateau_window = 0;
-    o.plateau_tolerance = 0.01;
+    o.learning_rate = 2e-3;  // convergence detection (plateau_window) stays off, as in the reference
     o.downsample_method = DownsampleMethod::Random;
     o.resolution = 192;
     o.band_factor = 1.0;

@@ -190,7 +190,8 @@ NeuralSdfTrainer::train (const PointMatrix &points, const NeuralSdfField &start,
     }
     if (o.use_adl)
     {
-      // Discriminator step: "real" is the on-surface prior s = 0, "fake" the SDF at the batch's queries.
+      // Discriminator step: "real" is the on-surface prior s = 0, "fake" the SDF at the batch's queries (the
+      // reference) or at the pulled queries q′.
       const torch::Tensor judged =
           o.adversarial_samples == AdversarialSamples::Projected ? impl->model->forward (q_proj) : s;
       opt_disc.zero_grad ();

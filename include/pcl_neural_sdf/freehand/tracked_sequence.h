@@ -58,6 +58,10 @@ void writeTrackedSequence (const std::string &path, const TrackedSequence &seque
 Eigen::Matrix4d readConfigTransform (const std::string &config_path, const std::string &from, const std::string &to,
                                      double *error = nullptr);
 
+/** 16 numbers, row-major, as PLUS writes a matrix (in sequence fields, configs and fCal results). Throws
+  * std::runtime_error naming `path` and `field` on fewer numbers, a non-number or a non-finite value. */
+Eigen::Matrix4d parsePlusMatrix (const std::string &text, const std::string &path, const std::string &field);
+
 /** Writes a minimal PLUS device-set config holding the given transforms ("From", "To", matrix), each with its
   * Error attribute (mm; 0 where `errors` has no entry). Atomic (temporary name, then rename). */
 void writeConfig (const std::string &path, const std::vector<std::pair<std::pair<std::string, std::string>, Eigen::Matrix4d>> &transforms,
