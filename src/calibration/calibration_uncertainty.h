@@ -1,5 +1,5 @@
-// Internal: parameter standard deviations and a conditioning verdict from ceres::Covariance, shared by the
-// N-wire, point-target and plane calibrations. Includes Ceres: never included by public headers.
+// Internal: the Ceres solve, then parameter standard deviations and a conditioning verdict from
+// ceres::Covariance, shared by the N-wire, point-target and plane calibrations. Includes Ceres: never included by public headers.
 #pragma once
 
 #include <ceres/ceres.h>
@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,23 @@ namespace pcl_neural_sdf
 {
 namespace detail
 {
+/** Solves to tight tolerances (the problems are small: milliseconds); throws naming `what` if Ceres fails. */
+inline ceres::Solver::Summary
+solveCalibration (ceres::Problem &problem, int max_iterations, const std::string &what)
+{
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = max_iterations;
+  so.function_tolerance = 1e-12;
+  so.parameter_tolerance = 1e-12;
+  so.gradient_tolerance = 1e-12;
+  ceres::Solver::Summary summary;
+  ceres::Solve (so, &problem, &summary);
+  if (!summary.IsSolutionUsable ())
+    throw std::runtime_error (what + ": Ceres failed: " + summary.message);
+  return summary;
+}
+
 struct Uncertainty
 {
   std::vector<double> stddev;  ///< per parameter block, its diagonal, in block order; empty when rank deficient

@@ -387,18 +387,9 @@ calibrateNWire (const NWireData &data, const NWireCalibrationOptions &o)
             o.robust_scale_mm > 0 ? new ceres::HuberLoss (o.robust_scale_mm) : nullptr, aa, t, s);
     if (!o.estimate_shear)
       problem->SetManifold (s, new ceres::SubsetManifold (3, {2}));
-    ceres::Solver::Options so;
-    so.linear_solver_type = ceres::DENSE_QR;
-    so.max_num_iterations = o.max_iterations;
-    so.function_tolerance = 1e-12;
-    so.parameter_tolerance = 1e-12;
-    so.gradient_tolerance = 1e-12;
-    ceres::Solver::Summary summary;
-    ceres::Solve (so, problem.get (), &summary);
+    const ceres::Solver::Summary summary = detail::solveCalibration (*problem, o.max_iterations, "N-wire calibration");
     res.ceres_iterations += int (summary.iterations.size ());
     res.ceres_summary = summary.BriefReport ();
-    if (!summary.IsSolutionUsable ())
-      throw std::runtime_error ("N-wire calibration: Ceres failed: " + summary.message);
   };
   std::vector<char> use (pts.size (), 1);
   solve (use);

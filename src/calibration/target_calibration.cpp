@@ -71,22 +71,6 @@ struct PlaneResidual
   }
 };
 
-void
-solveProblem (ceres::Problem &problem, const TargetCalibrationOptions &o, TargetCalibrationResult &res)
-{
-  ceres::Solver::Options so;
-  so.linear_solver_type = ceres::DENSE_QR;
-  so.max_num_iterations = o.max_iterations;
-  so.function_tolerance = 1e-12;
-  so.parameter_tolerance = 1e-12;
-  so.gradient_tolerance = 1e-12;
-  ceres::Solver::Summary summary;
-  ceres::Solve (so, &problem, &summary);
-  res.ceres_summary = summary.BriefReport ();
-  if (!summary.IsSolutionUsable ())
-    throw std::runtime_error ("calibration: Ceres failed: " + summary.message);
-}
-
 std::size_t
 countPoints (const std::vector<TrackedImagePoints> &frames)
 {
@@ -209,7 +193,7 @@ calibratePointTarget (const std::vector<TrackedImagePoints> &frames, const Targe
       problem.AddResidualBlock (new ceres::AutoDiffCostFunction<PointTargetResidual, 3, 3, 3, 2, 3> (new PointTargetResidual{px, P}),
                                 o.robust_scale_mm > 0 ? new ceres::HuberLoss (o.robust_scale_mm) : nullptr, aa, t, s, target);
   }
-  solveProblem (problem, o, res);
+  res.ceres_summary = detail::solveCalibration (problem, o.max_iterations, "calibration").BriefReport ();
   res.refined.angle_axis = Eigen::Map<Eigen::Vector3d> (aa);
   res.refined.translation = Eigen::Map<Eigen::Vector3d> (t);
   res.refined.scale = Eigen::Map<Eigen::Vector2d> (s);
@@ -274,7 +258,7 @@ calibratePlane (const std::vector<TrackedImagePoints> &frames, const ImageToProb
                                 offset);
   }
   problem.SetManifold (normal, new ceres::SphereManifold<3> ());
-  solveProblem (problem, o, res);
+  res.ceres_summary = detail::solveCalibration (problem, o.max_iterations, "calibration").BriefReport ();
   res.refined.angle_axis = Eigen::Map<Eigen::Vector3d> (aa);
   res.refined.translation = Eigen::Map<Eigen::Vector3d> (t);
   res.refined.scale = Eigen::Map<Eigen::Vector2d> (s);
