@@ -70,7 +70,8 @@ vtk_module_autoinit(TARGETS pcl_neural_sdf MODULES ${VTK_LIBRARIES})
 # for LibTorch in the same process (measured: the fast preset's step 3× slower). Only pcl_us_calibrate links it.
 add_library(pcl_neural_sdf_calibration SHARED
   src/calibration/nwire_calibration.cpp
-  src/calibration/target_calibration.cpp)
+  src/calibration/target_calibration.cpp
+  src/calibration/self_calibration.cpp)
 add_library(pcl_neural_sdf::pcl_neural_sdf_calibration ALIAS pcl_neural_sdf_calibration)
 target_include_directories(pcl_neural_sdf_calibration PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(pcl_neural_sdf_calibration PRIVATE ${PNS_WARNINGS})

@@ -2,6 +2,9 @@
 // calibration, degenerate input.
 #include <pcl_neural_sdf/calibration/nwire_calibration.h>
 #include <pcl_neural_sdf/calibration/target_calibration.h>
+#include <pcl_neural_sdf/calibration/self_calibration.h>
+#include <pcl_neural_sdf/evaluation/surface_distance.h>
+#include <pcl_neural_sdf/simulation/sweep_simulator.h>
 
 #include <pcl_neural_sdf/freehand/tracked_sequence.h>
 
@@ -369,4 +372,124 @@ TEST (TargetCalibration, ToolReadsCsvAndWritesThePlusConfig)
   EXPECT_LT (column_error.norm (), 0.01 * truth.scale.norm ());
   std::remove (csv.c_str ());
   std::remove (out.c_str ());
+}
+
+// ---------------------------------------------------------------------------------------------------------------
+// Self-consistency refinement against the reconstructed surface.
+namespace
+{
+/** The largest distance between the image corners mapped by two ImageToProbe matrices (mm). */
+double
+cornerError (const Eigen::Matrix4d &a, const Eigen::Matrix4d &b, int w, int h)
+{
+  double e = 0;
+  for (const Eigen::Vector4d &c : {Eigen::Vector4d (0, 0, 0, 1), Eigen::Vector4d (w, 0, 0, 1), Eigen::Vector4d (0, h, 0, 1),
+                                  Eigen::Vector4d (w, h, 0, 1)})
+    e = std::max (e, ((a - b) * c).head<3> ().norm ());
+  return e;
+}
+
+pcl_neural_sdf::SimulatedSweep
+multiViewSweep (const std::vector<std::pair<double, double>> &views, double calibration_mm, double calibration_deg)
+{
+  using namespace pcl_neural_sdf;
+  std::vector<SweepSettings> ss;
+  for (std::size_t k = 0; k < views.size (); ++k)
+  {
+    SweepSettings s;
+    s.pixel_spacing_mm = 0.4;  // coarse images and frames keep the test quick
+    s.frame_spacing_mm = 1.0;
+    s.corruption = SweepCorruption::preset ("mild");
+    s.corruption.calibration_error_mm = calibration_mm;
+    s.corruption.calibration_error_deg = calibration_deg;
+    s.azimuth_deg = views[k].first;
+    s.roll_deg = views[k].second;
+    s.seed = 7 + k;
+    ss.push_back (s);
+  }
+  return simulateSweeps (*Phantom::builtIn ("vertebra"), ss);
+}
+} // namespace
+
+TEST (SelfCalibration, MultiViewSweepReducesCalibrationErrorAndChamferDistance)
+{
+  using namespace pcl_neural_sdf;
+  const SimulatedSweep sw = multiViewSweep ({{0, 30}, {90, -30}, {0, -30}, {90, 30}}, 1.5, 1.5);
+  const int w = sw.sequence.width, h = sw.sequence.height;
+  const double before = cornerError (sw.image_to_probe_reported, sw.image_to_probe_true, w, h);
+  ASSERT_GT (before, 1.0);
+  MaskToPointCloud mapper;
+  mapper.setImageToProbe (sw.image_to_probe_reported);
+  SelfCalibrationOptions o;
+  o.voxel_mm = 0.8;
+  const SelfCalibrationResult r = refineCalibrationBySelfConsistency (sw.sequence, mapper, o);
+  const double after = cornerError (r.image_to_probe, sw.image_to_probe_true, w, h);
+  EXPECT_FALSE (r.poorly_conditioned) << r.conditioning_note;
+  EXPECT_LT (after, 0.5 * before);
+  EXPECT_LT (r.residual_after_mm, r.residual_before_mm);
+  // The reconstruction with the refined calibration is closer to the truth than the one with the initial.
+  SelfCalibrationOptions one_round = o;
+  one_round.rounds = 1;
+  one_round.icp_iterations = 1;
+  one_round.max_ceres_iterations = 0;
+  const SelfCalibrationResult initial = refineCalibrationBySelfConsistency (sw.sequence, mapper, one_round);
+  SurfaceDistanceOptions d;
+  d.samples = 30000;
+  d.repeats = 1;
+  const double cd_before = compareSurfaces (initial.surface, sw.ground_truth, d).full.cd_l1;
+  const double cd_after = compareSurfaces (r.surface, sw.ground_truth, d).full.cd_l1;
+  EXPECT_LT (cd_after, cd_before);
+  std::printf ("corner error %.3f -> %.3f mm, residual %.3f -> %.3f mm, CD-L1 %.3f -> %.3f mm, %zu rounds, spread %.1f deg\n",
+               before, after, r.residual_before_mm, r.residual_after_mm, cd_before, cd_after, r.rounds.size (),
+               r.orientation_spread_deg);
+}
+
+TEST (SelfCalibration, OneViewIsPoorlyConditionedAndEmptyMasksAreAnError)
+{
+  using namespace pcl_neural_sdf;
+  const SimulatedSweep sw = multiViewSweep ({{0, 0}}, 0.0, 0.0);
+  MaskToPointCloud mapper;
+  mapper.setImageToProbe (sw.image_to_probe_reported);
+  SelfCalibrationOptions o;
+  o.voxel_mm = 0.8;
+  o.rounds = 1;
+  const SelfCalibrationResult r = refineCalibrationBySelfConsistency (sw.sequence, mapper, o);
+  EXPECT_TRUE (r.poorly_conditioned);
+  EXPECT_LT (r.orientation_spread_deg, 20.0);
+  EXPECT_NE (r.conditioning_note.find ("several directions"), std::string::npos);
+  TrackedSequence empty = sw.sequence;
+  for (auto &f : empty.frames)
+    std::fill (f.pixels.begin (), f.pixels.end (), 0);
+  EXPECT_THROW (refineCalibrationBySelfConsistency (empty, mapper, o), std::invalid_argument);
+}
+
+TEST (SelfCalibration, ToolWritesTheRefinedConfigAndKeepsOutputsOnBadInput)
+{
+  const SimulatedSweep sw = multiViewSweep ({{0, 30}, {90, -30}, {0, -30}, {90, 30}}, 1.5, 1.5);
+  const std::string dir = ::testing::TempDir () + "pns_selfcal_" + std::to_string (::getpid ());
+  const std::string seq = dir + ".igs.mha", cfg = dir + "_config.xml", out = dir + "_refined.xml", json = dir + ".json";
+  writeTrackedSequence (seq, sw.sequence, true);
+  writeConfig (cfg, {{{"Image", "Probe"}, sw.image_to_probe_reported}});
+  const std::string tool = std::string (PCL_US_CALIBRATE_TOOL) + " -mode self ";
+  ASSERT_EQ (std::system ((tool + seq + " -config " + cfg + " -voxel 0.8 -rounds 4 -o " + out + " -json " + json +
+                           " > /dev/null 2>&1").c_str ()), 0);
+  const Eigen::Matrix4d m = readConfigTransform (out, "Image", "Probe");
+  const int w = sw.sequence.width, h = sw.sequence.height;
+  EXPECT_LT (cornerError (m, sw.image_to_probe_true, w, h), cornerError (sw.image_to_probe_reported, sw.image_to_probe_true, w, h));
+  std::ifstream j (json);
+  const std::string text ((std::istreambuf_iterator<char> (j)), std::istreambuf_iterator<char> ());
+  EXPECT_NE (text.find ("\"mode\": \"self\""), std::string::npos);
+  EXPECT_NE (text.find ("\"j_after_mm\""), std::string::npos);
+  // A missing sequence: a one-line error naming it, non-zero exit, and the earlier output untouched.
+  const std::string err = dir + "_err.txt";
+  EXPECT_NE (std::system ((tool + dir + "_missing.igs.mha -config " + cfg + " -o " + out + " 2> " + err).c_str ()), 0);
+  std::ifstream e (err);
+  std::string line;
+  std::getline (e, line);
+  EXPECT_NE (line.find ("_missing.igs.mha"), std::string::npos) << line;
+  EXPECT_TRUE ((readConfigTransform (out, "Image", "Probe") - m).norm () < 1e-9);
+  // Two positional arguments, or none, are a usage error.
+  EXPECT_NE (std::system ((tool + " -config " + cfg + " > /dev/null 2>&1").c_str ()), 0);
+  for (const auto &f : {seq, cfg, out, json, err})
+    std::remove (f.c_str ());
 }

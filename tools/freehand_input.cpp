@@ -9,7 +9,7 @@ namespace pcl_neural_sdf
 namespace tools
 {
 std::vector<OptionDoc>
-freehandOptionDocs ()
+maskSequenceOptionDocs ()
 {
   return {
       {"-config", true, "", "PLUS device-set config holding <Transform From=\"Image\" To=\"Probe\">"},
@@ -18,13 +18,22 @@ freehandOptionDocs ()
       {"-clip", true, "", "x0,y0,w,h: only pixels in this rectangle"},
       {"-fan", true, "", "ax,ay,rmin,rmax,amin,amax: convex-probe fan (apex and radii in pixels, angles in degrees from +y)"},
       {"-labels", true, "", "comma-separated mask values that are the object (default: any non-zero)"},
+  };
+}
+
+std::vector<OptionDoc>
+freehandOptionDocs ()
+{
+  auto d = maskSequenceOptionDocs ();
+  d.insert (d.end (), {
       {"-grid", true, "0.5", "voxel size in mm (paper Table V: 0.5 EM tracker, 0.1 optical, 0.2 carotid)"},
       {"-grid_origin", true, "0,0,0", "fixed origin of the voxel grid, mm"},
       {"-min_count", true, "1", "voxels with fewer points are dropped (speckle)"},
       {"-spc", false, "off", "keep boundary voxels only (surface point cloud) instead of all (volumetric)"},
       {"-save_cloud", true, "", "write the voxelised cloud (.pcd)"},
       {"-save_volume", true, "", "write the occupancy volume (.vti or .mha)"},
-  };
+  });
+  return d;
 }
 
 namespace
@@ -37,19 +46,92 @@ isSequence (const std::string &path)
 }
 } // namespace
 
-FreehandInput
-loadFreehandInput (int argc, char **argv, const std::string &input, PhaseTimer &timer)
+MaskSequence
+loadMaskSequence (int argc, char **argv, const std::string &input, PhaseTimer &timer)
 {
-  FreehandInput in;
-  std::string config, frame = "tracker", clip, fan, labels, grid_origin = "0,0,0", save_cloud, save_volume;
-  int skip = 1, min_count = 1;
-  double grid = 0.5;
+  std::string config, frame = "tracker", clip, fan, labels;
+  int skip = 1;
   parseValue (argc, argv, "-config", config);
   parseValue (argc, argv, "-frame", frame);
   parseValue (argc, argv, "-skip", skip);
   parseValue (argc, argv, "-clip", clip);
   parseValue (argc, argv, "-fan", fan);
   parseValue (argc, argv, "-labels", labels);
+  if (frame != "tracker" && frame != "reference")
+    throw ToolError ("option -frame: use tracker or reference, not '" + frame + "'");
+  if (skip < 1)
+    throw ToolError ("option -skip must be >= 1");
+  MaskSequence ms;
+  timer.start ("loading", "Loading " + input);
+  TrackedSequence &seq = ms.sequence;
+  try
+  {
+    seq = readTrackedSequence (input);
+  }
+  catch (const std::exception &e)
+  {
+    throw ToolError (e.what ());
+  }
+  timer.stop (std::to_string (seq.frames.size ()) + " frames " + std::to_string (seq.width) + "x" + std::to_string (seq.height));
+  MaskToPointCloud &m2p = ms.mapper;
+  Eigen::Matrix4d i2p;
+  try
+  {
+    if (!config.empty ())
+      i2p = readConfigTransform (config, "Image", "Probe");
+    else
+    {
+      const Eigen::Matrix4d *t = seq.frames.empty () ? nullptr : seq.frames[0].validTransform ("ImageToProbe");
+      if (!t)
+        throw ToolError (input + ": no ImageToProbe in the sequence; give the calibration with -config cfg.xml");
+      i2p = *t;
+    }
+  }
+  catch (const ToolError &)
+  {
+    throw;
+  }
+  catch (const std::exception &e)
+  {
+    throw ToolError (e.what ());
+  }
+  ms.calibration_source = config.empty () ? input : config;
+  if (!isRigid (i2p, true))
+    throw ToolError (ms.calibration_source + ": ImageToProbe is degenerate (not rotation × pixel scales)");
+  m2p.setImageToProbe (i2p);
+  m2p.setCoordinateFrame (frame == "tracker" ? MaskToPointCloud::Frame::Tracker : MaskToPointCloud::Frame::Reference);
+  m2p.setFrameInterval (skip);
+  if (!clip.empty ())
+  {
+    const auto c = numberList (clip, "-clip");
+    if (c.size () != 4)
+      throw ToolError ("option -clip needs x0,y0,w,h");
+    m2p.setClipRectangle (int (c[0]), int (c[1]), int (c[2]), int (c[3]));
+  }
+  if (!fan.empty ())
+  {
+    const auto f = numberList (fan, "-fan");
+    if (f.size () != 6 || !(f[3] > f[2]) || !(f[5] > f[4]))
+      throw ToolError ("option -fan needs ax,ay,rmin,rmax,amin,amax with rmax > rmin and amax > amin");
+    m2p.setFanMask (f[0], f[1], f[2], f[3], f[4], f[5]);
+  }
+  if (!labels.empty ())
+  {
+    std::vector<int> l;
+    for (double v : numberList (labels, "-labels"))
+      l.push_back (int (v));
+    m2p.setLabels (l);
+  }
+  return ms;
+}
+
+FreehandInput
+loadFreehandInput (int argc, char **argv, const std::string &input, PhaseTimer &timer)
+{
+  FreehandInput in;
+  std::string grid_origin = "0,0,0", save_cloud, save_volume;
+  int min_count = 1;
+  double grid = 0.5;
   parseValue (argc, argv, "-grid", grid);
   parseValue (argc, argv, "-grid_origin", grid_origin);
   parseValue (argc, argv, "-min_count", min_count);
@@ -57,10 +139,8 @@ loadFreehandInput (int argc, char **argv, const std::string &input, PhaseTimer &
   parseValue (argc, argv, "-save_volume", save_volume);
   if (!(grid > 0))
     throw ToolError ("option -grid must be > 0");
-  if (frame != "tracker" && frame != "reference")
-    throw ToolError ("option -frame: use tracker or reference, not '" + frame + "'");
-  if (skip < 1 || min_count < 1)
-    throw ToolError ("options -skip and -min_count must be >= 1");
+  if (min_count < 1)
+    throw ToolError ("option -min_count must be >= 1");
   const auto origin = numberList (grid_origin, "-grid_origin");
   if (origin.size () != 3)
     throw ToolError ("option -grid_origin needs 3 numbers");
@@ -72,65 +152,9 @@ loadFreehandInput (int argc, char **argv, const std::string &input, PhaseTimer &
   if (isSequence (input))
   {
     in.from_sequence = true;
-    timer.start ("loading", "Loading " + input);
-    TrackedSequence seq;
-    try
-    {
-      seq = readTrackedSequence (input);
-    }
-    catch (const std::exception &e)
-    {
-      throw ToolError (e.what ());
-    }
-    timer.stop (std::to_string (seq.frames.size ()) + " frames " + std::to_string (seq.width) + "x" + std::to_string (seq.height));
-    MaskToPointCloud m2p;
-    Eigen::Matrix4d i2p;
-    try
-    {
-      if (!config.empty ())
-        i2p = readConfigTransform (config, "Image", "Probe");
-      else
-      {
-        const Eigen::Matrix4d *t = seq.frames.empty () ? nullptr : seq.frames[0].validTransform ("ImageToProbe");
-        if (!t)
-          throw ToolError (input + ": no ImageToProbe in the sequence; give the calibration with -config cfg.xml");
-        i2p = *t;
-      }
-    }
-    catch (const ToolError &)
-    {
-      throw;
-    }
-    catch (const std::exception &e)
-    {
-      throw ToolError (e.what ());
-    }
-    if (!isRigid (i2p, true))
-      throw ToolError ((config.empty () ? input : config) + ": ImageToProbe is degenerate (not rotation × pixel scales)");
-    m2p.setImageToProbe (i2p);
-    m2p.setCoordinateFrame (frame == "tracker" ? MaskToPointCloud::Frame::Tracker : MaskToPointCloud::Frame::Reference);
-    m2p.setFrameInterval (skip);
-    if (!clip.empty ())
-    {
-      const auto c = numberList (clip, "-clip");
-      if (c.size () != 4)
-        throw ToolError ("option -clip needs x0,y0,w,h");
-      m2p.setClipRectangle (int (c[0]), int (c[1]), int (c[2]), int (c[3]));
-    }
-    if (!fan.empty ())
-    {
-      const auto f = numberList (fan, "-fan");
-      if (f.size () != 6 || !(f[3] > f[2]) || !(f[5] > f[4]))
-        throw ToolError ("option -fan needs ax,ay,rmin,rmax,amin,amax with rmax > rmin and amax > amin");
-      m2p.setFanMask (f[0], f[1], f[2], f[3], f[4], f[5]);
-    }
-    if (!labels.empty ())
-    {
-      std::vector<int> l;
-      for (double v : numberList (labels, "-labels"))
-        l.push_back (int (v));
-      m2p.setLabels (l);
-    }
+    const MaskSequence ms = loadMaskSequence (argc, argv, input, timer);
+    const TrackedSequence &seq = ms.sequence;
+    const MaskToPointCloud &m2p = ms.mapper;
     timer.start ("eq1", "Mapping mask pixels to 3D (Eq. 1)");
     try
     {

@@ -1,4 +1,5 @@
-// Freehand input shared by pcl_us_reconstruct and pcl_iso_surface: sequence (+ config) → Eq. 1 → voxel grid.
+// Freehand input shared by the tools: sequence (+ config) → Eq. 1 → voxel grid (pcl_us_reconstruct, pcl_iso_surface);
+// sequence + calibration + pixel selection alone (pcl_contour_overlap, pcl_us_calibrate -mode self).
 #pragma once
 
 #include "neural_options.h"
@@ -10,7 +11,21 @@ namespace pcl_neural_sdf
 {
 namespace tools
 {
+/** The options of a tracked mask sequence: calibration (-config), output frame, frame interval, pixel selection. */
+std::vector<OptionDoc> maskSequenceOptionDocs ();
+/** maskSequenceOptionDocs () and the voxel grid's. */
 std::vector<OptionDoc> freehandOptionDocs ();
+
+struct MaskSequence
+{
+  TrackedSequence sequence;
+  MaskToPointCloud mapper;         ///< ImageToProbe, frame, interval and pixel selection from the options
+  std::string calibration_source;  ///< the file the ImageToProbe came from (config or sequence)
+};
+
+/** A tracked sequence (.mha/.nrrd) and its calibration (-config, or an ImageToProbe field) with the mask options.
+  * Throws ToolError naming the file on any problem. */
+MaskSequence loadMaskSequence (int argc, char **argv, const std::string &input, PhaseTimer &timer);
 
 struct FreehandInput
 {

@@ -13,13 +13,11 @@ namespace
 std::vector<OptionDoc>
 optionDocs ()
 {
-  return {{"-config", true, "", "PLUS config holding <Transform From=\"Image\" To=\"Probe\">"},
-          {"-frame", true, "tracker", "tracker | reference: the frame the mesh is in"},
-          {"-skip", true, "1", "use every N-th frame"},
-          {"-labels", true, "", "mask values that are the object (default: any non-zero)"},
-          {"-csv", true, "", "per frame: frame, mesh pixels, mask pixels, intersection, IoU, Dice"},
-          {"-json", true, "", "write the result as JSON"},
-          {"-h", false, "", "this help"}};
+  auto d = maskSequenceOptionDocs ();
+  d.insert (d.end (), {{"-csv", true, "", "per frame: frame, mesh pixels, mask pixels, intersection, IoU, Dice"},
+                       {"-json", true, "", "write the result as JSON"},
+                       {"-h", false, "", "this help"}});
+  return d;
 }
 
 int
@@ -30,51 +28,19 @@ run (int argc, char **argv)
   const auto files = positionalArguments (argc, argv, docs);
   if (files.size () != 2)
     throw ToolError ("expected a mesh and a tracked sequence (see -h)");
-  std::string config, frame = "tracker", labels, csv, json_path;
-  int skip = 1;
-  parseValue (argc, argv, "-config", config);
-  parseValue (argc, argv, "-frame", frame);
-  parseValue (argc, argv, "-skip", skip);
-  parseValue (argc, argv, "-labels", labels);
+  std::string csv, json_path;
   parseValue (argc, argv, "-csv", csv);
   parseValue (argc, argv, "-json", json_path);
-  if (frame != "tracker" && frame != "reference")
-    throw ToolError ("option -frame: use tracker or reference");
   if (!csv.empty ())
     checkWritable (csv, {".csv"});
   if (!json_path.empty ())
     checkWritable (json_path, {".json"});
   const pcl::PolygonMesh mesh = loadMesh (files[0]);
-  TrackedSequence seq;
-  Eigen::Matrix4d i2p;
-  try
-  {
-    seq = readTrackedSequence (files[1]);
-    if (config.empty ())
-      throw ToolError (files[1] + ": give the calibration with -config cfg.xml");
-    i2p = readConfigTransform (config, "Image", "Probe");
-  }
-  catch (const ToolError &)
-  {
-    throw;
-  }
-  catch (const std::exception &e)
-  {
-    throw ToolError (e.what ());
-  }
-  if (!isRigid (i2p, true))
-    throw ToolError (config + ": ImageToProbe is degenerate");
-  MaskToPointCloud m;
-  m.setImageToProbe (i2p);
-  m.setCoordinateFrame (frame == "tracker" ? MaskToPointCloud::Frame::Tracker : MaskToPointCloud::Frame::Reference);
-  m.setFrameInterval (skip);
-  if (!labels.empty ())
-  {
-    std::vector<int> l;
-    for (double v : numberList (labels, "-labels"))
-      l.push_back (int (v));
-    m.setLabels (l);
-  }
+  PhaseTimer timer;
+  MaskSequence ms = loadMaskSequence (argc, argv, files[1], timer);
+  const TrackedSequence &seq = ms.sequence;
+  MaskToPointCloud &m = ms.mapper;
+  const int skip = m.getFrameInterval ();
   TrackedSequence used = seq;
   if (skip > 1)
   {
@@ -124,7 +90,7 @@ main (int argc, char **argv)
                       "Contour overlap: each frame's image plane cuts the mesh; the contour is filled and rasterised on the\n"
                       "frame's pixel grid (pixel centres, even-odd rule) and compared with the frame's mask:\n"
                       "IoU = |A and B| / |A or B|, Dice = 2|A and B| / (|A| + |B|), per frame and over all pixels.\n\n"
-                      "Usage: %s MESH.{ply,stl,obj,vtk} SEQUENCE.{igs.mha,...} -config cfg.xml [options]\n\n"
+                      "Usage: %s MESH.{ply,stl,obj,vtk} SEQUENCE.{igs.mha,...} [-config cfg.xml] [options]\n\n"
                       "Options (default in brackets):\n",
                       argv[0]);
         printOptions (optionDocs ());

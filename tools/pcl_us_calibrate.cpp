@@ -1,5 +1,9 @@
-// pcl_us_calibrate: refine the ultrasound image-to-probe calibration with Ceres (N-wire phantom, PLUS fCal data).
+// pcl_us_calibrate: refine the ultrasound image-to-probe calibration with Ceres (N-wire phantom, PLUS fCal data; point
+// target; single wall; self-consistency of a tracked mask sweep).
+#include "freehand_input.h"
 #include "neural_options.h"
+
+#include <pcl_neural_sdf/calibration/self_calibration.h>
 
 #include <pcl_neural_sdf/calibration/nwire_calibration.h>
 #include <pcl_neural_sdf/calibration/target_calibration.h>
@@ -18,19 +22,35 @@ std::vector<OptionDoc>
 optionDocs ()
 {
   const NWireCalibrationOptions d;
-  return {{"-mode", true, "nwire", "nwire (N-wire phantom, PLUS fCal results) | point (cross-wire / stylus tip) | plane (single wall)"},
+  const SelfCalibrationOptions sc;
+  std::vector<OptionDoc> docs{
+          {"-mode", true, "nwire", "nwire (N-wire phantom, PLUS fCal results) | point (cross-wire / stylus tip) | plane (single wall) "
+                                   "| self (a tracked mask sweep agrees with one surface)"},
           {"-points", true, "", "point, plane: CSV frame,u,v,ProbeToTracker(16),ReferenceToTracker(16), one line per segmented point"},
           {"-init", true, "", "plane: PLUS config with the starting <Transform From=\"Image\" To=\"Probe\">"},
           {"-results", true, "", "nwire: fCal results XML (segmented wire dots + tracked frames)"},
-          {"-config", true, "", "nwire: PLUS device-set config with the phantom definition and Phantom->Reference"},
+          {"-config", true, "", "nwire: PLUS device-set config with the phantom definition and Phantom->Reference; "
+                                "self: PLUS config with the initial Image->Probe (else the sequence's ImageToProbe)"},
           {"-o", true, "", "write a PLUS config holding <Transform From=\"Image\" To=\"Probe\" Matrix=... Error=...>"},
-          {"-robust", true, num (d.robust_scale_mm), "Huber loss scale on the 3D residual, mm (0 = least squares)"},
+          {"-robust", true, num (d.robust_scale_mm), "Huber loss scale on the 3D residual, mm (0 = least squares; self: " +
+                                                     num (sc.robust_scale_mm) + ")"},
           {"-no_shear", false, "off", "nwire: 8 parameters (rotation, translation, 2 scales) instead of 9 (+ shear, as PLUS)"},
           {"-trim", true, num (d.trim_fraction), "nwire: re-solve without this worst fraction of points (0 = off)"},
           {"-outlier", true, num (d.outlier_mm), "nwire: report calibration points with a 3D error above this, mm"},
           {"-min_frames", true, num (double (d.min_frames)), "nwire: fewer calibration frames is an error (point, plane: 6)"},
+          {"-voxel", true, num (sc.voxel_mm), "self: voxel size of the intermediate surfaces, mm"},
+          {"-rounds", true, num (sc.rounds), "self: reconstruct -> fit rounds at most"},
+          {"-max_points", true, num (double (sc.max_points)), "self: mask-boundary points in the fit (a seeded random subset)"},
+          {"-max_distance", true, num (sc.max_distance_mm), "self: boundary points farther from the surface are left out, mm"},
+          {"-estimate_scale", false, "off", "self: refine the pixel scales too"},
+          {"-seed", true, num (double (sc.seed)), "self: seed of the point subset"},
+          {"-mesh", true, "", "self: write the surface of the refined calibration (.ply/.stl/.obj/.vtk)"},
           {"-json", true, "", "write the result as JSON"},
           {"-h", false, "", "this help"}};
+  for (const auto &m : maskSequenceOptionDocs ())  // self: the sequence's frame, interval and pixel selection
+    if (m.name != "-config")
+      docs.push_back ({m.name, m.takes_value, m.default_value, "self: " + m.help});
+  return docs;
 }
 
 std::string
@@ -157,13 +177,90 @@ runTarget (const std::string &mode, const std::string &points_csv, const std::st
   return 0;
 }
 
+/** Self-consistency mode: refine ImageToProbe so the mask boundaries of the sweep agree with one surface. */
+int
+runSelf (int argc, char **argv, const std::string &sequence, const std::string &out, const std::string &json_path)
+{
+  SelfCalibrationOptions o;
+  std::string mesh_path;
+  parseValue (argc, argv, "-robust", o.robust_scale_mm);
+  parseValue (argc, argv, "-voxel", o.voxel_mm);
+  parseValue (argc, argv, "-rounds", o.rounds);
+  parseValue (argc, argv, "-max_points", o.max_points);
+  parseValue (argc, argv, "-max_distance", o.max_distance_mm);
+  parseValue (argc, argv, "-seed", o.seed);
+  parseValue (argc, argv, "-mesh", mesh_path);
+  o.estimate_scale = hasSwitch (argc, argv, "-estimate_scale");
+  if (!(o.voxel_mm > 0) || o.rounds < 1 || !(o.max_distance_mm > 0) || o.max_points < 10)
+    throw ToolError ("options -voxel and -max_distance must be > 0, -rounds >= 1, -max_points >= 10");
+  if (!mesh_path.empty ())
+    checkWritable (mesh_path, {".ply", ".stl", ".obj", ".vtk"});
+  PhaseTimer timer;
+  const MaskSequence ms = loadMaskSequence (argc, argv, sequence, timer);
+  timer.start ("calibration_s", "Self-consistency refinement (majority surface <-> Ceres point-to-plane fit)");
+  SelfCalibrationResult r;
+  try
+  {
+    r = refineCalibrationBySelfConsistency (ms.sequence, ms.mapper, o);
+  }
+  catch (const std::exception &e)
+  {
+    throw ToolError (sequence + ": " + e.what ());
+  }
+  timer.stop (std::to_string (r.rounds.size ()) + " rounds" + (r.converged ? "" : " (round limit)"));
+  std::printf ("Self-consistency: %zu frames, %zu mask pixels, %zu boundary points (%zu fitted), voxel %g mm\n", r.frames,
+               r.mask_points, r.boundary_points, std::min (r.boundary_points, o.max_points), o.voxel_mm);
+  std::printf ("  round  points  J before  J after  step  corners moved  rotation\n");
+  for (std::size_t i = 0; i < r.rounds.size (); ++i)
+  {
+    const auto &rd = r.rounds[i];
+    std::printf ("  %5zu  %6zu  %8.4f  %7.4f  %4.2f  %10.4f mm  %6.4f deg\n", i + 1, rd.points, rd.residual_mm,
+                 rd.residual_after_mm, rd.step, rd.corner_change_mm, rd.rotation_change_deg);
+  }
+  std::printf ("Initial ImageToProbe (%s):\n%s", ms.calibration_source.c_str (), matrixText (r.initial).c_str ());
+  std::printf ("Refined ImageToProbe:\n%s", matrixText (r.image_to_probe).c_str ());
+  std::printf ("Change: image centre %.4f mm, image corners up to %.4f mm, rotation %.4f deg\n", r.centre_change_mm,
+               r.corner_change_mm, r.rotation_change_deg);
+  std::printf ("Consistency J (mean boundary-point distance to the sweep's own surface, capped at %g mm): %.4f -> %.4f mm\n",
+               o.max_distance_mm, r.residual_before_mm, r.residual_after_mm);
+  std::printf ("Orientation spread: %.2f deg\n", r.orientation_spread_deg);
+  if (r.poorly_conditioned)
+    std::fprintf (stderr, "pcl_us_calibrate: warning: poorly conditioned: %s\n", r.conditioning_note.c_str ());
+  if (!out.empty ())
+    writeConfig (out, {{{"Image", "Probe"}, r.image_to_probe}}, {r.residual_after_mm});
+  if (!mesh_path.empty ())
+    saveMesh (mesh_path, r.surface);
+  if (!json_path.empty ())
+  {
+    Json j, rounds, timings;
+    for (std::size_t i = 0; i < r.rounds.size (); ++i)
+    {
+      Json rd;
+      rd.set ("points", r.rounds[i].points).set ("j_before_mm", r.rounds[i].residual_mm).set ("j_after_mm", r.rounds[i].residual_after_mm);
+      rd.set ("step", r.rounds[i].step).set ("corner_change_mm", r.rounds[i].corner_change_mm);
+      rd.set ("rotation_change_deg", r.rounds[i].rotation_change_deg);
+      rounds.set (std::to_string (i + 1), rd);
+    }
+    for (const auto &kv : timer.phases ())
+      timings.set (kv.first, kv.second);
+    j.set ("mode", "self").set ("sequence", sequence).set ("initial", matrixJson (r.initial));
+    j.set ("image_to_probe", matrixJson (r.image_to_probe)).set ("centre_change_mm", r.centre_change_mm);
+    j.set ("corner_change_mm", r.corner_change_mm).set ("rotation_change_deg", r.rotation_change_deg);
+    j.set ("j_before_mm", r.residual_before_mm).set ("j_after_mm", r.residual_after_mm).set ("converged", r.converged);
+    j.set ("frames", r.frames).set ("boundary_points", r.boundary_points).set ("orientation_spread_deg", r.orientation_spread_deg);
+    j.set ("poorly_conditioned", r.poorly_conditioned).set ("conditioning_note", r.conditioning_note);
+    j.set ("rounds", rounds).set ("timings", timings);
+    saveText (json_path, j.str () + "\n");
+  }
+  return 0;
+}
+
 int
 run (int argc, char **argv)
 {
   const auto docs = optionDocs ();
   rejectUnknown (argc, argv, docs);
-  if (!positionalArguments (argc, argv, docs).empty ())
-    throw ToolError ("unexpected argument '" + positionalArguments (argc, argv, docs)[0] + "' (see -h)");
+  const auto positional = positionalArguments (argc, argv, docs);
   std::string mode = "nwire", results, config, out, json_path;
   NWireCalibrationOptions o;
   parseValue (argc, argv, "-mode", mode);
@@ -179,11 +276,14 @@ run (int argc, char **argv)
   std::string points_csv, init_config;
   parseValue (argc, argv, "-points", points_csv);
   parseValue (argc, argv, "-init", init_config);
-  if (mode != "nwire" && mode != "point" && mode != "plane")
-    throw ToolError ("option -mode: use nwire, point or plane, not '" + mode + "'");
+  if (mode != "nwire" && mode != "point" && mode != "plane" && mode != "self")
+    throw ToolError ("option -mode: use nwire, point, plane or self, not '" + mode + "'");
+  if (mode == "self" ? positional.size () != 1 : !positional.empty ())
+    throw ToolError (mode == "self" ? "-mode self needs one tracked sequence (SEQUENCE.igs.mha)"
+                                    : "unexpected argument '" + positional[0] + "' (see -h)");
   if (mode == "nwire" && (results.empty () || config.empty ()))
     throw ToolError ("-mode nwire needs -results FCAL_RESULTS.xml and -config DEVICE_SET.xml");
-  if (mode != "nwire" && points_csv.empty ())
+  if ((mode == "point" || mode == "plane") && points_csv.empty ())
     throw ToolError ("-mode " + mode + " needs -points FRAMES.csv");
   if (mode == "plane" && init_config.empty ())
     throw ToolError ("-mode plane needs -init CONFIG.xml with a starting Image->Probe transform (no linear start exists)");
@@ -193,6 +293,8 @@ run (int argc, char **argv)
     checkWritable (out, {".xml"});
   if (!json_path.empty ())
     checkWritable (json_path, {".json"});
+  if (mode == "self")
+    return runSelf (argc, argv, positional[0], out, json_path);
   if (mode != "nwire")
     return runTarget (mode, points_csv, init_config, out, json_path, o);
 
@@ -313,12 +415,15 @@ main (int argc, char **argv)
                       "  -mode nwire: N-wire phantom (PLUS fCal results + device-set config): middle-wire points by\n"
                       "  similar triangles, a linear start, then Ceres with a robust loss; PLUS-style report, covariance.\n"
                       "  -mode point: a fixed point target (cross-wire, stylus tip), one dot per frame; 11 unknowns.\n"
-                      "  -mode plane: a single wall, its line segmented per frame; 11 unknowns, from -init.\n\n"
+                      "  -mode plane: a single wall, its line segmented per frame; 11 unknowns, from -init.\n"
+                      "  -mode self: a tracked mask sequence (sweeps from several directions): alternates the frames'\n"
+                      "  majority-vote surface with a Ceres fit of ImageToProbe that puts the mask boundaries on it.\n\n"
                       "Usage: %s -mode nwire -results fCal.results.xml -config PlusDeviceSet.xml [-o ImageToProbe.xml] [options]\n"
                       "       %s -mode point -points frames.csv [-o ImageToProbe.xml]\n"
-                      "       %s -mode plane -points frames.csv -init start_config.xml [-o ImageToProbe.xml]\n\n"
+                      "       %s -mode plane -points frames.csv -init start_config.xml [-o ImageToProbe.xml]\n"
+                      "       %s -mode self SEQUENCE.igs.mha [-config initial.xml] [-o ImageToProbe.xml] [-mesh surface.ply]\n\n"
                       "Options (default in brackets):\n",
-                      argv[0], argv[0], argv[0]);
+                      argv[0], argv[0], argv[0], argv[0]);
         printOptions (optionDocs ());
       },
       [&] {

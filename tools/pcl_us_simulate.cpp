@@ -3,7 +3,9 @@
 
 #include <pcl_neural_sdf/simulation/sweep_simulator.h>
 
+#include <cmath>
 #include <cstdio>
+#include <sstream>
 #include <sys/stat.h>
 
 using namespace pcl_neural_sdf;
@@ -35,6 +37,8 @@ optionDocs ()
       {"-tremor", true, num (s.tremor_mm), "hand tremor amplitude, mm"},
       {"-tilt", true, num (s.tilt_deg), "probe tilt amplitude, degrees"},
       {"-frame_rate", true, num (s.frame_rate_hz), "frames per second (timestamps)"},
+      {"-views", true, "0:0", "azimuth:roll (degrees) per sweep, comma-separated: one sweep per view, all in one sequence, seeds "
+                              "seed, seed+1, ... (e.g. 0:0,90:25,-45:-25; several views make self-calibration possible)"},
       {"-offset", true, "40,-25,60", "phantom position in the tracker frame, mm"},
       {"-jitter", true, num (c.boundary_jitter_mm), "boundary jitter amplitude, mm"},
       {"-holes", true, num (c.dropout_holes_per_frame), "dropout holes per frame (mean)"},
@@ -97,6 +101,24 @@ run (int argc, char **argv)
   parseValue (argc, argv, "-tremor", s.tremor_mm);
   parseValue (argc, argv, "-tilt", s.tilt_deg);
   parseValue (argc, argv, "-frame_rate", s.frame_rate_hz);
+  std::string views_arg = "0:0";
+  parseValue (argc, argv, "-views", views_arg);
+  std::vector<std::pair<double, double>> views;
+  {
+    std::stringstream list (views_arg);
+    std::string item;
+    while (std::getline (list, item, ','))
+    {
+      double a = 0, r = 0;
+      char colon = 0, rest = 0;
+      std::istringstream is (item);
+      if (!(is >> a >> colon >> r) || colon != ':' || (is >> rest) || !std::isfinite (a) || !std::isfinite (r))
+        throw ToolError ("option -views: '" + item + "' is not azimuth:roll in degrees");
+      views.emplace_back (a, r);
+    }
+    if (views.empty ())
+      throw ToolError ("option -views: no view given");
+  }
   parseValue (argc, argv, "-offset", offset);
   const auto off = numbers (offset, 3, "-offset");
   s.phantom_offset_mm = Eigen::Vector3d (off[0], off[1], off[2]);
@@ -139,13 +161,23 @@ run (int argc, char **argv)
   SimulatedSweep sweep;
   try
   {
-    sweep = simulateSweep (*phantom, s);
+    std::vector<SweepSettings> sweeps;
+    for (std::size_t k = 0; k < views.size (); ++k)
+    {
+      SweepSettings v = s;
+      v.azimuth_deg = views[k].first;
+      v.roll_deg = views[k].second;
+      v.seed = s.seed + k;
+      sweeps.push_back (v);
+    }
+    sweep = simulateSweeps (*phantom, sweeps);
   }
   catch (const std::exception &e)
   {
     throw ToolError (e.what ());
   }
-  timer.stop (std::to_string (sweep.sequence.frames.size ()) + " frames " + std::to_string (sweep.sequence.width) + "x" +
+  timer.stop (std::to_string (views.size ()) + (views.size () == 1 ? " sweep, " : " sweeps, ") +
+              std::to_string (sweep.sequence.frames.size ()) + " frames " + std::to_string (sweep.sequence.width) + "x" +
               std::to_string (sweep.sequence.height) + ", " + std::to_string (sweep.dropped_frames) + " dropped");
   timer.start ("writing", "Writing");
   try
@@ -169,7 +201,7 @@ run (int argc, char **argv)
     j.set ("tool", "pcl_us_simulate").set ("phantom", phantom->name ()).set ("sequence", seq_path).set ("config", cfg_path);
     j.set ("ground_truth", truth_path).set ("frames", sweep.sequence.frames.size ()).set ("dropped_frames", sweep.dropped_frames);
     j.set ("image_width", sweep.sequence.width).set ("image_height", sweep.sequence.height).set ("seed", long (s.seed));
-    j.set ("expected_genus", phantom->expectedGenus ());
+    j.set ("expected_genus", phantom->expectedGenus ()).set ("views", views_arg);
     saveText (json_path, j.str () + "\n");
   }
   return 0;

@@ -4,7 +4,7 @@
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
 
-#include "calibration/calibration_uncertainty.h"
+#include "calibration/calibration_solver.h"
 
 #include <boost/property_tree/ptree.hpp>
 #include <boost/property_tree/xml_parser.hpp>

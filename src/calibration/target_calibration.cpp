@@ -3,7 +3,7 @@
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
 
-#include "calibration/calibration_uncertainty.h"
+#include "calibration/calibration_solver.h"
 
 #include <Eigen/Dense>
 
@@ -26,21 +26,7 @@ probeToReference (const TrackedImagePoints &f)
   return f.reference_to_tracker.inverse () * f.probe_to_tracker;
 }
 
-/** The image point in the Reference frame through ImageToProbe (angle-axis, translation, scales) and the pose. */
-template <typename T>
-void
-imageToReference (const T *aa, const T *t, const T *s, const Eigen::Vector2d &px, const Eigen::Matrix4d &probe_to_ref,
-                  T *x)
-{
-  const T p[3] = {T (px.x ()) * s[0], T (px.y ()) * s[1], T (0)};
-  T q[3];
-  ceres::AngleAxisRotatePoint (aa, p, q);
-  for (int k = 0; k < 3; ++k)
-    q[k] += t[k];
-  for (int r = 0; r < 3; ++r)
-    x[r] = T (probe_to_ref (r, 0)) * q[0] + T (probe_to_ref (r, 1)) * q[1] + T (probe_to_ref (r, 2)) * q[2] +
-           T (probe_to_ref (r, 3));
-}
+using detail::imageToReference;
 
 struct PointTargetResidual
 {

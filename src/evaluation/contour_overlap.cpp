@@ -80,9 +80,6 @@ contourOverlap (const pcl::PolygonMesh &mesh, const TrackedSequence &seq, const 
   ContourOverlapReport r;
   std::size_t inter = 0, uni = 0, sum = 0;
   std::size_t counted = 0;
-  TrackedSequence one;
-  one.width = seq.width;
-  one.height = seq.height;
   for (std::size_t i = 0; i < seq.frames.size (); ++i)
   {
     Eigen::Matrix4d m;
@@ -90,17 +87,7 @@ contourOverlap (const pcl::PolygonMesh &mesh, const TrackedSequence &seq, const 
       continue;
     const auto a = rasteriseCrossSection (mesh, m, seq.width, seq.height);
     // The reference mask: exactly the pixels Eq. 1 would use (labels, clip rectangle, fan).
-    one.frames.assign (1, seq.frames[i]);
-    MaskToPointCloud unit = mapper;
-    Eigen::Matrix4d id = Eigen::Matrix4d::Identity ();
-    unit.setImageToProbe (id);
-    one.frames[0].transforms = {{"ProbeToTracker", id}, {"ReferenceToTracker", id}};
-    one.frames[0].transform_ok.clear ();
-    one.frames[0].image_ok = true;
-    const auto pts = unit.compute (one);
-    std::vector<std::uint8_t> b (a.size (), 0);
-    for (const auto &p : *pts)
-      b[std::size_t (std::lround (p.y)) * seq.width + std::size_t (std::lround (p.x))] = 1;
+    const auto b = mapper.selectedPixels (seq.frames[i], seq.width, seq.height);
     FrameOverlap f;
     f.frame = i;
     for (std::size_t k = 0; k < a.size (); ++k)

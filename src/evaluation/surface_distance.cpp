@@ -423,6 +423,37 @@ PointToSurfaceDistance::distances (const PointMatrix &points, const Eigen::Vecto
   return d;
 }
 
+void
+PointToSurfaceDistance::closestPoints (const Eigen::MatrixX3d &points, Eigen::MatrixX3d &closest, Eigen::MatrixX3d &normals) const
+{
+  const Impl &m = *impl_;
+  closest.resize (points.rows (), 3);
+  normals.resize (points.rows (), 3);
+  const Eigen::Index n = points.rows ();
+#pragma omp parallel
+  {
+    auto cell = vtkSmartPointer<vtkGenericCell>::New ();
+#pragma omp for schedule(dynamic, 256)
+    for (Eigen::Index i = 0; i < n; ++i)
+    {
+      double x[3] = {points (i, 0), points (i, 1), points (i, 2)}, c[3], d2 = 0;
+      vtkIdType cell_id = -1;
+      int sub_id;
+      m.locator->FindClosestPoint (x, c, cell, cell_id, sub_id, d2);
+      closest.row (i) << c[0], c[1], c[2];
+      Eigen::Vector3d nrm = Eigen::Vector3d::Zero ();
+      if (cell_id >= 0 && std::size_t (cell_id) < m.tris.size ())
+      {
+        const auto &t = m.tris[std::size_t (cell_id)];
+        nrm = (m.v[t[1]] - m.v[t[0]]).cross (m.v[t[2]] - m.v[t[0]]);
+        const double len = nrm.norm ();
+        nrm = len > 0 ? Eigen::Vector3d (nrm / len) : Eigen::Vector3d::Zero ();
+      }
+      normals.row (i) = nrm.transpose ();
+    }
+  }
+}
+
 SurfaceDistanceMetrics
 metricsFromDistances (const Eigen::VectorXd &p2g, const Eigen::VectorXd &g2p, const Eigen::VectorXd &p2g_s,
                       const Eigen::VectorXd &g2p_s)

@@ -52,6 +52,16 @@ MaskToPointCloud::selected (int x, int y, std::uint8_t v) const
   return true;
 }
 
+std::vector<std::uint8_t>
+MaskToPointCloud::selectedPixels (const TrackedFrame &f, int width, int height) const
+{
+  std::vector<std::uint8_t> s (std::size_t (width) * height, 0);
+  for (int y = 0; y < height; ++y)
+    for (int x = 0; x < width; ++x)
+      s[std::size_t (y) * width + x] = selected (x, y, f.pixels[std::size_t (y) * width + x]);
+  return s;
+}
+
 pcl::PointCloud<pcl::PointXYZ>::Ptr
 MaskToPointCloud::compute (const TrackedSequence &seq, Stats *stats) const
 {
@@ -76,9 +86,10 @@ MaskToPointCloud::compute (const TrackedSequence &seq, Stats *stats) const
     }
     ++st.frames_used;
     const std::size_t before = cloud->size ();
+    const auto sel = selectedPixels (f, seq.width, seq.height);
     for (int y = 0; y < seq.height; ++y)
       for (int x = 0; x < seq.width; ++x)
-        if (selected (x, y, f.pixels[std::size_t (y) * seq.width + x]))
+        if (sel[std::size_t (y) * seq.width + x])
         {
           const Eigen::Vector4d v = m * Eigen::Vector4d (x, y, 0, 1);
           cloud->push_back (pcl::PointXYZ (float (v.x ()), float (v.y ()), float (v.z ())));

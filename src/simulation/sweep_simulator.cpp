@@ -66,6 +66,48 @@ struct SmoothNoise
   }
 };
 
+/** The view transform (sweep frame → tracker, a rotation about the phantom box's centre) and the phantom's box in
+  * the sweep frame, where the probe travels along x and looks down −z. Identity for azimuth = roll = 0. */
+struct SweepFrame
+{
+  Eigen::Matrix4d view = Eigen::Matrix4d::Identity ();
+  V lo, hi;
+};
+
+SweepFrame
+sweepFrame (const Phantom &phantom, const SweepSettings &s)
+{
+  SweepFrame f;
+  const V lo = phantom.boxMin () + s.phantom_offset_mm, hi = phantom.boxMax () + s.phantom_offset_mm;
+  f.lo = lo;
+  f.hi = hi;
+  if (s.azimuth_deg == 0 && s.roll_deg == 0)
+    return f;
+  const Eigen::Matrix3d r = Eigen::AngleAxisd (s.azimuth_deg * M_PI / 180.0, V::UnitZ ()).toRotationMatrix () *
+                            Eigen::AngleAxisd (s.roll_deg * M_PI / 180.0, V::UnitX ()).toRotationMatrix ();
+  const V c = 0.5 * (lo + hi);
+  f.view = rigid (r, c - r * c);
+  const Eigen::Matrix4d inv = f.view.inverse ();
+  f.lo = V::Constant (1e300);
+  f.hi = V::Constant (-1e300);
+  for (int k = 0; k < 8; ++k)
+  {
+    const V corner ((k & 1) ? hi.x () : lo.x (), (k & 2) ? hi.y () : lo.y (), (k & 4) ? hi.z () : lo.z ());
+    const V q = (inv * corner.homogeneous ()).head<3> ();
+    f.lo = f.lo.cwiseMin (q);
+    f.hi = f.hi.cwiseMax (q);
+  }
+  return f;
+}
+
+/** The image size that fits the phantom in this sweep's view (plus margins). */
+Eigen::Vector2i
+fittedImageSize (const SweepFrame &f, const SweepSettings &s)
+{
+  return {int (std::ceil ((f.hi.y () - f.lo.y () + 20.0) / s.pixel_spacing_mm)),
+          int (std::ceil ((f.hi.z () - f.lo.z () + s.standoff_mm + 10.0) / s.pixel_spacing_mm))};
+}
+
 void
 disc (std::vector<std::uint8_t> &px, int w, int h, int cx, int cy, double r, std::uint8_t value)
 {
@@ -112,9 +154,12 @@ simulateSweep (const Phantom &phantom, const SweepSettings &s)
   std::uniform_real_distribution<double> uni (0.0, 1.0);
 
   const V lo = phantom.boxMin () + s.phantom_offset_mm, hi = phantom.boxMax () + s.phantom_offset_mm;
+  const SweepFrame view = sweepFrame (phantom, s);
+  const V &slo = view.lo, &shi = view.hi;  // the box where the path is planned
   const double sp = s.pixel_spacing_mm;
-  const int W = s.image_width > 0 ? s.image_width : int (std::ceil ((hi.y () - lo.y () + 20.0) / sp));
-  const int H = s.image_height > 0 ? s.image_height : int (std::ceil ((hi.z () - lo.z () + s.standoff_mm + 10.0) / sp));
+  const Eigen::Vector2i fitted = fittedImageSize (view, s);
+  const int W = s.image_width > 0 ? s.image_width : fitted.x ();
+  const int H = s.image_height > 0 ? s.image_height : fitted.y ();
   if (W < 2 || H < 2)
     throw std::invalid_argument ("sweep settings: image must be at least 2x2 pixels");
 
@@ -134,7 +179,7 @@ simulateSweep (const Phantom &phantom, const SweepSettings &s)
   r0.col (0) = V::UnitY ();
   r0.col (1) = V::UnitX ();
   r0.col (2) = -V::UnitZ ();
-  const double x0 = lo.x () - 2.0, x1 = hi.x () + 2.0;
+  const double x0 = slo.x () - 2.0, x1 = shi.x () + 2.0;
   const int frames = std::max (2, int (std::floor ((x1 - x0) / s.frame_spacing_mm)) + 1);
   // Tremor and tilt: slow sinusoids with random phases along the sweep.
   double ph[6];
@@ -159,8 +204,10 @@ simulateSweep (const Phantom &phantom, const SweepSettings &s)
     const double tilt_z = s.tilt_deg * M_PI / 180.0 * std::sin (2 * M_PI * 1.1 * u + ph[5]);
     const Eigen::Matrix3d r = r0 * Eigen::AngleAxisd (tilt_x, V::UnitX ()).toRotationMatrix () *
                               Eigen::AngleAxisd (tilt_z, V::UnitZ ()).toRotationMatrix ();
-    const V t (x0 + u * (x1 - x0), 0.5 * (lo.y () + hi.y ()) + lateral, hi.z () + s.standoff_mm + vertical);
-    const Eigen::Matrix4d p2t = rigid (r, t);
+    const V ts (x0 + u * (x1 - x0), 0.5 * (slo.y () + shi.y ()) + lateral, shi.z () + s.standoff_mm + vertical);
+    const Eigen::Matrix4d p2t = view.view * rigid (r, ts);
+    const Eigen::Matrix3d rw = p2t.topLeftCorner<3, 3> ();
+    const V t = p2t.topRightCorner<3, 1> ();
     // Draw every random number of the frame before deciding to drop it, so dropping keeps the others' streams.
     const bool dropped = uni (rng) < c.dropped_frame_probability;
     const Eigen::Matrix4d noise = randomPerturbation (rng, c.tracking_noise_mm, c.tracking_noise_deg);
@@ -212,7 +259,7 @@ simulateSweep (const Phantom &phantom, const SweepSettings &s)
       ++out.dropped_frames;
       continue;
     }
-    fr.transforms["ProbeToTracker"] = rigid (noise.topLeftCorner<3, 3> () * r, t + noise.topRightCorner<3, 1> ());
+    fr.transforms["ProbeToTracker"] = rigid (noise.topLeftCorner<3, 3> () * rw, t + noise.topRightCorner<3, 1> ());
     fr.transform_ok["ProbeToTracker"] = true;
     fr.transforms["ReferenceToTracker"] = Eigen::Matrix4d::Identity ();
     fr.transform_ok["ReferenceToTracker"] = true;
@@ -231,6 +278,44 @@ simulateSweep (const Phantom &phantom, const SweepSettings &s)
     p.z += float (s.phantom_offset_mm.z ());
   }
   pcl::toPCLPointCloud2 (v, out.ground_truth.cloud);
+  return out;
+}
+
+SimulatedSweep
+simulateSweeps (const Phantom &phantom, const std::vector<SweepSettings> &sweeps)
+{
+  if (sweeps.empty ())
+    throw std::invalid_argument ("sweep settings: no sweeps");
+  std::vector<SweepSettings> ss = sweeps;
+  Eigen::Vector2i size (0, 0);  // one probe: one image size for every view
+  for (const auto &s : ss)
+  {
+    if (!(s.pixel_spacing_mm > 0) || s.pixel_spacing_mm != ss[0].pixel_spacing_mm)
+      throw std::invalid_argument ("sweep settings: one probe, one pixel spacing (> 0) for all sweeps");
+    const Eigen::Vector2i f = fittedImageSize (sweepFrame (phantom, s), s);
+    size = size.cwiseMax (Eigen::Vector2i (s.image_width > 0 ? s.image_width : f.x (), s.image_height > 0 ? s.image_height : f.y ()));
+  }
+  SimulatedSweep out;
+  for (std::size_t k = 0; k < ss.size (); ++k)
+  {
+    ss[k].image_width = size.x ();
+    ss[k].image_height = size.y ();
+    SimulatedSweep one = simulateSweep (phantom, ss[k]);
+    if (k == 0)
+    {
+      out = std::move (one);
+      continue;
+    }
+    const double t0 = out.sequence.frames.empty () ? 0.0 : out.sequence.frames.back ().timestamp + 1.0;
+    for (auto &f : one.sequence.frames)
+    {
+      f.timestamp += t0;
+      out.sequence.frames.push_back (std::move (f));
+    }
+    out.probe_to_tracker_true.insert (out.probe_to_tracker_true.end (), one.probe_to_tracker_true.begin (),
+                                      one.probe_to_tracker_true.end ());
+    out.dropped_frames += one.dropped_frames;
+  }
   return out;
 }
 

@@ -25,6 +25,10 @@ public:
     * the nearest sample of this surface — which narrows the search; the result stays exact. */
   Eigen::VectorXd distances (const PointMatrix &points, const Eigen::VectorXd *upper_bounds = nullptr) const;
 
+  /** For each point (rows x y z): its closest point on the surface and the unit normal of that point's triangle
+    * (its winding's orientation: outward on a closed, outward-oriented mesh), for point-to-plane fitting. */
+  void closestPoints (const Eigen::MatrixX3d &points, Eigen::MatrixX3d &closest, Eigen::MatrixX3d &normals) const;
+
 private:
   struct Impl;
   Impl *impl_;

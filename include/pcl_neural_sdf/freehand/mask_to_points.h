@@ -54,6 +54,9 @@ public:
   /** Throws std::runtime_error on a non-rigid ImageToProbe. */
   pcl::PointCloud<pcl::PointXYZ>::Ptr compute (const TrackedSequence &seq, Stats *stats = nullptr) const;
 
+  /** The frame's selected pixels (labels, clip rectangle, fan) as a width × height row-major mask, 1 = selected. */
+  std::vector<std::uint8_t> selectedPixels (const TrackedFrame &f, int width, int height) const;
+
   /** The image-to-output matrix of one frame, or false when its transforms are not usable. */
   bool frameMatrix (const TrackedFrame &f, Eigen::Matrix4d &image_to_out) const;
 

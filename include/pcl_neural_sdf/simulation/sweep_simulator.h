@@ -40,6 +40,10 @@ struct SweepSettings
   double tremor_mm = 0.5;                 ///< hand tremor: lateral and vertical wander of the path
   double tilt_deg = 3.0;                  ///< slow tilt about the probe's x and z axes along the sweep
   double frame_rate_hz = 20.0;
+  /** The view: the whole sweep (path and probe) turned about the vertical axis through the phantom's centre by the
+    * azimuth (0: along the tracker's x), then rolled about the sweep direction, so the probe looks down at `roll_deg`
+    * from vertical. Sweeps from several views make the calibration observable from the scan (self-consistency). */
+  double azimuth_deg = 0.0, roll_deg = 0.0;
   Eigen::Vector3d phantom_offset_mm{40.0, -25.0, 60.0};  ///< where the phantom sits in the tracker frame
   std::uint64_t seed = 1;
   SweepCorruption corruption;
@@ -57,5 +61,10 @@ struct SimulatedSweep
 
 /** Throws std::invalid_argument on settings out of range. Deterministic for a given seed. */
 SimulatedSweep simulateSweep (const Phantom &phantom, const SweepSettings &settings);
+
+/** Several sweeps of one probe (one calibration) over the same phantom, e.g. from different views, as one sequence:
+  * frames in order, timestamps continuing, one image size (the largest any view needs, unless set). The reported
+  * calibration error is the first sweep's. Throws std::invalid_argument on no sweeps or settings out of range. */
+SimulatedSweep simulateSweeps (const Phantom &phantom, const std::vector<SweepSettings> &sweeps);
 
 } // namespace pcl_neural_sdf

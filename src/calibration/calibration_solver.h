@@ -1,8 +1,12 @@
-// Internal: the Ceres solve, then parameter standard deviations and a conditioning verdict from
-// ceres::Covariance, shared by the N-wire, point-target and plane calibrations. Includes Ceres: never included by public headers.
+// Internal: the image→reference model, the Ceres solve, then parameter standard deviations and a conditioning verdict
+// from ceres::Covariance, shared by the N-wire, point-target, plane and self-consistency calibrations. Includes Ceres:
+// never included by public headers.
 #pragma once
 
 #include <ceres/ceres.h>
+#include <ceres/rotation.h>
+
+#include <Eigen/Core>
 
 #include <algorithm>
 #include <cmath>
@@ -15,6 +19,23 @@ namespace pcl_neural_sdf
 {
 namespace detail
 {
+/** An image pixel through ImageToProbe (angle-axis, translation, scales sx, sy; a fixed shear k: x = sx·u + k·v) and
+  * a fixed probe → reference pose. */
+template <typename T>
+void
+imageToReference (const T *aa, const T *t, const T *s, const Eigen::Vector2d &px, const Eigen::Matrix4d &probe_to_ref,
+                  T *x, double shear = 0)
+{
+  const T p[3] = {T (px.x ()) * s[0] + T (shear * px.y ()), T (px.y ()) * s[1], T (0)};
+  T q[3];
+  ceres::AngleAxisRotatePoint (aa, p, q);
+  for (int k = 0; k < 3; ++k)
+    q[k] += t[k];
+  for (int r = 0; r < 3; ++r)
+    x[r] = T (probe_to_ref (r, 0)) * q[0] + T (probe_to_ref (r, 1)) * q[1] + T (probe_to_ref (r, 2)) * q[2] +
+           T (probe_to_ref (r, 3));
+}
+
 /** Solves to tight tolerances (the problems are small: milliseconds); throws naming `what` if Ceres fails. */
 inline ceres::Solver::Summary
 solveCalibration (ceres::Problem &problem, int max_iterations, const std::string &what)
@@ -40,7 +61,7 @@ struct Uncertainty
 };
 
 /** `blocks`: (pointer, size) in report order; the first three are the angle-axis, then the translation (3), then
-  * the scales (sx, sy[, shear]). σ² = Σ residual² / (residuals − parameters) scales (JᵀJ)⁻¹. */
+  * the scales (sx, sy[, shear]) when they are estimated. σ² = Σ residual² / (residuals − parameters) scales (JᵀJ)⁻¹. */
 inline Uncertainty
 calibrationUncertainty (ceres::Problem &problem, const std::vector<std::pair<double *, int>> &blocks, double sum_squares,
                         std::size_t residuals, int free_parameters, const double *scale)
@@ -71,7 +92,7 @@ calibrationUncertainty (ceres::Problem &problem, const std::vector<std::pair<dou
   }
   const double rot_deg = 180.0 / M_PI * std::max ({u.stddev[0], u.stddev[1], u.stddev[2]});
   const double trans_mm = std::max ({u.stddev[3], u.stddev[4], u.stddev[5]});
-  const double scale_rel = std::max (u.stddev[6] / scale[0], u.stddev[7] / scale[1]);
+  const double scale_rel = u.stddev.size () >= 8 ? std::max (u.stddev[6] / scale[0], u.stddev[7] / scale[1]) : 0.0;
   if (!(rot_deg < 0.5 && trans_mm < 0.5 && scale_rel < 0.01))
   {
     u.poorly_conditioned = true;
