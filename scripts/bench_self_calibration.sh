@@ -29,7 +29,9 @@ for c in wrong refined true; do
     refined) cfg="$OUT/refined_config.xml" ;;
     true) cfg="$OUT/true/${PHANTOM}_config.xml" ;;
   esac
-  $B/pcl_us_reconstruct "$seq" -config "$cfg" "$OUT/$c.ply" -json "$OUT/$c.json" > "$OUT/$c.log" 2>&1
+  # -min_component: rolled views see far more of the image than the object; their speckle, left in, spans the
+  # reconstruction box and the fast preset makes spurious sheets there (measured: CD-L1 7.9 mm instead of 1.0).
+  $B/pcl_us_reconstruct "$seq" -config "$cfg" "$OUT/$c.ply" -min_component 50 -json "$OUT/$c.json" > "$OUT/$c.log" 2>&1
   $B/pcl_mesh_distance "$OUT/$c.ply" "$OUT/true/${PHANTOM}_truth.ply" -samples 100000 -repeats 1 > "$OUT/${c}_distance.txt" 2>/dev/null
   corner=$(python3 - "$cfg" "$OUT/true/${PHANTOM}_config.xml" "$seq" <<'PY'
 import re, sys

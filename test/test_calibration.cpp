@@ -422,6 +422,7 @@ TEST (SelfCalibration, MultiViewSweepReducesCalibrationErrorAndChamferDistance)
   mapper.setImageToProbe (sw.image_to_probe_reported);
   SelfCalibrationOptions o;
   o.voxel_mm = 0.8;
+  o.rounds = 10;  // measured: corner error 5.5 -> 0.91 mm in 10 rounds, 0.56 mm in 20
   const SelfCalibrationResult r = refineCalibrationBySelfConsistency (sw.sequence, mapper, o);
   const double after = cornerError (r.image_to_probe, sw.image_to_probe_true, w, h);
   EXPECT_FALSE (r.poorly_conditioned) << r.conditioning_note;

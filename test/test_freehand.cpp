@@ -381,6 +381,37 @@ TEST (VoxelFilter, CountsCentresMinimumAndBoundary)
   EXPECT_NEAR (out[0].x, 0.0f, 1e-6);  // voxel [-0.25, 0.25) holds x = 0.1 and 0.2
 }
 
+TEST (VoxelFilter, SmallComponentsAreSpeckleAndDropped)
+{
+  pcl::PointCloud<pcl::PointXYZ>::Ptr c (new pcl::PointCloud<pcl::PointXYZ>);
+  for (int i = 0; i < 6; ++i)  // a 6x6x6 block of 1 mm voxels: the object
+    for (int j = 0; j < 6; ++j)
+      for (int k = 0; k < 6; ++k)
+        c->push_back (pcl::PointXYZ (i + 0.5f, j + 0.5f, k + 0.5f));
+  c->push_back (pcl::PointXYZ (20.5f, 0.5f, 0.5f));  // a 2-voxel blob, diagonal neighbours (26-connected)
+  c->push_back (pcl::PointXYZ (21.5f, 1.5f, 1.5f));
+  c->push_back (pcl::PointXYZ (0.5f, 30.5f, 0.5f));  // a single voxel
+  c->push_back (pcl::PointXYZ (6.5f, 6.5f, 6.5f));   // touches the block's corner: part of it
+  pcl::VoxelGridOccupancy<pcl::PointXYZ> vg;
+  vg.setInputCloud (c);
+  vg.setLeafSize (1.0);
+  pcl::PointCloud<pcl::PointXYZ> out;
+  vg.filter (out);
+  EXPECT_EQ (out.size (), 216u + 4u);
+  vg.setMinimumComponentSize (3);
+  vg.filter (out);
+  EXPECT_EQ (out.size (), 217u);
+  for (const auto &p : out)
+    EXPECT_LT (p.x, 7.0f);
+  std::uint32_t total = 0;  // the occupancy (for the ISO-surface) is cleaned too
+  for (auto n : vg.getOccupancy ().counts)
+    total += n;
+  EXPECT_EQ (total, 217u);
+  vg.setMinimumComponentSize (218);  // larger than everything: nothing is left
+  vg.filter (out);
+  EXPECT_TRUE (out.empty ());
+}
+
 TEST (VoxelFilter, SurfacePointCloudHasNoInteriorVoxels)
 {
   // A solid ball on a 0.5 mm lattice: boundary voxels are exactly the occupied ones with an empty 6-neighbour.

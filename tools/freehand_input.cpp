@@ -29,6 +29,7 @@ freehandOptionDocs ()
       {"-grid", true, "0.5", "voxel size in mm (paper Table V: 0.5 EM tracker, 0.1 optical, 0.2 carotid)"},
       {"-grid_origin", true, "0,0,0", "fixed origin of the voxel grid, mm"},
       {"-min_count", true, "1", "voxels with fewer points are dropped (speckle)"},
+      {"-min_component", true, "0", "connected pieces of fewer voxels are dropped (speckle blobs; e.g. 50 for multi-view sweeps; 0 = keep all)"},
       {"-spc", false, "off", "keep boundary voxels only (surface point cloud) instead of all (volumetric)"},
       {"-save_cloud", true, "", "write the voxelised cloud (.pcd)"},
       {"-save_volume", true, "", "write the occupancy volume (.vti or .mha)"},
@@ -130,17 +131,18 @@ loadFreehandInput (int argc, char **argv, const std::string &input, PhaseTimer &
 {
   FreehandInput in;
   std::string grid_origin = "0,0,0", save_cloud, save_volume;
-  int min_count = 1;
+  int min_count = 1, min_component = 0;
   double grid = 0.5;
   parseValue (argc, argv, "-grid", grid);
+  parseValue (argc, argv, "-min_component", min_component);
   parseValue (argc, argv, "-grid_origin", grid_origin);
   parseValue (argc, argv, "-min_count", min_count);
   parseValue (argc, argv, "-save_cloud", save_cloud);
   parseValue (argc, argv, "-save_volume", save_volume);
   if (!(grid > 0))
     throw ToolError ("option -grid must be > 0");
-  if (min_count < 1)
-    throw ToolError ("option -min_count must be >= 1");
+  if (min_count < 1 || min_component < 0)
+    throw ToolError ("option -min_count must be >= 1 and -min_component >= 0");
   const auto origin = numberList (grid_origin, "-grid_origin");
   if (origin.size () != 3)
     throw ToolError ("option -grid_origin needs 3 numbers");
@@ -182,6 +184,7 @@ loadFreehandInput (int argc, char **argv, const std::string &input, PhaseTimer &
   vg.setLeafSize (grid);
   vg.setGridOrigin (Eigen::Vector3d (origin[0], origin[1], origin[2]));
   vg.setMinimumCount (static_cast<std::uint32_t> (min_count));
+  vg.setMinimumComponentSize (std::size_t (min_component));
   vg.setBoundaryOnly (hasSwitch (argc, argv, "-spc"));
   in.voxels.reset (new pcl::PointCloud<pcl::PointXYZ>);
   try
@@ -195,7 +198,8 @@ loadFreehandInput (int argc, char **argv, const std::string &input, PhaseTimer &
   in.volume = vg.getOccupancy ();
   timer.stop (std::to_string (in.voxels->size ()) + " voxels");
   if (in.voxels->empty ())
-    throw ToolError (input + ": no voxel reaches -min_count " + std::to_string (min_count));
+    throw ToolError (input + ": no voxel reaches -min_count " + std::to_string (min_count) +
+                     (min_component > 1 ? " in a piece of -min_component " + std::to_string (min_component) + " voxels" : ""));
   if (!save_cloud.empty ())
   {
     const std::string tmp = save_cloud + ".partial.pcd";
@@ -225,7 +229,9 @@ void
 addFreehandJson (Json &j, const FreehandInput &in, int argc, char **argv)
 {
   double grid = 0.5;
+  int min_component = 0;
   parseValue (argc, argv, "-grid", grid);
+  parseValue (argc, argv, "-min_component", min_component);
   Json f;
   f.set ("from_sequence", in.from_sequence)
       .set ("frames_total", in.stats.frames_total)
@@ -235,6 +241,7 @@ addFreehandJson (Json &j, const FreehandInput &in, int argc, char **argv)
       .set ("mask_points", in.raw ? in.raw->size () : 0)
       .set ("voxels", in.voxels ? in.voxels->size () : 0)
       .set ("grid_mm", grid)
+      .set ("min_component_voxels", min_component)
       .set ("surface_point_cloud", hasSwitch (argc, argv, "-spc"));
   j.set ("input_cloud", f);
 }

@@ -60,6 +60,52 @@ OccupancyVolume::fromPoints (const std::vector<Eigen::Vector3f> &points, double 
   return v;
 }
 
+std::size_t
+OccupancyVolume::removeSmallComponents (std::uint32_t min_count, std::size_t min_voxels)
+{
+  if (min_voxels < 2)
+    return 0;
+  std::vector<std::uint8_t> seen (counts.size (), 0);
+  std::vector<std::size_t> component, stack;
+  std::size_t removed = 0;
+  for (std::size_t start = 0; start < counts.size (); ++start)
+  {
+    if (seen[start] || counts[start] < min_count)
+      continue;
+    component.clear ();
+    stack.assign (1, start);
+    seen[start] = 1;
+    while (!stack.empty ())
+    {
+      const std::size_t c = stack.back ();
+      stack.pop_back ();
+      component.push_back (c);
+      const int i = int (c % dims.x ()), j = int ((c / dims.x ()) % dims.y ()), k = int (c / (std::size_t (dims.x ()) * dims.y ()));
+      for (int dk = -1; dk <= 1; ++dk)
+        for (int dj = -1; dj <= 1; ++dj)
+          for (int di = -1; di <= 1; ++di)
+          {
+            const int a = i + di, b = j + dj, e = k + dk;
+            if (a < 0 || b < 0 || e < 0 || a >= dims.x () || b >= dims.y () || e >= dims.z ())
+              continue;
+            const std::size_t n = index (a, b, e);
+            if (!seen[n] && counts[n] >= min_count)
+            {
+              seen[n] = 1;
+              stack.push_back (n);
+            }
+          }
+    }
+    if (component.size () < min_voxels)
+    {
+      for (std::size_t c : component)
+        counts[c] = 0;
+      removed += component.size ();
+    }
+  }
+  return removed;
+}
+
 void
 OccupancyVolume::write (const std::string &path) const
 {

@@ -26,7 +26,7 @@ struct SelfCalibrationOptions
   double max_distance_mm = 3.0;
   double robust_scale_mm = 0.5;    ///< Huber loss scale on the point-to-plane residual (<= 0: least squares)
   bool estimate_scale = false;     ///< also refine the pixel scales (usually known from the scanner's depth setting)
-  int rounds = 10;                 ///< reconstruct → fit rounds at most
+  int rounds = 20;                 ///< reconstruct → fit rounds at most
   int icp_iterations = 3;          ///< closest points ↔ Ceres solves per round
   double tolerance_mm = 0.02;      ///< a round that moves the image corners less than this ends the refinement
   int max_ceres_iterations = 50;

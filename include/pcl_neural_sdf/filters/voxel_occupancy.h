@@ -32,6 +32,10 @@ struct OccupancyVolume
   {
     return grid_origin + (Eigen::Vector3d (i, j, k) + first_index.cast<double> () + Eigen::Vector3d::Constant (0.5)) * spacing;
   }
+  /** Empties the occupied voxels (count >= min_count) of 26-connected components with fewer than `min_voxels`
+    * voxels — speckle, i.e. false-positive blobs of the segmentation; returns how many voxels it emptied. */
+  std::size_t removeSmallComponents (std::uint32_t min_count, std::size_t min_voxels);
+
   /** Occupied (count >= min_count) with at least one of its 6 neighbours empty. */
   bool isBoundary (int i, int j, int k, std::uint32_t min_count) const;
 
@@ -69,6 +73,9 @@ public:
   const Eigen::Vector3d &getGridOrigin () const { return origin_; }
   void setMinimumCount (std::uint32_t n) { min_count_ = n < 1 ? 1 : n; }
   std::uint32_t getMinimumCount () const { return min_count_; }
+  /** Occupied 26-connected components with fewer voxels than this are dropped (speckle); 0 or 1 keeps all. */
+  void setMinimumComponentSize (std::size_t n) { min_component_ = n; }
+  std::size_t getMinimumComponentSize () const { return min_component_; }
   void setBoundaryOnly (bool b) { boundary_only_ = b; }
   bool getBoundaryOnly () const { return boundary_only_; }
   /** The counts of the last filter() call. */
@@ -81,6 +88,7 @@ private:
   double leaf_ = 0.5;
   Eigen::Vector3d origin_ = Eigen::Vector3d::Zero ();
   std::uint32_t min_count_ = 1;
+  std::size_t min_component_ = 0;
   bool boundary_only_ = false;
   pcl_neural_sdf::OccupancyVolume volume_;
 };

@@ -20,6 +20,8 @@ pcl::VoxelGridOccupancy<PointT>::applyFilter (PointCloud &output)
     return;
   }
   volume_ = pcl_neural_sdf::OccupancyVolume::fromPoints (pts, leaf_, origin_);
+  if (min_component_ > 1)
+    volume_.removeSmallComponents (min_count_, min_component_);
   const auto &v = volume_;
   for (int k = 0; k < v.dims.z (); ++k)
     for (int j = 0; j < v.dims.y (); ++j)
