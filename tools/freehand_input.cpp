@@ -29,7 +29,7 @@ freehandOptionDocs ()
       {"-grid", true, "0.5", "voxel size in mm (paper Table V: 0.5 EM tracker, 0.1 optical, 0.2 carotid)"},
       {"-grid_origin", true, "0,0,0", "fixed origin of the voxel grid, mm"},
       {"-min_count", true, "1", "voxels with fewer points are dropped (speckle)"},
-      {"-min_component", true, "0", "connected pieces of fewer voxels are dropped (speckle blobs; e.g. 50 for multi-view sweeps; 0 = keep all)"},
+      {"-min_component", true, "20", "occupied 26-connected pieces of fewer voxels are dropped (speckle blobs; 0 = keep all)"},
       {"-spc", false, "off", "keep boundary voxels only (surface point cloud) instead of all (volumetric)"},
       {"-save_cloud", true, "", "write the voxelised cloud (.pcd)"},
       {"-save_volume", true, "", "write the occupancy volume (.vti or .mha)"},
@@ -131,7 +131,7 @@ loadFreehandInput (int argc, char **argv, const std::string &input, PhaseTimer &
 {
   FreehandInput in;
   std::string grid_origin = "0,0,0", save_cloud, save_volume;
-  int min_count = 1, min_component = 0;
+  int min_count = 1, min_component = 20;
   double grid = 0.5;
   parseValue (argc, argv, "-grid", grid);
   parseValue (argc, argv, "-min_component", min_component);
@@ -229,7 +229,7 @@ void
 addFreehandJson (Json &j, const FreehandInput &in, int argc, char **argv)
 {
   double grid = 0.5;
-  int min_component = 0;
+  int min_component = 20;
   parseValue (argc, argv, "-grid", grid);
   parseValue (argc, argv, "-min_component", min_component);
   Json f;
