@@ -390,7 +390,8 @@ cornerError (const Eigen::Matrix4d &a, const Eigen::Matrix4d &b, int w, int h)
 }
 
 pcl_neural_sdf::SimulatedSweep
-multiViewSweep (const std::vector<std::pair<double, double>> &views, double calibration_mm, double calibration_deg)
+multiViewSweep (const std::vector<std::pair<double, double>> &views, double calibration_mm, double calibration_deg,
+                double latency_s = 0)
 {
   using namespace pcl_neural_sdf;
   std::vector<SweepSettings> ss;
@@ -402,12 +403,33 @@ multiViewSweep (const std::vector<std::pair<double, double>> &views, double cali
     s.corruption = SweepCorruption::preset ("mild");
     s.corruption.calibration_error_mm = calibration_mm;
     s.corruption.calibration_error_deg = calibration_deg;
+    s.corruption.tracking_latency_s = latency_s;
     s.azimuth_deg = views[k].first;
     s.roll_deg = views[k].second;
     s.seed = 7 + k;
     ss.push_back (s);
   }
   return simulateSweeps (*Phantom::builtIn ("vertebra"), ss);
+}
+
+/** The test sweeps' settings: 0.8 mm voxels (their pixels are 0.4 mm, frames 1 mm apart). */
+pcl_neural_sdf::SelfCalibrationOptions
+sweepOptions (int rounds, bool time_offset = false)
+{
+  pcl_neural_sdf::SelfCalibrationOptions o;
+  o.voxel_mm = 0.8;
+  o.rounds = rounds;
+  o.estimate_time_offset = time_offset;
+  return o;
+}
+
+/** Starts from the calibration the sweep reports. */
+pcl_neural_sdf::MaskToPointCloud
+reportedCalibration (const pcl_neural_sdf::SimulatedSweep &sw)
+{
+  pcl_neural_sdf::MaskToPointCloud m;
+  m.setImageToProbe (sw.image_to_probe_reported);
+  return m;
 }
 } // namespace
 
@@ -418,11 +440,8 @@ TEST (SelfCalibration, MultiViewSweepReducesCalibrationErrorAndChamferDistance)
   const int w = sw.sequence.width, h = sw.sequence.height;
   const double before = cornerError (sw.image_to_probe_reported, sw.image_to_probe_true, w, h);
   ASSERT_GT (before, 1.0);
-  MaskToPointCloud mapper;
-  mapper.setImageToProbe (sw.image_to_probe_reported);
-  SelfCalibrationOptions o;
-  o.voxel_mm = 0.8;
-  o.rounds = 10;  // measured: corner error 5.5 -> 0.91 mm in 10 rounds, 0.56 mm in 20
+  const MaskToPointCloud mapper = reportedCalibration (sw);
+  const SelfCalibrationOptions o = sweepOptions (10);  // measured: corner error 5.5 -> 0.91 mm in 10 rounds, 0.56 in 20
   const SelfCalibrationResult r = refineCalibrationBySelfConsistency (sw.sequence, mapper, o);
   const double after = cornerError (r.image_to_probe, sw.image_to_probe_true, w, h);
   EXPECT_FALSE (r.poorly_conditioned) << r.conditioning_note;
@@ -445,15 +464,29 @@ TEST (SelfCalibration, MultiViewSweepReducesCalibrationErrorAndChamferDistance)
                r.orientation_spread_deg);
 }
 
+TEST (SelfCalibration, TemporalOffsetIsRecoveredInsteadOfBentIntoTheCalibration)
+{
+  // The tracker lags 80 ms (1.6 mm of probe travel at 20 mm/s); the calibration itself is right.
+  const SimulatedSweep sw = multiViewSweep ({{0, 30}, {90, -30}, {0, -30}, {90, 30}}, 0.0, 0.0, 0.08);
+  const int w = sw.sequence.width, h = sw.sequence.height;
+  const MaskToPointCloud mapper = reportedCalibration (sw);
+  const SelfCalibrationResult fixed = refineCalibrationBySelfConsistency (sw.sequence, mapper, sweepOptions (10));
+  const SelfCalibrationResult r = refineCalibrationBySelfConsistency (sw.sequence, mapper, sweepOptions (10, true));
+  EXPECT_NEAR (r.time_offset_s, 0.08, 0.02);
+  const double bent = cornerError (fixed.image_to_probe, sw.image_to_probe_true, w, h);
+  const double kept = cornerError (r.image_to_probe, sw.image_to_probe_true, w, h);
+  EXPECT_LT (kept, 0.5 * bent);  // measured: 0.37 mm against 1.73 mm when the offset is not estimated
+  EXPECT_LT (kept, 0.6);
+  std::printf ("latency 0.080 s -> estimated %.4f s; corner error %.3f mm (without the offset %.3f mm)\n", r.time_offset_s,
+               kept, bent);
+}
+
 TEST (SelfCalibration, OneViewIsPoorlyConditionedAndEmptyMasksAreAnError)
 {
   using namespace pcl_neural_sdf;
   const SimulatedSweep sw = multiViewSweep ({{0, 0}}, 0.0, 0.0);
-  MaskToPointCloud mapper;
-  mapper.setImageToProbe (sw.image_to_probe_reported);
-  SelfCalibrationOptions o;
-  o.voxel_mm = 0.8;
-  o.rounds = 1;
+  const MaskToPointCloud mapper = reportedCalibration (sw);
+  const SelfCalibrationOptions o = sweepOptions (1);
   const SelfCalibrationResult r = refineCalibrationBySelfConsistency (sw.sequence, mapper, o);
   EXPECT_TRUE (r.poorly_conditioned);
   EXPECT_LT (r.orientation_spread_deg, 20.0);

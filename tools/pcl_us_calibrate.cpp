@@ -43,6 +43,7 @@ optionDocs ()
           {"-max_points", true, num (double (sc.max_points)), "self: mask-boundary points in the fit (a seeded random subset)"},
           {"-max_distance", true, num (sc.max_distance_mm), "self: boundary points farther from the surface are left out, mm"},
           {"-estimate_scale", false, "off", "self: refine the pixel scales too"},
+          {"-estimate_time_offset", false, "off", "self: refine the temporal offset (tracker latency) too: poses at timestamp + dt"},
           {"-seed", true, num (double (sc.seed)), "self: seed of the point subset"},
           {"-mesh", true, "", "self: write the surface of the refined calibration (.ply/.stl/.obj/.vtk)"},
           {"-json", true, "", "write the result as JSON"},
@@ -191,6 +192,7 @@ runSelf (int argc, char **argv, const std::string &sequence, const std::string &
   parseValue (argc, argv, "-seed", o.seed);
   parseValue (argc, argv, "-mesh", mesh_path);
   o.estimate_scale = hasSwitch (argc, argv, "-estimate_scale");
+  o.estimate_time_offset = hasSwitch (argc, argv, "-estimate_time_offset");
   if (!(o.voxel_mm > 0) || o.rounds < 1 || !(o.max_distance_mm > 0) || o.max_points < 10)
     throw ToolError ("options -voxel and -max_distance must be > 0, -rounds >= 1, -max_points >= 10");
   if (!mesh_path.empty ())
@@ -223,6 +225,8 @@ runSelf (int argc, char **argv, const std::string &sequence, const std::string &
                r.corner_change_mm, r.rotation_change_deg);
   std::printf ("Consistency J (mean boundary-point distance to the sweep's own surface, capped at %g mm): %.4f -> %.4f mm\n",
                o.max_distance_mm, r.residual_before_mm, r.residual_after_mm);
+  if (o.estimate_time_offset)
+    std::printf ("Temporal offset: %.4f s (a frame's pose is the tracker's at its timestamp + this)\n", r.time_offset_s);
   std::printf ("Orientation spread: %.2f deg\n", r.orientation_spread_deg);
   if (r.poorly_conditioned)
     std::fprintf (stderr, "pcl_us_calibrate: warning: poorly conditioned: %s\n", r.conditioning_note.c_str ());
@@ -249,6 +253,8 @@ runSelf (int argc, char **argv, const std::string &sequence, const std::string &
     j.set ("j_before_mm", r.residual_before_mm).set ("j_after_mm", r.residual_after_mm).set ("converged", r.converged);
     j.set ("frames", r.frames).set ("boundary_points", r.boundary_points).set ("orientation_spread_deg", r.orientation_spread_deg);
     j.set ("poorly_conditioned", r.poorly_conditioned).set ("conditioning_note", r.conditioning_note);
+    if (o.estimate_time_offset)
+      j.set ("time_offset_s", r.time_offset_s);
     j.set ("rounds", rounds).set ("timings", timings);
     saveText (json_path, j.str () + "\n");
   }

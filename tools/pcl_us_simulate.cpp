@@ -48,6 +48,7 @@ optionDocs ()
       {"-drop", true, num (c.dropped_frame_probability), "probability that a frame is missing"},
       {"-tracking_noise_mm", true, num (c.tracking_noise_mm), "tracking position noise (std per axis), mm"},
       {"-tracking_noise_deg", true, num (c.tracking_noise_deg), "tracking rotation noise (std), degrees"},
+      {"-latency", true, num (c.tracking_latency_s), "tracking latency, s: a frame's pose is the probe's this long before"},
       {"-calibration_error_mm", true, num (c.calibration_error_mm), "error of the written ImageToProbe, mm"},
       {"-calibration_error_deg", true, num (c.calibration_error_deg), "error of the written ImageToProbe, degrees"},
       {"-json", true, "", "write the settings and counts as JSON"},
@@ -131,6 +132,7 @@ run (int argc, char **argv)
   parseValue (argc, argv, "-drop", c.dropped_frame_probability);
   parseValue (argc, argv, "-tracking_noise_mm", c.tracking_noise_mm);
   parseValue (argc, argv, "-tracking_noise_deg", c.tracking_noise_deg);
+  parseValue (argc, argv, "-latency", c.tracking_latency_s);
   parseValue (argc, argv, "-calibration_error_mm", c.calibration_error_mm);
   parseValue (argc, argv, "-calibration_error_deg", c.calibration_error_deg);
 

@@ -27,22 +27,100 @@ struct BoundaryPoint
   std::size_t frame;
 };
 
-/** The signed distance of the mapped pixel to the tangent plane (q, n) of its closest surface point. */
+/** A frame's probe velocity (output frame): translation mm/s, rotation rad/s (world-frame rotation vector). */
+struct PoseVelocity
+{
+  Eigen::Vector3d v = Eigen::Vector3d::Zero (), w = Eigen::Vector3d::Zero ();
+};
+
+/** The signed distance of the mapped pixel to the tangent plane (q, n) of its closest surface point. The pose is
+  * taken dt later along the frame's velocity: R(dt) = exp([w]·dt)·R, t(dt) = t + v·dt. */
 struct SurfacePlaneResidual
 {
   Eigen::Vector2d pixel;
   Eigen::Matrix4d pose;
+  PoseVelocity vel;
   Eigen::Vector3d q, n;
   double shear;
   template <typename T>
-  bool operator() (const T *aa, const T *t, const T *s, T *r) const
+  bool operator() (const T *aa, const T *t, const T *s, const T *dt, T *r) const
   {
-    T x[3];
-    detail::imageToReference (aa, t, s, pixel, pose, x, shear);
-    r[0] = T (n.x ()) * (x[0] - T (q.x ())) + T (n.y ()) * (x[1] - T (q.y ())) + T (n.z ()) * (x[2] - T (q.z ()));
+    T x[3], y[3];
+    detail::imageToReference (aa, t, s, pixel, pose, x, shear);  // R·M·p + t
+    const Eigen::Vector3d t0 = pose.topRightCorner<3, 1> ();
+    for (int k = 0; k < 3; ++k)
+      x[k] -= T (t0[k]);
+    const T w[3] = {T (vel.w.x ()) * dt[0], T (vel.w.y ()) * dt[0], T (vel.w.z ()) * dt[0]};
+    ceres::AngleAxisRotatePoint (w, x, y);
+    for (int k = 0; k < 3; ++k)
+      y[k] += T (t0[k]) + T (vel.v[k]) * dt[0] - T (q[k]);
+    r[0] = T (n.x ()) * y[0] + T (n.y ()) * y[1] + T (n.z ()) * y[2];
     return true;
   }
 };
+
+/** The pose at dt after the frame's timestamp (first order along its velocity). */
+Eigen::Matrix4d
+shifted (const Eigen::Matrix4d &pose, const PoseVelocity &vel, double dt)
+{
+  if (dt == 0)
+    return pose;
+  Eigen::Matrix4d m = pose;
+  const Eigen::Vector3d w = vel.w * dt;
+  if (w.norm () > 0)
+    m.topLeftCorner<3, 3> () = Eigen::AngleAxisd (w.norm (), w.normalized ()).toRotationMatrix () * pose.topLeftCorner<3, 3> ();
+  m.topRightCorner<3, 1> () += vel.v * dt;
+  return m;
+}
+
+/** Velocities by least-squares slopes over ±window frames of the same sweep (frames closer in time than 3 median
+  * intervals; tracking noise makes neighbour differences useless). */
+std::vector<PoseVelocity>
+poseVelocities (const std::vector<Eigen::Matrix4d> &poses, const std::vector<double> &times, int window)
+{
+  const std::size_t n = poses.size ();
+  std::vector<PoseVelocity> out (n);
+  if (n < 2)
+    return out;
+  std::vector<double> gaps;
+  for (std::size_t i = 1; i < n; ++i)
+    gaps.push_back (std::abs (times[i] - times[i - 1]));
+  std::nth_element (gaps.begin (), gaps.begin () + gaps.size () / 2, gaps.end ());
+  const double gap_limit = 3 * std::max (1e-9, gaps[gaps.size () / 2]);
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    std::size_t a = i, b = i;
+    while (a > 0 && i - a < std::size_t (window) && std::abs (times[a] - times[a - 1]) < gap_limit)
+      --a;
+    while (b + 1 < n && b - i < std::size_t (window) && std::abs (times[b + 1] - times[b]) < gap_limit)
+      ++b;
+    if (b == a)
+      continue;
+    const Eigen::Matrix3d ri = poses[i].topLeftCorner<3, 3> ();
+    double st = 0, stt = 0;
+    Eigen::Vector3d sx = Eigen::Vector3d::Zero (), stx = Eigen::Vector3d::Zero (), sw = Eigen::Vector3d::Zero (),
+                    stw = Eigen::Vector3d::Zero ();
+    const double m = double (b - a + 1);
+    for (std::size_t j = a; j <= b; ++j)
+    {
+      const double t = times[j] - times[i];
+      const Eigen::AngleAxisd d (Eigen::Matrix3d (poses[j].topLeftCorner<3, 3> () * ri.transpose ()));
+      const Eigen::Vector3d rv = d.angle () * d.axis (), x = poses[j].topRightCorner<3, 1> ();
+      st += t;
+      stt += t * t;
+      sx += x;
+      stx += t * x;
+      sw += rv;
+      stw += t * rv;
+    }
+    const double den = stt - st * st / m;
+    if (den <= 0)
+      continue;
+    out[i].v = (stx - st * sx / m) / den;
+    out[i].w = (stw - st * sw / m) / den;
+  }
+  return out;
+}
 
 Eigen::Vector3d
 apply (const Eigen::Matrix4d &m, const Eigen::Vector2d &px)
@@ -101,6 +179,7 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
   MaskToPointCloud pose_only = mapper;
   pose_only.setImageToProbe (Eigen::Matrix4d::Identity ());
   std::vector<Eigen::Matrix4d> poses;
+  std::vector<double> times;
   std::vector<std::vector<Eigen::Vector2d>> pixels;
   std::vector<BoundaryPoint> boundary;
   std::vector<Eigen::Vector4i> regions;  ///< per frame: the selected pixels' bounding box (x0, y0, x1, y1), dilated
@@ -139,6 +218,7 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
                              std::min (h - 1, box[3] + margin));
     regions.push_back (box);
     poses.push_back (pose);
+    times.push_back (f.timestamp);
     pixels.push_back (std::move (px));
   }
   res.frames = poses.size ();
@@ -175,6 +255,15 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
   // calibration the views disagree and this surface lies between them, so the fit pulls them together; the union
   // of the masks (the ISO-surface baseline) would be their envelope, and fitting to it pulls the views apart
   // (measured: the corner error grew from 5 to 18 mm).
+  // With a temporal offset the poses move along their velocities; `current` holds them for the offset in use.
+  const std::vector<PoseVelocity> velocity = o.estimate_time_offset ? poseVelocities (poses, times, std::max (1, o.velocity_window))
+                                                                    : std::vector<PoseVelocity> (poses.size ());
+  std::vector<Eigen::Matrix4d> current = poses;
+  auto setOffset = [&] (double dt) {
+    for (std::size_t f = 0; f < poses.size (); ++f)
+      current[f] = shifted (poses[f], velocity[f], dt);
+  };
+
   OccupancyIsoSurface iso;
   iso.setHoleFillingRadius (o.hole_radius);
   iso.setGaussianSigma (o.sigma);
@@ -192,7 +281,7 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
       const Eigen::Vector4i &box = regions[f];
       if (box[2] < box[0])
         continue;
-      const Eigen::Matrix4d a = poses[f] * m;
+      const Eigen::Matrix4d a = current[f] * m;
       for (int c = 0; c < 4; ++c)
       {
         const Eigen::Vector3i g = cell (apply (a, Eigen::Vector2d (box[(c & 1) ? 2 : 0], box[(c & 2) ? 3 : 1])));
@@ -214,7 +303,7 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
     };
     for (std::size_t f = 0; f < poses.size (); ++f)
     {
-      const Eigen::Matrix4d a = poses[f] * m;
+      const Eigen::Matrix4d a = current[f] * m;
       for (const auto &px : pixels[f])
         ++in[bin (apply (a, px))];
       const Eigen::Vector4i &box = regions[f];
@@ -236,7 +325,7 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
   auto mapBoundary = [&] (const ImageToProbeParameters &p) {
     const Eigen::Matrix4d m = p.matrix ();
     for (std::size_t i = 0; i < boundary.size (); ++i)
-      x.row (i) = apply (poses[boundary[i].frame] * m, boundary[i].pixel).transpose ();
+      x.row (i) = apply (current[boundary[i].frame] * m, boundary[i].pixel).transpose ();
   };
   // The self-consistency measure J: the mean distance of the boundary points to the surface, each capped at
   // max_distance (a truncated loss: moving points out of reach cannot lower it); and the inlier count.
@@ -261,6 +350,7 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
   res.initial_parameters = ImageToProbeParameters::fromMatrix (res.initial, true);
   ImageToProbeParameters p = res.initial_parameters;
   const double shear = p.shear;
+  double dt = 0;
   pcl::PolygonMesh mesh = surface (p);
   std::size_t inliers = 0;
   double j = evaluate (p, mesh, inliers);
@@ -272,10 +362,12 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
     r.points = inliers;
     r.residual_mm = j;
     ImageToProbeParameters fit = p;
+    double fit_dt = dt;
     {
       const PointToSurfaceDistance dist (mesh);
       for (int it = 0; it < o.icp_iterations; ++it)
       {
+        setOffset (fit_dt);
         mapBoundary (fit);
         dist.closestPoints (x, q, n);
         ceres::Problem problem;
@@ -284,10 +376,11 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
         {
           if ((x.row (i) - q.row (i)).norm () > o.max_distance_mm || n.row (i).squaredNorm () == 0)
             continue;
-          auto *cost = new ceres::AutoDiffCostFunction<SurfacePlaneResidual, 1, 3, 3, 2> (new SurfacePlaneResidual{
-              boundary[i].pixel, poses[boundary[i].frame], q.row (i).transpose (), n.row (i).transpose (), shear});
+          const std::size_t f = boundary[i].frame;
+          auto *cost = new ceres::AutoDiffCostFunction<SurfacePlaneResidual, 1, 3, 3, 2, 1> (new SurfacePlaneResidual{
+              boundary[i].pixel, poses[f], velocity[f], q.row (i).transpose (), n.row (i).transpose (), shear});
           problem.AddResidualBlock (cost, o.robust_scale_mm > 0 ? new ceres::HuberLoss (o.robust_scale_mm) : nullptr,
-                                    fit.angle_axis.data (), fit.translation.data (), fit.scale.data ());
+                                    fit.angle_axis.data (), fit.translation.data (), fit.scale.data (), &fit_dt);
           ++used;
         }
         if (used < 10)
@@ -295,6 +388,8 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
                                        std::to_string (o.max_distance_mm) + " mm of the reconstructed surface");
         if (!o.estimate_scale)
           problem.SetParameterBlockConstant (fit.scale.data ());
+        if (!o.estimate_time_offset)
+          problem.SetParameterBlockConstant (&fit_dt);
         detail::solveCalibration (problem, o.max_ceres_iterations, "self-calibration");
       }
     }
@@ -303,12 +398,15 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
     bool accepted = false;
     double step = 1.0;
     const ImageToProbeParameters before = p;
+    const double dt_before = dt;
     for (int trial = 0; trial < 3 && !accepted; ++trial, step *= 0.5)
     {
       ImageToProbeParameters t = p;
       t.angle_axis += step * (fit.angle_axis - p.angle_axis);
       t.translation += step * (fit.translation - p.translation);
       t.scale += step * (fit.scale - p.scale);
+      const double tdt = dt + step * (fit_dt - dt);
+      setOffset (tdt);
       pcl::PolygonMesh m = surface (t);
       std::size_t in = 0;
       const double jt = evaluate (t, m, in);
@@ -316,16 +414,19 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
       {
         accepted = true;
         p = t;
+        dt = tdt;
         mesh = std::move (m);
         j = jt;
         inliers = in;
       }
     }
+    setOffset (dt);  // the accepted offset (the trials moved it)
     r.residual_after_mm = j;
     r.step = accepted ? 2 * step : 0.0;
     change (before, p, w, h, r.corner_change_mm, r.rotation_change_deg);
     res.rounds.push_back (r);
-    if (!accepted || r.corner_change_mm < o.tolerance_mm)
+    r.time_offset_s = dt;
+    if (!accepted || (r.corner_change_mm < o.tolerance_mm && std::abs (dt - dt_before) < 1e-3))
     {
       res.converged = true;
       break;
@@ -333,6 +434,7 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
   }
   res.surface = mesh;
   res.residual_after_mm = j;
+  res.time_offset_s = dt;
   res.refined = p;
   res.image_to_probe = p.matrix ();
   // The image z column maps no pixel, but configs carry it: keep the initial one, turned with the rotation change.

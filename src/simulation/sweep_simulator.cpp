@@ -195,9 +195,8 @@ simulateSweep (const Phantom &phantom, const SweepSettings &s)
   seq.orientation = "MF";
   seq.fields["SimulatedPhantom"] = phantom.name ();
   const double hole_r = c.dropout_radius_mm / sp, speck_r = c.speckle_radius_mm / sp;
-  for (int f = 0; f < frames; ++f)
-  {
-    const double u = double (f) / (frames - 1);
+  // The probe's path: position along the sweep u ∈ [0, 1] → ProbeToTracker (tremor and tilt: slow sinusoids).
+  auto pathPose = [&] (double u) {
     const double lateral = s.tremor_mm * (std::sin (2 * M_PI * 1.3 * u + ph[0]) + 0.5 * std::sin (2 * M_PI * 4.1 * u + ph[1]));
     const double vertical = s.tremor_mm * 0.5 * (std::sin (2 * M_PI * 2.2 * u + ph[2]) + std::sin (2 * M_PI * 5.3 * u + ph[3]));
     const double tilt_x = s.tilt_deg * M_PI / 180.0 * std::sin (2 * M_PI * 0.8 * u + ph[4]);
@@ -205,9 +204,17 @@ simulateSweep (const Phantom &phantom, const SweepSettings &s)
     const Eigen::Matrix3d r = r0 * Eigen::AngleAxisd (tilt_x, V::UnitX ()).toRotationMatrix () *
                               Eigen::AngleAxisd (tilt_z, V::UnitZ ()).toRotationMatrix ();
     const V ts (x0 + u * (x1 - x0), 0.5 * (slo.y () + shi.y ()) + lateral, shi.z () + s.standoff_mm + vertical);
-    const Eigen::Matrix4d p2t = view.view * rigid (r, ts);
-    const Eigen::Matrix3d rw = p2t.topLeftCorner<3, 3> ();
-    const V t = p2t.topRightCorner<3, 1> ();
+    return Eigen::Matrix4d (view.view * rigid (r, ts));
+  };
+  // The tracker's latency: a frame's reported pose is where the probe was that much earlier.
+  const double latency_u = c.tracking_latency_s * s.frame_rate_hz / (frames - 1);
+  for (int f = 0; f < frames; ++f)
+  {
+    const double u = double (f) / (frames - 1);
+    const Eigen::Matrix4d p2t = pathPose (u);
+    const Eigen::Matrix4d reported = c.tracking_latency_s != 0 ? pathPose (u - latency_u) : p2t;
+    const Eigen::Matrix3d rw = reported.topLeftCorner<3, 3> ();
+    const V t = reported.topRightCorner<3, 1> ();
     // Draw every random number of the frame before deciding to drop it, so dropping keeps the others' streams.
     const bool dropped = uni (rng) < c.dropped_frame_probability;
     const Eigen::Matrix4d noise = randomPerturbation (rng, c.tracking_noise_mm, c.tracking_noise_deg);

@@ -26,6 +26,10 @@ struct SelfCalibrationOptions
   double max_distance_mm = 3.0;
   double robust_scale_mm = 0.5;    ///< Huber loss scale on the point-to-plane residual (<= 0: least squares)
   bool estimate_scale = false;     ///< also refine the pixel scales (usually known from the scanner's depth setting)
+  /** Also refine a temporal offset dt between images and tracking (the tracker's latency): a frame's pose is taken
+    * at its timestamp + dt, from the probe's velocity over ±velocity_window frames of the same sweep. */
+  bool estimate_time_offset = false;
+  int velocity_window = 5;
   int rounds = 20;                 ///< reconstruct → fit rounds at most
   int icp_iterations = 3;          ///< closest points ↔ Ceres solves per round
   double tolerance_mm = 0.02;      ///< a round that moves the image corners less than this ends the refinement
@@ -42,12 +46,14 @@ struct SelfCalibrationRound
   double step = 0;                ///< the fraction of the fitted change taken (1, ½, ¼), 0 when none lowered J
   double corner_change_mm = 0;    ///< the round's largest move of an image corner (probe frame)
   double rotation_change_deg = 0;
+  double time_offset_s = 0;       ///< the temporal offset after the round (0 unless estimated)
 };
 
 struct SelfCalibrationResult
 {
   Eigen::Matrix4d initial = Eigen::Matrix4d::Identity (), image_to_probe = Eigen::Matrix4d::Identity ();
   ImageToProbeParameters initial_parameters, refined;
+  double time_offset_s = 0;  ///< with estimate_time_offset: the tracker's latency (pose at timestamp + dt)
   /** initial → refined, in the probe frame: the image centre's move, the largest move of an image corner, the
     * rotation angle. */
   double centre_change_mm = 0, corner_change_mm = 0, rotation_change_deg = 0;

@@ -22,6 +22,7 @@ struct SweepCorruption
   double dropped_frame_probability = 0.02;  ///< frames missing from the sequence
   double tracking_noise_mm = 1.0;    ///< EM-like per-frame position noise (standard deviation per axis)
   double tracking_noise_deg = 0.5;   ///< per-frame rotation noise (standard deviation of the angle)
+  double tracking_latency_s = 0.0;   ///< a frame's reported pose is the probe's pose this long before the image
   double calibration_error_mm = 0.0; ///< error of the reported ImageToProbe: translation…
   double calibration_error_deg = 0.0;  ///< …and rotation (fixed for the whole sweep)
 
