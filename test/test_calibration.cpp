@@ -441,7 +441,7 @@ TEST (SelfCalibration, MultiViewSweepReducesCalibrationErrorAndChamferDistance)
   const double before = cornerError (sw.image_to_probe_reported, sw.image_to_probe_true, w, h);
   ASSERT_GT (before, 1.0);
   const MaskToPointCloud mapper = reportedCalibration (sw);
-  const SelfCalibrationOptions o = sweepOptions (10);  // measured: corner error 5.5 -> 0.91 mm in 10 rounds, 0.56 in 20
+  const SelfCalibrationOptions o = sweepOptions (10);  // measured: corner error 5.5 -> 0.92 mm in 10 rounds, 0.40 in 20
   const SelfCalibrationResult r = refineCalibrationBySelfConsistency (sw.sequence, mapper, o);
   const double after = cornerError (r.image_to_probe, sw.image_to_probe_true, w, h);
   EXPECT_FALSE (r.poorly_conditioned) << r.conditioning_note;

@@ -8,6 +8,13 @@ namespace pcl_neural_sdf
 {
 namespace tools
 {
+namespace
+{
+/** Speckle blobs (the simulator's: 0.6 mm, in one frame) are a few voxels at 0.5 mm; 20 and 50 measured the same
+  * (docs/method.md). */
+constexpr int kDefaultMinComponent = 20;
+} // namespace
+
 std::vector<OptionDoc>
 maskSequenceOptionDocs ()
 {
@@ -29,7 +36,7 @@ freehandOptionDocs ()
       {"-grid", true, "0.5", "voxel size in mm (paper Table V: 0.5 EM tracker, 0.1 optical, 0.2 carotid)"},
       {"-grid_origin", true, "0,0,0", "fixed origin of the voxel grid, mm"},
       {"-min_count", true, "1", "voxels with fewer points are dropped (speckle)"},
-      {"-min_component", true, "20", "occupied 26-connected pieces of fewer voxels are dropped (speckle blobs; 0 = keep all)"},
+      {"-min_component", true, std::to_string (kDefaultMinComponent), "occupied 26-connected pieces of fewer voxels are dropped (speckle blobs; 0 = keep all)"},
       {"-spc", false, "off", "keep boundary voxels only (surface point cloud) instead of all (volumetric)"},
       {"-save_cloud", true, "", "write the voxelised cloud (.pcd)"},
       {"-save_volume", true, "", "write the occupancy volume (.vti or .mha)"},
@@ -131,7 +138,7 @@ loadFreehandInput (int argc, char **argv, const std::string &input, PhaseTimer &
 {
   FreehandInput in;
   std::string grid_origin = "0,0,0", save_cloud, save_volume;
-  int min_count = 1, min_component = 20;
+  int min_count = 1, min_component = kDefaultMinComponent;
   double grid = 0.5;
   parseValue (argc, argv, "-grid", grid);
   parseValue (argc, argv, "-min_component", min_component);
@@ -185,6 +192,7 @@ loadFreehandInput (int argc, char **argv, const std::string &input, PhaseTimer &
   vg.setGridOrigin (Eigen::Vector3d (origin[0], origin[1], origin[2]));
   vg.setMinimumCount (static_cast<std::uint32_t> (min_count));
   vg.setMinimumComponentSize (std::size_t (min_component));
+  in.min_component = std::size_t (min_component);
   vg.setBoundaryOnly (hasSwitch (argc, argv, "-spc"));
   in.voxels.reset (new pcl::PointCloud<pcl::PointXYZ>);
   try
@@ -228,10 +236,6 @@ loadFreehandInput (int argc, char **argv, const std::string &input, PhaseTimer &
 void
 addFreehandJson (Json &j, const FreehandInput &in, int argc, char **argv)
 {
-  double grid = 0.5;
-  int min_component = 20;
-  parseValue (argc, argv, "-grid", grid);
-  parseValue (argc, argv, "-min_component", min_component);
   Json f;
   f.set ("from_sequence", in.from_sequence)
       .set ("frames_total", in.stats.frames_total)
@@ -240,8 +244,8 @@ addFreehandJson (Json &j, const FreehandInput &in, int argc, char **argv)
       .set ("frames_empty", in.stats.frames_empty)
       .set ("mask_points", in.raw ? in.raw->size () : 0)
       .set ("voxels", in.voxels ? in.voxels->size () : 0)
-      .set ("grid_mm", grid)
-      .set ("min_component_voxels", min_component)
+      .set ("grid_mm", in.volume.spacing)
+      .set ("min_component_voxels", in.min_component)
       .set ("surface_point_cloud", hasSwitch (argc, argv, "-spc"));
   j.set ("input_cloud", f);
 }

@@ -33,6 +33,7 @@ struct FreehandInput
   pcl::PointCloud<pcl::PointXYZ>::Ptr voxels;  ///< the volumetric (or surface) point cloud
   OccupancyVolume volume;
   MaskToPointCloud::Stats stats;
+  std::size_t min_component = 0;               ///< the -min_component in use (voxels)
   bool from_sequence = false;
 };
 

@@ -99,16 +99,6 @@ errorsJson (const CalibrationErrors &e)
   return j;
 }
 
-double
-cornerDistance (const Eigen::Matrix4d &a, const Eigen::Matrix4d &b, const Eigen::Vector2i &size)
-{
-  double worst = 0;
-  for (double u : {0.0, double (std::max (1, size.x ()) - 1)})
-    for (double v : {0.0, double (std::max (1, size.y ()) - 1)})
-      worst = std::max (worst, ((a - b) * Eigen::Vector4d (u, v, 0, 1)).norm ());
-  return worst;
-}
-
 /** Point-target and plane modes: 11 unknowns each (ImageToProbe 8 + the target 3). */
 int
 runTarget (const std::string &mode, const std::string &points_csv, const std::string &init_config, const std::string &out,
@@ -343,7 +333,8 @@ run (int argc, char **argv)
   double corners = -1;
   if (have_plus)
   {
-    corners = cornerDistance (r.image_to_probe, data.plus_image_to_probe, data.image_size);
+    corners = imageCornerDistance (r.image_to_probe, data.plus_image_to_probe, std::max (1, data.image_size.x ()) - 1,
+                                   std::max (1, data.image_size.y ()) - 1);
     std::printf ("PLUS's result in the file: calibration %.4f, validation %.4f mm; image corners within %.3f mm of its matrix\n",
                  data.plus_calibration_mean_mm, data.plus_validation_mean_mm, corners);
   }

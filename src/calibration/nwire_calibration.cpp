@@ -135,6 +135,16 @@ ImageToProbeParameters::matrix () const
   return m;
 }
 
+double
+imageCornerDistance (const Eigen::Matrix4d &a, const Eigen::Matrix4d &b, double u_max, double v_max)
+{
+  double worst = 0;
+  for (double u : {0.0, u_max})
+    for (double v : {0.0, v_max})
+      worst = std::max (worst, ((a - b) * Eigen::Vector4d (u, v, 0, 1)).head<3> ().norm ());
+  return worst;
+}
+
 ImageToProbeParameters
 ImageToProbeParameters::fromMatrix (const Eigen::Matrix4d &m, bool with_shear)
 {

@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <numeric>
 #include <random>
 #include <stdexcept>
@@ -154,9 +155,7 @@ change (const ImageToProbeParameters &a, const ImageToProbeParameters &b, int w,
         double *centre_mm = nullptr)
 {
   const Eigen::Matrix4d ma = a.matrix (), mb = b.matrix ();
-  corner_mm = 0;
-  for (const Eigen::Vector2d &c : {Eigen::Vector2d (0, 0), Eigen::Vector2d (w, 0), Eigen::Vector2d (0, h), Eigen::Vector2d (w, h)})
-    corner_mm = std::max (corner_mm, (apply (ma, c) - apply (mb, c)).norm ());
+  corner_mm = imageCornerDistance (ma, mb, w, h);
   if (centre_mm)
     *centre_mm = (apply (ma, Eigen::Vector2d (0.5 * w, 0.5 * h)) - apply (mb, Eigen::Vector2d (0.5 * w, 0.5 * h))).norm ();
   deg = Eigen::AngleAxisd (rotation (b) * rotation (a).transpose ()).angle () * 180.0 / M_PI;
@@ -250,11 +249,6 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
     boundary.swap (kept);
   }
 
-  // The surface of a calibration: the majority vote of the frames. A voxel is inside when more than half of the
-  // pixels that fall into it (over every frame whose image plane passes through it) are mask pixels. With a wrong
-  // calibration the views disagree and this surface lies between them, so the fit pulls them together; the union
-  // of the masks (the ISO-surface baseline) would be their envelope, and fitting to it pulls the views apart
-  // (measured: the corner error grew from 5 to 18 mm).
   // With a temporal offset the poses move along their velocities; `current` holds them for the offset in use.
   const std::vector<PoseVelocity> velocity = o.estimate_time_offset ? poseVelocities (poses, times, std::max (1, o.velocity_window))
                                                                     : std::vector<PoseVelocity> (poses.size ());
@@ -264,6 +258,11 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
       current[f] = shifted (poses[f], velocity[f], dt);
   };
 
+  // The surface of a calibration: the majority vote of the frames. A voxel is inside when more than half of the
+  // pixels that fall into it (over every frame whose image plane passes through it) are mask pixels. With a wrong
+  // calibration the views disagree and this surface lies between them, so the fit pulls them together; the union
+  // of the masks (the ISO-surface baseline) would be their envelope, and fitting to it pulls the views apart
+  // (measured: the corner error grew from 5 to 18 mm).
   OccupancyIsoSurface iso;
   iso.setHoleFillingRadius (o.hole_radius);
   iso.setGaussianSigma (o.sigma);
@@ -340,8 +339,7 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
     }
     return sum / double (x.rows ());
   };
-  auto evaluate = [&] (const ImageToProbeParameters &p, const pcl::PolygonMesh &mesh, std::size_t &inliers) {
-    const PointToSurfaceDistance dist (mesh);
+  auto evaluate = [&] (const ImageToProbeParameters &p, const PointToSurfaceDistance &dist, std::size_t &inliers) {
     mapBoundary (p);
     dist.closestPoints (x, q, n);
     return consistency (inliers);
@@ -352,8 +350,9 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
   const double shear = p.shear;
   double dt = 0;
   pcl::PolygonMesh mesh = surface (p);
+  auto dist = std::make_unique<PointToSurfaceDistance> (mesh);  // built once per accepted surface, used by the next fit
   std::size_t inliers = 0;
-  double j = evaluate (p, mesh, inliers);
+  double j = evaluate (p, *dist, inliers);
   res.residual_before_mm = j;
   for (int round = 0; round < o.rounds; ++round)
   {
@@ -364,12 +363,11 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
     ImageToProbeParameters fit = p;
     double fit_dt = dt;
     {
-      const PointToSurfaceDistance dist (mesh);
       for (int it = 0; it < o.icp_iterations; ++it)
       {
         setOffset (fit_dt);
         mapBoundary (fit);
-        dist.closestPoints (x, q, n);
+        dist->closestPoints (x, q, n);
         ceres::Problem problem;
         std::size_t used = 0;
         for (std::size_t i = 0; i < boundary.size (); ++i)
@@ -408,14 +406,16 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
       const double tdt = dt + step * (fit_dt - dt);
       setOffset (tdt);
       pcl::PolygonMesh m = surface (t);
+      auto d = std::make_unique<PointToSurfaceDistance> (m);
       std::size_t in = 0;
-      const double jt = evaluate (t, m, in);
+      const double jt = evaluate (t, *d, in);
       if (jt < j)
       {
         accepted = true;
         p = t;
         dt = tdt;
         mesh = std::move (m);
+        dist = std::move (d);
         j = jt;
         inliers = in;
       }

@@ -72,6 +72,10 @@ struct ImageToProbeParameters
   static ImageToProbeParameters fromMatrix (const Eigen::Matrix4d &m, bool with_shear = false);
 };
 
+/** How far apart two ImageToProbe matrices put the image: the largest distance (mm) between their images of the
+  * corners (0, 0), (u_max, 0), (0, v_max), (u_max, v_max). */
+double imageCornerDistance (const Eigen::Matrix4d &a, const Eigen::Matrix4d &b, double u_max, double v_max);
+
 /** Errors of a calibration on a set of frames. */
 struct CalibrationErrors
 {
