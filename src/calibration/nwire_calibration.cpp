@@ -5,9 +5,9 @@
 #include <ceres/rotation.h>
 
 #include "calibration/calibration_solver.h"
+#include "freehand/xml_file.h"
 
 #include <boost/property_tree/ptree.hpp>
-#include <boost/property_tree/xml_parser.hpp>
 
 #include <Eigen/Dense>
 
@@ -29,21 +29,6 @@ namespace pt = boost::property_tree;
 fail (const std::string &path, const std::string &what)
 {
   throw std::runtime_error (path + ": " + what);
-}
-
-pt::ptree
-readXml (const std::string &path)
-{
-  pt::ptree tree;
-  try
-  {
-    pt::read_xml (path, tree);
-  }
-  catch (const pt::xml_parser_error &e)
-  {
-    fail (path, std::string ("cannot read XML: ") + e.message () + " (line " + std::to_string (e.line ()) + ")");
-  }
-  return tree;
 }
 
 template <int N>
@@ -204,7 +189,7 @@ readFcalNWireData (const std::string &results_xml, const std::string &config_xml
 {
   NWireData data;
   // ---- the phantom (config) ----
-  const pt::ptree config = readXml (config_xml);
+  const pt::ptree config = detail::readXmlFile (config_xml);
   const auto geometry = config.get_child_optional ("PlusConfiguration.PhantomDefinition.Geometry");
   if (!geometry)
     fail (config_xml, "no <PhantomDefinition><Geometry> (an fCal device-set config is needed)");
@@ -239,7 +224,7 @@ readFcalNWireData (const std::string &results_xml, const std::string &config_xml
   data.phantom_to_reference = readConfigTransform (config_xml, "Phantom", "Reference");
 
   // ---- the segmented frames (results) ----
-  const pt::ptree results = readXml (results_xml);
+  const pt::ptree results = detail::readXmlFile (results_xml);
   const auto root = results.get_child_optional ("ProbeCalibrationResult");
   if (!root)
     fail (results_xml, "not an fCal results file (no <ProbeCalibrationResult>)");

@@ -1,5 +1,6 @@
 #include <pcl_neural_sdf/evaluation/surface_distance.h>
 
+#include "common/point_index.h"
 #include "evaluation/vtk_mesh.h"
 
 #include <pcl/conversions.h>
@@ -12,8 +13,6 @@
 #include <vtkPolyData.h>
 #include <vtkSmartPointer.h>
 #include <vtkStaticCellLocator.h>
-
-#include <flann/flann.hpp>
 
 #include <Eigen/Geometry>
 
@@ -54,46 +53,17 @@ percentile (Eigen::VectorXd v, double q)
   return v[std::max<Eigen::Index> (0, k)];
 }
 
-/** Exact k-nearest samples of one surface, the kd-tree built once and reused by every query set. */
-class SampleIndex
+/** Distance to the nearest sample of each query (the kd-tree built once per surface and reused by every query
+  * set), and its index. */
+Eigen::VectorXd
+nearestDistances (const detail::PointIndex &index, const PointMatrix &queries, std::vector<int> *indices = nullptr)
 {
-public:
-  explicit SampleIndex (const PointMatrix &points)
-    : data_ (const_cast<float *> (points.data ()), points.rows (), 3),
-      index_ (data_, flann::KDTreeSingleIndexParams (15))
-  {
-    index_.buildIndex ();
-  }
-  /** k nearest (ascending) of each query: indices and distances, row-major (n × k). */
-  void knn (const PointMatrix &queries, int k, std::vector<int> &idx, std::vector<float> &dist) const
-  {
-    idx.resize (std::size_t (queries.rows ()) * k);
-    dist.resize (idx.size ());
-    if (queries.rows () == 0)
-      return;
-    flann::Matrix<float> q (const_cast<float *> (queries.data ()), queries.rows (), 3);
-    flann::Matrix<int> mi (idx.data (), queries.rows (), k);
-    flann::Matrix<float> md (dist.data (), queries.rows (), k);
-    flann::SearchParams params (flann::FLANN_CHECKS_UNLIMITED, 0.0f, k > 1);
-    params.cores = 0;  // all cores
-    const_cast<flann::Index<flann::L2_Simple<float>> &> (index_).knnSearch (q, mi, md, k, params);
-    for (auto &d : dist)
-      d = std::sqrt (d);
-  }
-  /** Distance to the nearest sample of each query, and its index. */
-  Eigen::VectorXd nearest (const PointMatrix &queries, std::vector<int> *indices = nullptr) const
-  {
-    std::vector<int> idx;
-    std::vector<float> dist;
-    knn (queries, 1, idx, dist);
-    if (indices)
-      *indices = idx;
-    return Eigen::Map<const Eigen::VectorXf> (dist.data (), Eigen::Index (dist.size ())).cast<double> ();
-  }
-private:
-  flann::Matrix<float> data_;
-  flann::Index<flann::L2_Simple<float>> index_;
-};
+  std::vector<float> dist;
+  std::vector<int> idx = index.nearest (queries, &dist);
+  if (indices)
+    *indices = std::move (idx);
+  return Eigen::Map<const Eigen::VectorXf> (dist.data (), Eigen::Index (dist.size ())).cast<double> ();
+}
 
 /** Nearest distances from the kept points of A to the kept points of B, exact, reusing the full search: when a
   * point's nearest in all of B is kept it is also its nearest among the kept; only the others (≈ 1 − keep of them)
@@ -121,7 +91,7 @@ keptDistances (const PointMatrix &a, const PointMatrix &b, const Eigen::VectorXd
     q.row (m) = a.row (ka[misses[m]]);
   for (std::size_t j = 0; j < kb.size (); ++j)
     sb.row (j) = b.row (kb[j]);
-  const Eigen::VectorXd dm = SampleIndex (sb).nearest (q);
+  const Eigen::VectorXd dm = nearestDistances (detail::PointIndex (sb), q);
   for (std::size_t m = 0; m < misses.size (); ++m)
     d[misses[m]] = dm[m];
   return d;
@@ -480,8 +450,8 @@ compareSurfaces (const pcl::PolygonMesh &pred, const pcl::PolygonMesh &gt, const
   const PointMatrix a = sampleSurface (pred, o.samples, o.seed), b = sampleSurface (gt, o.samples, o.seed + 1);
   SurfaceDistanceReport r;
   std::vector<int> ia_nn, ib_nn;
-  const SampleIndex a_index (a), b_index (b);
-  const Eigen::VectorXd d_ab = b_index.nearest (a, &ia_nn), d_ba = a_index.nearest (b, &ib_nn);
+  const detail::PointIndex a_index (a), b_index (b);
+  const Eigen::VectorXd d_ab = nearestDistances (b_index, a, &ia_nn), d_ba = nearestDistances (a_index, b, &ib_nn);
   // The nearest sample lies on the other surface, so its distance bounds the exact point-to-surface distance.
   const PointToSurfaceDistance to_gt (gt), to_pred (pred);
   const Eigen::VectorXd a_s = to_gt.distances (a, &d_ab), b_s = to_pred.distances (b, &d_ba);
@@ -518,7 +488,7 @@ compareSurfaces (const pcl::PolygonMesh &pred, const pcl::PolygonMesh &gt, const
   PointMatrix pv (v.size (), 3);
   for (std::size_t i = 0; i < v.size (); ++i)
     pv.row (i) << v[i].x, v[i].y, v[i].z;
-  const Eigen::VectorXd pv_bound = b_index.nearest (pv);  // a sample of gt bounds each vertex's distance
+  const Eigen::VectorXd pv_bound = nearestDistances (b_index, pv);  // a sample of gt bounds each vertex's distance
   r.pred_vertex_distance = to_gt.distances (pv, &pv_bound);
   return r;
 }

@@ -1,5 +1,7 @@
 #include <pcl_neural_sdf/freehand/tracked_sequence.h>
 
+#include "freehand/xml_file.h"
+
 #include <boost/property_tree/ptree.hpp>
 #include <boost/property_tree/xml_parser.hpp>
 
@@ -568,19 +570,30 @@ writeTrackedSequence (const std::string &path, const TrackedSequence &seq, bool 
   atomicWrite (path, bytes);
 }
 
-Eigen::Matrix4d
-readConfigTransform (const std::string &config_path, const std::string &from, const std::string &to, double *error)
+namespace detail
+{
+boost::property_tree::ptree
+readXmlFile (const std::string &path)
 {
   namespace pt = boost::property_tree;
   pt::ptree tree;
   try
   {
-    pt::read_xml (config_path, tree);
+    pt::read_xml (path, tree);
   }
   catch (const pt::xml_parser_error &e)
   {
-    fail (config_path, std::string ("cannot parse XML: ") + e.message () + " (line " + std::to_string (e.line ()) + ")");
+    fail (path, std::string ("cannot parse XML: ") + e.message () + " (line " + std::to_string (e.line ()) + ")");
   }
+  return tree;
+}
+} // namespace detail
+
+Eigen::Matrix4d
+readConfigTransform (const std::string &config_path, const std::string &from, const std::string &to, double *error)
+{
+  namespace pt = boost::property_tree;
+  const pt::ptree tree = detail::readXmlFile (config_path);
   const auto root = tree.get_child_optional ("PlusConfiguration");
   if (!root)
     fail (config_path, "not a PLUS configuration (no <PlusConfiguration>)");

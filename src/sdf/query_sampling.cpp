@@ -1,10 +1,6 @@
 #include <pcl_neural_sdf/sdf/query_sampling.h>
 
-#include <pcl/kdtree/kdtree_flann.h>
-
-#include <flann/flann.hpp>
-#include <pcl/point_cloud.h>
-#include <pcl/point_types.h>
+#include "common/point_index.h"
 
 #include <omp.h>
 
@@ -19,16 +15,6 @@ namespace pcl_neural_sdf
 {
 namespace
 {
-pcl::PointCloud<pcl::PointXYZ>::Ptr
-toCloud (const PointMatrix &m)
-{
-  pcl::PointCloud<pcl::PointXYZ>::Ptr c (new pcl::PointCloud<pcl::PointXYZ>);
-  c->resize (m.rows ());
-  for (Eigen::Index i = 0; i < m.rows (); ++i)
-    (*c)[i] = pcl::PointXYZ (m (i, 0), m (i, 1), m (i, 2));
-  return c;
-}
-
 int
 threadCount (int threads)
 {
@@ -97,24 +83,9 @@ farthestPointSampling (const PointMatrix &points, int m, std::uint64_t seed, int
 std::vector<int>
 nearestNeighbours (const PointMatrix &cloud, const PointMatrix &queries, int threads)
 {
-  // FLANN's single kd-tree directly, in batch: PCL's per-point wrapper costs ~3× more per query (measured on
-  // 10⁶ × 10⁶ points: 5.5 µs a query through pcl::KdTreeFLANN). Exact search (unlimited checks, eps 0).
-  std::vector<int> out (queries.rows ());
   if (queries.rows () == 0)
-    return out;
-  if (cloud.rows () == 0)
-    throw std::invalid_argument ("nearest neighbours in an empty cloud");
-  flann::Matrix<float> data (const_cast<float *> (cloud.data ()), cloud.rows (), 3);
-  flann::Index<flann::L2_Simple<float>> index (data, flann::KDTreeSingleIndexParams (15));
-  index.buildIndex ();
-  flann::Matrix<float> q (const_cast<float *> (queries.data ()), queries.rows (), 3);
-  std::vector<float> d2 (queries.rows ());
-  flann::Matrix<int> idx (out.data (), queries.rows (), 1);
-  flann::Matrix<float> dist (d2.data (), queries.rows (), 1);
-  flann::SearchParams params (flann::FLANN_CHECKS_UNLIMITED, 0.0f, false);
-  params.cores = threadCount (threads);
-  index.knnSearch (q, idx, dist, 1, params);
-  return out;
+    return {};
+  return detail::PointIndex (cloud).nearest (queries, nullptr, threadCount (threads));
 }
 
 Eigen::VectorXf
@@ -123,23 +94,13 @@ kthNeighbourDistance (const PointMatrix &cloud, int k, int threads)
   if (cloud.rows () <= k)
     throw std::invalid_argument ("the point cloud has " + std::to_string (cloud.rows ()) + " points, fewer than k+1 = " +
                                  std::to_string (k + 1) + " needed for the k-th neighbour distance");
-  auto pc = toCloud (cloud);
-  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
-  tree.setInputCloud (pc);
+  // k+1 neighbours including the point itself (the reference queries 51 for k = 50).
+  std::vector<int> idx;
+  std::vector<float> dist;
+  detail::PointIndex (cloud).knn (cloud, k + 1, idx, dist, threadCount (threads));
   Eigen::VectorXf out (cloud.rows ());
-  const Eigen::Index n = cloud.rows ();
-#pragma omp parallel num_threads(threadCount (threads))
-  {
-    pcl::Indices idx (k + 1);
-    std::vector<float> d2 (k + 1);
-#pragma omp for schedule(static)
-    for (Eigen::Index i = 0; i < n; ++i)
-    {
-      // k+1 neighbours including the point itself (the reference queries 51 for k = 50).
-      tree.nearestKSearch ((*pc)[i], k + 1, idx, d2);
-      out[i] = std::sqrt (d2.back ());
-    }
-  }
+  for (Eigen::Index i = 0; i < cloud.rows (); ++i)
+    out[i] = dist[std::size_t (i) * (k + 1) + k];
   return out;
 }
 
