@@ -34,14 +34,6 @@ const Choices<DiscriminatorInit> kDiscInit{DiscriminatorInit::Reference, Discrim
 const Choices<AdversarialSamples> kAdlSamples{AdversarialSamples::Queries, AdversarialSamples::Projected, "queries", "projected"};
 } // namespace
 
-std::string
-num (double v)
-{
-  std::ostringstream o;
-  o << v;
-  return o.str ();
-}
-
 std::vector<OptionDoc>
 neuralOptionDocs ()
 {
@@ -83,62 +75,6 @@ neuralOptionDocs ()
       {"-device", true, d.device, "cpu | cuda | cuda:N"},
       {"-threads", true, "0", "threads (0 = all cores)"},
   };
-}
-
-std::vector<OptionDoc>
-commonOptionDocs ()
-{
-  return {
-      {"-progress", true, "100", "print progress every N iterations"},
-      {"-json", true, "", "write settings, timings and results as JSON"},
-      {"-v", false, "off", "verbose PCL messages"},
-      {"-h", false, "", "this help"},
-  };
-}
-
-void
-printOptions (const std::vector<OptionDoc> &docs)
-{
-  for (const auto &o : docs)
-    std::fprintf (stderr, "  %-20s %s [%s]\n", (o.name + (o.takes_value ? " X" : "")).c_str (), o.help.c_str (),
-                  o.default_value.c_str ());
-}
-
-void
-rejectUnknown (int argc, char **argv, const std::vector<OptionDoc> &docs)
-{
-  std::vector<std::string> known;
-  for (const auto &d : docs)
-    known.push_back (d.name);
-  known.push_back ("--help");
-  rejectUnknownOptions (argc, argv, known);
-}
-
-std::vector<std::string>
-positionalArguments (int argc, char **argv, const std::vector<OptionDoc> &docs)
-{
-  std::vector<std::string> out;
-  for (int i = 1; i < argc; ++i)
-  {
-    const std::string a = argv[i];
-    auto it = std::find_if (docs.begin (), docs.end (), [&] (const OptionDoc &o) { return a == o.name; });
-    if (it != docs.end ())
-    {
-      i += it->takes_value ? 1 : 0;
-      continue;
-    }
-    out.push_back (a);
-  }
-  return out;
-}
-
-bool
-hasSwitch (int argc, char **argv, const std::string &name)
-{
-  for (int i = 1; i < argc; ++i)
-    if (argv[i] == name)
-      return true;
-  return false;
 }
 
 NeuralSdfOptions

@@ -74,7 +74,7 @@ run (int argc, char **argv)
     Json j;
     j.set ("tool", "pcl_contour_overlap").set ("mesh", files[0]).set ("sequence", files[1]);
     j.set ("frames", r.frames.size ()).set ("iou", r.iou).set ("dice", r.dice).set ("mean_iou", r.mean_iou).set ("mean_dice", r.mean_dice);
-    saveText (json_path, j.str () + "\n");
+    saveJson (json_path, j);
   }
   return 0;
 }
@@ -83,19 +83,11 @@ run (int argc, char **argv)
 int
 main (int argc, char **argv)
 {
-  return toolMain (
-      argc, argv, "pcl_contour_overlap",
-      [&] {
-        std::fprintf (stderr,
-                      "Contour overlap: each frame's image plane cuts the mesh; the contour is filled and rasterised on the\n"
+  const ToolHelp help{"Contour overlap: each frame's image plane cuts the mesh; the contour is filled and rasterised on the\n"
                       "frame's pixel grid (pixel centres, even-odd rule) and compared with the frame's mask:\n"
-                      "IoU = |A and B| / |A or B|, Dice = 2|A and B| / (|A| + |B|), per frame and over all pixels.\n\n"
-                      "Usage: %s MESH.{ply,stl,obj,vtk} SEQUENCE.{igs.mha,...} [-config cfg.xml] [options]\n\n"
-                      "Options (default in brackets):\n",
-                      argv[0]);
-        printOptions (optionDocs ());
-      },
-      [&] {
-        return run (argc, argv);
-      });
+                      "IoU = |A and B| / |A or B|, Dice = 2|A and B| / (|A| + |B|), per frame and over all pixels.",
+                      {"MESH.{ply,stl,obj,vtk} SEQUENCE.{igs.mha,...} [-config cfg.xml] [options]"},
+                      "",
+                      optionDocs ()};
+  return toolMain (argc, argv, "pcl_contour_overlap", help, run);
 }

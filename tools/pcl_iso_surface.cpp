@@ -74,7 +74,7 @@ run (int argc, char **argv)
     for (const auto &kv : timer.phases ())
       timings.set (kv.first, kv.second);
     j.set ("timings", timings).set ("counts", counts);
-    saveText (json_path, j.str () + "\n");
+    saveJson (json_path, j);
   }
   return 0;
 }
@@ -83,16 +83,10 @@ run (int argc, char **argv)
 int
 main (int argc, char **argv)
 {
-  return toolMain (
-      argc, argv, "pcl_iso_surface",
-      [&] {
-        std::fprintf (stderr, "ISO-surface baseline: voxel occupancy -> closing -> Gaussian smoothing -> marching cubes.\n\n"
-                            "Usage: %s sequence.igs.mha -config cfg.xml output.ply [options]\n"
-                            "       %s cloud.{pcd,ply,xyz} output.ply [options]\n\nOptions (default in brackets):\n",
-                      argv[0], argv[0]);
-        printOptions (optionDocs ());
-      },
-      [&] {
-        return run (argc, argv);
-      });
+  const ToolHelp help{"ISO-surface baseline: voxel occupancy -> closing -> Gaussian smoothing -> marching cubes.",
+                      {"sequence.igs.mha -config cfg.xml output.ply [options]",
+                       "cloud.{pcd,ply,xyz} output.ply [options]"},
+                      "",
+                      optionDocs ()};
+  return toolMain (argc, argv, "pcl_iso_surface", help, run);
 }

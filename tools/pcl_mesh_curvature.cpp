@@ -103,7 +103,7 @@ run (int argc, char **argv)
     Json j;
     j.set ("tool", "pcl_mesh_curvature").set ("mesh", files[0]).set ("total_angle_deficit", g.total_deficit);
     j.set ("euler_characteristic", t.euler_characteristic).set ("summary", summary);
-    saveText (json_path, j.str () + "\n");
+    saveJson (json_path, j);
   }
   return 0;
 }
@@ -112,18 +112,11 @@ run (int argc, char **argv)
 int
 main (int argc, char **argv)
 {
-  return toolMain (
-      argc, argv, "pcl_mesh_curvature",
-      [&] {
-        std::fprintf (stderr,
-                      "Gaussian curvature (SPEC §6): per vertex, the angle deficit (2pi - sum of angles; pi - sum on the\n"
+  const ToolHelp help{"Gaussian curvature (SPEC §6): per vertex, the angle deficit (2pi - sum of angles; pi - sum on the\n"
                       "boundary) over the mixed Voronoi area; across radii, the integral of K in a ball of radius r on the\n"
-                      "mesh scaled to unit size, divided by pi r^2. Prints mean, median and IQR; writes CSVs.\n\n"
-                      "Usage: %s MESH.{ply,stl,obj,vtk} [options]\n\nOptions (default in brackets):\n",
-                      argv[0]);
-        printOptions (optionDocs ());
-      },
-      [&] {
-        return run (argc, argv);
-      });
+                      "mesh scaled to unit size, divided by pi r^2. Prints mean, median and IQR; writes CSVs.",
+                      {"MESH.{ply,stl,obj,vtk} [options]"},
+                      "",
+                      optionDocs ()};
+  return toolMain (argc, argv, "pcl_mesh_curvature", help, run);
 }

@@ -32,23 +32,6 @@ optionDocs ()
   };
 }
 
-void
-printHelp (const char *prog)
-{
-  std::fprintf (stderr,
-                "Surface distances between a predicted and a reference mesh (SPEC §6), in the meshes' units (mm).\n\n"
-                "Usage: %s PRED.{ply,stl,obj,vtk} GT.{ply,stl,obj,vtk} [options]\n\n"
-                "d(a,B) = min over b in B |a-b|, on points sampled uniformly by area (seeded).\n"
-                "  CD-L1 = (mean d(pred,GT) + mean d(GT,pred))/2     CD-L2 = (mean d^2 + mean d^2)/2 (and its root)\n"
-                "  HD = max of both directed maxima                   HD95 = max of both directed 95th percentiles\n"
-                "  AAD = mean over both directions of the exact point-to-triangle distance\n"
-                "  accuracy = mean d(pred,GT)                          completeness = mean d(GT,pred)\n"
-                "Reported as mean +- std over repeats keeping a random 80%% of each side (the paper's protocol), and on\n"
-                "all samples.\n\nOptions (default in brackets):\n",
-                prog);
-  printOptions (optionDocs ());
-}
-
 int
 run (int argc, char **argv)
 {
@@ -174,7 +157,7 @@ run (int argc, char **argv)
     j.set ("tool", "pcl_mesh_distance").set ("pred", files[0]).set ("gt", files[1]).set ("samples", o.samples);
     j.set ("repeats", o.repeats).set ("keep_fraction", o.keep_fraction).set ("aligned", hasSwitch (argc, argv, "-align"));
     j.set ("mean", mean).set ("std", sd).set ("all_samples", all);
-    saveText (json_path, j.str () + "\n");
+    saveJson (json_path, j);
   }
   return 0;
 }
@@ -183,12 +166,15 @@ run (int argc, char **argv)
 int
 main (int argc, char **argv)
 {
-  return toolMain (
-      argc, argv, "pcl_mesh_distance",
-      [&] {
-        printHelp (argv[0]);
-      },
-      [&] {
-        return run (argc, argv);
-      });
+  const ToolHelp help{"Surface distances between a predicted and a reference mesh (SPEC §6), in the meshes' units (mm).",
+                      {"PRED.{ply,stl,obj,vtk} GT.{ply,stl,obj,vtk} [options]"},
+                      "d(a,B) = min over b in B |a-b|, on points sampled uniformly by area (seeded).\n"
+                      "  CD-L1 = (mean d(pred,GT) + mean d(GT,pred))/2     CD-L2 = (mean d^2 + mean d^2)/2 (and its root)\n"
+                      "  HD = max of both directed maxima                   HD95 = max of both directed 95th percentiles\n"
+                      "  AAD = mean over both directions of the exact point-to-triangle distance\n"
+                      "  accuracy = mean d(pred,GT)                          completeness = mean d(GT,pred)\n"
+                      "Reported as mean +- std over repeats keeping a random 80% of each side (the paper's protocol), and on\n"
+                      "all samples.",
+                      optionDocs ()};
+  return toolMain (argc, argv, "pcl_mesh_distance", help, run);
 }

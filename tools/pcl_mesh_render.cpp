@@ -49,6 +49,7 @@ ensureDisplay (int argc, char **argv)
 int
 run (int argc, char **argv)
 {
+  ensureDisplay (argc, argv);
   const auto docs = optionDocs ();
   rejectUnknown (argc, argv, docs);
   const auto files = positionalArguments (argc, argv, docs);
@@ -149,20 +150,11 @@ run (int argc, char **argv)
 int
 main (int argc, char **argv)
 {
-  return toolMain (
-      argc, argv, "pcl_mesh_render",
-      [&] {
-        std::fprintf (stderr,
-                      "Pictures: a mesh coloured by its distance to a reference, with a fixed, printed scale; or the\n"
-                      "curvature densities across radii.\n\n"
-                      "Usage: %s MESH.{ply,stl,obj,vtk} out.png [-gt GT.ply] [options]\n"
-                      "       %s -kde curvature_kde.csv out.png\n\n"
-                      "Needs an X display; on a headless machine it re-runs itself under xvfb-run -a.\n\nOptions (default in brackets):\n",
-                      argv[0], argv[0]);
-        printOptions (optionDocs ());
-      },
-      [&] {
-        ensureDisplay (argc, argv);
-        return run (argc, argv);
-      });
+  const ToolHelp help{"Pictures: a mesh coloured by its distance to a reference, with a fixed, printed scale; or the\n"
+                      "curvature densities across radii.",
+                      {"MESH.{ply,stl,obj,vtk} out.png [-gt GT.ply] [options]",
+                       "-kde curvature_kde.csv out.png"},
+                      "Needs an X display; on a headless machine it re-runs itself under xvfb-run -a.",
+                      optionDocs ()};
+  return toolMain (argc, argv, "pcl_mesh_render", help, run);
 }

@@ -76,7 +76,7 @@ run (int argc, char **argv)
     all.set (f, j);
   }
   if (!json_path.empty ())
-    saveText (json_path, all.str () + "\n");
+    saveJson (json_path, all);
   return 0;
 }
 } // namespace
@@ -84,17 +84,10 @@ run (int argc, char **argv)
 int
 main (int argc, char **argv)
 {
-  return toolMain (
-      argc, argv, "pcl_mesh_topology",
-      [&] {
-        std::fprintf (stderr,
-                      "Mesh topology: vertices are welded, degenerate triangles dropped; components by union-find over faces;\n"
-                      "chi = V - E + F per component = 2 - 2g - b (b boundary loops) gives the genus g.\n\n"
-                      "Usage: %s MESH.{ply,stl,obj,vtk} [MESH2 ...] [options]\n\nOptions (default in brackets):\n",
-                      argv[0]);
-        printOptions (optionDocs ());
-      },
-      [&] {
-        return run (argc, argv);
-      });
+  const ToolHelp help{"Mesh topology: vertices are welded, degenerate triangles dropped; components by union-find over faces;\n"
+                      "chi = V - E + F per component = 2 - 2g - b (b boundary loops) gives the genus g.",
+                      {"MESH.{ply,stl,obj,vtk} [MESH2 ...] [options]"},
+                      "",
+                      optionDocs ()};
+  return toolMain (argc, argv, "pcl_mesh_topology", help, run);
 }

@@ -24,18 +24,6 @@ optionDocs ()
   return d;
 }
 
-void
-printHelp (const char *prog)
-{
-  std::fprintf (stderr, "Neural implicit surface reconstruction (pull loss + SCC + on-surface adversarial constraint).\n\n"
-                        "Usage: %s input.{pcd,ply,xyz} output.{ply,stl,obj,vtk} [options]\n"
-                        "       %s -load_model field.nsdf output.{ply,stl,obj,vtk} [-resolution N] [-iso F]\n\n"
-                        "The mesh is written in the input cloud's frame and units. Ctrl-C stops training and still writes\n"
-                        "the mesh of the field learned so far.\n\nOptions (default in brackets):\n",
-                prog, prog);
-  printOptions (optionDocs ());
-}
-
 int
 run (int argc, char **argv)
 {
@@ -134,8 +122,7 @@ run (int argc, char **argv)
     j.set ("tool", "pcl_neural_surface").set ("input", input).set ("output", output);
     j.set ("settings", settingsJson (options, preset));
     addReconstructionJson (j, nis, topo, timer);
-    saveText (json_path, j.str () + "\n");
-    std::fprintf (stderr, "Wrote %s\n", json_path.c_str ());
+    saveJson (json_path, j);
   }
   return 0;
 }
@@ -144,12 +131,11 @@ run (int argc, char **argv)
 int
 main (int argc, char **argv)
 {
-  return toolMain (
-      argc, argv, "pcl_neural_surface",
-      [&] {
-        printHelp (argv[0]);
-      },
-      [&] {
-        return run (argc, argv);
-      });
+  const ToolHelp help{"Neural implicit surface reconstruction (pull loss + SCC + on-surface adversarial constraint).",
+                      {"input.{pcd,ply,xyz} output.{ply,stl,obj,vtk} [options]",
+                       "-load_model field.nsdf output.{ply,stl,obj,vtk} [-resolution N] [-iso F]"},
+                      "The mesh is written in the input cloud's frame and units. Ctrl-C stops training and still writes\n"
+                      "the mesh of the field learned so far.",
+                      optionDocs ()};
+  return toolMain (argc, argv, "pcl_neural_surface", help, run);
 }

@@ -163,7 +163,7 @@ runTarget (const std::string &mode, const std::string &points_csv, const std::st
         .set ("poorly_conditioned", r.poorly_conditioned)
         .set ("conditioning_note", r.conditioning_note)
         .set ("ceres", r.ceres_summary);
-    saveText (json_path, j.str () + "\n");
+    saveJson (json_path, j);
   }
   return 0;
 }
@@ -246,7 +246,7 @@ runSelf (int argc, char **argv, const std::string &sequence, const std::string &
     if (o.estimate_time_offset)
       j.set ("time_offset_s", r.time_offset_s);
     j.set ("rounds", rounds).set ("timings", timings);
-    saveText (json_path, j.str () + "\n");
+    saveJson (json_path, j);
   }
   return 0;
 }
@@ -395,7 +395,7 @@ run (int argc, char **argv)
       j.set ("plus_calibration_mean_mm", data.plus_calibration_mean_mm)
           .set ("plus_validation_mean_mm", data.plus_validation_mean_mm)
           .set ("corner_distance_to_plus_mm", corners);
-    saveText (json_path, j.str () + "\n");
+    saveJson (json_path, j);
   }
   return 0;
 }
@@ -404,26 +404,18 @@ run (int argc, char **argv)
 int
 main (int argc, char **argv)
 {
-  return toolMain (
-      argc, argv, "pcl_us_calibrate",
-      [&] {
-        std::fprintf (stderr,
-                      "Ultrasound image-to-probe calibration with Ceres.\n"
+  const ToolHelp help{"Ultrasound image-to-probe calibration with Ceres.\n"
                       "  -mode nwire: N-wire phantom (PLUS fCal results + device-set config): middle-wire points by\n"
                       "  similar triangles, a linear start, then Ceres with a robust loss; PLUS-style report, covariance.\n"
                       "  -mode point: a fixed point target (cross-wire, stylus tip), one dot per frame; 11 unknowns.\n"
                       "  -mode plane: a single wall, its line segmented per frame; 11 unknowns, from -init.\n"
                       "  -mode self: a tracked mask sequence (sweeps from several directions): alternates the frames'\n"
-                      "  majority-vote surface with a Ceres fit of ImageToProbe that puts the mask boundaries on it.\n\n"
-                      "Usage: %s -mode nwire -results fCal.results.xml -config PlusDeviceSet.xml [-o ImageToProbe.xml] [options]\n"
-                      "       %s -mode point -points frames.csv [-o ImageToProbe.xml]\n"
-                      "       %s -mode plane -points frames.csv -init start_config.xml [-o ImageToProbe.xml]\n"
-                      "       %s -mode self SEQUENCE.igs.mha [-config initial.xml] [-o ImageToProbe.xml] [-mesh surface.ply]\n\n"
-                      "Options (default in brackets):\n",
-                      argv[0], argv[0], argv[0], argv[0]);
-        printOptions (optionDocs ());
-      },
-      [&] {
-        return run (argc, argv);
-      });
+                      "  majority-vote surface with a Ceres fit of ImageToProbe that puts the mask boundaries on it.",
+                      {"-mode nwire -results fCal.results.xml -config PlusDeviceSet.xml [-o ImageToProbe.xml] [options]",
+                       "-mode point -points frames.csv [-o ImageToProbe.xml]",
+                       "-mode plane -points frames.csv -init start_config.xml [-o ImageToProbe.xml]",
+                       "-mode self SEQUENCE.igs.mha [-config initial.xml] [-o ImageToProbe.xml] [-mesh surface.ply]"},
+                      "",
+                      optionDocs ()};
+  return toolMain (argc, argv, "pcl_us_calibrate", help, run);
 }

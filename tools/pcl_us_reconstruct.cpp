@@ -28,20 +28,6 @@ optionDocs ()
   return d;
 }
 
-void
-printHelp (const char *prog)
-{
-  std::fprintf (stderr,
-                "Freehand 3D ultrasound surface reconstruction: tracked masks -> Eq. 1 -> voxel grid -> mesh (mm).\n\n"
-                "Usage: %s sequence.{igs.mha,seq.nrrd,...} -config cfg.xml output.{ply,stl,obj,vtk} [options]\n"
-                "       %s cloud.{pcd,ply,xyz} output.ply [options]\n\n"
-                "The mesh is written in the Tracker frame (or Reference with -frame reference), in mm.\n"
-                "Frames whose ProbeToTracker (or ReferenceToTracker) is INVALID are skipped and counted.\n\n"
-                "Options (default in brackets):\n",
-                prog, prog);
-  printOptions (optionDocs ());
-}
-
 int
 run (int argc, char **argv)
 {
@@ -139,8 +125,7 @@ run (int argc, char **argv)
   timer.stop ();
   if (!json_path.empty ())
   {
-    saveText (json_path, j.str () + "\n");
-    std::fprintf (stderr, "Wrote %s\n", json_path.c_str ());
+    saveJson (json_path, j);
   }
   return 0;
 }
@@ -149,12 +134,11 @@ run (int argc, char **argv)
 int
 main (int argc, char **argv)
 {
-  return toolMain (
-      argc, argv, "pcl_us_reconstruct",
-      [&] {
-        printHelp (argv[0]);
-      },
-      [&] {
-        return run (argc, argv);
-      });
+  const ToolHelp help{"Freehand 3D ultrasound surface reconstruction: tracked masks -> Eq. 1 -> voxel grid -> mesh (mm).",
+                      {"sequence.{igs.mha,seq.nrrd,...} -config cfg.xml output.{ply,stl,obj,vtk} [options]",
+                       "cloud.{pcd,ply,xyz} output.ply [options]"},
+                      "The mesh is written in the Tracker frame (or Reference with -frame reference), in mm.\n"
+                      "Frames whose ProbeToTracker (or ReferenceToTracker) is INVALID are skipped and counted.",
+                      optionDocs ()};
+  return toolMain (argc, argv, "pcl_us_reconstruct", help, run);
 }

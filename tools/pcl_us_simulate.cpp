@@ -204,7 +204,7 @@ run (int argc, char **argv)
     j.set ("ground_truth", truth_path).set ("frames", sweep.sequence.frames.size ()).set ("dropped_frames", sweep.dropped_frames);
     j.set ("image_width", sweep.sequence.width).set ("image_height", sweep.sequence.height).set ("seed", long (s.seed));
     j.set ("expected_genus", phantom->expectedGenus ()).set ("views", views_arg);
-    saveText (json_path, j.str () + "\n");
+    saveJson (json_path, j);
   }
   return 0;
 }
@@ -213,19 +213,11 @@ run (int argc, char **argv)
 int
 main (int argc, char **argv)
 {
-  return toolMain (
-      argc, argv, "pcl_us_simulate",
-      [&] {
-        std::fprintf (stderr,
-                      "Freehand ultrasound sweep simulator: a linear probe swept over a phantom; each mask is the phantom cut\n"
-                      "by the image plane, with seeded ultrasound-like corruption and tracking noise.\n\n"
-                      "Usage: %s output_folder [options]\n\nWrites <name>.igs.mha (PLUS sequence: masks, ProbeToTracker,\n"
-                      "timestamps), <name>_config.xml (ImageToProbe) and <name>_truth.ply (the exact surface, tracker frame).\n\n"
-                      "Options (default in brackets):\n",
-                      argv[0]);
-        printOptions (optionDocs ());
-      },
-      [&] {
-        return run (argc, argv);
-      });
+  const ToolHelp help{"Freehand ultrasound sweep simulator: a linear probe swept over a phantom; each mask is the phantom cut\n"
+                      "by the image plane, with seeded ultrasound-like corruption and tracking noise.",
+                      {"output_folder [options]"},
+                      "Writes <name>.igs.mha (PLUS sequence: masks, ProbeToTracker, timestamps), <name>_config.xml\n"
+                      "(ImageToProbe) and <name>_truth.ply (the exact surface, tracker frame).",
+                      optionDocs ()};
+  return toolMain (argc, argv, "pcl_us_simulate", help, run);
 }

@@ -163,22 +163,31 @@ numberList (const std::string &s, const std::string &option)
 }
 
 int
-toolMain (int argc, char **argv, const char *name, const std::function<void ()> &help, const std::function<int ()> &run)
+toolMain (int argc, char **argv, const char *name, const ToolHelp &help, int (*run) (int, char **))
 {
+  const auto print = [&] {
+    std::fprintf (stderr, "%s\n\n", help.about.c_str ());
+    for (std::size_t i = 0; i < help.usage.size (); ++i)
+      std::fprintf (stderr, "%s %s %s\n", i == 0 ? "Usage:" : "      ", argv[0], help.usage[i].c_str ());
+    if (!help.notes.empty ())
+      std::fprintf (stderr, "\n%s\n", help.notes.c_str ());
+    std::fprintf (stderr, "\nOptions (default in brackets):\n");
+    printOptions (help.options);
+  };
   for (int i = 1; i < argc; ++i)
     if (std::string (argv[i]) == "-h" || std::string (argv[i]) == "--help")
     {
-      help ();
+      print ();
       return 0;
     }
   if (argc < 2)
   {
-    help ();
+    print ();
     return 1;
   }
   try
   {
-    return run ();
+    return run (argc, argv);
   }
   catch (const std::exception &e)
   {
@@ -186,6 +195,71 @@ toolMain (int argc, char **argv, const char *name, const std::function<void ()> 
     return 1;
   }
 }
+
+std::string
+num (double v)
+{
+  std::ostringstream o;
+  o << v;
+  return o.str ();
+}
+
+std::vector<OptionDoc>
+commonOptionDocs ()
+{
+  return {
+      {"-progress", true, "100", "print progress every N iterations"},
+      {"-json", true, "", "write settings, timings and results as JSON"},
+      {"-v", false, "off", "verbose PCL messages"},
+      {"-h", false, "", "this help"},
+  };
+}
+
+void
+printOptions (const std::vector<OptionDoc> &docs)
+{
+  for (const auto &o : docs)
+    std::fprintf (stderr, "  %-20s %s [%s]\n", (o.name + (o.takes_value ? " X" : "")).c_str (), o.help.c_str (),
+                  o.default_value.c_str ());
+}
+
+void
+rejectUnknown (int argc, char **argv, const std::vector<OptionDoc> &docs)
+{
+  std::vector<std::string> known;
+  for (const auto &d : docs)
+    known.push_back (d.name);
+  known.push_back ("--help");
+  rejectUnknownOptions (argc, argv, known);
+}
+
+std::vector<std::string>
+positionalArguments (int argc, char **argv, const std::vector<OptionDoc> &docs)
+{
+  std::vector<std::string> out;
+  for (int i = 1; i < argc; ++i)
+  {
+    const std::string a = argv[i];
+    auto it = std::find_if (docs.begin (), docs.end (), [&] (const OptionDoc &o) { return a == o.name; });
+    if (it != docs.end ())
+    {
+      i += it->takes_value ? 1 : 0;
+      continue;
+    }
+    out.push_back (a);
+  }
+  return out;
+}
+
+bool
+hasSwitch (int argc, char **argv, const std::string &name)
+{
+  for (int i = 1; i < argc; ++i)
+    if (argv[i] == name)
+      return true;
+  return false;
+}
+
 
 void
 rejectUnknownOptions (int argc, char **argv, const std::vector<std::string> &known)
@@ -327,6 +401,13 @@ saveMesh (const std::string &path, const pcl::PolygonMesh &mesh)
     std::remove (tmp.c_str ());
     throw ToolError (path + ": cannot move the written file into place");
   }
+}
+
+void
+saveJson (const std::string &path, const Json &json)
+{
+  saveText (path, json.str () + "\n");
+  std::fprintf (stderr, "Wrote %s\n", path.c_str ());
 }
 
 void

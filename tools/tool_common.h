@@ -31,9 +31,71 @@ std::string lowerExtension (const std::string &path);
 /** "1,2.5,3" → numbers; throws ToolError naming `option` on a token that is not a number. */
 std::vector<double> numberList (const std::string &s, const std::string &option);
 
-/** The shape of every tool's main(): -h/--help (or no argument) prints `help` (exit 0, or 1 without arguments);
+struct OptionDoc
+{
+  std::string name;
+  bool takes_value;
+  std::string default_value;
+  std::string help;
+};
+
+/** A number as the help prints defaults (shortest form: 0.005, 15000). */
+std::string num (double v);
+/** "-h", "-v", "-json", "-progress": options every tool has. */
+std::vector<OptionDoc> commonOptionDocs ();
+void printOptions (const std::vector<OptionDoc> &docs);
+/** Throws ToolError on an argument starting with '-' that no doc names. */
+void rejectUnknown (int argc, char **argv, const std::vector<OptionDoc> &docs);
+/** Arguments that are neither options nor option values. */
+std::vector<std::string> positionalArguments (int argc, char **argv, const std::vector<OptionDoc> &docs);
+
+/** Every occurrence is checked; the last one wins (as when a script appends an override). */
+template <typename T>
+void
+parseValue (int argc, char **argv, const std::string &name, T &value)
+{
+  for (int idx = 1; idx < argc; ++idx)
+  {
+    if (argv[idx] != name)
+      continue;
+    if (idx + 1 >= argc)
+      throw ToolError ("option " + name + " needs a value");
+    std::istringstream s (argv[idx + 1]);
+    T v;
+    if (!(s >> v) || !s.eof ())
+      throw ToolError ("option " + name + ": cannot parse '" + argv[idx + 1] + "'");
+    value = v;
+  }
+}
+/** Strings are taken whole (titles may hold spaces). */
+template <>
+inline void
+parseValue<std::string> (int argc, char **argv, const std::string &name, std::string &value)
+{
+  for (int idx = 1; idx < argc; ++idx)
+  {
+    if (argv[idx] != name)
+      continue;
+    if (idx + 1 >= argc)
+      throw ToolError ("option " + name + " needs a value");
+    value = argv[idx + 1];
+  }
+}
+bool hasSwitch (int argc, char **argv, const std::string &name);
+
+/** What -h prints: `about`, then "Usage: <program> <line>" for each usage line, `notes` (if any), then every option
+  * with its default. */
+struct ToolHelp
+{
+  std::string about;
+  std::vector<std::string> usage;
+  std::string notes;
+  std::vector<OptionDoc> options;
+};
+
+/** The shape of every tool's main(): -h/--help (or no argument) prints the help (exit 0, or 1 without arguments);
   * otherwise `run` runs and any exception becomes "<name>: error: <what>" on one line, exit 1. */
-int toolMain (int argc, char **argv, const char *name, const std::function<void ()> &help, const std::function<int ()> &run);
+int toolMain (int argc, char **argv, const char *name, const ToolHelp &help, int (*run) (int, char **));
 
 /** Exits with an error naming the first argument that starts with '-' and is not in `known` (flags and options). */
 void rejectUnknownOptions (int argc, char **argv, const std::vector<std::string> &known);
@@ -54,6 +116,10 @@ void checkWritable (const std::string &path, const std::vector<std::string> &ext
 
 /** Writes text to a temporary name, then renames. Throws ToolError. */
 void saveText (const std::string &path, const std::string &text);
+
+class Json;
+/** `json` (one line + newline) to `path` via saveText, and "Wrote <path>" on stderr. */
+void saveJson (const std::string &path, const Json &json);
 
 /** Prints "Mesh: V vertices, F triangles, components, genus, watertight" and returns the topology. */
 MeshTopology reportMesh (const pcl::PolygonMesh &mesh);
