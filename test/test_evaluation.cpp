@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <functional>
 
@@ -102,6 +103,35 @@ TEST (EvaluationTopology, CubeTorusDoubleTorusTwoSpheresOpenCylinder)
   EXPECT_EQ (t.genus, 0);
   EXPECT_EQ (t.euler_characteristic, 0);
   EXPECT_FALSE (t.watertight);
+}
+
+TEST (EvaluationTopology, LargestComponentsKeepTheBiggestPiecesWhole)
+{
+  // A torus, a large sphere and a small one: by faces (area) the sphere of radius 1.1 comes first, then the torus.
+  const auto mesh = meshOf (
+      [] (const Eigen::Vector3d &p) {
+        return std::min ({torusSdf (p, 1.0, 0.3), (p - Eigen::Vector3d (2.6, 0, 0)).norm () - 1.1,
+                          (p - Eigen::Vector3d (-2.2, 0, 0)).norm () - 0.2});
+      },
+      4.0, 160);
+  const auto all = computeMeshTopology (mesh);
+  ASSERT_EQ (all.components, 3u);
+  std::vector<std::size_t> faces = all.component_faces;
+  std::sort (faces.rbegin (), faces.rend ());
+
+  auto t = computeMeshTopology (largestComponents (mesh, 1));
+  EXPECT_EQ (t.components, 1u);
+  EXPECT_EQ (t.faces, faces[0]);
+  EXPECT_EQ (t.genus, 0);  // the large sphere
+  EXPECT_TRUE (t.watertight);
+
+  t = computeMeshTopology (largestComponents (mesh, 2));
+  EXPECT_EQ (t.components, 2u);
+  EXPECT_EQ (t.faces, faces[0] + faces[1]);
+  EXPECT_EQ (t.genus, 1);  // + the torus
+  EXPECT_EQ (t.vertices + (all.faces - t.faces) / 2 + 2, all.vertices);  // the small sphere's V = F/2 + 2 dropped
+
+  EXPECT_EQ (computeMeshTopology (largestComponents (mesh, 5)).faces, all.faces);
 }
 
 TEST (EvaluationCurvature, GaussBonnetAndTheSphere)

@@ -324,6 +324,18 @@ TEST (EvaluationTools, DistanceAndTopologyOfASimulatedReconstruction)
   std::stringstream ts;
   ts << tf.rdbuf ();
   EXPECT_NE (ts.str ().find ("\"genus\": 0"), std::string::npos) << ts.str ();
+  // -largest 1 -o: the reconstruction's largest piece alone, which then has one component.
+  r = runTool (d + "/eval_iso.ply -largest 1 -o " + out + "_main.ply", kTopo);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  r = runTool (out + "_main.ply -json " + out + "_main.json", kTopo);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  std::ifstream mf (out + "_main.json");
+  std::stringstream ms;
+  ms << mf.rdbuf ();
+  const auto at = ms.str ().find ("\"components\": ");
+  ASSERT_NE (at, std::string::npos) << ms.str ();
+  EXPECT_EQ (std::stol (ms.str ().substr (at + 14)), 1) << ms.str ();
+  expectCleanFailure (runTool (d + "/eval_iso.ply -largest 1", kTopo), "-largest needs -o", "");
   // Bad meshes: a clear one-line error naming the file.
   writeText (dir () + "garbage.ply", "garbage");
   const std::string never = dir () + "never.json";

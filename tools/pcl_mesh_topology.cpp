@@ -14,6 +14,8 @@ std::vector<OptionDoc>
 optionDocs ()
 {
   return {{"-weld", true, "0", "weld vertices closer than this (mesh units) first; 0 = identical positions only"},
+          {"-largest", true, "0", "with -o: keep the N largest components (by faces) of the one mesh given; 0 = all"},
+          {"-o", true, "", "write the (-largest) mesh here (.ply, .stl, .obj, .vtk), welded"},
           {"-json", true, "", "write the result as JSON"},
           {"-h", false, "", "this help"}};
 }
@@ -27,20 +29,33 @@ run (int argc, char **argv)
   if (files.empty ())
     throw ToolError ("expected at least one mesh (see -h)");
   double weld = 0;
-  std::string json_path;
+  int largest = 0;
+  std::string json_path, out_path;
   parseValue (argc, argv, "-weld", weld);
   parseValue (argc, argv, "-json", json_path);
+  parseValue (argc, argv, "-largest", largest);
+  parseValue (argc, argv, "-o", out_path);
+  if (largest < 0)
+    throw ToolError ("option -largest: expected a count >= 0, got " + std::to_string (largest));
+  if (!out_path.empty () && files.size () != 1)
+    throw ToolError ("-o takes one mesh, got " + std::to_string (files.size ()));
+  if (largest > 0 && out_path.empty ())
+    throw ToolError ("-largest needs -o (where to write the components kept)");
   if (!json_path.empty ())
     checkWritable (json_path, {".json"});
+  if (!out_path.empty ())
+    checkWritable (out_path, meshExtensions ());
   Json all;
   std::printf ("%-40s %8s %8s %6s %6s %6s %8s %10s %12s %12s\n", "mesh", "V", "F", "comp", "chi", "genus", "b-loops",
                "watertight", "area", "volume");
   for (const auto &f : files)
   {
-    const pcl::PolygonMesh mesh = loadMesh (f);
+    pcl::PolygonMesh mesh = loadMesh (f);
     MeshTopology t;
     try
     {
+      if (!out_path.empty ())
+        mesh = largest > 0 ? largestComponents (mesh, std::size_t (largest), weld) : weldMesh (mesh, weld);
       t = computeMeshTopology (mesh, weld);
     }
     catch (const std::exception &e)
@@ -74,6 +89,12 @@ run (int argc, char **argv)
         .set ("area", t.area)
         .set ("volume", t.volume);
     all.set (f, j);
+    if (!out_path.empty ())
+    {
+      saveMesh (out_path, mesh);
+      std::fprintf (stderr, "Wrote %s (%s)\n", out_path.c_str (),
+                    largest > 0 ? ("its " + std::to_string (largest) + " largest component(s)").c_str () : "welded");
+    }
   }
   if (!json_path.empty ())
     saveJson (json_path, all);

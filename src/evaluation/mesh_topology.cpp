@@ -139,6 +139,44 @@ weldMesh (const pcl::PolygonMesh &mesh, double weld_tolerance, std::size_t *merg
   return out;
 }
 
+pcl::PolygonMesh
+largestComponents (const pcl::PolygonMesh &input, std::size_t count, double weld_tolerance)
+{
+  const pcl::PolygonMesh mesh = weldMesh (input, weld_tolerance);
+  const std::size_t n = mesh.cloud.width * mesh.cloud.height;
+  UnionFind uf (n);
+  for (const auto &poly : mesh.polygons)
+  {
+    uf.unite (poly.vertices[0], poly.vertices[1]);
+    uf.unite (poly.vertices[1], poly.vertices[2]);
+  }
+  // Components in the order their first face appears, with their face counts.
+  std::unordered_map<std::size_t, std::size_t> comp_of_root;
+  std::vector<std::size_t> faces;
+  std::vector<std::size_t> comp_of_face (mesh.polygons.size ());
+  for (std::size_t f = 0; f < mesh.polygons.size (); ++f)
+  {
+    const auto it = comp_of_root.emplace (uf.find (mesh.polygons[f].vertices[0]), comp_of_root.size ()).first;
+    if (it->second == faces.size ())
+      faces.push_back (0);
+    ++faces[it->second];
+    comp_of_face[f] = it->second;
+  }
+  std::vector<std::size_t> order (faces.size ());
+  std::iota (order.begin (), order.end (), 0);
+  std::stable_sort (order.begin (), order.end (), [&] (std::size_t a, std::size_t b) { return faces[a] > faces[b]; });
+  std::vector<char> keep (faces.size (), 0);
+  for (std::size_t i = 0; i < std::min (count, order.size ()); ++i)
+    keep[order[i]] = 1;
+  pcl::PolygonMesh out;
+  out.header = mesh.header;
+  out.cloud = mesh.cloud;
+  for (std::size_t f = 0; f < mesh.polygons.size (); ++f)
+    if (keep[comp_of_face[f]])
+      out.polygons.push_back (mesh.polygons[f]);
+  return weldMesh (out);  // drops the vertices of the other components
+}
+
 MeshTopology
 computeMeshTopology (const pcl::PolygonMesh &input, double weld_tolerance)
 {

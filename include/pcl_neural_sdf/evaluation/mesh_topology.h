@@ -38,4 +38,9 @@ pcl::PolygonMesh weldMesh (const pcl::PolygonMesh &mesh, double tolerance = 0.0,
 /** Throws std::invalid_argument on a non-triangle face, an out-of-range index or a non-finite vertex. */
 MeshTopology computeMeshTopology (const pcl::PolygonMesh &mesh, double weld_tolerance = 0.0);
 
+/** The `count` largest connected components (by faces; faces connect through shared vertices after welding within
+  * `weld_tolerance`) as one welded mesh; ties keep the component met first. For evaluating a reconstruction's main
+  * surface apart from the small pieces and inner shells a learner can leave. Throws like computeMeshTopology. */
+pcl::PolygonMesh largestComponents (const pcl::PolygonMesh &mesh, std::size_t count = 1, double weld_tolerance = 0.0);
+
 } // namespace pcl_neural_sdf
