@@ -45,6 +45,7 @@ add_library(pcl_neural_sdf SHARED
   src/meshing/iso_surface.cpp
   src/freehand/tracked_sequence.cpp
   src/freehand/mask_to_points.cpp
+  src/freehand/majority_occupancy.cpp
   src/filters/voxel_occupancy.cpp
   src/simulation/phantom.cpp
   src/simulation/sweep_simulator.cpp

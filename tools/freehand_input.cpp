@@ -38,6 +38,7 @@ freehandOptionDocs ()
       {"-min_count", true, "1", "voxels with fewer points are dropped (speckle)"},
       {"-min_component", true, std::to_string (kDefaultMinComponent), "occupied 26-connected pieces of fewer voxels are dropped (speckle blobs; 0 = keep all)"},
       {"-spc", false, "off", "keep boundary voxels only (surface point cloud) instead of all (volumetric)"},
+      {"-occupancy", true, "majority (sequences), union (clouds)", "union (a voxel is occupied when -min_count mask points fall in it) | majority (when more than half of the pixels that fall in it, of the frames imaging it, are mask pixels: undoes the tracking noise's dilation; sequences only, grid origin 0)"},
       {"-save_cloud", true, "", "write the voxelised cloud (.pcd)"},
       {"-save_volume", true, "", "write the occupancy volume (.vti or .mha)"},
   });
@@ -146,8 +147,13 @@ loadFreehandInput (int argc, char **argv, const std::string &input, PhaseTimer &
   parseValue (argc, argv, "-min_count", min_count);
   parseValue (argc, argv, "-save_cloud", save_cloud);
   parseValue (argc, argv, "-save_volume", save_volume);
+  std::string occupancy = isSequence (input) ? "majority" : "union";  // a point cloud has no frames to vote
+  parseValue (argc, argv, "-occupancy", occupancy);
+  if (occupancy != "union" && occupancy != "majority")
+    throw ToolError ("option -occupancy: use union or majority, not '" + occupancy + "'");
   if (!(grid > 0))
     throw ToolError ("option -grid must be > 0");
+  in.occupancy = occupancy;
   if (min_count < 1 || min_component < 0)
     throw ToolError ("option -min_count must be >= 1 and -min_component >= 0");
   const auto origin = numberList (grid_origin, "-grid_origin");
@@ -177,7 +183,29 @@ loadFreehandInput (int argc, char **argv, const std::string &input, PhaseTimer &
                 std::to_string (in.stats.frames_invalid) + " skipped (INVALID transform or image)");
     if (in.raw->empty ())
       throw ToolError (input + ": the masks select no pixel (empty masks, or -labels/-clip exclude everything)");
+    if (occupancy == "majority")
+    {
+      timer.start ("voxelising", "Majority-vote voxel grid " + std::to_string (grid) + " mm" +
+                                     (hasSwitch (argc, argv, "-spc") ? " (boundary voxels)" : ""));
+      try
+      {
+        in.volume = majorityVoteOccupancy (seq, m2p, grid);
+      }
+      catch (const std::exception &e)
+      {
+        throw ToolError (input + ": " + e.what ());
+      }
+      if (min_component > 1)
+        in.volume.removeSmallComponents (1, std::size_t (min_component));
+      in.min_component = std::size_t (min_component);
+      in.voxels.reset (new pcl::PointCloud<pcl::PointXYZ>);
+      for (const auto &c : in.volume.occupiedCentres (1, hasSwitch (argc, argv, "-spc")))
+        in.voxels->push_back (pcl::PointXYZ (float (c.x ()), float (c.y ()), float (c.z ())));
+      timer.stop (std::to_string (in.voxels->size ()) + " voxels");
+    }
   }
+  else if (occupancy == "majority")
+    throw ToolError ("-occupancy majority needs a tracked sequence (the frames vote), not the point cloud " + input);
   else
   {
     timer.start ("loading", "Loading " + input);
@@ -185,26 +213,29 @@ loadFreehandInput (int argc, char **argv, const std::string &input, PhaseTimer &
     timer.stop (std::to_string (in.raw->size ()) + " points");
   }
 
-  timer.start ("voxelising", "Voxel grid " + std::to_string (grid) + " mm" + (hasSwitch (argc, argv, "-spc") ? " (boundary voxels)" : ""));
-  pcl::VoxelGridOccupancy<pcl::PointXYZ> vg;
-  vg.setInputCloud (in.raw);
-  vg.setLeafSize (grid);
-  vg.setGridOrigin (Eigen::Vector3d (origin[0], origin[1], origin[2]));
-  vg.setMinimumCount (static_cast<std::uint32_t> (min_count));
-  vg.setMinimumComponentSize (std::size_t (min_component));
-  in.min_component = std::size_t (min_component);
-  vg.setBoundaryOnly (hasSwitch (argc, argv, "-spc"));
-  in.voxels.reset (new pcl::PointCloud<pcl::PointXYZ>);
-  try
+  if (occupancy == "union")
   {
-    vg.filter (*in.voxels);
+    timer.start ("voxelising", "Voxel grid " + std::to_string (grid) + " mm" + (hasSwitch (argc, argv, "-spc") ? " (boundary voxels)" : ""));
+    pcl::VoxelGridOccupancy<pcl::PointXYZ> vg;
+    vg.setInputCloud (in.raw);
+    vg.setLeafSize (grid);
+    vg.setGridOrigin (Eigen::Vector3d (origin[0], origin[1], origin[2]));
+    vg.setMinimumCount (static_cast<std::uint32_t> (min_count));
+    vg.setMinimumComponentSize (std::size_t (min_component));
+    in.min_component = std::size_t (min_component);
+    vg.setBoundaryOnly (hasSwitch (argc, argv, "-spc"));
+    in.voxels.reset (new pcl::PointCloud<pcl::PointXYZ>);
+    try
+    {
+      vg.filter (*in.voxels);
+    }
+    catch (const std::exception &e)
+    {
+      throw ToolError (input + ": " + e.what ());
+    }
+    in.volume = vg.getOccupancy ();
+    timer.stop (std::to_string (in.voxels->size ()) + " voxels");
   }
-  catch (const std::exception &e)
-  {
-    throw ToolError (input + ": " + e.what ());
-  }
-  in.volume = vg.getOccupancy ();
-  timer.stop (std::to_string (in.voxels->size ()) + " voxels");
   if (in.voxels->empty ())
     throw ToolError (input + ": no voxel reaches -min_count " + std::to_string (min_count) +
                      (min_component > 1 ? " in a piece of -min_component " + std::to_string (min_component) + " voxels" : ""));
@@ -246,7 +277,8 @@ addFreehandJson (Json &j, const FreehandInput &in, int argc, char **argv)
       .set ("voxels", in.voxels ? in.voxels->size () : 0)
       .set ("grid_mm", in.volume.spacing)
       .set ("min_component_voxels", in.min_component)
-      .set ("surface_point_cloud", hasSwitch (argc, argv, "-spc"));
+      .set ("surface_point_cloud", hasSwitch (argc, argv, "-spc"))
+      .set ("occupancy", in.occupancy);
   j.set ("input_cloud", f);
 }
 } // namespace tools

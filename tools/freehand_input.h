@@ -5,6 +5,7 @@
 #include "neural_options.h"
 
 #include <pcl_neural_sdf/filters/voxel_occupancy.h>
+#include <pcl_neural_sdf/freehand/majority_occupancy.h>
 #include <pcl_neural_sdf/freehand/mask_to_points.h>
 
 namespace pcl_neural_sdf
@@ -34,6 +35,7 @@ struct FreehandInput
   OccupancyVolume volume;
   MaskToPointCloud::Stats stats;
   std::size_t min_component = 0;               ///< the -min_component in use (voxels)
+  std::string occupancy = "union";             ///< -occupancy: union | majority
   bool from_sequence = false;
 };
 

@@ -2,6 +2,7 @@
 
 #include <pcl_neural_sdf/evaluation/surface_distance.h>
 #include <pcl_neural_sdf/filters/voxel_occupancy.h>
+#include <pcl_neural_sdf/freehand/majority_occupancy.h>
 #include <pcl_neural_sdf/meshing/iso_surface.h>
 
 #include "calibration/calibration_solver.h"
@@ -268,54 +269,10 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
   iso.setGaussianSigma (o.sigma);
   auto surface = [&] (const ImageToProbeParameters &p) {
     const Eigen::Matrix4d m = p.matrix ();
-    // The grid spans every frame's region (a planar rectangle: its corners bound it), one empty voxel of margin;
-    // pixels are counted straight into it (millions per round: no point lists).
-    Eigen::Vector3i lo = Eigen::Vector3i::Constant (std::numeric_limits<int>::max ()), hi = -lo;
-    auto cell = [&] (const Eigen::Vector3d &pt) {
-      return Eigen::Vector3i (int (std::floor (pt.x () / o.voxel_mm)), int (std::floor (pt.y () / o.voxel_mm)),
-                              int (std::floor (pt.z () / o.voxel_mm)));
-    };
+    std::vector<Eigen::Matrix4d> a (poses.size ());
     for (std::size_t f = 0; f < poses.size (); ++f)
-    {
-      const Eigen::Vector4i &box = regions[f];
-      if (box[2] < box[0])
-        continue;
-      const Eigen::Matrix4d a = current[f] * m;
-      for (int c = 0; c < 4; ++c)
-      {
-        const Eigen::Vector3i g = cell (apply (a, Eigen::Vector2d (box[(c & 1) ? 2 : 0], box[(c & 2) ? 3 : 1])));
-        lo = lo.cwiseMin (g);
-        hi = hi.cwiseMax (g);
-      }
-    }
-    OccupancyVolume v;
-    v.spacing = o.voxel_mm;
-    v.first_index = lo - Eigen::Vector3i::Ones ();
-    v.dims = hi - lo + Eigen::Vector3i::Constant (3);
-    if (double (v.dims.x ()) * v.dims.y () * v.dims.z () > 1e9)
-      throw std::invalid_argument ("self-calibration: the frames span too large a grid for a voxel of " + std::to_string (o.voxel_mm) + " mm");
-    v.counts.assign (std::size_t (v.dims.x ()) * v.dims.y () * v.dims.z (), 0);
-    std::vector<std::uint32_t> in (v.counts.size (), 0);
-    auto bin = [&] (const Eigen::Vector3d &pt) {
-      const Eigen::Vector3i l = (cell (pt) - v.first_index).cwiseMax (0).cwiseMin (v.dims - Eigen::Vector3i::Ones ());
-      return v.index (l.x (), l.y (), l.z ());
-    };
-    for (std::size_t f = 0; f < poses.size (); ++f)
-    {
-      const Eigen::Matrix4d a = current[f] * m;
-      for (const auto &px : pixels[f])
-        ++in[bin (apply (a, px))];
-      const Eigen::Vector4i &box = regions[f];
-      const Eigen::Vector3d du = a.block<3, 1> (0, 0);
-      for (int y = box[1]; y <= box[3]; ++y)
-      {
-        Eigen::Vector3d pt = apply (a, Eigen::Vector2d (box[0], y));
-        for (int x = box[0]; x <= box[2]; ++x, pt += du)
-          ++v.counts[bin (pt)];
-      }
-    }
-    for (std::size_t k = 0; k < in.size (); ++k)
-      v.counts[k] = 2 * in[k] > v.counts[k] ? 1 : 0;
+      a[f] = current[f] * m;
+    const OccupancyVolume v = majorityVoteOccupancy (a, pixels, regions, o.voxel_mm);
     pcl::PolygonMesh mesh;
     iso.reconstruct (v, mesh);
     return mesh;

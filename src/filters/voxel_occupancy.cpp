@@ -15,6 +15,18 @@
 
 namespace pcl_neural_sdf
 {
+std::vector<Eigen::Vector3d>
+OccupancyVolume::occupiedCentres (std::uint32_t min_count, bool boundary_only) const
+{
+  std::vector<Eigen::Vector3d> out;
+  for (int k = 0; k < dims.z (); ++k)
+    for (int j = 0; j < dims.y (); ++j)
+      for (int i = 0; i < dims.x (); ++i)
+        if (counts[index (i, j, k)] >= min_count && (!boundary_only || isBoundary (i, j, k, min_count)))
+          out.push_back (centre (i, j, k));
+  return out;
+}
+
 bool
 OccupancyVolume::isBoundary (int i, int j, int k, std::uint32_t min_count) const
 {

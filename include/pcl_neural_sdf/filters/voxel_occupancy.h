@@ -39,6 +39,9 @@ struct OccupancyVolume
   /** Occupied (count >= min_count) with at least one of its 6 neighbours empty. */
   bool isBoundary (int i, int j, int k, std::uint32_t min_count) const;
 
+  /** The centres of the occupied voxels (count >= min_count; only boundary ones with `boundary_only`), x fastest. */
+  std::vector<Eigen::Vector3d> occupiedCentres (std::uint32_t min_count, bool boundary_only) const;
+
   /** Builds the volume of `points` (x y z rows) on the grid of the given spacing and origin, with a one-voxel empty
     * margin. Throws std::invalid_argument on spacing <= 0, no points or non-finite coordinates. */
   static OccupancyVolume fromPoints (const std::vector<Eigen::Vector3f> &points, double spacing,

@@ -22,22 +22,14 @@ pcl::VoxelGridOccupancy<PointT>::applyFilter (PointCloud &output)
   volume_ = pcl_neural_sdf::OccupancyVolume::fromPoints (pts, leaf_, origin_);
   if (min_component_ > 1)
     volume_.removeSmallComponents (min_count_, min_component_);
-  const auto &v = volume_;
-  for (int k = 0; k < v.dims.z (); ++k)
-    for (int j = 0; j < v.dims.y (); ++j)
-      for (int i = 0; i < v.dims.x (); ++i)
-      {
-        if (v.counts[v.index (i, j, k)] < min_count_)
-          continue;
-        if (boundary_only_ && !v.isBoundary (i, j, k, min_count_))
-          continue;
-        const Eigen::Vector3d c = v.centre (i, j, k);
-        PointT p;
-        p.x = float (c.x ());
-        p.y = float (c.y ());
-        p.z = float (c.z ());
-        output.push_back (p);
-      }
+  for (const auto &c : volume_.occupiedCentres (min_count_, boundary_only_))
+  {
+    PointT p;
+    p.x = float (c.x ());
+    p.y = float (c.y ());
+    p.z = float (c.z ());
+    output.push_back (p);
+  }
   output.width = static_cast<std::uint32_t> (output.size ());
   output.height = 1;
   output.is_dense = true;
