@@ -184,8 +184,6 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
   std::vector<BoundaryPoint> boundary;
   std::vector<Eigen::Vector4i> regions;  ///< per frame: the selected pixels' bounding box (x0, y0, x1, y1), dilated
   const int w = seq.width, h = seq.height;
-  const double pixel_mm = std::min (res.initial.block<3, 1> (0, 0).norm (), res.initial.block<3, 1> (0, 1).norm ());
-  const int margin = int (std::ceil (o.max_distance_mm / pixel_mm));
   for (std::size_t i = 0; i < seq.frames.size (); i += std::size_t (mapper.getFrameInterval ()))
   {
     const TrackedFrame &f = seq.frames[i];
@@ -209,14 +207,7 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
           boundary.push_back ({Eigen::Vector2d (x, y), poses.size ()});
       }
     res.mask_points += px.size ();
-    Eigen::Vector4i box (w, h, -1, -1);
-    for (const auto &q : px)
-      box = Eigen::Vector4i (std::min (box[0], int (q.x ())), std::min (box[1], int (q.y ())), std::max (box[2], int (q.x ())),
-                             std::max (box[3], int (q.y ())));
-    if (!px.empty ())
-      box = Eigen::Vector4i (std::max (0, box[0] - margin), std::max (0, box[1] - margin), std::min (w - 1, box[2] + margin),
-                             std::min (h - 1, box[3] + margin));
-    regions.push_back (box);
+    regions.push_back (voteRegion (px, w, h, res.initial, o.max_distance_mm));
     poses.push_back (pose);
     times.push_back (f.timestamp);
     pixels.push_back (std::move (px));

@@ -27,8 +27,6 @@ public:
     index_.buildIndex ();
   }
 
-  std::size_t size () const { return data_.rows; }
-
   /** The k nearest points of each query (ascending; exact: unlimited checks, eps 0), row-major n x k, as indices and
     * Euclidean distances. `threads` = 0: all cores. */
   void knn (const PointMatrix &queries, int k, std::vector<int> &idx, std::vector<float> &dist, int threads = 0) const

@@ -74,12 +74,24 @@ majorityVoteOccupancy (const std::vector<Eigen::Matrix4d> &image_to_output, cons
   return v;
 }
 
+Eigen::Vector4i
+voteRegion (const std::vector<Eigen::Vector2d> &px, int w, int h, const Eigen::Matrix4d &i2p, double margin_mm)
+{
+  Eigen::Vector4i box (w, h, -1, -1);
+  if (px.empty ())
+    return box;
+  for (const auto &q : px)
+    box = Eigen::Vector4i (std::min (box[0], int (q.x ())), std::min (box[1], int (q.y ())), std::max (box[2], int (q.x ())),
+                           std::max (box[3], int (q.y ())));
+  const double pixel_mm = std::min (i2p.block<3, 1> (0, 0).norm (), i2p.block<3, 1> (0, 1).norm ());
+  const int margin = pixel_mm > 0 ? int (std::ceil (margin_mm / pixel_mm)) : 0;
+  return Eigen::Vector4i (std::max (0, box[0] - margin), std::max (0, box[1] - margin), std::min (w - 1, box[2] + margin),
+                          std::min (h - 1, box[3] + margin));
+}
+
 OccupancyVolume
 majorityVoteOccupancy (const TrackedSequence &seq, const MaskToPointCloud &mapper, double voxel, double margin_mm)
 {
-  const Eigen::Matrix4d &i2p = mapper.getImageToProbe ();
-  const double pixel_mm = std::min (i2p.block<3, 1> (0, 0).norm (), i2p.block<3, 1> (0, 1).norm ());
-  const int margin = pixel_mm > 0 ? int (std::ceil (margin_mm / pixel_mm)) : 0;
   const int w = seq.width, h = seq.height;
   std::vector<Eigen::Matrix4d> mats;
   std::vector<std::vector<Eigen::Vector2d>> pixels;
@@ -91,18 +103,13 @@ majorityVoteOccupancy (const TrackedSequence &seq, const MaskToPointCloud &mappe
       continue;
     const auto sel = mapper.selectedPixels (seq.frames[i], w, h);
     std::vector<Eigen::Vector2d> px;
-    Eigen::Vector4i box (w, h, -1, -1);
     for (int y = 0; y < h; ++y)
       for (int x = 0; x < w; ++x)
         if (sel[std::size_t (y) * w + x])
-        {
           px.emplace_back (x, y);
-          box = Eigen::Vector4i (std::min (box[0], x), std::min (box[1], y), std::max (box[2], x), std::max (box[3], y));
-        }
     if (px.empty ())
       continue;
-    regions.emplace_back (std::max (0, box[0] - margin), std::max (0, box[1] - margin), std::min (w - 1, box[2] + margin),
-                          std::min (h - 1, box[3] + margin));
+    regions.push_back (voteRegion (px, w, h, mapper.getImageToProbe (), margin_mm));
     mats.push_back (m);
     pixels.push_back (std::move (px));
   }

@@ -21,6 +21,11 @@ OccupancyVolume majorityVoteOccupancy (const std::vector<Eigen::Matrix4d> &image
                                        const std::vector<std::vector<Eigen::Vector2d>> &pixels,
                                        const std::vector<Eigen::Vector4i> &regions, double voxel);
 
+/** The pixels of a frame that vote: its mask pixels' bounding box (x0, y0, x1, y1) grown by `margin_mm` at the
+  * calibration's finer pixel spacing, clipped to the w × h image; (w, h, -1, -1), empty, without mask pixels. */
+Eigen::Vector4i voteRegion (const std::vector<Eigen::Vector2d> &mask_pixels, int w, int h, const Eigen::Matrix4d &image_to_probe,
+                            double margin_mm);
+
 /** The same for a sequence, with `mapper`'s calibration, output frame, frame interval and pixel selection; each
   * frame's region is its mask's bounding box grown by `margin_mm`. Frames without usable transforms or mask pixels
   * are left out. Throws std::invalid_argument when no frame has a mask pixel. */
