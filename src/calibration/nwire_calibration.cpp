@@ -301,7 +301,7 @@ nwireErrors (const NWireData &data, const std::vector<NWireFrame> &frames, const
   e.points = pts.size ();
   for (const auto &p : pts)
   {
-    const double d = ((image_to_probe * Eigen::Vector4d (p.pixel.x (), p.pixel.y (), 0, 1)).head<3> () - p.probe).norm ();
+    const double d = (imageToFrame (image_to_probe, p.pixel) - p.probe).norm ();
     e.errors_mm.push_back (d);
     e.mean_mm += d / pts.size ();
     e.max_mm = std::max (e.max_mm, d);

@@ -124,12 +124,6 @@ poseVelocities (const std::vector<Eigen::Matrix4d> &poses, const std::vector<dou
   return out;
 }
 
-Eigen::Vector3d
-apply (const Eigen::Matrix4d &m, const Eigen::Vector2d &px)
-{
-  return (m * Eigen::Vector4d (px.x (), px.y (), 0, 1)).head<3> ();
-}
-
 /** The least variation of R_f·e over the frames for a unit e, as an angle: RMS ‖R_f e − mean‖ = 2 sin(θ/2). */
 double
 orientationSpreadDeg (const std::vector<Eigen::Matrix4d> &poses)
@@ -158,7 +152,7 @@ change (const ImageToProbeParameters &a, const ImageToProbeParameters &b, int w,
   const Eigen::Matrix4d ma = a.matrix (), mb = b.matrix ();
   corner_mm = imageCornerDistance (ma, mb, w, h);
   if (centre_mm)
-    *centre_mm = (apply (ma, Eigen::Vector2d (0.5 * w, 0.5 * h)) - apply (mb, Eigen::Vector2d (0.5 * w, 0.5 * h))).norm ();
+    *centre_mm = (imageToFrame (ma, Eigen::Vector2d (0.5 * w, 0.5 * h)) - imageToFrame (mb, Eigen::Vector2d (0.5 * w, 0.5 * h))).norm ();
   deg = Eigen::AngleAxisd (rotation (b) * rotation (a).transpose ()).angle () * 180.0 / M_PI;
 }
 } // namespace
@@ -272,7 +266,7 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
   auto mapBoundary = [&] (const ImageToProbeParameters &p) {
     const Eigen::Matrix4d m = p.matrix ();
     for (std::size_t i = 0; i < boundary.size (); ++i)
-      x.row (i) = apply (current[boundary[i].frame] * m, boundary[i].pixel).transpose ();
+      x.row (i) = imageToFrame (current[boundary[i].frame] * m, boundary[i].pixel).transpose ();
   };
   // The self-consistency measure J: the mean distance of the boundary points to the surface, each capped at
   // max_distance (a truncated loss: moving points out of reach cannot lower it); and the inlier count.

@@ -1,4 +1,5 @@
 #include <pcl_neural_sdf/calibration/target_calibration.h>
+#include <pcl_neural_sdf/freehand/tracked_sequence.h>
 
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
@@ -192,7 +193,7 @@ calibratePointTarget (const std::vector<TrackedImagePoints> &frames, const Targe
     const Eigen::Matrix4d M = probeToReference (f) * res.image_to_probe;
     for (const auto &px : f.pixels)
     {
-      errors.push_back (((M * Eigen::Vector4d (px.x (), px.y (), 0, 1)).head<3> () - res.target).norm ());
+      errors.push_back ((imageToFrame (M, px) - res.target).norm ());
       sum2 += errors.back () * errors.back ();
     }
   }
@@ -223,7 +224,7 @@ calibratePlane (const std::vector<TrackedImagePoints> &frames, const ImageToProb
   const Eigen::Matrix4d M0 = initial.matrix ();
   for (const auto &f : frames)
     for (const auto &px : f.pixels)
-      pts.push_back ((probeToReference (f) * M0 * Eigen::Vector4d (px.x (), px.y (), 0, 1)).head<3> ());
+      pts.push_back (imageToFrame (probeToReference (f) * M0, px));
   Eigen::Vector3d c = Eigen::Vector3d::Zero ();
   for (const auto &p : pts)
     c += p / double (pts.size ());
@@ -258,7 +259,7 @@ calibratePlane (const std::vector<TrackedImagePoints> &frames, const ImageToProb
     const Eigen::Matrix4d M = probeToReference (f) * res.image_to_probe;
     for (const auto &px : f.pixels)
     {
-      errors.push_back (res.target.dot ((M * Eigen::Vector4d (px.x (), px.y (), 0, 1)).head<3> ()) - res.plane_offset);
+      errors.push_back (res.target.dot (imageToFrame (M, px)) - res.plane_offset);
       sum2 += errors.back () * errors.back ();
     }
   }

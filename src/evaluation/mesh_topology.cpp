@@ -33,6 +33,29 @@ struct UnionFind
   void unite (std::size_t a, std::size_t b) { p[find (a)] = find (b); }
 };
 
+/** Connected components through shared vertices: a label 0…count−1 per vertex used by a face (in vertex order),
+  * −1 for unused vertices. */
+std::vector<long>
+labelComponents (const std::vector<pcl::Vertices> &polygons, std::size_t n, std::size_t &count)
+{
+  UnionFind uf (n);
+  std::vector<char> used (n, 0);
+  for (const auto &poly : polygons)
+    for (std::size_t c = 0; c < poly.vertices.size (); ++c)
+    {
+      used[poly.vertices[c]] = 1;
+      if (c > 0)
+        uf.unite (poly.vertices[c - 1], poly.vertices[c]);
+    }
+  std::vector<long> label (n, -1);
+  std::unordered_map<std::size_t, long> of_root;
+  for (std::size_t i = 0; i < n; ++i)
+    if (used[i])
+      label[i] = of_root.emplace (uf.find (i), static_cast<long> (of_root.size ())).first->second;
+  count = of_root.size ();
+  return label;
+}
+
 std::uint64_t
 edgeKey (std::uint32_t a, std::uint32_t b)
 {
@@ -143,25 +166,11 @@ pcl::PolygonMesh
 largestComponents (const pcl::PolygonMesh &input, std::size_t count, double weld_tolerance)
 {
   const pcl::PolygonMesh mesh = weldMesh (input, weld_tolerance);
-  const std::size_t n = mesh.cloud.width * mesh.cloud.height;
-  UnionFind uf (n);
+  std::size_t components = 0;
+  const std::vector<long> label = labelComponents (mesh.polygons, mesh.cloud.width * mesh.cloud.height, components);
+  std::vector<std::size_t> faces (components, 0);
   for (const auto &poly : mesh.polygons)
-  {
-    uf.unite (poly.vertices[0], poly.vertices[1]);
-    uf.unite (poly.vertices[1], poly.vertices[2]);
-  }
-  // Components in the order their first face appears, with their face counts.
-  std::unordered_map<std::size_t, std::size_t> comp_of_root;
-  std::vector<std::size_t> faces;
-  std::vector<std::size_t> comp_of_face (mesh.polygons.size ());
-  for (std::size_t f = 0; f < mesh.polygons.size (); ++f)
-  {
-    const auto it = comp_of_root.emplace (uf.find (mesh.polygons[f].vertices[0]), comp_of_root.size ()).first;
-    if (it->second == faces.size ())
-      faces.push_back (0);
-    ++faces[it->second];
-    comp_of_face[f] = it->second;
-  }
+    ++faces[label[poly.vertices[0]]];
   std::vector<std::size_t> order (faces.size ());
   std::iota (order.begin (), order.end (), 0);
   std::stable_sort (order.begin (), order.end (), [&] (std::size_t a, std::size_t b) { return faces[a] > faces[b]; });
@@ -172,7 +181,7 @@ largestComponents (const pcl::PolygonMesh &input, std::size_t count, double weld
   out.header = mesh.header;
   out.cloud = mesh.cloud;
   for (std::size_t f = 0; f < mesh.polygons.size (); ++f)
-    if (keep[comp_of_face[f]])
+    if (keep[label[mesh.polygons[f].vertices[0]]])
       out.polygons.push_back (mesh.polygons[f]);
   return weldMesh (out);  // drops the vertices of the other components
 }
@@ -235,30 +244,19 @@ computeMeshTopology (const pcl::PolygonMesh &input, double weld_tolerance)
       t.consistently_oriented = false;
   }
 
-  // Components over faces (through shared vertices).
-  UnionFind uf (n);
-  for (const auto &f : tris)
-  {
-    uf.unite (f[0], f[1]);
-    uf.unite (f[1], f[2]);
-  }
-  std::unordered_map<std::size_t, std::size_t> comp_of_root;
-  for (std::size_t i = 0; i < n; ++i)
-    if (used[i])
-      comp_of_root.emplace (uf.find (i), comp_of_root.size ());
-  t.components = comp_of_root.size ();
+  const std::vector<long> comp = labelComponents (mesh.polygons, n, t.components);
   std::vector<long> cv (t.components, 0), ce (t.components, 0), cf (t.components, 0), cb (t.components, 0);
   for (std::size_t i = 0; i < n; ++i)
     if (used[i])
-      ++cv[comp_of_root[uf.find (i)]];
+      ++cv[comp[i]];
   for (const auto &f : tris)
-    ++cf[comp_of_root[uf.find (f[0])]];
+    ++cf[comp[f[0]]];
   for (const auto &kv : edges)
-    ++ce[comp_of_root[uf.find (static_cast<std::size_t> (kv.first >> 32))]];
+    ++ce[comp[kv.first >> 32]];
   std::unordered_map<std::size_t, std::size_t> loop_roots;
   for (std::size_t i = 0; i < n; ++i)
     if (on_boundary[i] && loop_roots.emplace (boundary_uf.find (i), i).second)
-      ++cb[comp_of_root[uf.find (i)]];
+      ++cb[comp[i]];
   t.boundary_loops = loop_roots.size ();
 
   t.component_genus.resize (t.components);

@@ -10,11 +10,6 @@ namespace pcl_neural_sdf
 {
 namespace
 {
-Eigen::Vector3d
-apply (const Eigen::Matrix4d &m, const Eigen::Vector2d &px)
-{
-  return (m * Eigen::Vector4d (px.x (), px.y (), 0, 1)).head<3> ();
-}
 } // namespace
 
 OccupancyVolume
@@ -36,7 +31,7 @@ majorityVoteOccupancy (const std::vector<Eigen::Matrix4d> &image_to_output, cons
       continue;
     for (int c = 0; c < 4; ++c)
     {
-      const Eigen::Vector3i g = cell (apply (image_to_output[f], Eigen::Vector2d (box[(c & 1) ? 2 : 0], box[(c & 2) ? 3 : 1])));
+      const Eigen::Vector3i g = cell (imageToFrame (image_to_output[f], Eigen::Vector2d (box[(c & 1) ? 2 : 0], box[(c & 2) ? 3 : 1])));
       lo = lo.cwiseMin (g);
       hi = hi.cwiseMax (g);
     }
@@ -59,12 +54,12 @@ majorityVoteOccupancy (const std::vector<Eigen::Matrix4d> &image_to_output, cons
   {
     const Eigen::Matrix4d &a = image_to_output[f];
     for (const auto &px : pixels[f])
-      ++in[bin (apply (a, px))];
+      ++in[bin (imageToFrame (a, px))];
     const Eigen::Vector4i &box = regions[f];
     const Eigen::Vector3d du = a.block<3, 1> (0, 0);
     for (int y = box[1]; y <= box[3]; ++y)
     {
-      Eigen::Vector3d pt = apply (a, Eigen::Vector2d (box[0], y));
+      Eigen::Vector3d pt = imageToFrame (a, Eigen::Vector2d (box[0], y));
       for (int x = box[0]; x <= box[2]; ++x, pt += du)
         ++v.counts[bin (pt)];
     }

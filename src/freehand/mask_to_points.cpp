@@ -91,7 +91,7 @@ MaskToPointCloud::compute (const TrackedSequence &seq, Stats *stats) const
       for (int x = 0; x < seq.width; ++x)
         if (sel[std::size_t (y) * seq.width + x])
         {
-          const Eigen::Vector4d v = m * Eigen::Vector4d (x, y, 0, 1);
+          const Eigen::Vector3d v = imageToFrame (m, Eigen::Vector2d (x, y));
           cloud->push_back (pcl::PointXYZ (float (v.x ()), float (v.y ()), float (v.z ())));
         }
     st.frames_empty += (cloud->size () == before);

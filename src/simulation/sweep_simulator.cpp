@@ -225,7 +225,7 @@ simulateSweep (const Phantom &phantom, const SweepSettings &s)
     for (int y = 0; y < H; ++y)
       for (int x = 0; x < W; ++x)
       {
-        const V p = (i2t * Eigen::Vector4d (x, y, 0, 1)).head<3> ();
+        const V p = imageToFrame (i2t, Eigen::Vector2d (x, y));
         if ((p.array () < lo.array () - 2.0).any () || (p.array () > hi.array () + 2.0).any ())
           continue;
         if (phantom.sdf (p - s.phantom_offset_mm) + jitter (p) < 0)

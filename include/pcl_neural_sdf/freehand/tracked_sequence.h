@@ -58,6 +58,13 @@ void writeTrackedSequence (const std::string &path, const TrackedSequence &seque
 Eigen::Matrix4d readConfigTransform (const std::string &config_path, const std::string &from, const std::string &to,
                                      double *error = nullptr);
 
+/** Eq. 1 for one image point: pixel (x = column, y = row) → the frame that `image_to_frame` maps into (mm). */
+inline Eigen::Vector3d
+imageToFrame (const Eigen::Matrix4d &image_to_frame, const Eigen::Vector2d &pixel)
+{
+  return (image_to_frame * Eigen::Vector4d (pixel.x (), pixel.y (), 0, 1)).head<3> ();
+}
+
 /** 16 numbers, row-major, as PLUS writes a matrix (in sequence fields, configs and fCal results). Throws
   * std::runtime_error naming `path` and `field` on fewer numbers, a non-number or a non-finite value. */
 Eigen::Matrix4d parsePlusMatrix (const std::string &text, const std::string &path, const std::string &field);
