@@ -295,6 +295,9 @@ TEST (FreehandTools, BadSequencesAndOptionsAreClearErrors)
   expectCleanFailure (runTool (d + "/sphere.igs.mha -config " + dir () + "missing.xml " + out, kReconstruct), "missing.xml", out);
   expectCleanFailure (runTool (d + "/sphere.igs.mha -config " + d + "/sphere_config.xml " + out + " -method magic", kReconstruct),
                       "-method", out);
+  // Union-only options with the (default) majority vote: said, not silently ignored.
+  expectCleanFailure (runTool (d + "/sphere.igs.mha -config " + d + "/sphere_config.xml " + out + " -method iso -min_count 3", kReconstruct),
+                      "-occupancy union only", out);
   expectCleanFailure (runTool (dir () + "simx -phantom teapot", kSimulate), "teapot", out);
 }
 

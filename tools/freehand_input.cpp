@@ -34,8 +34,8 @@ freehandOptionDocs ()
   auto d = maskSequenceOptionDocs ();
   d.insert (d.end (), {
       {"-grid", true, "0.5", "voxel size in mm (paper Table V: 0.5 EM tracker, 0.1 optical, 0.2 carotid)"},
-      {"-grid_origin", true, "0,0,0", "fixed origin of the voxel grid, mm"},
-      {"-min_count", true, "1", "voxels with fewer points are dropped (speckle)"},
+      {"-grid_origin", true, "0,0,0", "fixed origin of the voxel grid, mm (-occupancy union only)"},
+      {"-min_count", true, "1", "voxels with fewer points are dropped (speckle; -occupancy union only)"},
       {"-min_component", true, std::to_string (kDefaultMinComponent), "occupied 26-connected pieces of fewer voxels are dropped (speckle blobs; 0 = keep all)"},
       {"-spc", false, "off", "keep boundary voxels only (surface point cloud) instead of all (volumetric)"},
       {"-occupancy", true, "majority (sequences), union (clouds)", "union (a voxel is occupied when -min_count mask points fall in it) | majority (when more than half of the pixels that fall in it, of the frames imaging it, are mask pixels: undoes the tracking noise's dilation; sequences only, grid origin 0)"},
@@ -154,6 +154,11 @@ loadFreehandInput (int argc, char **argv, const std::string &input, PhaseTimer &
   if (!(grid > 0))
     throw ToolError ("option -grid must be > 0");
   in.occupancy = occupancy;
+  if (occupancy == "majority")
+    for (const char *union_only : {"-min_count", "-grid_origin"})
+      if (hasSwitch (argc, argv, union_only))
+        throw ToolError (std::string ("option ") + union_only +
+                         " applies to -occupancy union only (the majority vote counts pixels, on a grid anchored at 0)");
   if (min_count < 1 || min_component < 0)
     throw ToolError ("option -min_count must be >= 1 and -min_component >= 0");
   const auto origin = numberList (grid_origin, "-grid_origin");
