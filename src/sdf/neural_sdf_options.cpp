@@ -52,11 +52,12 @@ NeuralSdfOptions::preset (const std::string &name)
     o.disc_width = 64;
     o.disc_init = DiscriminatorInit::Default;
     o.adversarial_samples = AdversarialSamples::Projected;
-    // A whole warm-up + cosine schedule over 400 steps. Measured on the simulated vertebra / torus / carotid
-    // (docs/method.md): better than 700 steps, and than 2000 capped by convergence detection (which stopped at
-    // ~1300 with the rate still high: the carotid became a blob of 3x its volume, CD-L1 2.79 vs 1.25 mm).
-    o.iterations = 400;
-    o.warmup_iterations = 40;
+    // A whole warm-up + cosine schedule over 800 steps. Measured on the majority-vote input of the simulated vertebra /
+    // torus / carotid over 4 learner seeds (docs/benchmarks.md): the right components and genus in 12 of 12 runs
+    // (400 steps: 9 of 12, the vertebra's foramen closing or a crumb apart; 600: 10 of 12) for CD-L1 +0 / +4 / +3 %.
+    // Longer with the rate still high is worse (2000 capped by convergence detection: the carotid a blob, docs/method.md).
+    o.iterations = 800;
+    o.warmup_iterations = 80;
     o.learning_rate = 2e-3;  // convergence detection (plateau_window) stays off, as in the reference
     o.downsample_method = DownsampleMethod::Random;
     o.resolution = 192;
