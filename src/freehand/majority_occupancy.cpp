@@ -8,10 +8,6 @@
 
 namespace pcl_neural_sdf
 {
-namespace
-{
-} // namespace
-
 OccupancyVolume
 majorityVoteOccupancy (const std::vector<Eigen::Matrix4d> &image_to_output, const std::vector<std::vector<Eigen::Vector2d>> &pixels,
                        const std::vector<Eigen::Vector4i> &regions, double voxel)
