@@ -14,6 +14,7 @@
 
 #include <Eigen/Geometry>
 
+#include <cmath>
 #include <fstream>
 #include <random>
 
@@ -113,6 +114,67 @@ simulatedData (const ImageToProbeParameters &truth, int frames, double noise_px,
   both (d.validation, frames / 2);
   return d;
 }
+
+/** Frames of a probe moving smoothly over the phantom (one frame every 0.08 s): the dots are what the image shows at
+  * time t, the recorded pose is the tracker's at t − latency_s (so the pose at timestamp + latency matches the image). */
+NWireData
+movingProbeData (const ImageToProbeParameters &truth, int frames, double noise_px, double latency_s, std::uint64_t seed)
+{
+  NWireData d;
+  d.patterns = fcalPatterns ();
+  std::mt19937_64 rng (seed);
+  std::normal_distribution<double> n (0, noise_px);
+  Eigen::Matrix3d R0;
+  R0 << 1, 0, 0, 0, 0, -1, 0, 1, 0;
+  const Eigen::Matrix4d image_to_probe = truth.matrix ();
+  const Eigen::Matrix3d probe_axes = truth.matrix ().block<3, 3> (0, 0).colwise ().normalized ().transpose ();
+  auto probeToPhantom = [&] (double t) {
+    const Eigen::Matrix3d R = (Eigen::AngleAxisd (0.2 * std::sin (1.1 * t), Eigen::Vector3d::UnitX ()) *
+                               Eigen::AngleAxisd (0.2 * std::sin (0.9 * t + 1), Eigen::Vector3d::UnitY ()) *
+                               Eigen::AngleAxisd (0.15 * std::sin (1.3 * t + 2), Eigen::Vector3d::UnitZ ()))
+                                  .toRotationMatrix () * R0;
+    const Eigen::Vector3d image_origin (22 + 3 * std::sin (1.2 * t), 20 + 10 * std::sin (1.5 * t), -6 + 2 * std::sin (1.7 * t));
+    Eigen::Matrix4d m = Eigen::Matrix4d::Identity ();
+    m.block<3, 3> (0, 0) = R * probe_axes;
+    m.block<3, 1> (0, 3) = image_origin - m.block<3, 3> (0, 0) * image_to_probe.block<3, 1> (0, 3);
+    return m;
+  };
+  auto fill = [&] (std::vector<NWireFrame> &out, int count, double t0) {
+    for (int i = 0; i < count; ++i)
+    {
+      const double t = t0 + 0.08 * i;
+      NWireFrame f;
+      f.timestamp = t;
+      f.probe_to_tracker = probeToPhantom (t - latency_s);
+      const Eigen::Matrix4d phantom_to_image = (probeToPhantom (t) * image_to_probe).inverse ();
+      bool ok = true;
+      for (const auto &p : d.patterns)
+        for (const auto &w : p.wires)
+        {
+          const Eigen::Vector3d a = (phantom_to_image * w.front.homogeneous ()).head<3> (),
+                                b = (phantom_to_image * w.back.homogeneous ()).head<3> ();
+          const double s = -a.z () / (b.z () - a.z ());
+          ok = ok && s > 0.02 && s < 0.98;
+          f.dots.push_back ((a + s * (b - a)).head<2> () + Eigen::Vector2d (n (rng), n (rng)));
+        }
+      if (ok)
+        out.push_back (f);
+    }
+  };
+  fill (d.calibration, frames, 0.0);
+  fill (d.validation, frames / 2, 100.0);
+  return d;
+}
+
+ImageToProbeParameters
+typicalCalibration ()
+{
+  ImageToProbeParameters truth;
+  truth.angle_axis = Eigen::Vector3d (0.1, -0.2, 1.6);
+  truth.translation = Eigen::Vector3d (11, 48, -0.4);
+  truth.scale = Eigen::Vector2d (0.078, 0.074);
+  return truth;
+}
 } // namespace
 
 TEST (NWireCalibration, MiddleWireBySimilarTriangles)
@@ -148,14 +210,30 @@ TEST (NWireCalibration, RealFcalDataNoWorseThanPlus)
   EXPECT_NEAR (plus_val.trimmed_mean_mm, 0.539, 0.005);
 
   const NWireCalibrationResult r = calibrateNWire (d);
+  std::cout << r.selection.reason << "\n";
+  for (const auto &c : r.selection.candidates)
+    std::cout << "  " << c.model.label () << ": CV " << c.cv_mm << " (mean " << c.cv_mean_mm << ") mm\n";
   std::cout << "calibration " << r.calibration.trimmed_mean_mm << " (all " << r.calibration.mean_mm << ") mm, validation "
             << r.validation.trimmed_mean_mm << " (all " << r.validation.mean_mm << ") mm; PLUS "
             << plus_cal.trimmed_mean_mm << " / " << plus_val.trimmed_mean_mm << "\n" << r.ceres_summary << "\n";
-  EXPECT_LE (r.calibration.trimmed_mean_mm, d.plus_calibration_mean_mm);
+  // Held-out error is what the defaults are chosen by: validation no worse than PLUS; the calibration frames need not
+  // be fitted harder than PLUS does (that costs validation error on these data, docs/method.md).
   EXPECT_LE (r.validation.trimmed_mean_mm, d.plus_validation_mean_mm);
+  EXPECT_LE (r.calibration.trimmed_mean_mm, 1.01 * d.plus_calibration_mean_mm);
   EXPECT_LT (maxCornerDistance (r.image_to_probe, d.plus_image_to_probe, 820, 616), 1.0);
-  ASSERT_EQ (r.parameter_stddev.size (), 9u);  // with the shear (the default, as PLUS)
+  ASSERT_EQ (r.parameter_stddev.size (), r.model.shear ? 9u : 8u);
   EXPECT_EQ (r.calibration.wire_names.size (), 9u);
+  // The cross-validated choice is never worse than least squares by more than 1 %, and fCal 2.0's two frame sets
+  // agree (no warning).
+  for (const auto &c : r.selection.candidates)
+  {
+    if (c.model.robust_scale_mm == 0 && c.model.shear == r.model.shear && c.model.residual == r.model.residual)
+    {
+      EXPECT_LE (r.cross_validated_mm, 1.01 * c.cv_mm);
+    }
+  }
+  EXPECT_TRUE (r.warnings.empty ()) << r.warnings.front ();
+  EXPECT_TRUE (std::isfinite (d.calibration.front ().timestamp));
 }
 
 TEST (NWireCalibration, SimulatedPhantomRecoversTheKnownCalibration)
@@ -202,6 +280,168 @@ TEST (NWireCalibration, DegenerateInputIsAnErrorOrAWarning)
   }
   EXPECT_TRUE (flagged);
   EXPECT_THROW (readFcalNWireData ("/nonexistent/results.xml", kConfig), std::runtime_error);
+}
+
+TEST (NWireCalibration, FoldsAreDealtByFrame)
+{
+  const std::vector<int> f = frameFolds (103, 5);
+  ASSERT_EQ (f.size (), 103u);
+  std::vector<int> sizes (5, 0);
+  for (std::size_t i = 0; i < f.size (); ++i)
+  {
+    ASSERT_GE (f[i], 0);
+    ASSERT_LT (f[i], 5);
+    if (i > 0)
+      EXPECT_TRUE (f[i] == f[i - 1] || f[i] == f[i - 1] + 1) << "frame " << i;  // runs of consecutive frames
+    ++sizes[f[i]];
+  }
+  for (int n : sizes)
+    EXPECT_TRUE (n == 20 || n == 21) << n;
+  EXPECT_THROW (frameFolds (3, 5), std::invalid_argument);
+  EXPECT_THROW (frameFolds (30, 1), std::invalid_argument);
+  // The calibration's folds are those of its frames: one fold per frame, every fold used, its three N's together.
+  const NWireData d = simulatedData (typicalCalibration (), 40, 0.5, true, 11);
+  NWireCalibrationOptions o;
+  o.residual = NWireResidual::middle_wire;
+  const NWireCalibrationResult r = calibrateNWire (d, o);
+  EXPECT_EQ (r.selection.frame_fold, frameFolds (d.calibration.size (), o.folds));
+  EXPECT_EQ (r.selection.candidates.size (), 2u * o.robust_candidates_mm.size ());  // loss × shear
+  EXPECT_TRUE (std::isfinite (r.cross_validated_mm));
+  EXPECT_FALSE (r.selection.reason.empty ());
+}
+
+namespace
+{
+/** The least-squares candidate's CV error of the chosen parameterisation and residual. */
+double
+leastSquaresCv (const NWireCalibrationResult &r)
+{
+  for (const auto &c : r.selection.candidates)
+    if (c.model.robust_scale_mm == 0 && c.model.shear == r.model.shear && c.model.residual == r.model.residual)
+      return c.cv_mm;
+  return std::nan ("");
+}
+} // namespace
+
+TEST (NWireCalibration, CrossValidationChoosesARobustLossOnGrossOutliers)
+{
+  NWireData d = simulatedData (typicalCalibration (), 80, 0.5, true, 21);
+  // 10 % of the (frame, N) observations: the diagonal wire's dot misplaced by 40 px (a reflection picked instead).
+  std::mt19937_64 rng (5);
+  for (auto *set : {&d.calibration, &d.validation})
+    for (auto &f : *set)
+      for (std::size_t p = 0; p < 3; ++p)
+        if (std::uniform_real_distribution<double> (0, 1) (rng) < 0.1)
+          f.dots[3 * p + 1] += Eigen::Vector2d (40, 25);
+  const NWireCalibrationResult r = calibrateNWire (d);
+  std::cout << r.selection.reason << "\n";
+  EXPECT_GT (r.model.robust_scale_mm, 0) << r.selection.reason;
+  EXPECT_LE (r.cross_validated_mm, leastSquaresCv (r) * 1.01);
+  ASSERT_EQ (r.selection.candidates.size (), 16u);  // 4 losses × 2 parameterisations × 2 residuals
+}
+
+TEST (NWireCalibration, CrossValidationChoosesLeastSquaresOnGaussianNoise)
+{
+  // 6 px noise: 3D errors of ~0.5 mm, where a Huber scale of 0.5 mm acts and would cost efficiency.
+  const NWireData d = simulatedData (typicalCalibration (), 80, 6.0, true, 22);
+  NWireCalibrationOptions o;
+  o.residual = NWireResidual::middle_wire;
+  const NWireCalibrationResult r = calibrateNWire (d, o);
+  std::cout << r.selection.reason << "\n";
+  EXPECT_EQ (r.model.robust_scale_mm, 0) << r.selection.reason;
+  EXPECT_LE (r.cross_validated_mm, leastSquaresCv (r) * 1.01);
+  // Explicit settings override the choice.
+  o.robust_scale_mm = 1.0;
+  o.shear = NWireShear::with;
+  const NWireCalibrationResult given = calibrateNWire (d, o);
+  EXPECT_EQ (given.model.robust_scale_mm, 1.0);
+  EXPECT_TRUE (given.model.shear);
+  EXPECT_EQ (given.selection.candidates.size (), 1u);
+  EXPECT_EQ (given.parameter_stddev.size (), 9u);
+  o.folds = 0;
+  EXPECT_TRUE (std::isnan (calibrateNWire (d, o).cross_validated_mm));
+  o.robust_scale_mm = -1;
+  EXPECT_THROW (calibrateNWire (d, o), std::invalid_argument);  // something to choose, no folds
+}
+
+TEST (NWireCalibration, WireLineDistanceMatchesHandComputedGeometry)
+{
+  NWireData d;
+  d.patterns = {fcalPatterns ()[0]};  // wires x = 30 | (55 → 35 as y 0 → 40) | x = 60, all at z = 20
+  d.phantom_to_reference.block<3, 1> (0, 3) = Eigen::Vector3d (1, 0, 0);
+  NWireFrame f;
+  f.probe_to_tracker.block<3, 1> (0, 3) = Eigen::Vector3d (0, 5, 0);  // Reference = Tracker
+  f.dots.assign (3, Eigen::Vector2d (250, 100));
+  Eigen::Matrix4d image_to_probe = Eigen::Matrix4d::Zero ();  // u → x, v → z, 0.1 mm/px
+  image_to_probe (0, 0) = 0.1;
+  image_to_probe (2, 1) = 0.1;
+  image_to_probe (1, 2) = 0.1;
+  image_to_probe (3, 3) = 1;
+  // The dot lands at (25, 5, 10) in the Reference frame; the wires there are x = 31 | through (56, 0) along
+  // (−20, 40) | x = 61, at z = 20.
+  const std::vector<double> dist = wireLineDistances (d, f, image_to_probe);
+  ASSERT_EQ (dist.size (), 3u);
+  EXPECT_NEAR (dist[0], std::sqrt (6.0 * 6.0 + 10.0 * 10.0), 1e-9);
+  const double in_plane = std::fabs (-31.0 * 40.0 - 5.0 * -20.0) / std::sqrt (20.0 * 20.0 + 40.0 * 40.0);  // |(25−56, 5) × dir|
+  EXPECT_NEAR (dist[1], std::sqrt (in_plane * in_plane + 10.0 * 10.0), 1e-9);
+  EXPECT_NEAR (dist[2], std::sqrt (36.0 * 36.0 + 10.0 * 10.0), 1e-9);
+  // Noise-free frames through the true calibration lie on their wires; the wire-line fit recovers it.
+  const ImageToProbeParameters truth = typicalCalibration ();
+  const NWireData clean = simulatedData (truth, 30, 0.0, true, 9);
+  for (double x : wireLineDistances (clean, clean.calibration[3], truth.matrix ()))
+    EXPECT_LT (x, 1e-9);
+  NWireCalibrationOptions o;
+  o.residual = NWireResidual::wire_lines;
+  o.robust_scale_mm = 0;
+  o.shear = NWireShear::without;
+  o.folds = 0;
+  const NWireCalibrationResult r = calibrateNWire (clean, o);
+  EXPECT_LT (imageCornerDistance (r.image_to_probe, truth.matrix (), 640, 480), 1e-4);
+  EXPECT_LT (r.calibration.wire_line_mean_mm, 1e-6);
+}
+
+TEST (NWireCalibration, ShiftedValidationFramesAreWarned)
+{
+  NWireData d = simulatedData (typicalCalibration (), 60, 0.5, true, 31);
+  NWireCalibrationOptions o;
+  o.residual = NWireResidual::middle_wire;
+  o.shear = NWireShear::without;
+  EXPECT_TRUE (calibrateNWire (d, o).warnings.empty ());
+  for (auto &f : d.validation)  // the first N's dots 10 px to the right: the phantom moved between the acquisitions
+    for (int k = 0; k < 3; ++k)
+      f.dots[k] += Eigen::Vector2d (10, 0);
+  const NWireCalibrationResult r = calibrateNWire (d, o);
+  for (const auto &w : r.warnings)
+    std::cout << "warning: " << w << "\n";
+  ASSERT_EQ (r.warnings.size (), 4u);  // the error ratio, then the three wires of the first N
+  EXPECT_NE (r.warnings[0].find ("validation error"), std::string::npos);
+  EXPECT_NE (r.warnings[0].find ("time"), std::string::npos);
+  EXPECT_NE (r.warnings[1].find (d.patterns[0].wires[0].name), std::string::npos);
+  EXPECT_NEAR ((r.validation.wire_mean_px[0] - r.calibration.wire_mean_px[0]).x (), 10, 0.5);
+}
+
+TEST (NWireCalibration, TemporalOffsetIsRecovered)
+{
+  const ImageToProbeParameters truth = typicalCalibration ();
+  const NWireData d = movingProbeData (truth, 150, 0.5, 0.1, 41);
+  ASSERT_GT (d.calibration.size (), 60u);
+  NWireCalibrationOptions o;
+  o.residual = NWireResidual::middle_wire;
+  o.robust_scale_mm = 0;
+  o.shear = NWireShear::without;
+  const NWireCalibrationResult without = calibrateNWire (d, o);
+  o.estimate_time_offset = true;
+  const NWireCalibrationResult with = calibrateNWire (d, o);
+  std::cout << "latency 0.1 s: estimated " << with.time_offset_s << " s; validation " << without.validation.trimmed_mean_mm
+            << " -> " << with.validation.trimmed_mean_mm << " mm\n";
+  EXPECT_NEAR (with.time_offset_s, 0.1, 0.01);
+  EXPECT_LT (with.validation.trimmed_mean_mm, 0.5 * without.validation.trimmed_mean_mm);
+  EXPECT_LT (imageCornerDistance (with.image_to_probe, truth.matrix (), 640, 480), 0.5);
+  EXPECT_EQ (with.parameter_stddev.size (), 9u);  // 8 + the offset
+  NWireData no_times = d;
+  for (auto &f : no_times.calibration)
+    f.timestamp = std::nan ("");
+  EXPECT_THROW (calibrateNWire (no_times, o), std::invalid_argument);
 }
 
 namespace

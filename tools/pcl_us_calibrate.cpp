@@ -23,6 +23,9 @@ optionDocs ()
 {
   const NWireCalibrationOptions d;
   const SelfCalibrationOptions sc;
+  std::string candidates;
+  for (double c : d.robust_candidates_mm)
+    candidates += (candidates.empty () ? "" : ", ") + num (c);
   std::vector<OptionDoc> docs{
           {"-mode", true, "nwire", "nwire (N-wire phantom, PLUS fCal results) | point (cross-wire / stylus tip) | plane (single wall) "
                                    "| self (a tracked mask sweep agrees with one surface)"},
@@ -32,9 +35,16 @@ optionDocs ()
           {"-config", true, "", "nwire: PLUS device-set config with the phantom definition and Phantom->Reference; "
                                 "self: PLUS config with the initial Image->Probe (else the sequence's ImageToProbe)"},
           {"-o", true, "", "write a PLUS config holding <Transform From=\"Image\" To=\"Probe\" Matrix=... Error=...>"},
-          {"-robust", true, num (d.robust_scale_mm), "Huber loss scale on the 3D residual, mm (0 = least squares; self: " +
-                                                     num (sc.robust_scale_mm) + ")"},
-          {"-no_shear", false, "off", "nwire: 8 parameters (rotation, translation, 2 scales) instead of 9 (+ shear, as PLUS)"},
+          {"-robust", true, "auto", "Huber loss scale on the residual, mm (0 = least squares); nwire: auto = chosen by "
+                                    "cross-validation among " + candidates + "; point, plane: auto = " +
+                                    num (TargetCalibrationOptions{}.robust_scale_mm) + "; self: auto = " + num (sc.robust_scale_mm)},
+          {"-shear", true, "auto", "nwire: auto (cross-validated) | on (9 parameters: rotation, translation, 2 scales, shear, as "
+                                   "PLUS) | off (8)"},
+          {"-no_shear", false, "off", "nwire: the same as -shear off"},
+          {"-residual", true, "auto", "nwire: auto (cross-validated) | middle (PLUS's 3D middle-wire point) | lines (every dot's "
+                                      "distance to its wire line)"},
+          {"-folds", true, num (d.folds), "nwire: k of the k-fold cross-validation over calibration frames, contiguous in "
+                                          "time (0 = none, with -robust, -shear and -residual all given)"},
           {"-trim", true, num (d.trim_fraction), "nwire: re-solve without this worst fraction of points (0 = off)"},
           {"-outlier", true, num (d.outlier_mm), "nwire: report calibration points with a 3D error above this, mm"},
           {"-min_frames", true, num (double (d.min_frames)), "nwire: fewer calibration frames is an error (point, plane: 6)"},
@@ -43,7 +53,8 @@ optionDocs ()
           {"-max_points", true, num (double (sc.max_points)), "self: mask-boundary points in the fit (a seeded random subset)"},
           {"-max_distance", true, num (sc.max_distance_mm), "self: boundary points farther from the surface are left out, mm"},
           {"-estimate_scale", false, "off", "self: refine the pixel scales too"},
-          {"-estimate_time_offset", false, "off", "self: refine the temporal offset (tracker latency) too: poses at timestamp + dt"},
+          {"-estimate_time_offset", false, "off", "nwire, self: refine the temporal offset (tracker latency) too: poses at "
+                                                  "timestamp + dt, moved along their velocities"},
           {"-seed", true, num (double (sc.seed)), "self: seed of the point subset"},
           {"-mesh", true, "", "self: write the surface of the refined calibration (.ply/.stl/.obj/.vtk)"},
           {"-json", true, "", "write the result as JSON"},
@@ -99,13 +110,55 @@ errorsJson (const CalibrationErrors &e)
   return j;
 }
 
+/** The cross-validation table: each candidate setting's held-out error, the chosen one marked, and why. */
+void
+printSelection (const NWireModelSelection &sel)
+{
+  if (sel.folds == 0)
+  {
+    std::printf ("Setting: %s\n", sel.reason.c_str ());
+    return;
+  }
+  std::printf ("Cross-validation, %d folds of consecutive frames (held-out error: PLUS measure, mean of all), mm:\n", sel.folds);
+  for (std::size_t i = 0; i < sel.candidates.size (); ++i)
+  {
+    const auto &c = sel.candidates[i];
+    if (!c.failure.empty ())
+      std::printf ("    %-44s failed: %s\n", c.model.label ().c_str (), c.failure.c_str ());
+    else
+      std::printf ("  %s %-44s %.4f   %.4f mm\n", i == sel.chosen ? "*" : " ", c.model.label ().c_str (), c.cv_mm, c.cv_mean_mm);
+  }
+  std::printf ("Choice: %s\n", sel.reason.c_str ());
+}
+
+Json
+selectionJson (const NWireModelSelection &sel)
+{
+  Json j, candidates;
+  for (const auto &c : sel.candidates)
+  {
+    Json cj;
+    cj.set ("robust_scale_mm", c.model.robust_scale_mm).set ("shear", c.model.shear);
+    cj.set ("residual", c.model.residual == NWireResidual::wire_lines ? "lines" : "middle");
+    if (c.failure.empty ())
+      cj.set ("cv_mm", c.cv_mm).set ("cv_mean_mm", c.cv_mean_mm);
+    else
+      cj.set ("failure", c.failure);
+    candidates.set (c.model.label (), cj);
+  }
+  j.set ("folds", sel.folds).set ("chosen", sel.candidates[sel.chosen].model.label ()).set ("reason", sel.reason);
+  j.set ("candidates", candidates);
+  return j;
+}
+
 /** Point-target and plane modes: 11 unknowns each (ImageToProbe 8 + the target 3). */
 int
 runTarget (const std::string &mode, const std::string &points_csv, const std::string &init_config, const std::string &out,
-           const std::string &json_path, const NWireCalibrationOptions &nwire_options)
+           const std::string &json_path, double robust_scale_mm)
 {
   TargetCalibrationOptions o;
-  o.robust_scale_mm = nwire_options.robust_scale_mm;
+  if (robust_scale_mm >= 0)
+    o.robust_scale_mm = robust_scale_mm;
   PhaseTimer timer;
   timer.start ("loading_s", "Reading " + points_csv);
   std::vector<TrackedImagePoints> frames;
@@ -170,11 +223,13 @@ runTarget (const std::string &mode, const std::string &points_csv, const std::st
 
 /** Self-consistency mode: refine ImageToProbe so the mask boundaries of the sweep agree with one surface. */
 int
-runSelf (int argc, char **argv, const std::string &sequence, const std::string &out, const std::string &json_path)
+runSelf (int argc, char **argv, const std::string &sequence, const std::string &out, const std::string &json_path,
+         double robust_scale_mm)
 {
   SelfCalibrationOptions o;
   std::string mesh_path;
-  parseValue (argc, argv, "-robust", o.robust_scale_mm);
+  if (robust_scale_mm >= 0)
+    o.robust_scale_mm = robust_scale_mm;
   parseValue (argc, argv, "-voxel", o.voxel_mm);
   parseValue (argc, argv, "-rounds", o.rounds);
   parseValue (argc, argv, "-max_points", o.max_points);
@@ -264,11 +319,32 @@ run (int argc, char **argv)
   parseValue (argc, argv, "-config", config);
   parseValue (argc, argv, "-o", out);
   parseValue (argc, argv, "-json", json_path);
-  parseValue (argc, argv, "-robust", o.robust_scale_mm);
+  std::string robust = "auto", shear = "auto", residual = "auto";
+  parseValue (argc, argv, "-robust", robust);
+  parseValue (argc, argv, "-shear", shear);
+  parseValue (argc, argv, "-residual", residual);
+  parseValue (argc, argv, "-folds", o.folds);
   parseValue (argc, argv, "-trim", o.trim_fraction);
   parseValue (argc, argv, "-outlier", o.outlier_mm);
   parseValue (argc, argv, "-min_frames", o.min_frames);
-  o.estimate_shear = !hasSwitch (argc, argv, "-no_shear");
+  o.estimate_time_offset = hasSwitch (argc, argv, "-estimate_time_offset");
+  if (robust != "auto")
+  {
+    std::istringstream rs (robust);
+    if (!(rs >> o.robust_scale_mm) || !rs.eof () || !(o.robust_scale_mm >= 0) || !std::isfinite (o.robust_scale_mm))
+      throw ToolError ("option -robust: auto or a Huber scale >= 0 in mm (0 = least squares), not '" + robust + "'");
+  }
+  if (hasSwitch (argc, argv, "-no_shear"))
+    shear = "off";
+  if (shear != "auto" && shear != "on" && shear != "off")
+    throw ToolError ("option -shear: use auto, on or off, not '" + shear + "'");
+  o.shear = shear == "on" ? NWireShear::with : shear == "off" ? NWireShear::without : NWireShear::automatic;
+  if (residual != "auto" && residual != "middle" && residual != "lines")
+    throw ToolError ("option -residual: use auto, middle or lines, not '" + residual + "'");
+  o.residual = residual == "middle" ? NWireResidual::middle_wire
+                                    : residual == "lines" ? NWireResidual::wire_lines : NWireResidual::automatic;
+  if (o.folds < 0 || o.folds == 1)
+    throw ToolError ("option -folds: 0 (no cross-validation) or at least 2, not " + std::to_string (o.folds));
   std::string points_csv, init_config;
   parseValue (argc, argv, "-points", points_csv);
   parseValue (argc, argv, "-init", init_config);
@@ -290,9 +366,9 @@ run (int argc, char **argv)
   if (!json_path.empty ())
     checkWritable (json_path, {".json"});
   if (mode == "self")
-    return runSelf (argc, argv, positional[0], out, json_path);
+    return runSelf (argc, argv, positional[0], out, json_path, o.robust_scale_mm);
   if (mode != "nwire")
-    return runTarget (mode, points_csv, init_config, out, json_path, o);
+    return runTarget (mode, points_csv, init_config, out, json_path, o.robust_scale_mm);
 
   PhaseTimer timer;
   timer.start ("loading_s", "Reading " + results + " and " + config);
@@ -307,7 +383,7 @@ run (int argc, char **argv)
   }
   timer.stop (std::to_string (data.calibration.size ()) + " calibration, " + std::to_string (data.validation.size ()) +
               " validation frames, " + std::to_string (data.patterns.size ()) + " N patterns");
-  timer.start ("calibration_s", "N-wire calibration (linear start, then Ceres)");
+  timer.start ("calibration_s", "N-wire calibration (cross-validated choice of the setting, linear start, then Ceres)");
   NWireCalibrationResult r;
   try
   {
@@ -320,16 +396,24 @@ run (int argc, char **argv)
   timer.stop (std::to_string (r.ceres_iterations) + " Ceres iterations");
 
   const bool have_plus = data.plus_calibration_mean_mm >= 0;
-  std::printf ("N-wire calibration: minimised the 3D middle-wire residual over %s (Huber %g mm%s)\n",
-               o.estimate_shear ? "rotation, translation, 2 scales, shear" : "rotation, translation, 2 scales",
-               o.robust_scale_mm, o.trim_fraction > 0 ? (", worst " + std::to_string (o.trim_fraction) + " re-solved without").c_str () : "");
+  printSelection (r.selection);
+  std::printf ("N-wire calibration: %s%s%s\n", r.model.label ().c_str (),
+               o.trim_fraction > 0 ? (", worst " + num (o.trim_fraction) + " re-solved without").c_str () : "",
+               o.estimate_time_offset ? ", with the time offset" : "");
   std::printf ("ImageToProbe:\n%s", matrixText (r.image_to_probe).c_str ());
-  std::printf ("3D reprojection error, mm (PLUS measure = mean over the best 95 %%; then all points)\n");
-  std::printf ("  calibration %4zu points: %.4f   all %.4f +- %.4f, max %.3f\n", r.calibration.points,
-               r.calibration.trimmed_mean_mm, r.calibration.mean_mm, r.calibration.stddev_mm, r.calibration.max_mm);
+  if (o.estimate_time_offset)
+    std::printf ("Temporal offset: %.4f s (a frame's pose is the tracker's at its timestamp + this)\n", r.time_offset_s);
+  std::printf ("3D reprojection error, mm (PLUS measure = mean over the best 95 %%; then all points; then every dot's "
+               "distance to its wire)\n");
+  std::printf ("  calibration %4zu points: %.4f   all %.4f +- %.4f, max %.3f   dots to wires %.4f\n", r.calibration.points,
+               r.calibration.trimmed_mean_mm, r.calibration.mean_mm, r.calibration.stddev_mm, r.calibration.max_mm,
+               r.calibration.wire_line_mean_mm);
+  if (std::isfinite (r.cross_validated_mm))
+    std::printf ("  cross-validated (held-out calibration frames): %.4f\n", r.cross_validated_mm);
   if (r.validation.points)
-    std::printf ("  validation  %4zu points: %.4f   all %.4f +- %.4f, max %.3f\n", r.validation.points,
-                 r.validation.trimmed_mean_mm, r.validation.mean_mm, r.validation.stddev_mm, r.validation.max_mm);
+    std::printf ("  validation  %4zu points: %.4f   all %.4f +- %.4f, max %.3f   dots to wires %.4f\n", r.validation.points,
+                 r.validation.trimmed_mean_mm, r.validation.mean_mm, r.validation.stddev_mm, r.validation.max_mm,
+                 r.validation.wire_line_mean_mm);
   double corners = -1;
   if (have_plus)
   {
@@ -343,22 +427,31 @@ run (int argc, char **argv)
     const auto &sd = r.parameter_stddev;
     std::printf ("Standard deviations: rotation %.4f %.4f %.4f deg, translation %.4f %.4f %.4f mm, scales %.2e %.2e mm/px",
                  sd[0] * 180 / M_PI, sd[1] * 180 / M_PI, sd[2] * 180 / M_PI, sd[3], sd[4], sd[5], sd[6], sd[7]);
-    if (sd.size () > 8)
+    if (r.model.shear)
       std::printf (", shear %.2e mm/px", sd[8]);
+    if (o.estimate_time_offset)
+      std::printf (", time offset %.2e s", sd.back ());
     std::printf ("\n");
   }
-  std::printf ("2D mean error per wire, px (segmented - wire crossing the image plane):\n");
+  std::printf ("2D mean error per wire, px (segmented - wire crossing the image plane)%s:\n",
+               r.validation.points ? "; shift = validation - calibration" : "");
   for (std::size_t i = 0; i < r.calibration.wire_names.size (); ++i)
   {
     std::printf ("  %-10s calibration %8.3f %8.3f", r.calibration.wire_names[i].c_str (), r.calibration.wire_mean_px[i].x (),
                  r.calibration.wire_mean_px[i].y ());
     if (r.validation.points)
-      std::printf ("   validation %8.3f %8.3f", r.validation.wire_mean_px[i].x (), r.validation.wire_mean_px[i].y ());
+    {
+      const Eigen::Vector2d shift = r.validation.wire_mean_px[i] - r.calibration.wire_mean_px[i];
+      std::printf ("   validation %8.3f %8.3f   shift %7.3f %7.3f", r.validation.wire_mean_px[i].x (),
+                   r.validation.wire_mean_px[i].y (), shift.x (), shift.y ());
+    }
     std::printf ("\n");
   }
   std::printf ("Outliers (3D error > %g mm): %zu of %zu calibration points\n", o.outlier_mm, r.outliers.size (), r.calibration.points);
   if (r.poorly_conditioned)
     std::fprintf (stderr, "pcl_us_calibrate: warning: poorly conditioned: %s\n", r.conditioning_note.c_str ());
+  for (const auto &w : r.warnings)
+    std::fprintf (stderr, "pcl_us_calibrate: warning: %s\n", w.c_str ());
 
   if (!out.empty ())
   {
@@ -372,12 +465,20 @@ run (int argc, char **argv)
     Json j;
     const Json m = matrixJson (r.image_to_probe);
     Json sd;
-    const char *names[] = {"rx_rad", "ry_rad", "rz_rad", "tx_mm", "ty_mm", "tz_mm", "sx_mm_per_px", "sy_mm_per_px", "shear_mm_per_px"};
-    for (std::size_t i = 0; i < r.parameter_stddev.size (); ++i)
+    std::vector<std::string> names{"rx_rad", "ry_rad", "rz_rad", "tx_mm", "ty_mm", "tz_mm", "sx_mm_per_px", "sy_mm_per_px"};
+    if (r.model.shear)
+      names.push_back ("shear_mm_per_px");
+    if (o.estimate_time_offset)
+      names.push_back ("time_offset_s");
+    for (std::size_t i = 0; i < r.parameter_stddev.size () && i < names.size (); ++i)
       sd.set (names[i], r.parameter_stddev[i]);
-    Json timings;
+    Json timings, warnings;
     for (const auto &kv : timer.phases ())
       timings.set (kv.first, kv.second);
+    for (std::size_t i = 0; i < r.warnings.size (); ++i)
+      warnings.set (std::to_string (i + 1), r.warnings[i]);
+    if (o.estimate_time_offset)
+      j.set ("time_offset_s", r.time_offset_s);
     j.set ("mode", mode)
         .set ("image_to_probe", m)
         .set ("calibration", errorsJson (r.calibration))
@@ -386,8 +487,12 @@ run (int argc, char **argv)
         .set ("poorly_conditioned", r.poorly_conditioned)
         .set ("conditioning_note", r.conditioning_note)
         .set ("outliers", r.outliers.size ())
-        .set ("estimate_shear", o.estimate_shear)
-        .set ("robust_scale_mm", o.robust_scale_mm)
+        .set ("estimate_shear", r.model.shear)
+        .set ("robust_scale_mm", r.model.robust_scale_mm)
+        .set ("residual", r.model.residual == NWireResidual::wire_lines ? "lines" : "middle")
+        .set ("selection", selectionJson (r.selection))
+        .set ("cross_validated_mm", r.cross_validated_mm)
+        .set ("warnings", warnings)
         .set ("trim_fraction", o.trim_fraction)
         .set ("ceres", r.ceres_summary)
         .set ("timings", timings);

@@ -6,6 +6,7 @@
 #include <pcl_neural_sdf/meshing/iso_surface.h>
 
 #include "calibration/calibration_solver.h"
+#include "calibration/pose_velocity.h"
 
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
@@ -29,19 +30,13 @@ struct BoundaryPoint
   std::size_t frame;
 };
 
-/** A frame's probe velocity (output frame): translation mm/s, rotation rad/s (world-frame rotation vector). */
-struct PoseVelocity
-{
-  Eigen::Vector3d v = Eigen::Vector3d::Zero (), w = Eigen::Vector3d::Zero ();
-};
-
 /** The signed distance of the mapped pixel to the tangent plane (q, n) of its closest surface point. The pose is
-  * taken dt later along the frame's velocity: R(dt) = exp([w]·dt)·R, t(dt) = t + v·dt. */
+  * taken dt later along the frame's velocity. */
 struct SurfacePlaneResidual
 {
   Eigen::Vector2d pixel;
   Eigen::Matrix4d pose;
-  PoseVelocity vel;
+  detail::PoseVelocity vel;
   Eigen::Vector3d q, n;
   double shear;
   template <typename T>
@@ -49,80 +44,11 @@ struct SurfacePlaneResidual
   {
     T x[3], y[3];
     detail::imageToReference (aa, t, s, pixel, pose, x, shear);  // R·M·p + t
-    const Eigen::Vector3d t0 = pose.topRightCorner<3, 1> ();
-    for (int k = 0; k < 3; ++k)
-      x[k] -= T (t0[k]);
-    const T w[3] = {T (vel.w.x ()) * dt[0], T (vel.w.y ()) * dt[0], T (vel.w.z ()) * dt[0]};
-    ceres::AngleAxisRotatePoint (w, x, y);
-    for (int k = 0; k < 3; ++k)
-      y[k] += T (t0[k]) + T (vel.v[k]) * dt[0] - T (q[k]);
-    r[0] = T (n.x ()) * y[0] + T (n.y ()) * y[1] + T (n.z ()) * y[2];
+    detail::moveAlongVelocity (x, pose, vel, dt, y);
+    r[0] = T (n.x ()) * (y[0] - T (q[0])) + T (n.y ()) * (y[1] - T (q[1])) + T (n.z ()) * (y[2] - T (q[2]));
     return true;
   }
 };
-
-/** The pose at dt after the frame's timestamp (first order along its velocity). */
-Eigen::Matrix4d
-shifted (const Eigen::Matrix4d &pose, const PoseVelocity &vel, double dt)
-{
-  if (dt == 0)
-    return pose;
-  Eigen::Matrix4d m = pose;
-  const Eigen::Vector3d w = vel.w * dt;
-  if (w.norm () > 0)
-    m.topLeftCorner<3, 3> () = Eigen::AngleAxisd (w.norm (), w.normalized ()).toRotationMatrix () * pose.topLeftCorner<3, 3> ();
-  m.topRightCorner<3, 1> () += vel.v * dt;
-  return m;
-}
-
-/** Velocities by least-squares slopes over ±window frames of the same sweep (frames closer in time than 3 median
-  * intervals; tracking noise makes neighbour differences useless). */
-std::vector<PoseVelocity>
-poseVelocities (const std::vector<Eigen::Matrix4d> &poses, const std::vector<double> &times, int window)
-{
-  const std::size_t n = poses.size ();
-  std::vector<PoseVelocity> out (n);
-  if (n < 2)
-    return out;
-  std::vector<double> gaps;
-  for (std::size_t i = 1; i < n; ++i)
-    gaps.push_back (std::abs (times[i] - times[i - 1]));
-  std::nth_element (gaps.begin (), gaps.begin () + gaps.size () / 2, gaps.end ());
-  const double gap_limit = 3 * std::max (1e-9, gaps[gaps.size () / 2]);
-  for (std::size_t i = 0; i < n; ++i)
-  {
-    std::size_t a = i, b = i;
-    while (a > 0 && i - a < std::size_t (window) && std::abs (times[a] - times[a - 1]) < gap_limit)
-      --a;
-    while (b + 1 < n && b - i < std::size_t (window) && std::abs (times[b + 1] - times[b]) < gap_limit)
-      ++b;
-    if (b == a)
-      continue;
-    const Eigen::Matrix3d ri = poses[i].topLeftCorner<3, 3> ();
-    double st = 0, stt = 0;
-    Eigen::Vector3d sx = Eigen::Vector3d::Zero (), stx = Eigen::Vector3d::Zero (), sw = Eigen::Vector3d::Zero (),
-                    stw = Eigen::Vector3d::Zero ();
-    const double m = double (b - a + 1);
-    for (std::size_t j = a; j <= b; ++j)
-    {
-      const double t = times[j] - times[i];
-      const Eigen::AngleAxisd d (Eigen::Matrix3d (poses[j].topLeftCorner<3, 3> () * ri.transpose ()));
-      const Eigen::Vector3d rv = d.angle () * d.axis (), x = poses[j].topRightCorner<3, 1> ();
-      st += t;
-      stt += t * t;
-      sx += x;
-      stx += t * x;
-      sw += rv;
-      stw += t * rv;
-    }
-    const double den = stt - st * st / m;
-    if (den <= 0)
-      continue;
-    out[i].v = (stx - st * sx / m) / den;
-    out[i].w = (stw - st * sw / m) / den;
-  }
-  return out;
-}
 
 /** The least variation of R_f·e over the frames for a unit e, as an angle: RMS ‖R_f e − mean‖ = 2 sin(θ/2). */
 double
@@ -236,12 +162,12 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
   }
 
   // With a temporal offset the poses move along their velocities; `current` holds them for the offset in use.
-  const std::vector<PoseVelocity> velocity = o.estimate_time_offset ? poseVelocities (poses, times, std::max (1, o.velocity_window))
-                                                                    : std::vector<PoseVelocity> (poses.size ());
+  const std::vector<detail::PoseVelocity> velocity = o.estimate_time_offset ? detail::poseVelocities (poses, times, std::max (1, o.velocity_window))
+                                                                    : std::vector<detail::PoseVelocity> (poses.size ());
   std::vector<Eigen::Matrix4d> current = poses;
   auto setOffset = [&] (double dt) {
     for (std::size_t f = 0; f < poses.size (); ++f)
-      current[f] = shifted (poses[f], velocity[f], dt);
+      current[f] = detail::shiftedPose (poses[f], velocity[f], dt);
   };
 
   // The surface of a calibration: the majority vote of the frames. A voxel is inside when more than half of the
