@@ -325,32 +325,39 @@ leastSquaresCv (const NWireCalibrationResult &r)
 
 TEST (NWireCalibration, CrossValidationChoosesARobustLossOnGrossOutliers)
 {
-  NWireData d = simulatedData (typicalCalibration (), 80, 0.5, true, 21);
-  // 10 % of the (frame, N) observations: the diagonal wire's dot misplaced by 40 px (a reflection picked instead).
-  std::mt19937_64 rng (5);
-  for (auto *set : {&d.calibration, &d.validation})
-    for (auto &f : *set)
-      for (std::size_t p = 0; p < 3; ++p)
-        if (std::uniform_real_distribution<double> (0, 1) (rng) < 0.1)
-          f.dots[3 * p + 1] += Eigen::Vector2d (40, 25);
-  const NWireCalibrationResult r = calibrateNWire (d);
-  std::cout << r.selection.reason << "\n";
-  EXPECT_GT (r.model.robust_scale_mm, 0) << r.selection.reason;
-  EXPECT_LE (r.cross_validated_mm, leastSquaresCv (r) * 1.01);
-  ASSERT_EQ (r.selection.candidates.size (), 16u);  // 4 losses × 2 parameterisations × 2 residuals
+  for (std::uint64_t seed : {21, 22, 23})
+  {
+    NWireData d = simulatedData (typicalCalibration (), 80, 0.5, true, seed);
+    // 10 % of the (frame, N) observations: the diagonal wire's dot misplaced by 47 px (a reflection picked instead).
+    std::mt19937_64 rng (seed + 100);
+    for (auto *set : {&d.calibration, &d.validation})
+      for (auto &f : *set)
+        for (std::size_t p = 0; p < 3; ++p)
+          if (std::uniform_real_distribution<double> (0, 1) (rng) < 0.1)
+            f.dots[3 * p + 1] += Eigen::Vector2d (40, 25);
+    const NWireCalibrationResult r = calibrateNWire (d);
+    std::cout << r.selection.reason << "\n";
+    EXPECT_GT (r.model.robust_scale_mm, 0) << r.selection.reason;
+    EXPECT_LE (r.cross_validated_mm, leastSquaresCv (r) * 1.01);
+    ASSERT_EQ (r.selection.candidates.size (), 16u);  // 4 losses × 2 parameterisations × 2 residuals
+  }
 }
 
 TEST (NWireCalibration, CrossValidationChoosesLeastSquaresOnGaussianNoise)
 {
-  // 6 px noise: 3D errors of ~0.5 mm, where a Huber scale of 0.5 mm acts and would cost efficiency.
-  const NWireData d = simulatedData (typicalCalibration (), 80, 6.0, true, 22);
   NWireCalibrationOptions o;
   o.residual = NWireResidual::middle_wire;
-  const NWireCalibrationResult r = calibrateNWire (d, o);
-  std::cout << r.selection.reason << "\n";
-  EXPECT_EQ (r.model.robust_scale_mm, 0) << r.selection.reason;
-  EXPECT_LE (r.cross_validated_mm, leastSquaresCv (r) * 1.01);
+  for (std::uint64_t seed : {31, 32, 33})
+  {
+    // 6 px noise: 3D errors of ~1 mm, where a Huber scale of 0.5 mm acts and would cost efficiency.
+    const NWireData d = simulatedData (typicalCalibration (), 80, 6.0, true, seed);
+    const NWireCalibrationResult r = calibrateNWire (d, o);
+    std::cout << r.selection.reason << "\n";
+    EXPECT_EQ (r.model.robust_scale_mm, 0) << r.selection.reason;
+    EXPECT_LE (r.cross_validated_mm, leastSquaresCv (r) * 1.01);
+  }
   // Explicit settings override the choice.
+  const NWireData d = simulatedData (typicalCalibration (), 80, 6.0, true, 31);
   o.robust_scale_mm = 1.0;
   o.shear = NWireShear::with;
   const NWireCalibrationResult given = calibrateNWire (d, o);

@@ -27,21 +27,30 @@ const std::string kSmall = " -hidden_layers 2 -hidden_width 32 -batch 256 -itera
 struct RunResult
 {
   int rc = -1;
-  std::string err;
+  std::string err, out;
 };
+
+std::string
+slurp (const std::string &path)
+{
+  std::ifstream f (path);
+  std::stringstream ss;
+  ss << f.rdbuf ();
+  return ss.str ();
+}
 
 RunResult
 runTool (const std::string &args, const std::string &tool = kTool)
 {
-  const std::string errfile = ::testing::TempDir () + "pns_tool_stderr_" + std::to_string (::getpid ());
+  const std::string errfile = ::testing::TempDir () + "pns_tool_stderr_" + std::to_string (::getpid ()),
+                    outfile = ::testing::TempDir () + "pns_tool_stdout_" + std::to_string (::getpid ());
   RunResult r;
-  const int status = std::system ((tool + " " + args + " >/dev/null 2>" + errfile).c_str ());
+  const int status = std::system ((tool + " " + args + " >" + outfile + " 2>" + errfile).c_str ());
   r.rc = WIFEXITED (status) ? WEXITSTATUS (status) : -1;
-  std::ifstream f (errfile);
-  std::stringstream ss;
-  ss << f.rdbuf ();
-  r.err = ss.str ();
+  r.err = slurp (errfile);
+  r.out = slurp (outfile);
   std::remove (errfile.c_str ());
+  std::remove (outfile.c_str ());
   return r;
 }
 
@@ -408,6 +417,17 @@ TEST (CalibrationTool, NWireOnRealFcalDataWritesAPlusConfig)
   js << jf.rdbuf ();
   EXPECT_NE (js.str ().find ("\"plus_mean_mm\""), std::string::npos);
   EXPECT_NE (js.str ().find ("\"corner_distance_to_plus_mm\""), std::string::npos);
+  // The setting is chosen by cross-validation and the report says which and why.
+  EXPECT_NE (js.str ().find ("\"cross_validated_mm\""), std::string::npos);
+  EXPECT_NE (js.str ().find ("\"reason\""), std::string::npos);
+  EXPECT_NE (r.out.find ("Cross-validation"), std::string::npos) << r.out;
+  EXPECT_NE (r.out.find ("Choice: "), std::string::npos) << r.out;
+  EXPECT_NE (r.out.find ("shift"), std::string::npos) << r.out;
+  // Explicit settings override it.
+  const auto given = runTool ("-mode nwire -results " + results + " -config " + config + " -robust 1 -shear on -residual middle -folds 0",
+                              kCalibrate);
+  ASSERT_EQ (given.rc, 0) << given.err;
+  EXPECT_NE (given.out.find ("Huber 1 mm, 9 parameters, middle wire (not cross-validated)"), std::string::npos) << given.out;
 }
 
 TEST (CalibrationTool, BadInputIsAOneLineError)
@@ -418,6 +438,11 @@ TEST (CalibrationTool, BadInputIsAOneLineError)
                       "nothere", out);
   expectCleanFailure (runTool ("-mode stylus -o " + out, kCalibrate), "stylus", out);
   expectCleanFailure (runTool ("-mode nwire -o " + out, kCalibrate), "-results", out);
+  const std::string nwire = "-mode nwire -results r.xml -config c.xml -o " + out;
+  expectCleanFailure (runTool (nwire + " -shear sometimes", kCalibrate), "-shear", out);
+  expectCleanFailure (runTool (nwire + " -residual planes", kCalibrate), "-residual", out);
+  expectCleanFailure (runTool (nwire + " -robust huge", kCalibrate), "-robust", out);
+  expectCleanFailure (runTool (nwire + " -folds 1", kCalibrate), "-folds", out);
   writeText (dir () + "corrupt.xml", "<ProbeCalibrationResult><oops>");
   const std::string cfg = kPlus + "/PlusDeviceSet_fCal_Sim_SpatialCalibration_2.0.xml";
   if (exists (cfg))

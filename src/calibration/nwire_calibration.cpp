@@ -16,6 +16,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <iomanip>
+#include <limits>
 #include <map>
 #include <memory>
 #include <numeric>
@@ -611,7 +612,9 @@ selectModel (const NWireData &data, const FrameSet &set, const NWireCalibrationO
   const bool automatic = models.size () > 1;
   if (o.folds == 0 && !automatic)
   {
-    sel.candidates.push_back ({models[0], std::nan (""), std::nan (""), ""});
+    NWireCandidate c;
+    c.model = models[0];
+    sel.candidates.push_back (c);
     sel.reason = "as given: " + models[0].label () + " (not cross-validated)";
     return sel;
   }
@@ -625,7 +628,8 @@ selectModel (const NWireData &data, const FrameSet &set, const NWireCalibrationO
       (sel.frame_fold[i] == k ? held[k] : train[k]).push_back (i);
   for (const auto &m : models)
   {
-    NWireCandidate c{m, std::nan (""), std::nan (""), ""};
+    NWireCandidate c;
+    c.model = m;
     std::vector<double> errors;
     try
     {
@@ -637,6 +641,7 @@ selectModel (const NWireData &data, const FrameSet &set, const NWireCalibrationO
         const auto fit = fitNWire (data, set, train[k], m, o);
         const CalibrationErrors e = errorsOn (data, set, held[k], fit->parameters ().matrix (), fit->dt);
         errors.insert (errors.end (), e.errors_mm.begin (), e.errors_mm.end ());
+        c.fold_cv_mm.push_back (e.trimmed_mean_mm);
       }
       c.cv_mm = trimmedMean (errors, 0.95);
       c.cv_mean_mm = std::accumulate (errors.begin (), errors.end (), 0.0) / std::max<std::size_t> (1, errors.size ());
@@ -653,11 +658,35 @@ selectModel (const NWireData &data, const FrameSet &set, const NWireCalibrationO
       best = i;
   if (best == sel.candidates.size ())
     throw std::invalid_argument ("N-wire calibration: every cross-validation fit failed: " + sel.candidates[0].failure);
-  const double limit = sel.candidates[best].cv_mm * (1 + std::max (0.0, o.selection_tolerance));
+  // The one-standard-error rule: a candidate is as good as the best unless it is worse by more than the standard
+  // error of the paired per-fold differences (or the tolerance); then the simplest such candidate — and never one
+  // worse than least squares by more than 1 %.
+  double least_squares = std::numeric_limits<double>::infinity ();
+  for (const auto &c : sel.candidates)
+    if (c.model.robust_scale_mm == 0 && std::isfinite (c.cv_mm))
+      least_squares = std::min (least_squares, c.cv_mm);
+  const NWireCandidate &b = sel.candidates[best];
+  for (auto &c : sel.candidates)
+  {
+    if (!std::isfinite (c.cv_mm))
+      continue;
+    double mean = 0, var = 0;
+    const std::size_t k = c.fold_cv_mm.size ();
+    for (std::size_t f = 0; f < k; ++f)
+      mean += (c.fold_cv_mm[f] - b.fold_cv_mm[f]) / k;
+    for (std::size_t f = 0; f < k; ++f)
+      var += std::pow (c.fold_cv_mm[f] - b.fold_cv_mm[f] - mean, 2) / std::max<std::size_t> (1, k - 1);
+    c.standard_error_mm = std::sqrt (var / k);
+  }
+  auto acceptable = [&] (const NWireCandidate &c) {
+    return std::isfinite (c.cv_mm) &&
+           c.cv_mm <= b.cv_mm + std::max (std::max (0.0, o.selection_tolerance) * b.cv_mm, c.standard_error_mm) &&
+           c.cv_mm <= 1.01 * least_squares;
+  };
   sel.chosen = best;
   for (std::size_t i = 0; i < sel.candidates.size (); ++i)
-    if (std::isfinite (sel.candidates[i].cv_mm) && sel.candidates[i].cv_mm <= limit &&
-        simplicity (sel.candidates[i].model) < simplicity (sel.candidates[sel.chosen].model))
+    if (acceptable (sel.candidates[i]) && (!acceptable (sel.candidates[sel.chosen]) ||
+                                           simplicity (sel.candidates[i].model) < simplicity (sel.candidates[sel.chosen].model)))
       sel.chosen = i;
   const NWireCandidate &ch = sel.candidates[sel.chosen], &bc = sel.candidates[best];
   std::ostringstream r;
@@ -672,8 +701,8 @@ selectModel (const NWireData &data, const FrameSet &set, const NWireCalibrationO
   if (sel.chosen == best)
     r << ", the best";
   else
-    r << ", the simplest within " << 100 * o.selection_tolerance << " % of the best (" << bc.model.label () << ", "
-      << mm (bc.cv_mm) << ")";
+    r << ", the simplest within one standard error (" << mm (ch.standard_error_mm) << ") or " << 100 * o.selection_tolerance
+      << " % of the best (" << bc.model.label () << ", " << mm (bc.cv_mm) << ")";
   // Least squares with the chosen parameterisation and residual, for comparison.
   for (const auto &c : sel.candidates)
     if (c.model.robust_scale_mm == 0 && c.model.shear == ch.model.shear && c.model.residual == ch.model.residual &&

@@ -127,6 +127,9 @@ struct NWireCandidate
   NWireModel model;
   double cv_mm = std::numeric_limits<double>::quiet_NaN ();       ///< PLUS's measure over every held-out point
   double cv_mean_mm = std::numeric_limits<double>::quiet_NaN ();  ///< plain mean over every held-out point
+  std::vector<double> fold_cv_mm;  ///< PLUS's measure on each held-out fold
+  /** Standard error of the per-fold differences from the best candidate (0 for the best itself). */
+  double standard_error_mm = 0;
   std::string failure;                                            ///< why a fold's fit failed (then cv is NaN)
 };
 
@@ -151,8 +154,10 @@ struct NWireCalibrationOptions
   /** k of the k-fold cross-validation over calibration frames, contiguous in time (>= 2; 0 allowed only when nothing
     * is automatic). */
   int folds = 5;
-  /** The simplest candidate whose CV error is within this fraction of the best is chosen (least squares before Huber,
-    * 8 parameters before 9, the middle-wire residual before the wire lines): differences below it are noise. */
+  /** The simplest candidate (the middle-wire residual before the wire lines, 8 parameters before 9, least squares
+    * before Huber) whose CV error is within one standard error of the paired per-fold differences of the best, or
+    * within this fraction of it, is chosen (the one-standard-error rule: smaller differences are noise); never one
+    * more than 1 % worse than least squares. */
   double selection_tolerance = 0.005;
   /** After the first solve, the worst fraction of (frame, N) observations is left out and the problem solved again.
     * 0 = off (the default: on the fCal data it lowers the calibration error and raises the validation error). */
@@ -200,7 +205,7 @@ std::vector<int> frameFolds (std::size_t frames, int folds);
 
 /** N-wire calibration (SPEC §7). Every setting left automatic in `options` (loss, shear, residual) is chosen by
   * k-fold cross-validation over the calibration frames (each candidate fitted on k−1 folds and scored by PLUS's
-  * measure over all held-out points; the simplest within selection_tolerance of the best); then the chosen setting is fitted on all calibration frames: a linear estimate of
+  * measure over all held-out points; the simplest within one standard error of the best); then the chosen setting is fitted on all calibration frames: a linear estimate of
   * ImageToProbe from every middle-wire point, then Ceres over rotation, translation, two pixel scales (and the shear,
   * and the time offset, when asked) minimising the residual, and once more without the worst trim_fraction.
   * Errors are reported on PLUS's measure (the middle-wire point in the Probe frame). Throws std::invalid_argument on
