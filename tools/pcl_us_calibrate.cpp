@@ -45,7 +45,7 @@ optionDocs ()
                                       "distance to its wire line)"},
           {"-folds", true, num (d.folds), "nwire: k of the k-fold cross-validation over calibration frames, contiguous in "
                                           "time (0 = none, with -robust, -shear and -residual all given)"},
-          {"-trim", true, num (d.trim_fraction), "nwire: re-solve without this worst fraction of points (0 = off)"},
+          {"-trim", true, num (d.trim_fraction), "nwire: re-solve without this worst fraction of (frame, N) observations (0 = off)"},
           {"-outlier", true, num (d.outlier_mm), "nwire: report calibration points with a 3D error above this, mm"},
           {"-min_frames", true, num (double (d.min_frames)), "nwire: fewer calibration frames is an error (point, plane: 6)"},
           {"-voxel", true, num (sc.voxel_mm), "self: voxel size of the intermediate surfaces, mm"},
@@ -511,7 +511,9 @@ main (int argc, char **argv)
 {
   const ToolHelp help{"Ultrasound image-to-probe calibration with Ceres.\n"
                       "  -mode nwire: N-wire phantom (PLUS fCal results + device-set config): middle-wire points by\n"
-                      "  similar triangles, a linear start, then Ceres with a robust loss; PLUS-style report, covariance.\n"
+                      "  similar triangles, a linear start, then Ceres; the loss, the parameters and the residual chosen by\n"
+                      "  cross-validation over consecutive calibration frames; PLUS-style report, covariance, warnings when\n"
+                      "  the validation frames disagree.\n"
                       "  -mode point: a fixed point target (cross-wire, stylus tip), one dot per frame; 11 unknowns.\n"
                       "  -mode plane: a single wall, its line segmented per frame; 11 unknowns, from -init.\n"
                       "  -mode self: a tracked mask sequence (sweeps from several directions): alternates the frames'\n"
