@@ -292,7 +292,9 @@ TEST (NWireCalibration, FoldsAreDealtByFrame)
     ASSERT_GE (f[i], 0);
     ASSERT_LT (f[i], 5);
     if (i > 0)
+    {
       EXPECT_TRUE (f[i] == f[i - 1] || f[i] == f[i - 1] + 1) << "frame " << i;  // runs of consecutive frames
+    }
     ++sizes[f[i]];
   }
   for (int n : sizes)

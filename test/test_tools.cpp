@@ -10,7 +10,10 @@
 
 #include <csignal>
 #include <cstdio>
+#include <algorithm>
 #include <fstream>
+#include <map>
+#include <set>
 #include <sstream>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -448,4 +451,267 @@ TEST (CalibrationTool, BadInputIsAOneLineError)
   if (exists (cfg))
     expectCleanFailure (runTool ("-mode nwire -results " + dir () + "corrupt.xml -config " + cfg + " -o " + out, kCalibrate),
                         "corrupt.xml", out);
+}
+
+// ---- 3D Slicer: --xml descriptions, and the command line Slicer builds from them ----
+namespace
+{
+const std::string kSchema = PNS_SHARED_DATA "/../slicer/ModuleDescription.xsd";
+
+struct SlicerTool
+{
+  std::string path, name;
+};
+
+std::vector<SlicerTool>
+slicerTools ()
+{
+  return {{kReconstruct, "pcl_us_reconstruct"}, {kIso, "pcl_iso_surface"}, {PCL_MESH_DISTANCE_TOOL, "pcl_mesh_distance"},
+          {PCL_MESH_TOPOLOGY_TOOL, "pcl_mesh_topology"}, {kCalibrate, "pcl_us_calibrate"}};
+}
+
+std::string
+moduleXml (const std::string &tool)
+{
+  const auto r = runTool ("--xml", tool);
+  EXPECT_EQ (r.rc, 0) << r.err;
+  return r.out;
+}
+
+/** The schema as Slicer's SlicerExecutionModel ships it does not compile in libxml2 (enumerationType declares an
+  * attribute after its complexContent) and allows one <element> per enumeration, while every Slicer drop-down has
+  * several. Those two lines are corrected in a copy, nothing else; a schema without the defects is used as it is. */
+std::string
+usableSchema ()
+{
+  std::string xsd = slurp (kSchema);
+  const std::string misplaced = "      </xsd:complexContent>\n      <xsd:attribute name=\"hidden\" type=\"xsd:boolean\"/>\n",
+                    single = "<xsd:element name=\"element\" type=\"xsd:string\"/>";
+  if (xsd.find (misplaced) != std::string::npos)
+    xsd.replace (xsd.find (misplaced), misplaced.size (), "      </xsd:complexContent>\n");
+  if (xsd.find (single) != std::string::npos)
+    xsd.replace (xsd.find (single), single.size (), "<xsd:element name=\"element\" type=\"xsd:string\" maxOccurs=\"unbounded\"/>");
+  const std::string path = dir () + "ModuleDescription.usable.xsd";
+  writeText (path, xsd);
+  return path;
+}
+
+struct SlicerParameter
+{
+  std::string tag, name, flag, value, channel, extensions;
+  int index = -1;
+};
+
+std::string
+field (const std::string &body, const std::string &tag)
+{
+  const std::size_t a = body.find ("<" + tag + ">");
+  if (a == std::string::npos)
+    return "";
+  const std::size_t b = body.find ("</" + tag + ">", a);
+  return body.substr (a + tag.size () + 2, b - a - tag.size () - 2);
+}
+
+/** Every parameter of a description, in order (a small reader for the flat XML the tools print). */
+std::vector<SlicerParameter>
+slicerParameters (const std::string &xml)
+{
+  std::vector<SlicerParameter> out;
+  for (const char *tag : {"boolean", "integer", "double", "string", "string-enumeration", "file", "geometry", "table"})
+  {
+    const std::string open = std::string ("<") + tag, close = std::string ("</") + tag + ">";
+    for (std::size_t a = xml.find (open); a != std::string::npos; a = xml.find (open, a + 1))
+    {
+      const char next = xml[a + open.size ()];
+      if (next != '>' && next != ' ')
+        continue;  // <string-enumeration> when looking for <string>
+      const std::size_t b = xml.find (close, a);
+      const std::string head = xml.substr (a, xml.find ('>', a) - a), body = xml.substr (a, b - a);
+      SlicerParameter p;
+      p.tag = tag;
+      p.name = field (body, "name");
+      p.flag = field (body, "longflag");
+      p.value = field (body, "default");
+      p.channel = field (body, "channel");
+      const std::string idx = field (body, "index");
+      p.index = idx.empty () ? -1 : std::stoi (idx);
+      const std::size_t e = head.find ("fileExtensions=\"");
+      if (e != std::string::npos)
+        p.extensions = head.substr (e + 16, head.find ('"', e + 16) - e - 16);
+      out.push_back (p);
+    }
+  }
+  return out;
+}
+
+std::string
+quoted (const std::string &s)
+{
+  return "'" + s + "'";
+}
+
+/** The command line Slicer builds: "--flag value" for every flagged parameter with a value (booleans only when true,
+  * empty strings left out), then the index parameters in order. `set`: what the user chose in the GUI. */
+std::string
+slicerCommandLine (const std::vector<SlicerParameter> &params, const std::map<std::string, std::string> &set,
+                   const std::vector<std::string> &indexed)
+{
+  std::string cmd;
+  for (const auto &p : params)
+  {
+    if (p.flag.empty ())
+      continue;
+    const auto it = set.find (p.flag);
+    const std::string v = it != set.end () ? it->second : p.value;
+    if (p.tag == "boolean")
+      cmd += v == "true" ? " --" + p.flag : "";
+    else if (!v.empty ())
+      cmd += " --" + p.flag + " " + quoted (v);
+  }
+  for (const auto &f : indexed)
+    cmd += " " + quoted (f);
+  return cmd;
+}
+} // namespace
+
+TEST (SlicerModule, EveryDescriptionValidatesAgainstTheSchema)
+{
+  if (!exists (kSchema))
+    GTEST_SKIP () << "no ../shared/data/slicer";
+  if (std::system ("xmllint --version >/dev/null 2>&1") != 0)
+    GTEST_SKIP () << "no xmllint (libxml2-utils)";
+  const std::string xsd = usableSchema ();
+  for (const auto &t : slicerTools ())
+  {
+    const std::string xml = moduleXml (t.path), file = dir () + t.name + ".xml";
+    writeText (file, xml);
+    const int rc = std::system (("xmllint --noout --schema " + xsd + " " + file + " 2>" + file + ".log").c_str ());
+    EXPECT_EQ (rc, 0) << t.name << ": " << slurp (file + ".log");
+    EXPECT_NE (xml.find (t.name == "pcl_us_calibrate" ? "<category>Ultrasound.Calibration</category>"
+                                                       : "<category>Ultrasound.Surface reconstruction</category>"),
+               std::string::npos)
+        << t.name;
+    // Enumerations for the choices, ranges for numbers.
+    EXPECT_NE (xml.find ("<string-enumeration>"), std::string::npos) << t.name;
+  }
+  const std::string rec = moduleXml (kReconstruct);
+  EXPECT_NE (rec.find ("<element>neural_pull</element>"), std::string::npos);
+  EXPECT_NE (rec.find ("<element>funsr</element>"), std::string::npos);
+  EXPECT_NE (rec.find ("<constraints><minimum>0.01</minimum><maximum>100</maximum>"), std::string::npos);  // -grid
+  // Tools without a Slicer description say so.
+  EXPECT_NE (runTool ("--xml", kSimulate).rc, 0);
+}
+
+TEST (SlicerModule, DescriptionFlagsAreTheHelpFlags)
+{
+  for (const auto &t : slicerTools ())
+  {
+    std::set<std::string> xml_flags, help_flags;
+    for (const auto &p : slicerParameters (moduleXml (t.path)))
+      if (!p.flag.empty ())
+        xml_flags.insert ("-" + p.flag);
+    std::istringstream help (runTool ("-h", t.path).err);
+    std::string line;
+    while (std::getline (help, line))
+      if (line.size () > 3 && line.compare (0, 3, "  -") == 0 && line.compare (0, 4, "  --") != 0)
+        help_flags.insert (line.substr (2, line.find (' ', 2) - 2));
+    help_flags.erase ("-h");
+    EXPECT_FALSE (xml_flags.empty ()) << t.name;
+    EXPECT_EQ (xml_flags, help_flags) << t.name;
+  }
+}
+
+TEST (SlicerModule, ToolsRunAsSlicerCallsThem)
+{
+  const std::string d = simulatedSphere ();
+  const std::string seq = d + "/sphere.igs.mha", cfg = d + "/sphere_config.xml", truth = d + "/sphere_truth.ply";
+  const std::string out = dir () + "slicer out/";  // Slicer's temporary folders can hold spaces
+  ::mkdir (out.c_str (), 0755);
+  auto firstExtension = [] (const SlicerParameter &p) { return p.extensions.substr (0, p.extensions.find (',')); };
+  // Each tool as Slicer runs it: every default of its description, what a user sets in the GUI, files in and out.
+  struct Case
+  {
+    std::string tool, name;
+    std::map<std::string, std::string> set;
+    std::vector<std::string> inputs;
+  };
+  const std::vector<Case> cases{
+      {kReconstruct, "pcl_us_reconstruct", {{"config", cfg}, {"iterations", "30"}, {"threads", "1"}}, {seq}},
+      {kIso, "pcl_iso_surface", {{"config", cfg}, {"hole_radius", "2"}, {"spc", "false"}}, {seq}},
+      {kIso, "pcl_iso_surface_iso", {{"config", cfg}, {"hole_radius", "2"}, {"space", "ras"}}, {seq}},
+      {PCL_MESH_DISTANCE_TOOL, "pcl_mesh_distance", {{"samples", "3000"}, {"align", "true"}, {"table", out + "distance.csv"},
+                                                      {"space", "lps"}}, {"ISO", truth}},
+      {PCL_MESH_TOPOLOGY_TOOL, "pcl_mesh_topology", {{"table", out + "topology.csv"}}, {"ISO"}},
+      {kCalibrate, "pcl_us_calibrate", {{"mode", "self"}, {"config", cfg}, {"rounds", "2"}, {"o", out + "self.xml"}}, {seq}},
+  };
+  std::string iso_model;
+  for (const auto &c : cases)
+  {
+    const auto params = slicerParameters (moduleXml (c.tool));
+    std::vector<SlicerParameter> indexed;
+    for (const auto &p : params)
+      if (p.index >= 0)
+        indexed.push_back (p);
+    std::sort (indexed.begin (), indexed.end (), [] (const auto &a, const auto &b) { return a.index < b.index; });
+    std::vector<std::string> files;
+    std::size_t next_input = 0;
+    for (const auto &p : indexed)
+      if (p.channel == "input")
+      {
+        ASSERT_LT (next_input, c.inputs.size ()) << c.name;
+        files.push_back (c.inputs[next_input] == "ISO" ? iso_model : c.inputs[next_input]);
+        ++next_input;
+      }
+      else
+        files.push_back (out + c.name + "_" + p.name + firstExtension (p));
+    const auto r = runTool (slicerCommandLine (params, c.set, files), c.tool);
+    ASSERT_EQ (r.rc, 0) << c.name << ": " << r.err;
+    for (std::size_t i = 0; i < indexed.size (); ++i)
+    {
+      if (indexed[i].channel == "output")
+      {
+        EXPECT_TRUE (exists (files[i])) << files[i];
+      }
+    }
+    if (c.name == "pcl_iso_surface")
+      iso_model = files.back ();
+    if (c.name == "pcl_iso_surface_iso")  // -space ras: the VTK title says so
+    {
+      EXPECT_NE (slurp (files.back ()).find ("SPACE=RAS"), std::string::npos);
+    }
+    if (c.name == "pcl_mesh_distance")
+    {
+      const std::string vtp = slurp (files.back ());
+      EXPECT_NE (vtp.find ("Name=\"distance\""), std::string::npos);
+      EXPECT_NE (vtp.find ("Name=\"SPACE\""), std::string::npos);
+      const std::string csv = slurp (out + "distance.csv");
+      EXPECT_EQ (csv.rfind ("metric,mean,std,all_samples\n", 0), 0u) << csv;
+      EXPECT_NE (csv.find ("\nCD-L1,"), std::string::npos) << csv;
+    }
+    if (c.name == "pcl_mesh_topology")
+    {
+      EXPECT_NE (slurp (out + "topology.csv").find (",1,2,0,0,yes,"), std::string::npos) << slurp (out + "topology.csv");
+    }
+    if (c.name == "pcl_us_calibrate")
+    {
+      EXPECT_TRUE (exists (out + "self.xml"));
+    }
+  }
+}
+
+TEST (SlicerModule, OptionValuesAreCheckedAgainstTheirDocs)
+{
+  const std::string d = simulatedSphere (), never = dir () + "never_d.vtp";
+  const std::string meshes = d + "/sphere_truth.ply " + d + "/sphere_truth.ply " + never;
+  expectCleanFailure (runTool (meshes + " -samples -5", PCL_MESH_DISTANCE_TOOL), "-samples", never);
+  expectCleanFailure (runTool (meshes + " -repeats 100000", PCL_MESH_DISTANCE_TOOL), "-repeats", never);
+  expectCleanFailure (runTool (meshes + " --keep 1.5", PCL_MESH_DISTANCE_TOOL), "-keep", never);
+  expectCleanFailure (runTool (meshes + " -space up", PCL_MESH_DISTANCE_TOOL), "-space", never);
+  expectCleanFailure (runTool (d + "/sphere.igs.mha " + never + ".ply -threads 100000", kReconstruct), "-threads", never);
+  expectCleanFailure (runTool (d + "/sphere.igs.mha " + never + ".ply -iterations 2.5", kReconstruct), "-iterations", never);
+  // Slicer's --flag form, a PLY tagged for Slicer.
+  const std::string tagged = dir () + "tagged.ply";
+  const auto r = runTool (d + "/sphere_truth.ply --largest 1 --o " + tagged + " --space ras", PCL_MESH_TOPOLOGY_TOOL);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  EXPECT_NE (slurp (tagged).find ("comment SPACE=RAS\n"), std::string::npos);
 }

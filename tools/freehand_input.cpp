@@ -20,8 +20,8 @@ maskSequenceOptionDocs ()
 {
   return {
       {"-config", true, "", "PLUS device-set config holding <Transform From=\"Image\" To=\"Probe\">"},
-      {"-frame", true, "tracker", "tracker | reference: the frame of the output (Eq. 1)"},
-      {"-skip", true, "1", "use every N-th frame"},
+      choiceOption ("-frame", "tracker", "tracker | reference: the frame of the output (Eq. 1)", {"tracker", "reference"}),
+      integerOption ("-skip", 1, "use every N-th frame", 1, 1e6),
       {"-clip", true, "", "x0,y0,w,h: only pixels in this rectangle"},
       {"-fan", true, "", "ax,ay,rmin,rmax,amin,amax: convex-probe fan (apex and radii in pixels, angles in degrees from +y)"},
       {"-labels", true, "", "comma-separated mask values that are the object (default: any non-zero)"},
@@ -33,12 +33,13 @@ freehandOptionDocs ()
 {
   auto d = maskSequenceOptionDocs ();
   d.insert (d.end (), {
-      {"-grid", true, "0.5", "voxel size in mm (paper Table V: 0.5 EM tracker, 0.1 optical, 0.2 carotid)"},
-      {"-grid_origin", true, "0,0,0", "fixed origin of the voxel grid, mm (-occupancy union only)"},
-      {"-min_count", true, "1", "voxels with fewer points are dropped (speckle; -occupancy union only)"},
-      {"-min_component", true, std::to_string (kDefaultMinComponent), "occupied 26-connected pieces of fewer voxels are dropped (speckle blobs; 0 = keep all)"},
+      numberOption ("-grid", 0.5, "voxel size in mm (paper Table V: 0.5 EM tracker, 0.1 optical, 0.2 carotid)", 0.01, 100),
+      {"-grid_origin", true, "0,0,0", "fixed origin of the voxel grid, mm (-occupancy union only)", ValueType::text,
+       -std::numeric_limits<double>::infinity (), std::numeric_limits<double>::infinity (), {}, true},
+      integerOption ("-min_count", 1, "voxels with fewer points are dropped (speckle; -occupancy union only)", 1, 1e9, true),
+      integerOption ("-min_component", kDefaultMinComponent, "occupied 26-connected pieces of fewer voxels are dropped (speckle blobs; 0 = keep all)", 0, 1e9),
       {"-spc", false, "off", "keep boundary voxels only (surface point cloud) instead of all (volumetric)"},
-      {"-occupancy", true, "majority (sequences), union (clouds)", "union (a voxel is occupied when -min_count mask points fall in it) | majority (when more than half of the pixels that fall in it, of the frames imaging it, are mask pixels: undoes the tracking noise's dilation; sequences only, grid origin 0)"},
+      {"-occupancy", true, "majority (sequences), union (clouds)", "union (a voxel is occupied when -min_count mask points fall in it) | majority (when more than half of the pixels that fall in it, of the frames imaging it, are mask pixels: undoes the tracking noise's dilation; sequences only, grid origin 0)", ValueType::choice, -std::numeric_limits<double>::infinity (), std::numeric_limits<double>::infinity (), {"majority", "union"}},
       {"-save_cloud", true, "", "write the voxelised cloud (.pcd)"},
       {"-save_volume", true, "", "write the occupancy volume (.vti or .mha)"},
   });

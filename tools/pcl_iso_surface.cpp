@@ -13,9 +13,9 @@ namespace
 std::vector<OptionDoc>
 optionDocs ()
 {
-  std::vector<OptionDoc> d{{"-hole_radius", true, "1", "morphological closing radius, voxels (0 = off)"},
-                           {"-sigma", true, "1", "Gaussian smoothing, voxels (0 = off)"},
-                           {"-iso", true, "0.5", "iso-level on the smoothed occupancy (0..1)"}};
+  std::vector<OptionDoc> d{integerOption ("-hole_radius", 1, "morphological closing radius, voxels (0 = off)", 0, 50),
+                           numberOption ("-sigma", 1, "Gaussian smoothing, voxels (0 = off)", 0, 50),
+                           numberOption ("-iso", 0.5, "iso-level on the smoothed occupancy (0..1)", 0, 1), spaceOptionDoc ()};
   for (const auto &v : freehandOptionDocs ())
     d.push_back (v);
   for (const auto &v : commonOptionDocs ())
@@ -34,6 +34,8 @@ run (int argc, char **argv)
   std::string json_path;
   parseValue (argc, argv, "-hole_radius", hole_radius);
   parseValue (argc, argv, "-sigma", sigma);
+  std::string space = "none";
+  parseValue (argc, argv, "-space", space);
   parseValue (argc, argv, "-iso", iso_level);
   parseValue (argc, argv, "-json", json_path);
   if (!(iso_level > 0 && iso_level < 1))
@@ -63,7 +65,7 @@ run (int argc, char **argv)
   timer.stop ();
   const MeshTopology topo = reportMesh (mesh);
   timer.start ("saving", "Saving " + files[1]);
-  saveMesh (files[1], mesh);
+  saveMesh (files[1], mesh, space);
   timer.stop ();
   if (!json_path.empty ())
   {
@@ -87,6 +89,12 @@ main (int argc, char **argv)
                       {"sequence.igs.mha -config cfg.xml output.ply [options]",
                        "cloud.{pcd,ply,xyz} output.ply [options]"},
                       "",
-                      optionDocs ()};
+                      optionDocs (),
+                      "Ultrasound.Surface reconstruction",
+                      "ISO-surface reconstruction (pcl_iso_surface)",
+                      {{"sequence", "Tracked sequence", "PLUS tracked sequence of masks (.igs.mha, .seq.nrrd, ...) or a point cloud",
+                        "file", false, ".mha,.nrrd,.pcd,.ply,.xyz"},
+                       {"model", "Surface model", "the ISO-surface, in the tracker (or reference) frame, mm", "geometry", true,
+                        ".vtk,.ply,.stl,.obj"}}};
   return toolMain (argc, argv, "pcl_iso_surface", help, run);
 }

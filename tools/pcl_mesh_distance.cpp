@@ -8,6 +8,7 @@
 #include <pcl/registration/icp.h>
 
 #include <cstdio>
+#include <sstream>
 
 using namespace pcl_neural_sdf;
 using namespace pcl_neural_sdf::tools;
@@ -19,14 +20,16 @@ optionDocs ()
 {
   const SurfaceDistanceOptions d;
   return {
-      {"-samples", true, std::to_string (d.samples), "points sampled uniformly by area on each mesh"},
-      {"-repeats", true, std::to_string (d.repeats), "repeats of the paper's protocol (keep a random fraction of each side)"},
-      {"-keep", true, "0.8", "fraction kept per repeat"},
-      {"-seed", true, std::to_string (d.seed), "random seed of the sampling"},
+      integerOption ("-samples", double (d.samples), "points sampled uniformly by area on each mesh", 1, 1e8),
+      integerOption ("-repeats", d.repeats, "repeats of the paper's protocol (keep a random fraction of each side)", 1, 1000),
+      numberOption ("-keep", 0.8, "fraction kept per repeat", 0.01, 1),
+      integerOption ("-seed", double (d.seed), "random seed of the sampling", 0, 9e15),
       {"-align", false, "off", "rigidly align PRED to GT first (ICP)"},
       {"-color", true, "", "write PRED as a PLY coloured by its distance to GT (blue 0 → red at -scale)"},
-      {"-scale", true, "2", "distance (mm) shown red in -color"},
-      {"-vtp", true, "", "write PRED as a VTP with a 'distance' point array (3D Slicer, ParaView)"},
+      numberOption ("-scale", 2, "distance (mm) shown red in -color", 1e-6, 1e6),
+      {"-vtp", true, "", "write PRED as a VTP with a 'distance' point array, mm (3D Slicer, ParaView; also a third argument)"},
+      spaceOptionDoc (),
+      {"-table", true, "", "write the metrics as a CSV table (metric, mean, std, all_samples; 3D Slicer loads it as a table)"},
       {"-json", true, "", "write the metrics as JSON"},
       {"-h", false, "", "this help"},
   };
@@ -38,10 +41,10 @@ run (int argc, char **argv)
   const auto docs = optionDocs ();
   rejectUnknown (argc, argv, docs);
   const auto files = positionalArguments (argc, argv, docs);
-  if (files.size () != 2)
-    throw ToolError ("expected PRED and GT meshes (see -h)");
+  if (files.size () != 2 && files.size () != 3)
+    throw ToolError ("expected PRED and GT meshes, and optionally the coloured output PRED_DISTANCE.vtp (see -h)");
   SurfaceDistanceOptions o;
-  std::string color, vtp, json_path;
+  std::string color, vtp = files.size () == 3 ? files[2] : "", json_path, table, space = "none";
   double scale = 2.0;
   parseValue (argc, argv, "-samples", o.samples);
   parseValue (argc, argv, "-repeats", o.repeats);
@@ -51,6 +54,10 @@ run (int argc, char **argv)
   parseValue (argc, argv, "-scale", scale);
   parseValue (argc, argv, "-vtp", vtp);
   parseValue (argc, argv, "-json", json_path);
+  parseValue (argc, argv, "-table", table);
+  parseValue (argc, argv, "-space", space);
+  if (files.size () == 3 && hasSwitch (argc, argv, "-vtp"))
+    throw ToolError ("the coloured VTP is given twice (third argument and -vtp)");
   if (!(scale > 0))
     throw ToolError ("option -scale must be > 0");
   if (!color.empty ())
@@ -59,6 +66,8 @@ run (int argc, char **argv)
     checkWritable (vtp, {".vtp"});
   if (!json_path.empty ())
     checkWritable (json_path, {".json"});
+  if (!table.empty ())
+    checkWritable (table, {".csv"});
 
   PhaseTimer timer;
   timer.start ("loading", "Loading meshes");
@@ -110,8 +119,11 @@ run (int argc, char **argv)
       {"HD95", &SurfaceDistanceMetrics::hd95},          {"AAD", &SurfaceDistanceMetrics::aad},
       {"accuracy", &SurfaceDistanceMetrics::accuracy},  {"completeness", &SurfaceDistanceMetrics::completeness}};
   Json mean, sd, all;
+  std::ostringstream csv;
+  csv << "metric,mean,std,all_samples\n";
   for (const auto &row : rows)
   {
+    csv << row.first << "," << r.mean.*(row.second) << "," << r.stddev.*(row.second) << "," << r.full.*(row.second) << "\n";
     std::printf ("%-14s %14.4f %16.4f %12.4f\n", row.first, r.mean.*(row.second), r.stddev.*(row.second), r.full.*(row.second));
     mean.set (row.first, r.mean.*(row.second));
     sd.set (row.first, r.stddev.*(row.second));
@@ -136,14 +148,14 @@ run (int argc, char **argv)
     }
     pcl::PolygonMesh out = pred;
     pcl::toPCLPointCloud2 (c, out.cloud);
-    saveMesh (color, out);
+    saveMesh (color, out, space);
     std::fprintf (stderr, "Wrote %s (colour scale: blue 0 mm -> green %.3g mm -> red >= %.3g mm)\n", color.c_str (), scale / 2, scale);
   }
   if (!vtp.empty ())
   {
     try
     {
-      writeMeshWithScalars (vtp, pred, r.pred_vertex_distance, "distance");
+      writeMeshWithScalars (vtp, pred, r.pred_vertex_distance, "distance", space == "none" ? "" : space == "lps" ? "LPS" : "RAS");
     }
     catch (const std::exception &e)
     {
@@ -151,6 +163,8 @@ run (int argc, char **argv)
     }
     std::fprintf (stderr, "Wrote %s\n", vtp.c_str ());
   }
+  if (!table.empty ())
+    saveText (table, csv.str ());
   if (!json_path.empty ())
   {
     Json j;
@@ -167,7 +181,7 @@ int
 main (int argc, char **argv)
 {
   const ToolHelp help{"Surface distances between a predicted and a reference mesh (SPEC §6), in the meshes' units (mm).",
-                      {"PRED.{ply,stl,obj,vtk} GT.{ply,stl,obj,vtk} [options]"},
+                      {"PRED.{ply,stl,obj,vtk} GT.{ply,stl,obj,vtk} [PRED_DISTANCE.vtp] [options]"},
                       "d(a,B) = min over b in B |a-b|, on points sampled uniformly by area (seeded).\n"
                       "  CD-L1 = (mean d(pred,GT) + mean d(GT,pred))/2     CD-L2 = (mean d^2 + mean d^2)/2 (and its root)\n"
                       "  HD = max of both directed maxima                   HD95 = max of both directed 95th percentiles\n"
@@ -175,6 +189,13 @@ main (int argc, char **argv)
                       "  accuracy = mean d(pred,GT)                          completeness = mean d(GT,pred)\n"
                       "Reported as mean +- std over repeats keeping a random 80% of each side (the paper's protocol), and on\n"
                       "all samples.",
-                      optionDocs ()};
+                      optionDocs (),
+                      "Ultrasound.Surface reconstruction",
+                      "Surface distance (pcl_mesh_distance)",
+                      {{"pred", "Reconstruction", "the predicted mesh", "geometry", false, ".vtk,.ply,.stl,.obj"},
+                       {"gt", "Reference", "the reference (ground truth or CAD) mesh, same frame and units", "geometry", false,
+                        ".vtk,.ply,.stl,.obj"},
+                       {"distance_model", "Distance-coloured model", "the reconstruction with a 'distance' point scalar (mm)",
+                        "geometry", true, ".vtp"}}};
   return toolMain (argc, argv, "pcl_mesh_distance", help, run);
 }

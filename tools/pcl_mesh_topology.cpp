@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <sstream>
 #include <numeric>
 
 using namespace pcl_neural_sdf;
@@ -13,9 +14,11 @@ namespace
 std::vector<OptionDoc>
 optionDocs ()
 {
-  return {{"-weld", true, "0", "weld vertices closer than this (mesh units) first; 0 = identical positions only"},
-          {"-largest", true, "0", "with -o: keep the N largest components (by faces) of the one mesh given; 0 = all"},
+  return {numberOption ("-weld", 0, "weld vertices closer than this (mesh units) first; 0 = identical positions only", 0, 1e6),
+          integerOption ("-largest", 0, "with -o: keep the N largest components (by faces) of the one mesh given; 0 = all", 0, 1e9),
           {"-o", true, "", "write the (-largest) mesh here (.ply, .stl, .obj, .vtk), welded"},
+          spaceOptionDoc (),
+          {"-table", true, "", "write the result as a CSV table, one row per mesh (3D Slicer loads it as a table)"},
           {"-json", true, "", "write the result as JSON"},
           {"-h", false, "", "this help"}};
 }
@@ -30,11 +33,15 @@ run (int argc, char **argv)
     throw ToolError ("expected at least one mesh (see -h)");
   double weld = 0;
   int largest = 0;
-  std::string json_path, out_path;
+  std::string json_path, out_path, table, space = "none";
   parseValue (argc, argv, "-weld", weld);
   parseValue (argc, argv, "-json", json_path);
   parseValue (argc, argv, "-largest", largest);
   parseValue (argc, argv, "-o", out_path);
+  parseValue (argc, argv, "-table", table);
+  parseValue (argc, argv, "-space", space);
+  if (!table.empty ())
+    checkWritable (table, {".csv"});
   if (largest < 0)
     throw ToolError ("option -largest: expected a count >= 0, got " + std::to_string (largest));
   if (!out_path.empty () && files.size () != 1)
@@ -46,6 +53,8 @@ run (int argc, char **argv)
   if (!out_path.empty ())
     checkWritable (out_path, meshExtensions ());
   Json all;
+  std::ostringstream csv;
+  csv << "mesh,vertices,faces,components,euler_characteristic,genus,boundary_loops,watertight,area,volume\n";
   std::printf ("%-40s %8s %8s %6s %6s %6s %8s %10s %12s %12s\n", "mesh", "V", "F", "comp", "chi", "genus", "b-loops",
                "watertight", "area", "volume");
   for (const auto &f : files)
@@ -89,15 +98,19 @@ run (int argc, char **argv)
         .set ("area", t.area)
         .set ("volume", t.volume);
     all.set (f, j);
+    csv << '"' << f << "\"," << t.vertices << "," << t.faces << "," << t.components << "," << t.euler_characteristic << ","
+        << t.genus << "," << t.boundary_loops << "," << (t.watertight ? "yes" : "no") << "," << t.area << "," << t.volume << "\n";
     if (!out_path.empty ())
     {
-      saveMesh (out_path, mesh);
+      saveMesh (out_path, mesh, space);
       std::fprintf (stderr, "Wrote %s (%s)\n", out_path.c_str (),
                     largest > 0 ? ("its " + std::to_string (largest) + " largest component(s)").c_str () : "welded");
     }
   }
   if (!json_path.empty ())
     saveJson (json_path, all);
+  if (!table.empty ())
+    saveText (table, csv.str ());
   return 0;
 }
 } // namespace
@@ -109,6 +122,10 @@ main (int argc, char **argv)
                       "chi = V - E + F per component = 2 - 2g - b (b boundary loops) gives the genus g.",
                       {"MESH.{ply,stl,obj,vtk} [MESH2 ...] [options]"},
                       "",
-                      optionDocs ()};
+                      optionDocs (),
+                      "Ultrasound.Surface reconstruction",
+                      "Mesh topology (pcl_mesh_topology)",
+                      {{"mesh", "Mesh", "the mesh whose components, Euler characteristic and genus are counted", "geometry", false,
+                        ".vtk,.ply,.stl,.obj"}}};
   return toolMain (argc, argv, "pcl_mesh_topology", help, run);
 }

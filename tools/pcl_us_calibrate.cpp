@@ -27,8 +27,9 @@ optionDocs ()
   for (double c : d.robust_candidates_mm)
     candidates += (candidates.empty () ? "" : ", ") + num (c);
   std::vector<OptionDoc> docs{
-          {"-mode", true, "nwire", "nwire (N-wire phantom, PLUS fCal results) | point (cross-wire / stylus tip) | plane (single wall) "
-                                   "| self (a tracked mask sweep agrees with one surface)"},
+          choiceOption ("-mode", "nwire", "nwire (N-wire phantom, PLUS fCal results) | point (cross-wire / stylus tip) | plane "
+                                          "(single wall) | self (a tracked mask sweep agrees with one surface)",
+                        {"nwire", "point", "plane", "self"}),
           {"-points", true, "", "point, plane: CSV frame,u,v,ProbeToTracker(16),ReferenceToTracker(16), one line per segmented point"},
           {"-init", true, "", "plane: PLUS config with the starting <Transform From=\"Image\" To=\"Probe\">"},
           {"-results", true, "", "nwire: fCal results XML (segmented wire dots + tracked frames)"},
@@ -38,30 +39,33 @@ optionDocs ()
           {"-robust", true, "auto", "Huber loss scale on the residual, mm (0 = least squares); nwire: auto = chosen by "
                                     "cross-validation among " + candidates + "; point, plane: auto = " +
                                     num (TargetCalibrationOptions{}.robust_scale_mm) + "; self: auto = " + num (sc.robust_scale_mm)},
-          {"-shear", true, "auto", "nwire: auto (cross-validated) | on (9 parameters: rotation, translation, 2 scales, shear, as "
-                                   "PLUS) | off (8)"},
+          choiceOption ("-shear", "auto", "nwire: auto (cross-validated) | on (9 parameters: rotation, translation, 2 scales, "
+                                          "shear, as PLUS) | off (8)", {"auto", "on", "off"}),
           {"-no_shear", false, "off", "nwire: the same as -shear off"},
-          {"-residual", true, "auto", "nwire: auto (cross-validated) | middle (PLUS's 3D middle-wire point) | lines (every dot's "
-                                      "distance to its wire line)"},
-          {"-folds", true, num (d.folds), "nwire: k of the k-fold cross-validation over calibration frames, contiguous in "
-                                          "time (0 = none, with -robust, -shear and -residual all given)"},
-          {"-trim", true, num (d.trim_fraction), "nwire: re-solve without this worst fraction of (frame, N) observations (0 = off)"},
-          {"-outlier", true, num (d.outlier_mm), "nwire: report calibration points with a 3D error above this, mm"},
-          {"-min_frames", true, num (double (d.min_frames)), "nwire: fewer calibration frames is an error (point, plane: 6)"},
-          {"-voxel", true, num (sc.voxel_mm), "self: voxel size of the intermediate surfaces, mm"},
-          {"-rounds", true, num (sc.rounds), "self: reconstruct -> fit rounds at most"},
-          {"-max_points", true, num (double (sc.max_points)), "self: mask-boundary points in the fit (a seeded random subset)"},
-          {"-max_distance", true, num (sc.max_distance_mm), "self: boundary points farther from the surface are left out, mm"},
+          choiceOption ("-residual", "auto", "nwire: auto (cross-validated) | middle (PLUS's 3D middle-wire point) | lines (every "
+                                             "dot's distance to its wire line)", {"auto", "middle", "lines"}),
+          integerOption ("-folds", d.folds, "nwire: k of the k-fold cross-validation over calibration frames, contiguous in "
+                                            "time (0 = none, with -robust, -shear and -residual all given)", 0, 1000),
+          numberOption ("-trim", d.trim_fraction, "nwire: re-solve without this worst fraction of (frame, N) observations (0 = off)", 0, 0.49),
+          numberOption ("-outlier", d.outlier_mm, "nwire: report calibration points with a 3D error above this, mm", 0, 1e6),
+          integerOption ("-min_frames", double (d.min_frames), "nwire: fewer calibration frames is an error (point, plane: 6)", 1, 1e6),
+          numberOption ("-voxel", sc.voxel_mm, "self: voxel size of the intermediate surfaces, mm", 0.01, 100),
+          integerOption ("-rounds", sc.rounds, "self: reconstruct -> fit rounds at most", 1, 1000),
+          integerOption ("-max_points", double (sc.max_points), "self: mask-boundary points in the fit (a seeded random subset)", 10, 1e8),
+          numberOption ("-max_distance", sc.max_distance_mm, "self: boundary points farther from the surface are left out, mm", 0.001, 1000),
           {"-estimate_scale", false, "off", "self: refine the pixel scales too"},
           {"-estimate_time_offset", false, "off", "nwire, self: refine the temporal offset (tracker latency) too: poses at "
                                                   "timestamp + dt, moved along their velocities"},
-          {"-seed", true, num (double (sc.seed)), "self: seed of the point subset"},
+          integerOption ("-seed", double (sc.seed), "self: seed of the point subset", 0, 9e15),
           {"-mesh", true, "", "self: write the surface of the refined calibration (.ply/.stl/.obj/.vtk)"},
           {"-json", true, "", "write the result as JSON"},
           {"-h", false, "", "this help"}};
-  for (const auto &m : maskSequenceOptionDocs ())  // self: the sequence's frame, interval and pixel selection
+  for (OptionDoc m : maskSequenceOptionDocs ())  // self: the sequence's frame, interval and pixel selection
     if (m.name != "-config")
-      docs.push_back ({m.name, m.takes_value, m.default_value, "self: " + m.help});
+    {
+      m.help = "self: " + m.help;
+      docs.push_back (m);
+    }
   return docs;
 }
 
@@ -523,6 +527,10 @@ main (int argc, char **argv)
                        "-mode plane -points frames.csv -init start_config.xml [-o ImageToProbe.xml]",
                        "-mode self SEQUENCE.igs.mha [-config initial.xml] [-o ImageToProbe.xml] [-mesh surface.ply]"},
                       "",
-                      optionDocs ()};
+                      optionDocs (),
+                      "Ultrasound.Calibration",
+                      "Image-to-probe calibration (pcl_us_calibrate)",
+                      {{"sequence", "Tracked sequence (-mode self)", "-mode self: the tracked mask sequence (sweeps from several "
+                        "directions); leave empty for nwire, point and plane", "file", false, ".mha,.nrrd"}}};
   return toolMain (argc, argv, "pcl_us_calibrate", help, run);
 }

@@ -15,9 +15,11 @@ namespace
 std::vector<OptionDoc>
 optionDocs ()
 {
-  std::vector<OptionDoc> d{{"-method", true, "neural", "neural (the paper) | neural_pull (baseline) | iso (ISO-surface)"},
-                           {"-hole_radius", true, "1", "iso: morphological closing radius, voxels"},
-                           {"-sigma", true, "1", "iso: Gaussian smoothing, voxels (0 = off)"},
+  std::vector<OptionDoc> d{choiceOption ("-method", "neural", "neural (the paper) | neural_pull (baseline) | iso (ISO-surface)",
+                                         {"neural", "neural_pull", "iso"}),
+                           integerOption ("-hole_radius", 1, "iso: morphological closing radius, voxels", 0, 50),
+                           numberOption ("-sigma", 1, "iso: Gaussian smoothing, voxels (0 = off)", 0, 50),
+                           spaceOptionDoc (),
                            {"-save_model", true, "", "neural: save the learned field (.nsdf)"}};
   for (const auto &v : freehandOptionDocs ())
     d.push_back (v);
@@ -44,6 +46,8 @@ run (int argc, char **argv)
   parseValue (argc, argv, "-progress", progress_every);
   parseValue (argc, argv, "-hole_radius", hole_radius);
   parseValue (argc, argv, "-sigma", sigma);
+  std::string space = "none";
+  parseValue (argc, argv, "-space", space);
   if (method != "neural" && method != "neural_pull" && method != "iso")
     throw ToolError ("option -method: use neural, neural_pull or iso, not '" + method + "'");
   std::string preset;
@@ -121,7 +125,7 @@ run (int argc, char **argv)
     addReconstructionJson (j, nis, topo, timer);
   }
   timer.start ("saving", "Saving " + output);
-  saveMesh (output, mesh);
+  saveMesh (output, mesh, space);
   timer.stop ();
   if (!json_path.empty ())
   {
@@ -139,6 +143,12 @@ main (int argc, char **argv)
                        "cloud.{pcd,ply,xyz} output.ply [options]"},
                       "The mesh is written in the Tracker frame (or Reference with -frame reference), in mm.\n"
                       "Frames whose ProbeToTracker (or ReferenceToTracker) is INVALID are skipped and counted.",
-                      optionDocs ()};
+                      optionDocs (),
+                      "Ultrasound.Surface reconstruction",
+                      "Neural surface reconstruction (pcl_us_reconstruct)",
+                      {{"sequence", "Tracked sequence", "PLUS tracked sequence of masks (.igs.mha, .seq.nrrd, ...) or a point cloud",
+                        "file", false, ".mha,.nrrd,.pcd,.ply,.xyz"},
+                       {"model", "Surface model", "the reconstructed surface, in the tracker (or reference) frame, mm", "geometry",
+                        true, ".vtk,.ply,.stl,.obj"}}};
   return toolMain (argc, argv, "pcl_us_reconstruct", help, run);
 }

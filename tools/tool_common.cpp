@@ -165,6 +165,18 @@ numberList (const std::string &s, const std::string &option)
 int
 toolMain (int argc, char **argv, const char *name, const ToolHelp &help, int (*run) (int, char **))
 {
+  // Slicer passes "--flag value": the same as "-flag value" for every documented option.
+  std::vector<std::string> args (argv, argv + argc);
+  for (auto &a : args)
+    if (a.size () > 2 && a.compare (0, 2, "--") == 0)
+      for (const auto &d : help.options)
+        if (d.name == a.substr (1))
+          a = d.name;
+  std::vector<char *> av;
+  for (auto &a : args)
+    av.push_back (&a[0]);
+  av.push_back (nullptr);
+  argv = av.data ();
   const auto print = [&] {
     std::fprintf (stderr, "%s\n\n", help.about.c_str ());
     for (std::size_t i = 0; i < help.usage.size (); ++i)
@@ -173,6 +185,8 @@ toolMain (int argc, char **argv, const char *name, const ToolHelp &help, int (*r
       std::fprintf (stderr, "\n%s\n", help.notes.c_str ());
     std::fprintf (stderr, "\nOptions (default in brackets):\n");
     printOptions (help.options);
+    if (!help.slicer_category.empty ())
+      std::fprintf (stderr, "  --xml                the 3D Slicer command-line module description (XML) on stdout\n");
   };
   for (int i = 1; i < argc; ++i)
     if (std::string (argv[i]) == "-h" || std::string (argv[i]) == "--help")
@@ -180,6 +194,11 @@ toolMain (int argc, char **argv, const char *name, const ToolHelp &help, int (*r
       print ();
       return 0;
     }
+  if (!help.slicer_category.empty () && argc == 2 && std::string (argv[1]) == "--xml")
+  {
+    std::fputs (slicerModuleXml (help).c_str (), stdout);
+    return 0;
+  }
   if (argc < 2)
   {
     print ();
@@ -187,6 +206,7 @@ toolMain (int argc, char **argv, const char *name, const ToolHelp &help, int (*r
   }
   try
   {
+    checkOptionValues (argc, argv, help.options);
     return run (argc, argv);
   }
   catch (const std::exception &e)
@@ -208,7 +228,7 @@ std::vector<OptionDoc>
 commonOptionDocs ()
 {
   return {
-      {"-progress", true, "100", "print progress every N iterations"},
+      integerOption ("-progress", 100, "print progress every N iterations", 1, 1e9),
       {"-json", true, "", "write settings, timings and results as JSON"},
       {"-v", false, "off", "verbose PCL messages"},
       {"-h", false, "", "this help"},
@@ -375,8 +395,50 @@ checkWritable (const std::string &path, const std::vector<std::string> &extensio
   std::remove (tmp.c_str ());
 }
 
+namespace
+{
+/** Writes "SPACE=LPS" / "SPACE=RAS" where 3D Slicer's model reader looks for it. */
 void
-saveMesh (const std::string &path, const pcl::PolygonMesh &mesh)
+tagSpace (const std::string &file, const std::string &ext, const std::string &space)
+{
+  std::string upper = space;
+  for (char &c : upper)
+    c = char (std::toupper (static_cast<unsigned char> (c)));
+  const std::string tag = "SPACE=" + upper;
+  std::ifstream in (file, std::ios::binary);
+  std::string data ((std::istreambuf_iterator<char> (in)), std::istreambuf_iterator<char> ());
+  in.close ();
+  if (ext == ".ply")
+  {
+    const std::size_t eol = data.find ('\n', data.find ("format "));
+    if (eol == std::string::npos)
+      throw ToolError (file + ": no PLY format line to tag");
+    data.insert (eol + 1, "comment " + tag + "\n");
+  }
+  else if (ext == ".vtk")  // the title is the second line
+  {
+    const std::size_t a = data.find ('\n'), b = a == std::string::npos ? a : data.find ('\n', a + 1);
+    if (b == std::string::npos)
+      throw ToolError (file + ": no VTK title line to tag");
+    data.replace (a + 1, b - a - 1, tag);
+  }
+  else if (ext == ".obj")
+    data.insert (0, "# " + tag + "\n");
+  else if (ext == ".stl" && data.size () >= 80)  // binary: the 80-byte header
+  {
+    std::string header = tag;
+    header.resize (80, ' ');
+    data.replace (0, 80, header);
+  }
+  std::ofstream out (file, std::ios::binary | std::ios::trunc);
+  out.write (data.data (), std::streamsize (data.size ()));
+  if (!out)
+    throw ToolError (file + ": cannot write the SPACE tag");
+}
+} // namespace
+
+void
+saveMesh (const std::string &path, const pcl::PolygonMesh &mesh, const std::string &space)
 {
   const std::string ext = lowerExtension (path);
   const std::string tmp = temporaryName (path);
@@ -395,6 +457,18 @@ saveMesh (const std::string &path, const pcl::PolygonMesh &mesh)
   {
     std::remove (tmp.c_str ());
     throw ToolError (path + ": writing the mesh failed");
+  }
+  if (!space.empty () && space != "none")
+  {
+    try
+    {
+      tagSpace (tmp, ext, space);
+    }
+    catch (...)
+    {
+      std::remove (tmp.c_str ());
+      throw;
+    }
   }
   if (std::rename (tmp.c_str (), path.c_str ()) != 0)
   {

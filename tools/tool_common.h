@@ -10,6 +10,7 @@
 #include <atomic>
 #include <chrono>
 #include <functional>
+#include <limits>
 #include <map>
 #include <sstream>
 #include <stdexcept>
@@ -31,13 +32,42 @@ std::string lowerExtension (const std::string &path);
 /** "1,2.5,3" → numbers; throws ToolError naming `option` on a token that is not a number. */
 std::vector<double> numberList (const std::string &s, const std::string &option);
 
+/** What an option's value is: checked when the tool starts (one-line error naming the option) and declared in the
+  * 3D Slicer description (--xml). */
+enum class ValueType
+{
+  text,     ///< anything (paths, lists); the tool checks it
+  integer,  ///< a whole number within [minimum, maximum]
+  number,   ///< a finite number within [minimum, maximum]
+  choice    ///< one of `choices`
+};
+
 struct OptionDoc
 {
   std::string name;
   bool takes_value;
   std::string default_value;
   std::string help;
+  ValueType type = ValueType::text;
+  double minimum = -std::numeric_limits<double>::infinity ();
+  double maximum = std::numeric_limits<double>::infinity ();
+  std::vector<std::string> choices = {};
+  /** Slicer passes every value it shows; an option whose default depends on others (a preset's learner settings,
+    * union-only options) is declared to Slicer as an empty string, which Slicer leaves out, so the tool decides. */
+  bool unset_by_default = false;
 };
+
+/** Builders for typed options (the help's [default] is the value as printed). */
+OptionDoc integerOption (const std::string &name, double default_value, const std::string &help, double minimum,
+                         double maximum, bool unset_by_default = false);
+OptionDoc numberOption (const std::string &name, double default_value, const std::string &help, double minimum,
+                        double maximum, bool unset_by_default = false);
+OptionDoc choiceOption (const std::string &name, const std::string &default_value, const std::string &help,
+                        const std::vector<std::string> &choices, bool unset_by_default = false);
+
+/** Checks every given option's value against its doc (integer, number, range, choice): throws ToolError naming the
+  * option, the value and what it must be. */
+void checkOptionValues (int argc, char **argv, const std::vector<OptionDoc> &docs);
 
 /** A number as the help prints defaults (shortest form: 0.005, 15000). */
 std::string num (double v);
@@ -85,16 +115,38 @@ bool hasSwitch (int argc, char **argv, const std::string &name);
 
 /** What -h prints: `about`, then "Usage: <program> <line>" for each usage line, `notes` (if any), then every option
   * with its default. */
+/** A positional argument, as 3D Slicer declares it (an index parameter). */
+struct ArgumentDoc
+{
+  std::string name, label, description;
+  std::string tag;         ///< the Slicer element: file, geometry, table
+  bool output = false;     ///< channel output (else input)
+  std::string extensions;  ///< fileExtensions, the first is what Slicer writes or reads: ".vtk,.ply"
+};
+
+/** What -h prints: `about`, then "Usage: <program> <line>" for each usage line, `notes` (if any), then every option
+  * with its default. With a `slicer_category`, --xml prints the 3D Slicer CLI-module description generated from the
+  * same options and `arguments`. */
 struct ToolHelp
 {
   std::string about;
   std::vector<std::string> usage;
   std::string notes;
   std::vector<OptionDoc> options;
+  std::string slicer_category = {};  ///< e.g. "Ultrasound.Surface reconstruction"; empty: no --xml
+  std::string slicer_title = {};
+  std::vector<ArgumentDoc> arguments = {};
 };
 
+/** The 3D Slicer CLI-module XML (SlicerExecutionModel's ModuleDescription) of a tool: index parameters from
+  * `help.arguments`, one parameter per option (boolean, integer, double, string-enumeration, string), with label,
+  * description, default, longflag (the option without its dash) and constraints where both bounds are finite. */
+std::string slicerModuleXml (const ToolHelp &help);
+
 /** The shape of every tool's main(): -h/--help (or no argument) prints the help (exit 0, or 1 without arguments);
-  * otherwise `run` runs and any exception becomes "<name>: error: <what>" on one line, exit 1. */
+  * --xml prints the Slicer description (tools that have one); "--name" is taken as "-name" for every documented
+  * option (how Slicer passes flags); option values are checked against their docs; then `run` runs and any exception
+  * becomes "<name>: error: <what>" on one line, exit 1. */
 int toolMain (int argc, char **argv, const char *name, const ToolHelp &help, int (*run) (int, char **));
 
 /** Exits with an error naming the first argument that starts with '-' and is not in `known` (flags and options). */
@@ -107,8 +159,12 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr loadPointCloud (const std::string &path);
   * is missing, unreadable, empty, has non-triangle faces or non-finite vertices. */
 pcl::PolygonMesh loadMesh (const std::string &path);
 
-/** .ply, .stl, .obj or .vtk. Checks the extension; writes to a temporary name, then renames. Throws ToolError. */
-void saveMesh (const std::string &path, const pcl::PolygonMesh &mesh);
+/** .ply, .stl, .obj or .vtk. Checks the extension; writes to a temporary name, then renames. Throws ToolError.
+  * `space` "lps" or "ras" tags the file with the frame its coordinates are in, as 3D Slicer reads it ("SPACE=LPS" in
+  * the PLY comments, the VTK title, the OBJ comments or the STL header); empty or "none": untagged (Slicer: LPS). */
+void saveMesh (const std::string &path, const pcl::PolygonMesh &mesh, const std::string &space = "");
+/** The -space option of the tools that write models. */
+OptionDoc spaceOptionDoc ();
 
 /** Fails early (before hours of training) when `path` cannot be created: extension unsupported or folder not
   * writable. Leaves nothing behind. */

@@ -20,6 +20,8 @@
 #include <memory>
 #include <vtkDoubleArray.h>
 #include <vtkPointData.h>
+#include <vtkFieldData.h>
+#include <vtkStringArray.h>
 #include <vtkXMLPolyDataWriter.h>
 #include <cstdio>
 
@@ -494,7 +496,7 @@ compareSurfaces (const pcl::PolygonMesh &pred, const pcl::PolygonMesh &gt, const
 }
 void
 writeMeshWithScalars (const std::string &path, const pcl::PolygonMesh &mesh, const Eigen::VectorXd &values,
-                      const std::string &name)
+                      const std::string &name, const std::string &space)
 {
   if (std::size_t (values.size ()) != vertices (mesh).size ())
     throw std::runtime_error (path + ": one value per vertex needed");
@@ -504,6 +506,13 @@ writeMeshWithScalars (const std::string &path, const pcl::PolygonMesh &mesh, con
   for (Eigen::Index i = 0; i < values.size (); ++i)
     arr->InsertNextValue (values[i]);
   poly->GetPointData ()->SetScalars (arr);
+  if (!space.empty ())
+  {
+    auto tag = vtkSmartPointer<vtkStringArray>::New ();
+    tag->SetName ("SPACE");
+    tag->InsertNextValue (space.c_str ());
+    poly->GetFieldData ()->AddArray (tag);
+  }
   const std::string tmp = path + ".partial.vtp";
   auto w = vtkSmartPointer<vtkXMLPolyDataWriter>::New ();
   w->SetFileName (tmp.c_str ());
