@@ -639,8 +639,7 @@ TEST (SlicerModule, ToolsRunAsSlicerCallsThem)
       {kReconstruct, "pcl_us_reconstruct", {{"config", cfg}, {"iterations", "30"}, {"threads", "1"}}, {seq}},
       {kIso, "pcl_iso_surface", {{"config", cfg}, {"hole_radius", "2"}, {"spc", "false"}}, {seq}},
       {kIso, "pcl_iso_surface_iso", {{"config", cfg}, {"hole_radius", "2"}, {"space", "ras"}}, {seq}},
-      {PCL_MESH_DISTANCE_TOOL, "pcl_mesh_distance", {{"samples", "3000"}, {"align", "true"}, {"table", out + "distance.csv"},
-                                                      {"space", "lps"}}, {"ISO", truth}},
+      {PCL_MESH_DISTANCE_TOOL, "pcl_mesh_distance", {{"samples", "3000"}, {"align", "true"}, {"space", "lps"}}, {"ISO", truth}},
       {PCL_MESH_TOPOLOGY_TOOL, "pcl_mesh_topology", {{"table", out + "topology.csv"}}, {"ISO"}},
       {kCalibrate, "pcl_us_calibrate", {{"mode", "self"}, {"config", cfg}, {"rounds", "2"}, {"o", out + "self.xml"}}, {seq}},
   };
@@ -681,10 +680,10 @@ TEST (SlicerModule, ToolsRunAsSlicerCallsThem)
     }
     if (c.name == "pcl_mesh_distance")
     {
-      const std::string vtp = slurp (files.back ());
+      const std::string vtp = slurp (files[2]);
       EXPECT_NE (vtp.find ("Name=\"distance\""), std::string::npos);
       EXPECT_NE (vtp.find ("Name=\"SPACE\""), std::string::npos);
-      const std::string csv = slurp (out + "distance.csv");
+      const std::string csv = slurp (files[3]);
       EXPECT_EQ (csv.rfind ("metric,mean,std,all_samples\n", 0), 0u) << csv;
       EXPECT_NE (csv.find ("\nCD-L1,"), std::string::npos) << csv;
     }

@@ -29,7 +29,7 @@ optionDocs ()
       numberOption ("-scale", 2, "distance (mm) shown red in -color", 1e-6, 1e6),
       {"-vtp", true, "", "write PRED as a VTP with a 'distance' point array, mm (3D Slicer, ParaView; also a third argument)"},
       spaceOptionDoc (),
-      {"-table", true, "", "write the metrics as a CSV table (metric, mean, std, all_samples; 3D Slicer loads it as a table)"},
+      {"-table", true, "", "write the metrics as a CSV table (metric, mean, std, all_samples; 3D Slicer loads it as a table; also a fourth argument)"},
       {"-json", true, "", "write the metrics as JSON"},
       {"-h", false, "", "this help"},
   };
@@ -41,10 +41,11 @@ run (int argc, char **argv)
   const auto docs = optionDocs ();
   rejectUnknown (argc, argv, docs);
   const auto files = positionalArguments (argc, argv, docs);
-  if (files.size () != 2 && files.size () != 3)
-    throw ToolError ("expected PRED and GT meshes, and optionally the coloured output PRED_DISTANCE.vtp (see -h)");
+  if (files.size () < 2 || files.size () > 4)
+    throw ToolError ("expected PRED and GT meshes, optionally the outputs PRED_DISTANCE.vtp and METRICS.csv (see -h)");
   SurfaceDistanceOptions o;
-  std::string color, vtp = files.size () == 3 ? files[2] : "", json_path, table, space = "none";
+  std::string color, vtp = files.size () >= 3 ? files[2] : "", json_path, table = files.size () == 4 ? files[3] : "",
+                     space = "none";
   double scale = 2.0;
   parseValue (argc, argv, "-samples", o.samples);
   parseValue (argc, argv, "-repeats", o.repeats);
@@ -54,10 +55,11 @@ run (int argc, char **argv)
   parseValue (argc, argv, "-scale", scale);
   parseValue (argc, argv, "-vtp", vtp);
   parseValue (argc, argv, "-json", json_path);
-  parseValue (argc, argv, "-table", table);
+  if (files.size () < 4)
+    parseValue (argc, argv, "-table", table);
   parseValue (argc, argv, "-space", space);
-  if (files.size () == 3 && hasSwitch (argc, argv, "-vtp"))
-    throw ToolError ("the coloured VTP is given twice (third argument and -vtp)");
+  if ((files.size () >= 3 && hasSwitch (argc, argv, "-vtp")) || (files.size () == 4 && hasSwitch (argc, argv, "-table")))
+    throw ToolError ("an output is given twice (as an argument and as -vtp or -table)");
   if (!(scale > 0))
     throw ToolError ("option -scale must be > 0");
   if (!color.empty ())
@@ -181,7 +183,7 @@ int
 main (int argc, char **argv)
 {
   const ToolHelp help{"Surface distances between a predicted and a reference mesh (SPEC §6), in the meshes' units (mm).",
-                      {"PRED.{ply,stl,obj,vtk} GT.{ply,stl,obj,vtk} [PRED_DISTANCE.vtp] [options]"},
+                      {"PRED.{ply,stl,obj,vtk} GT.{ply,stl,obj,vtk} [PRED_DISTANCE.vtp [METRICS.csv]] [options]"},
                       "d(a,B) = min over b in B |a-b|, on points sampled uniformly by area (seeded).\n"
                       "  CD-L1 = (mean d(pred,GT) + mean d(GT,pred))/2     CD-L2 = (mean d^2 + mean d^2)/2 (and its root)\n"
                       "  HD = max of both directed maxima                   HD95 = max of both directed 95th percentiles\n"
@@ -196,6 +198,8 @@ main (int argc, char **argv)
                        {"gt", "Reference", "the reference (ground truth or CAD) mesh, same frame and units", "geometry", false,
                         ".vtk,.ply,.stl,.obj"},
                        {"distance_model", "Distance-coloured model", "the reconstruction with a 'distance' point scalar (mm)",
-                        "geometry", true, ".vtp"}}};
+                        "geometry", true, ".vtp"},
+                       {"metrics", "Metrics table", "CD-L1, CD-L2, HD, HD95, AAD, accuracy, completeness (mm): mean, std, all samples",
+                        "table", true, ".csv"}}};
   return toolMain (argc, argv, "pcl_mesh_distance", help, run);
 }
