@@ -54,6 +54,24 @@ maxCornerDistance (const Eigen::Matrix4d &a, const Eigen::Matrix4d &b, double w,
   return worst;
 }
 
+/** Where every wire crosses the image plane (pixels, plus noise) into f.dots; false when a wire is hit near its end. */
+bool
+imageDots (const std::vector<NWirePattern> &patterns, const Eigen::Matrix4d &phantom_to_image, std::normal_distribution<double> &n,
+           std::mt19937_64 &rng, NWireFrame &f)
+{
+  bool ok = true;
+  for (const auto &p : patterns)
+    for (const auto &w : p.wires)
+    {
+      const Eigen::Vector3d a = (phantom_to_image * w.front.homogeneous ()).head<3> (),
+                            b = (phantom_to_image * w.back.homogeneous ()).head<3> ();
+      const double t = -a.z () / (b.z () - a.z ());
+      ok = ok && t > 0.02 && t < 0.98;
+      f.dots.push_back ((a + t * (b - a)).head<2> () + Eigen::Vector2d (n (rng), n (rng)));
+    }
+  return ok;
+}
+
 /** Frames of a simulated N-wire phantom seen through `truth`: the image plane cuts every wire; dots get noise. */
 NWireData
 simulatedData (const ImageToProbeParameters &truth, int frames, double noise_px, bool rotate, std::uint64_t seed,
@@ -95,18 +113,7 @@ simulatedData (const ImageToProbeParameters &truth, int frames, double noise_px,
           phantom_image_scaled.block<3, 1> (0, 3) - probe_to_phantom.block<3, 3> (0, 0) * image_to_probe.block<3, 1> (0, 3);
       f.probe_to_tracker = probe_to_phantom;
       const Eigen::Matrix4d phantom_to_image = (probe_to_phantom * image_to_probe).inverse ();
-      bool ok = true;
-      for (const auto &p : d.patterns)
-        for (const auto &w : p.wires)
-        {
-          const Eigen::Vector3d a = (phantom_to_image * w.front.homogeneous ()).head<3> (),
-                                b = (phantom_to_image * w.back.homogeneous ()).head<3> ();
-          const double t = -a.z () / (b.z () - a.z ());
-          ok = ok && t > 0.02 && t < 0.98;
-          const Eigen::Vector3d hit = a + t * (b - a);
-          f.dots.push_back (hit.head<2> () + Eigen::Vector2d (n (rng), n (rng)));
-        }
-      if (ok)
+      if (imageDots (d.patterns, phantom_to_image, n, rng, f))
         out.push_back (f);
     }
   };
@@ -147,17 +154,7 @@ movingProbeData (const ImageToProbeParameters &truth, int frames, double noise_p
       f.timestamp = t;
       f.probe_to_tracker = probeToPhantom (t - latency_s);
       const Eigen::Matrix4d phantom_to_image = (probeToPhantom (t) * image_to_probe).inverse ();
-      bool ok = true;
-      for (const auto &p : d.patterns)
-        for (const auto &w : p.wires)
-        {
-          const Eigen::Vector3d a = (phantom_to_image * w.front.homogeneous ()).head<3> (),
-                                b = (phantom_to_image * w.back.homogeneous ()).head<3> ();
-          const double s = -a.z () / (b.z () - a.z ());
-          ok = ok && s > 0.02 && s < 0.98;
-          f.dots.push_back ((a + s * (b - a)).head<2> () + Eigen::Vector2d (n (rng), n (rng)));
-        }
-      if (ok)
+      if (imageDots (d.patterns, phantom_to_image, n, rng, f))
         out.push_back (f);
     }
   };
