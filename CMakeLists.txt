@@ -84,7 +84,7 @@ set(PNS_TOOLS pcl_neural_surface pcl_us_simulate pcl_us_reconstruct pcl_iso_surf
   pcl_mesh_curvature pcl_contour_overlap pcl_mesh_render pcl_us_calibrate)
 if(PCL_NEURAL_SDF_BUILD_TOOLS)
   # The tools' shared helpers, compiled once.
-  add_library(pns_tool_common STATIC tools/tool_common.cpp tools/slicer_module.cpp tools/neural_options.cpp
+  add_library(pns_tool_common STATIC tools/tool_common.cpp tools/mesh_file_check.cpp tools/slicer_module.cpp tools/neural_options.cpp
               tools/freehand_input.cpp)
   target_link_libraries(pns_tool_common PUBLIC pcl_neural_sdf)
   target_compile_options(pns_tool_common PRIVATE ${PNS_WARNINGS})

@@ -11,6 +11,7 @@
 #include <csignal>
 #include <cstdio>
 #include <algorithm>
+#include <array>
 #include <fstream>
 #include <map>
 #include <set>
@@ -713,4 +714,128 @@ TEST (SlicerModule, OptionValuesAreCheckedAgainstTheirDocs)
   const auto r = runTool (d + "/sphere_truth.ply --largest 1 --o " + tagged + " --space ras", PCL_MESH_TOPOLOGY_TOOL);
   ASSERT_EQ (r.rc, 0) << r.err;
   EXPECT_NE (slurp (tagged).find ("comment SPACE=RAS\n"), std::string::npos);
+}
+
+// ---- Reliability: malformed files and impossible values are one-line errors, never crashes or huge allocations ----
+namespace
+{
+/** A binary little-endian PLY: `vertices` points, then faces with the given vertex indices. */
+std::string
+binaryPly (int vertices, const std::vector<std::array<int, 3>> &faces, int claimed_faces = -1)
+{
+  std::ostringstream s;
+  s << "ply\nformat binary_little_endian 1.0\nelement vertex " << vertices << "\nproperty float x\nproperty float y\n"
+    << "property float z\nelement face " << (claimed_faces < 0 ? int (faces.size ()) : claimed_faces)
+    << "\nproperty list uchar int vertex_indices\nend_header\n";
+  for (int i = 0; i < vertices; ++i)
+  {
+    const float v[3] = {float (i), float (i % 2), float (i / 2)};
+    s.write (reinterpret_cast<const char *> (v), sizeof v);
+  }
+  for (const auto &f : faces)
+  {
+    s.put (char (3));
+    s.write (reinterpret_cast<const char *> (f.data ()), 3 * sizeof (int));
+  }
+  return s.str ();
+}
+} // namespace
+
+TEST (Reliability, MalformedMeshFilesAreOneLineErrors)
+{
+  const std::string topo = PCL_MESH_TOPOLOGY_TOOL, out = dir () + "never_topo.json";
+  auto check = [&] (const std::string &name, const std::string &content, const std::string &needle) {
+    writeText (dir () + name, content);
+    expectCleanFailure (runTool (dir () + name + " -json " + out, topo), needle, out);
+  };
+  const std::string ascii_head = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                                 "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n";
+  check ("index.ply", ascii_head + "3 0 1 7\n", "refers to vertex 7");
+  check ("index_bin.ply", binaryPly (3, {{0, 1, 9}}), "refers to vertex 9");
+  const std::string good = binaryPly (4, {{0, 1, 2}, {1, 2, 3}});
+  check ("cut.ply", good.substr (0, good.size () - 7), "truncated");
+  check ("claims.ply", binaryPly (4, {{0, 1, 2}}, 1000000000), "truncated");
+  check ("words.ply", ascii_head + "3 0 one 2\n", "not a number");
+  check ("ascii_cut.ply", ascii_head.substr (0, ascii_head.size () - 6), "truncated");
+  std::string stl (80, ' ');
+  const std::uint32_t n = 1000;
+  stl.append (reinterpret_cast<const char *> (&n), 4);
+  stl.append (50 * 3, '\0');
+  check ("count.stl", stl, "claims 1000 triangles");
+  check ("huge.vtk", "# vtk DataFile Version 3.0\nx\nASCII\nDATASET POLYDATA\nPOINTS 3 float\n0 0 0 1 0 0 0 1 0\n"
+                     "POLYGONS 1000000000 4000000000\n3 0 1 2\n",
+         "POLYGONS");
+  // The same file through the simulator's mesh phantom.
+  expectCleanFailure (runTool (dir () + "simbad -phantom " + dir () + "index.ply", kSimulate), "refers to vertex 7",
+                      dir () + "simbad/index.ply.igs.mha");
+  // A well-formed file still reads.
+  writeText (dir () + "good.ply", good);
+  EXPECT_EQ (runTool (dir () + "good.ply", topo).rc, 0);
+}
+
+TEST (Reliability, HeadersThatClaimTooMuchAndDegenerateInput)
+{
+  const std::string out = dir () + "never_rel.ply";
+  // A PCD claiming a billion points, a field file claiming a 100000-wide network: refused before allocating.
+  writeText (dir () + "billion.pcd", "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1000000000\nHEIGHT 1\n"
+                                     "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 1000000000\nDATA binary\n0123456789");
+  expectCleanFailure (runTool (dir () + "billion.pcd " + out + kSmall), "claims", out);
+  writeText (dir () + "wide.nsdf", "PCL_NEURAL_SDF_FIELD 1\ntype mlp\nhidden_layers 8\nhidden_width 100000\nskip_layer 4\n"
+                                   "weight_norm 1\ncentre_x 0\ncentre_y 0\ncentre_z 0\nscale 1\nbox_min_x -1\nbox_min_y -1\n"
+                                   "box_min_z -1\nbox_max_x 1\nbox_max_y 1\nbox_max_z 1\nnum_tensors 20\nend_header\n");
+  expectCleanFailure (runTool ("-load_model " + dir () + "wide.nsdf " + out), "wide.nsdf", out);
+  writeText (dir () + "text.nsdf", "PCL_NEURAL_SDF_FIELD 1\ntype mlp\nhidden_layers 2\nhidden_width 8x\nskip_layer 1\n"
+                                   "weight_norm 1\ncentre_x 0\ncentre_y 0\ncentre_z 0\nscale 1\nbox_min_x -1\nbox_min_y -1\n"
+                                   "box_min_z -1\nbox_max_x 1\nbox_max_y 1\nbox_max_z 1\nnum_tensors 20\nend_header\n" +
+                                   std::string (4096, '\0'));
+  expectCleanFailure (runTool ("-load_model " + dir () + "text.nsdf " + out), "hidden_width '8x'", out);
+  // An existing directory as the output is refused before any work.
+  ::mkdir ((dir () + "adir.ply").c_str (), 0755);
+  const auto r = runTool (torusFile () + " " + dir () + "adir.ply" + kSmall);
+  EXPECT_NE (r.rc, 0);
+  EXPECT_NE (r.err.find ("is a directory"), std::string::npos) << r.err;
+  // XML nested 50 000 deep (the recursive parser would overflow the stack), and a directory given as -config.
+  const std::string d = simulatedSphere ();
+  {
+    std::string deep;
+    for (int i = 0; i < 50000; ++i)
+      deep += "<a>";
+    writeText (dir () + "deep.xml", deep);
+  }
+  expectCleanFailure (runTool (d + "/sphere.igs.mha -config " + dir () + "deep.xml " + out + " -method iso", kReconstruct),
+                      "nested deeper", out);
+  expectCleanFailure (runTool (d + "/sphere.igs.mha -config " + dir () + " " + out + " -method iso", kReconstruct),
+                      "not a regular file", out);
+  // A plane calibration whose ReferenceToTracker is singular: an error naming the line, not a Ceres abort.
+  {
+    std::ostringstream csv;
+    csv << "frame,u,v,p00,p01,p02,p03,p10,p11,p12,p13,p20,p21,p22,p23,p30,p31,p32,p33,r00,r01,r02,r03,r10,r11,r12,r13,r20,"
+           "r21,r22,r23,r30,r31,r32,r33\n";
+    for (int i = 0; i < 8; ++i)
+      csv << i << "," << 10 * i << ",20,1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,0,0,0,0,0,0,0,0,0,0,0,1\n";
+    writeText (dir () + "singular.csv", csv.str ());
+  }
+  const std::string cal = dir () + "never_cal.xml";
+  expectCleanFailure (runTool ("-mode plane -points " + dir () + "singular.csv -init " + d + "/sphere_config.xml -o " + cal, kCalibrate),
+                      "not a rigid transform", cal);
+  // Values no run can use.
+  expectCleanFailure (runTool (dir () + "simdrop -phantom sphere -drop 1", kSimulate), "-drop", dir () + "simdrop/sphere.igs.mha");
+  expectCleanFailure (runTool (d + "/sphere_truth.ply -radii 1e9", PCL_MESH_CURVATURE_TOOL), "-radii", out);
+  expectCleanFailure (runTool (torusFile () + " " + out + kSmall + " -threads 100000"), "-threads", out);
+}
+
+TEST (Reliability, AFailedRunLeavesSideOutputsAsTheyWere)
+{
+  const std::string d = simulatedSphere ();
+  const std::string cloud = dir () + "kept.pcd", volume = dir () + "kept.vti", out = dir () + "never_side.ply";
+  writeText (cloud, "precious");
+  writeText (volume, "precious");
+  // Fails after the voxels are made (no CUDA here, or no such GPU): -save_cloud and -save_volume must stay as they were.
+  const auto r = runTool (d + "/sphere.igs.mha -config " + d + "/sphere_config.xml " + out + " -device cuda:7 -save_cloud " + cloud +
+                              " -save_volume " + volume,
+                          kReconstruct);
+  EXPECT_NE (r.rc, 0);
+  EXPECT_FALSE (exists (out));
+  EXPECT_EQ (slurp (cloud), "precious");
+  EXPECT_EQ (slurp (volume), "precious");
 }

@@ -245,29 +245,36 @@ loadFreehandInput (int argc, char **argv, const std::string &input, PhaseTimer &
   if (in.voxels->empty ())
     throw ToolError (input + ": no voxel reaches -min_count " + std::to_string (min_count) +
                      (min_component > 1 ? " in a piece of -min_component " + std::to_string (min_component) + " voxels" : ""));
-  if (!save_cloud.empty ())
+  in.save_cloud = save_cloud;
+  in.save_volume = save_volume;
+  return in;
+}
+
+void
+saveFreehandOutputs (const FreehandInput &in)
+{
+  if (!in.save_cloud.empty ())
   {
-    const std::string tmp = save_cloud + ".partial.pcd";
-    if (pcl::io::savePCDFileBinary (tmp, *in.voxels) < 0 || std::rename (tmp.c_str (), save_cloud.c_str ()) != 0)
+    const std::string tmp = in.save_cloud + ".partial.pcd";
+    if (pcl::io::savePCDFileBinary (tmp, *in.voxels) < 0 || std::rename (tmp.c_str (), in.save_cloud.c_str ()) != 0)
     {
       std::remove (tmp.c_str ());
-      throw ToolError (save_cloud + ": cannot write");
+      throw ToolError (in.save_cloud + ": cannot write");
     }
-    std::fprintf (stderr, "Wrote %s\n", save_cloud.c_str ());
+    std::fprintf (stderr, "Wrote %s\n", in.save_cloud.c_str ());
   }
-  if (!save_volume.empty ())
+  if (!in.save_volume.empty ())
   {
     try
     {
-      in.volume.write (save_volume);
+      in.volume.write (in.save_volume);
     }
     catch (const std::exception &e)
     {
       throw ToolError (e.what ());
     }
-    std::fprintf (stderr, "Wrote %s\n", save_volume.c_str ());
+    std::fprintf (stderr, "Wrote %s\n", in.save_volume.c_str ());
   }
-  return in;
 }
 
 void

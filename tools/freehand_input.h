@@ -37,11 +37,16 @@ struct FreehandInput
   std::size_t min_component = 0;               ///< the -min_component in use (voxels)
   std::string occupancy = "union";             ///< -occupancy: union | majority
   bool from_sequence = false;
+  std::string save_cloud, save_volume;         ///< -save_cloud, -save_volume (checked writable, not yet written)
 };
 
 /** A tracked sequence (.mha/.nrrd, with -config or an ImageToProbe field) or a point cloud → voxelised cloud, per the
   * freehand options. Prints what it did; throws ToolError naming the file on any problem. */
 FreehandInput loadFreehandInput (int argc, char **argv, const std::string &input, PhaseTimer &timer);
+
+/** Writes -save_cloud and -save_volume (each to a temporary name, then renamed): called once the run has succeeded,
+  * so a failed run leaves existing side outputs as they were. */
+void saveFreehandOutputs (const FreehandInput &in);
 
 void addFreehandJson (Json &j, const FreehandInput &in, int argc, char **argv);
 } // namespace tools

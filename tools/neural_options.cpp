@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <thread>
 #include <unistd.h>
 
 namespace pcl_neural_sdf
@@ -141,6 +142,12 @@ parseNeuralOptions (int argc, char **argv, const std::string &default_preset, st
   parseValue (argc, argv, "-seed", o.seed);
   parseValue (argc, argv, "-device", o.device);
   parseValue (argc, argv, "-threads", o.threads);
+  {
+    const unsigned cores = std::max (1u, std::thread::hardware_concurrency ());
+    if (o.threads > int (4 * cores))
+      throw ToolError ("option -threads: " + std::to_string (o.threads) + " is more than 4 x the " + std::to_string (cores) +
+                       " cores (0 = all cores)");
+  }
   try
   {
     o.validate ();

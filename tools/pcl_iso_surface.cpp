@@ -67,6 +67,7 @@ run (int argc, char **argv)
   timer.start ("saving", "Saving " + files[1]);
   saveMesh (files[1], mesh, space);
   timer.stop ();
+  saveFreehandOutputs (in);
   if (!json_path.empty ())
   {
     Json j, counts, timings;

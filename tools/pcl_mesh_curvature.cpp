@@ -39,8 +39,8 @@ run (int argc, char **argv)
   if (radii.empty ())
     throw ToolError ("option -radii: comma-separated positive numbers expected");
   for (double x : radii)
-    if (!(x > 0))
-      throw ToolError ("option -radii: radii must be > 0");
+    if (!(x > 0) || !(x <= 0.5))  // the mesh is scaled to a largest extent of 1: a larger ball holds most of it
+      throw ToolError ("option -radii: radii must be in (0, 0.5] (the mesh scaled to unit size), not " + num (x));
   for (const auto &p : {csv, kde, vcsv})
     if (!p.empty ())
       checkWritable (p, {".csv"});

@@ -127,6 +127,7 @@ run (int argc, char **argv)
   timer.start ("saving", "Saving " + output);
   saveMesh (output, mesh, space);
   timer.stop ();
+  saveFreehandOutputs (in);
   if (!json_path.empty ())
   {
     saveJson (json_path, j);

@@ -45,7 +45,7 @@ optionDocs ()
       {"-hole_radius", true, num (c.dropout_radius_mm), "dropout hole radius, mm"},
       {"-speckle", true, num (c.speckle_per_frame), "false-positive blobs per frame (mean)"},
       {"-shadow", true, num (c.shadow_depth_mm), "acoustic shadow: keep this depth below the first boundary, mm (0 = off)"},
-      {"-drop", true, num (c.dropped_frame_probability), "probability that a frame is missing"},
+      numberOption ("-drop", c.dropped_frame_probability, "probability that a frame is missing", 0, 0.99),
       {"-tracking_noise_mm", true, num (c.tracking_noise_mm), "tracking position noise (std per axis), mm"},
       {"-tracking_noise_deg", true, num (c.tracking_noise_deg), "tracking rotation noise (std), degrees"},
       {"-latency", true, num (c.tracking_latency_s), "tracking latency, s: a frame's pose is the probe's this long before"},
@@ -139,6 +139,13 @@ run (int argc, char **argv)
   std::shared_ptr<Phantom> phantom;
   PhaseTimer timer;
   timer.start ("phantom", "Phantom " + phantom_name);
+  {
+    const auto names = Phantom::builtInNames ();
+    const std::string ext = lowerExtension (phantom_name);
+    if (std::find (names.begin (), names.end (), phantom_name) == names.end ())  // a mesh file: its structure first
+      ext == ".ply" ? checkPlyFile (phantom_name) : ext == ".stl" ? checkStlFile (phantom_name)
+                                                  : ext == ".vtk" ? checkVtkFile (phantom_name) : void ();
+  }
   try
   {
     const auto names = Phantom::builtInNames ();

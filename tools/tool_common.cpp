@@ -20,6 +20,7 @@
 #include <cstdlib>
 #include <iomanip>
 #include <iostream>
+#include <sys/stat.h>
 #include <unistd.h>
 
 namespace pcl_neural_sdf
@@ -63,6 +64,8 @@ checkPcdHeader (const std::string &path)
   std::ifstream f (path, std::ios::binary);
   std::string line;
   bool has_xyz = false;
+  double points = 0, point_bytes = 0;
+  std::vector<double> sizes, counts;
   for (int n = 0; n < 32 && std::getline (f, line); ++n)
   {
     if (line.empty () || line[0] == '#')
@@ -77,10 +80,38 @@ checkPcdHeader (const std::string &path)
       std::set<std::string> fields{std::istream_iterator<std::string> (ls), std::istream_iterator<std::string> ()};
       has_xyz = fields.count ("x") && fields.count ("y") && fields.count ("z");
     }
+    if (key == "SIZE" || key == "COUNT" || key == "POINTS")
+    {
+      std::vector<double> v;
+      std::string word;
+      while (ls >> word)
+      {
+        char *end = nullptr;
+        const double x = std::strtod (word.c_str (), &end);
+        if (*end != '\0' || !(x >= 0) || !std::isfinite (x))
+          throw ToolError (path + ": PCD header " + key + " holds '" + word + "', not a count");
+        v.push_back (x);
+      }
+      (key == "SIZE" ? sizes : key == "COUNT" ? counts : v) = v;
+      if (key == "POINTS" && !v.empty ())
+        points = v[0];
+    }
     if (key == "DATA")
     {
       if (!has_xyz)
         throw ToolError (path + ": the PCD file has no x y z fields");
+      // The points the header claims must fit in the bytes that follow (binary: their size; ascii: at least two
+      // characters a point), before PCL allocates for them.
+      for (std::size_t i = 0; i < sizes.size (); ++i)
+        point_bytes += sizes[i] * (i < counts.size () ? counts[i] : 1);
+      std::string kind;
+      ls >> kind;
+      const std::streamoff here = f.tellg ();
+      f.seekg (0, std::ios::end);
+      const double remaining = double (f.tellg () - here);
+      const double needed = kind == "ascii" ? 2 * points : kind == "binary" ? points * point_bytes : 0;
+      if (needed > remaining)
+        throw ToolError (path + ": the PCD header claims " + num (points) + " points, more than the file holds");
       return;
     }
   }
@@ -359,6 +390,12 @@ loadMesh (const std::string &path)
   const std::string ext = lowerExtension (path);
   if (ext != ".ply" && ext != ".stl" && ext != ".obj" && ext != ".vtk")
     throw ToolError (path + ": unsupported mesh format '" + ext + "' (use .ply, .stl, .obj or .vtk)");
+  if (ext == ".ply")
+    checkPlyFile (path);
+  else if (ext == ".stl")
+    checkStlFile (path);
+  else if (ext == ".vtk")
+    checkVtkFile (path);
   pcl::PolygonMesh mesh;
   {
     QuietPcl quiet;
@@ -387,6 +424,9 @@ checkWritable (const std::string &path, const std::vector<std::string> &extensio
       list += (list.empty () ? "" : ", ") + e;
     throw ToolError (path + ": unsupported output format '" + ext + "' (use " + list + ")");
   }
+  struct stat st;
+  if (::stat (path.c_str (), &st) == 0 && S_ISDIR (st.st_mode))
+    throw ToolError (path + ": is a directory, not an output file");
   const std::string tmp = temporaryName (path);
   std::ofstream f (tmp);
   if (!f)

@@ -159,6 +159,12 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr loadPointCloud (const std::string &path);
   * is missing, unreadable, empty, has non-triangle faces or non-finite vertices. */
 pcl::PolygonMesh loadMesh (const std::string &path);
 
+/** Structure checks before a reader allocates: the element counts a header claims against the bytes present, PLY face
+  * indices against the vertex count, a binary STL's triangle count against its size. Throw ToolError naming the file. */
+void checkPlyFile (const std::string &path);
+void checkStlFile (const std::string &path);
+void checkVtkFile (const std::string &path);
+
 /** .ply, .stl, .obj or .vtk. Checks the extension; writes to a temporary name, then renames. Throws ToolError.
   * `space` "lps" or "ras" tags the file with the frame its coordinates are in, as 3D Slicer reads it ("SPACE=LPS" in
   * the PLY comments, the VTK title, the OBJ comments or the STL header); empty or "none": untagged (Slicer: LPS). */

@@ -370,6 +370,9 @@ readFcalNWireData (const std::string &results_xml, const std::string &config_xml
           else if ((name == "ProbeToTrackerTransformStatus" || name == "ReferenceToTrackerTransformStatus") && value != "OK")
             probe_ok = reference_ok = false;
         }
+      if (probe_ok && reference_ok && (!isRigid (f.probe_to_tracker) || !isRigid (f.reference_to_tracker)))
+        fail (results_xml, std::string (section) + " frame " + fr.second.get<std::string> ("<xmlattr>.Index", "?") +
+                               ": a pose is not a rigid transform (singular, scaled or sheared)");
       if (found == ndots && probe_ok && reference_ok)
         out.push_back (f);
     }

@@ -114,6 +114,10 @@ readTrackedImagePointsCsv (const std::string &path)
       p (i / 4, i % 4) = v[2 + i];
       r (i / 4, i % 4) = v[18 + i];
     }
+    if (!isRigid (p) || !isRigid (r))
+      throw std::runtime_error (path + ": line " + std::to_string (lineno) + ": " +
+                                (isRigid (p) ? "ReferenceToTracker" : "ProbeToTracker") +
+                                " is not a rigid transform (singular, scaled or sheared)");
     auto it = frames.find (id);
     if (it == frames.end ())
       it = frames.emplace (id, TrackedImagePoints{{}, p, r}).first;

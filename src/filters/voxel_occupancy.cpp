@@ -51,6 +51,9 @@ OccupancyVolume::fromPoints (const std::vector<Eigen::Vector3f> &points, double 
     if (!points[n].allFinite ())
       throw std::invalid_argument ("non-finite point coordinates");
     const Eigen::Vector3d q = (points[n].cast<double> () - grid_origin) / spacing;
+    if (!(q.cwiseAbs ().maxCoeff () < double (1 << 29)))  // int voxel indices (and their differences) stay exact
+      throw std::invalid_argument ("a point lies " + std::to_string (q.cwiseAbs ().maxCoeff () * spacing) +
+                                   " mm from the grid origin, beyond the voxel grid's reach: a wrong transform or unit?");
     idx[n] = Eigen::Vector3i (int (std::floor (q.x ())), int (std::floor (q.y ())), int (std::floor (q.z ())));
     lo = lo.cwiseMin (idx[n]);
     hi = hi.cwiseMax (idx[n]);

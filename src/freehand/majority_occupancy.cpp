@@ -27,7 +27,13 @@ majorityVoteOccupancy (const std::vector<Eigen::Matrix4d> &image_to_output, cons
       continue;
     for (int c = 0; c < 4; ++c)
     {
-      const Eigen::Vector3i g = cell (imageToFrame (image_to_output[f], Eigen::Vector2d (box[(c & 1) ? 2 : 0], box[(c & 2) ? 3 : 1])));
+      const Eigen::Vector3d corner = imageToFrame (image_to_output[f], Eigen::Vector2d (box[(c & 1) ? 2 : 0], box[(c & 2) ? 3 : 1]));
+      // Int voxel indices (and their differences) stay exact; every pixel lies inside its frame's corners.
+      if (!(corner.cwiseAbs ().maxCoeff () / voxel < double (1 << 29)))
+        throw std::invalid_argument ("majority-vote occupancy: frame " + std::to_string (f) + "'s image corner lies " +
+                                     std::to_string (corner.cwiseAbs ().maxCoeff ()) +
+                                     " mm from the origin, beyond the voxel grid's reach: a wrong transform or unit?");
+      const Eigen::Vector3i g = cell (corner);
       lo = lo.cwiseMin (g);
       hi = hi.cwiseMax (g);
     }

@@ -19,6 +19,8 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
+#include <sys/stat.h>
 #include <iomanip>
 #include <sstream>
 #include <stdexcept>
@@ -576,10 +578,48 @@ boost::property_tree::ptree
 readXmlFile (const std::string &path)
 {
   namespace pt = boost::property_tree;
+  // Boost's parser recurses once per element: a file nested thousands deep overflows the stack. PLUS files are a
+  // few levels deep; the nesting is counted before parsing (tags opened minus closed, comments and <? ?> skipped).
+  constexpr int kMaxDepth = 256;
+  constexpr std::streamoff kMaxBytes = std::streamoff (1) << 30;
+  struct stat st;
+  if (::stat (path.c_str (), &st) != 0)
+    fail (path, "cannot open for reading");
+  if (!S_ISREG (st.st_mode))
+    fail (path, "not a regular file (a directory?)");
+  if (st.st_size > kMaxBytes)
+    fail (path, "larger than 1 GiB, not a PLUS XML file");
+  std::ifstream in (path, std::ios::binary);
+  if (!in)
+    fail (path, "cannot open for reading");
+  const std::string text ((std::istreambuf_iterator<char> (in)), std::istreambuf_iterator<char> ());
+  int depth = 0;
+  for (std::size_t i = text.find ('<'); i != std::string::npos; i = text.find ('<', i + 1))
+  {
+    if (text.compare (i, 4, "<!--") == 0)
+    {
+      i = text.find ("-->", i);
+      if (i == std::string::npos)
+        break;
+      continue;
+    }
+    if (i + 1 < text.size () && (text[i + 1] == '?' || text[i + 1] == '!'))
+      continue;
+    const std::size_t close = text.find ('>', i);
+    if (close == std::string::npos)
+      break;
+    if (text[i + 1] == '/')
+      --depth;
+    else if (text[close - 1] != '/')
+      ++depth;
+    if (depth > kMaxDepth)
+      fail (path, "cannot parse XML: nested deeper than " + std::to_string (kMaxDepth) + " elements");
+  }
   pt::ptree tree;
   try
   {
-    pt::read_xml (path, tree);
+    std::istringstream s (text);
+    pt::read_xml (s, tree);
   }
   catch (const pt::xml_parser_error &e)
   {
@@ -635,6 +675,8 @@ writeConfig (const std::string &path,
   for (std::size_t i = 0; i < transforms.size (); ++i)
   {
     const auto &t = transforms[i];
+    if (!t.second.allFinite () || (i < errors.size () && !std::isfinite (errors[i])))
+      fail (path, "not written: the " + t.first.first + "->" + t.first.second + " transform or its error is not finite");
     s << "    <Transform From=\"" << t.first.first << "\" To=\"" << t.first.second << "\" Matrix=\""
       << formatMatrix (t.second) << "\" Error=\"" << (i < errors.size () ? errors[i] : 0.0) << "\" />\n";
   }

@@ -1,7 +1,10 @@
 #include "sdf/neural_sdf_field_impl.h"
 #include "sdf/losses.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -157,16 +160,39 @@ NeuralSdfField::load (const std::string &path, const std::string &device)
   }
   if (line != "end_header")
     throw std::runtime_error (path + ": truncated header");
+  // The architecture the header claims must fit in the bytes that follow (float32 weights; the hidden-to-hidden
+  // matrices alone are (layers - 1) · width²) before anything is allocated for it.
+  {
+    const std::streamoff here = f.tellg ();
+    f.seekg (0, std::ios::end);
+    const double remaining = double (f.tellg () - here);
+    f.seekg (here);
+    auto count = [&] (const char *k) {
+      const auto it = header.find (k);
+      return it == header.end () ? 0.0 : std::strtod (it->second.c_str (), nullptr);
+    };
+    const double layers = count ("hidden_layers"), width = count ("hidden_width");
+    if (std::isfinite (layers * width) && 4.0 * (std::max (0.0, layers - 1) * width * width + 4 * width) > remaining)
+      throw std::runtime_error (path + ": truncated: the header's network (" + header["hidden_layers"] + " x " +
+                                header["hidden_width"] + ") needs more bytes than the file holds");
+  }
   auto impl = std::make_shared<Impl> ();
   try
   {
-    impl->norm.centre = Eigen::Vector3d (std::stod (header.at ("centre_x")), std::stod (header.at ("centre_y")),
-                                         std::stod (header.at ("centre_z")));
-    impl->norm.scale = std::stod (header.at ("scale"));
+    auto number = [&] (const std::string &k) {
+      const std::string &v = header.at (k);
+      char *end = nullptr;
+      const double x = std::strtod (v.c_str (), &end);
+      if (v.empty () || *end != '\0' || !std::isfinite (x))
+        throw std::runtime_error ("header " + k + " '" + v + "' is not a finite number");
+      return x;
+    };
+    impl->norm.centre = Eigen::Vector3d (number ("centre_x"), number ("centre_y"), number ("centre_z"));
+    impl->norm.scale = number ("scale");
     for (int a = 0; a < 3; ++a)
     {
-      impl->norm.box_min[a] = std::stod (header.at (std::string ("box_min_") + "xyz"[a]));
-      impl->norm.box_max[a] = std::stod (header.at (std::string ("box_max_") + "xyz"[a]));
+      impl->norm.box_min[a] = number (std::string ("box_min_") + "xyz"[a]);
+      impl->norm.box_max[a] = number (std::string ("box_max_") + "xyz"[a]);
     }
     impl->model = detail::makeSdfModel (header);
   }
@@ -181,7 +207,11 @@ NeuralSdfField::load (const std::string &path, const std::string &device)
   if (!(impl->norm.scale > 0) || !impl->norm.centre.allFinite ())
     throw std::runtime_error (path + ": invalid normalisation");
   auto params = impl->model->named_parameters ();
-  const std::size_t count = std::stoul (header.count ("num_tensors") ? header["num_tensors"] : "0");
+  const std::string count_text = header.count ("num_tensors") ? header["num_tensors"] : "0";
+  char *count_end = nullptr;
+  const std::size_t count = std::strtoul (count_text.c_str (), &count_end, 10);
+  if (*count_end != '\0' || count_text[0] == '-')
+    throw std::runtime_error (path + ": header num_tensors '" + count_text + "' is not a count");
   if (count != params.size ())
     throw std::runtime_error (path + ": tensor count " + std::to_string (count) + " does not match the architecture (" +
                               std::to_string (params.size ()) + ")");

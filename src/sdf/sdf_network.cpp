@@ -166,10 +166,20 @@ makeSdfModel (const std::map<std::string, std::string> &a)
       throw std::runtime_error ("field architecture lacks '" + k + "'");
     return it->second;
   };
+  // Whole numbers in a stated range, or an error naming the key (std::stoi would take "12abc" and overflow).
+  auto integer = [&] (const std::string &k, long lo, long hi) {
+    const std::string v = get (k);
+    char *end = nullptr;
+    const long x = std::strtol (v.c_str (), &end, 10);
+    if (v.empty () || *end != '\0' || x < lo || x > hi)
+      throw std::runtime_error ("field architecture: " + k + " '" + v + "' is not a whole number in [" + std::to_string (lo) +
+                                ", " + std::to_string (hi) + "]");
+    return int (x);
+  };
   if (get ("type") != "mlp")
     throw std::runtime_error ("unknown field architecture '" + get ("type") + "'");
-  return std::make_shared<MlpSdf> (std::stoi (get ("hidden_layers")), std::stoi (get ("hidden_width")),
-                                   std::stoi (get ("skip_layer")), get ("weight_norm") == "1", 0.5);
+  return std::make_shared<MlpSdf> (integer ("hidden_layers", 1, 64), integer ("hidden_width", 1, 4096),
+                                   integer ("skip_layer", -1000000, 64), get ("weight_norm") == "1", 0.5);
 }
 
 torch::Device

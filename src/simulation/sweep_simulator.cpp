@@ -285,6 +285,9 @@ simulateSweep (const Phantom &phantom, const SweepSettings &s)
     p.z += float (s.phantom_offset_mm.z ());
   }
   pcl::toPCLPointCloud2 (v, out.ground_truth.cloud);
+  if (out.sequence.frames.empty ())
+    throw std::invalid_argument ("sweep simulation: every frame was dropped (dropped-frame probability " +
+                                 std::to_string (s.corruption.dropped_frame_probability) + ")");
   return out;
 }
 

@@ -1,0 +1,316 @@
+// Structure checks of mesh files before VTK reads them: VTK 9.1's PLY reader frees twice on a truncated file or one
+// whose face indices exceed its vertices, and VTK's readers allocate what a header claims. Each check walks the file
+// (no allocation beyond the file itself) and throws ToolError naming the file and the problem.
+#include "tool_common.h"
+
+#include <sys/stat.h>
+
+#include <cctype>
+#include <cerrno>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+
+namespace pcl_neural_sdf
+{
+namespace tools
+{
+namespace
+{
+[[noreturn]] void
+fail (const std::string &path, const std::string &what)
+{
+  throw ToolError (path + ": " + what);
+}
+
+std::uint64_t
+fileSize (const std::string &path)
+{
+  struct stat st;
+  if (::stat (path.c_str (), &st) != 0)
+    fail (path, "cannot open for reading");
+  if (!S_ISREG (st.st_mode))
+    fail (path, "not a regular file (a directory?)");
+  return std::uint64_t (st.st_size);
+}
+
+std::string
+readAll (const std::string &path)
+{
+  std::ifstream f (path, std::ios::binary);
+  if (!f)
+    fail (path, "cannot open for reading");
+  return std::string ((std::istreambuf_iterator<char> (f)), std::istreambuf_iterator<char> ());
+}
+
+/** A whole non-negative number, or an error naming `what`. */
+std::uint64_t
+count (const std::string &path, const std::string &word, const std::string &what)
+{
+  if (word.empty () || !std::isdigit (static_cast<unsigned char> (word[0])))
+    fail (path, what + " '" + word + "' is not a count");
+  errno = 0;
+  char *end = nullptr;
+  const unsigned long long v = std::strtoull (word.c_str (), &end, 10);
+  if (*end != '\0' || errno != 0)
+    fail (path, what + " '" + word + "' is not a count");
+  return v;
+}
+
+int
+plyTypeSize (const std::string &t)
+{
+  if (t == "char" || t == "uchar" || t == "int8" || t == "uint8")
+    return 1;
+  if (t == "short" || t == "ushort" || t == "int16" || t == "uint16")
+    return 2;
+  if (t == "int" || t == "uint" || t == "float" || t == "int32" || t == "uint32" || t == "float32")
+    return 4;
+  if (t == "double" || t == "float64")
+    return 8;
+  return 0;
+}
+
+struct PlyProperty
+{
+  bool list = false;
+  std::string count_type, type, name;
+};
+
+struct PlyElement
+{
+  std::string name;
+  std::uint64_t count = 0;
+  std::vector<PlyProperty> properties;
+};
+
+/** An integer of PLY type `t` at `p` (binary, either byte order). */
+double
+binaryValue (const char *p, const std::string &t, bool big_endian)
+{
+  const int n = plyTypeSize (t);
+  unsigned char b[8];
+  std::memcpy (b, p, n);
+  if (big_endian)
+    for (int i = 0; i < n / 2; ++i)
+      std::swap (b[i], b[n - 1 - i]);
+  if (t == "char" || t == "int8")
+    return double (std::int8_t (b[0]));
+  if (t == "uchar" || t == "uint8")
+    return double (b[0]);
+  std::int16_t s16;
+  std::uint16_t u16;
+  std::int32_t s32;
+  std::uint32_t u32;
+  float f32;
+  double f64;
+  if (t == "short" || t == "int16")
+    return std::memcpy (&s16, b, 2), double (s16);
+  if (t == "ushort" || t == "uint16")
+    return std::memcpy (&u16, b, 2), double (u16);
+  if (t == "int" || t == "int32")
+    return std::memcpy (&s32, b, 4), double (s32);
+  if (t == "uint" || t == "uint32")
+    return std::memcpy (&u32, b, 4), double (u32);
+  if (t == "float" || t == "float32")
+    return std::memcpy (&f32, b, 4), double (f32);
+  return std::memcpy (&f64, b, 8), f64;
+}
+} // namespace
+
+void
+checkPlyFile (const std::string &path)
+{
+  const std::uint64_t size = fileSize (path);
+  const std::string data = readAll (path);
+  if (data.size () != size)
+    fail (path, "could not be read whole");
+  // ---- header ----
+  std::size_t pos = 0;
+  auto nextLine = [&] () -> std::string {
+    const std::size_t eol = data.find ('\n', pos);
+    if (eol == std::string::npos)
+      fail (path, "truncated PLY header (no end_header)");
+    std::string line = data.substr (pos, eol - pos);
+    pos = eol + 1;
+    if (!line.empty () && line.back () == '\r')
+      line.pop_back ();
+    return line;
+  };
+  if (nextLine () != "ply")
+    fail (path, "not a PLY file (no 'ply' magic line)");
+  std::string format;
+  std::vector<PlyElement> elements;
+  for (int lines = 0;; ++lines)
+  {
+    if (lines > 10000)
+      fail (path, "PLY header of more than 10000 lines");
+    const std::string line = nextLine ();
+    std::istringstream ls (line);
+    std::string key;
+    ls >> key;
+    if (key == "end_header")
+      break;
+    if (key == "format")
+      ls >> format;
+    else if (key == "element")
+    {
+      PlyElement e;
+      std::string n;
+      ls >> e.name >> n;
+      e.count = count (path, n, "PLY element " + e.name + " count");
+      elements.push_back (e);
+    }
+    else if (key == "property")
+    {
+      if (elements.empty ())
+        fail (path, "PLY property before any element");
+      PlyProperty p;
+      std::string t;
+      ls >> t;
+      if (t == "list")
+      {
+        p.list = true;
+        ls >> p.count_type >> p.type >> p.name;
+        if (!plyTypeSize (p.count_type) || p.count_type == "float" || p.count_type == "double")
+          fail (path, "PLY list count type '" + p.count_type + "' is not an integer type");
+      }
+      else
+        p.type = t, ls >> p.name;
+      if (!plyTypeSize (p.type))
+        fail (path, "unknown PLY property type '" + p.type + "'");
+      elements.back ().properties.push_back (p);
+    }
+    else if (key != "comment" && key != "obj_info" && !key.empty ())
+      fail (path, "unexpected PLY header line '" + line.substr (0, 60) + "'");
+  }
+  if (format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian")
+    fail (path, "unknown PLY format '" + format + "'");
+  std::uint64_t vertices = 0;
+  for (const auto &e : elements)
+    if (e.name == "vertex")
+      vertices = e.count;
+  // ---- body: every element walked; the bytes (or words) a header claims must be there ----
+  const bool ascii = format == "ascii", big = format == "binary_big_endian";
+  std::uint64_t minimum = 0;
+  for (const auto &e : elements)
+  {
+    std::uint64_t item = 0;
+    for (const auto &p : e.properties)
+      item += ascii ? 2 : std::uint64_t (plyTypeSize (p.list ? p.count_type : p.type));
+    if (item && e.count > (size - pos) / item)
+      fail (path, "truncated: the header claims " + std::to_string (e.count) + " " + e.name + " elements, more than the file holds");
+    minimum += e.count * item;
+  }
+  if (minimum > size - pos)
+    fail (path, "truncated: the header claims more data than the file holds");
+  const char *p = data.data () + pos, *end = data.data () + data.size ();
+  auto word = [&] (const std::string &what) -> double {
+    while (p < end && std::isspace (static_cast<unsigned char> (*p)))
+      ++p;
+    if (p >= end)
+      fail (path, "truncated: " + what + " missing");
+    char *stop = nullptr;
+    const double v = std::strtod (p, &stop);
+    if (stop == p)
+    {
+      std::string token;
+      for (const char *q = p; q < end && token.size () < 12 && !std::isspace (static_cast<unsigned char> (*q)); ++q)
+        token += std::isprint (static_cast<unsigned char> (*q)) ? *q : '?';  // never echo control bytes
+      fail (path, what + ": '" + token + "' is not a number");
+    }
+    p = stop;
+    return v;
+  };
+  auto value = [&] (const std::string &type, const std::string &what) -> double {
+    if (ascii)
+      return word (what);
+    const int n = plyTypeSize (type);
+    if (end - p < n)
+      fail (path, "truncated: " + what + " missing");
+    const double v = binaryValue (p, type, big);
+    p += n;
+    return v;
+  };
+  for (const auto &e : elements)
+    for (std::uint64_t i = 0; i < e.count; ++i)
+      for (const auto &prop : e.properties)
+      {
+        const std::string what = e.name + " " + std::to_string (i) + " " + prop.name;
+        if (!prop.list)
+        {
+          if (ascii)
+            word (what);
+          else if (end - p < plyTypeSize (prop.type))
+            fail (path, "truncated: " + what + " missing");
+          else
+            p += plyTypeSize (prop.type);
+          continue;
+        }
+        const double n = value (prop.count_type, what + " count");
+        if (!(n >= 0) || n > 1e6 || n != double (std::uint64_t (n)))
+          fail (path, what + ": a list of " + std::to_string (n) + " items");
+        const bool indices = e.name == "face" && (prop.name == "vertex_indices" || prop.name == "vertex_index");
+        for (std::uint64_t k = 0; k < std::uint64_t (n); ++k)
+        {
+          const double v = value (prop.type, what);
+          if (indices && !(v >= 0 && v < double (vertices)))
+            fail (path, "face " + std::to_string (i) + " refers to vertex " + std::to_string (v) + ", but there are " +
+                            std::to_string (vertices) + " vertices");
+        }
+      }
+}
+
+void
+checkStlFile (const std::string &path)
+{
+  const std::uint64_t size = fileSize (path);
+  std::ifstream f (path, std::ios::binary);
+  char head[84] = {0};
+  f.read (head, 84);
+  const std::string start (head, std::size_t (f.gcount ()));
+  if (start.compare (0, 5, "solid") == 0 && start.find ("facet") != std::string::npos)
+    return;  // ASCII: VTK's reader parses words and stops at the end
+  if (size < 84)
+    fail (path, "truncated STL (" + std::to_string (size) + " bytes, a binary STL has at least 84)");
+  std::uint32_t n = 0;
+  std::memcpy (&n, head + 80, 4);
+  if (84 + 50 * std::uint64_t (n) != size)
+    fail (path, "binary STL claims " + std::to_string (n) + " triangles, the file holds " + std::to_string ((size - 84) / 50) +
+                    (((size - 84) % 50) ? " and a partial one" : ""));
+}
+
+void
+checkVtkFile (const std::string &path)
+{
+  const std::uint64_t size = fileSize (path);
+  std::ifstream f (path, std::ios::binary);
+  std::string line;
+  std::uint64_t offset = 0;
+  bool binary = false;
+  for (int n = 0; n < 100000 && std::getline (f, line); ++n)
+  {
+    offset += line.size () + 1;
+    std::istringstream ls (line);
+    std::string key;
+    ls >> key;
+    if (key == "BINARY")
+      binary = true;
+    if (key != "POINTS" && key != "POLYGONS" && key != "CELLS" && key != "TRIANGLE_STRIPS" && key != "VERTICES" && key != "LINES")
+      continue;
+    std::string a, b;
+    ls >> a >> b;
+    const std::uint64_t items = count (path, a, "VTK " + key + " count");
+    // POINTS n type: 3n numbers; POLYGONS n size: `size` numbers (legacy) or n + 1 offsets and `size` ids (5.1).
+    const std::uint64_t numbers = key == "POINTS" ? 3 * items : std::max (items, b.empty () ? 0 : count (path, b, "VTK " + key + " size"));
+    const std::uint64_t per = binary ? 4 : 2;
+    if (items > size || numbers > (size - std::min (size, offset)) / per)
+      fail (path, "truncated: the header claims " + std::to_string (items) + " " + key + ", more than the file holds");
+  }
+}
+
+} // namespace tools
+} // namespace pcl_neural_sdf
