@@ -2,7 +2,9 @@
 #include <pcl_neural_sdf/meshing/sdf_mesher.h>
 
 #include <vtkCleanPolyData.h>
-#include <vtkImplicitPolyDataDistance.h>
+#include <vtkCellArray.h>
+#include <vtkGenericCell.h>
+#include <vtkStaticCellLocator.h>
 #include <vtkOBJReader.h>
 #include <vtkPLYReader.h>
 #include <vtkPolyData.h>
@@ -14,7 +16,14 @@
 #include <vtkSmartPointer.h>
 #include <vtkTriangleFilter.h>
 
+#include <pcl/conversions.h>
+#include <pcl/point_types.h>
+
 #include <algorithm>
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <unordered_map>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -86,6 +95,11 @@ private:
 
 /** A closed mesh: VTK's signed distance, sampled once on a grid and interpolated trilinearly (the simulator
   * evaluates millions of pixels; the exact distance costs microseconds each). */
+/** A closed triangle mesh as a phantom, exactly: the distance is to the nearest triangle (VTK's static cell locator)
+  * and the sign that of the angle-weighted pseudo-normal of the nearest feature — face, edge or vertex — which is
+  * exact for a closed, consistently oriented mesh (Bærentzen & Aanæs 2005), thin plates and sharp edges included.
+  * A coarse grid of the same exact values answers far from the surface, where its trilinear value (1-Lipschitz, off by
+  * at most a cell diagonal) cannot have the wrong sign; nearer, every query is exact. The truth mesh is the input. */
 class MeshPhantom : public Phantom
 {
 public:
@@ -95,21 +109,57 @@ public:
     poly->GetBounds (b);
     lo_ = V (b[0], b[2], b[4]);
     hi_ = V (b[1], b[3], b[5]);
+    // Triangles only (the locator's cell ids are then triangle indices), and the adjacency the pseudo-normals need.
+    for (vtkIdType i = 0; i < poly->GetNumberOfPoints (); ++i)
+    {
+      double x[3];
+      poly->GetPoint (i, x);
+      points_.emplace_back (x[0], x[1], x[2]);
+    }
+    auto cells = vtkSmartPointer<vtkCellArray>::New ();
+    vtkIdType n = 0;
+    const vtkIdType *ids = nullptr;
+    auto polys = poly->GetPolys ();
+    for (polys->InitTraversal (); polys->GetNextCell (n, ids);)
+      if (n == 3)
+      {
+        triangles_.push_back ({ids[0], ids[1], ids[2]});
+        cells->InsertNextCell (3, ids);
+      }
+    vertex_normal_.assign (points_.size (), V::Zero ());
+    for (const auto &t : triangles_)
+    {
+      const V &p0 = points_[t[0]], &p1 = points_[t[1]], &p2 = points_[t[2]];
+      const V nrm = (p1 - p0).cross (p2 - p0);
+      const V unit = nrm.norm () > 0 ? V (nrm.normalized ()) : V::Zero ();
+      face_normal_.push_back (unit);
+      for (int k = 0; k < 3; ++k)
+      {
+        const V e1 = points_[t[(k + 1) % 3]] - points_[t[k]], e2 = points_[t[(k + 2) % 3]] - points_[t[k]];
+        const double angle = std::atan2 (e1.cross (e2).norm (), e1.dot (e2));
+        vertex_normal_[t[k]] += angle * unit;
+        // emplace, not operator[]: an Eigen vector's default constructor leaves it uninitialised.
+        edge_normal_.emplace (edgeKey (t[k], t[(k + 1) % 3]), V::Zero ()).first->second += unit;
+      }
+    }
+    tris_ = vtkSmartPointer<vtkPolyData>::New ();
+    tris_->SetPoints (poly->GetPoints ());
+    tris_->SetPolys (cells);
+    locator_ = vtkSmartPointer<vtkStaticCellLocator>::New ();
+    locator_->SetDataSet (tris_);
+    locator_->BuildLocator ();
+    cell_ = vtkSmartPointer<vtkGenericCell>::New ();
+
     const double ext = (hi_ - lo_).maxCoeff ();
     h_ = ext / 96.0;
     origin_ = lo_ - V::Constant (3 * h_);
     for (int a = 0; a < 3; ++a)
       n_[a] = int (std::ceil ((hi_[a] - lo_[a]) / h_)) + 7;
-    auto dist = vtkSmartPointer<vtkImplicitPolyDataDistance>::New ();
-    dist->SetInput (poly);
     grid_.resize (std::size_t (n_[0]) * n_[1] * n_[2]);
     for (int k = 0; k < n_[2]; ++k)
       for (int j = 0; j < n_[1]; ++j)
         for (int i = 0; i < n_[0]; ++i)
-        {
-          const V p = origin_ + V (i, j, k) * h_;
-          grid_[idx (i, j, k)] = float (dist->EvaluateFunction (p.x (), p.y (), p.z ()));
-        }
+          grid_[idx (i, j, k)] = float (exactSdf (origin_ + V (i, j, k) * h_));
   }
   double sdf (const V &p) const override
   {
@@ -121,19 +171,90 @@ public:
     const double v = (1 - fz) * ((1 - fy) * ((1 - fx) * g (0, 0, 0) + fx * g (1, 0, 0)) + fy * ((1 - fx) * g (0, 1, 0) + fx * g (1, 1, 0))) +
                      fz * ((1 - fy) * ((1 - fx) * g (0, 0, 1) + fx * g (1, 0, 1)) + fy * ((1 - fx) * g (0, 1, 1) + fx * g (1, 1, 1)));
     // Outside the sampled box: add the distance to it, so far points stay outside.
-    return v + (q - c).norm () * h_;
+    if ((q - c).norm () > 0 || std::fabs (v) > 2 * h_)
+      return v + (q - c).norm () * h_;
+    return exactSdf (p);
   }
   V boxMin () const override { return lo_; }
   V boxMax () const override { return hi_; }
   std::string name () const override { return name_; }
+  /** The input mesh itself (triangles, welded as read), not a re-meshing. */
+  pcl::PolygonMesh groundTruthMesh (double) const override
+  {
+    pcl::PointCloud<pcl::PointXYZ> cloud;
+    for (const auto &p : points_)
+      cloud.push_back (pcl::PointXYZ (float (p.x ()), float (p.y ()), float (p.z ())));
+    pcl::PolygonMesh mesh;
+    pcl::toPCLPointCloud2 (cloud, mesh.cloud);
+    for (const auto &t : triangles_)
+    {
+      pcl::Vertices v;
+      v.vertices = {pcl::index_t (t[0]), pcl::index_t (t[1]), pcl::index_t (t[2])};
+      mesh.polygons.push_back (v);
+    }
+    return mesh;
+  }
+
+  /** Distance to the nearest triangle, signed by the pseudo-normal of the nearest feature. */
+  double exactSdf (const V &p) const
+  {
+    double x[3] = {p.x (), p.y (), p.z ()}, closest[3], d2 = 0;
+    vtkIdType cell = -1;
+    int sub = 0;
+    locator_->FindClosestPoint (x, closest, cell_, cell, sub, d2);
+    if (cell < 0)
+      return std::numeric_limits<double>::infinity ();
+    const auto &t = triangles_[std::size_t (cell)];
+    const V a = points_[t[0]], b = points_[t[1]], c = points_[t[2]], q (closest[0], closest[1], closest[2]);
+    // Barycentric weights of the closest point: which feature it lies on.
+    const V e0 = b - a, e1 = c - a, r = q - a;
+    const double d00 = e0.dot (e0), d01 = e0.dot (e1), d11 = e1.dot (e1), d20 = r.dot (e0), d21 = r.dot (e1);
+    const double den = d00 * d11 - d01 * d01;
+    double w[3] = {1, 0, 0};
+    if (den > 0)
+    {
+      w[1] = (d11 * d20 - d01 * d21) / den;
+      w[2] = (d00 * d21 - d01 * d20) / den;
+      w[0] = 1 - w[1] - w[2];
+    }
+    const double eps = 1e-7;
+    int zero = 0, nz[3] = {0, 0, 0}, nnz = 0;
+    for (int k = 0; k < 3; ++k)
+      if (w[k] < eps)
+        ++zero;
+      else
+        nz[nnz++] = k;
+    V normal = face_normal_[std::size_t (cell)];
+    if (zero == 1)  // on the edge opposite the zero weight
+    {
+      const auto it = edge_normal_.find (edgeKey (t[nz[0]], t[nz[1]]));
+      if (it != edge_normal_.end ())
+        normal = it->second;
+    }
+    else if (zero >= 2)  // at the vertex with the non-zero weight
+      normal = vertex_normal_[t[nnz ? nz[0] : 0]];
+    const double d = std::sqrt (d2);
+    return (p - q).dot (normal) >= 0 ? d : -d;
+  }
 
 private:
+  static std::uint64_t edgeKey (vtkIdType a, vtkIdType b)
+  {
+    return (std::uint64_t (std::min (a, b)) << 32) | std::uint64_t (std::max (a, b));
+  }
   std::size_t idx (int i, int j, int k) const { return std::size_t (i) + std::size_t (n_[0]) * (j + std::size_t (n_[1]) * k); }
   std::string name_;
   V lo_, hi_, origin_;
   double h_ = 1;
   int n_[3];
   std::vector<float> grid_;
+  std::vector<V> points_;
+  std::vector<std::array<vtkIdType, 3>> triangles_;
+  std::vector<V> face_normal_, vertex_normal_;
+  std::unordered_map<std::uint64_t, V> edge_normal_;
+  vtkSmartPointer<vtkPolyData> tris_;
+  vtkSmartPointer<vtkStaticCellLocator> locator_;
+  vtkSmartPointer<vtkGenericCell> cell_;  ///< the locator's scratch cell (the simulator queries from one thread)
 };
 } // namespace
 

@@ -23,14 +23,17 @@ public:
   /** The topology the phantom has by construction (components, genus), for tests and reports. */
   virtual int expectedGenus () const { return 0; }
 
-  /** The surface as a mesh (marching cubes of the SDF at `voxel` mm), in the phantom's frame. */
-  pcl::PolygonMesh groundTruthMesh (double voxel = 0.25) const;
+  /** The surface as a mesh in the phantom's frame: marching cubes of the SDF at `voxel` mm for the analytic
+    * phantoms; a mesh phantom's own triangles (`voxel` unused). */
+  virtual pcl::PolygonMesh groundTruthMesh (double voxel = 0.25) const;
 
   /** Built-ins: sphere, ellipsoid, torus, vertebra, carotid, hip. Throws std::invalid_argument on another name. */
   static std::shared_ptr<Phantom> builtIn (const std::string &name);
   static std::vector<std::string> builtInNames ();
-  /** A closed triangle mesh file (.stl, .ply, .obj, .vtk) as a phantom (VTK's implicit poly-data distance).
-    * Throws std::runtime_error naming the file when it cannot be read or is empty. */
+  /** A closed triangle mesh file (.stl, .ply, .obj, .vtk) as a phantom, exactly: distance to the nearest triangle,
+    * sign by the angle-weighted pseudo-normal (right for thin plates and sharp edges of a closed, consistently
+    * oriented mesh); its truth mesh is the file's triangles. Throws std::runtime_error naming the file when it cannot
+    * be read or is empty. */
   static std::shared_ptr<Phantom> fromMeshFile (const std::string &path);
 };
 } // namespace pcl_neural_sdf
