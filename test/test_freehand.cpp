@@ -16,6 +16,7 @@
 
 #include <Eigen/Geometry>
 
+#include <cctype>
 #include <cstdio>
 #include <fstream>
 #include <set>
@@ -454,6 +455,43 @@ TEST (VoxelFilter, SurfacePointCloudHasNoInteriorVoxels)
   EXPECT_TRUE (exists (vti));
   EXPECT_TRUE (exists (mha));
   EXPECT_THROW (vg.getOccupancy ().write (tempPath ("occ.nii")), std::runtime_error);
+}
+
+TEST (TrackedSequenceIo, ImpossibleSizesAndGarbageHeadersAreErrorsBeforeAllocating)
+{
+  auto expectError = [] (const std::string &name, const std::string &content, const std::string &needle) {
+    const std::string p = tempPath (name);
+    std::ofstream (p, std::ios::binary) << content;
+    try
+    {
+      readTrackedSequence (p);
+      ADD_FAILURE () << name << ": no error";
+    }
+    catch (const std::runtime_error &e)
+    {
+      const std::string what = e.what ();
+      EXPECT_NE (what.find (needle), std::string::npos) << what;
+      EXPECT_NE (what.find (p), std::string::npos) << what;
+      for (char c : what)
+        EXPECT_TRUE (std::isprint (static_cast<unsigned char> (c))) << name << ": a raw byte in the message";
+    }
+    std::remove (p.c_str ());
+  };
+  const std::string head = "ObjectType = Image\nNDims = 3\nElementType = MET_UCHAR\n";
+  // A size whose product wraps (it was read as 2 x 4 images), a huge size behind a little compressed data (was
+  // std::bad_alloc), a NUL in the header (was accepted), a frame index of 20 digits (was "stoi"), control bytes.
+  expectError ("wrap.mha", head + "DimSize = 4611686018427387906 4 57\nElementDataFile = LOCAL\n" + std::string (64, '\0'),
+               "invalid DimSize");
+  expectError ("bomb.mha", head + "CompressedData = True\nCompressedDataSize = 16\nDimSize = 60000 60000 1000\n"
+                                  "ElementDataFile = LOCAL\n" + std::string (16, 'x'),
+               "compressed bytes can hold");
+  static const char nul[] = "DimSize = 2 2 1\nSeq_Frame0000_Tag = a\0b\nElementDataFile = LOCAL\n";
+  expectError ("nul.mha", head + std::string (nul, sizeof nul - 1) + "abcd", "NUL byte");
+  expectError ("index.mha", head + "DimSize = 2 2 1\nSeq_Frame00000000000000000001_ProbeToTrackerTransform = 1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\n"
+                                   "ElementDataFile = LOCAL\nabcd",
+               "beyond");
+  expectError ("garbage.mha", "\x01\x02\x1b[31m\x7f garbage\nElementDataFile = LOCAL\n", "malformed header line");
+  expectError ("huge.nrrd", "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 100000 100000 100000\nencoding: raw\n\nxx", "invalid sizes");
 }
 
 // ---- simulator and ISO-surface ---------------------------------------------------------------------------------

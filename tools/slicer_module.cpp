@@ -152,7 +152,7 @@ slicerModuleXml (const ToolHelp &help)
     << "  " << element ("title", help.slicer_title) << "\n"
     << "  " << element ("description", help.about) << "\n"
     << "  " << element ("version", "0.1") << "\n"
-    << "  " << element ("documentation-url", "https://github.com/pcl-neural-sdf/pcl_neural_sdf#readme") << "\n"
+    << "  " << element ("documentation-url", "") << "\n"  // no public page yet: README.md of the build
     << "  " << element ("license", "BSD-3-Clause") << "\n"
     << "  " << element ("contributor", "pcl_neural_sdf developers") << "\n";
   if (!help.arguments.empty ())

@@ -16,12 +16,14 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iterator>
 #include <sys/stat.h>
 #include <iomanip>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -69,6 +71,16 @@ formatMatrix (const Eigen::Matrix4d &m)
   return s.str ();
 }
 
+/** For error messages: control and non-ASCII bytes as '?', so a garbage header never reaches the terminal raw. */
+std::string
+printable (std::string s)
+{
+  for (char &c : s)
+    if (!std::isprint (static_cast<unsigned char> (c)))
+      c = '?';
+  return s;
+}
+
 std::vector<std::uint8_t>
 inflateAll (const std::string &path, const std::uint8_t *data, std::size_t size, std::size_t expected)
 {
@@ -91,6 +103,22 @@ inflateAll (const std::string &path, const std::uint8_t *data, std::size_t size,
     fail (path, "decompressed image data has " + std::to_string (produced) + " bytes, DimSize needs " +
                     std::to_string (expected));
   return out;
+}
+
+/** The image sizes a header claims, checked against the bytes that follow before anything is allocated: raw data
+  * must be there; deflated data expands at most 1032:1 (zlib's limit) and within zlib's 32-bit counters. */
+void
+checkImageSize (const std::string &path, long w, long h, long n, std::size_t avail, bool compressed, const std::string &what)
+{
+  if (w <= 0 || h <= 0 || n < 0 || w > 65536 || h > 65536 || n > 10000000)
+    fail (path, "invalid " + what + " " + std::to_string (w) + " " + std::to_string (h) + " " + std::to_string (n) +
+                    " (images up to 65536 x 65536, up to 10^7 frames)");
+  const double bytes = double (w) * double (h) * double (n);
+  if (!compressed && bytes > double (avail))
+    fail (path, "truncated: " + std::to_string (avail) + " bytes of image data, " + what + " needs " + std::to_string (std::uint64_t (bytes)));
+  if (compressed && (bytes > 1032.0 * double (avail) + 1024 || bytes > 4294967295.0))
+    fail (path, what + " needs " + std::to_string (std::uint64_t (bytes)) + " bytes, more than " + std::to_string (avail) +
+                    " compressed bytes can hold");
 }
 
 std::vector<std::uint8_t>
@@ -121,7 +149,7 @@ frameField (const std::string &key, int &frame, std::string &name)
   const std::string num = key.substr (9, us - 9);
   if (num.empty () || !std::all_of (num.begin (), num.end (), ::isdigit))
     return false;
-  frame = std::stoi (num);
+  frame = num.size () > 9 ? std::numeric_limits<int>::max () : std::stoi (num);  // beyond any frame: an error later
   name = key.substr (us + 1);
   return true;
 }
@@ -214,13 +242,13 @@ readMha (const std::string &path)
     {
       if (trim (line).empty ())
         continue;
-      fail (path, "malformed header line '" + trim (line).substr (0, 60) + "'");
+      fail (path, "malformed header line '" + printable (trim (line).substr (0, 60)) + "'");
     }
     const std::string key = trim (line.substr (0, eq)), value = trim (line.substr (eq + 1));
     if (key == "ElementDataFile")
     {
       if (value != "LOCAL")
-        fail (path, "only ElementDataFile = LOCAL is supported, not '" + value + "'");
+        fail (path, "only ElementDataFile = LOCAL is supported, not '" + printable (value.substr (0, 60)) + "'");
       local = true;
       break;
     }
@@ -228,6 +256,8 @@ readMha (const std::string &path)
   }
   if (!local)
     fail (path, "header does not end with ElementDataFile = LOCAL");
+  if (all.find ('\0') < pos)
+    fail (path, "header holds a NUL byte (not a text header)");
   h.data_offset = pos;
 
   TrackedSequence seq;
@@ -242,9 +272,11 @@ readMha (const std::string &path)
   if (!(ds >> n))
     n = 1;
   if (w <= 0 || hh <= 0 || n < 0)
-    fail (path, "invalid DimSize '" + m["DimSize"] + "'");
+    fail (path, "invalid DimSize '" + printable (m["DimSize"].substr (0, 60)) + "'");
+  checkImageSize (path, w, hh, n, all.size () - h.data_offset,
+                  m.count ("CompressedData") && lower (m["CompressedData"]) == "true", "DimSize");
   if (m.count ("ElementType") && m["ElementType"] != "MET_UCHAR")
-    fail (path, "ElementType " + m["ElementType"] + " is not supported (masks must be MET_UCHAR)");
+    fail (path, "ElementType " + printable (m["ElementType"].substr (0, 30)) + " is not supported (masks must be MET_UCHAR)");
   if (m.count ("ElementNumberOfChannels") && m["ElementNumberOfChannels"] != "1")
     fail (path, "multi-channel images are not supported");
   seq.width = int (w);
@@ -325,7 +357,7 @@ readNrrd (const std::string &path)
     }
     const auto c = line.find (':');
     if (c == std::string::npos)
-      fail (path, "malformed header line '" + line.substr (0, 60) + "'");
+      fail (path, "malformed header line '" + printable (line.substr (0, 60)) + "'");
     fields[trim (line.substr (0, c))] = trim (line.substr (c + 1));
   }
   if (!ended)
@@ -333,14 +365,15 @@ readNrrd (const std::string &path)
   if (fields.count ("data file"))
     fail (path, "detached NRRD data files are not supported");
   if (fields["type"] != "uint8" && fields["type"] != "uchar" && fields["type"] != "unsigned char")
-    fail (path, "type '" + fields["type"] + "' is not supported (masks must be uint8)");
+    fail (path, "type '" + printable (fields["type"].substr (0, 30)) + "' is not supported (masks must be uint8)");
   std::istringstream ss (fields["sizes"]);
   long w = 0, h = 0, n = 1;
   ss >> w >> h;
   if (!(ss >> n))
     n = 1;
   if (w <= 0 || h <= 0 || n < 0)
-    fail (path, "invalid sizes '" + fields["sizes"] + "'");
+    fail (path, "invalid sizes '" + printable (fields["sizes"].substr (0, 60)) + "'");
+  checkImageSize (path, w, h, n, all.size () - pos, fields["encoding"] == "gz" || fields["encoding"] == "gzip", "sizes");
   TrackedSequence seq;
   seq.width = int (w);
   seq.height = int (h);
@@ -370,7 +403,7 @@ readNrrd (const std::string &path)
     pixels.assign (data, data + expected);
   }
   else
-    fail (path, "encoding '" + enc + "' is not supported (raw or gz)");
+    fail (path, "encoding '" + printable (enc.substr (0, 30)) + "' is not supported (raw or gz)");
   const std::size_t fs = std::size_t (w) * h;
   for (long i = 0; i < n; ++i)
     seq.frames[i].pixels.assign (pixels.begin () + i * fs, pixels.begin () + (i + 1) * fs);
