@@ -765,12 +765,18 @@ TEST (Reliability, MalformedMeshFilesAreOneLineErrors)
   check ("huge.vtk", "# vtk DataFile Version 3.0\nx\nASCII\nDATASET POLYDATA\nPOINTS 3 float\n0 0 0 1 0 0 0 1 0\n"
                      "POLYGONS 1000000000 4000000000\n3 0 1 2\n",
          "POLYGONS");
+  check ("nan.obj", "v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "'nan' is not a finite number");
+  check ("face.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", "refers to vertex 4");
   // The same file through the simulator's mesh phantom.
   expectCleanFailure (runTool (dir () + "simbad -phantom " + dir () + "index.ply", kSimulate), "refers to vertex 7",
                       dir () + "simbad/index.ply.igs.mha");
   // A well-formed file still reads.
   writeText (dir () + "good.ply", good);
   EXPECT_EQ (runTool (dir () + "good.ply", topo).rc, 0);
+  writeText (dir () + "good.obj", "# a tetrahedron\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvn 0 0 1\n"
+                                  "f 1//1 3//1 2//1\nf 1 2 4\nf 2 3 4\nf -4 -1 -2\n");
+  const auto tet = runTool (dir () + "good.obj", topo);
+  EXPECT_EQ (tet.rc, 0) << tet.err;
 }
 
 TEST (Reliability, HeadersThatClaimTooMuchAndDegenerateInput)

@@ -7,6 +7,7 @@
 
 #include <cctype>
 #include <cerrno>
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
@@ -262,6 +263,69 @@ checkPlyFile (const std::string &path)
                             std::to_string (vertices) + " vertices");
         }
       }
+}
+
+void
+checkObjFile (const std::string &path)
+{
+  fileSize (path);
+  std::ifstream f (path);
+  std::string line;
+  std::uint64_t lineno = 0, vertices = 0;
+  while (std::getline (f, line))
+  {
+    ++lineno;
+    const std::size_t a = line.find_first_not_of (" \t");
+    if (a == std::string::npos || line.compare (a, 2, "v ") != 0)
+      continue;
+    // A vertex: three finite numbers (PCL's and VTK's readers take "nan" and words as numbers or zeros).
+    const char *c = line.c_str () + a + 2;
+    for (int k = 0; k < 3; ++k)
+    {
+      char *end = nullptr;
+      const double x = std::strtod (c, &end);
+      if (end == c || !std::isfinite (x))
+      {
+        while (*c && std::isspace (static_cast<unsigned char> (*c)))
+          ++c;
+        std::string token;
+        for (const char *q = c; *q && token.size () < 12 && !std::isspace (static_cast<unsigned char> (*q)); ++q)
+          token += std::isprint (static_cast<unsigned char> (*q)) ? *q : '?';
+        fail (path, "line " + std::to_string (lineno) + ": vertex coordinate '" + token + "' is not a finite number");
+      }
+      c = end;
+    }
+    ++vertices;
+  }
+  // Face indices against the vertices (1-based, negative = relative to the end): "f 1 2 99", "f 1/1 2/2 3/3".
+  f.clear ();
+  f.seekg (0);
+  lineno = 0;
+  std::uint64_t seen = 0;
+  while (std::getline (f, line))
+  {
+    ++lineno;
+    const std::size_t a = line.find_first_not_of (" \t");
+    if (a == std::string::npos)
+      continue;
+    if (line.compare (a, 2, "v ") == 0)
+      ++seen;
+    if (line.compare (a, 2, "f ") != 0)
+      continue;
+    std::istringstream ls (line.substr (a + 2));
+    std::string word;
+    while (ls >> word)
+    {
+      char *end = nullptr;
+      const long long i = std::strtoll (word.c_str (), &end, 10);
+      if (end == word.c_str () || (*end != '\0' && *end != '/'))
+        fail (path, "line " + std::to_string (lineno) + ": face index '" + word.substr (0, 12) + "' is not a number");
+      const long long resolved = i < 0 ? (long long) (seen) + i + 1 : i;
+      if (i == 0 || resolved < 1 || resolved > (long long) (vertices))
+        fail (path, "line " + std::to_string (lineno) + ": face refers to vertex " + std::to_string (i) + ", but there are " +
+                        std::to_string (vertices) + " vertices");
+    }
+  }
 }
 
 void

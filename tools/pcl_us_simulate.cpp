@@ -144,7 +144,8 @@ run (int argc, char **argv)
     const std::string ext = lowerExtension (phantom_name);
     if (std::find (names.begin (), names.end (), phantom_name) == names.end ())  // a mesh file: its structure first
       ext == ".ply" ? checkPlyFile (phantom_name) : ext == ".stl" ? checkStlFile (phantom_name)
-                                                  : ext == ".vtk" ? checkVtkFile (phantom_name) : void ();
+                                                  : ext == ".vtk" ? checkVtkFile (phantom_name)
+                                                  : ext == ".obj" ? checkObjFile (phantom_name) : void ();
   }
   try
   {

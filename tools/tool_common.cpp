@@ -396,6 +396,8 @@ loadMesh (const std::string &path)
     checkStlFile (path);
   else if (ext == ".vtk")
     checkVtkFile (path);
+  else if (ext == ".obj")
+    checkObjFile (path);
   pcl::PolygonMesh mesh;
   {
     QuietPcl quiet;

@@ -163,6 +163,7 @@ pcl::PolygonMesh loadMesh (const std::string &path);
   * indices against the vertex count, a binary STL's triangle count against its size. Throw ToolError naming the file. */
 void checkPlyFile (const std::string &path);
 void checkStlFile (const std::string &path);
+void checkObjFile (const std::string &path);  ///< vertices finite, face indices within the vertices
 void checkVtkFile (const std::string &path);
 
 /** .ply, .stl, .obj or .vtk. Checks the extension; writes to a temporary name, then renames. Throws ToolError.
