@@ -494,6 +494,32 @@ TEST (TrackedSequenceIo, ImpossibleSizesAndGarbageHeadersAreErrorsBeforeAllocati
   expectError ("huge.nrrd", "NRRD0004\ntype: uint8\ndimension: 3\nsizes: 100000 100000 100000\nencoding: raw\n\nxx", "invalid sizes");
 }
 
+TEST (TrackedSequenceIo, ImpossibleTrackingIsWarnedOrAnError)
+{
+  SweepSettings s;
+  s.frame_spacing_mm = 2.0;
+  s.pixel_spacing_mm = 0.5;
+  const auto sw = simulateSweep (*Phantom::builtIn ("sphere"), s);
+  EXPECT_EQ (trackingJumps (sw.sequence), "");  // a hand's sweep
+  // Four views of one probe in one sequence (the self-calibration's input): the view changes are not glitches either.
+  std::vector<SweepSettings> views (4, s);
+  for (int v = 0; v < 4; ++v)
+    views[v].azimuth_deg = 90 * (v % 2), views[v].roll_deg = v < 2 ? 30 : -30;
+  EXPECT_EQ (trackingJumps (simulateSweeps (*Phantom::builtIn ("sphere"), views).sequence), "");
+  // Odd frames 10 m away: warned with the frame numbers.
+  TrackedSequence odd = sw.sequence;
+  for (std::size_t i = 1; i < odd.frames.size (); i += 2)
+    odd.frames[i].transforms["ProbeToTracker"] (0, 3) += 10000;
+  const std::string w = trackingJumps (odd);
+  EXPECT_NE (w.find ("frames 0-1 (100"), std::string::npos) << w;
+  EXPECT_NE (w.find (", 1-2 ("), std::string::npos) << w;
+  EXPECT_NE (w.find (std::to_string (odd.frames.size () - 1) + " time(s)"), std::string::npos) << w;
+  // A translation of 10^12 mm is no tracker's: an error.
+  TrackedSequence far = sw.sequence;
+  far.frames[3].transforms["ProbeToTracker"] (1, 3) = 1e12;
+  EXPECT_THROW (far.validate (), std::runtime_error);
+}
+
 // ---- simulator and ISO-surface ---------------------------------------------------------------------------------
 
 TEST (Simulator, DeterministicBySeed)

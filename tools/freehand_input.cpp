@@ -83,6 +83,12 @@ loadMaskSequence (int argc, char **argv, const std::string &input, PhaseTimer &t
     throw ToolError (e.what ());
   }
   timer.stop (std::to_string (seq.frames.size ()) + " frames " + std::to_string (seq.width) + "x" + std::to_string (seq.height));
+  for (const char *pose : {"ProbeToTracker", "ReferenceToTracker"})
+  {
+    const std::string jumps = frame == "reference" || pose[0] == 'P' ? trackingJumps (seq, pose) : "";
+    if (!jumps.empty ())
+      std::fprintf (stderr, "warning: %s: %s\n", input.c_str (), jumps.c_str ());
+  }
   MaskToPointCloud &m2p = ms.mapper;
   Eigen::Matrix4d i2p;
   try

@@ -39,6 +39,13 @@ struct TrackedSequence
   void validate () const;
 };
 
+/** Tracking that a hand cannot do: the valid poses `name` of consecutive frames more than `max_jump_mm` apart at more
+  * than `max_speed_mm_s` (timestamps; without them, the jump alone). Empty when there is none; else one line naming
+  * the first frame pairs, the count and the likely cause, for the tools to print as a warning. (Translations beyond
+  * any tracker's range, 100 m, are an error of validate ().) */
+std::string trackingJumps (const TrackedSequence &sequence, const std::string &name = "ProbeToTracker",
+                           double max_jump_mm = 200, double max_speed_mm_s = 2000);
+
 /** Flips the pixels of every frame so the sequence is in `target` orientation ("MF", "UF", "MN", "UN"; a third letter
   * is ignored). Throws std::runtime_error on an orientation it does not know. */
 void reorient (TrackedSequence &sequence, const std::string &target);
