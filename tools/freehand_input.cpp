@@ -83,9 +83,13 @@ loadMaskSequence (int argc, char **argv, const std::string &input, PhaseTimer &t
     throw ToolError (e.what ());
   }
   timer.stop (std::to_string (seq.frames.size ()) + " frames " + std::to_string (seq.width) + "x" + std::to_string (seq.height));
-  for (const char *pose : {"ProbeToTracker", "ReferenceToTracker"})
+  // The poses Eq. 1 uses: ProbeToTracker, and ReferenceToTracker for the reference frame.
+  std::vector<std::string> poses{"ProbeToTracker"};
+  if (frame == "reference")
+    poses.push_back ("ReferenceToTracker");
+  for (const auto &pose : poses)
   {
-    const std::string jumps = frame == "reference" || pose[0] == 'P' ? trackingJumps (seq, pose) : "";
+    const std::string jumps = trackingJumps (seq, pose);
     if (!jumps.empty ())
       std::fprintf (stderr, "warning: %s: %s\n", input.c_str (), jumps.c_str ());
   }

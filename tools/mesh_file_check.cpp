@@ -47,6 +47,19 @@ readAll (const std::string &path)
   return std::string ((std::istreambuf_iterator<char> (f)), std::istreambuf_iterator<char> ());
 }
 
+/** The word at p (up to 12 characters) for an error message, control bytes as '?': a garbage file never reaches the
+  * terminal raw. */
+std::string
+printableToken (const char *p, const char *end)
+{
+  while (p < end && std::isspace (static_cast<unsigned char> (*p)))
+    ++p;
+  std::string token;
+  for (; p < end && token.size () < 12 && !std::isspace (static_cast<unsigned char> (*p)); ++p)
+    token += std::isprint (static_cast<unsigned char> (*p)) ? *p : '?';
+  return token;
+}
+
 /** A whole non-negative number, or an error naming `what`. */
 std::uint64_t
 count (const std::string &path, const std::string &word, const std::string &what)
@@ -217,12 +230,7 @@ checkPlyFile (const std::string &path)
     char *stop = nullptr;
     const double v = std::strtod (p, &stop);
     if (stop == p)
-    {
-      std::string token;
-      for (const char *q = p; q < end && token.size () < 12 && !std::isspace (static_cast<unsigned char> (*q)); ++q)
-        token += std::isprint (static_cast<unsigned char> (*q)) ? *q : '?';  // never echo control bytes
-      fail (path, what + ": '" + token + "' is not a number");
-    }
+      fail (path, what + ": '" + printableToken (p, end) + "' is not a number");
     p = stop;
     return v;
   };
@@ -285,14 +293,8 @@ checkObjFile (const std::string &path)
       char *end = nullptr;
       const double x = std::strtod (c, &end);
       if (end == c || !std::isfinite (x))
-      {
-        while (*c && std::isspace (static_cast<unsigned char> (*c)))
-          ++c;
-        std::string token;
-        for (const char *q = c; *q && token.size () < 12 && !std::isspace (static_cast<unsigned char> (*q)); ++q)
-          token += std::isprint (static_cast<unsigned char> (*q)) ? *q : '?';
-        fail (path, "line " + std::to_string (lineno) + ": vertex coordinate '" + token + "' is not a finite number");
-      }
+        fail (path, "line " + std::to_string (lineno) + ": vertex coordinate '" +
+                        printableToken (c, line.c_str () + line.size ()) + "' is not a finite number");
       c = end;
     }
     ++vertices;
@@ -319,7 +321,8 @@ checkObjFile (const std::string &path)
       char *end = nullptr;
       const long long i = std::strtoll (word.c_str (), &end, 10);
       if (end == word.c_str () || (*end != '\0' && *end != '/'))
-        fail (path, "line " + std::to_string (lineno) + ": face index '" + word.substr (0, 12) + "' is not a number");
+        fail (path, "line " + std::to_string (lineno) + ": face index '" + printableToken (word.c_str (), word.c_str () + word.size ()) +
+                        "' is not a number");
       const long long resolved = i < 0 ? (long long) (seen) + i + 1 : i;
       if (i == 0 || resolved < 1 || resolved > (long long) (vertices))
         fail (path, "line " + std::to_string (lineno) + ": face refers to vertex " + std::to_string (i) + ", but there are " +
@@ -374,6 +377,20 @@ checkVtkFile (const std::string &path)
     if (items > size || numbers > (size - std::min (size, offset)) / per)
       fail (path, "truncated: the header claims " + std::to_string (items) + " " + key + ", more than the file holds");
   }
+}
+
+void
+checkMeshFile (const std::string &path)
+{
+  const std::string ext = lowerExtension (path);
+  if (ext == ".ply")
+    checkPlyFile (path);
+  else if (ext == ".stl")
+    checkStlFile (path);
+  else if (ext == ".vtk")
+    checkVtkFile (path);
+  else if (ext == ".obj")
+    checkObjFile (path);
 }
 
 } // namespace tools

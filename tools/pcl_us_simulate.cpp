@@ -139,19 +139,13 @@ run (int argc, char **argv)
   std::shared_ptr<Phantom> phantom;
   PhaseTimer timer;
   timer.start ("phantom", "Phantom " + phantom_name);
-  {
-    const auto names = Phantom::builtInNames ();
-    const std::string ext = lowerExtension (phantom_name);
-    if (std::find (names.begin (), names.end (), phantom_name) == names.end ())  // a mesh file: its structure first
-      ext == ".ply" ? checkPlyFile (phantom_name) : ext == ".stl" ? checkStlFile (phantom_name)
-                                                  : ext == ".vtk" ? checkVtkFile (phantom_name)
-                                                  : ext == ".obj" ? checkObjFile (phantom_name) : void ();
-  }
+  const auto names = Phantom::builtInNames ();
+  const bool built_in = std::find (names.begin (), names.end (), phantom_name) != names.end ();
+  if (!built_in)
+    checkMeshFile (phantom_name);  // a mesh file: its structure before VTK reads it
   try
   {
-    const auto names = Phantom::builtInNames ();
-    phantom = std::find (names.begin (), names.end (), phantom_name) != names.end () ? Phantom::builtIn (phantom_name)
-                                                                                    : Phantom::fromMeshFile (phantom_name);
+    phantom = built_in ? Phantom::builtIn (phantom_name) : Phantom::fromMeshFile (phantom_name);
   }
   catch (const std::exception &e)
   {

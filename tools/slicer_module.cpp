@@ -2,6 +2,7 @@
 // CLI-module description (--xml) generated from the same option tables as -h.
 #include "tool_common.h"
 
+#include <cctype>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>

@@ -390,14 +390,7 @@ loadMesh (const std::string &path)
   const std::string ext = lowerExtension (path);
   if (ext != ".ply" && ext != ".stl" && ext != ".obj" && ext != ".vtk")
     throw ToolError (path + ": unsupported mesh format '" + ext + "' (use .ply, .stl, .obj or .vtk)");
-  if (ext == ".ply")
-    checkPlyFile (path);
-  else if (ext == ".stl")
-    checkStlFile (path);
-  else if (ext == ".vtk")
-    checkVtkFile (path);
-  else if (ext == ".obj")
-    checkObjFile (path);
+  checkMeshFile (path);
   pcl::PolygonMesh mesh;
   {
     QuietPcl quiet;

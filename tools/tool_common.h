@@ -164,6 +164,8 @@ pcl::PolygonMesh loadMesh (const std::string &path);
 void checkPlyFile (const std::string &path);
 void checkStlFile (const std::string &path);
 void checkObjFile (const std::string &path);  ///< vertices finite, face indices within the vertices
+/** The check of `path`'s format by its extension (.ply, .stl, .vtk, .obj; nothing for others). */
+void checkMeshFile (const std::string &path);
 void checkVtkFile (const std::string &path);
 
 /** .ply, .stl, .obj or .vtk. Checks the extension; writes to a temporary name, then renames. Throws ToolError.
