@@ -12,6 +12,7 @@ endif()
 option(PCL_NEURAL_SDF_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PCL_NEURAL_SDF_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(PCL_NEURAL_SDF_BUILD_TOOLS "Build the pcl_* command-line tools" ON)
+option(PCL_NEURAL_SDF_FUZZ "Build the libFuzzer binaries of test/fuzz (clang; see scripts/fuzz.sh)" OFF)
 
 include(GNUInstallDirs)
 
@@ -30,6 +31,11 @@ set(PNS_WARNINGS -Wall -Wextra)
 
 # ---- the library -----------------------------------------------------------------------------
 add_library(pcl_neural_sdf SHARED
+  src/io/atomic_file.cpp
+  src/io/vtk_messages.cpp
+  src/io/mesh_file_check.cpp
+  src/io/mesh_io.cpp
+  src/io/cloud_io.cpp
   src/sdf/neural_sdf_options.cpp
   src/sdf/query_sampling.cpp
   src/sdf/normalisation.cpp
@@ -84,7 +90,7 @@ set(PNS_TOOLS pcl_neural_surface pcl_us_simulate pcl_us_reconstruct pcl_iso_surf
   pcl_mesh_curvature pcl_contour_overlap pcl_mesh_render pcl_us_calibrate)
 if(PCL_NEURAL_SDF_BUILD_TOOLS)
   # The tools' shared helpers, compiled once.
-  add_library(pns_tool_common STATIC tools/tool_common.cpp tools/mesh_file_check.cpp tools/slicer_module.cpp tools/neural_options.cpp
+  add_library(pns_tool_common STATIC tools/tool_common.cpp tools/slicer_module.cpp tools/neural_options.cpp
               tools/freehand_input.cpp)
   target_link_libraries(pns_tool_common PUBLIC pcl_neural_sdf)
   target_compile_options(pns_tool_common PRIVATE ${PNS_WARNINGS})
@@ -100,10 +106,17 @@ if(PCL_NEURAL_SDF_BUILD_TOOLS)
   install(TARGETS ${PNS_TOOLS} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
 
+# The readers' fuzz targets (test/fuzz/fuzz_targets.cpp): replayed by the tests, fuzzed by scripts/fuzz.sh.
+set(PNS_FUZZ_TARGETS mha nrrd plus_config fcal_results point_csv mesh_ply mesh_stl mesh_obj mesh_vtk cloud_pcd cloud_ply
+  cloud_xyz nsdf)
+
 # ---- tests and benchmarks --------------------------------------------------------------------
 if(PCL_NEURAL_SDF_BUILD_TESTS)
   enable_testing()
   add_subdirectory(test)
+endif()
+if(PCL_NEURAL_SDF_FUZZ)
+  add_subdirectory(test/fuzz)
 endif()
 if(PCL_NEURAL_SDF_BUILD_BENCHMARKS)
   find_package(benchmark QUIET)

@@ -47,3 +47,20 @@ endforeach()
 add_test(NAME PackageConfig.FindPackageAndLink
   COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/package_consumer
           -DWORK=${CMAKE_CURRENT_BINARY_DIR}/package_consumer_work -P ${CMAKE_CURRENT_SOURCE_DIR}/package_consumer/check.cmake)
+
+# Fuzz-target replay: every seed and every input a fuzzer once crashed on (test/fuzz/corpus, test/fuzz/regressions)
+# through the same targets scripts/fuzz.sh fuzzes, in this (gcc, unsanitised) build.
+add_executable(fuzz_replay fuzz/fuzz_targets.cpp fuzz/fuzz_support.cpp fuzz/fuzz_replay.cpp)
+target_link_libraries(fuzz_replay PRIVATE pcl_neural_sdf_calibration)
+target_compile_options(fuzz_replay PRIVATE ${PNS_WARNINGS})
+foreach(t ${PNS_FUZZ_TARGETS})
+  add_test(NAME FuzzReplay.${t} COMMAND fuzz_replay ${t} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${t}
+           ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions/${t})
+  set_tests_properties(FuzzReplay.${t} PROPERTIES PASS_REGULAR_EXPRESSION "no crash" ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+endforeach()
+
+# Tests that mirror the library's modules (test/<module>/test_<topic>.cpp) call the library directly.
+add_executable(test_io io/test_io.cpp)
+target_link_libraries(test_io PRIVATE pcl_neural_sdf GTest::gtest_main)
+target_compile_options(test_io PRIVATE ${PNS_WARNINGS})
+gtest_discover_tests(test_io DISCOVERY_TIMEOUT 60)

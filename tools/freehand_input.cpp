@@ -265,12 +265,7 @@ saveFreehandOutputs (const FreehandInput &in)
 {
   if (!in.save_cloud.empty ())
   {
-    const std::string tmp = in.save_cloud + ".partial.pcd";
-    if (pcl::io::savePCDFileBinary (tmp, *in.voxels) < 0 || std::rename (tmp.c_str (), in.save_cloud.c_str ()) != 0)
-    {
-      std::remove (tmp.c_str ());
-      throw ToolError (in.save_cloud + ": cannot write");
-    }
+    savePointCloud (in.save_cloud, *in.voxels);
     std::fprintf (stderr, "Wrote %s\n", in.save_cloud.c_str ());
   }
   if (!in.save_volume.empty ())

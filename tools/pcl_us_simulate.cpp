@@ -141,8 +141,6 @@ run (int argc, char **argv)
   timer.start ("phantom", "Phantom " + phantom_name);
   const auto names = Phantom::builtInNames ();
   const bool built_in = std::find (names.begin (), names.end (), phantom_name) != names.end ();
-  if (!built_in)
-    checkMeshFile (phantom_name);  // a mesh file: its structure before VTK reads it
   try
   {
     phantom = built_in ? Phantom::builtIn (phantom_name) : Phantom::fromMeshFile (phantom_name);

@@ -1,27 +1,14 @@
 #include "tool_common.h"
 
-#include <pcl_neural_sdf/evaluation/surface_distance.h>
-#include <pcl_neural_sdf/vtk_messages.h>
-
-#include <pcl/console/print.h>
-#include <pcl/io/obj_io.h>
-#include <pcl/io/pcd_io.h>
-#include <pcl/io/ply_io.h>
-#include <pcl/io/vtk_io.h>
-#include <pcl/io/vtk_lib_io.h>
+#include <pcl_neural_sdf/io/atomic_file.h>
 
 #include <algorithm>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
-#include <fstream>
-#include <iterator>
-#include <set>
 #include <cstdlib>
 #include <iomanip>
 #include <iostream>
-#include <sys/stat.h>
-#include <unistd.h>
 
 namespace pcl_neural_sdf
 {
@@ -37,105 +24,6 @@ onInterrupt (int)
   g_interrupted = true;
   std::signal (SIGINT, SIG_DFL);  // a second Ctrl-C ends the process
 }
-
-std::string
-folderOf (const std::string &path)
-{
-  const auto slash = path.find_last_of ('/');
-  return slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr (0, slash));
-}
-
-/** A sibling of `path` with the same extension, so writers that look at the extension still work. */
-std::string
-temporaryName (const std::string &path)
-{
-  const auto slash = path.find_last_of ('/');
-  const std::string dir = slash == std::string::npos ? "" : path.substr (0, slash + 1);
-  const std::string base = slash == std::string::npos ? path : path.substr (slash + 1);
-  return dir + "." + base + ".partial." + std::to_string (::getpid ()) + lowerExtension (path);
-}
-
-/** PCL's PCD reader crashes on some garbage; check the header's shape before handing the file to it. */
-void
-checkPcdHeader (const std::string &path)
-{
-  static const std::vector<std::string> keys{"VERSION", "FIELDS", "SIZE", "TYPE", "COUNT", "WIDTH",
-                                             "HEIGHT",  "VIEWPOINT", "POINTS", "DATA"};
-  std::ifstream f (path, std::ios::binary);
-  std::string line;
-  bool has_xyz = false;
-  double points = 0, point_bytes = 0;
-  std::vector<double> sizes, counts;
-  for (int n = 0; n < 32 && std::getline (f, line); ++n)
-  {
-    if (line.empty () || line[0] == '#')
-      continue;
-    std::istringstream ls (line);
-    std::string key;
-    ls >> key;
-    if (std::find (keys.begin (), keys.end (), key) == keys.end ())
-      throw ToolError (path + ": not a PCD file (unexpected header line " + std::to_string (n + 1) + ")");
-    if (key == "FIELDS")
-    {
-      std::set<std::string> fields{std::istream_iterator<std::string> (ls), std::istream_iterator<std::string> ()};
-      has_xyz = fields.count ("x") && fields.count ("y") && fields.count ("z");
-    }
-    if (key == "SIZE" || key == "COUNT" || key == "POINTS")
-    {
-      std::vector<double> v;
-      std::string word;
-      while (ls >> word)
-      {
-        char *end = nullptr;
-        const double x = std::strtod (word.c_str (), &end);
-        if (*end != '\0' || !(x >= 0) || !std::isfinite (x))
-          throw ToolError (path + ": PCD header " + key + " holds '" + word + "', not a count");
-        v.push_back (x);
-      }
-      (key == "SIZE" ? sizes : key == "COUNT" ? counts : v) = v;
-      if (key == "POINTS" && !v.empty ())
-        points = v[0];
-    }
-    if (key == "DATA")
-    {
-      if (!has_xyz)
-        throw ToolError (path + ": the PCD file has no x y z fields");
-      // The points the header claims must fit in the bytes that follow (binary: their size; ascii: at least two
-      // characters a point), before PCL allocates for them.
-      for (std::size_t i = 0; i < sizes.size (); ++i)
-        point_bytes += sizes[i] * (i < counts.size () ? counts[i] : 1);
-      std::string kind;
-      ls >> kind;
-      const std::streamoff here = f.tellg ();
-      f.seekg (0, std::ios::end);
-      const double remaining = double (f.tellg () - here);
-      const double needed = kind == "ascii" ? 2 * points : kind == "binary" ? points * point_bytes : 0;
-      if (needed > remaining)
-        throw ToolError (path + ": the PCD header claims " + num (points) + " points, more than the file holds");
-      return;
-    }
-  }
-  throw ToolError (path + ": not a PCD file (no DATA line in the header)");
-}
-
-/** PCL's readers print their own multi-line diagnostics; the tools print one line of their own instead. */
-struct QuietPcl
-{
-  pcl::console::VERBOSITY_LEVEL saved = pcl::console::getVerbosityLevel ();
-  QuietPcl ()
-  {
-    if (saved < pcl::console::L_DEBUG)
-    {
-      pcl::console::setVerbosityLevel (pcl::console::L_ALWAYS);
-      setVtkMessages (false);
-    }
-  }
-  ~QuietPcl ()
-  {
-    pcl::console::setVerbosityLevel (saved);
-    setVtkMessages (saved >= pcl::console::L_DEBUG);
-  }
-};
 
 std::string
 quote (const std::string &s)
@@ -161,18 +49,6 @@ quote (const std::string &s)
   return o.str ();
 }
 } // namespace
-
-std::string
-lowerExtension (const std::string &path)
-{
-  const auto dot = path.find_last_of ('.');
-  const auto slash = path.find_last_of ('/');
-  if (dot == std::string::npos || (slash != std::string::npos && dot < slash))
-    return "";
-  std::string e = path.substr (dot);
-  std::transform (e.begin (), e.end (), e.begin (), [] (unsigned char c) { return std::tolower (c); });
-  return e;
-}
 
 std::vector<double>
 numberList (const std::string &s, const std::string &option)
@@ -328,190 +204,6 @@ rejectUnknownOptions (int argc, char **argv, const std::vector<std::string> &kno
   }
 }
 
-pcl::PointCloud<pcl::PointXYZ>::Ptr
-loadPointCloud (const std::string &path)
-{
-  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);
-  {
-    std::ifstream probe (path);
-    if (!probe)
-      throw ToolError (path + ": cannot open for reading");
-  }
-  const std::string ext = lowerExtension (path);
-  int rc = 0;
-  QuietPcl quiet;
-  if (ext == ".pcd")
-  {
-    checkPcdHeader (path);
-    rc = pcl::io::loadPCDFile (path, *cloud);
-  }
-  else if (ext == ".ply")
-    rc = pcl::io::loadPLYFile (path, *cloud);
-  else if (ext == ".xyz" || ext == ".txt")
-  {
-    std::ifstream f (path);
-    std::string line;
-    std::size_t lineno = 0;
-    while (std::getline (f, line))
-    {
-      ++lineno;
-      const auto first = line.find_first_not_of (" \t\r");
-      if (first == std::string::npos || line[first] == '#')
-        continue;
-      std::replace (line.begin (), line.end (), ',', ' ');
-      // strtof, unlike operator>>, reads "nan" and "inf": those are reported as non-finite points later.
-      float v[3];
-      const char *c = line.c_str ();
-      for (float &x : v)
-      {
-        char *end = nullptr;
-        x = std::strtof (c, &end);
-        if (end == c)
-          throw ToolError (path + ": line " + std::to_string (lineno) + " is not 'x y z'");
-        c = end;
-      }
-      cloud->push_back (pcl::PointXYZ (v[0], v[1], v[2]));
-    }
-  }
-  else
-    throw ToolError (path + ": unsupported point cloud format '" + ext + "' (use .pcd, .ply or .xyz)");
-  if (rc < 0)
-    throw ToolError (path + ": cannot parse as " + ext.substr (1) + " (corrupt or not a point cloud)");
-  if (cloud->empty ())
-    throw ToolError (path + ": the point cloud is empty");
-  return cloud;
-}
-
-pcl::PolygonMesh
-loadMesh (const std::string &path)
-{
-  if (!std::ifstream (path))
-    throw ToolError (path + ": cannot open for reading");
-  const std::string ext = lowerExtension (path);
-  if (ext != ".ply" && ext != ".stl" && ext != ".obj" && ext != ".vtk")
-    throw ToolError (path + ": unsupported mesh format '" + ext + "' (use .ply, .stl, .obj or .vtk)");
-  checkMeshFile (path);
-  pcl::PolygonMesh mesh;
-  {
-    QuietPcl quiet;
-    if (pcl::io::loadPolygonFile (path, mesh) <= 0 && mesh.polygons.empty ())
-      throw ToolError (path + ": cannot parse as a mesh (corrupt, or no faces)");
-  }
-  try
-  {
-    checkTriangleMesh (mesh);
-  }
-  catch (const std::exception &e)
-  {
-    throw ToolError (path + ": " + e.what ());
-  }
-  return mesh;
-}
-
-void
-checkWritable (const std::string &path, const std::vector<std::string> &extensions)
-{
-  const std::string ext = lowerExtension (path);
-  if (std::find (extensions.begin (), extensions.end (), ext) == extensions.end ())
-  {
-    std::string list;
-    for (const auto &e : extensions)
-      list += (list.empty () ? "" : ", ") + e;
-    throw ToolError (path + ": unsupported output format '" + ext + "' (use " + list + ")");
-  }
-  struct stat st;
-  if (::stat (path.c_str (), &st) == 0 && S_ISDIR (st.st_mode))
-    throw ToolError (path + ": is a directory, not an output file");
-  const std::string tmp = temporaryName (path);
-  std::ofstream f (tmp);
-  if (!f)
-    throw ToolError (path + ": cannot write in folder '" + folderOf (path) + "'");
-  f.close ();
-  std::remove (tmp.c_str ());
-}
-
-namespace
-{
-/** Writes "SPACE=LPS" / "SPACE=RAS" where 3D Slicer's model reader looks for it. */
-void
-tagSpace (const std::string &file, const std::string &ext, const std::string &space)
-{
-  std::string upper = space;
-  for (char &c : upper)
-    c = char (std::toupper (static_cast<unsigned char> (c)));
-  const std::string tag = "SPACE=" + upper;
-  std::ifstream in (file, std::ios::binary);
-  std::string data ((std::istreambuf_iterator<char> (in)), std::istreambuf_iterator<char> ());
-  in.close ();
-  if (ext == ".ply")
-  {
-    const std::size_t eol = data.find ('\n', data.find ("format "));
-    if (eol == std::string::npos)
-      throw ToolError (file + ": no PLY format line to tag");
-    data.insert (eol + 1, "comment " + tag + "\n");
-  }
-  else if (ext == ".vtk")  // the title is the second line
-  {
-    const std::size_t a = data.find ('\n'), b = a == std::string::npos ? a : data.find ('\n', a + 1);
-    if (b == std::string::npos)
-      throw ToolError (file + ": no VTK title line to tag");
-    data.replace (a + 1, b - a - 1, tag);
-  }
-  else if (ext == ".obj")
-    data.insert (0, "# " + tag + "\n");
-  else if (ext == ".stl" && data.size () >= 80)  // binary: the 80-byte header
-  {
-    std::string header = tag;
-    header.resize (80, ' ');
-    data.replace (0, 80, header);
-  }
-  std::ofstream out (file, std::ios::binary | std::ios::trunc);
-  out.write (data.data (), std::streamsize (data.size ()));
-  if (!out)
-    throw ToolError (file + ": cannot write the SPACE tag");
-}
-} // namespace
-
-void
-saveMesh (const std::string &path, const pcl::PolygonMesh &mesh, const std::string &space)
-{
-  const std::string ext = lowerExtension (path);
-  const std::string tmp = temporaryName (path);
-  int rc = -1;
-  if (ext == ".ply")
-    rc = pcl::io::savePLYFileBinary (tmp, mesh);
-  else if (ext == ".stl")
-    rc = pcl::io::savePolygonFileSTL (tmp, mesh, true) ? 0 : -1;
-  else if (ext == ".obj")
-    rc = pcl::io::saveOBJFile (tmp, mesh);
-  else if (ext == ".vtk")
-    rc = pcl::io::saveVTKFile (tmp, mesh);
-  else
-    throw ToolError (path + ": unsupported mesh format '" + ext + "' (use .ply, .stl, .obj or .vtk)");
-  if (rc < 0)
-  {
-    std::remove (tmp.c_str ());
-    throw ToolError (path + ": writing the mesh failed");
-  }
-  if (!space.empty () && space != "none")
-  {
-    try
-    {
-      tagSpace (tmp, ext, space);
-    }
-    catch (...)
-    {
-      std::remove (tmp.c_str ());
-      throw;
-    }
-  }
-  if (std::rename (tmp.c_str (), path.c_str ()) != 0)
-  {
-    std::remove (tmp.c_str ());
-    throw ToolError (path + ": cannot move the written file into place");
-  }
-}
-
 void
 saveJson (const std::string &path, const Json &json)
 {
@@ -522,20 +214,7 @@ saveJson (const std::string &path, const Json &json)
 void
 saveText (const std::string &path, const std::string &text)
 {
-  const std::string tmp = temporaryName (path);
-  {
-    std::ofstream f (tmp);
-    if (!f || !(f << text) || !(f.flush ()))
-    {
-      std::remove (tmp.c_str ());
-      throw ToolError (path + ": cannot write");
-    }
-  }
-  if (std::rename (tmp.c_str (), path.c_str ()) != 0)
-  {
-    std::remove (tmp.c_str ());
-    throw ToolError (path + ": cannot move the written file into place");
-  }
+  writeFileAtomically (path, text);
 }
 
 MeshTopology

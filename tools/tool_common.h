@@ -1,7 +1,11 @@
-// Shared helpers of the pcl_* tools: argument checks, file I/O with clear errors and atomic writes, JSON, Ctrl-C.
+// Shared helpers of the pcl_* tools: options, help and Slicer descriptions, JSON, phase timing, Ctrl-C. File I/O is the
+// library's (pcl_neural_sdf/io/).
 #pragma once
 
 #include <pcl_neural_sdf/evaluation/mesh_topology.h>
+#include <pcl_neural_sdf/io/atomic_file.h>
+#include <pcl_neural_sdf/io/cloud_io.h>
+#include <pcl_neural_sdf/io/mesh_io.h>
 
 #include <pcl/PolygonMesh.h>
 #include <pcl/point_cloud.h>
@@ -26,8 +30,6 @@ struct ToolError : std::runtime_error
 {
   using std::runtime_error::runtime_error;
 };
-
-std::string lowerExtension (const std::string &path);
 
 /** "1,2.5,3" → numbers; throws ToolError naming `option` on a token that is not a number. */
 std::vector<double> numberList (const std::string &s, const std::string &option);
@@ -152,32 +154,8 @@ int toolMain (int argc, char **argv, const char *name, const ToolHelp &help, int
 /** Exits with an error naming the first argument that starts with '-' and is not in `known` (flags and options). */
 void rejectUnknownOptions (int argc, char **argv, const std::vector<std::string> &known);
 
-/** .pcd, .ply or .xyz (whitespace-separated x y z per line, '#' comments) → points. Throws ToolError. */
-pcl::PointCloud<pcl::PointXYZ>::Ptr loadPointCloud (const std::string &path);
-
-/** .ply, .stl, .obj, .vtk (what PCL's VTK reader takes): a triangle mesh. Throws ToolError naming the file when it
-  * is missing, unreadable, empty, has non-triangle faces or non-finite vertices. */
-pcl::PolygonMesh loadMesh (const std::string &path);
-
-/** Structure checks before a reader allocates: the element counts a header claims against the bytes present, PLY face
-  * indices against the vertex count, a binary STL's triangle count against its size. Throw ToolError naming the file. */
-void checkPlyFile (const std::string &path);
-void checkStlFile (const std::string &path);
-void checkObjFile (const std::string &path);  ///< vertices finite, face indices within the vertices
-/** The check of `path`'s format by its extension (.ply, .stl, .vtk, .obj; nothing for others). */
-void checkMeshFile (const std::string &path);
-void checkVtkFile (const std::string &path);
-
-/** .ply, .stl, .obj or .vtk. Checks the extension; writes to a temporary name, then renames. Throws ToolError.
-  * `space` "lps" or "ras" tags the file with the frame its coordinates are in, as 3D Slicer reads it ("SPACE=LPS" in
-  * the PLY comments, the VTK title, the OBJ comments or the STL header); empty or "none": untagged (Slicer: LPS). */
-void saveMesh (const std::string &path, const pcl::PolygonMesh &mesh, const std::string &space = "");
 /** The -space option of the tools that write models. */
 OptionDoc spaceOptionDoc ();
-
-/** Fails early (before hours of training) when `path` cannot be created: extension unsupported or folder not
-  * writable. Leaves nothing behind. */
-void checkWritable (const std::string &path, const std::vector<std::string> &extensions);
 
 /** Writes text to a temporary name, then renames. Throws ToolError. */
 void saveText (const std::string &path, const std::string &text);

@@ -1,6 +1,7 @@
 #include <pcl_neural_sdf/evaluation/render.h>
 
 #include "evaluation/vtk_mesh.h"
+#include <pcl_neural_sdf/io/atomic_file.h>
 
 #include <pcl/conversions.h>
 #include <pcl/point_cloud.h>
@@ -58,16 +59,13 @@ writePng (vtkRenderWindow *win, const std::string &path)
   grab->SetInput (win);
   grab->ReadFrontBufferOff ();
   grab->Update ();
-  const std::string tmp = path + ".partial.png";
-  auto w = vtkSmartPointer<vtkPNGWriter>::New ();
-  w->SetFileName (tmp.c_str ());
-  w->SetInputConnection (grab->GetOutputPort ());
-  w->Write ();
-  if (w->GetErrorCode () != 0 || std::rename (tmp.c_str (), path.c_str ()) != 0)
-  {
-    std::remove (tmp.c_str ());
-    throw std::runtime_error (path + ": cannot write");
-  }
+  writeAtomically (path, [&] (const std::string &tmp) {
+    auto w = vtkSmartPointer<vtkPNGWriter>::New ();
+    w->SetFileName (tmp.c_str ());
+    w->SetInputConnection (grab->GetOutputPort ());
+    w->Write ();
+    return w->GetErrorCode () == 0;
+  });
 }
 } // namespace
 

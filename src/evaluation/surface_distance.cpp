@@ -2,6 +2,7 @@
 
 #include "common/point_index.h"
 #include "evaluation/vtk_mesh.h"
+#include <pcl_neural_sdf/io/atomic_file.h>
 
 #include <pcl/conversions.h>
 #include <pcl/point_cloud.h>
@@ -140,25 +141,6 @@ spatiallyOrdered (const PointMatrix &m)
 }
 
 } // namespace
-
-void
-checkTriangleMesh (const pcl::PolygonMesh &mesh)
-{
-  const auto v = vertices (mesh);
-  if (v.empty () || mesh.polygons.empty ())
-    throw std::invalid_argument ("the mesh is empty (no vertices or no faces)");
-  for (const auto &p : v)
-    if (!std::isfinite (p.x) || !std::isfinite (p.y) || !std::isfinite (p.z))
-      throw std::invalid_argument ("the mesh has a non-finite vertex");
-  for (const auto &f : mesh.polygons)
-  {
-    if (f.vertices.size () != 3)
-      throw std::invalid_argument ("the mesh has a face with " + std::to_string (f.vertices.size ()) + " vertices; only triangles are supported");
-    for (auto i : f.vertices)
-      if (i < 0 || std::size_t (i) >= v.size ())
-        throw std::invalid_argument ("a face references vertex " + std::to_string (i) + " of " + std::to_string (v.size ()));
-  }
-}
 
 PointMatrix
 sampleSurface (const pcl::PolygonMesh &mesh, std::size_t n, std::uint64_t seed)
@@ -513,14 +495,11 @@ writeMeshWithScalars (const std::string &path, const pcl::PolygonMesh &mesh, con
     tag->InsertNextValue (space.c_str ());
     poly->GetFieldData ()->AddArray (tag);
   }
-  const std::string tmp = path + ".partial.vtp";
-  auto w = vtkSmartPointer<vtkXMLPolyDataWriter>::New ();
-  w->SetFileName (tmp.c_str ());
-  w->SetInputData (poly);
-  if (w->Write () != 1 || std::rename (tmp.c_str (), path.c_str ()) != 0)
-  {
-    std::remove (tmp.c_str ());
-    throw std::runtime_error (path + ": cannot write");
-  }
+  writeAtomically (path, [&] (const std::string &tmp) {
+    auto w = vtkSmartPointer<vtkXMLPolyDataWriter>::New ();
+    w->SetFileName (tmp.c_str ());
+    w->SetInputData (poly);
+    return w->Write () == 1;
+  });
 }
 } // namespace pcl_neural_sdf

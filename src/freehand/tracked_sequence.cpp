@@ -1,4 +1,5 @@
 #include <pcl_neural_sdf/freehand/tracked_sequence.h>
+#include <pcl_neural_sdf/io/atomic_file.h>
 
 #include "freehand/xml_file.h"
 
@@ -410,24 +411,6 @@ readNrrd (const std::string &path)
   return finishSequence (std::move (seq), path);
 }
 
-void
-atomicWrite (const std::string &path, const std::string &bytes)
-{
-  const std::string tmp = path + ".partial";
-  {
-    std::ofstream f (tmp, std::ios::binary);
-    if (!f || !f.write (bytes.data (), bytes.size ()) || !f.flush ())
-    {
-      std::remove (tmp.c_str ());
-      fail (path, "cannot write");
-    }
-  }
-  if (std::rename (tmp.c_str (), path.c_str ()) != 0)
-  {
-    std::remove (tmp.c_str ());
-    fail (path, "cannot move the written file into place");
-  }
-}
 } // namespace
 
 Eigen::Matrix4d
@@ -639,11 +622,58 @@ writeTrackedSequence (const std::string &path, const TrackedSequence &seq, bool 
   }
   std::string bytes = h.str ();
   bytes.append (reinterpret_cast<const char *> (payload.data ()), payload.size ());
-  atomicWrite (path, bytes);
+  writeFileAtomically (path, bytes);
 }
 
 namespace detail
 {
+namespace
+{
+/** The deepest element nesting of `text`, scanned as the XML parser reads it: comments, CDATA, processing
+  * instructions and declarations skipped, quoted attribute values inside a tag skipped (a value holding "/>" or ">"
+  * must not hide an opening tag). Malformed text ends the scan; the parser then reports it. */
+int
+xmlNestingDepth (const std::string &text)
+{
+  int depth = 0, deepest = 0;
+  std::size_t i = text.find ('<');
+  while (i != std::string::npos && i + 1 < text.size ())
+  {
+    std::size_t end;
+    if (text.compare (i, 4, "<!--") == 0)
+      end = text.find ("-->", i + 4);
+    else if (text.compare (i, 9, "<![CDATA[") == 0)
+      end = text.find ("]]>", i + 9);
+    else if (text[i + 1] == '?')
+      end = text.find ("?>", i + 2);
+    else
+    {
+      char quote = 0;
+      for (end = i + 1; end < text.size (); ++end)
+      {
+        const char c = text[end];
+        if (quote)
+          quote = c == quote ? 0 : quote;
+        else if (c == '"' || c == '\'')
+          quote = c;
+        else if (c == '>')
+          break;
+      }
+      if (end >= text.size ())
+        break;
+      if (text[i + 1] == '/')
+        --depth;
+      else if (text[i + 1] != '!' && text[end - 1] != '/')
+        deepest = std::max (deepest, ++depth);
+    }
+    if (end == std::string::npos)
+      break;
+    i = text.find ('<', end + 1);
+  }
+  return deepest;
+}
+} // namespace
+
 boost::property_tree::ptree
 readXmlFile (const std::string &path)
 {
@@ -663,28 +693,8 @@ readXmlFile (const std::string &path)
   if (!in)
     fail (path, "cannot open for reading");
   const std::string text ((std::istreambuf_iterator<char> (in)), std::istreambuf_iterator<char> ());
-  int depth = 0;
-  for (std::size_t i = text.find ('<'); i != std::string::npos; i = text.find ('<', i + 1))
-  {
-    if (text.compare (i, 4, "<!--") == 0)
-    {
-      i = text.find ("-->", i);
-      if (i == std::string::npos)
-        break;
-      continue;
-    }
-    if (i + 1 < text.size () && (text[i + 1] == '?' || text[i + 1] == '!'))
-      continue;
-    const std::size_t close = text.find ('>', i);
-    if (close == std::string::npos)
-      break;
-    if (text[i + 1] == '/')
-      --depth;
-    else if (text[close - 1] != '/')
-      ++depth;
-    if (depth > kMaxDepth)
-      fail (path, "cannot parse XML: nested deeper than " + std::to_string (kMaxDepth) + " elements");
-  }
+  if (xmlNestingDepth (text) > kMaxDepth)
+    fail (path, "cannot parse XML: nested deeper than " + std::to_string (kMaxDepth) + " elements");
   pt::ptree tree;
   try
   {
@@ -751,7 +761,7 @@ writeConfig (const std::string &path,
       << formatMatrix (t.second) << "\" Error=\"" << (i < errors.size () ? errors[i] : 0.0) << "\" />\n";
   }
   s << "  </CoordinateDefinitions>\n</PlusConfiguration>\n";
-  atomicWrite (path, s.str ());
+  writeFileAtomically (path, s.str ());
 }
 
 TrackedSequence
@@ -844,7 +854,7 @@ writePngFolder (const std::string &folder, const TrackedSequence &seq)
       csv << "," << (*m) (k / 4, k % 4);
     csv << "\n";
   }
-  atomicWrite (folder + "/poses.csv", csv.str ());
+  writeFileAtomically (folder + "/poses.csv", csv.str ());
 }
 
 } // namespace pcl_neural_sdf

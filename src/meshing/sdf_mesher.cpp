@@ -1,11 +1,8 @@
 #include <pcl_neural_sdf/meshing/sdf_mesher.h>
 
 #include "meshing/marching_cubes.h"
-#include <pcl_neural_sdf/vtk_messages.h>
 #include <pcl_neural_sdf/evaluation/mesh_topology.h>
 
-#include <vtkLogger.h>
-#include <vtkObject.h>
 
 #include <pcl/conversions.h>
 #include <pcl/point_cloud.h>
@@ -71,13 +68,6 @@ evaluateNodes (const SdfMesher::BatchEvaluator &field, const Grid &g, const std:
   }
 }
 } // namespace
-
-void
-setVtkMessages (bool on)
-{
-  vtkObject::SetGlobalWarningDisplay (on ? 1 : 0);
-  vtkLogger::SetStderrVerbosity (on ? vtkLogger::VERBOSITY_INFO : vtkLogger::VERBOSITY_OFF);
-}
 
 void
 marchingCubes (std::vector<float> &values, const int dims[3], const Eigen::Vector3d &origin, double spacing,

@@ -1,5 +1,6 @@
 #include "sdf/neural_sdf_field_impl.h"
 #include "sdf/losses.h"
+#include <pcl_neural_sdf/io/atomic_file.h>
 
 #include <algorithm>
 #include <cmath>
@@ -102,11 +103,8 @@ void
 NeuralSdfField::save (const std::string &path) const
 {
   requireField (impl_.get ());
-  const std::string tmp = path + ".tmp";
-  {
+  writeAtomically (path, [&] (const std::string &tmp) {
     std::ofstream f (tmp, std::ios::binary);
-    if (!f)
-      throw std::runtime_error (path + ": cannot open for writing");
     f << "PCL_NEURAL_SDF_FIELD 1\n";
     for (const auto &kv : impl_->model->architecture ())
       f << kv.first << ' ' << kv.second << '\n';
@@ -127,18 +125,8 @@ NeuralSdfField::save (const std::string &path) const
       f << '\n';
       f.write (reinterpret_cast<const char *> (t.data_ptr<float> ()), t.numel () * sizeof (float));
     }
-    if (!f)
-    {
-      f.close ();
-      std::remove (tmp.c_str ());
-      throw std::runtime_error (path + ": write failed");
-    }
-  }
-  if (std::rename (tmp.c_str (), path.c_str ()) != 0)
-  {
-    std::remove (tmp.c_str ());
-    throw std::runtime_error (path + ": cannot rename the temporary file into place");
-  }
+    return bool (f.flush ());
+  });
 }
 
 NeuralSdfField

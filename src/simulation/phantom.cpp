@@ -1,4 +1,6 @@
 #include <pcl_neural_sdf/simulation/phantom.h>
+#include <pcl_neural_sdf/io/atomic_file.h>
+#include <pcl_neural_sdf/io/mesh_file_check.h>
 #include <pcl_neural_sdf/meshing/sdf_mesher.h>
 
 #include <vtkCleanPolyData.h>
@@ -347,9 +349,8 @@ Phantom::fromMeshFile (const std::string &path)
 {
   if (!std::ifstream (path))
     throw std::runtime_error (path + ": cannot open for reading");
-  const auto dot = path.find_last_of ('.');
-  std::string ext = dot == std::string::npos ? "" : path.substr (dot);
-  std::transform (ext.begin (), ext.end (), ext.begin (), ::tolower);
+  const std::string ext = lowerExtension (path);
+  checkMeshFile (path);  // its structure before VTK reads it
   vtkSmartPointer<vtkAlgorithm> reader;
   if (ext == ".stl")
   {

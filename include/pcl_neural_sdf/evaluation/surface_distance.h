@@ -1,5 +1,6 @@
 #pragma once
 
+#include <pcl_neural_sdf/io/mesh_io.h>  // checkTriangleMesh
 #include <pcl_neural_sdf/sdf/normalisation.h>
 
 #include <pcl/PolygonMesh.h>
@@ -77,7 +78,4 @@ SurfaceDistanceMetrics metricsFromDistances (const Eigen::VectorXd &pred_to_gt, 
   * renames; throws std::runtime_error naming the file. */
 void writeMeshWithScalars (const std::string &path, const pcl::PolygonMesh &mesh, const Eigen::VectorXd &values,
                            const std::string &name, const std::string &space = "");
-
-/** Throws std::invalid_argument naming the problem (empty, non-triangle face, bad index, non-finite vertex). */
-void checkTriangleMesh (const pcl::PolygonMesh &mesh);
 } // namespace pcl_neural_sdf

@@ -46,7 +46,7 @@ public:
   /** Normalised-space evaluation for the mesher: n points xyz (row-major) → n values, normalised units. */
   void evaluateNormalised (const float *xyz, std::size_t n, float *sdf) const;
 
-  /** Writes to `path.tmp` then renames; throws std::runtime_error naming the file on failure. */
+  /** Writes atomically (writeAtomically: a temporary name, then renamed); throws std::runtime_error naming the file on failure. */
   void save (const std::string &path) const;
   /** Throws std::runtime_error naming the file and the problem. */
   static NeuralSdfField load (const std::string &path, const std::string &device = "cpu");

@@ -1,7 +1,8 @@
 // Structure checks of mesh files before VTK reads them: VTK 9.1's PLY reader frees twice on a truncated file or one
 // whose face indices exceed its vertices, and VTK's readers allocate what a header claims. Each check walks the file
-// (no allocation beyond the file itself) and throws ToolError naming the file and the problem.
-#include "tool_common.h"
+// (no allocation beyond the file itself) and throws std::runtime_error naming the file and the problem.
+#include <pcl_neural_sdf/io/mesh_file_check.h>
+#include <pcl_neural_sdf/io/atomic_file.h>
 
 #include <sys/stat.h>
 
@@ -14,17 +15,17 @@
 #include <fstream>
 #include <iterator>
 #include <sstream>
+#include <stdexcept>
+#include <vector>
 
 namespace pcl_neural_sdf
-{
-namespace tools
 {
 namespace
 {
 [[noreturn]] void
 fail (const std::string &path, const std::string &what)
 {
-  throw ToolError (path + ": " + what);
+  throw std::runtime_error (path + ": " + what);
 }
 
 std::uint64_t
@@ -277,56 +278,83 @@ void
 checkObjFile (const std::string &path)
 {
   fileSize (path);
+  // VTK's OBJ reader (behind PCL's) crashes on a face whose texture or normal index has no vt / vn line, and on an
+  // empty index ("f 1/ 2/ 3/"); PCL's and VTK's readers take "nan" and words as numbers or zeros. First the element
+  // counts (and finite vertices), then every index of every face, line and point against them.
   std::ifstream f (path);
   std::string line;
-  std::uint64_t lineno = 0, vertices = 0;
+  std::uint64_t lineno = 0;
+  std::uint64_t total[3] = {0, 0, 0};  // v, vt, vn
+  const auto kind = [] (const std::string &key) { return key == "v" ? 0 : key == "vt" ? 1 : key == "vn" ? 2 : -1; };
   while (std::getline (f, line))
   {
     ++lineno;
-    const std::size_t a = line.find_first_not_of (" \t");
-    if (a == std::string::npos || line.compare (a, 2, "v ") != 0)
+    std::istringstream ls (line);
+    std::string key;
+    ls >> key;
+    const int k = kind (key);
+    if (k < 0)
       continue;
-    // A vertex: three finite numbers (PCL's and VTK's readers take "nan" and words as numbers or zeros).
-    const char *c = line.c_str () + a + 2;
-    for (int k = 0; k < 3; ++k)
+    ++total[k];
+    if (k != 0)
+      continue;
+    const std::string rest = line.substr (line.find ('v') + 1);
+    const char *c = rest.c_str ();
+    for (int d = 0; d < 3; ++d)
     {
       char *end = nullptr;
       const double x = std::strtod (c, &end);
       if (end == c || !std::isfinite (x))
         fail (path, "line " + std::to_string (lineno) + ": vertex coordinate '" +
-                        printableToken (c, line.c_str () + line.size ()) + "' is not a finite number");
+                        printableToken (c, rest.c_str () + rest.size ()) + "' is not a finite number");
       c = end;
     }
-    ++vertices;
   }
-  // Face indices against the vertices (1-based, negative = relative to the end): "f 1 2 99", "f 1/1 2/2 3/3".
+  static const char *const names[3] = {"vertex", "texture coordinate", "normal"};
+  static const char *const plural[3] = {"vertices", "texture coordinates", "normals"};
   f.clear ();
   f.seekg (0);
   lineno = 0;
-  std::uint64_t seen = 0;
+  std::uint64_t seen[3] = {0, 0, 0};
   while (std::getline (f, line))
   {
     ++lineno;
-    const std::size_t a = line.find_first_not_of (" \t");
-    if (a == std::string::npos)
+    std::istringstream ls (line);
+    std::string key, word;
+    ls >> key;
+    const int k = kind (key);
+    if (k >= 0)
+      ++seen[k];
+    if (key != "f" && key != "l" && key != "p")
       continue;
-    if (line.compare (a, 2, "v ") == 0)
-      ++seen;
-    if (line.compare (a, 2, "f ") != 0)
-      continue;
-    std::istringstream ls (line.substr (a + 2));
-    std::string word;
+    const std::string where = "line " + std::to_string (lineno) + ": ";
     while (ls >> word)
     {
-      char *end = nullptr;
-      const long long i = std::strtoll (word.c_str (), &end, 10);
-      if (end == word.c_str () || (*end != '\0' && *end != '/'))
-        fail (path, "line " + std::to_string (lineno) + ": face index '" + printableToken (word.c_str (), word.c_str () + word.size ()) +
-                        "' is not a number");
-      const long long resolved = i < 0 ? (long long) (seen) + i + 1 : i;
-      if (i == 0 || resolved < 1 || resolved > (long long) (vertices))
-        fail (path, "line " + std::to_string (lineno) + ": face refers to vertex " + std::to_string (i) + ", but there are " +
-                        std::to_string (vertices) + " vertices");
+      // v, v/t, v//n or v/t/n: 1-based, negative counts back from the elements read so far.
+      std::size_t start = 0;
+      for (int part = 0; part < 3 && start <= word.size (); ++part)
+      {
+        const std::size_t slash = std::min (word.find ('/', start), word.size ());
+        const std::string index = word.substr (start, slash - start);
+        const bool last = slash == word.size ();
+        start = slash + 1;
+        if (index.empty () && part == 1 && !last)
+          continue;  // "v//n"
+        char *end = nullptr;
+        const long long i = std::strtoll (index.c_str (), &end, 10);
+        if (index.empty () || *end != '\0')
+          fail (path, where + "face index '" + printableToken (word.c_str (), word.c_str () + word.size ()) +
+                          "' is not v, v/t, v//n or v/t/n");
+        const long long resolved = i < 0 ? (long long) (seen[part]) + i + 1 : i;
+        if (i == 0 || resolved < 1 || resolved > (long long) (total[part]))
+          fail (path, where + "face refers to " + names[part] + " " + std::to_string (i) + ", but there are " +
+                          std::to_string (total[part]) + " " + plural[part]);
+        if (last)
+          break;
+        if (part == 2)
+          fail (path, where + "face index '" + printableToken (word.c_str (), word.c_str () + word.size ()) +
+                          "' has more than three parts");
+      }
     }
   }
 }
@@ -393,5 +421,4 @@ checkMeshFile (const std::string &path)
     checkObjFile (path);
 }
 
-} // namespace tools
 } // namespace pcl_neural_sdf

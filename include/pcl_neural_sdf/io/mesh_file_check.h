@@ -1,0 +1,22 @@
+// Structure checks of mesh files before a third-party reader sees them (VTK 9.1's PLY reader frees twice on some
+// malformed files; VTK's readers allocate whatever a header claims).
+#pragma once
+
+#include <string>
+
+namespace pcl_neural_sdf
+{
+/** PLY (ASCII or binary, either byte order): the header well formed, the element counts it claims within the bytes
+  * present, every face index within the vertex count, numbers where numbers belong. */
+void checkPlyFile (const std::string &path);
+/** Binary STL: the triangle count of its header equal to what its size holds (ASCII STL passes). */
+void checkStlFile (const std::string &path);
+/** OBJ: every vertex three finite numbers, every face index (1-based, negative = relative) within the vertices. */
+void checkObjFile (const std::string &path);
+/** Legacy VTK: the POINTS / POLYGONS / CELLS counts within the bytes present. */
+void checkVtkFile (const std::string &path);
+/** The check of `path`'s format by its extension (.ply, .stl, .vtk, .obj; nothing for others).
+  * Each walks the file without allocating beyond its size and throws std::runtime_error "<path>: <problem>" (a
+  * missing file or a directory included). */
+void checkMeshFile (const std::string &path);
+} // namespace pcl_neural_sdf

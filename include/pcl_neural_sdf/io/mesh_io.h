@@ -1,0 +1,25 @@
+// Triangle meshes from and to files, checked before and after the third-party readers.
+#pragma once
+
+#include <pcl/PolygonMesh.h>
+
+#include <string>
+
+namespace pcl_neural_sdf
+{
+/** Throws std::invalid_argument unless `mesh` is a usable triangle mesh: at least one vertex and one face, every vertex
+  * finite, every face a triangle whose indices lie within the vertices. */
+void checkTriangleMesh (const pcl::PolygonMesh &mesh);
+
+/** .ply, .stl, .obj or .vtk (in the file's own units and frame, unchanged) → a triangle mesh. The file is checked
+  * first (checkMeshFile: no third-party reader sees a malformed file), then read by PCL/VTK, then checkTriangleMesh.
+  * Throws std::runtime_error "<path>: <problem>" when it is missing, unsupported, malformed, empty, has non-triangle
+  * faces or non-finite vertices. Readers' own console output is suppressed (QuietReaders). */
+pcl::PolygonMesh loadMesh (const std::string &path);
+
+/** Writes .ply (binary), .stl (binary), .obj or .vtk by the extension, atomically (writeAtomically). `space` "lps" or
+  * "ras" tags the file with the frame its coordinates are in, as 3D Slicer reads it ("SPACE=LPS" in the PLY comments,
+  * the VTK title, the OBJ comments or the STL header); empty or "none": untagged (Slicer then assumes LPS).
+  * Throws std::runtime_error naming the file: an unsupported extension, an empty mesh, a failed write. */
+void saveMesh (const std::string &path, const pcl::PolygonMesh &mesh, const std::string &space = "");
+} // namespace pcl_neural_sdf

@@ -1,0 +1,8 @@
+# libFuzzer binaries, one per target (scripts/fuzz.sh configures a clang-14 build with
+# -DPCL_NEURAL_SDF_FUZZ=ON and -fsanitize=fuzzer-no-link,address,undefined for everything).
+foreach(t ${PNS_FUZZ_TARGETS})
+  add_executable(fuzz_${t} fuzz_targets.cpp fuzz_support.cpp)
+  target_compile_definitions(fuzz_${t} PRIVATE PNS_FUZZ_TARGET_NAME="${t}")
+  target_link_libraries(fuzz_${t} PRIVATE pcl_neural_sdf_calibration)
+  target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
+endforeach()
