@@ -35,6 +35,8 @@ add_library(pcl_neural_sdf SHARED
   src/io/vtk_messages.cpp
   src/io/mesh_file_check.cpp
   src/io/mesh_io.cpp
+  src/io/legacy_vtk_mesh.cpp
+  src/io/vtk_poly_data.cpp
   src/io/cloud_io.cpp
   src/sdf/neural_sdf_options.cpp
   src/sdf/query_sampling.cpp

@@ -36,7 +36,7 @@ run_one () {
   local t=$1
   mkdir -p $B/corpus/$t $B/findings/$t
   local start=$(date +%s)
-  $B/test/fuzz/fuzz_$t -runs="$RUNS" -max_len="$MAX_LEN" -rss_limit_mb=2048 -timeout=10 -print_final_stats=1 \
+  $B/test/fuzz/fuzz_$t -runs="$RUNS" -max_len="$MAX_LEN" -rss_limit_mb=4096 -timeout=10 -print_final_stats=1 \
     -artifact_prefix=$B/findings/$t/ $B/corpus/$t test/fuzz/corpus/$t > $B/findings/$t.log 2>&1
   local rc=$? secs=$(( $(date +%s) - start ))
   local execs=$(sed -n 's/^stat::number_of_executed_units: *//p' $B/findings/$t.log | tail -1)

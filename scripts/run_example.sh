@@ -7,10 +7,10 @@
 # The neural method runs the CPU default, preset "fast" (a 4×128 network, 400 steps; under a minute on 2 cores). The reference configuration (-preset funsr: 8×256, 15000 steps) takes over an hour on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-[ -x build/pcl_us_reconstruct ] || bash scripts/build.sh
+B=${PNS_BUILD:-build}  # scripts/check_sanitizers.sh runs it with PNS_BUILD=build-san
+[ -x $B/pcl_us_reconstruct ] || bash scripts/build.sh
 out=${1:-out/example}
 mkdir -p "$out"
-B=build
 echo "== 1. simulated sweep (vertebra phantom, seed 1, default corruption)"
 $B/pcl_us_simulate "$out" -phantom vertebra -seed 1
 seq="$out/vertebra.igs.mha"; cfg="$out/vertebra_config.xml"; truth="$out/vertebra_truth.ply"

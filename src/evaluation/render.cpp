@@ -1,6 +1,6 @@
 #include <pcl_neural_sdf/evaluation/render.h>
 
-#include "evaluation/vtk_mesh.h"
+#include "io/vtk_poly_data.h"
 #include <pcl_neural_sdf/io/atomic_file.h>
 
 #include <pcl/conversions.h>

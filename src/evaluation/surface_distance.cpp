@@ -1,7 +1,7 @@
 #include <pcl_neural_sdf/evaluation/surface_distance.h>
 
 #include "common/point_index.h"
-#include "evaluation/vtk_mesh.h"
+#include "io/vtk_poly_data.h"
 #include <pcl_neural_sdf/io/atomic_file.h>
 
 #include <pcl/conversions.h>
@@ -179,26 +179,6 @@ sampleSurface (const pcl::PolygonMesh &mesh, std::size_t n, std::uint64_t seed)
     out.row (i) = p.transpose ().cast<float> ();
   }
   return spatiallyOrdered (out);
-}
-
-vtkSmartPointer<vtkPolyData>
-detail::toVtkPolyData (const pcl::PolygonMesh &mesh)
-{
-  const auto v = vertices (mesh);
-  auto pts = vtkSmartPointer<vtkPoints>::New ();
-  pts->SetDataTypeToDouble ();
-  for (const auto &p : v)
-    pts->InsertNextPoint (p.x, p.y, p.z);
-  auto cells = vtkSmartPointer<vtkCellArray>::New ();
-  for (const auto &f : mesh.polygons)
-  {
-    std::vector<vtkIdType> ids (f.vertices.begin (), f.vertices.end ());
-    cells->InsertNextCell (vtkIdType (ids.size ()), ids.data ());
-  }
-  auto poly = vtkSmartPointer<vtkPolyData>::New ();
-  poly->SetPoints (pts);
-  poly->SetPolys (cells);
-  return poly;
 }
 
 /** Exact point-to-triangle distance (Ericson, Real-Time Collision Detection, 5.1.5). */

@@ -1,5 +1,6 @@
 #include <pcl_neural_sdf/io/atomic_file.h>
 #include <pcl_neural_sdf/io/cloud_io.h>
+#include <pcl_neural_sdf/io/mesh_file_check.h>
 #include <pcl_neural_sdf/io/vtk_messages.h>
 
 #include <pcl/io/pcd_io.h>
@@ -110,7 +111,10 @@ loadPointCloud (const std::string &path)
     rc = pcl::io::loadPCDFile (path, *cloud);
   }
   else if (ext == ".ply")
+  {
+    checkPlyFile (path);
     rc = pcl::io::loadPLYFile (path, *cloud);
+  }
   else if (ext == ".xyz" || ext == ".txt")
   {
     std::ifstream f (path);

@@ -204,10 +204,33 @@ checkPlyFile (const std::string &path)
   }
   if (format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian")
     fail (path, "unknown PLY format '" + format + "'");
-  std::uint64_t vertices = 0;
+  // PCL's and VTK's readers index the x, y, z of a "vertex" element without looking whether there is one.
+  const PlyElement *vertex_element = nullptr;
   for (const auto &e : elements)
     if (e.name == "vertex")
-      vertices = e.count;
+      vertex_element = &e;
+  int xyz = 0;
+  for (const auto &p : vertex_element ? vertex_element->properties : std::vector<PlyProperty> ())
+    xyz += !p.list && (p.name == "x" || p.name == "y" || p.name == "z");
+  if (xyz != 3)
+    fail (path, "no PLY 'vertex' element with x, y and z properties");
+  const std::uint64_t vertices = vertex_element->count;
+  // VTK's reader frees garbage for a face element whose vertex indices are missing or not a list.
+  for (const auto &e : elements)
+  {
+    if (e.name != "face" || e.count == 0)
+      continue;
+    int lists = 0;
+    for (const auto &p : e.properties)
+      if (p.name == "vertex_indices" || p.name == "vertex_index")
+      {
+        if (!p.list)
+          fail (path, "PLY face property " + p.name + " is not a list");
+        ++lists;
+      }
+    if (lists != 1)
+      fail (path, "PLY face element needs one vertex_indices list, has " + std::to_string (lists));
+  }
   // ---- body: every element walked; the bytes (or words) a header claims must be there ----
   const bool ascii = format == "ascii", big = format == "binary_big_endian";
   std::uint64_t minimum = 0;
@@ -379,35 +402,6 @@ checkStlFile (const std::string &path)
 }
 
 void
-checkVtkFile (const std::string &path)
-{
-  const std::uint64_t size = fileSize (path);
-  std::ifstream f (path, std::ios::binary);
-  std::string line;
-  std::uint64_t offset = 0;
-  bool binary = false;
-  for (int n = 0; n < 100000 && std::getline (f, line); ++n)
-  {
-    offset += line.size () + 1;
-    std::istringstream ls (line);
-    std::string key;
-    ls >> key;
-    if (key == "BINARY")
-      binary = true;
-    if (key != "POINTS" && key != "POLYGONS" && key != "CELLS" && key != "TRIANGLE_STRIPS" && key != "VERTICES" && key != "LINES")
-      continue;
-    std::string a, b;
-    ls >> a >> b;
-    const std::uint64_t items = count (path, a, "VTK " + key + " count");
-    // POINTS n type: 3n numbers; POLYGONS n size: `size` numbers (legacy) or n + 1 offsets and `size` ids (5.1).
-    const std::uint64_t numbers = key == "POINTS" ? 3 * items : std::max (items, b.empty () ? 0 : count (path, b, "VTK " + key + " size"));
-    const std::uint64_t per = binary ? 4 : 2;
-    if (items > size || numbers > (size - std::min (size, offset)) / per)
-      fail (path, "truncated: the header claims " + std::to_string (items) + " " + key + ", more than the file holds");
-  }
-}
-
-void
 checkMeshFile (const std::string &path)
 {
   const std::string ext = lowerExtension (path);
@@ -415,8 +409,6 @@ checkMeshFile (const std::string &path)
     checkPlyFile (path);
   else if (ext == ".stl")
     checkStlFile (path);
-  else if (ext == ".vtk")
-    checkVtkFile (path);
   else if (ext == ".obj")
     checkObjFile (path);
 }

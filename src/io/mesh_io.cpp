@@ -1,13 +1,13 @@
 #include <pcl_neural_sdf/io/atomic_file.h>
 #include <pcl_neural_sdf/io/mesh_file_check.h>
 #include <pcl_neural_sdf/io/mesh_io.h>
-#include <pcl_neural_sdf/io/vtk_messages.h>
+#include "io/vtk_poly_data.h"
 
 #include <pcl/conversions.h>
 #include <pcl/io/obj_io.h>
 #include <pcl/io/ply_io.h>
 #include <pcl/io/vtk_io.h>
-#include <pcl/io/vtk_lib_io.h>
+#include <pcl/io/vtk_lib_io.h>  // savePolygonFileSTL
 #include <pcl/point_types.h>
 
 #include <cctype>
@@ -42,18 +42,8 @@ checkTriangleMesh (const pcl::PolygonMesh &mesh)
 pcl::PolygonMesh
 loadMesh (const std::string &path)
 {
-  if (!std::ifstream (path))
-    throw std::runtime_error (path + ": cannot open for reading");
-  const std::string ext = lowerExtension (path);
-  if (ext != ".ply" && ext != ".stl" && ext != ".obj" && ext != ".vtk")
-    throw std::runtime_error (path + ": unsupported mesh format '" + ext + "' (use .ply, .stl, .obj or .vtk)");
-  checkMeshFile (path);
-  pcl::PolygonMesh mesh;
-  {
-    QuietReaders quiet;
-    if (pcl::io::loadPolygonFile (path, mesh) <= 0 && mesh.polygons.empty ())
-      throw std::runtime_error (path + ": cannot parse as a mesh (corrupt, or no faces)");
-  }
+  const pcl::PolygonMesh mesh = lowerExtension (path) == ".vtk" ? readLegacyVtkMesh (path)
+                                                                : detail::toPolygonMesh (detail::readPolyDataFile (path));
   try
   {
     checkTriangleMesh (mesh);

@@ -1,20 +1,15 @@
 #include <pcl_neural_sdf/simulation/phantom.h>
-#include <pcl_neural_sdf/io/atomic_file.h>
-#include <pcl_neural_sdf/io/mesh_file_check.h>
 #include <pcl_neural_sdf/meshing/sdf_mesher.h>
+
+#include "io/vtk_poly_data.h"
 
 #include <vtkCleanPolyData.h>
 #include <vtkCellArray.h>
 #include <vtkGenericCell.h>
 #include <vtkStaticCellLocator.h>
-#include <vtkOBJReader.h>
-#include <vtkPLYReader.h>
 #include <vtkPolyData.h>
 #include <vtkPolyDataAlgorithm.h>
-#include <vtkAbstractPolyDataReader.h>
 #include <vtkPolyDataNormals.h>
-#include <vtkPolyDataReader.h>
-#include <vtkSTLReader.h>
 #include <vtkSmartPointer.h>
 #include <vtkTriangleFilter.h>
 
@@ -347,39 +342,9 @@ Phantom::builtIn (const std::string &name)
 std::shared_ptr<Phantom>
 Phantom::fromMeshFile (const std::string &path)
 {
-  if (!std::ifstream (path))
-    throw std::runtime_error (path + ": cannot open for reading");
-  const std::string ext = lowerExtension (path);
-  checkMeshFile (path);  // its structure before VTK reads it
-  vtkSmartPointer<vtkAlgorithm> reader;
-  if (ext == ".stl")
-  {
-    auto r = vtkSmartPointer<vtkSTLReader>::New ();
-    r->SetFileName (path.c_str ());
-    reader = r;
-  }
-  else if (ext == ".ply")
-  {
-    auto r = vtkSmartPointer<vtkPLYReader>::New ();
-    r->SetFileName (path.c_str ());
-    reader = r;
-  }
-  else if (ext == ".obj")
-  {
-    auto r = vtkSmartPointer<vtkOBJReader>::New ();
-    r->SetFileName (path.c_str ());
-    reader = r;
-  }
-  else if (ext == ".vtk")
-  {
-    auto r = vtkSmartPointer<vtkPolyDataReader>::New ();
-    r->SetFileName (path.c_str ());
-    reader = r;
-  }
-  else
-    throw std::runtime_error (path + ": unsupported mesh format '" + ext + "' (use .stl, .ply, .obj or .vtk)");
+  const vtkSmartPointer<vtkPolyData> read = detail::readPolyDataFile (path);
   auto tri = vtkSmartPointer<vtkTriangleFilter>::New ();
-  tri->SetInputConnection (reader->GetOutputPort ());
+  tri->SetInputData (read);
   auto clean = vtkSmartPointer<vtkCleanPolyData>::New ();
   clean->SetInputConnection (tri->GetOutputPort ());
   auto normals = vtkSmartPointer<vtkPolyDataNormals>::New ();

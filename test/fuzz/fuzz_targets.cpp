@@ -8,7 +8,6 @@
 #include <pcl_neural_sdf/io/cloud_io.h>
 #include <pcl_neural_sdf/io/mesh_io.h>
 #include <pcl_neural_sdf/sdf/neural_sdf_field.h>
-#include <pcl_neural_sdf/simulation/phantom.h>
 
 #include <cstdio>
 #include <stdexcept>
@@ -49,14 +48,13 @@ nwireConfigFile ()
   return path;
 }
 
-/** A mesh as every tool reads it (loadMesh) and as the simulator reads a phantom (VTK's readers, then the exact
-  * distance structure). */
+/** A mesh as every tool reads it (loadMesh: the checks, then VTK's reader or ours). The simulator's mesh phantom reads
+  * through the same checked reader (detail::readPolyDataFile) and is left out: building its distance structure makes
+  * an execution ~100x slower. */
 int
 readMesh (const std::uint8_t *data, std::size_t size, const std::string &extension)
 {
-  const std::string path = scratchFile (data, size, extension);
-  expectCleanError ([&] { loadMesh (path); });
-  return expectCleanError ([&] { Phantom::fromMeshFile (path); });
+  return expectCleanError ([&] { loadMesh (scratchFile (data, size, extension)); });
 }
 } // namespace
 

@@ -7,6 +7,8 @@
 #include <pcl_neural_sdf/io/mesh_file_check.h>
 #include <pcl_neural_sdf/io/mesh_io.h>
 
+#include <pcl/io/vtk_lib_io.h>
+
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -118,6 +120,64 @@ TEST (MeshIo, WhatIsWrittenReadsBackTagged)
     const pcl::PolygonMesh back = loadMesh (out);
     EXPECT_EQ (back.polygons.size (), 4u) << ext;
   }
+}
+
+TEST (MeshIo, LegacyVtkIsReadAsVtkWritesIt)
+{
+  const pcl::PolygonMesh mesh = loadMesh (write ("t.obj", kTetra + "f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"));
+  // VTK's own writer (binary legacy, via PCL) and PCL's ASCII writer.
+  const std::string vtk_binary = scratch ("vtk_writer.vtk"), pcl_ascii = scratch ("pcl_writer.vtk");
+  ASSERT_TRUE (pcl::io::savePolygonFileVTK (vtk_binary, mesh, true));
+  saveMesh (pcl_ascii, mesh);
+  for (const auto &path : {vtk_binary, pcl_ascii})
+  {
+    const pcl::PolygonMesh back = readLegacyVtkMesh (path);
+    ASSERT_EQ (back.polygons.size (), 4u) << path;
+    EXPECT_EQ (back.polygons[3].vertices, mesh.polygons[3].vertices) << path;
+    EXPECT_EQ (back.cloud.width, 4u) << path;
+  }
+  // A hand-made 5.1 file with OFFSETS / CONNECTIVITY, point data after the polygons.
+  const std::string v51 = write ("v51.vtk", "# vtk DataFile Version 5.1\ntitle\nASCII\nDATASET POLYDATA\nPOINTS 4 float\n"
+                                            "0 0 0 10 0 0 0 10 0 0 0 10\nMETADATA\nINFORMATION 0\n\nPOLYGONS 3 6\n"
+                                            "OFFSETS vtktypeint64\n0 3 6\nCONNECTIVITY vtktypeint64\n0 2 1 0 1 3\n"
+                                            "POINT_DATA 4\nSCALARS s float\nLOOKUP_TABLE default\n1 2 3 4\n");
+  EXPECT_EQ (readLegacyVtkMesh (v51).polygons.size (), 2u);
+  // Short sections, words for numbers, indices beyond the points: one message each (VTK's reader crashed).
+  const std::string head = "# vtk DataFile Version 3.0\nt\nASCII\nDATASET POLYDATA\n";
+  const std::pair<std::string, std::string> bad[] = {
+      {"POINTS 4 float\n0 0 0\n1 0 0\nPOLYGONS 1 4\n3 0 1 2\n", "'POLYGONS' is not a number"},
+      {"POINTS 3 float\n0 0 0 1 0 0 0 1 0\nPOLYGONS 1 4\n3 0 1 7\n", "refers to point 7"},
+      {"POINTS 3 float\n0 0 0 1 0 0 0 1 0\nPOLYGONS 2 4\n3 0 1 2\n", "does not fit"},
+      {"POINTS 3 float\n0 0 0 1 0 0 0 1 nan\nPOLYGONS 1 4\n3 0 1 2\n", "point 2 is not finite"},
+      {"POINTS 3 float\n0 0 0 1 0 0 0 1 0\nPOLYGONS 1000000000 4000000000\n3 0 1 2\n", "truncated"},
+      {"POINTS 3 quaternion\n0 0 0 1 0 0 0 1 0\n", "data type 'quaternion'"},
+  };
+  for (const auto &c : bad)
+  {
+    const std::string path = write ("bad.vtk", head + c.first);
+    const std::string e = errorOf ([&] { loadMesh (path); });
+    EXPECT_NE (e.find (path + ": "), std::string::npos) << e;
+    EXPECT_NE (e.find (c.second), std::string::npos) << c.first << " → " << e;
+  }
+  EXPECT_NE (errorOf ([&] { loadMesh (write ("grid.vtk", "# vtk DataFile Version 3.0\nt\nASCII\nDATASET STRUCTURED_POINTS\n")); })
+                 .find ("not a VTK POLYDATA file"),
+             std::string::npos);
+}
+
+TEST (MeshIo, PlyFacesWithoutAVertexIndexListAreRefused)
+{
+  const std::string head = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                           "element face 1\n";
+  const std::string pts = "end_header\n0 0 0\n1 0 0\n0 1 0\n";
+  EXPECT_NE (errorOf ([&] { loadMesh (write ("a.ply", head + "property int vertex_indices\n" + pts + "3\n")); }).find ("not a list"),
+             std::string::npos);
+  EXPECT_NE (errorOf ([&] { loadMesh (write ("b.ply", head + "property list uchar int vertexOindices\n" + pts + "3 0 1 2\n")); })
+                 .find ("needs one vertex_indices list"),
+             std::string::npos);
+  EXPECT_NE (errorOf ([&] { loadMesh (write ("c.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nend_header\n1\n")); })
+                 .find ("no PLY 'vertex' element with x, y and z"),
+             std::string::npos);
+  EXPECT_EQ (loadMesh (write ("d.ply", head + "property list uchar int vertex_index\n" + pts + "3 0 1 2\n")).polygons.size (), 1u);
 }
 
 TEST (AtomicFile, AFailedWriteLeavesTheOldFileAndNoPartialFile)

@@ -6,16 +6,15 @@
 
 namespace pcl_neural_sdf
 {
-/** PLY (ASCII or binary, either byte order): the header well formed, the element counts it claims within the bytes
+/** PLY (ASCII or binary, either byte order): the header well formed with a vertex element holding x, y, z, the element counts it claims within the bytes
   * present, every face index within the vertex count, numbers where numbers belong. */
 void checkPlyFile (const std::string &path);
 /** Binary STL: the triangle count of its header equal to what its size holds (ASCII STL passes). */
 void checkStlFile (const std::string &path);
 /** OBJ: every vertex three finite numbers, every face index (1-based, negative = relative) within the vertices. */
 void checkObjFile (const std::string &path);
-/** Legacy VTK: the POINTS / POLYGONS / CELLS counts within the bytes present. */
-void checkVtkFile (const std::string &path);
-/** The check of `path`'s format by its extension (.ply, .stl, .vtk, .obj; nothing for others).
+/** The check of `path`'s format by its extension (.ply, .stl, .obj; nothing for others: legacy .vtk is read by
+  * readLegacyVtkMesh, which checks as it reads).
   * Each walks the file without allocating beyond its size and throws std::runtime_error "<path>: <problem>" (a
   * missing file or a directory included). */
 void checkMeshFile (const std::string &path);

@@ -17,6 +17,12 @@ void checkTriangleMesh (const pcl::PolygonMesh &mesh);
   * faces or non-finite vertices. Readers' own console output is suppressed (QuietReaders). */
 pcl::PolygonMesh loadMesh (const std::string &path);
 
+/** A legacy VTK (.vtk) POLYDATA file, ASCII or BINARY, versions 2 to 5.1 (OFFSETS/CONNECTIVITY): its points and
+  * polygons (VERTICES, LINES and TRIANGLE_STRIPS are checked and skipped; POINT_DATA / CELL_DATA attributes are not
+  * read). Our own reader: VTK 9.1's crashes on short or non-numeric sections. Every count is checked against the file
+  * before anything is reserved, every index against the points. Throws std::runtime_error "<path>: <problem>". */
+pcl::PolygonMesh readLegacyVtkMesh (const std::string &path);
+
 /** Writes .ply (binary), .stl (binary), .obj or .vtk by the extension, atomically (writeAtomically). `space` "lps" or
   * "ras" tags the file with the frame its coordinates are in, as 3D Slicer reads it ("SPACE=LPS" in the PLY comments,
   * the VTK title, the OBJ comments or the STL header); empty or "none": untagged (Slicer then assumes LPS).
