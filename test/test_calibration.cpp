@@ -741,6 +741,21 @@ TEST (SelfCalibration, OneViewIsPoorlyConditionedAndEmptyMasksAreAnError)
   for (auto &f : empty.frames)
     std::fill (f.pixels.begin (), f.pixels.end (), 0);
   EXPECT_THROW (refineCalibrationBySelfConsistency (empty, mapper, o), std::invalid_argument);
+  // Tracking that jumps 10 m every other frame: an error naming the frames, before a grid of metres is built
+  // (it took 2.8 GB and minutes).
+  TrackedSequence jumps = sw.sequence;
+  for (std::size_t i = 1; i < jumps.frames.size (); i += 2)
+    jumps.frames[i].transforms["ProbeToTracker"](0, 3) += 10000;
+  try
+  {
+    refineCalibrationBySelfConsistency (jumps, mapper, o);
+    ADD_FAILURE () << "a sweep jumping 10 m was fitted";
+  }
+  catch (const std::invalid_argument &e)
+  {
+    EXPECT_NE (std::string (e.what ()).find ("continuous sweep"), std::string::npos) << e.what ();
+    EXPECT_NE (std::string (e.what ()).find ("frames 0-1"), std::string::npos) << e.what ();
+  }
 }
 
 TEST (SelfCalibration, ToolWritesTheRefinedConfigAndKeepsOutputsOnBadInput)

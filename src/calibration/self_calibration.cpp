@@ -89,6 +89,11 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
   if (!(o.voxel_mm > 0) || o.rounds < 1 || o.icp_iterations < 1 || !(o.max_distance_mm > 0) || o.max_points < 10)
     throw std::invalid_argument ("self-calibration: voxel and max distance must be > 0, rounds and iterations >= 1, "
                                  "at least 10 points");
+  // The fit assumes the frames image one object: poses jumping metres apart cannot be right (and would span a grid
+  // of metres, rebuilt every round).
+  const std::string jumps = trackingJumps (seq);
+  if (!jumps.empty ())
+    throw std::invalid_argument ("self-calibration needs a continuous sweep: " + jumps);
   SelfCalibrationResult res;
   res.initial = mapper.getImageToProbe ();
   if (!isRigid (res.initial, true))

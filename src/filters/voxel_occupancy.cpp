@@ -65,8 +65,10 @@ OccupancyVolume::fromPoints (const std::vector<Eigen::Vector3f> &points, double 
   v.first_index = lo - Eigen::Vector3i::Ones ();  // one empty voxel of margin on every side
   v.dims = hi - lo + Eigen::Vector3i::Constant (3);
   const double cells = double (v.dims.x ()) * v.dims.y () * v.dims.z ();
-  if (cells > 2e9)
-    throw std::invalid_argument ("the voxel grid would have " + std::to_string (cells) + " voxels; use a larger voxel size");
+  if (cells > kMaxVoxels)
+    throw std::invalid_argument ("the voxel grid would have " + std::to_string (v.dims.x ()) + " x " + std::to_string (v.dims.y ()) +
+                                 " x " + std::to_string (v.dims.z ()) + " voxels of " + std::to_string (spacing) +
+                                 " mm, more than 2^28: a wrong unit or transform, or use a larger voxel size");
   v.counts.assign (std::size_t (cells), 0);
   for (const auto &i : idx)
   {

@@ -44,8 +44,11 @@ majorityVoteOccupancy (const std::vector<Eigen::Matrix4d> &image_to_output, cons
     return v;
   v.first_index = lo - Eigen::Vector3i::Ones ();
   v.dims = hi - lo + Eigen::Vector3i::Constant (3);
-  if (double (v.dims.x ()) * v.dims.y () * v.dims.z () > 1e9)
-    throw std::invalid_argument ("majority-vote occupancy: the frames span too large a grid for a voxel of " + std::to_string (voxel) + " mm");
+  if (double (v.dims.x ()) * v.dims.y () * v.dims.z () > OccupancyVolume::kMaxVoxels)
+    throw std::invalid_argument ("majority-vote occupancy: the frames span " + std::to_string (v.dims.x ()) + " x " +
+                                 std::to_string (v.dims.y ()) + " x " + std::to_string (v.dims.z ()) + " voxels of " +
+                                 std::to_string (voxel) + " mm, more than 2^28: tracking jumps, a wrong unit or transform, "
+                                 "or use a larger voxel size");
   v.counts.assign (std::size_t (v.dims.x ()) * v.dims.y () * v.dims.z (), 0);
   std::vector<std::uint32_t> in (v.counts.size (), 0);
   auto bin = [&] (const Eigen::Vector3d &pt) {

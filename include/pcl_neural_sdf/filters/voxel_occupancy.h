@@ -15,6 +15,10 @@ namespace pcl_neural_sdf
   * grid_origin + [i, i+1)·spacing (same for j, k); its centre is `centre(i,j,k)`. Counts are stored x fastest. */
 struct OccupancyVolume
 {
+  /** The most voxels a volume may have (1 GiB of counts): a scan spans at most a few hundred mm, so a grid beyond this
+    * comes from a wrong unit or transform, and is refused before it is allocated. At 0.5 mm it is a 320 mm cube. */
+  static constexpr double kMaxVoxels = 268435456.0;  // 2^28
+
   Eigen::Vector3i dims = Eigen::Vector3i::Zero ();
   Eigen::Vector3i first_index = Eigen::Vector3i::Zero ();  ///< global grid index of voxel (0,0,0)
   Eigen::Vector3d grid_origin = Eigen::Vector3d::Zero ();  ///< the fixed origin of the global grid
