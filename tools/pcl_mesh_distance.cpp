@@ -60,8 +60,6 @@ run (int argc, char **argv)
   parseValue (argc, argv, "-space", space);
   if ((files.size () >= 3 && hasSwitch (argc, argv, "-vtp")) || (files.size () == 4 && hasSwitch (argc, argv, "-table")))
     throw ToolError ("an output is given twice (as an argument and as -vtp or -table)");
-  if (!(scale > 0))
-    throw ToolError ("option -scale must be > 0");
   if (!color.empty ())
     checkWritable (color, {".ply"});
   if (!vtp.empty ())

@@ -20,11 +20,11 @@ std::vector<OptionDoc>
 optionDocs ()
 {
   return {{"-gt", true, "", "colour MESH by its distance to this reference mesh"},
-          {"-scale", true, "2", "distance (mm) at the red end of the colour bar"},
+          numberOption ("-scale", 2, "distance (mm) at the red end of the colour bar", 1e-6, 1e6),
           {"-title", true, "", "title text"},
           {"-size", true, "1000,800", "image size W,H"},
-          {"-azimuth", true, "30", "camera azimuth, degrees"},
-          {"-elevation", true, "20", "camera elevation, degrees"},
+          numberOption ("-azimuth", 30, "camera azimuth, degrees", -360, 360),
+          numberOption ("-elevation", 20, "camera elevation, degrees", -90, 90),
           {"-kde", true, "", "instead of a mesh: plot the densities of a pcl_mesh_curvature -kde CSV"},
           {"-h", false, "", "this help"}};
 }
@@ -63,10 +63,13 @@ run (int argc, char **argv)
   parseValue (argc, argv, "-elevation", o.elevation);
   parseValue (argc, argv, "-kde", kde);
   o.title = title;
-  if (std::sscanf (size.c_str (), "%d,%d", &o.width, &o.height) != 2 || o.width < 16 || o.height < 16)
-    throw ToolError ("option -size: W,H of at least 16 pixels");
-  if (!(o.scalar_max > 0))
-    throw ToolError ("option -scale must be > 0");
+  // Beyond 8192 pixels a side, X and OpenGL fail with a multi-line error block of their own.
+  const std::vector<double> wh = numberList (size, "-size");
+  if (wh.size () != 2 || !(wh[0] >= 16 && wh[0] <= 8192 && wh[1] >= 16 && wh[1] <= 8192) || wh[0] != int (wh[0]) ||
+      wh[1] != int (wh[1]))
+    throw ToolError ("option -size: W,H, whole numbers of pixels in [16, 8192], not '" + size + "'");
+  o.width = int (wh[0]);
+  o.height = int (wh[1]);
   if (!kde.empty ())
   {
     if (files.size () != 1)
@@ -81,16 +84,25 @@ run (int argc, char **argv)
       throw ToolError (kde + ": not a pcl_mesh_curvature -kde CSV (header 'radius,x,density')");
     std::vector<std::string> names;
     std::map<std::string, std::pair<std::vector<double>, std::vector<double>>> curves;
-    while (std::getline (f, line))
+    for (int lineno = 2; std::getline (f, line); ++lineno)
     {
       const auto a = line.find (','), b = line.find (',', a + 1);
-      if (a == std::string::npos || b == std::string::npos)
-        throw ToolError (kde + ": malformed line '" + line + "'");
+      std::vector<double> xd;
+      try
+      {
+        if (a != std::string::npos && b != std::string::npos)
+          xd = numberList (line.substr (a + 1), kde);
+      }
+      catch (const ToolError &)
+      {
+      }
+      if (xd.size () != 2)
+        throw ToolError (kde + ": line " + std::to_string (lineno) + " is not 'radius,x,density'");
       const std::string r = line.substr (0, a);
       if (!curves.count (r))
         names.push_back (r);
-      curves[r].first.push_back (std::atof (line.substr (a + 1, b - a - 1).c_str ()));
-      curves[r].second.push_back (std::atof (line.substr (b + 1).c_str ()));
+      curves[r].first.push_back (xd[0]);
+      curves[r].second.push_back (xd[1]);
     }
     std::vector<std::vector<double>> xs, ys;
     std::vector<std::string> labels;

@@ -42,8 +42,6 @@ run (int argc, char **argv)
   parseValue (argc, argv, "-space", space);
   if (!table.empty ())
     checkWritable (table, {".csv"});
-  if (largest < 0)
-    throw ToolError ("option -largest: expected a count >= 0, got " + std::to_string (largest));
   if (!out_path.empty () && files.size () != 1)
     throw ToolError ("-o takes one mesh, got " + std::to_string (files.size ()));
   if (largest > 0 && out_path.empty ())

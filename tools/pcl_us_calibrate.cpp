@@ -242,8 +242,6 @@ runSelf (int argc, char **argv, const std::string &sequence, const std::string &
   parseValue (argc, argv, "-mesh", mesh_path);
   o.estimate_scale = hasSwitch (argc, argv, "-estimate_scale");
   o.estimate_time_offset = hasSwitch (argc, argv, "-estimate_time_offset");
-  if (!(o.voxel_mm > 0) || o.rounds < 1 || !(o.max_distance_mm > 0) || o.max_points < 10)
-    throw ToolError ("options -voxel and -max_distance must be > 0, -rounds >= 1, -max_points >= 10");
   if (!mesh_path.empty ())
     checkWritable (mesh_path, {".ply", ".stl", ".obj", ".vtk"});
   PhaseTimer timer;
@@ -363,8 +361,6 @@ run (int argc, char **argv)
     throw ToolError ("-mode " + mode + " needs -points FRAMES.csv");
   if (mode == "plane" && init_config.empty ())
     throw ToolError ("-mode plane needs -init CONFIG.xml with a starting Image->Probe transform (no linear start exists)");
-  if (!(o.trim_fraction >= 0 && o.trim_fraction < 0.5))
-    throw ToolError ("option -trim: a fraction in [0, 0.5)");
   if (!out.empty ())
     checkWritable (out, {".xml"});
   if (!json_path.empty ())

@@ -7,6 +7,9 @@
 #include <pcl/io/ply_io.h>
 
 #include <algorithm>
+#include <cctype>
+#include <cstdint>
+#include <map>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -20,6 +23,17 @@ namespace pcl_neural_sdf
 {
 namespace
 {
+/** A header word for an error message: at most 24 characters, control bytes as '?'. */
+std::string
+printableWord (const std::string &w)
+{
+  std::string s = w.substr (0, 24);
+  for (char &c : s)
+    if (!std::isprint (static_cast<unsigned char> (c)))
+      c = '?';
+  return s;
+}
+
 std::string
 shortNumber (double v)
 {
@@ -28,69 +42,102 @@ shortNumber (double v)
   return o.str ();
 }
 
-/** PCL's PCD reader crashes on some garbage; check the header's shape before handing the file to it. */
+/** PCL's PCD reader crashes on some garbage (fuzzing: a DATA line of another kind, fields without sizes, a header
+  * key given twice): the header must be PCL's own shape — each key once, FIELDS / SIZE / TYPE / COUNT of one length,
+  * POINTS = WIDTH x HEIGHT, DATA ascii | binary | binary_compressed — and the points it claims must fit in the bytes
+  * that follow, before PCL allocates for them. */
 void
 checkPcdHeader (const std::string &path)
 {
   static const std::vector<std::string> keys{"VERSION", "FIELDS", "SIZE", "TYPE", "COUNT", "WIDTH",
                                              "HEIGHT",  "VIEWPOINT", "POINTS", "DATA"};
   std::ifstream f (path, std::ios::binary);
+  std::map<std::string, std::vector<std::string>> header;
   std::string line;
-  bool has_xyz = false;
-  double points = 0, point_bytes = 0;
-  std::vector<double> sizes, counts;
-  for (int n = 0; n < 32 && std::getline (f, line); ++n)
+  auto fail = [&] (const std::string &what) { throw std::runtime_error (path + ": " + what); };
+  auto counts = [&] (const std::string &key) {
+    std::vector<double> v;
+    for (const auto &word : header[key])
+    {
+      char *end = nullptr;
+      const double x = std::strtod (word.c_str (), &end);
+      if (*end != '\0' || !(x >= 0) || !(x < 1e15) || x != std::floor (x))
+        fail ("PCD header " + key + " holds '" + printableWord (word) + "', not a count");
+      v.push_back (x);
+    }
+    return v;
+  };
+  for (int n = 0; n < 64 && std::getline (f, line); ++n)
   {
     if (line.empty () || line[0] == '#')
       continue;
+    for (char c : line)
+      if (static_cast<unsigned char> (c) < 0x20 && c != '\t' && c != '\r')
+        fail ("not a PCD file (control byte in header line " + std::to_string (n + 1) + ")");
     std::istringstream ls (line);
-    std::string key;
+    std::string key, word;
     ls >> key;
     if (std::find (keys.begin (), keys.end (), key) == keys.end ())
-      throw std::runtime_error (path + ": not a PCD file (unexpected header line " + std::to_string (n + 1) + ")");
-    if (key == "FIELDS")
+      fail ("not a PCD file (unexpected header line " + std::to_string (n + 1) + ")");
+    if (header.count (key))
+      fail ("PCD header line " + key + " given twice");
+    auto &words = header[key];
+    while (ls >> word)
+      words.push_back (word);
+    if (key != "DATA")
+      continue;
+    const auto &fields = header["FIELDS"];
+    if (std::set<std::string> (fields.begin (), fields.end ()).size () != fields.size ())
+      fail ("a PCD field is named twice");
+    const bool xyz = std::count (fields.begin (), fields.end (), "x") && std::count (fields.begin (), fields.end (), "y") &&
+                     std::count (fields.begin (), fields.end (), "z");
+    if (!xyz)
+      fail ("the PCD file has no x y z fields");
+    const std::vector<double> sizes = counts ("SIZE"), width = counts ("WIDTH"), height = counts ("HEIGHT"),
+                              points = counts ("POINTS");
+    std::vector<double> per = counts ("COUNT");
+    if (per.empty ())
+      per.assign (fields.size (), 1);
+    if (sizes.size () != fields.size () || header["TYPE"].size () != fields.size () || per.size () != fields.size ())
+      fail ("PCD header FIELDS, SIZE, TYPE and COUNT differ in length");
+    for (std::size_t k = 0; k < sizes.size (); ++k)
+      if ((sizes[k] != 1 && sizes[k] != 2 && sizes[k] != 4 && sizes[k] != 8) || per[k] < 1 || per[k] > 1e6 ||
+          header["TYPE"][k].size () != 1 || std::string ("FIU").find (header["TYPE"][k][0]) == std::string::npos)
+        fail ("PCD field " + printableWord (fields[k]) + ": size, type or count out of range");
+    if (width.size () != 1 || height.size () != 1 || (points.size () != 1 ? false : points[0] != width[0] * height[0]))
+      fail ("PCD header WIDTH x HEIGHT (and POINTS) disagree");
+    const double n_points = width[0] * height[0];
+    double point_bytes = 0;
+    for (std::size_t k = 0; k < sizes.size (); ++k)
+      point_bytes += sizes[k] * per[k];
+    const std::string kind = words.empty () ? "" : words[0];
+    const std::streamoff here = f.tellg ();
+    f.seekg (0, std::ios::end);
+    const double remaining = double (f.tellg () - here);
+    double needed = 0;
+    if (kind == "ascii")
+      needed = 2 * n_points - 1;
+    else if (kind == "binary")
+      needed = n_points * point_bytes;
+    else if (kind == "binary_compressed")
     {
-      std::set<std::string> fields{std::istream_iterator<std::string> (ls), std::istream_iterator<std::string> ()};
-      has_xyz = fields.count ("x") && fields.count ("y") && fields.count ("z");
-    }
-    if (key == "SIZE" || key == "COUNT" || key == "POINTS")
-    {
-      std::vector<double> v;
-      std::string word;
-      while (ls >> word)
-      {
-        char *end = nullptr;
-        const double x = std::strtod (word.c_str (), &end);
-        if (*end != '\0' || !(x >= 0) || !std::isfinite (x))
-          throw std::runtime_error (path + ": PCD header " + key + " holds '" + word + "', not a count");
-        v.push_back (x);
-      }
-      (key == "SIZE" ? sizes : key == "COUNT" ? counts : v) = v;
-      if (key == "POINTS" && !v.empty ())
-        points = v[0];
-    }
-    if (key == "DATA")
-    {
-      if (!has_xyz)
-        throw std::runtime_error (path + ": the PCD file has no x y z fields");
-      // The points the header claims must fit in the bytes that follow (binary: their size; ascii: at least two
-      // characters a point), before PCL allocates for them.
-      for (std::size_t i = 0; i < sizes.size (); ++i)
-        point_bytes += sizes[i] * (i < counts.size () ? counts[i] : 1);
-      std::string kind;
-      ls >> kind;
-      const std::streamoff here = f.tellg ();
-      f.seekg (0, std::ios::end);
-      const double remaining = double (f.tellg () - here);
-      const double needed = kind == "ascii" ? 2 * points : kind == "binary" ? points * point_bytes : 0;
-      if (needed > remaining)
-        throw std::runtime_error (path + ": the PCD header claims " + shortNumber (points) + " points, more than the file holds");
+      // Two uint32 sizes, then LZF data: compressed within the file, uncompressed what the points need (LZF expands
+      // at most ~100:1).
+      std::uint32_t sz[2] = {0, 0};
+      f.seekg (here);
+      f.read (reinterpret_cast<char *> (sz), sizeof sz);
+      if (!f || sz[0] > remaining - 8 || double (sz[1]) != n_points * point_bytes || double (sz[1]) > 100.0 * sz[0] + 1024)
+        fail ("the PCD binary_compressed sizes do not fit the header or the file");
       return;
     }
+    else
+      fail ("PCD DATA '" + printableWord (kind) + "' is not ascii, binary or binary_compressed");
+    if (needed > remaining)
+      fail ("the PCD header claims " + shortNumber (n_points) + " points, more than the file holds");
+    return;
   }
-  throw std::runtime_error (path + ": not a PCD file (no DATA line in the header)");
+  fail ("not a PCD file (no DATA line in the header)");
 }
-
 } // namespace
 
 pcl::PointCloud<pcl::PointXYZ>::Ptr

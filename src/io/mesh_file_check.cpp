@@ -61,6 +61,12 @@ printableToken (const char *p, const char *end)
   return token;
 }
 
+std::string
+printableWord (const std::string &w)
+{
+  return printableToken (w.c_str (), w.c_str () + w.size ());
+}
+
 /** A whole non-negative number, or an error naming `what`. */
 std::uint64_t
 count (const std::string &path, const std::string &word, const std::string &what)
@@ -153,6 +159,9 @@ checkPlyFile (const std::string &path)
     pos = eol + 1;
     if (!line.empty () && line.back () == '\r')
       line.pop_back ();
+    for (char c : line)  // the readers split a header line at a CR or NUL where this check would not
+      if (static_cast<unsigned char> (c) < 0x20 && c != '\t')
+        fail (path, "PLY header line holds a control byte");
     return line;
   };
   if (nextLine () != "ply")
@@ -191,19 +200,19 @@ checkPlyFile (const std::string &path)
         p.list = true;
         ls >> p.count_type >> p.type >> p.name;
         if (!plyTypeSize (p.count_type) || p.count_type == "float" || p.count_type == "double")
-          fail (path, "PLY list count type '" + p.count_type + "' is not an integer type");
+          fail (path, "PLY list count type '" + printableWord (p.count_type) + "' is not an integer type");
       }
       else
         p.type = t, ls >> p.name;
       if (!plyTypeSize (p.type))
-        fail (path, "unknown PLY property type '" + p.type + "'");
+        fail (path, "unknown PLY property type '" + printableWord (p.type) + "'");
       elements.back ().properties.push_back (p);
     }
     else if (key != "comment" && key != "obj_info" && !key.empty ())
-      fail (path, "unexpected PLY header line '" + line.substr (0, 60) + "'");
+      fail (path, "unexpected PLY header line starting '" + printableWord (line) + "'");
   }
   if (format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian")
-    fail (path, "unknown PLY format '" + format + "'");
+    fail (path, "unknown PLY format '" + printableWord (format) + "'");
   // PCL's and VTK's readers index the x, y, z of a "vertex" element without looking whether there is one.
   const PlyElement *vertex_element = nullptr;
   for (const auto &e : elements)
@@ -211,7 +220,12 @@ checkPlyFile (const std::string &path)
       vertex_element = &e;
   int xyz = 0;
   for (const auto &p : vertex_element ? vertex_element->properties : std::vector<PlyProperty> ())
-    xyz += !p.list && (p.name == "x" || p.name == "y" || p.name == "z");
+  {
+    if (p.list)
+      fail (path, "PLY vertex property " + printableWord (p.name) +
+                        " is a list (PCL's reader asserts on it)");
+    xyz += p.name == "x" || p.name == "y" || p.name == "z";
+  }
   if (xyz != 3)
     fail (path, "no PLY 'vertex' element with x, y and z properties");
   const std::uint64_t vertices = vertex_element->count;
@@ -246,6 +260,14 @@ checkPlyFile (const std::string &path)
   if (minimum > size - pos)
     fail (path, "truncated: the header claims more data than the file holds");
   const char *p = data.data () + pos, *end = data.data () + data.size ();
+  // VTK's ASCII tokenizer runs past a NUL or other binary byte (strtol on a dangling word).
+  if (ascii)
+    for (const char *c = p; c < end; ++c)
+    {
+      const unsigned char u = static_cast<unsigned char> (*c);
+      if ((u < 0x20 && u != '\n' && u != '\r' && u != '\t') || u > 0x7e)
+        fail (path, "ASCII PLY data holds a binary byte at offset " + std::to_string (c - data.data ()));
+    }
   auto word = [&] (const std::string &what) -> double {
     while (p < end && std::isspace (static_cast<unsigned char> (*p)))
       ++p;
@@ -366,7 +388,7 @@ checkObjFile (const std::string &path)
         char *end = nullptr;
         const long long i = std::strtoll (index.c_str (), &end, 10);
         if (index.empty () || *end != '\0')
-          fail (path, where + "face index '" + printableToken (word.c_str (), word.c_str () + word.size ()) +
+          fail (path, where + "face index '" + printableWord (word) +
                           "' is not v, v/t, v//n or v/t/n");
         const long long resolved = i < 0 ? (long long) (seen[part]) + i + 1 : i;
         if (i == 0 || resolved < 1 || resolved > (long long) (total[part]))
@@ -375,7 +397,7 @@ checkObjFile (const std::string &path)
         if (last)
           break;
         if (part == 2)
-          fail (path, where + "face index '" + printableToken (word.c_str (), word.c_str () + word.size ()) +
+          fail (path, where + "face index '" + printableWord (word) +
                           "' has more than three parts");
       }
     }
@@ -387,10 +409,21 @@ checkStlFile (const std::string &path)
 {
   const std::uint64_t size = fileSize (path);
   std::ifstream f (path, std::ios::binary);
-  char head[84] = {0};
-  f.read (head, 84);
-  const std::string start (head, std::size_t (f.gcount ()));
-  if (start.compare (0, 5, "solid") == 0 && start.find ("facet") != std::string::npos)
+  char head[256] = {0};
+  f.read (head, sizeof head);
+  const std::size_t got = std::size_t (f.gcount ());
+  // ASCII or binary as VTK's reader decides it (vtksys::SystemTools::DetectFileType: more than 5 % of the first 256
+  // bytes outside printable ASCII, tab, CR and LF is binary), whatever the file starts with: a "solid" header with
+  // binary bytes after it is read as binary, with the triangle count of bytes 80-83.
+  std::size_t text = 0;
+  for (std::size_t i = 0; i < got; ++i)
+  {
+    const unsigned char c = static_cast<unsigned char> (head[i]);
+    text += c == '\n' || c == '\r' || c == '\t' || (c >= 0x20 && c <= 0x7e);
+  }
+  if (got == 0)
+    fail (path, "empty STL file");
+  if (double (got - text) / double (got) <= 0.05)
     return;  // ASCII: VTK's reader parses words and stops at the end
   if (size < 84)
     fail (path, "truncated STL (" + std::to_string (size) + " bytes, a binary STL has at least 84)");

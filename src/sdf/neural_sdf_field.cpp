@@ -3,6 +3,7 @@
 #include <pcl_neural_sdf/io/atomic_file.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -138,9 +139,21 @@ NeuralSdfField::load (const std::string &path, const std::string &device)
   std::string line;
   if (!std::getline (f, line) || line != "PCL_NEURAL_SDF_FIELD 1")
     throw std::runtime_error (path + ": not a pcl_neural_sdf field file (bad magic line)");
+  // Header values in messages: at most 24 characters, control bytes as '?' (a garbage file never reaches the terminal).
+  auto shown = [] (const std::string &v) {
+    std::string t = v.substr (0, 24);
+    for (char &c : t)
+      if (!std::isprint (static_cast<unsigned char> (c)))
+        c = '?';
+    return t;
+  };
   std::map<std::string, std::string> header;
   while (std::getline (f, line) && line != "end_header")
   {
+    for (char c : line)
+      if ((static_cast<unsigned char> (c) < 0x20 && c != '\t' && c != '\r') || static_cast<unsigned char> (c) > 0x7e ||
+          line.size () > 256)
+        throw std::runtime_error (path + ": the header holds a binary byte or an overlong line (not a field file?)");
     std::istringstream ls (line);
     std::string k, v;
     ls >> k >> v;
@@ -161,8 +174,8 @@ NeuralSdfField::load (const std::string &path, const std::string &device)
     };
     const double layers = count ("hidden_layers"), width = count ("hidden_width");
     if (std::isfinite (layers * width) && 4.0 * (std::max (0.0, layers - 1) * width * width + 4 * width) > remaining)
-      throw std::runtime_error (path + ": truncated: the header's network (" + header["hidden_layers"] + " x " +
-                                header["hidden_width"] + ") needs more bytes than the file holds");
+      throw std::runtime_error (path + ": truncated: the header's network (" + shown (header["hidden_layers"]) + " x " +
+                                shown (header["hidden_width"]) + ") needs more bytes than the file holds");
   }
   auto impl = std::make_shared<Impl> ();
   try
@@ -172,7 +185,7 @@ NeuralSdfField::load (const std::string &path, const std::string &device)
       char *end = nullptr;
       const double x = std::strtod (v.c_str (), &end);
       if (v.empty () || *end != '\0' || !std::isfinite (x))
-        throw std::runtime_error ("header " + k + " '" + v + "' is not a finite number");
+        throw std::runtime_error ("header " + k + " '" + shown (v) + "' is not a finite number");
       return x;
     };
     impl->norm.centre = Eigen::Vector3d (number ("centre_x"), number ("centre_y"), number ("centre_z"));
@@ -199,7 +212,7 @@ NeuralSdfField::load (const std::string &path, const std::string &device)
   char *count_end = nullptr;
   const std::size_t count = std::strtoul (count_text.c_str (), &count_end, 10);
   if (*count_end != '\0' || count_text[0] == '-')
-    throw std::runtime_error (path + ": header num_tensors '" + count_text + "' is not a count");
+    throw std::runtime_error (path + ": header num_tensors '" + shown (count_text) + "' is not a count");
   if (count != params.size ())
     throw std::runtime_error (path + ": tensor count " + std::to_string (count) + " does not match the architecture (" +
                               std::to_string (params.size ()) + ")");
@@ -212,12 +225,15 @@ NeuralSdfField::load (const std::string &path, const std::string &device)
     std::string name;
     int ndim = 0;
     ls >> name >> ndim;
-    std::vector<int64_t> dims (std::max (0, ndim));
+    torch::Tensor *target = params.find (name);
+    // The rank before anything is sized by it (a garbled rank of 2^31 asked for 16 GB).
+    if (!target || !ls || ndim != target->dim ())
+      throw std::runtime_error (path + ": tensor " + std::to_string (i) + " unknown or of the wrong rank");
+    std::vector<int64_t> dims (std::size_t (target->dim ()));
     for (auto &d : dims)
       ls >> d;
-    torch::Tensor *target = params.find (name);
-    if (!target || !ls || target->sizes () != torch::IntArrayRef (dims))
-      throw std::runtime_error (path + ": tensor '" + name + "' unknown or of the wrong shape");
+    if (!ls || target->sizes () != torch::IntArrayRef (dims))
+      throw std::runtime_error (path + ": tensor " + std::to_string (i) + " of the wrong shape");
     torch::Tensor t = torch::empty (dims, torch::kFloat32);
     f.read (reinterpret_cast<char *> (t.data_ptr<float> ()), t.numel () * sizeof (float));
     if (!f)
