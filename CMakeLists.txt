@@ -32,6 +32,7 @@ set(PNS_WARNINGS -Wall -Wextra)
 # ---- the library -----------------------------------------------------------------------------
 add_library(pcl_neural_sdf SHARED
   src/io/atomic_file.cpp
+  src/io/printable.cpp
   src/io/vtk_messages.cpp
   src/io/mesh_file_check.cpp
   src/io/mesh_io.cpp

@@ -1,5 +1,6 @@
 #include <pcl_neural_sdf/freehand/tracked_sequence.h>
 #include <pcl_neural_sdf/io/atomic_file.h>
+#include <pcl_neural_sdf/io/printable.h>
 
 #include "freehand/xml_file.h"
 
@@ -70,16 +71,6 @@ formatMatrix (const Eigen::Matrix4d &m)
   for (int i = 0; i < 16; ++i)
     s << (i ? " " : "") << m (i / 4, i % 4);
   return s.str ();
-}
-
-/** For error messages: control and non-ASCII bytes as '?', so a garbage header never reaches the terminal raw. */
-std::string
-printable (std::string s)
-{
-  for (char &c : s)
-    if (!std::isprint (static_cast<unsigned char> (c)))
-      c = '?';
-  return s;
 }
 
 std::vector<std::uint8_t>
@@ -243,13 +234,13 @@ readMha (const std::string &path)
     {
       if (trim (line).empty ())
         continue;
-      fail (path, "malformed header line '" + printable (trim (line).substr (0, 60)) + "'");
+      fail (path, "malformed header line '" + printable (trim (line), 60) + "'");
     }
     const std::string key = trim (line.substr (0, eq)), value = trim (line.substr (eq + 1));
     if (key == "ElementDataFile")
     {
       if (value != "LOCAL")
-        fail (path, "only ElementDataFile = LOCAL is supported, not '" + printable (value.substr (0, 60)) + "'");
+        fail (path, "only ElementDataFile = LOCAL is supported, not '" + printable (value, 60) + "'");
       local = true;
       break;
     }
@@ -273,11 +264,11 @@ readMha (const std::string &path)
   if (!(ds >> n))
     n = 1;
   if (w <= 0 || hh <= 0 || n < 0)
-    fail (path, "invalid DimSize '" + printable (m["DimSize"].substr (0, 60)) + "'");
+    fail (path, "invalid DimSize '" + printable (m["DimSize"], 60) + "'");
   checkImageSize (path, w, hh, n, all.size () - h.data_offset,
                   m.count ("CompressedData") && lower (m["CompressedData"]) == "true", "DimSize");
   if (m.count ("ElementType") && m["ElementType"] != "MET_UCHAR")
-    fail (path, "ElementType " + printable (m["ElementType"].substr (0, 30)) + " is not supported (masks must be MET_UCHAR)");
+    fail (path, "ElementType " + printable (m["ElementType"], 30) + " is not supported (masks must be MET_UCHAR)");
   if (m.count ("ElementNumberOfChannels") && m["ElementNumberOfChannels"] != "1")
     fail (path, "multi-channel images are not supported");
   seq.width = int (w);
@@ -358,7 +349,7 @@ readNrrd (const std::string &path)
     }
     const auto c = line.find (':');
     if (c == std::string::npos)
-      fail (path, "malformed header line '" + printable (line.substr (0, 60)) + "'");
+      fail (path, "malformed header line '" + printable (line, 60) + "'");
     fields[trim (line.substr (0, c))] = trim (line.substr (c + 1));
   }
   if (!ended)
@@ -366,14 +357,14 @@ readNrrd (const std::string &path)
   if (fields.count ("data file"))
     fail (path, "detached NRRD data files are not supported");
   if (fields["type"] != "uint8" && fields["type"] != "uchar" && fields["type"] != "unsigned char")
-    fail (path, "type '" + printable (fields["type"].substr (0, 30)) + "' is not supported (masks must be uint8)");
+    fail (path, "type '" + printable (fields["type"], 30) + "' is not supported (masks must be uint8)");
   std::istringstream ss (fields["sizes"]);
   long w = 0, h = 0, n = 1;
   ss >> w >> h;
   if (!(ss >> n))
     n = 1;
   if (w <= 0 || h <= 0 || n < 0)
-    fail (path, "invalid sizes '" + printable (fields["sizes"].substr (0, 60)) + "'");
+    fail (path, "invalid sizes '" + printable (fields["sizes"], 60) + "'");
   checkImageSize (path, w, h, n, all.size () - pos, fields["encoding"] == "gz" || fields["encoding"] == "gzip", "sizes");
   TrackedSequence seq;
   seq.width = int (w);
@@ -404,7 +395,7 @@ readNrrd (const std::string &path)
     pixels.assign (data, data + expected);
   }
   else
-    fail (path, "encoding '" + printable (enc.substr (0, 30)) + "' is not supported (raw or gz)");
+    fail (path, "encoding '" + printable (enc, 30) + "' is not supported (raw or gz)");
   const std::size_t fs = std::size_t (w) * h;
   for (long i = 0; i < n; ++i)
     seq.frames[i].pixels.assign (pixels.begin () + i * fs, pixels.begin () + (i + 1) * fs);
@@ -842,13 +833,13 @@ writePngFolder (const std::string &folder, const TrackedSequence &seq)
     for (int y = 0; y < seq.height; ++y)
       for (int x = 0; x < seq.width; ++x)
         p[std::size_t (seq.height - 1 - y) * seq.width + x] = f.pixels[std::size_t (y) * seq.width + x];
-    auto w = vtkSmartPointer<vtkPNGWriter>::New ();
-    const std::string path = folder + "/" + name;
-    w->SetFileName (path.c_str ());
-    w->SetInputData (img);
-    w->Write ();
-    if (w->GetErrorCode () != 0)
-      fail (path, "cannot write");
+    writeAtomically (folder + "/" + name, [&] (const std::string &tmp) {
+      auto w = vtkSmartPointer<vtkPNGWriter>::New ();
+      w->SetFileName (tmp.c_str ());
+      w->SetInputData (img);
+      w->Write ();
+      return w->GetErrorCode () == 0;
+    });
     csv << name << "," << std::setprecision (12) << f.timestamp;
     for (int k = 0; k < 16; ++k)
       csv << "," << (*m) (k / 4, k % 4);

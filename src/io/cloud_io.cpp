@@ -1,6 +1,7 @@
 #include <pcl_neural_sdf/io/atomic_file.h>
 #include <pcl_neural_sdf/io/cloud_io.h>
 #include <pcl_neural_sdf/io/mesh_file_check.h>
+#include <pcl_neural_sdf/io/printable.h>
 #include <pcl_neural_sdf/io/vtk_messages.h>
 
 #include <pcl/io/pcd_io.h>
@@ -23,17 +24,6 @@ namespace pcl_neural_sdf
 {
 namespace
 {
-/** A header word for an error message: at most 24 characters, control bytes as '?'. */
-std::string
-printableWord (const std::string &w)
-{
-  std::string s = w.substr (0, 24);
-  for (char &c : s)
-    if (!std::isprint (static_cast<unsigned char> (c)))
-      c = '?';
-  return s;
-}
-
 std::string
 shortNumber (double v)
 {
@@ -62,7 +52,7 @@ checkPcdHeader (const std::string &path)
       char *end = nullptr;
       const double x = std::strtod (word.c_str (), &end);
       if (*end != '\0' || !(x >= 0) || !(x < 1e15) || x != std::floor (x))
-        fail ("PCD header " + key + " holds '" + printableWord (word) + "', not a count");
+        fail ("PCD header " + key + " holds '" + printable (word) + "', not a count");
       v.push_back (x);
     }
     return v;
@@ -72,7 +62,7 @@ checkPcdHeader (const std::string &path)
     if (line.empty () || line[0] == '#')
       continue;
     for (char c : line)
-      if (static_cast<unsigned char> (c) < 0x20 && c != '\t' && c != '\r')
+      if ((static_cast<unsigned char> (c) < 0x20 && c != '\t' && c != '\r') || static_cast<unsigned char> (c) > 0x7e)
         fail ("not a PCD file (control byte in header line " + std::to_string (n + 1) + ")");
     std::istringstream ls (line);
     std::string key, word;
@@ -103,10 +93,12 @@ checkPcdHeader (const std::string &path)
     for (std::size_t k = 0; k < sizes.size (); ++k)
       if ((sizes[k] != 1 && sizes[k] != 2 && sizes[k] != 4 && sizes[k] != 8) || per[k] < 1 || per[k] > 1e6 ||
           header["TYPE"][k].size () != 1 || std::string ("FIU").find (header["TYPE"][k][0]) == std::string::npos)
-        fail ("PCD field " + printableWord (fields[k]) + ": size, type or count out of range");
+        fail ("PCD field " + printable (fields[k]) + ": size, type or count out of range");
     if (width.size () != 1 || height.size () != 1 || (points.size () != 1 ? false : points[0] != width[0] * height[0]))
       fail ("PCD header WIDTH x HEIGHT (and POINTS) disagree");
     const double n_points = width[0] * height[0];
+    if (n_points == 0)  // PCL's conversion of an empty cloud takes &cloud[0] of an empty vector
+      fail ("the point cloud is empty (WIDTH x HEIGHT = 0)");
     double point_bytes = 0;
     for (std::size_t k = 0; k < sizes.size (); ++k)
       point_bytes += sizes[k] * per[k];
@@ -131,7 +123,7 @@ checkPcdHeader (const std::string &path)
       return;
     }
     else
-      fail ("PCD DATA '" + printableWord (kind) + "' is not ascii, binary or binary_compressed");
+      fail ("PCD DATA '" + printable (kind) + "' is not ascii, binary or binary_compressed");
     if (needed > remaining)
       fail ("the PCD header claims " + shortNumber (n_points) + " points, more than the file holds");
     return;
@@ -159,7 +151,8 @@ loadPointCloud (const std::string &path)
   }
   else if (ext == ".ply")
   {
-    checkPlyFile (path);
+    if (checkPlyFile (path) == 0)  // (PCL's conversion of an empty cloud takes &cloud[0])
+      throw std::runtime_error (path + ": the point cloud is empty");
     rc = pcl::io::loadPLYFile (path, *cloud);
   }
   else if (ext == ".xyz" || ext == ".txt")

@@ -2,6 +2,7 @@
 // numbers than its header claims or a word where a number belongs (found by fuzzing, test/fuzz/regressions/mesh_vtk).
 // Every count is checked against the bytes present before anything is reserved for it.
 #include <pcl_neural_sdf/io/mesh_io.h>
+#include <pcl_neural_sdf/io/printable.h>
 
 #include <pcl/conversions.h>
 #include <pcl/point_cloud.h>
@@ -64,16 +65,6 @@ public:
     while (pos_ < d_.size () && !std::isspace (static_cast<unsigned char> (d_[pos_])))
       ++pos_;
     return d_.substr (start, pos_ - start);
-  }
-
-  static std::string
-  printable (const std::string &w)
-  {
-    std::string s = w.substr (0, 24);
-    for (char &c : s)
-      if (!std::isprint (static_cast<unsigned char> (c)))
-        c = '?';
-    return s;
   }
 
   std::uint64_t
@@ -281,6 +272,8 @@ public:
       }
       fail ("unexpected '" + printable (key) + "' in a POLYDATA file");
     }
+    if (cloud.empty ())
+      fail ("no POINTS (an empty mesh)");
     pcl::PolygonMesh mesh;
     pcl::toPCLPointCloud2 (cloud, mesh.cloud);
     mesh.polygons.resize (polys.size ());

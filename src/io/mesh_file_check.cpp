@@ -3,6 +3,7 @@
 // (no allocation beyond the file itself) and throws std::runtime_error naming the file and the problem.
 #include <pcl_neural_sdf/io/mesh_file_check.h>
 #include <pcl_neural_sdf/io/atomic_file.h>
+#include <pcl_neural_sdf/io/printable.h>
 
 #include <sys/stat.h>
 
@@ -59,12 +60,6 @@ printableToken (const char *p, const char *end)
   for (; p < end && token.size () < 12 && !std::isspace (static_cast<unsigned char> (*p)); ++p)
     token += std::isprint (static_cast<unsigned char> (*p)) ? *p : '?';
   return token;
-}
-
-std::string
-printableWord (const std::string &w)
-{
-  return printableToken (w.c_str (), w.c_str () + w.size ());
 }
 
 /** A whole non-negative number, or an error naming `what`. */
@@ -142,7 +137,7 @@ binaryValue (const char *p, const std::string &t, bool big_endian)
 }
 } // namespace
 
-void
+std::uint64_t
 checkPlyFile (const std::string &path)
 {
   const std::uint64_t size = fileSize (path);
@@ -200,19 +195,19 @@ checkPlyFile (const std::string &path)
         p.list = true;
         ls >> p.count_type >> p.type >> p.name;
         if (!plyTypeSize (p.count_type) || p.count_type == "float" || p.count_type == "double")
-          fail (path, "PLY list count type '" + printableWord (p.count_type) + "' is not an integer type");
+          fail (path, "PLY list count type '" + printable (p.count_type) + "' is not an integer type");
       }
       else
         p.type = t, ls >> p.name;
       if (!plyTypeSize (p.type))
-        fail (path, "unknown PLY property type '" + printableWord (p.type) + "'");
+        fail (path, "unknown PLY property type '" + printable (p.type) + "'");
       elements.back ().properties.push_back (p);
     }
     else if (key != "comment" && key != "obj_info" && !key.empty ())
-      fail (path, "unexpected PLY header line starting '" + printableWord (line) + "'");
+      fail (path, "unexpected PLY header line starting '" + printable (line) + "'");
   }
   if (format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian")
-    fail (path, "unknown PLY format '" + printableWord (format) + "'");
+    fail (path, "unknown PLY format '" + printable (format) + "'");
   // PCL's and VTK's readers index the x, y, z of a "vertex" element without looking whether there is one.
   const PlyElement *vertex_element = nullptr;
   for (const auto &e : elements)
@@ -222,7 +217,7 @@ checkPlyFile (const std::string &path)
   for (const auto &p : vertex_element ? vertex_element->properties : std::vector<PlyProperty> ())
   {
     if (p.list)
-      fail (path, "PLY vertex property " + printableWord (p.name) +
+      fail (path, "PLY vertex property " + printable (p.name) +
                         " is a list (PCL's reader asserts on it)");
     xyz += p.name == "x" || p.name == "y" || p.name == "z";
   }
@@ -268,11 +263,13 @@ checkPlyFile (const std::string &path)
       if ((u < 0x20 && u != '\n' && u != '\r' && u != '\t') || u > 0x7e)
         fail (path, "ASCII PLY data holds a binary byte at offset " + std::to_string (c - data.data ()));
     }
+  // ASCII PLY is read a line per element (VTK's and PCL's readers): a value is looked for on the element's line only.
+  auto blank = [] (char c) { return c == ' ' || c == '\t' || c == '\r'; };
   auto word = [&] (const std::string &what) -> double {
-    while (p < end && std::isspace (static_cast<unsigned char> (*p)))
+    while (p < end && blank (*p))
       ++p;
-    if (p >= end)
-      fail (path, "truncated: " + what + " missing");
+    if (p >= end || *p == '\n')
+      fail (path, "truncated: " + what + " missing" + (p < end ? " on its line" : ""));
     char *stop = nullptr;
     const double v = std::strtod (p, &stop);
     if (stop == p)
@@ -292,6 +289,10 @@ checkPlyFile (const std::string &path)
   };
   for (const auto &e : elements)
     for (std::uint64_t i = 0; i < e.count; ++i)
+    {
+      if (ascii)  // the element's line: blank lines before it are skipped
+        while (p < end && std::isspace (static_cast<unsigned char> (*p)))
+          ++p;
       for (const auto &prop : e.properties)
       {
         const std::string what = e.name + " " + std::to_string (i) + " " + prop.name;
@@ -309,6 +310,8 @@ checkPlyFile (const std::string &path)
         if (!(n >= 0) || n > 1e6 || n != double (std::uint64_t (n)))
           fail (path, what + ": a list of " + std::to_string (n) + " items");
         const bool indices = e.name == "face" && (prop.name == "vertex_indices" || prop.name == "vertex_index");
+        if (indices && n < 3)  // VTK's reader frees twice on some of these; a face has at least 3 vertices
+          fail (path, "face " + std::to_string (i) + " has " + std::to_string (int (n)) + " vertices (at least 3)");
         for (std::uint64_t k = 0; k < std::uint64_t (n); ++k)
         {
           const double v = value (prop.type, what);
@@ -317,6 +320,14 @@ checkPlyFile (const std::string &path)
                             std::to_string (vertices) + " vertices");
         }
       }
+      if (!ascii)
+        continue;
+      while (p < end && blank (*p))
+        ++p;
+      if (p < end && *p != '\n')
+        fail (path, e.name + " " + std::to_string (i) + ": more values on its line than the header's properties");
+    }
+  return vertices;
 }
 
 void
@@ -388,7 +399,7 @@ checkObjFile (const std::string &path)
         char *end = nullptr;
         const long long i = std::strtoll (index.c_str (), &end, 10);
         if (index.empty () || *end != '\0')
-          fail (path, where + "face index '" + printableWord (word) +
+          fail (path, where + "face index '" + printable (word) +
                           "' is not v, v/t, v//n or v/t/n");
         const long long resolved = i < 0 ? (long long) (seen[part]) + i + 1 : i;
         if (i == 0 || resolved < 1 || resolved > (long long) (total[part]))
@@ -397,7 +408,7 @@ checkObjFile (const std::string &path)
         if (last)
           break;
         if (part == 2)
-          fail (path, where + "face index '" + printableWord (word) +
+          fail (path, where + "face index '" + printable (word) +
                           "' has more than three parts");
       }
     }
@@ -412,18 +423,18 @@ checkStlFile (const std::string &path)
   char head[256] = {0};
   f.read (head, sizeof head);
   const std::size_t got = std::size_t (f.gcount ());
-  // ASCII or binary as VTK's reader decides it (vtksys::SystemTools::DetectFileType: more than 5 % of the first 256
+  // ASCII or binary as VTK's reader decides it (vtksys::SystemTools::DetectFileType: 5 % or more of the first 256
   // bytes outside printable ASCII, tab, CR and LF is binary), whatever the file starts with: a "solid" header with
   // binary bytes after it is read as binary, with the triangle count of bytes 80-83.
   std::size_t text = 0;
   for (std::size_t i = 0; i < got; ++i)
   {
     const unsigned char c = static_cast<unsigned char> (head[i]);
-    text += c == '\n' || c == '\r' || c == '\t' || (c >= 0x20 && c <= 0x7e);
+    text += c == '\n' || c == '\r' || c == '\t' || (c >= 0x20 && c <= 0x7f);
   }
   if (got == 0)
     fail (path, "empty STL file");
-  if (double (got - text) / double (got) <= 0.05)
+  if (double (got - text) / double (got) < 0.05)
     return;  // ASCII: VTK's reader parses words and stops at the end
   if (size < 84)
     fail (path, "truncated STL (" + std::to_string (size) + " bytes, a binary STL has at least 84)");

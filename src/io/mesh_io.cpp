@@ -21,9 +21,12 @@ namespace pcl_neural_sdf
 void
 checkTriangleMesh (const pcl::PolygonMesh &mesh)
 {
+  // (PCL's conversion of an empty cloud takes &cloud[0] of an empty vector: checked first.)
+  if (std::size_t (mesh.cloud.width) * mesh.cloud.height == 0 || mesh.polygons.empty ())
+    throw std::invalid_argument ("the mesh is empty (no vertices or no faces)");
   pcl::PointCloud<pcl::PointXYZ> v;
   pcl::fromPCLPointCloud2 (mesh.cloud, v);
-  if (v.empty () || mesh.polygons.empty ())
+  if (v.empty ())
     throw std::invalid_argument ("the mesh is empty (no vertices or no faces)");
   for (const auto &p : v)
     if (!std::isfinite (p.x) || !std::isfinite (p.y) || !std::isfinite (p.z))

@@ -59,7 +59,8 @@ toPolygonMesh (vtkPolyData *poly)
     poly->GetPoint (i, p);
     cloud[std::size_t (i)] = pcl::PointXYZ (float (p[0]), float (p[1]), float (p[2]));
   }
-  pcl::toPCLPointCloud2 (cloud, mesh.cloud);
+  if (n > 0)  // (PCL's conversion takes &cloud[0])
+    pcl::toPCLPointCloud2 (cloud, mesh.cloud);
   if (!poly || !poly->GetPolys ())
     return mesh;
   auto ids = vtkSmartPointer<vtkIdList>::New ();

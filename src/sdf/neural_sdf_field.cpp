@@ -1,6 +1,7 @@
 #include "sdf/neural_sdf_field_impl.h"
 #include "sdf/losses.h"
 #include <pcl_neural_sdf/io/atomic_file.h>
+#include <pcl_neural_sdf/io/printable.h>
 
 #include <algorithm>
 #include <cctype>
@@ -139,14 +140,6 @@ NeuralSdfField::load (const std::string &path, const std::string &device)
   std::string line;
   if (!std::getline (f, line) || line != "PCL_NEURAL_SDF_FIELD 1")
     throw std::runtime_error (path + ": not a pcl_neural_sdf field file (bad magic line)");
-  // Header values in messages: at most 24 characters, control bytes as '?' (a garbage file never reaches the terminal).
-  auto shown = [] (const std::string &v) {
-    std::string t = v.substr (0, 24);
-    for (char &c : t)
-      if (!std::isprint (static_cast<unsigned char> (c)))
-        c = '?';
-    return t;
-  };
   std::map<std::string, std::string> header;
   while (std::getline (f, line) && line != "end_header")
   {
@@ -174,8 +167,8 @@ NeuralSdfField::load (const std::string &path, const std::string &device)
     };
     const double layers = count ("hidden_layers"), width = count ("hidden_width");
     if (std::isfinite (layers * width) && 4.0 * (std::max (0.0, layers - 1) * width * width + 4 * width) > remaining)
-      throw std::runtime_error (path + ": truncated: the header's network (" + shown (header["hidden_layers"]) + " x " +
-                                shown (header["hidden_width"]) + ") needs more bytes than the file holds");
+      throw std::runtime_error (path + ": truncated: the header's network (" + printable (header["hidden_layers"]) + " x " +
+                                printable (header["hidden_width"]) + ") needs more bytes than the file holds");
   }
   auto impl = std::make_shared<Impl> ();
   try
@@ -185,7 +178,7 @@ NeuralSdfField::load (const std::string &path, const std::string &device)
       char *end = nullptr;
       const double x = std::strtod (v.c_str (), &end);
       if (v.empty () || *end != '\0' || !std::isfinite (x))
-        throw std::runtime_error ("header " + k + " '" + shown (v) + "' is not a finite number");
+        throw std::runtime_error ("header " + k + " '" + printable (v) + "' is not a finite number");
       return x;
     };
     impl->norm.centre = Eigen::Vector3d (number ("centre_x"), number ("centre_y"), number ("centre_z"));
@@ -212,7 +205,7 @@ NeuralSdfField::load (const std::string &path, const std::string &device)
   char *count_end = nullptr;
   const std::size_t count = std::strtoul (count_text.c_str (), &count_end, 10);
   if (*count_end != '\0' || count_text[0] == '-')
-    throw std::runtime_error (path + ": header num_tensors '" + shown (count_text) + "' is not a count");
+    throw std::runtime_error (path + ": header num_tensors '" + printable (count_text) + "' is not a count");
   if (count != params.size ())
     throw std::runtime_error (path + ": tensor count " + std::to_string (count) + " does not match the architecture (" +
                               std::to_string (params.size ()) + ")");

@@ -2,13 +2,15 @@
 // malformed files; VTK's readers allocate whatever a header claims).
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 namespace pcl_neural_sdf
 {
 /** PLY (ASCII or binary, either byte order): the header well formed with a vertex element holding x, y, z, the element counts it claims within the bytes
   * present, every face index within the vertex count, numbers where numbers belong. */
-void checkPlyFile (const std::string &path);
+/** Returns the vertex count. ASCII data is checked a line per element, as the readers read it. */
+std::uint64_t checkPlyFile (const std::string &path);
 /** Binary STL: the triangle count of its header equal to what its size holds (ASCII STL passes). */
 void checkStlFile (const std::string &path);
 /** OBJ: every vertex three finite numbers, every face index (1-based, negative = relative) within the vertices. */

@@ -1,0 +1,12 @@
+// File bytes quoted in error messages.
+#pragma once
+
+#include <cstddef>
+#include <string>
+
+namespace pcl_neural_sdf
+{
+/** `bytes` for an error message: at most `max` characters, control and non-ASCII bytes as '?', so a garbage file
+  * never reaches the terminal raw. */
+std::string printable (const std::string &bytes, std::size_t max = 24);
+} // namespace pcl_neural_sdf
