@@ -174,13 +174,20 @@ checkPlyFile (const std::string &path)
     if (key == "end_header")
       break;
     if (key == "format")
+    {
+      if (!format.empty ())
+        fail (path, "PLY format line given twice");
       ls >> format;
+    }
     else if (key == "element")
     {
       PlyElement e;
       std::string n;
       ls >> e.name >> n;
-      e.count = count (path, n, "PLY element " + e.name + " count");
+      e.count = count (path, n, "PLY element " + printable (e.name) + " count");
+      for (const auto &other : elements)
+        if (other.name == e.name)
+          fail (path, "PLY element " + printable (e.name) + " declared twice");
       elements.push_back (e);
     }
     else if (key == "property")
