@@ -11,6 +11,7 @@
 #include <cctype>
 #include <cstdint>
 #include <map>
+#include <numeric>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -108,7 +109,37 @@ checkPcdHeader (const std::string &path)
     const double remaining = double (f.tellg () - here);
     double needed = 0;
     if (kind == "ascii")
-      needed = 2 * n_points - 1;
+    {
+      // A point a line (blank lines skipped, as PCL does), each of COUNT's values, numbers only: PCL's reader keeps
+      // the header's WIDTH whatever the lines hold, and its conversion then reads past the data.
+      const double values = std::accumulate (per.begin (), per.end (), 0.0);
+      f.clear ();
+      f.seekg (here);
+      double lines = 0;
+      for (std::string data; std::getline (f, data);)
+      {
+        std::istringstream ds (data);
+        double tokens = 0;
+        for (std::string tok; ds >> tok; ++tokens)
+        {
+          char *end = nullptr;
+          std::strtod (tok.c_str (), &end);
+          if (*end != '\0')
+            fail ("PCD data line " + shortNumber (lines + 1) + ": '" + printable (tok) + "' is not a number");
+        }
+        if (tokens == 0)
+          continue;
+        if (tokens != values)
+          fail ("PCD data line " + shortNumber (lines + 1) + " holds " + shortNumber (tokens) + " values, not " +
+                shortNumber (values));
+        if (++lines > n_points)
+          break;
+      }
+      if (lines != n_points)
+        fail ("the PCD header claims " + shortNumber (n_points) + " points, the data holds " +
+              (lines > n_points ? "more" : shortNumber (lines)));
+      return;
+    }
     else if (kind == "binary")
       needed = n_points * point_bytes;
     else if (kind == "binary_compressed")
