@@ -208,6 +208,9 @@ checkPlyFile (const std::string &path)
         p.type = t, ls >> p.name;
       if (!plyTypeSize (p.type))
         fail (path, "unknown PLY property type '" + printable (p.type) + "'");
+      for (const auto &other : elements.back ().properties)
+        if (other.name == p.name)
+          fail (path, "PLY property " + printable (p.name) + " declared twice in element " + printable (elements.back ().name));
       elements.back ().properties.push_back (p);
     }
     else if (key != "comment" && key != "obj_info" && !key.empty ())
