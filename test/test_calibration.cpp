@@ -583,6 +583,23 @@ TEST (TargetCalibration, DegenerateInputIsAnErrorOrAWarning)
     flagged = std::string (e.what ()).find ("rotate") != std::string::npos;
   }
   EXPECT_TRUE (flagged);
+  // Every frame in one pose: any calibration puts the points on one plane, an exact fit of nothing (rms 0). It was
+  // reported as well conditioned (σ = 0 from zero residuals) and its config written; the Jacobian's rank says it.
+  auto same_pose = simulatedTargetFrames (truth, 20, 0.0, 0.5, true, 15);
+  for (auto &f : same_pose)
+  {
+    f.probe_to_tracker = same_pose.front ().probe_to_tracker;
+    f.reference_to_tracker = same_pose.front ().reference_to_tracker;
+  }
+  try
+  {
+    calibratePlane (same_pose, truth);
+    ADD_FAILURE () << "a plane calibration from one pose was accepted";
+  }
+  catch (const std::invalid_argument &e)
+  {
+    EXPECT_NE (std::string (e.what ()).find ("degenerate"), std::string::npos) << e.what ();
+  }
   const std::string csv = ::testing::TempDir () + "pns_points_bad.csv";
   std::ofstream (csv) << "frame,u,v,...\n1,2,3,nan\n";
   EXPECT_THROW (readTrackedImagePointsCsv (csv), std::runtime_error);

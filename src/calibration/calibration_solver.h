@@ -7,6 +7,7 @@
 #include <ceres/rotation.h>
 
 #include <Eigen/Core>
+#include <Eigen/SVD>
 
 #include <algorithm>
 #include <cmath>
@@ -57,8 +58,42 @@ struct Uncertainty
 {
   std::vector<double> stddev;  ///< per parameter block, its diagonal, in block order; empty when rank deficient
   bool poorly_conditioned = false;
+  /** The Jacobian's rank is below the free parameters: the data cannot determine the calibration (e.g. every frame in
+    * one pose), however small the residuals; an exact fit of such data reports σ = 0 and rms 0. */
+  bool rank_deficient = false;
   std::string note;
 };
+
+/** The rank of the problem's Jacobian over its free (non-constant) parameter blocks, in their tangent spaces
+  * (singular values above 10⁻⁹ of the largest, columns scaled to unit norm so that mm and radians do not decide it),
+  * and in `columns` how many free parameters there are. */
+inline int
+jacobianRank (ceres::Problem &problem, int &columns)
+{
+  ceres::Problem::EvaluateOptions eo;
+  std::vector<double *> all;
+  problem.GetParameterBlocks (&all);
+  for (double *b : all)
+    if (!problem.IsParameterBlockConstant (b))
+      eo.parameter_blocks.push_back (b);
+  ceres::CRSMatrix crs;
+  columns = 0;
+  if (!problem.Evaluate (eo, nullptr, nullptr, nullptr, &crs))
+    return 0;
+  columns = crs.num_cols;
+  Eigen::MatrixXd j = Eigen::MatrixXd::Zero (crs.num_rows, crs.num_cols);
+  for (int r = 0; r < crs.num_rows; ++r)
+    for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k)
+      j (r, crs.cols[k]) = crs.values[k];
+  for (int c = 0; c < j.cols (); ++c)
+    if (j.col (c).norm () > 0)
+      j.col (c) /= j.col (c).norm ();
+  const Eigen::VectorXd sv = Eigen::JacobiSVD<Eigen::MatrixXd> (j).singularValues ();
+  int rank = 0;
+  for (Eigen::Index i = 0; i < sv.size (); ++i)
+    rank += sv[0] > 0 && sv[i] > 1e-9 * sv[0];
+  return rank;
+}
 
 /** `blocks`: (pointer, size) in report order; the first three are the angle-axis, then the translation (3), then
   * the scales (sx, sy[, shear]) when they are estimated. σ² = Σ residual² / (residuals − parameters) scales (JᵀJ)⁻¹. */
@@ -77,6 +112,16 @@ calibrationUncertainty (ceres::Problem &problem, const std::vector<std::pair<dou
     pairs.push_back ({b.first, b.first});
   const double sigma2 = sum_squares / std::max (1.0, double (residuals) - free_parameters);
   std::ostringstream note;
+  int columns = 0;
+  const int rank = jacobianRank (problem, columns);
+  if (rank < columns)
+  {
+    u.poorly_conditioned = u.rank_deficient = true;
+    note << "the poses determine only " << rank << " of the " << columns
+         << " parameters (e.g. every frame in one pose, or no rotation): rotate and move the probe between frames";
+    u.note = note.str ();
+    return u;
+  }
   if (!cov.Compute (pairs, &problem))
   {
     u.poorly_conditioned = true;

@@ -203,6 +203,8 @@ calibratePointTarget (const std::vector<TrackedImagePoints> &frames, const Targe
   }
   finish (res, errors);
   const detail::Uncertainty u = detail::calibrationUncertainty (problem, {{aa, 3}, {t, 3}, {s, 2}, {target, 3}}, sum2, 3 * n, 11, s);
+  if (u.rank_deficient)
+    throw std::invalid_argument ("point-target calibration is degenerate: " + u.note);
   res.parameter_stddev = u.stddev;
   res.poorly_conditioned = u.poorly_conditioned;
   res.conditioning_note = u.note;
@@ -270,6 +272,8 @@ calibratePlane (const std::vector<TrackedImagePoints> &frames, const ImageToProb
   finish (res, errors);
   // 11 free parameters: the normal has 2 on the sphere, its 3 ambient variances are reported.
   const detail::Uncertainty u = detail::calibrationUncertainty (problem, {{aa, 3}, {t, 3}, {s, 2}, {normal, 3}}, sum2, n, 11, s);
+  if (u.rank_deficient)
+    throw std::invalid_argument ("plane calibration is degenerate: " + u.note);
   res.parameter_stddev = u.stddev;
   res.poorly_conditioned = u.poorly_conditioned;
   res.conditioning_note = u.note;
