@@ -177,13 +177,18 @@ checkPlyFile (const std::string &path)
     {
       if (!format.empty ())
         fail (path, "PLY format line given twice");
-      ls >> format;
+      std::string version;
+      ls >> format >> version;
+      if (version != "1.0")
+        fail (path, "PLY version '" + printable (version) + "' is not 1.0");
     }
     else if (key == "element")
     {
       PlyElement e;
       std::string n;
       ls >> e.name >> n;
+      if (e.name.empty () || !std::isalpha (static_cast<unsigned char> (e.name[0])))
+        fail (path, "PLY element name '" + printable (e.name) + "' is not a name");
       e.count = count (path, n, "PLY element " + printable (e.name) + " count");
       for (const auto &other : elements)
         if (other.name == e.name)
@@ -216,6 +221,9 @@ checkPlyFile (const std::string &path)
     else if (key != "comment" && key != "obj_info" && !key.empty ())
       fail (path, "unexpected PLY header line starting '" + printable (line) + "'");
   }
+  for (const auto &e : elements)  // VTK's reader frees garbage for an element without properties
+    if (e.properties.empty ())
+      fail (path, "PLY element " + printable (e.name) + " has no properties");
   if (format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian")
     fail (path, "unknown PLY format '" + printable (format) + "'");
   // PCL's and VTK's readers index the x, y, z of a "vertex" element without looking whether there is one.
