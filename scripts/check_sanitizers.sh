@@ -19,7 +19,8 @@ cmake --build $B -j"$(nproc)" > $B.build.log 2>&1 || { tail -30 $B.build.log; ex
 export ASAN_OPTIONS="detect_leaks=0:abort_on_error=0:halt_on_error=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 ctest_args=("$@")
-[ ${#ctest_args[@]} -gt 0 ] || ctest_args=(-j2)
+# PackageConfig links a plain consumer against the instrumented library: it needs the same -fsanitize flags.
+[ ${#ctest_args[@]} -gt 0 ] || ctest_args=(-j2 -E PackageConfig)
 (cd $B && ctest --timeout 3000 --output-on-failure "${ctest_args[@]}") > $B/ctest.log 2>&1
 tests_rc=$?
 PNS_BUILD=$B bash scripts/run_example.sh out/example-san > $B/example.log 2>&1
