@@ -12,6 +12,7 @@ endif()
 option(PCL_NEURAL_SDF_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(PCL_NEURAL_SDF_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
 option(PCL_NEURAL_SDF_BUILD_TOOLS "Build the pcl_* command-line tools" ON)
+option(PCL_NEURAL_SDF_BUILD_EXAMPLES "Build the example programs of examples/" ON)
 option(PCL_NEURAL_SDF_FUZZ "Build the libFuzzer binaries of test/fuzz (clang; see scripts/fuzz.sh)" OFF)
 
 include(GNUInstallDirs)
@@ -31,18 +32,33 @@ set(PNS_WARNINGS -Wall -Wextra)
 
 # ---- the library -----------------------------------------------------------------------------
 add_library(pcl_neural_sdf SHARED
+  src/mesh/triangle_mesh.cpp
+  src/mesh/weld.cpp
+  src/mesh/components.cpp
+  src/mesh/vtk_poly_data.cpp
+  src/mesh/vtk_messages.cpp
+  src/mesh/marching_cubes.cpp
   src/io/atomic_file.cpp
+  src/io/file_read.cpp
   src/io/printable.cpp
-  src/io/vtk_messages.cpp
   src/io/mesh_file_check.cpp
   src/io/mesh_io.cpp
   src/io/legacy_vtk_mesh.cpp
-  src/io/vtk_poly_data.cpp
+  src/io/poly_data_file.cpp
   src/io/cloud_io.cpp
+  src/io/xml_file.cpp
+  src/io/tracked_sequence.cpp
+  src/io/metaimage_sequence.cpp
+  src/io/nrrd_sequence.cpp
+  src/io/png_sequence.cpp
+  src/io/plus_config.cpp
+  src/io/fcal_results.cpp
+  src/io/tracked_points_csv.cpp
   src/sdf/neural_sdf_options.cpp
   src/sdf/query_sampling.cpp
   src/sdf/normalisation.cpp
   src/sdf/sdf_network.cpp
+  src/sdf/losses.cpp
   src/sdf/neural_sdf_field.cpp
   src/sdf/neural_sdf_trainer.cpp
   src/meshing/sdf_mesher.cpp
@@ -51,14 +67,18 @@ add_library(pcl_neural_sdf SHARED
   src/evaluation/gaussian_curvature.cpp
   src/evaluation/contour_overlap.cpp
   src/evaluation/render.cpp
+  src/evaluation/distance_colour.cpp
+  src/evaluation/mesh_alignment.cpp
   src/meshing/iso_surface.cpp
-  src/freehand/tracked_sequence.cpp
+  src/freehand/tracking_jumps.cpp
   src/freehand/mask_to_points.cpp
   src/freehand/majority_occupancy.cpp
+  src/freehand/mask_sequence.cpp
   src/filters/voxel_occupancy.cpp
   src/simulation/phantom.cpp
   src/simulation/sweep_simulator.cpp
   src/surface/neural_implicit_surface.cpp
+  src/reconstruction/freehand_reconstruction.cpp
 )
 add_library(pcl_neural_sdf::pcl_neural_sdf ALIAS pcl_neural_sdf)
 target_include_directories(pcl_neural_sdf
@@ -69,6 +89,8 @@ target_include_directories(pcl_neural_sdf
 target_include_directories(pcl_neural_sdf SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
 target_compile_definitions(pcl_neural_sdf PUBLIC ${PCL_DEFINITIONS})
 target_compile_options(pcl_neural_sdf PRIVATE ${PNS_WARNINGS})
+# GCC 12 reports a false -Warray-bounds inside Eigen's Umeyama (used by PCL's ICP), inlined into our code.
+set_source_files_properties(src/evaluation/mesh_alignment.cpp PROPERTIES COMPILE_OPTIONS -Wno-array-bounds)
 # LibTorch, VTK, Ceres and OpenMP are private: public headers never include them (pimpl).
 target_link_libraries(pcl_neural_sdf
   PUBLIC  ${PCL_LIBRARIES} Eigen3::Eigen
@@ -104,9 +126,14 @@ if(PCL_NEURAL_SDF_BUILD_TOOLS)
     target_link_libraries(${tool} PRIVATE pns_tool_common)
   endforeach()
   target_link_libraries(pcl_us_calibrate PRIVATE pcl_neural_sdf_calibration)
-  # GCC 12 reports a false -Warray-bounds inside Eigen's Umeyama (used by PCL's ICP), inlined into our code.
-  target_compile_options(pcl_mesh_distance PRIVATE -Wno-array-bounds)
   install(TARGETS ${PNS_TOOLS} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
+
+# ---- examples: the library used from C++, as a user would ------------------------------------------
+if(PCL_NEURAL_SDF_BUILD_EXAMPLES)
+  add_executable(freehand_to_mesh examples/freehand_to_mesh.cpp)
+  target_compile_options(freehand_to_mesh PRIVATE ${PNS_WARNINGS})
+  target_link_libraries(freehand_to_mesh PRIVATE pcl_neural_sdf)
 endif()
 
 # The readers' fuzz targets (test/fuzz/fuzz_targets.cpp): replayed by the tests, fuzzed by scripts/fuzz.sh.

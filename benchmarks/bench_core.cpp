@@ -7,6 +7,8 @@
 #include "test_shapes.h"
 
 #include <pcl_neural_sdf/evaluation/surface_distance.h>
+#include <pcl_neural_sdf/reconstruction/freehand_reconstruction.h>
+#include <pcl_neural_sdf/simulation/sweep_simulator.h>
 #include <pcl_neural_sdf/sdf/neural_sdf_trainer.h>
 #include <pcl_neural_sdf/sdf/query_sampling.h>
 #include <pcl_neural_sdf/surface/neural_implicit_surface.h>
@@ -123,6 +125,34 @@ BM_SurfaceDistance1M (benchmark::State &state)
 }
 } // namespace
 
+/** The freehand input stage through the library (FreehandReconstruction): the README's vertebra sweep → Eq. 1 →
+  * majority-vote voxels at 0.5 mm → ISO-surface (the neural method's time is trainingStep × its iterations). */
+void
+BM_FreehandIsoVertebra (benchmark::State &state)
+{
+  const SimulatedSweep sw = simulateSweep (*Phantom::builtIn ("vertebra"), SweepSettings ());
+  TrackedSequence seq = sw.sequence;
+  for (auto &f : seq.frames)
+  {
+    f.transforms["ImageToProbe"] = sw.image_to_probe_reported;
+    f.transform_ok["ImageToProbe"] = true;
+  }
+  const MaskSequence ms = makeMaskSequence (seq, "vertebra", MaskSequenceOptions ());
+  for (auto _ : state)
+  {
+    FreehandReconstruction r;
+    r.setOptions (FreehandReconstructionOptions::preset ("iso"));
+    r.setInputSequence (ms);
+    pcl::PolygonMesh mesh;
+    r.reconstruct (mesh);
+    state.counters["voxels"] = double (r.getReport ().voxels);
+    state.counters["eq1_s"] = r.getReport ().seconds ("eq1");
+    state.counters["voxelising_s"] = r.getReport ().seconds ("voxelising");
+    state.counters["meshing_s"] = r.getReport ().seconds ("meshing");
+  }
+}
+
+BENCHMARK (BM_FreehandIsoVertebra)->Unit (benchmark::kMillisecond)->Iterations (2);
 BENCHMARK (BM_SurfaceDistance1M)->Unit (benchmark::kMillisecond)->Iterations (1);
 BENCHMARK_CAPTURE (trainingStep, funsr, std::string ("funsr"))->UseManualTime ()->Unit (benchmark::kMillisecond)->Iterations (3);
 BENCHMARK_CAPTURE (trainingStep, neural_pull, std::string ("neural_pull"))->UseManualTime ()->Unit (benchmark::kMillisecond)->Iterations (3);

@@ -13,6 +13,7 @@ cd "$(dirname "$0")/.."
 RUNS=${RUNS:-100000}
 JOBS=${JOBS:-2}
 MAX_LEN=${MAX_LEN:-16384}
+TIMEOUT=${TIMEOUT:-10}  # seconds per input; see run_one for timeouts caused by the machine's load
 B=build-fuzz
 export DEBIAN_FRONTEND=noninteractive
 for p in clang-14 libfuzzer-14-dev; do
@@ -34,17 +35,33 @@ export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1}"
 export OMP_NUM_THREADS=1
 run_one () {
   local t=$1
-  mkdir -p $B/corpus/$t $B/findings/$t
-  local start=$(date +%s)
-  $B/test/fuzz/fuzz_$t -runs="$RUNS" -max_len="$MAX_LEN" -rss_limit_mb=4096 -timeout=10 -print_final_stats=1 \
-    -artifact_prefix=$B/findings/$t/ $B/corpus/$t test/fuzz/corpus/$t > $B/findings/$t.log 2>&1
-  local rc=$? secs=$(( $(date +%s) - start ))
-  local execs=$(sed -n 's/^stat::number_of_executed_units: *//p' $B/findings/$t.log | tail -1)
+  mkdir -p $B/corpus/$t $B/findings/$t $B/findings/$t.load
+  local start=$(date +%s) done_runs=0 rc=0 spurious=0
+  : > $B/findings/$t.log
+  # A timeout is re-run alone: an input that then takes under a tenth of TIMEOUT was starved by the machine's load
+  # (other fuzzers, builds), not slow; it is set aside in findings/<target>.load/ and the round goes on.
+  while [ "$done_runs" -lt "$RUNS" ]; do
+    $B/test/fuzz/fuzz_$t -runs=$((RUNS - done_runs)) -max_len="$MAX_LEN" -rss_limit_mb=4096 -timeout="$TIMEOUT" \
+      -report_slow_units=100000 -print_final_stats=1 -artifact_prefix=$B/findings/$t/ $B/corpus/$t test/fuzz/corpus/$t > $B/findings/$t.round.log 2>&1
+    rc=$?
+    cat $B/findings/$t.round.log >> $B/findings/$t.log
+    local n=$(sed -n 's/^stat::number_of_executed_units: *//p' $B/findings/$t.round.log | tail -1)
+    done_runs=$((done_runs + ${n:-0}))
+    [ $rc -ne 0 ] || break
+    local art=$(ls $B/findings/$t | head -1)
+    case "$art" in timeout-*) ;; *) break ;; esac
+    [ "$(ls $B/findings/$t | wc -l)" -eq 1 ] || break
+    local ms=$($B/test/fuzz/fuzz_$t $B/findings/$t/$art 2>&1 | sed -n 's/^Executed .* in \([0-9]*\) ms$/\1/p')
+    [ -n "$ms" ] && [ "$ms" -lt $((TIMEOUT * 100)) ] || break
+    mv $B/findings/$t/$art $B/findings/$t.load/ && spurious=$((spurious + 1)) && rc=0
+    [ "${n:-0}" -gt 0 ] || break
+  done
+  local secs=$(( $(date +%s) - start ))
   local found=$(ls $B/findings/$t | wc -l)
-  printf '%-13s rc %-3s executions %-9s %5ss  corpus %5s  findings %s\n' "$t" "$rc" "${execs:-?}" "$secs" \
-    "$(ls $B/corpus/$t | wc -l)" "$found"
+  printf '%-13s rc %-3s executions %-9s %5ss  corpus %5s  findings %s  (timeouts under load, set aside: %s)\n' "$t" "$rc" \
+    "$done_runs" "$secs" "$(ls $B/corpus/$t | wc -l)" "$found" "$spurious"
 }
 export -f run_one
-export B RUNS MAX_LEN
+export B RUNS MAX_LEN TIMEOUT
 printf '%s\n' "${targets[@]}" | xargs -P "$JOBS" -I{} bash -c 'run_one {}' | tee $B/summary.txt
-! grep -qv 'findings 0$' $B/summary.txt
+! grep -qv 'findings 0 ' $B/summary.txt

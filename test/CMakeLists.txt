@@ -1,47 +1,47 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# test/ mirrors the library's modules: one test program per folder (test/<module>/test_<topic>.cpp).
+set(PNS_SHARED_PLUS "${PROJECT_SOURCE_DIR}/../shared/data/plus")  # real PLUS data beside the checkout; tests skip without it
+function(pns_test name)
+  add_executable(${name} ${ARGN})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE pcl_neural_sdf GTest::gtest_main)
+  target_compile_options(${name} PRIVATE ${PNS_WARNINGS})
+  target_compile_definitions(${name} PRIVATE PNS_SHARED_DATA="${PNS_SHARED_PLUS}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+endfunction()
+
+pns_test(test_io io/test_io.cpp io/test_sequence_io.cpp)
+pns_test(test_filters filters/test_voxel_occupancy.cpp)
+pns_test(test_freehand freehand/test_eq1.cpp freehand/test_majority_occupancy.cpp)
+pns_test(test_sdf sdf/test_sampling.cpp sdf/test_field.cpp)
 # test_losses reaches into the library's internal LibTorch headers; the others use the public API only.
-add_executable(test_losses test_losses.cpp)
+pns_test(test_losses sdf/test_losses.cpp)
 target_include_directories(test_losses PRIVATE ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(test_losses PRIVATE pcl_neural_sdf ${TORCH_LIBRARIES} GTest::gtest_main)
+target_link_libraries(test_losses PRIVATE ${TORCH_LIBRARIES})
+pns_test(test_evaluation evaluation/test_topology.cpp evaluation/test_surface_distance.cpp evaluation/test_curvature.cpp
+  evaluation/test_contour_overlap.cpp)
+pns_test(test_meshing meshing/test_iso_surface.cpp)
+pns_test(test_surface surface/test_neural_implicit_surface.cpp surface/test_torus_end_to_end.cpp)
+pns_test(test_simulation simulation/test_sweep_simulator.cpp simulation/test_phantom.cpp)
+pns_test(test_reconstruction reconstruction/test_freehand_reconstruction.cpp)
 
-add_executable(test_core test_core.cpp)
-target_link_libraries(test_core PRIVATE pcl_neural_sdf GTest::gtest_main)
-
-add_executable(test_reconstruction test_reconstruction.cpp)
-target_link_libraries(test_reconstruction PRIVATE pcl_neural_sdf GTest::gtest_main)
-
-add_executable(test_evaluation test_evaluation.cpp)
-target_link_libraries(test_evaluation PRIVATE pcl_neural_sdf GTest::gtest_main)
-
-add_executable(test_freehand test_freehand.cpp)
-target_link_libraries(test_freehand PRIVATE pcl_neural_sdf GTest::gtest_main)
-# Real PLUS data lives beside the checkout (../shared); the tests skip when it is absent.
-target_compile_definitions(test_freehand PRIVATE PNS_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data/plus")
-
-add_executable(test_calibration test_calibration.cpp)
-target_link_libraries(test_calibration PRIVATE pcl_neural_sdf_calibration GTest::gtest_main)
-target_compile_definitions(test_calibration PRIVATE PNS_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data/plus"
-  PCL_US_CALIBRATE_TOOL="$<TARGET_FILE:pcl_us_calibrate>")
+pns_test(test_calibration calibration/test_calibration.cpp)
+target_link_libraries(test_calibration PRIVATE pcl_neural_sdf_calibration)
+target_compile_definitions(test_calibration PRIVATE PCL_US_CALIBRATE_TOOL="$<TARGET_FILE:pcl_us_calibrate>")
 add_dependencies(test_calibration pcl_us_calibrate)
 
-add_executable(test_tools test_tools.cpp)
-target_link_libraries(test_tools PRIVATE pcl_neural_sdf GTest::gtest_main)
+# The tools' command-line contract.
+pns_test(test_tools tools/test_tools.cpp)
 target_compile_definitions(test_tools PRIVATE PCL_NEURAL_SURFACE_TOOL="$<TARGET_FILE:pcl_neural_surface>"
   PCL_US_SIMULATE_TOOL="$<TARGET_FILE:pcl_us_simulate>" PCL_US_RECONSTRUCT_TOOL="$<TARGET_FILE:pcl_us_reconstruct>"
   PCL_ISO_SURFACE_TOOL="$<TARGET_FILE:pcl_iso_surface>" PCL_MESH_DISTANCE_TOOL="$<TARGET_FILE:pcl_mesh_distance>"
   PCL_MESH_TOPOLOGY_TOOL="$<TARGET_FILE:pcl_mesh_topology>" PCL_MESH_CURVATURE_TOOL="$<TARGET_FILE:pcl_mesh_curvature>"
   PCL_CONTOUR_OVERLAP_TOOL="$<TARGET_FILE:pcl_contour_overlap>" PCL_MESH_RENDER_TOOL="$<TARGET_FILE:pcl_mesh_render>"
-  PCL_US_CALIBRATE_TOOL="$<TARGET_FILE:pcl_us_calibrate>" PNS_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data/plus")
+  PCL_US_CALIBRATE_TOOL="$<TARGET_FILE:pcl_us_calibrate>")
 add_dependencies(test_tools pcl_neural_surface pcl_us_simulate pcl_us_reconstruct pcl_iso_surface pcl_mesh_distance
   pcl_mesh_topology pcl_mesh_curvature pcl_contour_overlap pcl_mesh_render pcl_us_calibrate)
-
-foreach(t test_losses test_core test_reconstruction test_evaluation test_freehand test_calibration test_tools)
-  target_compile_options(${t} PRIVATE ${PNS_WARNINGS})
-  target_include_directories(${t} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
-endforeach()
 
 # The installed package works for another CMake project.
 add_test(NAME PackageConfig.FindPackageAndLink
@@ -59,8 +59,11 @@ foreach(t ${PNS_FUZZ_TARGETS})
   set_tests_properties(FuzzReplay.${t} PROPERTIES PASS_REGULAR_EXPRESSION "no crash" ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
 endforeach()
 
-# Tests that mirror the library's modules (test/<module>/test_<topic>.cpp) call the library directly.
-add_executable(test_io io/test_io.cpp)
-target_link_libraries(test_io PRIVATE pcl_neural_sdf GTest::gtest_main)
-target_compile_options(test_io PRIVATE ${PNS_WARNINGS})
-gtest_discover_tests(test_io DISCOVERY_TIMEOUT 60)
+# The C++ example (examples/freehand_to_mesh.cpp) on a simulated sweep: sequence → mesh → distance to the truth.
+if(TARGET freehand_to_mesh AND TARGET pcl_us_simulate)
+  add_test(NAME Example.FreehandToMesh
+    COMMAND ${CMAKE_COMMAND} -DSIMULATE=$<TARGET_FILE:pcl_us_simulate> -DEXAMPLE=$<TARGET_FILE:freehand_to_mesh>
+            -DWORK=${CMAKE_CURRENT_BINARY_DIR}/example_work -P ${CMAKE_CURRENT_SOURCE_DIR}/example_check.cmake)
+  set_tests_properties(Example.FreehandToMesh PROPERTIES PASS_REGULAR_EXPRESSION "CD-L1 0\\.[0-9]+ mm.*1 component\\(s\\), genus 0"
+    ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+endif()

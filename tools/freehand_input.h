@@ -1,12 +1,11 @@
-// Freehand input shared by the tools: sequence (+ config) → Eq. 1 → voxel grid (pcl_us_reconstruct, pcl_iso_surface);
-// sequence + calibration + pixel selection alone (pcl_contour_overlap, pcl_us_calibrate -mode self).
+// The freehand options of the tools (-config … -occupancy) as the library's FreehandReconstructionOptions, and the
+// printing of what FreehandReconstruction does (pcl_us_reconstruct, pcl_iso_surface, pcl_contour_overlap,
+// pcl_us_calibrate -mode self).
 #pragma once
 
 #include "neural_options.h"
 
-#include <pcl_neural_sdf/filters/voxel_occupancy.h>
-#include <pcl_neural_sdf/freehand/majority_occupancy.h>
-#include <pcl_neural_sdf/freehand/mask_to_points.h>
+#include <pcl_neural_sdf/reconstruction/freehand_reconstruction.h>
 
 namespace pcl_neural_sdf
 {
@@ -14,40 +13,31 @@ namespace tools
 {
 /** The options of a tracked mask sequence: calibration (-config), output frame, frame interval, pixel selection. */
 std::vector<OptionDoc> maskSequenceOptionDocs ();
-/** maskSequenceOptionDocs () and the voxel grid's. */
+/** maskSequenceOptionDocs () and the voxel grid's (-grid … -save_volume). */
 std::vector<OptionDoc> freehandOptionDocs ();
 
-struct MaskSequence
-{
-  TrackedSequence sequence;
-  MaskToPointCloud mapper;         ///< ImageToProbe, frame, interval and pixel selection from the options
-  std::string calibration_source;  ///< the file the ImageToProbe came from (config or sequence)
-};
+MaskSequenceOptions parseMaskSequenceOptions (int argc, char **argv);
+/** The voxel grid's options; `input` decides what -occupancy's default means (majority for a sequence). */
+VoxelisationOptions parseVoxelisationOptions (int argc, char **argv);
 
-/** A tracked sequence (.mha/.nrrd) and its calibration (-config, or an ImageToProbe field) with the mask options.
-  * Throws ToolError naming the file on any problem. */
+/** -save_cloud and -save_volume, checked writable when parsed; written by saveFreehandOutputs once the run has
+  * succeeded, so a failed run leaves existing side outputs as they were. */
+struct FreehandSideOutputs
+{
+  std::string save_cloud, save_volume;
+};
+FreehandSideOutputs parseFreehandSideOutputs (int argc, char **argv);
+void saveFreehandOutputs (const FreehandReconstruction &r, const FreehandSideOutputs &out);
+
+/** Phase lines on stderr through `timer` (which also keeps their seconds for -json). */
+FreehandReconstruction::PhaseEvents phasePrinter (PhaseTimer &timer);
+/** "warning: …" on stderr for each of the run's warnings (tracking jumps). */
+void printWarnings (const std::vector<std::string> &warnings);
+
+/** The sequence and its mapper per the -config … -labels options, timed as "loading"; warnings printed. */
 MaskSequence loadMaskSequence (int argc, char **argv, const std::string &input, PhaseTimer &timer);
 
-struct FreehandInput
-{
-  pcl::PointCloud<pcl::PointXYZ>::Ptr raw;     ///< Eq. 1 points (or the input cloud)
-  pcl::PointCloud<pcl::PointXYZ>::Ptr voxels;  ///< the volumetric (or surface) point cloud
-  OccupancyVolume volume;
-  MaskToPointCloud::Stats stats;
-  std::size_t min_component = 0;               ///< the -min_component in use (voxels)
-  std::string occupancy = "union";             ///< -occupancy: union | majority
-  bool from_sequence = false;
-  std::string save_cloud, save_volume;         ///< -save_cloud, -save_volume (checked writable, not yet written)
-};
-
-/** A tracked sequence (.mha/.nrrd, with -config or an ImageToProbe field) or a point cloud → voxelised cloud, per the
-  * freehand options. Prints what it did; throws ToolError naming the file on any problem. */
-FreehandInput loadFreehandInput (int argc, char **argv, const std::string &input, PhaseTimer &timer);
-
-/** Writes -save_cloud and -save_volume (each to a temporary name, then renamed): called once the run has succeeded,
-  * so a failed run leaves existing side outputs as they were. */
-void saveFreehandOutputs (const FreehandInput &in);
-
-void addFreehandJson (Json &j, const FreehandInput &in, int argc, char **argv);
+/** "input_cloud": frames, points, voxels, grid, filter settings of the run. */
+void addFreehandJson (Json &j, const FreehandReconstruction &r);
 } // namespace tools
 } // namespace pcl_neural_sdf

@@ -1,8 +1,6 @@
 // pcl_iso_surface: the ISO-surface baseline — voxel occupancy → closing → Gaussian → marching cubes (mm).
 #include "freehand_input.h"
 
-#include <pcl_neural_sdf/meshing/iso_surface.h>
-
 #include <cstdio>
 
 using namespace pcl_neural_sdf;
@@ -13,9 +11,9 @@ namespace
 std::vector<OptionDoc>
 optionDocs ()
 {
-  std::vector<OptionDoc> d{integerOption ("-hole_radius", 1, "morphological closing radius, voxels (0 = off)", 0, 50),
-                           numberOption ("-sigma", 1, "Gaussian smoothing, voxels (0 = off)", 0, 50),
-                           numberOption ("-iso", 0.5, "iso-level on the smoothed occupancy (0..1)", 0, 1), spaceOptionDoc ()};
+  std::vector<OptionDoc> d{integerOption ("-hole_radius", IsoSurfaceOptions ().hole_radius, "morphological closing radius, voxels (0 = off)", 0, 50),
+                           numberOption ("-sigma", IsoSurfaceOptions ().sigma, "Gaussian smoothing, voxels (0 = off)", 0, 50),
+                           numberOption ("-iso", IsoSurfaceOptions ().iso_level, "iso-level on the smoothed occupancy (0..1)", 0, 1), spaceOptionDoc ()};
   for (const auto &v : freehandOptionDocs ())
     d.push_back (v);
   for (const auto &v : commonOptionDocs ())
@@ -29,50 +27,42 @@ run (int argc, char **argv)
 {
   const auto docs = optionDocs ();
   rejectUnknown (argc, argv, docs);
-  int hole_radius = 1;
-  double sigma = 1.0, iso_level = 0.5;
-  std::string json_path;
-  parseValue (argc, argv, "-hole_radius", hole_radius);
-  parseValue (argc, argv, "-sigma", sigma);
-  std::string space = "none";
+  FreehandReconstructionOptions options = FreehandReconstructionOptions::preset ("iso");
+  std::string json_path, space = "none";
+  parseValue (argc, argv, "-hole_radius", options.iso.hole_radius);
+  parseValue (argc, argv, "-sigma", options.iso.sigma);
   parseValue (argc, argv, "-space", space);
-  parseValue (argc, argv, "-iso", iso_level);
+  parseValue (argc, argv, "-iso", options.iso.iso_level);
   parseValue (argc, argv, "-json", json_path);
-  if (!(iso_level > 0 && iso_level < 1))
+  if (!(options.iso.iso_level > 0 && options.iso.iso_level < 1))
     throw ToolError ("option -iso must be in (0, 1)");
+  options.input = parseMaskSequenceOptions (argc, argv);
+  options.voxels = parseVoxelisationOptions (argc, argv);
   const auto files = positionalArguments (argc, argv, docs);
   if (files.size () != 2)
     throw ToolError ("expected an input sequence (or cloud) and an output mesh (see -h)");
   checkWritable (files[1], meshExtensions ());
   if (!json_path.empty ())
     checkWritable (json_path, {".json"});
+  const FreehandSideOutputs side = parseFreehandSideOutputs (argc, argv);
   PhaseTimer timer;
-  const FreehandInput in = loadFreehandInput (argc, argv, files[0], timer);
-  OccupancyIsoSurface iso;
-  iso.setHoleFillingRadius (hole_radius);
-  iso.setGaussianSigma (sigma);
-  iso.setIsoLevel (iso_level);
+  FreehandReconstruction r;
+  r.setOptions (options);
+  r.setPhaseEvents (phasePrinter (timer));
+  r.loadInput (files[0]);
+  printWarnings (r.getReport ().warnings);
   pcl::PolygonMesh mesh;
-  timer.start ("meshing", "ISO-surface");
-  try
-  {
-    iso.reconstruct (in.volume, mesh);
-  }
-  catch (const std::exception &e)
-  {
-    throw ToolError (files[0] + ": " + e.what ());
-  }
-  timer.stop ();
+  r.reconstruct (mesh);
   const MeshTopology topo = reportMesh (mesh);
   timer.start ("saving", "Saving " + files[1]);
   saveMesh (files[1], mesh, space);
   timer.stop ();
-  saveFreehandOutputs (in);
+  saveFreehandOutputs (r, side);
   if (!json_path.empty ())
   {
     Json j, counts, timings;
     j.set ("tool", "pcl_iso_surface").set ("input", files[0]).set ("output", files[1]);
-    addFreehandJson (j, in, argc, argv);
+    addFreehandJson (j, r);
     addTopologyJson (counts, topo);
     for (const auto &kv : timer.phases ())
       timings.set (kv.first, kv.second);

@@ -89,8 +89,7 @@ run (int argc, char **argv)
     saveText (kde, kdes.str ());
   if (!vcsv.empty ())
   {
-    pcl::PointCloud<pcl::PointXYZ> v;
-    pcl::fromPCLPointCloud2 (mesh.cloud, v);
+    const auto &v = g.vertices;  // the welded mesh's (what the values index), not the file's
     std::ostringstream o;
     o << "x,y,z,angle_deficit,mixed_area,K\n";
     for (std::size_t i = 0; i < v.size (); ++i)

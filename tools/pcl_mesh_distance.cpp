@@ -1,11 +1,9 @@
 // pcl_mesh_distance: surface distances between a reconstruction and a reference (CAD / ground truth) mesh.
 #include "neural_options.h"
 
+#include <pcl_neural_sdf/evaluation/distance_colour.h>
+#include <pcl_neural_sdf/evaluation/mesh_alignment.h>
 #include <pcl_neural_sdf/evaluation/surface_distance.h>
-
-#include <pcl/conversions.h>
-#include <pcl/io/ply_io.h>
-#include <pcl/registration/icp.h>
 
 #include <cstdio>
 #include <sstream>
@@ -74,31 +72,12 @@ run (int argc, char **argv)
   pcl::PolygonMesh pred = loadMesh (files[0]);
   const pcl::PolygonMesh gt = loadMesh (files[1]);
   timer.stop (std::to_string (pred.polygons.size ()) + " and " + std::to_string (gt.polygons.size ()) + " triangles");
-  Eigen::Matrix4f align = Eigen::Matrix4f::Identity ();
   if (hasSwitch (argc, argv, "-align"))
   {
     timer.start ("aligning", "ICP alignment of PRED to GT");
-    pcl::PointCloud<pcl::PointXYZ>::Ptr a (new pcl::PointCloud<pcl::PointXYZ>), b (new pcl::PointCloud<pcl::PointXYZ>);
-    auto fill = [&] (const pcl::PolygonMesh &m, pcl::PointCloud<pcl::PointXYZ> &c) {
-      const PointMatrix s = sampleSurface (m, 20000, o.seed);
-      for (Eigen::Index i = 0; i < s.rows (); ++i)
-        c.push_back (pcl::PointXYZ (s (i, 0), s (i, 1), s (i, 2)));
-    };
-    fill (pred, *a);
-    fill (gt, *b);
-    pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
-    icp.setInputSource (a);
-    icp.setInputTarget (b);
-    icp.setMaximumIterations (100);
-    pcl::PointCloud<pcl::PointXYZ> aligned;
-    icp.align (aligned);
-    align = icp.getFinalTransformation ();
-    pcl::PointCloud<pcl::PointXYZ> v;
-    pcl::fromPCLPointCloud2 (pred.cloud, v);
-    for (auto &p : v)
-      p.getVector3fMap () = (align * p.getVector4fMap ()).head<3> ();
-    pcl::toPCLPointCloud2 (v, pred.cloud);
-    timer.stop (icp.hasConverged () ? "converged" : "NOT converged");
+    const MeshAlignment a = alignMeshes (pred, gt, o.seed);
+    pred = transformMesh (pred, a.source_to_target);
+    timer.stop (a.converged ? "converged" : "NOT converged");
   }
   timer.start ("distances", "Distances (" + std::to_string (o.samples) + " samples per mesh, " + std::to_string (o.repeats) + " repeats)");
   SurfaceDistanceReport r;
@@ -131,23 +110,7 @@ run (int argc, char **argv)
   }
   if (!color.empty ())
   {
-    pcl::PointCloud<pcl::PointXYZ> v;
-    pcl::fromPCLPointCloud2 (pred.cloud, v);
-    pcl::PointCloud<pcl::PointXYZRGB> c;
-    for (std::size_t i = 0; i < v.size (); ++i)
-    {
-      const double t = std::min (1.0, r.pred_vertex_distance[i] / scale);
-      pcl::PointXYZRGB p;
-      p.x = v[i].x;
-      p.y = v[i].y;
-      p.z = v[i].z;
-      p.r = std::uint8_t (255 * t);
-      p.g = std::uint8_t (255 * (1 - std::fabs (2 * t - 1)));
-      p.b = std::uint8_t (255 * (1 - t));
-      c.push_back (p);
-    }
-    pcl::PolygonMesh out = pred;
-    pcl::toPCLPointCloud2 (c, out.cloud);
+    const pcl::PolygonMesh out = colourByDistance (pred, r.pred_vertex_distance, scale);
     saveMesh (color, out, space);
     std::fprintf (stderr, "Wrote %s (colour scale: blue 0 mm -> green %.3g mm -> red >= %.3g mm)\n", color.c_str (), scale / 2, scale);
   }

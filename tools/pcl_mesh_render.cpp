@@ -136,13 +136,7 @@ run (int argc, char **argv)
   if (!gt.empty ())
   {
     const pcl::PolygonMesh ref = loadMesh (gt);
-    const PointToSurfaceDistance d (ref);
-    pcl::PointCloud<pcl::PointXYZ> v;
-    pcl::fromPCLPointCloud2 (mesh.cloud, v);
-    PointMatrix m (v.size (), 3);
-    for (std::size_t i = 0; i < v.size (); ++i)
-      m.row (i) << v[i].x, v[i].y, v[i].z;
-    scalars = d.distances (m);
+    scalars = vertexDistances (mesh, ref);
     std::fprintf (stderr, "distance to %s: mean %.3f mm, max %.3f mm (colour scale 0 - %.3g mm)\n", gt.c_str (), scalars.mean (),
                   scalars.maxCoeff (), o.scalar_max);
   }

@@ -7,7 +7,8 @@
 
 #include <pcl_neural_sdf/calibration/nwire_calibration.h>
 #include <pcl_neural_sdf/calibration/target_calibration.h>
-#include <pcl_neural_sdf/freehand/tracked_sequence.h>
+#include <pcl_neural_sdf/io/tracked_sequence.h>
+#include <pcl_neural_sdf/io/plus_config.h>
 
 #include <cmath>
 #include <cstdio>

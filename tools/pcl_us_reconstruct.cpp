@@ -1,8 +1,6 @@
 // pcl_us_reconstruct: tracked mask sequence → volumetric point cloud (Eq. 1 + voxel grid) → mesh in mm.
 #include "freehand_input.h"
 
-#include <pcl_neural_sdf/meshing/iso_surface.h>
-
 #include <pcl/console/print.h>
 
 #include <cstdio>
@@ -17,8 +15,8 @@ optionDocs ()
 {
   std::vector<OptionDoc> d{choiceOption ("-method", "neural", "neural (the paper) | neural_pull (baseline) | iso (ISO-surface)",
                                          {"neural", "neural_pull", "iso"}),
-                           integerOption ("-hole_radius", 1, "iso: morphological closing radius, voxels", 0, 50),
-                           numberOption ("-sigma", 1, "iso: Gaussian smoothing, voxels (0 = off)", 0, 50),
+                           integerOption ("-hole_radius", IsoSurfaceOptions ().hole_radius, "iso: morphological closing radius, voxels", 0, 50),
+                           numberOption ("-sigma", IsoSurfaceOptions ().sigma, "iso: Gaussian smoothing, voxels (0 = off)", 0, 50),
                            spaceOptionDoc (),
                            {"-save_model", true, "", "neural: save the learned field (.nsdf)"}};
   for (const auto &v : freehandOptionDocs ())
@@ -37,21 +35,23 @@ run (int argc, char **argv)
   rejectUnknown (argc, argv, docs);
   if (hasSwitch (argc, argv, "-v"))
     pcl::console::setVerbosityLevel (pcl::console::L_DEBUG);
-  std::string method = "neural", json_path, save_model;
-  int progress_every = 100, hole_radius = 1;
-  double sigma = 1.0;
+  std::string method = "neural", json_path, save_model, space = "none";
+  int progress_every = 100;
+  FreehandReconstructionOptions options;
   parseValue (argc, argv, "-method", method);
   parseValue (argc, argv, "-json", json_path);
   parseValue (argc, argv, "-save_model", save_model);
   parseValue (argc, argv, "-progress", progress_every);
-  parseValue (argc, argv, "-hole_radius", hole_radius);
-  parseValue (argc, argv, "-sigma", sigma);
-  std::string space = "none";
+  parseValue (argc, argv, "-hole_radius", options.iso.hole_radius);
+  parseValue (argc, argv, "-sigma", options.iso.sigma);
   parseValue (argc, argv, "-space", space);
   if (method != "neural" && method != "neural_pull" && method != "iso")
     throw ToolError ("option -method: use neural, neural_pull or iso, not '" + method + "'");
   std::string preset;
-  const NeuralSdfOptions options = parseNeuralOptions (argc, argv, method == "neural_pull" ? "neural_pull" : "auto", &preset);
+  options.method = method == "iso" ? SurfaceMethod::iso : SurfaceMethod::neural;
+  options.neural = parseNeuralOptions (argc, argv, method == "neural_pull" ? "neural_pull" : "auto", &preset);
+  options.input = parseMaskSequenceOptions (argc, argv);
+  options.voxels = parseVoxelisationOptions (argc, argv);
 
   const auto files = positionalArguments (argc, argv, docs);
   if (files.size () != 2)
@@ -62,30 +62,24 @@ run (int argc, char **argv)
     checkWritable (json_path, {".json"});
   if (!save_model.empty ())
     checkWritable (save_model, {".nsdf"});
+  const FreehandSideOutputs side = parseFreehandSideOutputs (argc, argv);
 
   PhaseTimer timer;
-  const FreehandInput in = loadFreehandInput (argc, argv, input, timer);
+  FreehandReconstruction r;
+  r.setOptions (options);
+  r.setPhaseEvents (phasePrinter (timer));
+  installInterruptHandler ();
+  r.setProgressCallback (progressPrinter (), std::max (1, progress_every));
+  r.loadInput (input);
+  printWarnings (r.getReport ().warnings);
   pcl::PolygonMesh mesh;
-  MeshTopology topo;
+  r.reconstruct (mesh);
   Json j;
   j.set ("tool", "pcl_us_reconstruct").set ("input", input).set ("output", output).set ("method", method);
-  addFreehandJson (j, in, argc, argv);
-  if (method == "iso")
+  addFreehandJson (j, r);
+  if (options.method == SurfaceMethod::iso)
   {
-    OccupancyIsoSurface iso;
-    iso.setHoleFillingRadius (hole_radius);
-    iso.setGaussianSigma (sigma);
-    timer.start ("meshing", "ISO-surface (closing " + std::to_string (hole_radius) + ", sigma " + std::to_string (sigma) + ")");
-    try
-    {
-      iso.reconstruct (in.volume, mesh);
-    }
-    catch (const std::exception &e)
-    {
-      throw ToolError (input + ": " + e.what ());
-    }
-    timer.stop ();
-    topo = reportMesh (mesh);
+    const MeshTopology topo = reportMesh (mesh);
     Json counts, timings;
     addTopologyJson (counts, topo);
     for (const auto &kv : timer.phases ())
@@ -94,44 +88,18 @@ run (int argc, char **argv)
   }
   else
   {
-    pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
-    nis.setOptions (options);
-    installInterruptHandler ();
-    nis.setProgressCallback (progressPrinter (), std::max (1, progress_every));
-    nis.setInputCloud (in.voxels);
-    timer.start ("reconstruction", "Reconstructing (sampling, training, meshing)\n");
-    try
-    {
-      nis.reconstruct (mesh);
-    }
-    catch (const std::exception &e)
-    {
-      throw ToolError (input + ": " + e.what ());
-    }
-    timer.stop ();
-    topo = reportReconstruction (nis, mesh);
-    j.set ("settings", settingsJson (options, preset));
+    const MeshTopology topo = reportReconstruction (r.getNeuralSurface (), mesh);
+    j.set ("settings", settingsJson (options.neural, preset));
     if (!save_model.empty ())
-    {
-      try
-      {
-        nis.getField ().save (save_model);
-      }
-      catch (const std::exception &e)
-      {
-        throw ToolError (e.what ());
-      }
-    }
-    addReconstructionJson (j, nis, topo, timer);
+      r.getNeuralSurface ().getField ().save (save_model);
+    addReconstructionJson (j, r.getNeuralSurface (), topo, timer);
   }
   timer.start ("saving", "Saving " + output);
   saveMesh (output, mesh, space);
   timer.stop ();
-  saveFreehandOutputs (in);
+  saveFreehandOutputs (r, side);
   if (!json_path.empty ())
-  {
     saveJson (json_path, j);
-  }
   return 0;
 }
 } // namespace

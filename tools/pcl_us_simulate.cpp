@@ -1,6 +1,7 @@
 // pcl_us_simulate: a freehand sweep over a phantom → PLUS sequence of masks + config (ImageToProbe) + true mesh.
 #include "neural_options.h"
 
+#include <pcl_neural_sdf/io/plus_config.h>
 #include <pcl_neural_sdf/simulation/sweep_simulator.h>
 
 #include <cmath>

@@ -3,6 +3,7 @@
 #include <pcl_neural_sdf/evaluation/surface_distance.h>
 #include <pcl_neural_sdf/filters/voxel_occupancy.h>
 #include <pcl_neural_sdf/freehand/majority_occupancy.h>
+#include <pcl_neural_sdf/freehand/tracking_jumps.h>
 #include <pcl_neural_sdf/meshing/iso_surface.h>
 
 #include "calibration/calibration_solver.h"

@@ -1,5 +1,6 @@
 #include <pcl_neural_sdf/calibration/target_calibration.h>
-#include <pcl_neural_sdf/freehand/tracked_sequence.h>
+#include <pcl_neural_sdf/io/tracked_sequence.h>
+#include <pcl_neural_sdf/freehand/mask_to_points.h>
 
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
@@ -82,57 +83,6 @@ finish (TargetCalibrationResult &res, const std::vector<double> &errors)
   res.rms_mm = std::sqrt (s2 / std::max<std::size_t> (1, errors.size ()));
 }
 } // namespace
-
-std::vector<TrackedImagePoints>
-readTrackedImagePointsCsv (const std::string &path)
-{
-  std::ifstream f (path);
-  if (!f)
-    throw std::runtime_error (path + ": cannot open for reading");
-  std::string line;
-  std::getline (f, line);  // header
-  std::map<long, TrackedImagePoints> frames;
-  std::size_t lineno = 1;
-  while (std::getline (f, line))
-  {
-    ++lineno;
-    if (line.find_first_not_of (" \t\r") == std::string::npos)
-      continue;
-    std::replace (line.begin (), line.end (), ',', ' ');
-    std::istringstream ls (line);
-    long id;
-    double v[34];
-    bool ok = bool (ls >> id);
-    for (int i = 0; ok && i < 34; ++i)
-      ok = bool (ls >> v[i]) && std::isfinite (v[i]);
-    if (!ok)
-      throw std::runtime_error (path + ": line " + std::to_string (lineno) +
-                                ": expected frame,u,v, 16 numbers of ProbeToTracker and 16 of ReferenceToTracker (finite)");
-    Eigen::Matrix4d p, r;
-    for (int i = 0; i < 16; ++i)
-    {
-      p (i / 4, i % 4) = v[2 + i];
-      r (i / 4, i % 4) = v[18 + i];
-    }
-    if (!isRigid (p) || !isRigid (r))
-      throw std::runtime_error (path + ": line " + std::to_string (lineno) + ": " +
-                                (isRigid (p) ? "ReferenceToTracker" : "ProbeToTracker") +
-                                " is not a rigid transform (singular, scaled or sheared)");
-    auto it = frames.find (id);
-    if (it == frames.end ())
-      it = frames.emplace (id, TrackedImagePoints{{}, p, r}).first;
-    else if (!it->second.probe_to_tracker.isApprox (p, 1e-9) || !it->second.reference_to_tracker.isApprox (r, 1e-9))
-      throw std::runtime_error (path + ": line " + std::to_string (lineno) + ": frame " + std::to_string (id) +
-                                " has two different poses");
-    it->second.pixels.emplace_back (v[0], v[1]);
-  }
-  std::vector<TrackedImagePoints> out;
-  for (auto &kv : frames)
-    out.push_back (kv.second);
-  if (out.empty ())
-    throw std::runtime_error (path + ": no points");
-  return out;
-}
 
 TargetCalibrationResult
 calibratePointTarget (const std::vector<TrackedImagePoints> &frames, const TargetCalibrationOptions &o)

@@ -1,7 +1,6 @@
 #include <pcl_neural_sdf/evaluation/contour_overlap.h>
 #include <pcl_neural_sdf/evaluation/surface_distance.h>
 
-#include <pcl/conversions.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
@@ -15,9 +14,13 @@ namespace pcl_neural_sdf
 std::vector<std::uint8_t>
 rasteriseCrossSection (const pcl::PolygonMesh &mesh, const Eigen::Matrix4d &image_to_mesh, int width, int height)
 {
-  checkTriangleMesh (mesh);
-  pcl::PointCloud<pcl::PointXYZ> v;
-  pcl::fromPCLPointCloud2 (mesh.cloud, v);
+  return rasteriseCrossSection (TriangleMesh::fromPolygonMesh (mesh), image_to_mesh, width, height);
+}
+
+std::vector<std::uint8_t>
+rasteriseCrossSection (const TriangleMesh &m, const Eigen::Matrix4d &image_to_mesh, int width, int height)
+{
+  const pcl::PointCloud<pcl::PointXYZ> &v = m.vertices;
   // Mesh → image coordinates (x, y in pixels; w = 0 on the image plane, in units of the third column).
   const Eigen::Matrix4d to_image = image_to_mesh.inverse ();
   std::vector<Eigen::Vector3d> q (v.size ());
@@ -28,9 +31,9 @@ rasteriseCrossSection (const pcl::PolygonMesh &mesh, const Eigen::Matrix4d &imag
     Eigen::Vector2d a, b;
   };
   std::vector<Segment> segments;
-  for (const auto &f : mesh.polygons)
+  for (const auto &f : m.faces)
   {
-    const Eigen::Vector3d *p[3] = {&q[f.vertices[0]], &q[f.vertices[1]], &q[f.vertices[2]]};
+    const Eigen::Vector3d *p[3] = {&q[f[0]], &q[f[1]], &q[f[2]]};
     // Vertices exactly on the plane count as above it, so every crossing is found once.
     bool above[3];
     int n_above = 0;
@@ -77,6 +80,7 @@ rasteriseCrossSection (const pcl::PolygonMesh &mesh, const Eigen::Matrix4d &imag
 ContourOverlapReport
 contourOverlap (const pcl::PolygonMesh &mesh, const TrackedSequence &seq, const MaskToPointCloud &mapper)
 {
+  const TriangleMesh triangles = TriangleMesh::fromPolygonMesh (mesh);  // decoded once for every frame
   ContourOverlapReport r;
   std::size_t inter = 0, uni = 0, sum = 0;
   std::size_t counted = 0;
@@ -85,7 +89,7 @@ contourOverlap (const pcl::PolygonMesh &mesh, const TrackedSequence &seq, const 
     Eigen::Matrix4d m;
     if (!mapper.frameMatrix (seq.frames[i], m))
       continue;
-    const auto a = rasteriseCrossSection (mesh, m, seq.width, seq.height);
+    const auto a = rasteriseCrossSection (triangles, m, seq.width, seq.height);
     // The reference mask: exactly the pixels Eq. 1 would use (labels, clip rectangle, fan).
     const auto b = mapper.selectedPixels (seq.frames[i], seq.width, seq.height);
     FrameOverlap f;

@@ -1,8 +1,8 @@
 #include <pcl_neural_sdf/evaluation/gaussian_curvature.h>
 #include <pcl_neural_sdf/evaluation/mesh_topology.h>
 #include <pcl_neural_sdf/evaluation/surface_distance.h>
+#include <pcl_neural_sdf/mesh/weld.h>
 
-#include <pcl/conversions.h>
 #include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -14,23 +14,22 @@
 
 namespace pcl_neural_sdf
 {
-GaussianCurvature
-computeGaussianCurvature (const pcl::PolygonMesh &input)
+namespace
 {
-  checkTriangleMesh (input);
-  // Duplicate vertices would read as boundary (π − Σθ) and break Gauss–Bonnet: weld first.
-  const pcl::PolygonMesh mesh = weldMesh (input);
-  pcl::PointCloud<pcl::PointXYZ> v;
-  pcl::fromPCLPointCloud2 (mesh.cloud, v);
+/** On a welded mesh: duplicate vertices would read as boundary (π − Σθ) and break Gauss–Bonnet. */
+GaussianCurvature
+curvatureOfWelded (const TriangleMesh &mesh)
+{
+  const pcl::PointCloud<pcl::PointXYZ> &v = mesh.vertices;
   const std::size_t n = v.size ();
   GaussianCurvature g;
   Eigen::VectorXd angle_sum = Eigen::VectorXd::Zero (n);
   g.mixed_area = Eigen::VectorXd::Zero (n);
   std::map<std::pair<int, int>, int> edge_use;
   std::vector<char> used (n, 0);
-  for (const auto &f : mesh.polygons)
+  for (const auto &f : mesh.faces)
   {
-    const int id[3] = {int (f.vertices[0]), int (f.vertices[1]), int (f.vertices[2])};
+    const int id[3] = {int (f[0]), int (f[1]), int (f[2])};
     Eigen::Vector3d p[3];
     for (int c = 0; c < 3; ++c)
     {
@@ -77,7 +76,15 @@ computeGaussianCurvature (const pcl::PolygonMesh &input)
     g.curvature[i] = g.mixed_area[i] > 0 ? g.angle_deficit[i] / g.mixed_area[i] : 0.0;
   }
   g.total_deficit = g.angle_deficit.sum ();
+  g.vertices = mesh.vertices;
   return g;
+}
+} // namespace
+
+GaussianCurvature
+computeGaussianCurvature (const pcl::PolygonMesh &input)
+{
+  return curvatureOfWelded (weldMesh (TriangleMesh::fromPolygonMesh (input)));
 }
 
 DistributionSummary
@@ -131,10 +138,9 @@ summarise (const Eigen::VectorXd &values, int kde_points)
 std::vector<Eigen::VectorXd>
 ballCurvature (const pcl::PolygonMesh &input, const std::vector<double> &radii)
 {
-  const pcl::PolygonMesh mesh = weldMesh (input);
-  const GaussianCurvature g = computeGaussianCurvature (mesh);
-  pcl::PointCloud<pcl::PointXYZ>::Ptr v (new pcl::PointCloud<pcl::PointXYZ>);
-  pcl::fromPCLPointCloud2 (mesh.cloud, *v);
+  const TriangleMesh mesh = weldMesh (TriangleMesh::fromPolygonMesh (input));
+  const GaussianCurvature g = curvatureOfWelded (mesh);
+  pcl::PointCloud<pcl::PointXYZ>::Ptr v (new pcl::PointCloud<pcl::PointXYZ> (mesh.vertices));
   Eigen::Vector3f lo = Eigen::Vector3f::Constant (1e30f), hi = Eigen::Vector3f::Constant (-1e30f);
   for (const auto &p : *v)
   {

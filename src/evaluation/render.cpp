@@ -1,6 +1,7 @@
 #include <pcl_neural_sdf/evaluation/render.h>
+#include <pcl_neural_sdf/evaluation/distance_colour.h>
 
-#include "io/vtk_poly_data.h"
+#include "mesh/vtk_poly_data.h"
 #include <pcl_neural_sdf/io/atomic_file.h>
 
 #include <pcl/conversions.h>
@@ -73,13 +74,12 @@ void
 renderMeshPng (const std::string &path, const pcl::PolygonMesh &mesh, const Eigen::VectorXd &scalars, const RenderOptions &o)
 {
   requireDisplay (path);
-  pcl::PointCloud<pcl::PointXYZ> v;
-  pcl::fromPCLPointCloud2 (mesh.cloud, v);
-  if (v.empty () || mesh.polygons.empty ())
+  if (std::size_t (mesh.cloud.width) * mesh.cloud.height == 0 || mesh.polygons.empty ())
     throw std::runtime_error (path + ": nothing to render (empty mesh)");
-  if (scalars.size () != 0 && std::size_t (scalars.size ()) != v.size ())
+  const TriangleMesh m = TriangleMesh::fromPolygonMesh (mesh);
+  if (scalars.size () != 0 && std::size_t (scalars.size ()) != m.vertices.size ())
     throw std::runtime_error (path + ": one scalar per vertex needed");
-  auto poly = detail::toVtkPolyData (mesh);
+  auto poly = detail::toVtkPolyData (m);
   if (scalars.size ())
   {
     auto arr = vtkSmartPointer<vtkFloatArray>::New ();
@@ -94,9 +94,15 @@ renderMeshPng (const std::string &path, const pcl::PolygonMesh &mesh, const Eige
   auto mapper = vtkSmartPointer<vtkPolyDataMapper>::New ();
   mapper->SetInputConnection (normals->GetOutputPort ());
   auto lut = vtkSmartPointer<vtkLookupTable>::New ();
-  lut->SetHueRange (0.667, 0.0);  // blue → red
+  // The project's one distance scale (distanceColour), as the coloured meshes of pcl_mesh_distance -color.
+  const int entries = 256;
+  lut->SetNumberOfTableValues (entries);
   lut->SetTableRange (0.0, o.scalar_max);
-  lut->Build ();
+  for (int i = 0; i < entries; ++i)
+  {
+    const auto rgb = distanceColour (o.scalar_max * i / (entries - 1), o.scalar_max);
+    lut->SetTableValue (i, rgb[0] / 255.0, rgb[1] / 255.0, rgb[2] / 255.0, 1.0);
+  }
   mapper->SetLookupTable (lut);
   mapper->SetScalarRange (0.0, o.scalar_max);
   mapper->SetScalarVisibility (scalars.size () ? 1 : 0);

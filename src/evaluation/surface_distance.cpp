@@ -1,7 +1,7 @@
 #include <pcl_neural_sdf/evaluation/surface_distance.h>
 
-#include "common/point_index.h"
-#include "io/vtk_poly_data.h"
+#include "mesh/point_index.h"
+#include "mesh/vtk_poly_data.h"
 #include <pcl_neural_sdf/io/atomic_file.h>
 
 #include <pcl/conversions.h>
@@ -38,14 +38,6 @@ namespace pcl_neural_sdf
 {
 namespace
 {
-pcl::PointCloud<pcl::PointXYZ>
-vertices (const pcl::PolygonMesh &mesh)
-{
-  pcl::PointCloud<pcl::PointXYZ> v;
-  pcl::fromPCLPointCloud2 (mesh.cloud, v);
-  return v;
-}
-
 double
 percentile (Eigen::VectorXd v, double q)
 {
@@ -145,19 +137,25 @@ spatiallyOrdered (const PointMatrix &m)
 PointMatrix
 sampleSurface (const pcl::PolygonMesh &mesh, std::size_t n, std::uint64_t seed)
 {
-  const auto v = vertices (mesh);
-  if (mesh.polygons.empty ())
+  return sampleSurface (TriangleMesh::fromPolygonMesh (mesh, true), n, seed);
+}
+
+PointMatrix
+sampleSurface (const TriangleMesh &mesh, std::size_t n, std::uint64_t seed)
+{
+  const auto &v = mesh.vertices;
+  if (mesh.faces.empty ())
   {
     PointMatrix m (v.size (), 3);
     for (std::size_t i = 0; i < v.size (); ++i)
       m.row (i) << v[i].x, v[i].y, v[i].z;
     return m;
   }
-  std::vector<double> cum (mesh.polygons.size ());
+  std::vector<double> cum (mesh.faces.size ());
   double total = 0;
-  for (std::size_t f = 0; f < mesh.polygons.size (); ++f)
+  for (std::size_t f = 0; f < mesh.faces.size (); ++f)
   {
-    const auto &t = mesh.polygons[f].vertices;
+    const auto &t = mesh.faces[f];
     const Eigen::Vector3d a = v[t[0]].getVector3fMap ().cast<double> (), b = v[t[1]].getVector3fMap ().cast<double> (),
                           c = v[t[2]].getVector3fMap ().cast<double> ();
     total += 0.5 * (b - a).cross (c - a).norm ();
@@ -171,7 +169,7 @@ sampleSurface (const pcl::PolygonMesh &mesh, std::size_t n, std::uint64_t seed)
   for (std::size_t i = 0; i < n; ++i)
   {
     const std::size_t f = std::min<std::size_t> (std::lower_bound (cum.begin (), cum.end (), u (rng) * total) - cum.begin (), cum.size () - 1);
-    const auto &t = mesh.polygons[f].vertices;
+    const auto &t = mesh.faces[f];
     double r1 = std::sqrt (u (rng)), r2 = u (rng);
     const Eigen::Vector3d p = (1 - r1) * v[t[0]].getVector3fMap ().cast<double> () +
                               r1 * (1 - r2) * v[t[1]].getVector3fMap ().cast<double> () +
@@ -233,22 +231,25 @@ struct PointToSurfaceDistance::Impl
   std::size_t index (int x, int y, int z) const { return (std::size_t (z) * dims[1] + y) * dims[0] + x; }
 };
 
-PointToSurfaceDistance::PointToSurfaceDistance (const pcl::PolygonMesh &mesh) : impl_ (new Impl)
+PointToSurfaceDistance::PointToSurfaceDistance (const pcl::PolygonMesh &mesh)
+  : PointToSurfaceDistance (TriangleMesh::fromPolygonMesh (mesh))
+{
+}
+
+PointToSurfaceDistance::PointToSurfaceDistance (const TriangleMesh &mesh) : impl_ (new Impl)
 {
   Impl &m = *impl_;
-  const auto pc = vertices (mesh);
-  m.v.resize (pc.size ());
-  for (std::size_t i = 0; i < pc.size (); ++i)
-    m.v[i] = pc[i].getVector3fMap ().cast<double> ();
+  m.v.resize (mesh.vertices.size ());
+  for (std::size_t i = 0; i < m.v.size (); ++i)
+    m.v[i] = mesh.vertex (i);
   Eigen::AlignedBox3d all;
   double mean_size = 0;
-  for (const auto &poly : mesh.polygons)
+  for (const auto &t : mesh.faces)
   {
-    const auto &t = poly.vertices;
     const std::array<int, 3> tri{int (t[0]), int (t[1]), int (t[2])};
     Eigen::AlignedBox3d b (m.v[tri[0]]);
     b.extend (m.v[tri[1]]).extend (m.v[tri[2]]);
-    mean_size += b.sizes ().maxCoeff () / mesh.polygons.size ();
+    mean_size += b.sizes ().maxCoeff () / mesh.faces.size ();
     all.extend (b);
     m.tris.push_back (tri);
     m.boxes.push_back (b);
@@ -292,6 +293,16 @@ PointToSurfaceDistance::PointToSurfaceDistance (const pcl::PolygonMesh &mesh) : 
 }
 
 PointToSurfaceDistance::~PointToSurfaceDistance () { delete impl_; }
+
+Eigen::VectorXd
+vertexDistances (const pcl::PolygonMesh &mesh, const pcl::PolygonMesh &reference)
+{
+  const TriangleMesh m = TriangleMesh::fromPolygonMesh (mesh);
+  PointMatrix v (m.vertices.size (), 3);
+  for (std::size_t i = 0; i < m.vertices.size (); ++i)
+    v.row (i) << m.vertices[i].x, m.vertices[i].y, m.vertices[i].z;
+  return PointToSurfaceDistance (reference).distances (v);
+}
 
 Eigen::VectorXd
 PointToSurfaceDistance::distances (const PointMatrix &points, const Eigen::VectorXd *upper_bounds) const
@@ -407,17 +418,16 @@ metricsFromDistances (const Eigen::VectorXd &p2g, const Eigen::VectorXd &g2p, co
 SurfaceDistanceReport
 compareSurfaces (const pcl::PolygonMesh &pred, const pcl::PolygonMesh &gt, const SurfaceDistanceOptions &o)
 {
-  checkTriangleMesh (pred);
-  checkTriangleMesh (gt);
+  const TriangleMesh pred_mesh = TriangleMesh::fromPolygonMesh (pred), gt_mesh = TriangleMesh::fromPolygonMesh (gt);
   if (o.samples < 10 || !(o.keep_fraction > 0 && o.keep_fraction <= 1) || o.repeats < 1)
     throw std::invalid_argument ("distance options: samples >= 10, keep fraction in (0, 1], repeats >= 1");
-  const PointMatrix a = sampleSurface (pred, o.samples, o.seed), b = sampleSurface (gt, o.samples, o.seed + 1);
+  const PointMatrix a = sampleSurface (pred_mesh, o.samples, o.seed), b = sampleSurface (gt_mesh, o.samples, o.seed + 1);
   SurfaceDistanceReport r;
   std::vector<int> ia_nn, ib_nn;
   const detail::PointIndex a_index (a), b_index (b);
   const Eigen::VectorXd d_ab = nearestDistances (b_index, a, &ia_nn), d_ba = nearestDistances (a_index, b, &ib_nn);
   // The nearest sample lies on the other surface, so its distance bounds the exact point-to-surface distance.
-  const PointToSurfaceDistance to_gt (gt), to_pred (pred);
+  const PointToSurfaceDistance to_gt (gt_mesh), to_pred (pred_mesh);
   const Eigen::VectorXd a_s = to_gt.distances (a, &d_ab), b_s = to_pred.distances (b, &d_ba);
   r.full = metricsFromDistances (d_ab, d_ba, a_s, b_s);
   std::mt19937_64 rng (o.seed + 2);
@@ -448,7 +458,7 @@ compareSurfaces (const pcl::PolygonMesh &pred, const pcl::PolygonMesh &gt, const
                  &SurfaceDistanceMetrics::accuracy, &SurfaceDistanceMetrics::completeness})
     stat (f, r.mean.*f, r.stddev.*f);
 
-  const auto v = vertices (pred);
+  const auto &v = pred_mesh.vertices;
   PointMatrix pv (v.size (), 3);
   for (std::size_t i = 0; i < v.size (); ++i)
     pv.row (i) << v[i].x, v[i].y, v[i].z;
@@ -460,9 +470,10 @@ void
 writeMeshWithScalars (const std::string &path, const pcl::PolygonMesh &mesh, const Eigen::VectorXd &values,
                       const std::string &name, const std::string &space)
 {
-  if (std::size_t (values.size ()) != vertices (mesh).size ())
+  const TriangleMesh m = TriangleMesh::fromPolygonMesh (mesh);
+  if (std::size_t (values.size ()) != m.vertices.size ())
     throw std::runtime_error (path + ": one value per vertex needed");
-  auto poly = detail::toVtkPolyData (mesh);
+  auto poly = detail::toVtkPolyData (m);
   auto arr = vtkSmartPointer<vtkDoubleArray>::New ();
   arr->SetName (name.c_str ());
   for (Eigen::Index i = 0; i < values.size (); ++i)

@@ -1,8 +1,9 @@
 #include <pcl_neural_sdf/io/atomic_file.h>
 #include <pcl_neural_sdf/io/cloud_io.h>
+#include <pcl_neural_sdf/io/file_read.h>
 #include <pcl_neural_sdf/io/mesh_file_check.h>
 #include <pcl_neural_sdf/io/printable.h>
-#include <pcl_neural_sdf/io/vtk_messages.h>
+#include <pcl_neural_sdf/mesh/vtk_messages.h>
 
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
@@ -167,11 +168,7 @@ pcl::PointCloud<pcl::PointXYZ>::Ptr
 loadPointCloud (const std::string &path)
 {
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);
-  {
-    std::ifstream probe (path);
-    if (!probe)
-      throw std::runtime_error (path + ": cannot open for reading");
-  }
+  regularFileSize (path);  // a missing file or a directory, named as such
   const std::string ext = lowerExtension (path);
   int rc = 0;
   QuietReaders quiet;

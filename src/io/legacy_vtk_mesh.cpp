@@ -1,6 +1,7 @@
 // Legacy VTK POLYDATA read here, not by VTK: VTK 9.1's vtkPolyDataReader dereferences null when a section holds fewer
 // numbers than its header claims or a word where a number belongs (found by fuzzing, test/fuzz/regressions/mesh_vtk).
 // Every count is checked against the bytes present before anything is reserved for it.
+#include <pcl_neural_sdf/io/file_read.h>
 #include <pcl_neural_sdf/io/mesh_io.h>
 #include <pcl_neural_sdf/io/printable.h>
 
@@ -18,7 +19,6 @@
 #include <iterator>
 #include <stdexcept>
 #include <string>
-#include <sys/stat.h>
 #include <vector>
 
 namespace pcl_neural_sdf
@@ -293,13 +293,6 @@ private:
 pcl::PolygonMesh
 readLegacyVtkMesh (const std::string &path)
 {
-  struct stat st;
-  if (::stat (path.c_str (), &st) != 0)
-    throw std::runtime_error (path + ": cannot open for reading");
-  if (!S_ISREG (st.st_mode))
-    throw std::runtime_error (path + ": not a regular file (a directory?)");
-  std::ifstream f (path, std::ios::binary);
-  const std::string data ((std::istreambuf_iterator<char> (f)), std::istreambuf_iterator<char> ());
-  return LegacyVtkParser (path, data).parse ();
+  return LegacyVtkParser (path, readWholeFile (path)).parse ();
 }
 } // namespace pcl_neural_sdf

@@ -5,7 +5,7 @@
 #include <pcl_neural_sdf/io/atomic_file.h>
 #include <pcl_neural_sdf/io/printable.h>
 
-#include <sys/stat.h>
+#include <pcl_neural_sdf/io/file_read.h>
 
 #include <cctype>
 #include <cerrno>
@@ -32,12 +32,7 @@ fail (const std::string &path, const std::string &what)
 std::uint64_t
 fileSize (const std::string &path)
 {
-  struct stat st;
-  if (::stat (path.c_str (), &st) != 0)
-    fail (path, "cannot open for reading");
-  if (!S_ISREG (st.st_mode))
-    fail (path, "not a regular file (a directory?)");
-  return std::uint64_t (st.st_size);
+  return regularFileSize (path);
 }
 
 std::string
@@ -290,7 +285,9 @@ checkPlyFile (const std::string &path)
       fail (path, "truncated: " + what + " missing" + (p < end ? " on its line" : ""));
     char *stop = nullptr;
     const double v = std::strtod (p, &stop);
-    if (stop == p)
+    // A word ends at a blank or the line's end, as VTK's and PCL's tokenizers split: "10+0" is one word to them
+    // (strtod would read 10 and leave "+0" as a second value; VTK then parsed a missing word: strtod on null).
+    if (stop == p || (stop < end && !blank (*stop) && *stop != '\n'))
       fail (path, what + ": '" + printableToken (p, end) + "' is not a number");
     p = stop;
     return v;

@@ -1,7 +1,8 @@
 #include <pcl_neural_sdf/io/atomic_file.h>
 #include <pcl_neural_sdf/io/mesh_file_check.h>
 #include <pcl_neural_sdf/io/mesh_io.h>
-#include "io/vtk_poly_data.h"
+#include "io/poly_data_file.h"
+#include "mesh/vtk_poly_data.h"
 
 #include <pcl/conversions.h>
 #include <pcl/io/obj_io.h>
@@ -18,30 +19,6 @@
 
 namespace pcl_neural_sdf
 {
-void
-checkTriangleMesh (const pcl::PolygonMesh &mesh)
-{
-  // (PCL's conversion of an empty cloud takes &cloud[0] of an empty vector: checked first.)
-  if (std::size_t (mesh.cloud.width) * mesh.cloud.height == 0 || mesh.polygons.empty ())
-    throw std::invalid_argument ("the mesh is empty (no vertices or no faces)");
-  pcl::PointCloud<pcl::PointXYZ> v;
-  pcl::fromPCLPointCloud2 (mesh.cloud, v);
-  if (v.empty ())
-    throw std::invalid_argument ("the mesh is empty (no vertices or no faces)");
-  for (const auto &p : v)
-    if (!std::isfinite (p.x) || !std::isfinite (p.y) || !std::isfinite (p.z))
-      throw std::invalid_argument ("the mesh has a non-finite vertex");
-  for (const auto &f : mesh.polygons)
-  {
-    if (f.vertices.size () != 3)
-      throw std::invalid_argument ("the mesh has a face with " + std::to_string (f.vertices.size ()) +
-                                   " vertices; only triangles are supported");
-    for (auto i : f.vertices)
-      if (std::size_t (i) >= v.size ())
-        throw std::invalid_argument ("a face references vertex " + std::to_string (i) + " of " + std::to_string (v.size ()));
-  }
-}
-
 pcl::PolygonMesh
 loadMesh (const std::string &path)
 {

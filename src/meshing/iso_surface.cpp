@@ -1,6 +1,6 @@
 #include <pcl_neural_sdf/meshing/iso_surface.h>
 
-#include "meshing/marching_cubes.h"
+#include "mesh/marching_cubes.h"
 
 #include <vtkFloatArray.h>
 #include <vtkImageContinuousDilate3D.h>

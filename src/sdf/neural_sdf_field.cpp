@@ -1,6 +1,7 @@
 #include "sdf/neural_sdf_field_impl.h"
 #include "sdf/losses.h"
 #include <pcl_neural_sdf/io/atomic_file.h>
+#include <pcl_neural_sdf/io/file_read.h>
 #include <pcl_neural_sdf/io/printable.h>
 
 #include <algorithm>
@@ -134,6 +135,7 @@ NeuralSdfField::save (const std::string &path) const
 NeuralSdfField
 NeuralSdfField::load (const std::string &path, const std::string &device)
 {
+  regularFileSize (path);
   std::ifstream f (path, std::ios::binary);
   if (!f)
     throw std::runtime_error (path + ": cannot open for reading");

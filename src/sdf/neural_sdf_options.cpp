@@ -83,6 +83,14 @@ NeuralSdfOptions::defaultPreset (const std::string &device)
 }
 
 void
+NeuralSdfOptions::setHiddenLayers (int n)
+{
+  hidden_layers = n;
+  if (skip_layer > hidden_layers)
+    skip_layer = hidden_layers / 2 > 0 ? hidden_layers / 2 : -1;
+}
+
+void
 NeuralSdfOptions::validate () const
 {
   auto require = [] (bool ok, const char *what) {

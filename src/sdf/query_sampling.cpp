@@ -1,6 +1,6 @@
 #include <pcl_neural_sdf/sdf/query_sampling.h>
 
-#include "common/point_index.h"
+#include "mesh/point_index.h"
 
 #include <omp.h>
 

@@ -1,7 +1,7 @@
 #include <pcl_neural_sdf/simulation/phantom.h>
 #include <pcl_neural_sdf/meshing/sdf_mesher.h>
 
-#include "io/vtk_poly_data.h"
+#include "io/poly_data_file.h"
 
 #include <vtkCleanPolyData.h>
 #include <vtkCellArray.h>

@@ -1,4 +1,6 @@
 #include <pcl_neural_sdf/simulation/sweep_simulator.h>
+#include <pcl_neural_sdf/freehand/mask_to_points.h>
+#include <pcl_neural_sdf/mesh/triangle_mesh.h>
 
 #include <pcl/conversions.h>
 #include <pcl/point_cloud.h>
@@ -275,16 +277,15 @@ simulateSweep (const Phantom &phantom, const SweepSettings &s)
     out.probe_to_tracker_true.push_back (p2t);
   }
 
-  out.ground_truth = phantom.groundTruthMesh (0.25);
-  pcl::PointCloud<pcl::PointXYZ> v;
-  pcl::fromPCLPointCloud2 (out.ground_truth.cloud, v);
-  for (auto &p : v)
+  const pcl::PolygonMesh truth = phantom.groundTruthMesh (0.25);
+  TriangleMesh moved = TriangleMesh::fromPolygonMesh (truth);
+  for (auto &p : moved.vertices)
   {
     p.x += float (s.phantom_offset_mm.x ());
     p.y += float (s.phantom_offset_mm.y ());
     p.z += float (s.phantom_offset_mm.z ());
   }
-  pcl::toPCLPointCloud2 (v, out.ground_truth.cloud);
+  out.ground_truth = moved.toPolygonMesh (truth.header);
   if (out.sequence.frames.empty ())
     throw std::invalid_argument ("sweep simulation: every frame was dropped (dropped-frame probability " +
                                  std::to_string (s.corruption.dropped_frame_probability) + ")");

@@ -4,7 +4,8 @@
 
 #include <pcl_neural_sdf/calibration/nwire_calibration.h>
 #include <pcl_neural_sdf/calibration/target_calibration.h>
-#include <pcl_neural_sdf/freehand/tracked_sequence.h>
+#include <pcl_neural_sdf/io/tracked_sequence.h>
+#include <pcl_neural_sdf/io/plus_config.h>
 #include <pcl_neural_sdf/io/cloud_io.h>
 #include <pcl_neural_sdf/io/mesh_io.h>
 #include <pcl_neural_sdf/sdf/neural_sdf_field.h>

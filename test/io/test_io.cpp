@@ -1,9 +1,11 @@
 // The io layer called directly: mesh and cloud readers refuse malformed files with one message naming the file, and
 // writers never leave a partial file or destroy an existing one. (The tools' command-line contract for the same cases
 // is in test_tools.cpp, Reliability.*.)
-#include <pcl_neural_sdf/freehand/tracked_sequence.h>
+#include <pcl_neural_sdf/io/tracked_sequence.h>
+#include <pcl_neural_sdf/io/plus_config.h>
 #include <pcl_neural_sdf/io/atomic_file.h>
 #include <pcl_neural_sdf/io/cloud_io.h>
+#include <pcl_neural_sdf/io/file_read.h>
 #include <pcl_neural_sdf/io/mesh_file_check.h>
 #include <pcl_neural_sdf/io/mesh_io.h>
 
@@ -178,6 +180,38 @@ TEST (MeshIo, PlyFacesWithoutAVertexIndexListAreRefused)
                  .find ("no PLY 'vertex' element with x, y and z"),
              std::string::npos);
   EXPECT_EQ (loadMesh (write ("d.ply", head + "property list uchar int vertex_index\n" + pts + "3 0 1 2\n")).polygons.size (), 1u);
+  // A word ends at a blank, as VTK splits it: "10+0" is one word, not 10 and +0 (VTK then parsed a missing word).
+  const std::string glued = head + "property list uchar int vertex_indices\nend_header\n0 0 0\n0 10+0\n0 1 0\n3 0 1 2\n";
+  EXPECT_NE (errorOf ([&] { loadMesh (write ("e.ply", glued)); }).find ("vertex 1 y: '10+0' is not a number"), std::string::npos);
+}
+
+TEST (FileRead, DirectoriesAndMissingFilesAreNamedAsSuch)
+{
+  EXPECT_NE (errorOf ([] { regularFileSize (scratch ("nothing_here")); }).find ("cannot open for reading"), std::string::npos);
+  // Directories named like the files each reader takes.
+  for (const char *name_c : {"d.pcd", "d.mha", "d.nrrd", "d.ply", "d.vtk", "d.xml"})
+  {
+    const std::string name = name_c;
+    const std::string dir = scratch (name);
+    ::mkdir (dir.c_str (), 0755);
+    const std::string e = errorOf ([&] {
+      const std::string ext = name.substr (2);
+      if (ext == "pcd")
+        loadPointCloud (dir);
+      else if (ext == "mha" || ext == "nrrd")
+        readTrackedSequence (dir);
+      else if (ext == "xml")
+        readConfigTransform (dir, "Image", "Probe");
+      else
+        loadMesh (dir);
+    });
+    EXPECT_NE (e.find (dir + ": not a regular file"), std::string::npos) << e;
+    ::rmdir (dir.c_str ());
+  }
+  const std::string f = write ("five.txt", "12345");
+  EXPECT_EQ (regularFileSize (f), 5u);
+  EXPECT_EQ (readWholeFile (f), "12345");
+  EXPECT_NE (errorOf ([&] { readWholeFile (f, 4); }).find ("larger than 4 bytes"), std::string::npos);
 }
 
 TEST (AtomicFile, AFailedWriteLeavesTheOldFileAndNoPartialFile)

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <pcl_neural_sdf/calibration/nwire_calibration.h>
+#include <pcl_neural_sdf/io/tracked_points_csv.h>
 
 #include <Eigen/Core>
 
@@ -13,19 +14,6 @@
 
 namespace pcl_neural_sdf
 {
-/** One tracked frame with segmented image points: the point target's dot, or points along the wall's line. */
-struct TrackedImagePoints
-{
-  std::vector<Eigen::Vector2d> pixels;
-  Eigen::Matrix4d probe_to_tracker = Eigen::Matrix4d::Identity ();
-  Eigen::Matrix4d reference_to_tracker = Eigen::Matrix4d::Identity ();
-};
-
-/** Reads frames from a CSV: a header line, then one line per segmented point:
-  * frame,u,v,ProbeToTracker (16 numbers, row-major),ReferenceToTracker (16 numbers). Lines of the same frame number
-  * form one frame (their poses must agree). Throws std::runtime_error naming the file and line. */
-std::vector<TrackedImagePoints> readTrackedImagePointsCsv (const std::string &path);
-
 struct TargetCalibrationOptions
 {
   double robust_scale_mm = 1.0;  ///< Huber loss scale (<= 0: least squares)

@@ -1,7 +1,9 @@
 #pragma once
 
+#include <pcl_neural_sdf/mesh/triangle_mesh.h>
+
 #include <pcl_neural_sdf/freehand/mask_to_points.h>
-#include <pcl_neural_sdf/freehand/tracked_sequence.h>
+#include <pcl_neural_sdf/io/tracked_sequence.h>
 
 #include <pcl/PolygonMesh.h>
 
@@ -16,6 +18,8 @@ namespace pcl_neural_sdf
   * intersection segments, in pixel coordinates), and the contour is filled scanline by scanline (even-odd rule) at
   * pixel centres. `image_to_mesh` maps [x, y, 0, 1] (pixels) into the mesh's frame (Eq. 1: ProbeToTracker·ImageToProbe). */
 std::vector<std::uint8_t> rasteriseCrossSection (const pcl::PolygonMesh &mesh, const Eigen::Matrix4d &image_to_mesh,
+                                                 int width, int height);
+std::vector<std::uint8_t> rasteriseCrossSection (const TriangleMesh &mesh, const Eigen::Matrix4d &image_to_mesh,
                                                  int width, int height);
 
 struct FrameOverlap

@@ -1,6 +1,8 @@
 #pragma once
 
 #include <pcl/PolygonMesh.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
 
 #include <Eigen/Core>
 
@@ -18,6 +20,7 @@ struct GaussianCurvature
   Eigen::VectorXd mixed_area;     ///< per vertex
   Eigen::VectorXd curvature;      ///< deficit / area (1/length²); 0 where the area is 0
   double total_deficit = 0;       ///< Σ deficit
+  pcl::PointCloud<pcl::PointXYZ> vertices;  ///< the welded mesh's vertices, which the values above index
 };
 
 /** Throws std::invalid_argument on an empty mesh, non-triangle faces or non-finite vertices. */

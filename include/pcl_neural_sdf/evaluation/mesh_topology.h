@@ -1,5 +1,8 @@
 #pragma once
 
+#include <pcl_neural_sdf/mesh/components.h>  // largestComponents
+#include <pcl_neural_sdf/mesh/weld.h>        // weldMesh
+
 #include <pcl/PolygonMesh.h>
 
 #include <cstddef>
@@ -30,17 +33,9 @@ struct MeshTopology
   std::string summary () const;
 };
 
-/** Merges vertices at identical positions (or within `tolerance`: same cell of a grid of that size), drops faces
-  * that become degenerate and vertices no face uses. Throws like computeMeshTopology. */
-pcl::PolygonMesh weldMesh (const pcl::PolygonMesh &mesh, double tolerance = 0.0, std::size_t *merged = nullptr,
-                           std::size_t *degenerate = nullptr);
-
 /** Throws std::invalid_argument on a non-triangle face, an out-of-range index or a non-finite vertex. */
 MeshTopology computeMeshTopology (const pcl::PolygonMesh &mesh, double weld_tolerance = 0.0);
 
-/** The `count` largest connected components (by faces; faces connect through shared vertices after welding within
-  * `weld_tolerance`) as one welded mesh; ties keep the component met first. For evaluating a reconstruction's main
-  * surface apart from the small pieces and inner shells a learner can leave. Throws like computeMeshTopology. */
-pcl::PolygonMesh largestComponents (const pcl::PolygonMesh &mesh, std::size_t count = 1, double weld_tolerance = 0.0);
+
 
 } // namespace pcl_neural_sdf

@@ -12,7 +12,7 @@ namespace pcl_neural_sdf
 struct RenderOptions
 {
   int width = 1000, height = 800;
-  double scalar_max = 2.0;           ///< colour scale [0, scalar_max] (blue → red), fixed and printed on the bar
+  double scalar_max = 2.0;           ///< colour scale [0, scalar_max] (distanceColour: blue → green → red), fixed and printed on the bar
   std::string scalar_title = "distance (mm)";
   std::string title;                 ///< text at the top
   double azimuth = 30, elevation = 20;  ///< camera, degrees, around the mesh centre

@@ -1,7 +1,7 @@
 #pragma once
 
-#include <pcl_neural_sdf/io/mesh_io.h>  // checkTriangleMesh
-#include <pcl_neural_sdf/sdf/normalisation.h>
+#include <pcl_neural_sdf/mesh/point_matrix.h>
+#include <pcl_neural_sdf/mesh/triangle_mesh.h>  // checkTriangleMesh
 
 #include <pcl/PolygonMesh.h>
 
@@ -13,12 +13,14 @@ namespace pcl_neural_sdf
 {
 /** Points uniformly distributed by area on a triangle mesh (seeded); a mesh without faces gives its vertices. */
 PointMatrix sampleSurface (const pcl::PolygonMesh &mesh, std::size_t n, std::uint64_t seed);
+PointMatrix sampleSurface (const TriangleMesh &mesh, std::size_t n, std::uint64_t seed);
 
 /** Exact point-to-surface distances (closest point on any triangle; VTK's static cell locator). */
 class PointToSurfaceDistance
 {
 public:
   explicit PointToSurfaceDistance (const pcl::PolygonMesh &mesh);
+  explicit PointToSurfaceDistance (const TriangleMesh &mesh);
   ~PointToSurfaceDistance ();
   PointToSurfaceDistance (const PointToSurfaceDistance &) = delete;
   PointToSurfaceDistance &operator= (const PointToSurfaceDistance &) = delete;
@@ -34,6 +36,9 @@ private:
   struct Impl;
   Impl *impl_;
 };
+
+/** The exact distance of each vertex of `mesh` to the surface of `reference` (what pictures colour by). */
+Eigen::VectorXd vertexDistances (const pcl::PolygonMesh &mesh, const pcl::PolygonMesh &reference);
 
 /** SPEC §6. d(a, B) = min_b ‖a − b‖ over samples (kd-tree), both directions. */
 struct SurfaceDistanceMetrics

@@ -1,6 +1,6 @@
 #pragma once
 
-#include <pcl_neural_sdf/freehand/tracked_sequence.h>
+#include <pcl_neural_sdf/io/tracked_sequence.h>
 
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -12,6 +12,13 @@
 
 namespace pcl_neural_sdf
 {
+/** Eq. 1 for one image point: pixel (x = column, y = row) → the frame that `image_to_frame` maps into (mm). */
+inline Eigen::Vector3d
+imageToFrame (const Eigen::Matrix4d &image_to_frame, const Eigen::Vector2d &pixel)
+{
+  return (image_to_frame * Eigen::Vector4d (pixel.x (), pixel.y (), 0, 1)).head<3> ();
+}
+
 /** Eq. 1 of the paper (SPEC §1): every selected mask pixel v_s = [x, y, 0, 1]ᵀ (x = column, y = row, in pixels)
   * maps to v_t = M_t · M_c · v_s, with M_c = ImageToProbe (pixel spacing in its column norms) and M_t = the frame's
   * ProbeToTracker. In the Reference frame: ImageToReference = ReferenceToTracker⁻¹ · ProbeToTracker · ImageToProbe.

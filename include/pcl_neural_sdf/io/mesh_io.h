@@ -1,16 +1,14 @@
 // Triangle meshes from and to files, checked before and after the third-party readers.
 #pragma once
 
+#include <pcl_neural_sdf/mesh/triangle_mesh.h>  // checkTriangleMesh
+
 #include <pcl/PolygonMesh.h>
 
 #include <string>
 
 namespace pcl_neural_sdf
 {
-/** Throws std::invalid_argument unless `mesh` is a usable triangle mesh: at least one vertex and one face, every vertex
-  * finite, every face a triangle whose indices lie within the vertices. */
-void checkTriangleMesh (const pcl::PolygonMesh &mesh);
-
 /** .ply, .stl, .obj or .vtk (in the file's own units and frame, unchanged) → a triangle mesh. The file is checked
   * first (checkMeshFile: no third-party reader sees a malformed file), then read by PCL/VTK, then checkTriangleMesh.
   * Throws std::runtime_error "<path>: <problem>" when it is missing, unsupported, malformed, empty, has non-triangle

@@ -107,6 +107,10 @@ struct NeuralSdfOptions
 
   /** Throws std::invalid_argument naming the first setting that is out of range. */
   void validate () const;
+
+  /** hidden_layers = n; a skip layer beyond the smaller network moves to its middle (none below 2 layers), as a
+    * network made shallower without naming its skip keeps one. */
+  void setHiddenLayers (int n);
 };
 
 } // namespace pcl_neural_sdf

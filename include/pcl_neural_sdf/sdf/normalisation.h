@@ -1,12 +1,11 @@
 #pragma once
 
+#include <pcl_neural_sdf/mesh/point_matrix.h>
+
 #include <Eigen/Core>
 
 namespace pcl_neural_sdf
 {
-/** N×3 row-major float points: the layout a tensor of shape (N, 3) has, so no copy is needed. */
-using PointMatrix = Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>;
-
 /** The reference code's normalisation: centre = bounding-box centre, divided by the largest extent, so the
   * cloud lies in [-0.5, 0.5]³ along that extent. input = normalised · scale + centre. Distances scale by
   * `scale`; directions (and SDF gradients) are unchanged. */

@@ -1,6 +1,6 @@
 #pragma once
 
-#include <pcl_neural_sdf/freehand/tracked_sequence.h>
+#include <pcl_neural_sdf/io/tracked_sequence.h>
 #include <pcl_neural_sdf/simulation/phantom.h>
 
 #include <cstdint>

@@ -1,18 +1,56 @@
-// Evaluation with analytic answers: topology of classic surfaces, Gauss–Bonnet, a sphere's curvature, IoU/Dice.
+// Mesh topology: components, genus, boundaries, orientation; the largest components.
 #include "test_shapes.h"
 
 #include <pcl_neural_sdf/evaluation/contour_overlap.h>
 #include <pcl_neural_sdf/evaluation/gaussian_curvature.h>
 #include <pcl_neural_sdf/evaluation/mesh_topology.h>
+#include <pcl_neural_sdf/evaluation/surface_distance.h>
 #include <pcl_neural_sdf/meshing/sdf_mesher.h>
+#include <pcl_neural_sdf/sdf/neural_sdf_trainer.h>
+#include <pcl_neural_sdf/sdf/query_sampling.h>
+#include <pcl_neural_sdf/surface/neural_implicit_surface.h>
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
+#include <fstream>
+#include <set>
 #include <algorithm>
 #include <array>
 #include <functional>
 
 using namespace pcl_neural_sdf;
+
+// ---- topology of simple meshes ----------------------------------------------------------------------------
+
+namespace
+{
+pcl::PolygonMesh
+makeMesh (const std::vector<Eigen::Vector3f> &v, const std::vector<std::array<int, 3>> &f)
+{
+  pcl::PointCloud<pcl::PointXYZ> c;
+  for (const auto &p : v)
+    c.push_back (pcl::PointXYZ (p.x (), p.y (), p.z ()));
+  pcl::PolygonMesh m;
+  pcl::toPCLPointCloud2 (c, m.cloud);
+  for (const auto &t : f)
+  {
+    pcl::Vertices tri;
+    tri.vertices = {t[0], t[1], t[2]};
+    m.polygons.push_back (tri);
+  }
+  return m;
+}
+
+pcl::PolygonMesh
+tetrahedron (const Eigen::Vector3f &o)
+{
+  return makeMesh ({o, o + Eigen::Vector3f (1, 0, 0), o + Eigen::Vector3f (0, 1, 0), o + Eigen::Vector3f (0, 0, 1)},
+                   {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}});
+}
+} // namespace
+
+// ---- surface distances ----------------------------------------------------------------------------------------
 
 namespace
 {
@@ -63,6 +101,85 @@ openCylinder (double r, double h, int n, int m)
   return mesh;
 }
 } // namespace
+
+TEST (Topology, TetrahedronAndTwoComponents)
+{
+  const auto t = computeMeshTopology (tetrahedron (Eigen::Vector3f::Zero ()));
+  EXPECT_EQ (t.vertices, 4u);
+  EXPECT_EQ (t.edges, 6u);
+  EXPECT_EQ (t.euler_characteristic, 2);
+  EXPECT_EQ (t.genus, 0);
+  EXPECT_TRUE (t.watertight);
+  EXPECT_TRUE (t.consistently_oriented);
+  EXPECT_NEAR (t.volume, 1.0 / 6.0, 1e-9);
+  // Two disjoint tetrahedra.
+  auto a = tetrahedron (Eigen::Vector3f::Zero ());
+  pcl::PointCloud<pcl::PointXYZ> va, vb;
+  pcl::fromPCLPointCloud2 (a.cloud, va);
+  auto b = tetrahedron (Eigen::Vector3f (5, 0, 0));
+  pcl::fromPCLPointCloud2 (b.cloud, vb);
+  va += vb;
+  pcl::toPCLPointCloud2 (va, a.cloud);
+  for (auto p : b.polygons)
+  {
+    for (auto &i : p.vertices)
+      i += 4;
+    a.polygons.push_back (p);
+  }
+  const auto t2 = computeMeshTopology (a);
+  EXPECT_EQ (t2.components, 2u);
+  EXPECT_EQ (t2.euler_characteristic, 4);
+  // An open surface: drop one face → one boundary loop, χ = 1, genus 0, not watertight.
+  auto open = tetrahedron (Eigen::Vector3f::Zero ());
+  open.polygons.pop_back ();
+  const auto t3 = computeMeshTopology (open);
+  EXPECT_EQ (t3.boundary_loops, 1u);
+  EXPECT_EQ (t3.genus, 0);
+  EXPECT_FALSE (t3.watertight);
+  // Non-triangle faces are an error.
+  auto quad = tetrahedron (Eigen::Vector3f::Zero ());
+  quad.polygons[0].vertices.push_back (3);
+  EXPECT_THROW (computeMeshTopology (quad), std::invalid_argument);
+}
+
+TEST (Topology, MeshedSphereIsWatertightGenusZeroOutward)
+{
+  SdfMesher mesher;
+  mesher.setResolution (40);
+  pcl::PolygonMesh mesh;
+  SdfMesher::Report rep;
+  mesher.setOutputTransform (2.0, Eigen::Vector3d (10, 0, 0));
+  mesher.extract (
+      [] (const float *x, std::size_t n, float *out) {
+        for (std::size_t i = 0; i < n; ++i)
+          out[i] = std::sqrt (x[3 * i] * x[3 * i] + x[3 * i + 1] * x[3 * i + 1] + x[3 * i + 2] * x[3 * i + 2]) - 0.4f;
+      },
+      Eigen::Vector3d::Constant (-0.5), Eigen::Vector3d::Constant (0.5), mesh, &rep);
+  const auto t = computeMeshTopology (mesh);
+  EXPECT_EQ (t.components, 1u);
+  EXPECT_EQ (t.genus, 0);
+  EXPECT_TRUE (t.watertight);
+  EXPECT_TRUE (t.consistently_oriented);
+  EXPECT_EQ (t.non_manifold_vertices, 0u);
+  // Outward: positive volume ≈ 4/3 π (0.8)³ after the ×2 output scale.
+  EXPECT_NEAR (t.volume, 4.0 / 3.0 * M_PI * 0.512, 0.03);
+  for (const auto &p : test_shapes::meshVertices (mesh))
+    EXPECT_NEAR ((Eigen::Vector3f (p.x, p.y, p.z) - Eigen::Vector3f (10, 0, 0)).norm (), 0.8f, 0.01f);
+  // Coarse-to-fine evaluated far fewer nodes than the dense grid, and gives the same surface.
+  SdfMesher dense = mesher;
+  dense.setDense (true);
+  pcl::PolygonMesh mesh_dense;
+  SdfMesher::Report rep_dense;
+  dense.extract (
+      [] (const float *x, std::size_t n, float *out) {
+        for (std::size_t i = 0; i < n; ++i)
+          out[i] = std::sqrt (x[3 * i] * x[3 * i] + x[3 * i + 1] * x[3 * i + 1] + x[3 * i + 2] * x[3 * i + 2]) - 0.4f;
+      },
+      Eigen::Vector3d::Constant (-0.5), Eigen::Vector3d::Constant (0.5), mesh_dense, &rep_dense);
+  EXPECT_LT (rep.evaluations, rep_dense.evaluations);
+  EXPECT_EQ (mesh.polygons.size (), mesh_dense.polygons.size ());
+  EXPECT_EQ (mesh.cloud.data, mesh_dense.cloud.data);
+}
 
 TEST (EvaluationTopology, CubeTorusDoubleTorusTwoSpheresOpenCylinder)
 {
@@ -132,65 +249,4 @@ TEST (EvaluationTopology, LargestComponentsKeepTheBiggestPiecesWhole)
   EXPECT_EQ (t.vertices + (all.faces - t.faces) / 2 + 2, all.vertices);  // the small sphere's V = F/2 + 2 dropped
 
   EXPECT_EQ (computeMeshTopology (largestComponents (mesh, 5)).faces, all.faces);
-}
-
-TEST (EvaluationCurvature, GaussBonnetAndTheSphere)
-{
-  const double r = 2.0;
-  const auto sphere = meshOf ([r] (const Eigen::Vector3d &p) { return p.norm () - r; }, 2.5, 60);
-  const auto g = computeGaussianCurvature (sphere);
-  EXPECT_NEAR (g.total_deficit, 2 * M_PI * 2, 1e-6);
-  // K ≈ 1/r² = 0.25: the median per vertex, and the area-weighted mean exactly (Σ deficit / area = 4π / 4πr²).
-  const auto s = summarise (g.curvature);
-  EXPECT_NEAR (s.median, 1 / (r * r), 0.03);
-  EXPECT_NEAR (g.angle_deficit.sum () / g.mixed_area.sum (), 1 / (r * r), 0.005);
-  const auto torus = meshOf ([] (const Eigen::Vector3d &p) { return torusSdf (p, 1.0, 0.4); }, 1.6);
-  EXPECT_NEAR (computeGaussianCurvature (torus).total_deficit, 0.0, 1e-6);
-  const auto open = computeGaussianCurvature (openCylinder (1.0, 2.0, 32, 8));
-  EXPECT_NEAR (open.total_deficit, 0.0, 1e-6);  // 2πχ with χ = 0, boundary vertices counted with π − Σθ
-  // Ball curvature on the sphere scaled to unit size (radius 0.5 ⇒ K = 4): ≈ 4 for a small ball.
-  const auto balls = ballCurvature (sphere, {0.05, 0.1});
-  ASSERT_EQ (balls.size (), 2u);
-  EXPECT_NEAR (summarise (balls[1]).median, 4.0, 0.4);
-  // Density estimate: integrates to about 1.
-  const auto d = summarise (balls[0]);
-  double integral = 0;
-  for (std::size_t k = 1; k < d.kde_x.size (); ++k)
-    integral += 0.5 * (d.kde_density[k] + d.kde_density[k - 1]) * (d.kde_x[k] - d.kde_x[k - 1]);
-  EXPECT_NEAR (integral, 1.0, 0.05);
-}
-
-TEST (EvaluationOverlap, CircleAgainstAShiftedCircle)
-{
-  // A long closed cylinder along z (radius 20 px-units), cut by the image plane z = 0; the mask is the same circle
-  // shifted by d = 10 pixels. Lens area of two circles: 2R²acos(d/2R) − (d/2)√(4R² − d²).
-  const double R = 20.0, d = 10.0;
-  const auto cyl = meshOf ([R] (const Eigen::Vector3d &p) { return std::max (std::hypot (p.x (), p.y ()) - R, std::fabs (p.z ()) - 30.0); }, 35.0, 140);
-  TrackedSequence seq;
-  seq.width = 100;
-  seq.height = 80;
-  TrackedFrame f;
-  f.pixels.assign (std::size_t (seq.width) * seq.height, 0);
-  // Image pixel (x, y) ↦ mesh (x − 50, y − 40, 0): the circle centre at pixel (50, 40).
-  Eigen::Matrix4d p2t = Eigen::Matrix4d::Identity ();
-  p2t.topRightCorner<3, 1> () = Eigen::Vector3d (-50, -40, 0);
-  f.transforms["ProbeToTracker"] = p2t;
-  for (int y = 0; y < seq.height; ++y)
-    for (int x = 0; x < seq.width; ++x)
-      if (std::hypot (x - 50 - d, y - 40) < R)
-        f.pixels[std::size_t (y) * seq.width + x] = 1;
-  seq.frames.push_back (f);
-  MaskToPointCloud m;  // ImageToProbe = identity: 1 pixel = 1 unit
-  const auto r = contourOverlap (cyl, seq, m);
-  ASSERT_EQ (r.frames.size (), 1u);
-  const double area = M_PI * R * R, lens = 2 * R * R * std::acos (d / (2 * R)) - (d / 2) * std::sqrt (4 * R * R - d * d);
-  EXPECT_NEAR (r.iou, lens / (2 * area - lens), 0.02);
-  EXPECT_NEAR (r.dice, lens / area, 0.02);
-  EXPECT_NEAR (double (r.frames[0].mesh_pixels), area, 0.02 * area);
-  // The same circle: IoU = Dice ≈ 1.
-  for (int y = 0; y < seq.height; ++y)
-    for (int x = 0; x < seq.width; ++x)
-      seq.frames[0].pixels[std::size_t (y) * seq.width + x] = std::hypot (x - 50, y - 40) < R;
-  const auto same = contourOverlap (cyl, seq, m);
-  EXPECT_GT (same.iou, 0.97);
 }

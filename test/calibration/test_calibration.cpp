@@ -6,7 +6,8 @@
 #include <pcl_neural_sdf/evaluation/surface_distance.h>
 #include <pcl_neural_sdf/simulation/sweep_simulator.h>
 
-#include <pcl_neural_sdf/freehand/tracked_sequence.h>
+#include <pcl_neural_sdf/io/tracked_sequence.h>
+#include <pcl_neural_sdf/io/plus_config.h>
 
 #include <gtest/gtest.h>
 

@@ -3,7 +3,7 @@
 // not pcl::KdTreeFLANN: PCL's per-point wrapper costs ~3x more per query (10^6 x 10^6 points: 5.5 us a query).
 #pragma once
 
-#include <pcl_neural_sdf/sdf/normalisation.h>
+#include <pcl_neural_sdf/mesh/point_matrix.h>
 
 #include <flann/flann.hpp>
 

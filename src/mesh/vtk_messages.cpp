@@ -1,4 +1,4 @@
-#include <pcl_neural_sdf/io/vtk_messages.h>
+#include <pcl_neural_sdf/mesh/vtk_messages.h>
 
 #include <vtkLogger.h>
 #include <vtkObject.h>

@@ -1,0 +1,43 @@
+#pragma once
+
+#include <pcl_neural_sdf/freehand/mask_to_points.h>
+#include <pcl_neural_sdf/io/tracked_sequence.h>
+
+#include <string>
+#include <vector>
+
+namespace pcl_neural_sdf
+{
+/** How the masks of a tracked sequence become 3D points (Eq. 1): where the calibration comes from, the output frame,
+  * the frame interval and which pixels are the object. What pcl_us_reconstruct, pcl_iso_surface, pcl_contour_overlap
+  * and pcl_us_calibrate -mode self take as -config, -frame, -skip, -clip, -fan and -labels. */
+struct MaskSequenceOptions
+{
+  std::string config_file;  ///< PLUS device-set config holding Image→Probe; empty: the sequence's ImageToProbe field
+  MaskToPointCloud::Frame frame = MaskToPointCloud::Frame::Tracker;
+  int frame_interval = 1;   ///< use every n-th frame
+  std::vector<int> clip;    ///< x0, y0, w, h: only pixels in this rectangle; empty: the whole image
+  std::vector<double> fan;  ///< apex x, y, r_min, r_max (pixels), a_min, a_max (degrees from +y); empty: none
+  std::vector<int> labels;  ///< mask values that are the object; empty: any non-zero value
+
+  /** Throws std::invalid_argument naming the setting and what it must be. */
+  void validate () const;
+};
+
+/** A tracked sequence with the mapper its options and calibration give. */
+struct MaskSequence
+{
+  TrackedSequence sequence;
+  MaskToPointCloud mapper;
+  std::string source;              ///< the sequence's file (or the name given)
+  std::string calibration_source;  ///< the file the ImageToProbe came from (the config, or the sequence)
+  std::vector<std::string> warnings;  ///< tracking jumps of the poses Eq. 1 uses ("<source>: …")
+};
+
+/** The mapper of `sequence` per `options`: Image→Probe from options.config_file, else from the first frame's
+  * ImageToProbe field; checked to be rotation × pixel scales. Throws std::runtime_error naming the file. */
+MaskSequence makeMaskSequence (TrackedSequence sequence, const std::string &source, const MaskSequenceOptions &options);
+
+/** readTrackedSequence (path), then makeMaskSequence. Throws std::runtime_error naming the file. */
+MaskSequence loadMaskSequence (const std::string &path, const MaskSequenceOptions &options);
+} // namespace pcl_neural_sdf

@@ -1,0 +1,14 @@
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+namespace pcl_neural_sdf
+{
+/** The size of a regular file; throws std::runtime_error "<path>: cannot open for reading" or "<path>: not a regular
+  * file (a directory?)". Every reader calls it before opening, so a directory or a device is named as such. */
+std::uint64_t regularFileSize (const std::string &path);
+
+/** The whole regular file, refused beyond `max_bytes` ("<path>: larger than <max_bytes> bytes"). */
+std::string readWholeFile (const std::string &path, std::uint64_t max_bytes = std::uint64_t (1) << 34);
+} // namespace pcl_neural_sdf

@@ -1,0 +1,69 @@
+#include <pcl_neural_sdf/freehand/mask_sequence.h>
+#include <pcl_neural_sdf/freehand/tracking_jumps.h>
+#include <pcl_neural_sdf/io/plus_config.h>
+
+#include <stdexcept>
+
+namespace pcl_neural_sdf
+{
+void
+MaskSequenceOptions::validate () const
+{
+  if (frame_interval < 1)
+    throw std::invalid_argument ("frame interval must be >= 1, not " + std::to_string (frame_interval));
+  if (!clip.empty () && clip.size () != 4)
+    throw std::invalid_argument ("clip needs x0,y0,w,h (4 numbers), not " + std::to_string (clip.size ()));
+  if (!fan.empty () && (fan.size () != 6 || !(fan[3] > fan[2]) || !(fan[5] > fan[4])))
+    throw std::invalid_argument ("fan needs ax,ay,rmin,rmax,amin,amax with rmax > rmin and amax > amin");
+}
+
+MaskSequence
+makeMaskSequence (TrackedSequence sequence, const std::string &source, const MaskSequenceOptions &options)
+{
+  options.validate ();
+  MaskSequence ms;
+  ms.sequence = std::move (sequence);
+  ms.source = source;
+  const TrackedSequence &seq = ms.sequence;
+  // The poses Eq. 1 uses: ProbeToTracker, and ReferenceToTracker for the reference frame.
+  std::vector<std::string> poses{"ProbeToTracker"};
+  if (options.frame == MaskToPointCloud::Frame::Reference)
+    poses.push_back ("ReferenceToTracker");
+  for (const auto &pose : poses)
+  {
+    const std::string jumps = trackingJumps (seq, pose);
+    if (!jumps.empty ())
+      ms.warnings.push_back (source + ": " + jumps);
+  }
+  Eigen::Matrix4d i2p;
+  if (!options.config_file.empty ())
+    i2p = readConfigTransform (options.config_file, "Image", "Probe");
+  else
+  {
+    const Eigen::Matrix4d *t = seq.frames.empty () ? nullptr : seq.frames[0].validTransform ("ImageToProbe");
+    if (!t)
+      throw std::runtime_error (source + ": no ImageToProbe in the sequence; give the calibration (a PLUS config, -config)");
+    i2p = *t;
+  }
+  ms.calibration_source = options.config_file.empty () ? source : options.config_file;
+  if (!isRigid (i2p, true))
+    throw std::runtime_error (ms.calibration_source + ": ImageToProbe is degenerate (not rotation × pixel scales)");
+  MaskToPointCloud &m2p = ms.mapper;
+  m2p.setImageToProbe (i2p);
+  m2p.setCoordinateFrame (options.frame);
+  m2p.setFrameInterval (options.frame_interval);
+  if (!options.clip.empty ())
+    m2p.setClipRectangle (options.clip[0], options.clip[1], options.clip[2], options.clip[3]);
+  if (!options.fan.empty ())
+    m2p.setFanMask (options.fan[0], options.fan[1], options.fan[2], options.fan[3], options.fan[4], options.fan[5]);
+  m2p.setLabels (options.labels);
+  return ms;
+}
+
+MaskSequence
+loadMaskSequence (const std::string &path, const MaskSequenceOptions &options)
+{
+  options.validate ();
+  return makeMaskSequence (readTrackedSequence (path), path, options);
+}
+} // namespace pcl_neural_sdf

@@ -1,0 +1,315 @@
+#include <pcl_neural_sdf/reconstruction/freehand_reconstruction.h>
+
+#include <pcl_neural_sdf/freehand/majority_occupancy.h>
+#include <pcl_neural_sdf/io/atomic_file.h>
+#include <pcl_neural_sdf/io/cloud_io.h>
+#include <pcl_neural_sdf/meshing/iso_surface.h>
+
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+
+namespace pcl_neural_sdf
+{
+namespace
+{
+double
+now ()
+{
+  return std::chrono::duration<double> (std::chrono::steady_clock::now ().time_since_epoch ()).count ();
+}
+
+bool
+isSequencePath (const std::string &path)
+{
+  const std::string e = lowerExtension (path);
+  return e == ".mha" || e == ".nrrd";
+}
+
+/** Runs `fn`; an error is rethrown as the same kind with `prefix` (the input's name) in front. */
+template <typename Fn>
+void
+naming (const std::string &prefix, Fn &&fn)
+{
+  try
+  {
+    fn ();
+  }
+  catch (const ReconstructionError &e)
+  {
+    throw ReconstructionError (prefix + ": " + e.what ());
+  }
+  catch (const std::invalid_argument &e)
+  {
+    throw std::invalid_argument (prefix + ": " + e.what ());
+  }
+  catch (const std::exception &e)
+  {
+    throw std::runtime_error (prefix + ": " + e.what ());
+  }
+}
+} // namespace
+
+std::string
+toString (OccupancyRule rule)
+{
+  switch (rule)
+  {
+  case OccupancyRule::majority: return "majority";
+  case OccupancyRule::union_: return "union";
+  default: return "automatic";
+  }
+}
+
+OccupancyRule
+occupancyRuleFromString (const std::string &word)
+{
+  if (word == "majority")
+    return OccupancyRule::majority;
+  if (word == "union")
+    return OccupancyRule::union_;
+  if (word == "automatic")
+    return OccupancyRule::automatic;
+  throw std::invalid_argument ("occupancy: use majority or union, not '" + word + "'");
+}
+
+void
+VoxelisationOptions::validate () const
+{
+  if (!(voxel_size > 0) || !std::isfinite (voxel_size))
+    throw std::invalid_argument ("voxel size must be a positive number of mm, not " + std::to_string (voxel_size));
+  if (!grid_origin.allFinite ())
+    throw std::invalid_argument ("grid origin must be finite");
+  if (min_count < 1)
+    throw std::invalid_argument ("min_count must be >= 1");
+  if (occupancy == OccupancyRule::majority && (min_count != 1 || !grid_origin.isZero ()))
+    throw std::invalid_argument ("min_count and grid_origin apply to -occupancy union only (the majority vote counts "
+                                 "pixels, on a grid anchored at 0)");
+}
+
+void
+IsoSurfaceOptions::validate () const
+{
+  if (hole_radius < 0)
+    throw std::invalid_argument ("ISO-surface hole radius must be >= 0 voxels");
+  if (!(sigma >= 0) || !std::isfinite (sigma))
+    throw std::invalid_argument ("ISO-surface sigma must be >= 0 voxels");
+  if (!(iso_level > 0 && iso_level < 1))
+    throw std::invalid_argument ("ISO-surface iso-level must be in (0, 1)");
+}
+
+FreehandReconstructionOptions
+FreehandReconstructionOptions::preset (const std::string &name)
+{
+  FreehandReconstructionOptions o;
+  if (name == "iso")
+    o.method = SurfaceMethod::iso;
+  else
+    o.neural = NeuralSdfOptions::preset (name);
+  return o;
+}
+
+void
+FreehandReconstructionOptions::validate () const
+{
+  input.validate ();
+  voxels.validate ();
+  if (method == SurfaceMethod::neural)
+    neural.validate ();
+  else
+    iso.validate ();
+}
+
+double
+FreehandReport::seconds (const std::string &phase) const
+{
+  double s = 0;
+  for (const auto &p : phases)
+    if (p.first == phase)
+      s += p.second;
+  return s;
+}
+
+FreehandReconstruction::FreehandReconstruction () : neural_ (std::make_shared<pcl::NeuralImplicitSurface<pcl::PointXYZ>> ())
+{
+}
+
+void
+FreehandReconstruction::setProgressCallback (ProgressCallback cb, int interval)
+{
+  progress_ = std::move (cb);
+  progress_interval_ = interval < 1 ? 1 : interval;
+}
+
+void
+FreehandReconstruction::started (const std::string &key, const std::string &what)
+{
+  phase_ = key;
+  phase_start_ = now ();
+  if (events_.started)
+    events_.started (key, what);
+}
+
+void
+FreehandReconstruction::finished (const std::string &detail)
+{
+  const double s = now () - phase_start_;
+  report_.phases.emplace_back (phase_, s);
+  if (events_.finished)
+    events_.finished (phase_, s, detail);
+}
+
+void
+FreehandReconstruction::loadInput (const std::string &path)
+{
+  report_ = FreehandReport ();
+  if (isSequencePath (path))
+  {
+    options_.input.validate ();
+    FreehandReport report;
+    started ("loading", "Loading " + path);
+    MaskSequence ms = loadMaskSequence (path, options_.input);
+    finished (std::to_string (ms.sequence.frames.size ()) + " frames " + std::to_string (ms.sequence.width) + "x" +
+              std::to_string (ms.sequence.height));
+    report.phases = report_.phases;
+    setInputSequence (std::move (ms));
+    report_.phases = report.phases;
+    return;
+  }
+  FreehandReport report;
+  started ("loading", "Loading " + path);
+  const auto cloud = loadPointCloud (path);
+  finished (std::to_string (cloud->size ()) + " points");
+  report.phases = report_.phases;
+  setInputCloud (cloud);
+  report_.phases = report.phases;
+  input_name_ = path;
+}
+
+void
+FreehandReconstruction::setInputSequence (MaskSequence sequence)
+{
+  report_ = FreehandReport ();
+  input_name_ = sequence.source.empty () ? "sequence" : sequence.source;
+  sequence_ = std::make_shared<MaskSequence> (std::move (sequence));
+  report_.from_sequence = true;
+  report_.warnings = sequence_->warnings;
+  mask_points_.reset ();
+  voxel_cloud_.reset ();
+}
+
+void
+FreehandReconstruction::setInputCloud (const pcl::PointCloud<pcl::PointXYZ>::ConstPtr &cloud)
+{
+  if (!cloud)
+    throw std::invalid_argument ("FreehandReconstruction: no input cloud");
+  report_ = FreehandReport ();
+  input_name_ = "input cloud";
+  sequence_.reset ();
+  mask_points_ = cloud;
+  voxel_cloud_.reset ();
+}
+
+void
+FreehandReconstruction::voxeliseByMajority ()
+{
+  const VoxelisationOptions &v = options_.voxels;
+  started ("voxelising", "Majority-vote voxel grid " + std::to_string (v.voxel_size) + " mm" + (v.boundary_only ? " (boundary voxels)" : ""));
+  naming (input_name_, [&] { volume_ = majorityVoteOccupancy (sequence_->sequence, sequence_->mapper, v.voxel_size); });
+  if (v.min_component > 1)
+    volume_.removeSmallComponents (1, v.min_component);
+  voxel_cloud_.reset (new pcl::PointCloud<pcl::PointXYZ>);
+  for (const auto &c : volume_.occupiedCentres (1, v.boundary_only))
+    voxel_cloud_->push_back (pcl::PointXYZ (float (c.x ()), float (c.y ()), float (c.z ())));
+  finished (std::to_string (voxel_cloud_->size ()) + " voxels");
+}
+
+void
+FreehandReconstruction::voxeliseByUnion ()
+{
+  const VoxelisationOptions &v = options_.voxels;
+  started ("voxelising", "Voxel grid " + std::to_string (v.voxel_size) + " mm" + (v.boundary_only ? " (boundary voxels)" : ""));
+  pcl::VoxelGridOccupancy<pcl::PointXYZ> vg;
+  vg.setInputCloud (mask_points_);
+  vg.setLeafSize (v.voxel_size);
+  vg.setGridOrigin (v.grid_origin);
+  vg.setMinimumCount (v.min_count);
+  vg.setMinimumComponentSize (v.min_component);
+  vg.setBoundaryOnly (v.boundary_only);
+  voxel_cloud_.reset (new pcl::PointCloud<pcl::PointXYZ>);
+  naming (input_name_, [&] { vg.filter (*voxel_cloud_); });
+  volume_ = vg.getOccupancy ();
+  finished (std::to_string (voxel_cloud_->size ()) + " voxels");
+}
+
+void
+FreehandReconstruction::computeVoxelCloud ()
+{
+  if (!sequence_ && !mask_points_)
+    throw std::invalid_argument ("FreehandReconstruction: no input (loadInput, setInputSequence or setInputCloud)");
+  OccupancyRule rule = options_.voxels.occupancy;
+  if (rule == OccupancyRule::automatic)
+    rule = sequence_ ? OccupancyRule::majority : OccupancyRule::union_;
+  {
+    VoxelisationOptions v = options_.voxels;
+    v.occupancy = rule;
+    v.validate ();
+  }
+  if (rule == OccupancyRule::majority && !sequence_)
+    throw std::invalid_argument ("-occupancy majority needs a tracked sequence (the frames vote), not the point cloud " +
+                                 input_name_);
+  report_.occupancy = rule;
+  if (sequence_)
+  {
+    started ("eq1", "Mapping mask pixels to 3D (Eq. 1)");
+    MaskToPointCloud::Stats &st = report_.mask_stats;
+    pcl::PointCloud<pcl::PointXYZ>::Ptr points;
+    naming (input_name_, [&] { points = sequence_->mapper.compute (sequence_->sequence, &st); });
+    mask_points_ = points;
+    finished (std::to_string (st.points) + " points from " + std::to_string (st.frames_used) + " frames, " +
+              std::to_string (st.frames_invalid) + " skipped (INVALID transform or image)");
+    if (mask_points_->empty ())
+      throw std::runtime_error (input_name_ + ": the masks select no pixel (empty masks, or -labels/-clip exclude everything)");
+  }
+  report_.mask_points = mask_points_->size ();
+  if (rule == OccupancyRule::majority)
+    voxeliseByMajority ();
+  else
+    voxeliseByUnion ();
+  report_.voxels = voxel_cloud_->size ();
+  if (voxel_cloud_->empty ())
+  {
+    const VoxelisationOptions &v = options_.voxels;
+    throw std::runtime_error (input_name_ + ": no voxel reaches -min_count " + std::to_string (v.min_count) +
+                              (v.min_component > 1 ? " in a piece of -min_component " + std::to_string (v.min_component) + " voxels" : ""));
+  }
+}
+
+void
+FreehandReconstruction::reconstruct (pcl::PolygonMesh &mesh)
+{
+  options_.validate ();
+  if (!voxel_cloud_)
+    computeVoxelCloud ();
+  if (options_.method == SurfaceMethod::iso)
+  {
+    const IsoSurfaceOptions &o = options_.iso;
+    OccupancyIsoSurface iso;
+    iso.setHoleFillingRadius (o.hole_radius);
+    iso.setGaussianSigma (o.sigma);
+    iso.setIsoLevel (o.iso_level);
+    started ("meshing", "ISO-surface (closing " + std::to_string (o.hole_radius) + ", sigma " + std::to_string (o.sigma) + ")");
+    naming (input_name_, [&] { iso.reconstruct (volume_, mesh); });
+    finished ();
+    return;
+  }
+  neural_ = std::make_shared<pcl::NeuralImplicitSurface<pcl::PointXYZ>> ();
+  neural_->setOptions (options_.neural);
+  if (progress_)
+    neural_->setProgressCallback (progress_, progress_interval_);
+  neural_->setInputCloud (voxel_cloud_);
+  started ("reconstruction", "Reconstructing (sampling, training, meshing)\n");
+  naming (input_name_, [&] { neural_->reconstruct (mesh); });
+  finished ();
+}
+} // namespace pcl_neural_sdf

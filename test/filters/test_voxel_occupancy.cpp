@@ -1,0 +1,165 @@
+// pcl::VoxelGridOccupancy: counts, centres, speckle components, boundary voxels.
+#include "test_shapes.h"
+
+#include <pcl_neural_sdf/evaluation/mesh_topology.h>
+#include <pcl_neural_sdf/filters/voxel_occupancy.h>
+#include <pcl_neural_sdf/freehand/majority_occupancy.h>
+#include <pcl_neural_sdf/freehand/mask_to_points.h>
+#include <pcl_neural_sdf/freehand/tracking_jumps.h>
+#include <pcl_neural_sdf/io/plus_config.h>
+#include <pcl_neural_sdf/io/png_sequence.h>
+#include <pcl_neural_sdf/io/tracked_sequence.h>
+#include <pcl_neural_sdf/meshing/iso_surface.h>
+#include <pcl_neural_sdf/simulation/sweep_simulator.h>
+
+#include <gtest/gtest.h>
+
+#include <pcl/conversions.h>
+#include <pcl/io/vtk_lib_io.h>
+#include <Eigen/Geometry>
+
+#include <cctype>
+#include <cstdio>
+#include <fstream>
+#include <set>
+#include <tuple>
+#include <sstream>
+#include <sys/stat.h>
+#include <unistd.h>
+
+using namespace pcl_neural_sdf;
+
+namespace
+{
+
+bool
+exists (const std::string &p)
+{
+  struct stat st;
+  return ::stat (p.c_str (), &st) == 0;
+}
+
+std::string
+tempPath (const std::string &name)
+{
+  return ::testing::TempDir () + "pns_fh_" + std::to_string (::getpid ()) + "_" + name;
+}
+
+} // namespace
+
+// ---- sequence I/O ---------------------------------------------------------------------------------------------
+
+// ---- Eq. 1 ------------------------------------------------------------------------------------------------------
+
+// ---- voxel filters ----------------------------------------------------------------------------------------------
+
+// ---- simulator and ISO-surface ---------------------------------------------------------------------------------
+
+TEST (VoxelFilter, CountsCentresMinimumAndBoundary)
+{
+  pcl::PointCloud<pcl::PointXYZ>::Ptr c (new pcl::PointCloud<pcl::PointXYZ>);
+  // Three points in voxel (0,0,0) of a 0.5 grid at origin (0,0,0), one in voxel (2,0,0).
+  c->push_back (pcl::PointXYZ (0.1f, 0.1f, 0.1f));
+  c->push_back (pcl::PointXYZ (0.4f, 0.2f, 0.3f));
+  c->push_back (pcl::PointXYZ (0.2f, 0.45f, 0.01f));
+  c->push_back (pcl::PointXYZ (1.2f, 0.3f, 0.3f));
+  pcl::VoxelGridOccupancy<pcl::PointXYZ> vg;
+  vg.setInputCloud (c);
+  vg.setLeafSize (0.5);
+  pcl::PointCloud<pcl::PointXYZ> out;
+  vg.filter (out);
+  ASSERT_EQ (out.size (), 2u);
+  EXPECT_NEAR (out[0].x, 0.25f, 1e-6);
+  EXPECT_NEAR (out[0].y, 0.25f, 1e-6);
+  EXPECT_NEAR (out[1].x, 1.25f, 1e-6);
+  const auto &v = vg.getOccupancy ();
+  std::uint32_t total = 0, max = 0;
+  for (auto n : v.counts)
+  {
+    total += n;
+    max = std::max (max, n);
+  }
+  EXPECT_EQ (total, 4u);
+  EXPECT_EQ (max, 3u);
+  vg.setMinimumCount (2);
+  vg.filter (out);
+  EXPECT_EQ (out.size (), 1u);
+  // A fixed origin shifts the grid.
+  vg.setMinimumCount (1);
+  vg.setGridOrigin (Eigen::Vector3d (0.25, 0, 0));
+  vg.filter (out);
+  EXPECT_NEAR (out[0].x, 0.0f, 1e-6);  // voxel [-0.25, 0.25) holds x = 0.1 and 0.2
+}
+
+TEST (VoxelFilter, SmallComponentsAreSpeckleAndDropped)
+{
+  pcl::PointCloud<pcl::PointXYZ>::Ptr c (new pcl::PointCloud<pcl::PointXYZ>);
+  for (int i = 0; i < 6; ++i)  // a 6x6x6 block of 1 mm voxels: the object
+    for (int j = 0; j < 6; ++j)
+      for (int k = 0; k < 6; ++k)
+        c->push_back (pcl::PointXYZ (i + 0.5f, j + 0.5f, k + 0.5f));
+  c->push_back (pcl::PointXYZ (20.5f, 0.5f, 0.5f));  // a 2-voxel blob, diagonal neighbours (26-connected)
+  c->push_back (pcl::PointXYZ (21.5f, 1.5f, 1.5f));
+  c->push_back (pcl::PointXYZ (0.5f, 30.5f, 0.5f));  // a single voxel
+  c->push_back (pcl::PointXYZ (6.5f, 6.5f, 6.5f));   // touches the block's corner: part of it
+  pcl::VoxelGridOccupancy<pcl::PointXYZ> vg;
+  vg.setInputCloud (c);
+  vg.setLeafSize (1.0);
+  pcl::PointCloud<pcl::PointXYZ> out;
+  vg.filter (out);
+  EXPECT_EQ (out.size (), 216u + 4u);
+  vg.setMinimumComponentSize (3);
+  vg.filter (out);
+  EXPECT_EQ (out.size (), 217u);
+  for (const auto &p : out)
+    EXPECT_LT (p.x, 7.0f);
+  std::uint32_t total = 0;  // the occupancy (for the ISO-surface) is cleaned too
+  for (auto n : vg.getOccupancy ().counts)
+    total += n;
+  EXPECT_EQ (total, 217u);
+  vg.setMinimumComponentSize (218);  // larger than everything: nothing is left
+  vg.filter (out);
+  EXPECT_TRUE (out.empty ());
+}
+
+TEST (VoxelFilter, SurfacePointCloudHasNoInteriorVoxels)
+{
+  // A solid ball on a 0.5 mm lattice: boundary voxels are exactly the occupied ones with an empty 6-neighbour.
+  pcl::PointCloud<pcl::PointXYZ>::Ptr c (new pcl::PointCloud<pcl::PointXYZ>);
+  for (float x = -5; x <= 5; x += 0.25f)
+    for (float y = -5; y <= 5; y += 0.25f)
+      for (float z = -5; z <= 5; z += 0.25f)
+        if (x * x + y * y + z * z <= 16.f)
+          c->push_back (pcl::PointXYZ (x, y, z));
+  pcl::VoxelGridOccupancy<pcl::PointXYZ> vg;
+  vg.setInputCloud (c);
+  vg.setLeafSize (0.5);
+  pcl::PointCloud<pcl::PointXYZ> vpc, spc;
+  vg.filter (vpc);
+  vg.setBoundaryOnly (true);
+  vg.filter (spc);
+  EXPECT_LT (spc.size (), vpc.size () / 2);
+  EXPECT_GT (spc.size (), 0u);
+  // Every SPC voxel has a 6-neighbour outside the VPC; every VPC voxel without one is absent from the SPC.
+  std::set<std::tuple<int, int, int>> full, surface;
+  auto key = [] (const pcl::PointXYZ &p) {
+    return std::make_tuple (int (std::floor (p.x / 0.5f)), int (std::floor (p.y / 0.5f)), int (std::floor (p.z / 0.5f)));
+  };
+  for (const auto &p : vpc)
+    full.insert (key (p));
+  for (const auto &p : spc)
+    surface.insert (key (p));
+  for (const auto &k : full)
+  {
+    const auto [i, j, l] = k;
+    const bool open = !full.count ({i - 1, j, l}) || !full.count ({i + 1, j, l}) || !full.count ({i, j - 1, l}) ||
+                      !full.count ({i, j + 1, l}) || !full.count ({i, j, l - 1}) || !full.count ({i, j, l + 1});
+    EXPECT_EQ (open, surface.count (k) == 1);
+  }
+  const std::string vti = tempPath ("occ.vti"), mha = tempPath ("occ.mha");
+  vg.getOccupancy ().write (vti);
+  vg.getOccupancy ().write (mha);
+  EXPECT_TRUE (exists (vti));
+  EXPECT_TRUE (exists (mha));
+  EXPECT_THROW (vg.getOccupancy ().write (tempPath ("occ.nii")), std::runtime_error);
+}

@@ -1,0 +1,266 @@
+// The freehand pipeline as a library class: sequence (+ calibration) or cloud → voxel cloud → mesh by either method.
+#include "test_shapes.h"
+
+#include <pcl_neural_sdf/evaluation/mesh_topology.h>
+#include <pcl_neural_sdf/io/tracked_sequence.h>
+#include <pcl_neural_sdf/io/plus_config.h>
+#include <pcl_neural_sdf/io/cloud_io.h>
+#include <pcl_neural_sdf/reconstruction/freehand_reconstruction.h>
+#include <pcl_neural_sdf/simulation/sweep_simulator.h>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <set>
+#include <tuple>
+#include <unistd.h>
+
+using namespace pcl_neural_sdf;
+
+namespace
+{
+/** A sphere (r = 12 mm) swept with mild corruption, 0.25 mm pixels, 0.5 mm between frames. */
+const SimulatedSweep &
+sphereSweep ()
+{
+  static const SimulatedSweep sw = [] {
+    SweepSettings s;
+    s.pixel_spacing_mm = 0.25;
+    s.frame_spacing_mm = 0.5;
+    s.corruption = SweepCorruption::preset ("mild");
+    return simulateSweep (*Phantom::builtIn ("sphere"), s);
+  }();
+  return sw;
+}
+
+/** The sweep's sequence with its reported calibration as the ImageToProbe field of every frame. */
+MaskSequence
+sphereSequence (const MaskSequenceOptions &options = MaskSequenceOptions ())
+{
+  TrackedSequence seq = sphereSweep ().sequence;
+  for (auto &f : seq.frames)
+  {
+    f.transforms["ImageToProbe"] = sphereSweep ().image_to_probe_reported;
+    f.transform_ok["ImageToProbe"] = true;
+  }
+  return makeMaskSequence (seq, "sphere", options);
+}
+
+double
+meanDistanceToSphere (const pcl::PolygonMesh &mesh)
+{
+  const Eigen::Vector3d centre = SweepSettings ().phantom_offset_mm;
+  const auto v = test_shapes::meshVertices (mesh);
+  double mean = 0;
+  for (const auto &p : v)
+    mean += std::fabs ((p.getVector3fMap ().cast<double> () - centre).norm () - 12.0) / double (v.size ());
+  return mean;
+}
+
+std::string
+scratch (const std::string &name)
+{
+  return testing::TempDir () + "/pns_freehand_" + std::to_string (::getpid ()) + "_" + name;
+}
+} // namespace
+
+TEST (FreehandReconstruction, IsoSurfaceOfASequenceIsTheClosedSphereWithEveryPhaseReported)
+{
+  FreehandReconstruction r;
+  r.setOptions (FreehandReconstructionOptions::preset ("iso"));
+  std::vector<std::string> started, finished;
+  FreehandReconstruction::PhaseEvents events;
+  events.started = [&] (const std::string &key, const std::string &) { started.push_back (key); };
+  events.finished = [&] (const std::string &key, double s, const std::string &) {
+    EXPECT_GE (s, 0.0);
+    finished.push_back (key);
+  };
+  r.setPhaseEvents (events);
+  r.setInputSequence (sphereSequence ());
+  pcl::PolygonMesh mesh;
+  r.reconstruct (mesh);
+  const auto t = computeMeshTopology (mesh);
+  EXPECT_EQ (t.components, 1u) << t.summary ();
+  EXPECT_EQ (t.genus, 0);
+  EXPECT_TRUE (t.watertight);
+  EXPECT_LT (meanDistanceToSphere (mesh), 0.5);
+  const std::vector<std::string> phases{"eq1", "voxelising", "meshing"};
+  EXPECT_EQ (started, phases);
+  EXPECT_EQ (finished, phases);
+  const FreehandReport &rep = r.getReport ();
+  EXPECT_TRUE (rep.from_sequence);
+  EXPECT_EQ (rep.occupancy, OccupancyRule::majority);  // automatic: a sequence votes
+  EXPECT_EQ (rep.mask_stats.frames_used, sphereSweep ().sequence.frames.size ());
+  EXPECT_EQ (rep.mask_points, r.getMaskPoints ()->size ());
+  EXPECT_EQ (rep.voxels, r.getVoxelCloud ()->size ());
+  EXPECT_GT (rep.voxels, 1000u);
+  EXPECT_EQ (rep.phases.size (), 3u);
+  EXPECT_GT (rep.seconds ("voxelising"), 0.0);
+  EXPECT_EQ (rep.seconds ("training"), 0.0);
+}
+
+TEST (FreehandReconstruction, VoxelOptionsChangeTheCloudAsTheyShould)
+{
+  auto voxels = [] (const VoxelisationOptions &v) {
+    FreehandReconstructionOptions o = FreehandReconstructionOptions::preset ("iso");
+    o.voxels = v;
+    FreehandReconstruction r;
+    r.setOptions (o);
+    r.setInputSequence (sphereSequence ());
+    r.computeVoxelCloud ();
+    EXPECT_EQ (r.getReport ().voxels, r.getVoxelCloud ()->size ());
+    return *r.getVoxelCloud ();
+  };
+  VoxelisationOptions majority, boundary, union_rule, coarse;
+  boundary.boundary_only = true;
+  union_rule.occupancy = OccupancyRule::union_;
+  coarse.voxel_size = 1.0;
+  const auto solid = voxels (majority), shell = voxels (boundary);
+  // The boundary voxels are some of the solid's (a 0.5 mm shell of a 12 mm sphere: about half of them).
+  std::set<std::tuple<float, float, float>> in_solid;
+  for (const auto &p : solid)
+    in_solid.insert ({p.x, p.y, p.z});
+  for (const auto &p : shell)
+    ASSERT_TRUE (in_solid.count ({p.x, p.y, p.z})) << "a boundary voxel that is not occupied";
+  EXPECT_LT (shell.size (), solid.size () * 3 / 4);
+  EXPECT_GT (shell.size (), solid.size () / 4);
+  EXPECT_GT (voxels (union_rule).size (), solid.size ()) << "the union of the masks is dilated by the tracking noise";
+  const double n = double (solid.size ()), c = double (voxels (coarse).size ());
+  EXPECT_GT (c, n / 8) << "twice the voxel: an eighth of the voxels, plus the partly covered ones";
+  EXPECT_LT (c, n / 4);
+}
+
+TEST (FreehandReconstruction, NeuralMethodOnACloudTrainsStopsOnRequestAndMeshesInTheCloudsFrame)
+{
+  // The sweep's Eq. 1 points as a plain cloud (what a user without PLUS has): union occupancy, no frames.
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);
+  {
+    FreehandReconstruction r;
+    r.setOptions (FreehandReconstructionOptions::preset ("iso"));
+    r.setInputSequence (sphereSequence ());
+    r.computeVoxelCloud ();
+    *cloud = *r.getVoxelCloud ();
+  }
+  FreehandReconstructionOptions o = FreehandReconstructionOptions::preset ("fast");
+  o.neural.iterations = 60;
+  o.neural.resolution = 48;
+  o.neural.threads = 1;
+  o.voxels.voxel_size = 1.0;
+  FreehandReconstruction r;
+  r.setOptions (o);
+  r.setInputCloud (cloud);
+  int calls = 0;
+  r.setProgressCallback ([&] (const TrainingProgress &p) { return ++calls < 2 && p.iteration < 60; }, 10);
+  pcl::PolygonMesh mesh;
+  r.reconstruct (mesh);
+  EXPECT_EQ (calls, 2);
+  EXPECT_EQ (r.getNeuralSurface ().getTrainingReport ().iterations_run, 20) << "stopped by the callback";
+  EXPECT_FALSE (r.getReport ().from_sequence);
+  EXPECT_EQ (r.getReport ().occupancy, OccupancyRule::union_);
+  EXPECT_GT (mesh.polygons.size (), 100u);
+  EXPECT_GT (r.getReport ().seconds ("reconstruction"), 0.0);
+  // The mesh lies where the sphere is (the tracker frame of the cloud), roughly: 20 steps is not a surface yet.
+  pcl::PointCloud<pcl::PointXYZ> v;
+  pcl::fromPCLPointCloud2 (mesh.cloud, v);
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero ();
+  for (const auto &p : v)
+    mean += p.getVector3fMap ().cast<double> () / double (v.size ());
+  EXPECT_LT ((mean - SweepSettings ().phantom_offset_mm).norm (), 6.0);
+}
+
+TEST (FreehandReconstruction, FilesInAndTheSameResultAsInMemory)
+{
+  // A written sequence + config read back through loadInput gives the same voxels as the sequence in memory.
+  const std::string seq = scratch ("sphere.igs.mha"), cfg = scratch ("sphere_config.xml"), pcd = scratch ("vox.pcd");
+  writeTrackedSequence (seq, sphereSweep ().sequence);
+  writeConfig (cfg, {{{"Image", "Probe"}, sphereSweep ().image_to_probe_reported}});
+  FreehandReconstructionOptions o = FreehandReconstructionOptions::preset ("iso");
+  o.input.config_file = cfg;
+  FreehandReconstruction from_file;
+  from_file.setOptions (o);
+  from_file.loadInput (seq);
+  from_file.computeVoxelCloud ();
+  FreehandReconstruction in_memory;
+  in_memory.setOptions (FreehandReconstructionOptions::preset ("iso"));
+  in_memory.setInputSequence (sphereSequence ());
+  in_memory.computeVoxelCloud ();
+  EXPECT_EQ (from_file.getReport ().voxels, in_memory.getReport ().voxels);
+  EXPECT_EQ (from_file.getReport ().phases.front ().first, "loading");
+  EXPECT_EQ (from_file.getSequence ()->calibration_source, cfg);
+  // A cloud file: union occupancy of its points.
+  savePointCloud (pcd, *in_memory.getVoxelCloud ());
+  FreehandReconstruction cloud;
+  cloud.setOptions (FreehandReconstructionOptions::preset ("iso"));
+  cloud.loadInput (pcd);
+  cloud.computeVoxelCloud ();
+  EXPECT_EQ (cloud.getReport ().occupancy, OccupancyRule::union_);
+  EXPECT_EQ (cloud.getReport ().mask_points, in_memory.getReport ().voxels);
+  // A missing file, and a sequence without any calibration, are errors naming the file.
+  try
+  {
+    FreehandReconstruction r;
+    r.loadInput (scratch ("missing.igs.mha"));
+    FAIL ();
+  }
+  catch (const std::exception &e)
+  {
+    EXPECT_NE (std::string (e.what ()).find ("missing.igs.mha"), std::string::npos) << e.what ();
+  }
+  try
+  {
+    FreehandReconstruction r;
+    r.loadInput (seq);
+    FAIL ();
+  }
+  catch (const std::exception &e)
+  {
+    EXPECT_NE (std::string (e.what ()).find ("no ImageToProbe"), std::string::npos) << e.what ();
+  }
+  for (const auto &f : {seq, cfg, pcd})
+    std::remove (f.c_str ());
+}
+
+TEST (FreehandReconstruction, BadSettingsAndEmptyMasksAreOneLineErrors)
+{
+  auto fails = [] (const FreehandReconstructionOptions &o, const std::string &expected) {
+    try
+    {
+      FreehandReconstruction r;
+      r.setOptions (o);
+      r.setInputSequence (sphereSequence (o.input));
+      pcl::PolygonMesh mesh;
+      r.reconstruct (mesh);
+      ADD_FAILURE () << "no error, expected " << expected;
+    }
+    catch (const std::exception &e)
+    {
+      EXPECT_NE (std::string (e.what ()).find (expected), std::string::npos) << e.what ();
+      EXPECT_EQ (std::string (e.what ()).find ('\n'), std::string::npos) << e.what ();
+    }
+  };
+  FreehandReconstructionOptions o = FreehandReconstructionOptions::preset ("iso");
+  o.voxels.min_count = 3;  // union only, and a sequence votes by default
+  fails (o, "union only");
+  o = FreehandReconstructionOptions::preset ("iso");
+  o.input.clip = {1, 2, 3};
+  fails (o, "clip");
+  o = FreehandReconstructionOptions::preset ("iso");
+  o.input.labels = {7};  // the simulator's masks are 0 / 255
+  fails (o, "select no pixel");
+  o = FreehandReconstructionOptions::preset ("iso");
+  o.iso.iso_level = 1.0;
+  fails (o, "iso-level");
+  o = FreehandReconstructionOptions::preset ("iso");
+  o.voxels.voxel_size = -1;
+  fails (o, "voxel size");
+  EXPECT_THROW (FreehandReconstructionOptions::preset ("no_such_preset"), std::invalid_argument);
+  FreehandReconstruction r;
+  pcl::PolygonMesh mesh;
+  EXPECT_THROW (r.reconstruct (mesh), std::invalid_argument) << "no input";
+  // A degenerate calibration is refused when the sequence is made.
+  TrackedSequence seq = sphereSweep ().sequence;
+  seq.frames[0].transforms["ImageToProbe"] = Eigen::Matrix4d::Zero ();
+  seq.frames[0].transform_ok["ImageToProbe"] = true;
+  EXPECT_THROW (makeMaskSequence (seq, "sphere", MaskSequenceOptions ()), std::runtime_error);
+}

@@ -1,0 +1,226 @@
+// pcl::NeuralImplicitSurface: determinism, progress, convergence, re-meshing, bad input.
+#include "test_shapes.h"
+
+#include <pcl_neural_sdf/evaluation/mesh_topology.h>
+#include <pcl_neural_sdf/evaluation/surface_distance.h>
+#include <pcl_neural_sdf/sdf/neural_sdf_trainer.h>
+#include <pcl_neural_sdf/sdf/query_sampling.h>
+#include <pcl_neural_sdf/surface/neural_implicit_surface.h>
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+#include <set>
+
+using namespace pcl_neural_sdf;
+
+namespace
+{
+/** A tiny, fast configuration: enough to exercise every code path, not to be accurate. */
+NeuralSdfOptions
+tinyOptions ()
+{
+  NeuralSdfOptions o;
+  o.hidden_layers = 2;
+  o.hidden_width = 32;
+  o.skip_layer = 1;
+  o.disc_width = 16;
+  o.knn_k = 10;
+  o.queries_per_point = 5;
+  o.uniform_queries = 500;
+  o.inner_lattice = 10;
+  o.outer_lattice = 8;
+  o.iterations = 20;
+  o.warmup_iterations = 5;
+  o.batch_size = 256;
+  o.resolution = 24;
+  o.threads = 1;
+  return o;
+}
+
+} // namespace
+
+// ---- topology of simple meshes ----------------------------------------------------------------------------
+
+// ---- surface distances ----------------------------------------------------------------------------------------
+
+TEST (Reconstruction, SameSeedSameMeshOtherSeedOtherMesh)
+{
+  auto cloud = test_shapes::solidTorus (6, 2.5, 0.8, Eigen::Vector3d (3, 4, 5));
+  auto run = [&] (std::uint64_t seed) {
+    pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
+    NeuralSdfOptions o = tinyOptions ();
+    o.seed = seed;
+    nis.setOptions (o);
+    nis.setInputCloud (cloud);
+    pcl::PolygonMesh mesh;
+    nis.reconstruct (mesh);
+    return mesh;
+  };
+  const auto a = run (7), b = run (7), c = run (8);
+  ASSERT_GT (a.polygons.size (), 0u);
+  EXPECT_EQ (a.cloud.data, b.cloud.data);
+  ASSERT_EQ (a.polygons.size (), b.polygons.size ());
+  for (std::size_t i = 0; i < a.polygons.size (); ++i)
+    ASSERT_EQ (a.polygons[i].vertices, b.polygons[i].vertices);
+  EXPECT_NE (a.cloud.data, c.cloud.data);
+}
+
+TEST (Reconstruction, ProgressCallbackStopsEarlyAndStillMeshes)
+{
+  auto cloud = test_shapes::solidTorus (6, 2.5, 0.8, Eigen::Vector3d (0, 0, 0));
+  pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
+  NeuralSdfOptions o = tinyOptions ();
+  o.iterations = 1000;
+  nis.setOptions (o);
+  std::vector<TrainingProgress> seen;
+  nis.setProgressCallback (
+      [&] (const TrainingProgress &p) {
+        seen.push_back (p);
+        return p.iteration < 30;
+      },
+      10);
+  nis.setInputCloud (cloud);
+  pcl::PolygonMesh mesh;
+  nis.reconstruct (mesh);
+  ASSERT_EQ (seen.size (), 3u);
+  EXPECT_EQ (seen.back ().iteration, 30);
+  EXPECT_EQ (seen.back ().iterations, 1000);
+  EXPECT_GT (seen.back ().eta_s, 0.0);
+  EXPECT_GT (seen.back ().loss_pull, 0.0);
+  EXPECT_GT (seen.back ().loss_scc, 0.0);
+  EXPECT_GT (seen.back ().learning_rate, 0.0);
+  EXPECT_TRUE (nis.getTrainingReport ().stopped_early);
+  EXPECT_EQ (nis.getTrainingReport ().iterations_run, 30);
+  EXPECT_GT (mesh.polygons.size (), 0u);
+}
+
+TEST (Reconstruction, TrainingRunsOnOpenBlasNotAtlas)
+{
+  // libpcl-dev pulls in ATLAS and Debian's Ceres links ATLAS's libf77blas: in a process that loads either, LibTorch's
+  // sgemm_ can bind to ATLAS, 3x slower (SPEC §4). The library must not load them (calibration is a separate
+  // library for this reason), and scripts/install_deps.sh points libblas.so.3 at OpenBLAS.
+  auto cloud = test_shapes::solidTorus (6, 2.5, 0.8, Eigen::Vector3d (0, 0, 0));
+  NeuralSdfOptions o = tinyOptions ();
+  o.iterations = 2;
+  NeuralSdfTrainer (o).train (test_shapes::toMatrix (*cloud));
+  std::ifstream maps ("/proc/self/maps");
+  std::string line;
+  while (std::getline (maps, line))
+  {
+    EXPECT_EQ (line.find ("libatlas"), std::string::npos) << line;
+    EXPECT_EQ (line.find ("libf77blas"), std::string::npos) << line;
+  }
+}
+
+TEST (Reconstruction, ConvergenceDetectionEndsWithALinearDecay)
+{
+  // A huge tolerance: the first comparison after warm-up (2 windows) detects a plateau, then one more window of
+  // linear decay to 0 and the end. Off (window 0), the whole schedule runs.
+  auto cloud = test_shapes::solidTorus (6, 2.5, 0.8, Eigen::Vector3d (0, 0, 0));
+  const PointMatrix m = test_shapes::toMatrix (*cloud);
+  NeuralSdfOptions o = tinyOptions ();
+  o.iterations = 400;
+  o.warmup_iterations = 10;
+  o.plateau_window = 20;
+  o.plateau_tolerance = 10.0;
+  NeuralSdfTrainer trainer (o);
+  std::vector<TrainingProgress> seen;
+  trainer.setProgressCallback (
+      [&] (const TrainingProgress &p) {
+        seen.push_back (p);
+        return true;
+      },
+      1);
+  TrainingReport rep;
+  trainer.train (m, &rep);
+  EXPECT_EQ (rep.converged_at, 10 + 2 * 20);
+  EXPECT_EQ (rep.iterations_run, rep.converged_at + 20);
+  EXPECT_FALSE (rep.stopped_early);
+  ASSERT_EQ (int (seen.size ()), rep.iterations_run);
+  EXPECT_EQ (seen.back ().iterations, rep.iterations_run);  // the plan shrank to the new end
+  EXPECT_NEAR (seen.back ().learning_rate, seen[rep.converged_at - 1].learning_rate / 20, 1e-12);
+  for (int i = rep.converged_at; i + 1 < rep.iterations_run; ++i)
+    EXPECT_GT (seen[i].learning_rate, seen[i + 1].learning_rate);
+
+  o.plateau_window = 0;
+  trainer.setOptions (o);
+  trainer.setProgressCallback (nullptr);
+  trainer.train (m, &rep);
+  EXPECT_EQ (rep.converged_at, 0);
+  EXPECT_EQ (rep.iterations_run, 400);
+}
+
+TEST (Reconstruction, RemeshLoadedFieldWithoutTrainingAndOtherPointTypes)
+{
+  auto cloud = test_shapes::solidTorus (6, 2.5, 0.8, Eigen::Vector3d (0, 0, 0));
+  pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
+  nis.setOptions (tinyOptions ());
+  nis.setInputCloud (cloud);
+  pcl::PolygonMesh coarse, fine;
+  nis.reconstruct (coarse);
+  pcl::NeuralImplicitSurface<pcl::PointXYZ> remesh;
+  remesh.setOptions (tinyOptions ());
+  remesh.setResolution (48);
+  remesh.setField (nis.getField ());
+  remesh.setTrainingEnabled (false);
+  remesh.setInputCloud (cloud);
+  remesh.reconstruct (fine);
+  EXPECT_EQ (remesh.getTrainingReport ().iterations_run, 0);
+  EXPECT_GT (fine.polygons.size (), 2 * coarse.polygons.size ());
+
+  // PointNormal input (normals ignored) and the points + polygons overload.
+  pcl::PointCloud<pcl::PointNormal>::Ptr pn (new pcl::PointCloud<pcl::PointNormal>);
+  for (const auto &p : *cloud)
+  {
+    pcl::PointNormal q;
+    q.x = p.x;
+    q.y = p.y;
+    q.z = p.z;
+    q.normal_x = 1;
+    pn->push_back (q);
+  }
+  pcl::NeuralImplicitSurface<pcl::PointNormal> nis_n;
+  nis_n.setOptions (tinyOptions ());
+  nis_n.setInputCloud (pn);
+  pcl::PointCloud<pcl::PointNormal> verts;
+  std::vector<pcl::Vertices> polys;
+  nis_n.reconstruct (verts, polys);
+  EXPECT_EQ (polys.size (), coarse.polygons.size ());
+  EXPECT_EQ (verts.size (), test_shapes::meshVertices (coarse).size ());
+  EXPECT_EQ (nis_n.getClassName (), "NeuralImplicitSurface");
+}
+
+TEST (Reconstruction, BadInputIsAClearError)
+{
+  pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
+  nis.setOptions (tinyOptions ());
+  pcl::PolygonMesh mesh;
+  auto expectError = [&] (pcl::PointCloud<pcl::PointXYZ>::Ptr c, const std::string &needle) {
+    nis.setInputCloud (c);
+    try
+    {
+      nis.reconstruct (mesh);
+      if (!c->empty ())
+        FAIL () << "no error for: " << needle;
+    }
+    catch (const ReconstructionError &e)
+    {
+      EXPECT_NE (std::string (e.what ()).find (needle), std::string::npos) << e.what ();
+    }
+  };
+  // PCL's initCompute refuses an empty cloud without throwing: the mesh stays empty.
+  pcl::PointCloud<pcl::PointXYZ>::Ptr empty (new pcl::PointCloud<pcl::PointXYZ>);
+  expectError (empty, "empty");
+  EXPECT_TRUE (mesh.polygons.empty ());
+  auto nan = test_shapes::solidTorus (6, 2.5, 0.8, Eigen::Vector3d (0, 0, 0));
+  (*nan)[5].y = std::numeric_limits<float>::quiet_NaN ();
+  expectError (nan, "non-finite");
+  pcl::PointCloud<pcl::PointXYZ>::Ptr few (new pcl::PointCloud<pcl::PointXYZ>);
+  for (int i = 0; i < 5; ++i)
+    few->push_back (pcl::PointXYZ (i, i * i, 1));
+  expectError (few, "knn_k");
+  nis.setDevice ("tpu");
+  expectError (test_shapes::solidTorus (6, 2.5, 0.8, Eigen::Vector3d (0, 0, 0)), "unknown device");
+}

@@ -1,0 +1,195 @@
+// One description per option set: each option bound once to a member of the library's options struct, and from that
+// one table the -h text (with the struct's defaults), the 3D Slicer description, the parsing and the -json settings.
+#pragma once
+
+#include "tool_common.h"
+
+#include <functional>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+namespace pcl_neural_sdf
+{
+namespace tools
+{
+template <typename Options>
+class OptionTable
+{
+public:
+  /** A number (int, double, std::size_t, std::uint64_t member): integer or real by the member's type, checked
+    * against [minimum, maximum] before the tool runs. `set` (optional) replaces the plain assignment where the
+    * library has a rule for it. `unset_by_default`: see OptionDoc. */
+  template <typename T>
+  OptionTable &number (const std::string &flag, T Options::*member, const std::string &help, double minimum,
+                       double maximum, const std::string &json_key, bool unset_by_default = false,
+                       std::function<void (Options &, T)> set = {})
+  {
+    Entry e;
+    e.json_key = json_key;
+    e.doc = [=] (const Options &d) {
+      return std::is_integral<T>::value
+                 ? integerOption (flag, double (d.*member), help, minimum, maximum, unset_by_default)
+                 : numberOption (flag, double (d.*member), help, minimum, maximum, unset_by_default);
+    };
+    e.parse = [=] (int argc, char **argv, Options &o) {
+      T v = o.*member;
+      parseValue (argc, argv, flag, v);
+      if (!hasValue (argc, argv, flag))
+        return;
+      if (set)
+        set (o, v);
+      else
+        o.*member = v;
+    };
+    if (!json_key.empty ())
+      e.json = [=] (Json &j, const Options &o) { setJson (j, json_key, o.*member); };
+    entries_.push_back (std::move (e));
+    return *this;
+  }
+
+  /** A text value (a device name, a path). */
+  OptionTable &text (const std::string &flag, std::string Options::*member, const std::string &help,
+                     const std::string &json_key)
+  {
+    Entry e;
+    e.json_key = json_key;
+    e.doc = [=] (const Options &d) { return OptionDoc{flag, true, d.*member, help}; };
+    e.parse = [=] (int argc, char **argv, Options &o) { parseValue (argc, argv, flag, o.*member); };
+    if (!json_key.empty ())
+      e.json = [=] (Json &j, const Options &o) { j.set (json_key, o.*member); };
+    entries_.push_back (std::move (e));
+    return *this;
+  }
+
+  /** One of named values of an enum (or any comparable) member. */
+  template <typename E>
+  OptionTable &choice (const std::string &flag, E Options::*member, const std::string &help,
+                       const std::vector<std::pair<std::string, E>> &values, const std::string &json_key,
+                       bool unset_by_default = false)
+  {
+    auto name = [values] (E v) {
+      for (const auto &nv : values)
+        if (nv.second == v)
+          return nv.first;
+      return std::string ("?");
+    };
+    std::vector<std::string> names;
+    for (const auto &nv : values)
+      names.push_back (nv.first);
+    Entry e;
+    e.json_key = json_key;
+    e.doc = [=] (const Options &d) { return choiceOption (flag, name (d.*member), help, names, unset_by_default); };
+    e.parse = [=] (int argc, char **argv, Options &o) {
+      std::string word = name (o.*member);
+      parseValue (argc, argv, flag, word);
+      for (const auto &nv : values)
+        if (nv.first == word)
+        {
+          o.*member = nv.second;
+          return;
+        }
+      std::string all;
+      for (std::size_t i = 0; i < names.size (); ++i)
+        all += (i ? " | " : "") + names[i];
+      throw ToolError ("option " + flag + ": use " + all + ", not '" + word + "'");
+    };
+    if (!json_key.empty ())
+      e.json = [=] (Json &j, const Options &o) { j.set (json_key, name (o.*member)); };
+    entries_.push_back (std::move (e));
+    return *this;
+  }
+
+  /** A switch that sets a bool member to `value` when given; its help's default says whether the default struct
+    * already has that value. */
+  OptionTable &flag (const std::string &flag, bool Options::*member, bool value, const std::string &help,
+                     const std::string &json_key = "")
+  {
+    Entry e;
+    e.json_key = json_key;
+    e.doc = [=] (const Options &d) { return OptionDoc{flag, false, d.*member == value ? "on" : "off", help}; };
+    e.parse = [=] (int argc, char **argv, Options &o) {
+      if (hasSwitch (argc, argv, flag))
+        o.*member = value;
+    };
+    if (!json_key.empty ())
+      e.json = [=] (Json &j, const Options &o) { j.set (json_key, o.*member); };
+    entries_.push_back (std::move (e));
+    return *this;
+  }
+
+  /** An option whose value needs its own parsing (a list, a vector): its doc as written, and how it sets `o`. */
+  OptionTable &custom (const OptionDoc &doc, std::function<void (int, char **, Options &)> parse)
+  {
+    Entry e;
+    e.doc = [doc] (const Options &) { return doc; };
+    e.parse = std::move (parse);
+    entries_.push_back (std::move (e));
+    return *this;
+  }
+
+  /** A setting written to -json that has no option of its own (set by a preset or by another option). */
+  template <typename T>
+  OptionTable &reported (const std::string &json_key, T Options::*member)
+  {
+    Entry e;
+    e.json_key = json_key;
+    e.json = [=] (Json &j, const Options &o) { setJson (j, json_key, o.*member); };
+    entries_.push_back (std::move (e));
+    return *this;
+  }
+
+  /** Every option's doc, defaults taken from `defaults`. */
+  std::vector<OptionDoc> docs (const Options &defaults) const
+  {
+    std::vector<OptionDoc> d;
+    for (const auto &e : entries_)
+      if (e.doc)
+        d.push_back (e.doc (defaults));
+    return d;
+  }
+  /** Applies every given option to `o`, in the table's order. */
+  void parse (int argc, char **argv, Options &o) const
+  {
+    for (const auto &e : entries_)
+      if (e.parse)
+        e.parse (argc, argv, o);
+  }
+  /** Every setting with a JSON key. */
+  void addJson (Json &j, const Options &o) const
+  {
+    for (const auto &e : entries_)
+      if (e.json)
+        e.json (j, o);
+  }
+
+private:
+  struct Entry
+  {
+    std::string json_key;
+    std::function<OptionDoc (const Options &)> doc;
+    std::function<void (int, char **, Options &)> parse;
+    std::function<void (Json &, const Options &)> json;
+  };
+  static bool hasValue (int argc, char **argv, const std::string &flag)
+  {
+    for (int i = 1; i + 1 < argc; ++i)
+      if (argv[i] == flag)
+        return true;
+    return false;
+  }
+  template <typename T>
+  static void setJson (Json &j, const std::string &key, T v)
+  {
+    if constexpr (std::is_same<T, bool>::value)
+      j.set (key, v);
+    else if constexpr (std::is_floating_point<T>::value)
+      j.set (key, double (v));
+    else
+      j.set (key, static_cast<long> (v));
+  }
+  std::vector<Entry> entries_;
+};
+} // namespace tools
+} // namespace pcl_neural_sdf
