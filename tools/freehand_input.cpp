@@ -10,20 +10,6 @@ namespace tools
 {
 namespace
 {
-/** Whole numbers of a list option (pixels, labels), within ±10⁹ so that they convert to int. */
-std::vector<int>
-wholeNumbers (const std::string &list, const std::string &option)
-{
-  std::vector<int> out;
-  for (double v : numberList (list, option))
-  {
-    if (!(std::abs (v) <= 1e9) || v != std::floor (v))
-      throw ToolError ("option " + option + ": " + num (v) + " is not a whole number within +-1e9");
-    out.push_back (int (v));
-  }
-  return out;
-}
-
 const OptionTable<MaskSequenceOptions> &
 maskTable ()
 {
@@ -34,27 +20,9 @@ maskTable ()
         .choice ("-frame", &O::frame, "tracker | reference: the frame of the output (Eq. 1)",
                  {{"tracker", MaskToPointCloud::Frame::Tracker}, {"reference", MaskToPointCloud::Frame::Reference}}, "")
         .number ("-skip", &O::frame_interval, "use every N-th frame", 1, 1e6, "")
-        .custom ({"-clip", true, "", "x0,y0,w,h: only pixels in this rectangle"},
-                 [] (int argc, char **argv, O &o) {
-                   std::string v;
-                   parseValue (argc, argv, "-clip", v);
-                   if (!v.empty ())
-                     o.clip = wholeNumbers (v, "-clip");
-                 })
-        .custom ({"-fan", true, "", "ax,ay,rmin,rmax,amin,amax: convex-probe fan (apex and radii in pixels, angles in degrees from +y)"},
-                 [] (int argc, char **argv, O &o) {
-                   std::string v;
-                   parseValue (argc, argv, "-fan", v);
-                   if (!v.empty ())
-                     o.fan = numberList (v, "-fan");
-                 })
-        .custom ({"-labels", true, "", "comma-separated mask values that are the object (default: any non-zero)"},
-                 [] (int argc, char **argv, O &o) {
-                   std::string v;
-                   parseValue (argc, argv, "-labels", v);
-                   if (!v.empty ())
-                     o.labels = wholeNumbers (v, "-labels");
-                 });
+        .list ("-clip", &O::clip, "x0,y0,w,h: only pixels in this rectangle")
+        .list ("-fan", &O::fan, "ax,ay,rmin,rmax,amin,amax: convex-probe fan (apex and radii in pixels, angles in degrees from +y)")
+        .list ("-labels", &O::labels, "comma-separated mask values that are the object (default: any non-zero)");
     return t;
   }();
   return t;

@@ -4,6 +4,7 @@
 
 #include "tool_common.h"
 
+#include <cmath>
 #include <functional>
 #include <string>
 #include <type_traits>
@@ -115,6 +116,31 @@ public:
     };
     if (!json_key.empty ())
       e.json = [=] (Json &j, const Options &o) { j.set (json_key, o.*member); };
+    entries_.push_back (std::move (e));
+    return *this;
+  }
+
+  /** A comma-separated list of numbers ("1,2.5,3"); integral element types take whole numbers within ±10⁹. Empty
+    * (not given): the member keeps its value. */
+  template <typename T>
+  OptionTable &list (const std::string &flag, std::vector<T> Options::*member, const std::string &help)
+  {
+    Entry e;
+    e.doc = [=] (const Options &) { return OptionDoc{flag, true, "", help}; };
+    e.parse = [=] (int argc, char **argv, Options &o) {
+      std::string text;
+      parseValue (argc, argv, flag, text);
+      if (text.empty ())
+        return;
+      std::vector<T> values;
+      for (double v : numberList (text, flag))
+      {
+        if (std::is_integral<T>::value && (!(std::abs (v) <= 1e9) || v != std::floor (v)))
+          throw ToolError ("option " + flag + ": " + num (v) + " is not a whole number within +-1e9");
+        values.push_back (T (v));
+      }
+      o.*member = values;
+    };
     entries_.push_back (std::move (e));
     return *this;
   }

@@ -1,5 +1,6 @@
 // IoU / Dice of a mesh's cross-sections against masks.
 #include "test_shapes.h"
+#include "test_support.h"
 
 #include <pcl_neural_sdf/evaluation/contour_overlap.h>
 #include <pcl_neural_sdf/evaluation/gaussian_curvature.h>
@@ -13,27 +14,7 @@
 #include <functional>
 
 using namespace pcl_neural_sdf;
-
-namespace
-{
-using Sdf = std::function<double (const Eigen::Vector3d &)>;
-
-pcl::PolygonMesh
-meshOf (const Sdf &f, double half, int resolution = 80)
-{
-  SdfMesher m;
-  m.setResolution (resolution);
-  pcl::PolygonMesh mesh;
-  m.extract (
-      [&] (const float *x, std::size_t n, float *out) {
-        for (std::size_t i = 0; i < n; ++i)
-          out[i] = float (f (Eigen::Vector3d (x[3 * i], x[3 * i + 1], x[3 * i + 2])));
-      },
-      Eigen::Vector3d::Constant (-half), Eigen::Vector3d::Constant (half), mesh);
-  return mesh;
-}
-
-} // namespace
+using namespace test_support;
 
 TEST (EvaluationOverlap, CircleAgainstAShiftedCircle)
 {

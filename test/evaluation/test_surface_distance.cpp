@@ -15,10 +15,6 @@
 
 using namespace pcl_neural_sdf;
 
-// ---- topology of simple meshes ----------------------------------------------------------------------------
-
-// ---- surface distances ----------------------------------------------------------------------------------------
-
 namespace
 {
 pcl::PolygonMesh

@@ -1,5 +1,6 @@
 // Mesh topology: components, genus, boundaries, orientation; the largest components.
 #include "test_shapes.h"
+#include "test_support.h"
 
 #include <pcl_neural_sdf/evaluation/contour_overlap.h>
 #include <pcl_neural_sdf/evaluation/gaussian_curvature.h>
@@ -20,8 +21,7 @@
 #include <functional>
 
 using namespace pcl_neural_sdf;
-
-// ---- topology of simple meshes ----------------------------------------------------------------------------
+using namespace test_support;
 
 namespace
 {
@@ -47,58 +47,6 @@ tetrahedron (const Eigen::Vector3f &o)
 {
   return makeMesh ({o, o + Eigen::Vector3f (1, 0, 0), o + Eigen::Vector3f (0, 1, 0), o + Eigen::Vector3f (0, 0, 1)},
                    {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}});
-}
-} // namespace
-
-// ---- surface distances ----------------------------------------------------------------------------------------
-
-namespace
-{
-using Sdf = std::function<double (const Eigen::Vector3d &)>;
-
-pcl::PolygonMesh
-meshOf (const Sdf &f, double half, int resolution = 80)
-{
-  SdfMesher m;
-  m.setResolution (resolution);
-  pcl::PolygonMesh mesh;
-  m.extract (
-      [&] (const float *x, std::size_t n, float *out) {
-        for (std::size_t i = 0; i < n; ++i)
-          out[i] = float (f (Eigen::Vector3d (x[3 * i], x[3 * i + 1], x[3 * i + 2])));
-      },
-      Eigen::Vector3d::Constant (-half), Eigen::Vector3d::Constant (half), mesh);
-  return mesh;
-}
-
-double
-torusSdf (const Eigen::Vector3d &p, double R, double r)
-{
-  return std::hypot (std::hypot (p.x (), p.y ()) - R, p.z ()) - r;
-}
-
-/** An open cylinder (no caps) of radius r, height h, n segments around, m rings. */
-pcl::PolygonMesh
-openCylinder (double r, double h, int n, int m)
-{
-  pcl::PointCloud<pcl::PointXYZ> v;
-  for (int j = 0; j <= m; ++j)
-    for (int i = 0; i < n; ++i)
-      v.push_back (pcl::PointXYZ (float (r * std::cos (2 * M_PI * i / n)), float (r * std::sin (2 * M_PI * i / n)), float (h * j / m)));
-  pcl::PolygonMesh mesh;
-  pcl::toPCLPointCloud2 (v, mesh.cloud);
-  for (int j = 0; j < m; ++j)
-    for (int i = 0; i < n; ++i)
-    {
-      const int a = j * n + i, b = j * n + (i + 1) % n, c = a + n, d = b + n;
-      for (const auto &tri : {std::array<int, 3>{a, b, d}, std::array<int, 3>{a, d, c}})
-      {
-        pcl::Vertices t;
-        t.vertices.assign (tri.begin (), tri.end ());
-        mesh.polygons.push_back (t);
-      }
-    }
-  return mesh;
 }
 } // namespace
 

@@ -29,19 +29,6 @@
 
 using namespace pcl_neural_sdf;
 
-namespace
-{
-
-} // namespace
-
-// ---- sequence I/O ---------------------------------------------------------------------------------------------
-
-// ---- Eq. 1 ------------------------------------------------------------------------------------------------------
-
-// ---- voxel filters ----------------------------------------------------------------------------------------------
-
-// ---- simulator and ISO-surface ---------------------------------------------------------------------------------
-
 TEST (MajorityOccupancy, UndoesTheDilationOfTrackingNoise)
 {
   // 1 mm / 0.5 deg tracking noise, no holes: the union of the masks is the frames' envelope, dilated by the noise;

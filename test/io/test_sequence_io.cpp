@@ -1,5 +1,6 @@
 // Tracked sequences: MetaImage, NRRD, PNG folder, real PLUS files, bad files.
 #include "test_shapes.h"
+#include "test_support.h"
 
 #include <pcl_neural_sdf/evaluation/mesh_topology.h>
 #include <pcl_neural_sdf/filters/voxel_occupancy.h>
@@ -28,23 +29,11 @@
 #include <unistd.h>
 
 using namespace pcl_neural_sdf;
+using namespace test_support;
 
 namespace
 {
 const std::string kPlusData = PNS_SHARED_DATA;
-
-bool
-exists (const std::string &p)
-{
-  struct stat st;
-  return ::stat (p.c_str (), &st) == 0;
-}
-
-std::string
-tempPath (const std::string &name)
-{
-  return ::testing::TempDir () + "pns_fh_" + std::to_string (::getpid ()) + "_" + name;
-}
 
 TrackedSequence
 smallSequence (int frames = 3)
@@ -103,14 +92,6 @@ expectErrorMentions (const std::string &path, const std::string &needle)
   }
 }
 } // namespace
-
-// ---- sequence I/O ---------------------------------------------------------------------------------------------
-
-// ---- Eq. 1 ------------------------------------------------------------------------------------------------------
-
-// ---- voxel filters ----------------------------------------------------------------------------------------------
-
-// ---- simulator and ISO-surface ---------------------------------------------------------------------------------
 
 TEST (SequenceIO, RoundTripMhaAndNrrdRawAndCompressed)
 {

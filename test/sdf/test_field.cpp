@@ -1,5 +1,6 @@
 // The learned field: gradients and the .nsdf file.
 #include "test_shapes.h"
+#include "test_support.h"
 
 #include <pcl_neural_sdf/evaluation/mesh_topology.h>
 #include <pcl_neural_sdf/evaluation/surface_distance.h>
@@ -14,41 +15,7 @@
 #include <set>
 
 using namespace pcl_neural_sdf;
-
-namespace
-{
-/** A tiny, fast configuration: enough to exercise every code path, not to be accurate. */
-NeuralSdfOptions
-tinyOptions ()
-{
-  NeuralSdfOptions o;
-  o.hidden_layers = 2;
-  o.hidden_width = 32;
-  o.skip_layer = 1;
-  o.disc_width = 16;
-  o.knn_k = 10;
-  o.queries_per_point = 5;
-  o.uniform_queries = 500;
-  o.inner_lattice = 10;
-  o.outer_lattice = 8;
-  o.iterations = 20;
-  o.warmup_iterations = 5;
-  o.batch_size = 256;
-  o.resolution = 24;
-  o.threads = 1;
-  return o;
-}
-
-std::string
-tempPath (const std::string &name)
-{
-  return ::testing::TempDir () + "pns_" + std::to_string (::getpid ()) + "_" + name;
-}
-} // namespace
-
-// ---- topology of simple meshes ----------------------------------------------------------------------------
-
-// ---- surface distances ----------------------------------------------------------------------------------------
+using namespace test_support;
 
 TEST (Field, GradientMatchesFiniteDifferences)
 {

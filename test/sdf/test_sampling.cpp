@@ -15,10 +15,6 @@
 
 using namespace pcl_neural_sdf;
 
-// ---- topology of simple meshes ----------------------------------------------------------------------------
-
-// ---- surface distances ----------------------------------------------------------------------------------------
-
 TEST (Normalisation, RoundTripAndUnitBox)
 {
   PointMatrix p = test_shapes::randomPoints (500, 7, -3.f, 11.f);

@@ -1,5 +1,6 @@
 // Mesh phantoms: the truth is the input mesh; thin plates survive.
 #include "test_shapes.h"
+#include "test_support.h"
 
 #include <pcl_neural_sdf/evaluation/mesh_topology.h>
 #include <pcl_neural_sdf/filters/voxel_occupancy.h>
@@ -28,25 +29,7 @@
 #include <unistd.h>
 
 using namespace pcl_neural_sdf;
-
-namespace
-{
-
-std::string
-tempPath (const std::string &name)
-{
-  return ::testing::TempDir () + "pns_fh_" + std::to_string (::getpid ()) + "_" + name;
-}
-
-} // namespace
-
-// ---- sequence I/O ---------------------------------------------------------------------------------------------
-
-// ---- Eq. 1 ------------------------------------------------------------------------------------------------------
-
-// ---- voxel filters ----------------------------------------------------------------------------------------------
-
-// ---- simulator and ISO-surface ---------------------------------------------------------------------------------
+using namespace test_support;
 
 namespace
 {
