@@ -78,6 +78,9 @@ writeFileAtomically (const std::string &path, const std::string &bytes)
 void
 checkWritable (const std::string &path, const std::vector<std::string> &extensions)
 {
+  struct stat st;
+  if (::stat (path.c_str (), &st) == 0 && S_ISDIR (st.st_mode))  // first: a folder has no extension to complain about
+    throw std::runtime_error (path + ": is a directory, not an output file");
   const std::string ext = lowerExtension (path);
   if (!extensions.empty () && std::find (extensions.begin (), extensions.end (), ext) == extensions.end ())
   {
@@ -86,9 +89,6 @@ checkWritable (const std::string &path, const std::vector<std::string> &extensio
       list += (list.empty () ? "" : ", ") + e;
     throw std::runtime_error (path + ": unsupported output format '" + ext + "' (use " + list + ")");
   }
-  struct stat st;
-  if (::stat (path.c_str (), &st) == 0 && S_ISDIR (st.st_mode))
-    throw std::runtime_error (path + ": is a directory, not an output file");
   const std::string tmp = temporaryName (path);
   std::ofstream f (tmp);
   if (!f)

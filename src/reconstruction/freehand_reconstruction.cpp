@@ -7,12 +7,16 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace pcl_neural_sdf
 {
 namespace
 {
+/** Mask points further apart than this (any axis) are an error for a sequence (not for a cloud). */
+constexpr float kMaxSweepSpanMm = 2000.f;
+
 double
 now ()
 {
@@ -270,6 +274,20 @@ FreehandReconstruction::computeVoxelCloud ()
               std::to_string (st.frames_invalid) + " skipped (INVALID transform or image)");
     if (mask_points_->empty ())
       throw std::runtime_error (input_name_ + ": the masks select no pixel (empty masks, or -labels/-clip exclude everything)");
+    // No ultrasound sweep spans metres: frames that do are tracking glitches or wrong units, and a grid over them is
+    // minutes of work on empty space for a mesh that cannot be right (odd frames moved 10 m: 70+ s before).
+    Eigen::Vector3f lo = Eigen::Vector3f::Constant (std::numeric_limits<float>::max ()), hi = -lo;
+    for (const auto &p : *mask_points_)
+    {
+      lo = lo.cwiseMin (p.getVector3fMap ());
+      hi = hi.cwiseMax (p.getVector3fMap ());
+    }
+    const Eigen::Vector3f span = hi - lo;
+    if (span.maxCoeff () > kMaxSweepSpanMm)
+      throw std::runtime_error (input_name_ + ": the masks' points span " + std::to_string (int (span.x ())) + " x " +
+                                std::to_string (int (span.y ())) + " x " + std::to_string (int (span.z ())) +
+                                " mm, more than any ultrasound sweep (" + std::to_string (int (kMaxSweepSpanMm)) +
+                                " mm): tracking jumps (see the warning) or a wrong unit in the poses");
   }
   report_.mask_points = mask_points_->size ();
   if (rule == OccupancyRule::majority)

@@ -264,3 +264,32 @@ TEST (FreehandReconstruction, BadSettingsAndEmptyMasksAreOneLineErrors)
   seq.frames[0].transform_ok["ImageToProbe"] = true;
   EXPECT_THROW (makeMaskSequence (seq, "sphere", MaskSequenceOptions ()), std::runtime_error);
 }
+
+TEST (FreehandReconstruction, FramesMetresApartAreWarnedAndRefusedBeforeTheGrid)
+{
+  // Odd frames moved 10 m (a tracking glitch): the jumps are a warning naming the frames, and a sweep spanning
+  // metres an error before any voxel grid is made (it took 70+ s on empty space and gave a mesh that cannot be right).
+  TrackedSequence seq = sphereSweep ().sequence;
+  for (std::size_t i = 0; i < seq.frames.size (); ++i)
+  {
+    seq.frames[i].transforms["ImageToProbe"] = sphereSweep ().image_to_probe_reported;
+    seq.frames[i].transform_ok["ImageToProbe"] = true;
+    if (i % 2)
+      seq.frames[i].transforms["ProbeToTracker"] (0, 3) += 10000;
+  }
+  FreehandReconstruction r;
+  r.setOptions (FreehandReconstructionOptions::preset ("iso"));
+  r.setInputSequence (makeMaskSequence (seq, "jumpy", MaskSequenceOptions ()));
+  ASSERT_EQ (r.getReport ().warnings.size (), 1u);
+  EXPECT_NE (r.getReport ().warnings[0].find ("frames 0-1"), std::string::npos) << r.getReport ().warnings[0];
+  try
+  {
+    r.computeVoxelCloud ();
+    FAIL () << "a 10 m sweep was voxelised";
+  }
+  catch (const std::runtime_error &e)
+  {
+    EXPECT_NE (std::string (e.what ()).find ("more than any ultrasound sweep"), std::string::npos) << e.what ();
+  }
+  EXPECT_FALSE (r.getReport ().seconds ("voxelising") > 0) << "no grid was made";
+}
