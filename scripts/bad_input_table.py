@@ -4,7 +4,8 @@
 Each case builds its malformed input (files from a simulated sweep, or written here), runs one tool, and records the
 exit status, the seconds, the number of lines on stderr that are not progress or warnings, and the error line. A case
 passes when the tool exits 1 (not a signal, not 0) within 10 s plus the work's size with exactly one error line that
-names the file or option, and when no existing output was touched. Prints a Markdown table; exit 1 if any case fails.
+names the file or option, and when no existing output was touched. The time limit is 15 s a case (tool start-up is
+~3 s: LibTorch), 30 s for pcl_mesh_render, which re-runs itself under xvfb-run without a display. Prints a Markdown table; exit 1 if any case fails.
 
   python3 scripts/bad_input_table.py [BUILD_DIR] > table.md     (BUILD_DIR default: build)
 """
@@ -26,7 +27,7 @@ def write(name, data, mode="w"):
     return p
 
 
-def case(what, args, expect, guard=None, limit=10):
+def case(what, args, expect, guard=None, limit=15):
     """Runs `args`; `expect` must occur in the error line; `guard` (a path) must keep its bytes."""
     global failures
     before = open(guard, "rb").read() if guard and os.path.exists(guard) else None
@@ -120,7 +121,7 @@ def main():
     case("-hidden_width 1e6", [tool("pcl_neural_surface"), os.path.join(W, "c.xyz"), out, "-hidden_width", "1e6"], "-hidden_width")
     case("pcl_mesh_curvature -radii 1e9", [tool("pcl_mesh_curvature"), truth, "-radii", "1e9"], "-radii")
     case("pcl_mesh_render -size 100000,100000", [tool("pcl_mesh_render"), truth, os.path.join(W, "p.png"), "-size", "100000,100000"],
-         "-size")
+         "-size", limit=30)  # it re-runs itself under xvfb-run on a machine without a display
     case("pcl_us_simulate -drop 1", [tool("pcl_us_simulate"), os.path.join(W, "sim2"), "-drop", "1"], "-drop")
     case("an unknown option", [rec, seq, "-config", cfg, out, "-bogus", "1"], "-bogus")
     # Clouds.
@@ -131,10 +132,12 @@ def main():
                                                                             "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 1000000000\nDATA binary\n"
                                                                             + "\0" * 24), out], "more than the file holds")
     # Fields.
-    field = open(os.path.join(B, "..", "out", "example", "vertebra_field.nsdf"), "rb").read() \
-        if os.path.exists(os.path.join(B, "..", "out", "example", "vertebra_field.nsdf")) else None
+    # A small field to corrupt: a few training steps on the sphere's truth vertices.
+    model = os.path.join(W, "field.nsdf")
+    subprocess.run([tool("pcl_neural_surface"), truth, os.path.join(W, "f.ply"), "-iterations", "5", "-resolution", "16",
+                    "-save_model", model], check=True, capture_output=True)
+    field = open(model, "rb").read()
     if field:
-        head, _, rest = field.partition(b"\n")
         text = field.decode("latin-1")
         for w in ("100000", "1000000000", "0", "-7"):
             bad = text.replace("hidden_width 128", "hidden_width " + w, 1).encode("latin-1")

@@ -67,3 +67,11 @@ if(TARGET freehand_to_mesh AND TARGET pcl_us_simulate)
   set_tests_properties(Example.FreehandToMesh PROPERTIES PASS_REGULAR_EXPRESSION "CD-L1 0\\.[0-9]+ mm.*1 component\\(s\\), genus 0"
     ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
 endif()
+
+# Issue 17's bad-input list, case by case against the tools (exit 1, one error line, nothing clobbered).
+find_package(Python3 COMPONENTS Interpreter QUIET)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME BadInput.IssueTableCaseByCase
+    COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/bad_input_table.py ${PROJECT_BINARY_DIR})
+  set_tests_properties(BadInput.IssueTableCaseByCase PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+endif()
