@@ -3,7 +3,7 @@
 
 Each case builds its malformed input (files from a simulated sweep, or written here), runs one tool, and records the
 exit status, the seconds, the number of lines on stderr that are not progress or warnings, and the error line. A case
-passes when the tool exits 1 (not a signal, not 0) within 10 s plus the work's size with exactly one error line that
+passes when the tool exits 1 (not a signal, not 0) within the time limit with exactly one error line that
 names the file or option, and when no existing output was touched. The time limit is 15 s a case (tool start-up is
 ~3 s: LibTorch), 30 s for pcl_mesh_render, which re-runs itself under xvfb-run without a display. Prints a Markdown table; exit 1 if any case fails.
 
