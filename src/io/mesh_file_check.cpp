@@ -305,9 +305,13 @@ checkPlyFile (const std::string &path)
   for (const auto &e : elements)
     for (std::uint64_t i = 0; i < e.count; ++i)
     {
-      if (ascii)  // the element's line: blank lines before it are skipped
-        while (p < end && std::isspace (static_cast<unsigned char> (*p)))
+      if (ascii)  // one line per element: VTK's reader takes a blank line for an element of no words and parses
+      {           // words that are not there (strtod on garbage; fuzzing)
+        while (p < end && blank (*p))
           ++p;
+        if (p < end && *p == '\n')
+          fail (path, "ASCII PLY data: the line of " + e.name + " " + std::to_string (i) + " is empty (one element per line)");
+      }
       for (const auto &prop : e.properties)
       {
         const std::string what = e.name + " " + std::to_string (i) + " " + prop.name;
@@ -341,6 +345,8 @@ checkPlyFile (const std::string &path)
         ++p;
       if (p < end && *p != '\n')
         fail (path, e.name + " " + std::to_string (i) + ": more values on its line than the header's properties");
+      if (p < end)
+        ++p;  // the line's end
     }
   return vertices;
 }

@@ -183,19 +183,24 @@ TEST (MeshIo, PlyFacesWithoutAVertexIndexListAreRefused)
   // A word ends at a blank, as VTK splits it: "10+0" is one word, not 10 and +0 (VTK then parsed a missing word).
   const std::string glued = head + "property list uchar int vertex_indices\nend_header\n0 0 0\n0 10+0\n0 1 0\n3 0 1 2\n";
   EXPECT_NE (errorOf ([&] { loadMesh (write ("e.ply", glued)); }).find ("vertex 1 y: '10+0' is not a number"), std::string::npos);
+  // One element per line: a blank line in the body is an element of no words to VTK (it parsed missing words).
+  const std::string gap = head + "property list uchar int vertex_indices\nend_header\n0 0 0\n\n1 0 0\n0 1 0\n3 0 1 2\n";
+  EXPECT_NE (errorOf ([&] { loadMesh (write ("f.ply", gap)); }).find ("the line of vertex 1 is empty"), std::string::npos);
+  const std::string crlf = head + "property list uchar int vertex_indices\r\nend_header\r\n0 0 0\r\n1 0 0\r\n0 1 0\r\n3 0 1 2\r\n";
+  EXPECT_EQ (loadMesh (write ("g.ply", crlf)).polygons.size (), 1u) << "CR LF line ends are fine";
 }
 
 TEST (FileRead, DirectoriesAndMissingFilesAreNamedAsSuch)
 {
   EXPECT_NE (errorOf ([] { regularFileSize (scratch ("nothing_here")); }).find ("cannot open for reading"), std::string::npos);
   // Directories named like the files each reader takes.
-  for (const char *name_c : {"d.pcd", "d.mha", "d.nrrd", "d.ply", "d.vtk", "d.xml"})
+  for (const char *name_c : {"folder.pcd", "folder.mha", "folder.nrrd", "folder.ply", "folder.vtk", "folder.xml"})
   {
     const std::string name = name_c;
     const std::string dir = scratch (name);
     ::mkdir (dir.c_str (), 0755);
     const std::string e = errorOf ([&] {
-      const std::string ext = name.substr (2);
+      const std::string ext = name.substr (name.find ('.') + 1);
       if (ext == "pcd")
         loadPointCloud (dir);
       else if (ext == "mha" || ext == "nrrd")
