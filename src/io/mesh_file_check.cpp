@@ -166,6 +166,8 @@ checkPlyFile (const std::string &path)
     std::istringstream ls (line);
     std::string key;
     ls >> key;
+    if (key.empty ())  // VTK's header parser reads a line of no words as one and corrupts its state (ply_close freed garbage; fuzzing)
+      fail (path, "PLY header line " + std::to_string (lines + 2) + " is empty");
     if (key == "end_header")
       break;
     if (key == "format")

@@ -188,6 +188,9 @@ TEST (MeshIo, PlyFacesWithoutAVertexIndexListAreRefused)
   EXPECT_NE (errorOf ([&] { loadMesh (write ("f.ply", gap)); }).find ("the line of vertex 1 is empty"), std::string::npos);
   const std::string crlf = head + "property list uchar int vertex_indices\r\nend_header\r\n0 0 0\r\n1 0 0\r\n0 1 0\r\n3 0 1 2\r\n";
   EXPECT_EQ (loadMesh (write ("g.ply", crlf)).polygons.size (), 1u) << "CR LF line ends are fine";
+  const std::string blank_header = "ply\nformat ascii 1.0\nelement vertex 3\n\nproperty float x\nproperty float y\nproperty float z\n"
+                                   "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  EXPECT_NE (errorOf ([&] { loadMesh (write ("h.ply", blank_header)); }).find ("PLY header line 4 is empty"), std::string::npos);
 }
 
 TEST (FileRead, DirectoriesAndMissingFilesAreNamedAsSuch)
