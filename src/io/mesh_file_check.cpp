@@ -210,6 +210,9 @@ checkPlyFile (const std::string &path)
         p.type = t, ls >> p.name;
       if (!plyTypeSize (p.type))
         fail (path, "unknown PLY property type '" + printable (p.type) + "'");
+      std::string extra;
+      if (p.name.empty () || (ls >> extra))  // VTK reads the name from a word that is not there (strdup of garbage; fuzzing)
+        fail (path, "PLY property line '" + printable (line) + "' needs exactly one name after its type(s)");
       for (const auto &other : elements.back ().properties)
         if (other.name == p.name)
           fail (path, "PLY property " + printable (p.name) + " declared twice in element " + printable (elements.back ().name));

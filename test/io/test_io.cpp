@@ -191,6 +191,9 @@ TEST (MeshIo, PlyFacesWithoutAVertexIndexListAreRefused)
   const std::string blank_header = "ply\nformat ascii 1.0\nelement vertex 3\n\nproperty float x\nproperty float y\nproperty float z\n"
                                    "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
   EXPECT_NE (errorOf ([&] { loadMesh (write ("h.ply", blank_header)); }).find ("PLY header line 4 is empty"), std::string::npos);
+  const std::string unnamed = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                              "element face 1\nproperty list uchar int \nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
+  EXPECT_NE (errorOf ([&] { loadMesh (write ("i.ply", unnamed)); }).find ("needs exactly one name"), std::string::npos);
 }
 
 TEST (FileRead, DirectoriesAndMissingFilesAreNamedAsSuch)
