@@ -61,6 +61,8 @@ add_library(pcl_neural_sdf SHARED
   src/sdf/losses.cpp
   src/sdf/neural_sdf_field.cpp
   src/sdf/neural_sdf_trainer.cpp
+  src/sdf/grid_pull.cpp
+  src/sdf/grid_sdf.cpp
   src/meshing/sdf_mesher.cpp
   src/evaluation/mesh_topology.cpp
   src/evaluation/surface_distance.cpp

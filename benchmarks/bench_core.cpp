@@ -4,6 +4,7 @@
 //   BM_NearestTargets:        nearest-target precomputation alone (kd-tree), 430 000 queries into 20 000 points
 //   BM_Meshing256:            coarse-to-fine marching cubes of the funsr network at 256 cells
 //   BM_SurfaceDistance1M:     Chamfer/Hausdorff/AAD between 10⁶ and 10⁶ sampled points
+//   freehandVertebra/<preset>: the README sweep → voxels → mesh by iso, grid or fast (counter surface_s: issue 18)
 #include "test_shapes.h"
 
 #include <pcl_neural_sdf/evaluation/surface_distance.h>
@@ -125,10 +126,11 @@ BM_SurfaceDistance1M (benchmark::State &state)
 }
 } // namespace
 
-/** The freehand input stage through the library (FreehandReconstruction): the README's vertebra sweep → Eq. 1 →
-  * majority-vote voxels at 0.5 mm → ISO-surface (the neural method's time is trainingStep × its iterations). */
+/** The README's vertebra sweep through the library (FreehandReconstruction) → Eq. 1 → majority-vote voxels at 0.5 mm →
+  * a mesh by the preset: "iso" (the ISO-surface), "grid" (the grid learner), "fast" (the CPU default). Issue 18's
+  * target is the neural presets' reconstruction phase (sampling + training + meshing): ≤ 8 s on 2 cores. */
 void
-BM_FreehandIsoVertebra (benchmark::State &state)
+freehandVertebra (benchmark::State &state, const std::string &preset)
 {
   const SimulatedSweep sw = simulateSweep (*Phantom::builtIn ("vertebra"), SweepSettings ());
   TrackedSequence seq = sw.sequence;
@@ -141,18 +143,21 @@ BM_FreehandIsoVertebra (benchmark::State &state)
   for (auto _ : state)
   {
     FreehandReconstruction r;
-    r.setOptions (FreehandReconstructionOptions::preset ("iso"));
+    r.setOptions (FreehandReconstructionOptions::preset (preset));
     r.setInputSequence (ms);
     pcl::PolygonMesh mesh;
     r.reconstruct (mesh);
-    state.counters["voxels"] = double (r.getReport ().voxels);
-    state.counters["eq1_s"] = r.getReport ().seconds ("eq1");
-    state.counters["voxelising_s"] = r.getReport ().seconds ("voxelising");
-    state.counters["meshing_s"] = r.getReport ().seconds ("meshing");
+    const FreehandReport &rep = r.getReport ();
+    state.counters["voxels"] = double (rep.voxels);
+    state.counters["eq1_s"] = rep.seconds ("eq1");
+    state.counters["voxelising_s"] = rep.seconds ("voxelising");
+    state.counters["surface_s"] = rep.seconds (preset == "iso" ? "meshing" : "reconstruction");
   }
 }
 
-BENCHMARK (BM_FreehandIsoVertebra)->Unit (benchmark::kMillisecond)->Iterations (2);
+BENCHMARK_CAPTURE (freehandVertebra, iso, std::string ("iso"))->Unit (benchmark::kMillisecond)->Iterations (2);
+BENCHMARK_CAPTURE (freehandVertebra, grid, std::string ("grid"))->Unit (benchmark::kMillisecond)->Iterations (2);
+BENCHMARK_CAPTURE (freehandVertebra, fast, std::string ("fast"))->Unit (benchmark::kMillisecond)->Iterations (1);
 BENCHMARK (BM_SurfaceDistance1M)->Unit (benchmark::kMillisecond)->Iterations (1);
 BENCHMARK_CAPTURE (trainingStep, funsr, std::string ("funsr"))->UseManualTime ()->Unit (benchmark::kMillisecond)->Iterations (3);
 BENCHMARK_CAPTURE (trainingStep, neural_pull, std::string ("neural_pull"))->UseManualTime ()->Unit (benchmark::kMillisecond)->Iterations (3);

@@ -5,8 +5,8 @@
 #   bash scripts/bench_end_to_end.sh                      # full: funsr and neural_pull at 15000 steps (hours on a CPU)
 #   ITERS=600 NET="-hidden_layers 4 -hidden_width 128" bash scripts/bench_end_to_end.sh   # a quick look
 #
-# Environment: PHANTOMS (default "vertebra torus carotid"), METHODS (default "fast funsr neural_pull iso"; scc_only
-# gives funsr's mesh bit for bit at 72 % of its cost, see docs/benchmarks.md), ITERS (15000),
+# Environment: PHANTOMS (default "vertebra torus carotid"), METHODS (default "fast funsr neural_pull iso"; also grid;
+# scc_only gives funsr's mesh bit for bit at 72 % of its cost, see docs/benchmarks.md), ITERS (15000),
 # NET (extra network flags, default none = the preset's 8x256), OUT (out/bench), SEED (1).
 # Writes $OUT/results.md (a markdown table) and every mesh / JSON it made.
 set -euo pipefail
@@ -37,7 +37,8 @@ for ph in $PHANTOMS; do
     case $m in
       iso) args=(-method iso) ;;
       funsr) args=(-method neural -preset funsr -iterations "$ITERS" $NET) ;;
-      fast) args=(-method neural -preset fast) ;;  # its own schedule (convergence detection), whatever ITERS says
+      fast) args=(-method neural -preset fast) ;;  # its own schedule, whatever ITERS says
+      grid) args=(-method neural -preset grid) ;;  # likewise
       neural_pull) args=(-method neural_pull -iterations "$ITERS" $NET) ;;
       *) args=(-method neural -preset "$m" -iterations "$ITERS" $NET) ;;
     esac

@@ -17,7 +17,7 @@ pns_test(test_filters filters/test_voxel_occupancy.cpp)
 pns_test(test_freehand freehand/test_eq1.cpp freehand/test_majority_occupancy.cpp)
 pns_test(test_sdf sdf/test_sampling.cpp sdf/test_field.cpp)
 # test_losses reaches into the library's internal LibTorch headers; the others use the public API only.
-pns_test(test_losses sdf/test_losses.cpp)
+pns_test(test_losses sdf/test_losses.cpp sdf/test_grid_field.cpp)
 target_include_directories(test_losses PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(test_losses PRIVATE ${TORCH_LIBRARIES})
 pns_test(test_evaluation evaluation/test_topology.cpp evaluation/test_surface_distance.cpp evaluation/test_curvature.cpp

@@ -26,6 +26,12 @@ neuralTable ()
         .number ("-lr", &O::learning_rate, "SDF learning rate (warm-up, then cosine to 0)", 1e-9, 1, "learning_rate", P)
         .number ("-warmup", &O::warmup_iterations, "warm-up iterations", 0, 1e9, "warmup_iterations", P)
         .number ("-disc_lr", &O::disc_learning_rate, "discriminator learning rate", 0, 1, "disc_learning_rate", P)
+        .choice ("-field", &O::field, "mlp (a network, the paper) | grid (SDF values on a grid, seconds on a CPU; docs/method.md)",
+                 {{"mlp", FieldType::Mlp}, {"grid", FieldType::Grid}}, "field", P)
+        .number ("-grid_cell", &O::grid_cell, "grid field: node spacing, in point spacings", 0.25, 100, "grid_cell", P)
+        .number ("-lambda_smooth", &O::lambda_smooth, "grid field: weight of the smoothness term (cell * Laplacian)^2", 0, 1e6, "lambda_smooth", P)
+        .number ("-grid_blur", &O::grid_init_blur, "grid field: Gaussian blur of the warm start, cells (0 = off)", 0, 10, "grid_init_blur", P)
+        .number ("-grid_close", &O::grid_close, "grid field: closing radius of the warm start's occupancy, point spacings (0 = off)", 0, 50, "grid_close", P)
         .number<int> ("-hidden_layers", &O::hidden_layers, "SDF network hidden layers", 1, 64, "hidden_layers", P,
                       [] (O &o, int n) { o.setHiddenLayers (n); })
         .number ("-hidden_width", &O::hidden_width, "SDF network width", 1, 4096, "hidden_width", P)
@@ -69,8 +75,8 @@ std::vector<OptionDoc>
 neuralOptionDocs ()
 {
   // The defaults shown are those of the preset a plain run gets on a CPU (auto = fast).
-  std::vector<OptionDoc> d{choiceOption ("-preset", "auto", "auto (fast on cpu, funsr on cuda) | fast | funsr | paper | neural_pull | scc_only | adl_only; applied first, flags below override; [defaults] below are fast's",
-                                         {"auto", "fast", "funsr", "paper", "neural_pull", "scc_only", "adl_only"})};
+  std::vector<OptionDoc> d{choiceOption ("-preset", "auto", "auto (fast on cpu, funsr on cuda) | fast | grid | funsr | paper | neural_pull | scc_only | adl_only; applied first, flags below override; [defaults] below are fast's",
+                                         {"auto", "fast", "grid", "funsr", "paper", "neural_pull", "scc_only", "adl_only"})};
   for (auto &o : neuralTable ().docs (NeuralSdfOptions::preset ("auto")))
     d.push_back (std::move (o));
   return d;

@@ -168,6 +168,11 @@ NeuralSdfField::load (const std::string &path, const std::string &device)
       return it == header.end () ? 0.0 : std::strtod (it->second.c_str (), nullptr);
     };
     const double layers = count ("hidden_layers"), width = count ("hidden_width");
+    const double grid_nodes = count ("grid_nx") * count ("grid_ny") * count ("grid_nz");
+    if (std::isfinite (grid_nodes) && 4.0 * grid_nodes > remaining)
+      throw std::runtime_error (path + ": truncated: the header's grid (" + printable (header["grid_nx"]) + " x " +
+                                printable (header["grid_ny"]) + " x " + printable (header["grid_nz"]) +
+                                ") needs more bytes than the file holds");
     if (std::isfinite (layers * width) && 4.0 * (std::max (0.0, layers - 1) * width * width + 4 * width) > remaining)
       throw std::runtime_error (path + ": truncated: the header's network (" + printable (header["hidden_layers"]) + " x " +
                                 printable (header["hidden_width"]) + ") needs more bytes than the file holds");

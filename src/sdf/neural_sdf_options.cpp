@@ -64,16 +64,39 @@ NeuralSdfOptions::preset (const std::string &name)
     o.band_factor = 1.0;
     return o;
   }
+  if (name == "grid")
+  {
+    // The grid learner (issue 18, docs/method.md): the same pull loss and SCC on trilinear SDF values at the nodes of a
+    // grid of the cloud's spacing, warm-started from the cloud's occupancy; no network, no LibTorch in training.
+    o.field = FieldType::Grid;
+    o.use_adl = false;
+    // Chosen on the three simulated phantoms and checked on held-out sweeps and phantoms (docs/benchmarks.md): the
+    // warm start carries most of the accuracy; a closing of 1 spacing bridges the sweeps' small gaps, a blur of 3
+    // cells their tracking ripples (2: torus +15 % CD-L1; 4: the vertebra's foramen shut); the rate is in SDF units
+    // per step (1e-3 = 1/8 cell a step made crumbs).
+    o.grid_close = 1.0;
+    o.grid_init_blur = 3.0;
+    o.iterations = 400;
+    o.warmup_iterations = 0;
+    o.learning_rate = 1e-4;
+    o.knn_k = 10;
+    o.queries_per_point = 10;
+    o.uniform_queries = 0;
+    o.downsample_method = DownsampleMethod::Random;
+    o.resolution = 192;
+    o.band_factor = 1.0;
+    return o;
+  }
   if (name == "auto")
     return preset (defaultPreset (o.device));
   throw std::invalid_argument ("unknown preset '" + name +
-                               "' (known: funsr, paper, neural_pull, scc_only, adl_only, fast, auto)");
+                               "' (known: funsr, paper, neural_pull, scc_only, adl_only, fast, grid, auto)");
 }
 
 std::vector<std::string>
 NeuralSdfOptions::presetNames ()
 {
-  return {"funsr", "paper", "neural_pull", "scc_only", "adl_only", "fast", "auto"};
+  return {"funsr", "paper", "neural_pull", "scc_only", "adl_only", "fast", "grid", "auto"};
 }
 
 std::string
@@ -123,6 +146,11 @@ NeuralSdfOptions::validate () const
   require (resolution >= 8 && resolution <= 2048, "resolution must be in [8, 2048]");
   require (padding >= 0, "padding must be >= 0");
   require (band_factor > 0, "band_factor must be > 0");
+  require (grid_cell >= 0.25 && grid_cell <= 100, "grid_cell must be in [0.25, 100] point spacings");
+  require (lambda_smooth >= 0, "lambda_smooth must be >= 0");
+  require (grid_init_blur >= 0 && grid_init_blur <= 10, "grid_init_blur must be in [0, 10] cells");
+  require (grid_close >= 0 && grid_close <= 50, "grid_close must be in [0, 50] point spacings");
+  require (field != FieldType::Grid || !use_adl, "the grid field has no adversarial constraint (use -no_adl)");
 }
 
 } // namespace pcl_neural_sdf

@@ -1,7 +1,10 @@
 #include <pcl_neural_sdf/sdf/neural_sdf_trainer.h>
 #include <pcl_neural_sdf/sdf/query_sampling.h>
 
+#include "sdf/grid_pull.h"
+#include "sdf/grid_sdf.h"
 #include "sdf/losses.h"
+#include "sdf/training_schedule.h"
 #include "sdf/neural_sdf_field_impl.h"
 
 #include <chrono>
@@ -19,79 +22,6 @@ secondsSince (Clock::time_point t0)
 {
   return std::chrono::duration<double> (Clock::now () - t0).count ();
 }
-
-/** Linear warm-up then cosine decay to 0 (the reference schedule); with convergence detection, once the pull
-  * loss has stopped improving, a linear decay from the rate reached to 0 over one more window, then the end. */
-class LearningRateSchedule
-{
-public:
-  explicit LearningRateSchedule (const NeuralSdfOptions &o) : o_ (o), end_ (o.iterations) {}
-
-  double rate (int it) const
-  {
-    if (decay_start_ >= 0)
-      return decay_rate_ * double (end_ - it) / double (end_ - decay_start_);
-    if (it < o_.warmup_iterations)
-      return o_.learning_rate * double (it + 1) / double (o_.warmup_iterations);
-    const int span = std::max (1, o_.iterations - o_.warmup_iterations);
-    const double progress = std::min (1.0, double (it - o_.warmup_iterations) / double (span));
-    return o_.learning_rate * 0.5 * (1.0 + std::cos (M_PI * progress));
-  }
-
-  /** Called after each step with its pull loss; returns true when convergence was detected at this step. */
-  bool observe (int it, double pull)
-  {
-    if (o_.plateau_window <= 0 || decay_start_ >= 0 || it < o_.warmup_iterations)
-      return false;
-    window_sum_ += pull;
-    if (++window_count_ < o_.plateau_window)
-      return false;
-    const double mean = window_sum_ / window_count_;
-    window_sum_ = 0;
-    window_count_ = 0;
-    const bool plateau = previous_mean_ > 0 && (previous_mean_ - mean) < o_.plateau_tolerance * previous_mean_;
-    previous_mean_ = mean;
-    if (!plateau || it + 1 >= end_)
-      return false;
-    decay_rate_ = rate (it);
-    decay_start_ = it + 1;
-    end_ = std::min (end_, decay_start_ + o_.plateau_window);
-    return true;
-  }
-  int end () const { return end_; }
-
-private:
-  const NeuralSdfOptions &o_;
-  int end_;
-  int decay_start_ = -1;
-  double decay_rate_ = 0;
-  double window_sum_ = 0, previous_mean_ = 0;
-  int window_count_ = 0;
-};
-
-/** A batch as in the reference: a random residue class mod m, then batch_size random indices of it. */
-class BatchSelector
-{
-public:
-  BatchSelector (std::int64_t num_queries, const NeuralSdfOptions &o, std::uint64_t seed)
-    : n_ (num_queries), m_ (std::min<std::int64_t> (o.batch_residue_classes, num_queries)), batch_ (o.batch_size),
-      rng_ (seed)
-  {
-  }
-  void next (std::vector<std::int64_t> &idx)
-  {
-    const std::int64_t r = std::uniform_int_distribution<std::int64_t> (0, m_ - 1) (rng_);
-    const std::int64_t cls = (n_ - r + m_ - 1) / m_;  // size of residue class r
-    idx.resize (batch_);
-    std::uniform_int_distribution<std::int64_t> pick (0, cls - 1);
-    for (auto &i : idx)
-      i = r + m_ * pick (rng_);
-  }
-
-private:
-  std::int64_t n_, m_, batch_;
-  std::mt19937_64 rng_;
-};
 
 torch::Tensor
 toTensor (const PointMatrix &m, const torch::Device &device)
@@ -123,6 +53,21 @@ NeuralSdfTrainer::train (const PointMatrix &points, const NeuralSdfField &start,
                                  " points; at least knn_k + 1 = " + std::to_string (o.knn_k + 1) + " are needed");
   const torch::Device device = detail::parseDevice (o.device);
   detail::configureThreads (o.threads);
+  if (o.field == FieldType::Grid)
+  {
+    if (!start.empty ())
+      throw std::invalid_argument ("a grid field trains from its own warm start; continuing a saved field needs a network");
+    const detail::SdfGrid grid = detail::GridPull (o).train (norm.toNormalised (points), rep, callback_, callback_interval_);
+    auto model = std::make_shared<detail::GridSdf> (grid.dims, grid.origin, grid.cell);
+    model->setValues (grid.values);
+    model->to (device);
+    model->eval ();
+    auto impl = std::make_shared<NeuralSdfField::Impl> ();
+    impl->norm = norm;
+    impl->device = device;
+    impl->model = model;
+    return NeuralSdfField (impl);
+  }
   torch::manual_seed (o.seed);
 
   const auto t_sampling = Clock::now ();
@@ -159,12 +104,12 @@ NeuralSdfTrainer::train (const PointMatrix &points, const NeuralSdfField &start,
                                torch::optim::AdamOptions (o.disc_learning_rate).betas ({o.adam_beta1, o.adam_beta2}));
   const torch::Tensor real_input = torch::zeros ({1, 1}, torch::TensorOptions ().device (device));
 
-  BatchSelector batches (samples.queries.rows (), o, o.seed + 1);
+  detail::BatchSelector batches (samples.queries.rows (), o, o.seed + 1);
   std::vector<std::int64_t> idx;
   const auto t_train = Clock::now ();
   TrainingProgress prog;
   prog.iterations = o.iterations;
-  LearningRateSchedule schedule (o);
+  detail::LearningRateSchedule schedule (o);
   for (int it = 0; it < schedule.end (); ++it)
   {
     const double lr = schedule.rate (it);
@@ -208,25 +153,10 @@ NeuralSdfTrainer::train (const PointMatrix &points, const NeuralSdfField &start,
     loss.backward ();
     opt_sdf.step ();
 
-    if (schedule.observe (it, prog.loss_pull))
-    {
-      rep.converged_at = it + 1;
-      prog.iterations = schedule.end ();
-    }
-    prog.iteration = it + 1;
     prog.loss_total = loss.item<double> ();
     prog.learning_rate = lr;
-    rep.iterations_run = it + 1;
-    if (callback_ && (prog.iteration % callback_interval_ == 0 || prog.iteration == prog.iterations))
-    {
-      prog.elapsed_s = secondsSince (t_train);
-      prog.eta_s = prog.elapsed_s / prog.iteration * (prog.iterations - prog.iteration);
-      if (!callback_ (prog))
-      {
-        rep.stopped_early = prog.iteration < prog.iterations;
-        break;
-      }
-    }
+    if (!detail::finishStep (it, schedule, prog, rep, callback_, callback_interval_, t_train))
+      break;
   }
   prog.elapsed_s = secondsSince (t_train);
   rep.last = prog;

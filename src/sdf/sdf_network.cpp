@@ -1,4 +1,5 @@
 #include "sdf/sdf_network.h"
+#include "sdf/grid_sdf.h"
 
 #include <dlfcn.h>
 #include <malloc.h>
@@ -175,6 +176,8 @@ makeSdfModel (const std::map<std::string, std::string> &a)
                                 ", " + std::to_string (hi) + "]");
     return int (x);
   };
+  if (get ("type") == "grid")
+    return makeGridSdf (a);
   if (get ("type") != "mlp")
     throw std::runtime_error ("unknown field architecture '" + get ("type") + "'");
   return std::make_shared<MlpSdf> (integer ("hidden_layers", 1, 64), integer ("hidden_width", 1, 4096),

@@ -45,6 +45,61 @@ TEST (Field, GradientMatchesFiniteDifferences)
   }
 }
 
+TEST (Field, GridFieldSavesLoadsAndRefusesBadClouds)
+{
+  // A solid ball on a 1 mm lattice (a volumetric cloud): the grid field is negative inside, positive outside, ~0 on
+  // the sphere, and survives a save / load unchanged.
+  pcl::PointCloud<pcl::PointXYZ> ball;
+  for (int i = -8; i <= 8; ++i)
+    for (int j = -8; j <= 8; ++j)
+      for (int k = -8; k <= 8; ++k)
+        if (i * i + j * j + k * k <= 64)
+          ball.push_back (pcl::PointXYZ (float (i) + 20.f, float (j), float (k)));
+  NeuralSdfOptions o = NeuralSdfOptions::preset ("grid");
+  o.iterations = 100;
+  const NeuralSdfField f = NeuralSdfTrainer (o).train (test_shapes::toMatrix (ball));
+  EXPECT_EQ (f.architecture ().at ("type"), "grid");
+  PointMatrix probe (3, 3);
+  probe << 20.f, 0.f, 0.f, 40.f, 0.f, 0.f, 20.f, 0.f, 8.5f;  // centre, far outside (beyond the grid), on the surface
+  const Eigen::VectorXf s = f.evaluate (probe);
+  EXPECT_LT (s[0], -2.f);  // the interior keeps its (blurred) warm start: only the boundary band is trained
+  EXPECT_GT (s[1], 5.f);
+  EXPECT_LT (std::fabs (s[2]), 1.f);
+  const std::string path = tempPath ("grid.nsdf");
+  f.save (path);
+  const NeuralSdfField g = NeuralSdfField::load (path);
+  const PointMatrix x = test_shapes::randomPoints (200, 4, -15.f, 35.f);
+  EXPECT_LT ((f.evaluate (x) - g.evaluate (x)).cwiseAbs ().maxCoeff (), 1e-6f);
+  EXPECT_EQ (f.architecture (), g.architecture ());
+  // A header whose grid is larger than the file: refused before anything is allocated for it.
+  {
+    std::ifstream in (path, std::ios::binary);
+    std::string all ((std::istreambuf_iterator<char> (in)), std::istreambuf_iterator<char> ());
+    const std::string key = "grid_nx " + f.architecture ().at ("grid_nx") + "\n";
+    all.replace (all.find (key), key.size (), "grid_nx 60000\n");
+    std::ofstream out (path + ".big", std::ios::binary);
+    out << all;
+  }
+  try
+  {
+    NeuralSdfField::load (path + ".big");
+    FAIL () << "an oversized grid header loaded";
+  }
+  catch (const std::runtime_error &e)
+  {
+    EXPECT_NE (std::string (e.what ()).find ("grid.nsdf.big"), std::string::npos) << e.what ();
+  }
+  // Continuing a grid field, and a grid of more than 2^27 nodes (two points 1 m apart at 0.01 mm): clear errors.
+  EXPECT_THROW (NeuralSdfTrainer (o).train (test_shapes::toMatrix (ball), f, nullptr), std::invalid_argument);
+  PointMatrix far (60, 3);
+  for (int i = 0; i < 60; ++i)
+    far.row (i) << float (i % 30) * 0.01f + (i < 30 ? 0.f : 1000.f), 0.f, 0.f;
+  o.knn_k = 5;
+  EXPECT_THROW (NeuralSdfTrainer (o).train (far), std::invalid_argument);
+  std::remove (path.c_str ());
+  std::remove ((path + ".big").c_str ());
+}
+
 TEST (Field, SaveLoadRoundTripAndCorruptFiles)
 {
   const PointMatrix cloud = test_shapes::randomPoints (300, 2, -5.f, 5.f);

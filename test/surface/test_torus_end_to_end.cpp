@@ -125,6 +125,24 @@ TEST (TorusEndToEnd, FastPresetAsIsRecoversTopologyAndSurface)
   EXPECT_EQ (rep.iterations_run, NeuralSdfOptions::preset ("fast").iterations);
 }
 
+TEST (TorusEndToEnd, GridPresetRecoversTopologyAndSurface)
+{
+  // The grid learner (preset "grid", no network) on the same clean solid torus: one closed genus-1 piece within the
+  // bounds the network presets meet, its warm start refined by the pull loss and SCC.
+  TrainingReport rep;
+  const Result r = reconstruct (NeuralSdfOptions::preset ("grid"), &rep);
+  std::cout << "grid: " << r.topo.summary () << "\n  mean error " << r.mean_error << " mm, max " << r.max_error
+            << " mm, " << rep.training_points << " boundary points, " << rep.num_queries << " queries\n";
+  EXPECT_EQ (r.topo.components, 1u);
+  EXPECT_EQ (r.topo.genus, 1);
+  EXPECT_TRUE (r.topo.watertight);
+  EXPECT_LT (r.mean_error, kSpacing);
+  EXPECT_LT (r.max_error, 3 * kSpacing);
+  EXPECT_EQ (rep.iterations_run, NeuralSdfOptions::preset ("grid").iterations);
+  // It learns from the boundary only: the torus's interior points are not targets.
+  EXPECT_LT (rep.training_points, rep.input_points);
+}
+
 TEST (TorusEndToEnd, FastPresetWithoutSccIsWorse)
 {
   // The ablation switches act on the fast path too: without SCC its topology or accuracy breaks down.

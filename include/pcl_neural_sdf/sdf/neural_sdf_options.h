@@ -31,17 +31,36 @@ enum class DiscriminatorInit
   Default     ///< LibTorch's Linear init (Kaiming-uniform): D starts near 0.5 and the adversarial term acts
 };
 
+/** What the field is. */
+enum class FieldType
+{
+  Mlp,  ///< the reference: an MLP (SPEC §2), trained with LibTorch on any device
+  Grid  ///< SDF values on a regular grid, trilinear, trained on the CPU without a network (preset "grid", docs/method.md)
+};
+
 /** Every hyperparameter of the method (SPEC §2). The defaults are the reference code's (preset "funsr").
   * Lengths marked "normalised" are in the unit box the cloud is mapped to ([-0.5, 0.5]³ along its
   * largest extent); lengths marked "input" are in the input cloud's units (mm for ultrasound). */
 struct NeuralSdfOptions
 {
+  FieldType field = FieldType::Mlp;
+
   // ---- SDF network: 3 → hidden_layers × hidden_width (ReLU) → 1 ------------------------------------------
   int hidden_layers = 8;
   int hidden_width = 256;
   int skip_layer = 4;          ///< layer whose input is concat(h, x)/√2; < 0 disables the skip
   bool weight_norm = true;     ///< w = g·v/‖v‖ per output row on every layer
   double init_radius = 0.5;    ///< geometric init: the initial zero set is a sphere of this radius (normalised)
+
+  // ---- grid field (field = Grid) ------------------------------------------------------------------------
+  double grid_cell = 1.0;      ///< grid spacing, in units of the cloud's point spacing (median nearest-neighbour distance)
+  double lambda_smooth = 0.1;  ///< weight of the smoothness term: mean over the queries' cell corners of (cell · ∇²s)²
+  /** Before training, the initial signed distance (from the cloud's occupancy) is blurred by a Gaussian of this σ,
+    * in cells (0 = off): small tunnels and pits of the input close, as a network's smoothness closes them. */
+  double grid_init_blur = 1.0;
+  /** The warm start's occupancy is closed (dilated, then eroded) by a ball of this radius, in point spacings: gaps of
+    * missing frames and dropout holes narrower than twice it are bridged (0 = off). */
+  double grid_close = 0.0;
 
   // ---- discriminator (OSC-ADL): 1 → disc_hidden_layers × disc_width (LeakyReLU) → 1, sigmoid ---------------
   int disc_hidden_layers = 3;
@@ -97,8 +116,8 @@ struct NeuralSdfOptions
   bool close_at_boundary = true;  ///< treat the box border as outside so meshes are always closed
 
   /** Named presets: "funsr" (reference code, the default), "paper" (the paper's text), "neural_pull"
-    * (pull loss only), "scc_only", "adl_only", "fast" (the CPU fast path: a 4×128 network, a short schedule with
-    * convergence detection, random downsampling, an active discriminator; docs/method.md), and "auto" ("fast" on
+    * (pull loss only), "scc_only", "adl_only", "fast" (the CPU fast path: a 4×128 network, a short schedule,
+    * random downsampling; docs/method.md), "grid" (the pull loss and SCC on a grid field, seconds on a CPU), and "auto" ("fast" on
     * a CPU, "funsr" elsewhere; see defaultPreset). Throws std::invalid_argument on an unknown name. */
   static NeuralSdfOptions preset (const std::string &name);
   static std::vector<std::string> presetNames ();

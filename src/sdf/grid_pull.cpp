@@ -1,0 +1,569 @@
+#include "sdf/grid_pull.h"
+#include "sdf/training_schedule.h"
+
+#include <pcl_neural_sdf/sdf/query_sampling.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace pcl_neural_sdf
+{
+namespace detail
+{
+namespace
+{
+using Clock = std::chrono::steady_clock;
+constexpr std::size_t kMaxNodes = std::size_t (1) << 27;
+
+double
+secondsSince (Clock::time_point t0)
+{
+  return std::chrono::duration<double> (Clock::now () - t0).count ();
+}
+
+/** The cell of p: its lowest corner and local coordinates, for p inside the grid's box. */
+void
+locate (const SdfGrid &g, const float *p, int ijk[3], float u[3])
+{
+  for (int a = 0; a < 3; ++a)
+  {
+    const double x = std::clamp ((double (p[a]) - g.origin[a]) / g.cell, 0.0, double (g.dims[a] - 1));
+    ijk[a] = std::min (int (x), g.dims[a] - 2);
+    u[a] = float (x - ijk[a]);
+  }
+}
+
+/** Node offsets of a cell's 8 corners (corner = dx + 2·dy + 4·dz). */
+std::array<std::ptrdiff_t, 8>
+cornerOffsets (const SdfGrid &g)
+{
+  std::array<std::ptrdiff_t, 8> off{};
+  for (int c = 0; c < 8; ++c)
+    off[c] = std::ptrdiff_t (g.index (c & 1, (c >> 1) & 1, c >> 2));
+  return off;
+}
+
+/** One line of the 1-D transform: d[q] = min_p (q − p)² + f[p] (lower envelope of parabolas). */
+void
+distanceTransform1d (const double *f, int n, double *d, std::vector<int> &v, std::vector<double> &z)
+{
+  v.resize (n);
+  z.resize (n + 1);
+  int k = 0;
+  v[0] = 0;
+  z[0] = -std::numeric_limits<double>::infinity ();
+  z[1] = std::numeric_limits<double>::infinity ();
+  for (int q = 1; q < n; ++q)
+  {
+    auto meet = [&] (int p) { return ((f[q] + double (q) * q) - (f[p] + double (p) * p)) / (2.0 * (q - p)); };
+    double s = meet (v[k]);
+    while (s <= z[k])  // z[0] = −∞ ends it
+      s = meet (v[--k]);
+    ++k;
+    v[k] = q;
+    z[k] = s;
+    z[k + 1] = std::numeric_limits<double>::infinity ();
+  }
+  k = 0;
+  for (int q = 0; q < n; ++q)
+  {
+    while (z[k + 1] < q)
+      ++k;
+    d[q] = double (q - v[k]) * (q - v[k]) + f[v[k]];
+  }
+}
+
+/** Separable Gaussian blur (σ in cells, edges clamped), in place. */
+void
+blur (SdfGrid &g, double sigma)
+{
+  if (sigma <= 0)
+    return;
+  const int r = int (std::ceil (3 * sigma));
+  std::vector<float> w (2 * r + 1);
+  float sum = 0;
+  for (int i = -r; i <= r; ++i)
+    sum += w[i + r] = float (std::exp (-0.5 * i * i / (sigma * sigma)));
+  for (auto &x : w)
+    x /= sum;
+  const std::size_t strides[3] = {1, std::size_t (g.dims[0]), std::size_t (g.dims[0]) * g.dims[1]};
+  std::vector<float> line, out;
+  for (int a = 0; a < 3; ++a)
+  {
+    const int n = g.dims[a];
+    line.resize (n);
+    out.resize (n);
+    for (std::size_t start = 0; start < g.nodes (); ++start)
+    {
+      if ((start / strides[a]) % n != 0)
+        continue;  // not the first node of a line along a
+      for (int i = 0; i < n; ++i)
+        line[i] = g.values[start + i * strides[a]];
+      for (int i = 0; i < n; ++i)
+      {
+        float acc = 0;
+        for (int o = -r; o <= r; ++o)
+          acc += w[o + r] * line[std::clamp (i + o, 0, n - 1)];
+        out[i] = acc;
+      }
+      for (int i = 0; i < n; ++i)
+        g.values[start + i * strides[a]] = out[i];
+    }
+  }
+}
+
+/** The nodes the box border reaches through unoccupied nodes (6-connected). */
+std::vector<unsigned char>
+floodFromBorder (const SdfGrid &g, const std::vector<unsigned char> &occupied)
+{
+  const std::size_t n = g.nodes ();
+  std::vector<unsigned char> outside (n, 0);
+  std::vector<std::size_t> queue;
+  for (int k = 0; k < g.dims[2]; ++k)
+    for (int j = 0; j < g.dims[1]; ++j)
+      for (int i = 0; i < g.dims[0]; ++i)
+        if (i == 0 || j == 0 || k == 0 || i == g.dims[0] - 1 || j == g.dims[1] - 1 || k == g.dims[2] - 1)
+        {
+          const std::size_t node = g.index (i, j, k);
+          if (!occupied[node])
+          {
+            outside[node] = 1;
+            queue.push_back (node);
+          }
+        }
+  const std::ptrdiff_t step[3] = {1, g.dims[0], std::ptrdiff_t (g.dims[0]) * g.dims[1]};
+  for (std::size_t head = 0; head < queue.size (); ++head)
+  {
+    const std::size_t node = queue[head];
+    const int ijk[3] = {int (node % g.dims[0]), int ((node / g.dims[0]) % g.dims[1]), int (node / step[2])};
+    for (int a = 0; a < 3; ++a)
+      for (int sgn = -1; sgn <= 1; sgn += 2)
+      {
+        const int x = ijk[a] + sgn;
+        if (x < 0 || x >= g.dims[a])
+          continue;
+        const std::size_t nb = node + sgn * step[a];
+        if (!occupied[nb] && !outside[nb])
+        {
+          outside[nb] = 1;
+          queue.push_back (nb);
+        }
+      }
+  }
+  return outside;
+}
+
+/** The queries inside the grid's box (the outer lattice reaches [-1, 1]³: outside the box a query tells the grid
+  * nothing), each with its cell, local coordinates and target, located once. */
+struct CellQueries
+{
+  std::vector<std::size_t> cell_base;  ///< lowest corner node of the query's cell
+  std::vector<float> local;            ///< 3 per query
+  std::vector<float> qt;               ///< query then target, 6 per query
+  std::size_t uniform = 0;             ///< of them, from the uniform lattices
+
+  static CellQueries inside (const SdfGrid &g, const QuerySamples &samples)
+  {
+    CellQueries out;
+    for (Eigen::Index i = 0; i < samples.queries.rows (); ++i)
+    {
+      const float *q = samples.queries.row (i).data ();
+      bool in = true;
+      for (int a = 0; a < 3; ++a)
+        in = in && q[a] >= g.origin[a] && q[a] <= g.origin[a] + g.cell * (g.dims[a] - 1);
+      if (!in)
+        continue;
+      int ijk[3];
+      float u[3];
+      locate (g, q, ijk, u);
+      out.cell_base.push_back (g.index (ijk[0], ijk[1], ijk[2]));
+      out.local.insert (out.local.end (), u, u + 3);
+      out.qt.insert (out.qt.end (), q, q + 3);
+      out.qt.insert (out.qt.end (), samples.targets.row (i).data (), samples.targets.row (i).data () + 3);
+      out.uniform += std::size_t (i) >= samples.num_near;
+    }
+    return out;
+  }
+};
+
+/** Sparse Adam over the nodes a step touched (LibTorch's SparseAdam: moments of untouched nodes stay as they are). */
+struct SparseAdam
+{
+  SparseAdam (std::size_t n, double b1, double b2) : m (n, 0.f), v (n, 0.f), beta1 (b1), beta2 (b2) {}
+  void step (std::vector<float> &values, std::vector<float> &grad, const std::vector<std::size_t> &touched, double lr,
+             int t)
+  {
+    const double bc1 = 1 - std::pow (beta1, t), bc2 = 1 - std::pow (beta2, t);
+    const float b1 = float (beta1), b2 = float (beta2), step_size = float (lr / bc1), inv_bc2 = float (1 / bc2);
+    for (std::size_t node : touched)
+    {
+      const float gr = grad[node];
+      m[node] = b1 * m[node] + (1 - b1) * gr;
+      v[node] = b2 * v[node] + (1 - b2) * gr * gr;
+      values[node] -= step_size * m[node] / (std::sqrt (v[node] * inv_bc2) + 1e-8f);
+      grad[node] = 0;
+    }
+  }
+  std::vector<float> m, v;
+  double beta1, beta2;
+};
+} // namespace
+
+float
+SdfGrid::sample (const float *p, float *gradient) const
+{
+  int ijk[3];
+  float u[3], outside[3];
+  bool clamped[3];
+  for (int a = 0; a < 3; ++a)
+  {
+    const double x = (double (p[a]) - origin[a]) / cell, xc = std::clamp (x, 0.0, double (dims[a] - 1));
+    outside[a] = float ((x - xc) * cell);
+    clamped[a] = x != xc;
+    ijk[a] = std::min (int (xc), dims[a] - 2);
+    u[a] = float (xc - ijk[a]);
+  }
+  const std::size_t base = index (ijk[0], ijk[1], ijk[2]);
+  const auto off = cornerOffsets (*this);
+  float s = 0, g[3] = {0, 0, 0};
+  for (int c = 0; c < 8; ++c)
+  {
+    const int d[3] = {c & 1, (c >> 1) & 1, c >> 2};
+    float w[3], dw[3];
+    for (int a = 0; a < 3; ++a)
+    {
+      w[a] = d[a] ? u[a] : 1 - u[a];
+      dw[a] = d[a] ? 1.f : -1.f;
+    }
+    const float v = values[base + off[c]];
+    s += w[0] * w[1] * w[2] * v;
+    g[0] += dw[0] * w[1] * w[2] * v;
+    g[1] += w[0] * dw[1] * w[2] * v;
+    g[2] += w[0] * w[1] * dw[2] * v;
+  }
+  const float out = std::sqrt (outside[0] * outside[0] + outside[1] * outside[1] + outside[2] * outside[2]);
+  if (gradient)
+    for (int a = 0; a < 3; ++a)
+      gradient[a] = (clamped[a] ? 0.f : g[a] / float (cell)) + (out > 0 ? outside[a] / out : 0.f);
+  return s + out;
+}
+
+bool
+queryLossGradient (const float c[8], const float u[3], float h, const float q[3], const float t[3], bool squared,
+                   double lambda_scc, float scale, float dc[8], double &pull, double &scc)
+{
+  double a[8], b[8][3], s = 0, g[3] = {0, 0, 0};
+  for (int k = 0; k < 8; ++k)
+  {
+    const int d[3] = {k & 1, (k >> 1) & 1, k >> 2};
+    double w[3], dw[3];
+    for (int i = 0; i < 3; ++i)
+    {
+      w[i] = d[i] ? u[i] : 1.0 - u[i];
+      dw[i] = (d[i] ? 1.0 : -1.0) / h;
+    }
+    a[k] = w[0] * w[1] * w[2];
+    b[k][0] = dw[0] * w[1] * w[2];
+    b[k][1] = w[0] * dw[1] * w[2];
+    b[k][2] = w[0] * w[1] * dw[2];
+    s += a[k] * c[k];
+    for (int i = 0; i < 3; ++i)
+      g[i] += b[k][i] * c[k];
+  }
+  const double gn = std::sqrt (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+  if (!(gn > 1e-12))
+    return false;
+  double n[3], d[3];
+  for (int i = 0; i < 3; ++i)
+  {
+    n[i] = g[i] / gn;
+    d[i] = q[i] - s * n[i] - t[i];
+  }
+  const double dn = std::sqrt (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+  pull = squared ? dn * dn : dn;
+  // D = ∂pull/∂d; F = ∂cos/∂d; E = ∂cos/∂g at fixed d (cos = n·d/‖d‖).
+  double D[3], F[3] = {0, 0, 0}, E[3] = {0, 0, 0};
+  for (int i = 0; i < 3; ++i)
+    D[i] = squared ? 2 * d[i] : (dn > 1e-12 ? d[i] / dn : 0.0);
+  scc = 0;
+  if (lambda_scc > 0)
+  {
+    const double cos = dn > 1e-12 ? (n[0] * d[0] + n[1] * d[1] + n[2] * d[2]) / dn : 0.0;
+    scc = 1.0 - cos;
+    if (dn > 1e-12)
+      for (int i = 0; i < 3; ++i)
+      {
+        const double e = d[i] / dn;
+        F[i] = (n[i] - cos * e) / dn;
+        E[i] = (e - cos * n[i]) / gn;
+      }
+  }
+  // ∂L/∂s = −(D − λF)·n;  ∂L/∂g = −(s/‖g‖)·P(D − λF) − λE, with P = I − n nᵀ the projection across n.
+  double r[3], rn = 0;
+  for (int i = 0; i < 3; ++i)
+  {
+    r[i] = D[i] - lambda_scc * F[i];
+    rn += r[i] * n[i];
+  }
+  const double ls = -rn;
+  double lg[3];
+  for (int i = 0; i < 3; ++i)
+    lg[i] = -(s / gn) * (r[i] - rn * n[i]) - lambda_scc * E[i];
+  for (int k = 0; k < 8; ++k)
+    dc[k] += scale * float (ls * a[k] + lg[0] * b[k][0] + lg[1] * b[k][1] + lg[2] * b[k][2]);
+  return true;
+}
+
+std::vector<float>
+squaredDistanceTransform (const std::vector<unsigned char> &feature, const std::array<int, 3> &dims)
+{
+  const std::size_t n = std::size_t (dims[0]) * dims[1] * dims[2];
+  const double far = 1e20;
+  std::vector<double> f (n);
+  for (std::size_t i = 0; i < n; ++i)
+    f[i] = feature[i] ? 0.0 : far;
+  const std::size_t strides[3] = {1, std::size_t (dims[0]), std::size_t (dims[0]) * dims[1]};
+  std::vector<double> line, out;
+  std::vector<int> v;
+  std::vector<double> z;
+  for (int a = 0; a < 3; ++a)
+  {
+    const int len = dims[a];
+    line.resize (len);
+    out.resize (len);
+    for (std::size_t start = 0; start < n; ++start)
+    {
+      if ((start / strides[a]) % len != 0)
+        continue;
+      for (int i = 0; i < len; ++i)
+        line[i] = f[start + i * strides[a]];
+      distanceTransform1d (line.data (), len, out.data (), v, z);
+      for (int i = 0; i < len; ++i)
+        f[start + i * strides[a]] = std::min (out[i], far);
+    }
+  }
+  return std::vector<float> (f.begin (), f.end ());
+}
+
+SdfGrid
+GridPull::initialGrid (const PointMatrix &points, PointMatrix &boundary) const
+{
+  const NeuralSdfOptions &o = options_;
+  if (points.rows () < 2)
+    throw std::invalid_argument ("the grid field needs at least 2 points");
+  Eigen::VectorXf nn = kthNeighbourDistance (points, 1, o.threads);
+  std::vector<float> positive;
+  for (Eigen::Index i = 0; i < nn.size (); ++i)
+    if (nn[i] > 0)
+      positive.push_back (nn[i]);
+  if (positive.empty ())
+    throw std::invalid_argument ("the point cloud's points all coincide");
+  std::nth_element (positive.begin (), positive.begin () + positive.size () / 2, positive.end ());
+  const double spacing = positive[positive.size () / 2];
+
+  SdfGrid g;
+  g.cell = o.grid_cell * spacing;
+  const Eigen::Vector3f lo = points.colwise ().minCoeff (), hi = points.colwise ().maxCoeff ();
+  const double margin = o.padding * double ((hi - lo).maxCoeff ()) + 3 * g.cell;
+  double count = 1;
+  for (int a = 0; a < 3; ++a)
+  {
+    g.origin[a] = lo[a] - margin;
+    const double cells = std::ceil ((hi[a] - lo[a] + 2 * margin) / g.cell);
+    count *= cells + 1;
+    g.dims[a] = count <= double (kMaxNodes) ? int (cells) + 1 : 0;
+  }
+  if (count > double (kMaxNodes))
+    throw std::invalid_argument ("the grid field would have " + std::to_string (std::llround (count)) +
+                                 " nodes (more than 2^27): raise grid_cell (now " + std::to_string (o.grid_cell) +
+                                 " point spacings)");
+  const std::size_t n = g.nodes ();
+
+  // Occupied: within r of a point (0.9 spacing covers a lattice's nodes; 0.9 cell keeps a thin shell closed).
+  // A closing of radius R: occupy within r + R, then move the signed distance of that set inward by R.
+  const double close = o.grid_close * spacing;
+  const double r0 = 0.9 * std::max (spacing, g.cell), r = r0 + close, rb = r0 + 0.75 * g.cell;
+  std::vector<unsigned char> occupied (n, 0), near (n, 0);
+  auto forNodesNear = [&] (const float *p, double radius, auto &&fn) {
+    int from[3], to[3];
+    for (int a = 0; a < 3; ++a)
+    {
+      from[a] = std::max (0, int (std::ceil ((p[a] - radius - g.origin[a]) / g.cell)));
+      to[a] = std::min (g.dims[a] - 1, int (std::floor ((p[a] + radius - g.origin[a]) / g.cell)));
+    }
+    for (int k = from[2]; k <= to[2]; ++k)
+      for (int j = from[1]; j <= to[1]; ++j)
+        for (int i = from[0]; i <= to[0]; ++i)
+        {
+          const double dx = g.origin[0] + i * g.cell - p[0], dy = g.origin[1] + j * g.cell - p[1],
+                       dz = g.origin[2] + k * g.cell - p[2];
+          if (dx * dx + dy * dy + dz * dz <= radius * radius && fn (g.index (i, j, k)))
+            return true;
+        }
+    return false;
+  };
+  for (Eigen::Index p = 0; p < points.rows (); ++p)
+  {
+    forNodesNear (points.row (p).data (), r, [&] (std::size_t node) {
+      occupied[node] = 1;
+      return false;
+    });
+    forNodesNear (points.row (p).data (), r0, [&] (std::size_t node) {
+      near[node] = 1;
+      return false;
+    });
+  }
+
+  // Outside: what the box border reaches through unoccupied nodes (6-connected).
+  const std::vector<unsigned char> outside = floodFromBorder (g, occupied);
+  std::vector<unsigned char> inside (n);
+  std::size_t inside_count = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    inside_count += inside[i] = !outside[i];
+  if (inside_count == 0 || inside_count == n)
+    throw std::invalid_argument ("the point cloud encloses no volume at the grid's spacing (a surface cloud with holes?): "
+                                 "use a network preset (fast, funsr) or a larger grid_cell");
+
+  // Signed distance to the interface (half a cell each side of it), negative inside.
+  const std::vector<float> to_inside = squaredDistanceTransform (inside, g.dims);
+  const std::vector<float> to_outside = squaredDistanceTransform (outside, g.dims);
+  g.values.resize (n);
+  for (std::size_t i = 0; i < n; ++i)
+    g.values[i] = float (g.cell * (inside[i] ? -(std::sqrt (to_outside[i]) - 0.5) : std::sqrt (to_inside[i]) - 0.5) + close);
+  blur (g, o.grid_init_blur);
+
+  // The boundary: points with a node within rb that no point is near: the cloud's own surface, also where the
+  // closing covered it (a concavity's floor, a gap's faces), so the pull loss can move the closed start back to it.
+  std::vector<Eigen::Index> keep;
+  for (Eigen::Index p = 0; p < points.rows (); ++p)
+    if (forNodesNear (points.row (p).data (), rb, [&] (std::size_t node) { return near[node] == 0; }))
+      keep.push_back (p);
+  boundary.resize (Eigen::Index (keep.size ()), 3);
+  for (std::size_t i = 0; i < keep.size (); ++i)
+    boundary.row (Eigen::Index (i)) = points.row (keep[i]);
+  return g;
+}
+
+SdfGrid
+GridPull::train (const PointMatrix &points, TrainingReport &rep, const ProgressCallback &callback,
+                 int callback_interval) const
+{
+  const NeuralSdfOptions &o = options_;
+  const auto t_sampling = Clock::now ();
+  PointMatrix boundary;
+  SdfGrid g = initialGrid (points, boundary);
+  if (boundary.rows () <= o.knn_k)
+    throw std::invalid_argument ("the point cloud has " + std::to_string (boundary.rows ()) +
+                                 " boundary points; at least knn_k + 1 = " + std::to_string (o.knn_k + 1) + " are needed");
+  const QuerySamples samples = QuerySampler (o).sample (boundary, o.seed);
+  const CellQueries cq = CellQueries::inside (g, samples);
+  const std::vector<std::size_t> &cell_base = cq.cell_base;
+  const std::vector<float> &local = cq.local, &qt = cq.qt;
+  const std::size_t uniform = cq.uniform;
+  const std::size_t nq = cell_base.size ();
+  if (nq == 0)
+    throw std::invalid_argument ("no query falls inside the grid field's box");
+  rep.training_points = boundary.rows ();
+  rep.num_queries = nq;
+  rep.num_uniform_queries = uniform;
+  rep.sampling_s = secondsSince (t_sampling);
+
+  const auto off = cornerOffsets (g);
+  const std::ptrdiff_t step[3] = {1, g.dims[0], std::ptrdiff_t (g.dims[0]) * g.dims[1]};
+  const float h = float (g.cell);
+  std::vector<float> grad (g.nodes (), 0.f);
+  std::vector<int> stamp (g.nodes (), -1);
+  std::vector<std::size_t> touched;
+  SparseAdam adam (g.nodes (), o.adam_beta1, o.adam_beta2);
+  BatchSelector batches (std::int64_t (nq), o, o.seed + 1);
+  LearningRateSchedule schedule (o);
+  std::vector<std::int64_t> idx;
+  TrainingProgress prog;
+  prog.iterations = o.iterations;
+  const auto t_train = Clock::now ();
+  for (int it = 0; it < schedule.end (); ++it)
+  {
+    const double lr = schedule.rate (it);
+    batches.next (idx);
+    touched.clear ();
+    auto touch = [&] (std::size_t node) {
+      if (stamp[node] != it)
+      {
+        stamp[node] = it;
+        touched.push_back (node);
+      }
+    };
+    const float scale = 1.f / float (idx.size ());
+    double pull_sum = 0, scc_sum = 0, smooth_sum = 0;
+    std::size_t used = 0;
+    for (const std::int64_t b : idx)
+    {
+      const std::size_t base = cell_base[b];
+      float c[8], dc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+      for (int k = 0; k < 8; ++k)
+        c[k] = g.values[base + off[k]];
+      const float *u = &local[3 * b], *q = &qt[6 * b], *t = q + 3;
+      double pull, scc;
+      if (!queryLossGradient (c, u, h, q, t, o.squared_pull, o.use_scc ? o.lambda_scc : 0.0, scale, dc, pull, scc))
+        continue;
+      ++used;
+      pull_sum += pull;
+      scc_sum += scc;
+      const int ijk0[3] = {int (base % g.dims[0]), int ((base / g.dims[0]) % g.dims[1]), int (base / step[2])};
+      for (int k = 0; k < 8; ++k)
+      {
+        const std::size_t node = base + off[k];
+        touch (node);
+        grad[node] += dc[k];
+        if (o.lambda_smooth <= 0)
+          continue;
+        // Smoothness at this corner, weighted by its trilinear weight: (∇²s · cell)², the 6-neighbour Laplacian
+        // with the border mirrored; its gradient reaches the corner and its neighbours.
+        const int ijk[3] = {ijk0[0] + (k & 1), ijk0[1] + ((k >> 1) & 1), ijk0[2] + (k >> 2)};
+        std::size_t nb[6];
+        int m = 0;
+        for (int a = 0; a < 3; ++a)
+          for (int sgn = -1; sgn <= 1; sgn += 2)
+          {
+            const int x = ijk[a] + sgn;
+            nb[m++] = (x < 0 || x >= g.dims[a]) ? node - sgn * step[a] : node + sgn * step[a];
+          }
+        float lap = -6.f * g.values[node];
+        for (int i = 0; i < 6; ++i)
+          lap += g.values[nb[i]];
+        lap /= h;
+        const float w = (k & 1 ? u[0] : 1 - u[0]) * (k & 2 ? u[1] : 1 - u[1]) * (k & 4 ? u[2] : 1 - u[2]);
+        smooth_sum += w * lap * lap;
+        const float coef = float (o.lambda_smooth) * scale * w * 2.f * lap / h;
+        grad[node] -= 6.f * coef;
+        for (int i = 0; i < 6; ++i)
+        {
+          touch (nb[i]);
+          grad[nb[i]] += coef;
+        }
+      }
+    }
+    adam.step (g.values, grad, touched, lr, it + 1);
+
+    const double inv = used ? 1.0 / double (used) : 0.0;
+    prog.loss_pull = pull_sum * inv;
+    prog.loss_scc = o.use_scc ? scc_sum * inv : 0.0;
+    prog.loss_adv = prog.loss_disc = 0;
+    prog.loss_total = prog.loss_pull + (o.use_scc ? o.lambda_scc * prog.loss_scc : 0.0) +
+                      o.lambda_smooth * smooth_sum / double (idx.size ());
+    prog.learning_rate = lr;
+    if (!finishStep (it, schedule, prog, rep, callback, callback_interval, t_train))
+      break;
+  }
+  prog.elapsed_s = secondsSince (t_train);
+  rep.last = prog;
+  rep.training_s = prog.elapsed_s;
+  return g;
+}
+
+} // namespace detail
+} // namespace pcl_neural_sdf

@@ -1,0 +1,67 @@
+// Internal: the grid learner (FieldType::Grid, preset "grid"). Plain C++ (no LibTorch): the pull loss and SCC of
+// SPEC §2 with hand-written derivatives on trilinear SDF values, sparse Adam on the nodes a batch touches.
+#pragma once
+
+#include <pcl_neural_sdf/mesh/point_matrix.h>
+#include <pcl_neural_sdf/sdf/neural_sdf_options.h>
+#include <pcl_neural_sdf/sdf/neural_sdf_trainer.h>
+
+#include <Eigen/Core>
+
+#include <array>
+#include <cstddef>
+#include <vector>
+
+namespace pcl_neural_sdf
+{
+namespace detail
+{
+/** SDF values (normalised units) at the nodes of a regular grid: node (i, j, k) lies at origin + cell·(i, j, k) and
+  * holds values[(k·ny + j)·nx + i]. */
+struct SdfGrid
+{
+  std::array<int, 3> dims{{0, 0, 0}};
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero ();
+  double cell = 0;
+  std::vector<float> values;
+
+  std::size_t nodes () const { return std::size_t (dims[0]) * dims[1] * dims[2]; }
+  std::size_t index (int i, int j, int k) const { return (std::size_t (k) * dims[1] + j) * dims[0] + i; }
+  /** Trilinear value at p (normalised); clamped to the grid, plus the distance to the grid's box outside it. The
+    * gradient (optional) is that of the trilinear interpolant. */
+  float sample (const float *p, float *gradient = nullptr) const;
+};
+
+/** One query's loss: pull ‖q − s·n − t‖ (or its square) + λ_scc·(1 − cos(∇s, q′ − t)), with s and ∇s trilinear in
+  * the 8 corner values c of its cell (corner = dx + 2·dy + 4·dz; u = local coordinates in [0, 1]³, h = cell).
+  * Adds scale · ∂loss/∂c to dc; returns false (and adds nothing) where ∇s vanishes. */
+bool queryLossGradient (const float c[8], const float u[3], float h, const float q[3], const float t[3], bool squared,
+                        double lambda_scc, float scale, float dc[8], double &pull, double &scc);
+
+/** The learner. train () works in normalised coordinates (the caller normalises). */
+class GridPull
+{
+public:
+  explicit GridPull (const NeuralSdfOptions &options) : options_ (options) {}
+
+  /** The warm start: nodes within 0.9 point spacing (or cell) of a point are occupied; what the box border reaches
+    * through unoccupied nodes is outside, the rest inside (a volumetric cloud's solid, a surface cloud's enclosed
+    * space); the signed distance to that interface (negative inside), blurred by grid_init_blur. `boundary` gets
+    * the points next to the outside: the surface the pull loss aims at (a volumetric cloud's interior tells a grid
+    * nothing about the surface). Throws std::invalid_argument when the grid would exceed 2^27 nodes. */
+  SdfGrid initialGrid (const PointMatrix &points, PointMatrix &boundary) const;
+
+  /** Warm start, query sampling around the boundary points, then the schedule of options.iterations steps. */
+  SdfGrid train (const PointMatrix &points, TrainingReport &report, const ProgressCallback &callback,
+                 int callback_interval) const;
+
+private:
+  NeuralSdfOptions options_;
+};
+
+/** Exact squared Euclidean distance transform (Felzenszwalb & Huttenlocher, linear time) of a binary grid, in cells²:
+  * for every node, the squared distance to the nearest node with `feature` set (a large value where there is none). */
+std::vector<float> squaredDistanceTransform (const std::vector<unsigned char> &feature, const std::array<int, 3> &dims);
+
+} // namespace detail
+} // namespace pcl_neural_sdf
