@@ -108,38 +108,35 @@ TEST (TorusEndToEnd, PullLossAloneIsWorse)
   EXPECT_GT (np.mean_error, 1.5 * kSpacing);
 }
 
-TEST (TorusEndToEnd, FastPresetAsIsRecoversTopologyAndSurface)
+/** A CPU preset exactly as a user gets it, nothing shrunk for the test: one closed genus-1 piece within the bounds
+  * of the reference configuration above, after the preset's whole schedule. */
+static TrainingReport
+expectPresetRecoversTorus (const std::string &preset)
 {
-  // The CPU fast path exactly as a user gets it (preset "fast", the default on a CPU), nothing shrunk for the test.
   TrainingReport rep;
-  const Result r = reconstruct (NeuralSdfOptions::preset ("fast"), &rep);
-  std::cout << "fast: " << r.topo.summary () << "\n  mean error " << r.mean_error << " mm, max " << r.max_error
-            << " mm, " << rep.iterations_run << " iterations (converged at " << rep.converged_at << ")\n";
+  const Result r = reconstruct (NeuralSdfOptions::preset (preset), &rep);
+  std::cout << preset << ": " << r.topo.summary () << "\n  mean error " << r.mean_error << " mm, max " << r.max_error
+            << " mm, " << rep.iterations_run << " iterations, " << rep.training_points << " training points\n";
   EXPECT_EQ (r.topo.components, 1u);
   EXPECT_EQ (r.topo.genus, 1);
   EXPECT_TRUE (r.topo.watertight);
   EXPECT_GT (r.topo.volume, 0.0);
-  // The same bounds as the reference configuration above.
   EXPECT_LT (r.mean_error, kSpacing);
   EXPECT_LT (r.max_error, 3 * kSpacing);
-  EXPECT_EQ (rep.iterations_run, NeuralSdfOptions::preset ("fast").iterations);
+  EXPECT_EQ (rep.iterations_run, NeuralSdfOptions::preset (preset).iterations);
+  return rep;
+}
+
+TEST (TorusEndToEnd, FastPresetAsIsRecoversTopologyAndSurface)
+{
+  expectPresetRecoversTorus ("fast");  // the CPU default
 }
 
 TEST (TorusEndToEnd, GridPresetRecoversTopologyAndSurface)
 {
-  // The grid learner (preset "grid", no network) on the same clean solid torus: one closed genus-1 piece within the
-  // bounds the network presets meet, its warm start refined by the pull loss and SCC.
-  TrainingReport rep;
-  const Result r = reconstruct (NeuralSdfOptions::preset ("grid"), &rep);
-  std::cout << "grid: " << r.topo.summary () << "\n  mean error " << r.mean_error << " mm, max " << r.max_error
-            << " mm, " << rep.training_points << " boundary points, " << rep.num_queries << " queries\n";
-  EXPECT_EQ (r.topo.components, 1u);
-  EXPECT_EQ (r.topo.genus, 1);
-  EXPECT_TRUE (r.topo.watertight);
-  EXPECT_LT (r.mean_error, kSpacing);
-  EXPECT_LT (r.max_error, 3 * kSpacing);
-  EXPECT_EQ (rep.iterations_run, NeuralSdfOptions::preset ("grid").iterations);
-  // It learns from the boundary only: the torus's interior points are not targets.
+  // The grid learner (no network): its warm start refined by the pull loss and SCC. It learns from the cloud's
+  // boundary only: the torus's interior points are not targets.
+  const TrainingReport rep = expectPresetRecoversTorus ("grid");
   EXPECT_LT (rep.training_points, rep.input_points);
 }
 
