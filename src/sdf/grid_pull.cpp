@@ -438,9 +438,13 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix &boundary) const
 
   // The boundary: points with a node within rb that no point is near: the cloud's own surface, also where the
   // closing covered it (a concavity's floor, a gap's faces), so the pull loss can move the closed start back to it.
+  // Only those near the start's zero level are targets: a blob the start's blur and closing dissolved (speckle
+  // that outlived the speckle filter) would otherwise be pulled back into a crumb.
+  const double band = o.grid_target_band * g.cell;
   std::vector<Eigen::Index> keep;
   for (Eigen::Index p = 0; p < points.rows (); ++p)
-    if (forNodesNear (points.row (p).data (), rb, [&] (std::size_t node) { return near[node] == 0; }))
+    if ((band <= 0 || std::fabs (g.sample (points.row (p).data ())) <= band) &&
+        forNodesNear (points.row (p).data (), rb, [&] (std::size_t node) { return near[node] == 0; }))
       keep.push_back (p);
   boundary.resize (Eigen::Index (keep.size ()), 3);
   for (std::size_t i = 0; i < keep.size (); ++i)

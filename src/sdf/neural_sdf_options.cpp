@@ -70,12 +70,11 @@ NeuralSdfOptions::preset (const std::string &name)
     // grid of the cloud's spacing, warm-started from the cloud's occupancy; no network, no LibTorch in training.
     o.field = FieldType::Grid;
     o.use_adl = false;
-    // Chosen on the three simulated phantoms and checked on held-out sweeps and phantoms (docs/benchmarks.md): the
-    // warm start carries most of the accuracy; a closing of 1 spacing bridges the sweeps' small gaps, a blur of 3
-    // cells their tracking ripples (2: torus +15 % CD-L1; 4: the vertebra's foramen shut); the rate is in SDF units
-    // per step (1e-3 = 1/8 cell a step made crumbs).
-    o.grid_close = 1.0;
-    o.grid_init_blur = 3.0;
+    // The grid settings' own defaults (closing 1 spacing, blur 3 cells, target band 3 cells) were chosen on the three
+    // simulated phantoms and checked on held-out sweeps and phantoms (docs/method.md, docs/benchmarks.md): the warm
+    // start carries most of the accuracy; the closing bridges the sweeps' small gaps, the blur their tracking ripples
+    // (2: torus +15 % CD-L1; 4: the vertebra's foramen shut). The rate is in SDF units per step (1e-3 = 1/8 cell a
+    // step made crumbs).
     o.iterations = 400;
     o.warmup_iterations = 0;
     o.learning_rate = 1e-4;
@@ -150,6 +149,7 @@ NeuralSdfOptions::validate () const
   require (lambda_smooth >= 0, "lambda_smooth must be >= 0");
   require (grid_init_blur >= 0 && grid_init_blur <= 10, "grid_init_blur must be in [0, 10] cells");
   require (grid_close >= 0 && grid_close <= 50, "grid_close must be in [0, 50] point spacings");
+  require (grid_target_band >= 0, "grid_target_band must be >= 0 (0 = every boundary point is a target)");
   require (field != FieldType::Grid || !use_adl, "the grid field has no adversarial constraint (use -no_adl)");
 }
 

@@ -52,15 +52,17 @@ struct NeuralSdfOptions
   bool weight_norm = true;     ///< w = g·v/‖v‖ per output row on every layer
   double init_radius = 0.5;    ///< geometric init: the initial zero set is a sphere of this radius (normalised)
 
-  // ---- grid field (field = Grid) ------------------------------------------------------------------------
+  // ---- grid field (field = Grid; no reference exists: these are the values chosen for preset "grid") --------
   double grid_cell = 1.0;      ///< grid spacing, in units of the cloud's point spacing (median nearest-neighbour distance)
   double lambda_smooth = 0.1;  ///< weight of the smoothness term: mean over the queries' cell corners of (cell · ∇²s)²
   /** Before training, the initial signed distance (from the cloud's occupancy) is blurred by a Gaussian of this σ,
     * in cells (0 = off): small tunnels and pits of the input close, as a network's smoothness closes them. */
-  double grid_init_blur = 1.0;
+  double grid_init_blur = 3.0;
   /** The warm start's occupancy is closed (dilated, then eroded) by a ball of this radius, in point spacings: gaps of
     * missing frames and dropout holes narrower than twice it are bridged (0 = off). */
-  double grid_close = 0.0;
+  double grid_close = 1.0;
+  /** Boundary points farther than this from the warm start's zero level, in cells, are not targets (0 = all are). */
+  double grid_target_band = 3.0;
 
   // ---- discriminator (OSC-ADL): 1 → disc_hidden_layers × disc_width (LeakyReLU) → 1, sigmoid ---------------
   int disc_hidden_layers = 3;
