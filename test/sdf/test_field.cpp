@@ -45,6 +45,18 @@ TEST (Field, GradientMatchesFiniteDifferences)
   }
 }
 
+/** Saves f at path, loads it back and expects the same architecture and values at random points in [lo, hi]³. */
+static NeuralSdfField
+expectSavedFieldLoadsTheSame (const NeuralSdfField &f, const std::string &path, float lo, float hi)
+{
+  f.save (path);
+  const NeuralSdfField g = NeuralSdfField::load (path);
+  const PointMatrix x = test_shapes::randomPoints (200, 4, lo, hi);
+  EXPECT_LT ((f.evaluate (x) - g.evaluate (x)).cwiseAbs ().maxCoeff (), 1e-6f);
+  EXPECT_EQ (f.architecture (), g.architecture ());
+  return g;
+}
+
 TEST (Field, GridFieldSavesLoadsAndRefusesBadClouds)
 {
   // A solid ball on a 1 mm lattice (a volumetric cloud): the grid field is negative inside, positive outside, ~0 on
@@ -66,11 +78,7 @@ TEST (Field, GridFieldSavesLoadsAndRefusesBadClouds)
   EXPECT_GT (s[1], 5.f);
   EXPECT_LT (std::fabs (s[2]), 1.f);
   const std::string path = tempPath ("grid.nsdf");
-  f.save (path);
-  const NeuralSdfField g = NeuralSdfField::load (path);
-  const PointMatrix x = test_shapes::randomPoints (200, 4, -15.f, 35.f);
-  EXPECT_LT ((f.evaluate (x) - g.evaluate (x)).cwiseAbs ().maxCoeff (), 1e-6f);
-  EXPECT_EQ (f.architecture (), g.architecture ());
+  expectSavedFieldLoadsTheSame (f, path, -15.f, 35.f);
   // A header whose grid is larger than the file: refused before anything is allocated for it.
   {
     std::ifstream in (path, std::ios::binary);
@@ -105,11 +113,7 @@ TEST (Field, SaveLoadRoundTripAndCorruptFiles)
   const PointMatrix cloud = test_shapes::randomPoints (300, 2, -5.f, 5.f);
   const NeuralSdfField f = NeuralSdfTrainer (tinyOptions ()).train (cloud);
   const std::string path = tempPath ("field.nsdf");
-  f.save (path);
-  const NeuralSdfField g = NeuralSdfField::load (path);
-  const PointMatrix x = test_shapes::randomPoints (100, 3, -6.f, 6.f);
-  EXPECT_LT ((f.evaluate (x) - g.evaluate (x)).cwiseAbs ().maxCoeff (), 1e-6f);
-  EXPECT_EQ (f.architecture (), g.architecture ());
+  const NeuralSdfField g = expectSavedFieldLoadsTheSame (f, path, -6.f, 6.f);
   EXPECT_NEAR (g.normalisation ().scale, f.normalisation ().scale, 1e-12);
   EXPECT_LT ((g.normalisation ().box_max - f.normalisation ().box_max).norm (), 1e-12);
   // Truncated file: a clear error naming the file.
