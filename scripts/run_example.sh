@@ -4,7 +4,7 @@
 #   → pcl_us_reconstruct (Eq. 1, 0.5 mm voxel grid, the neural method) and the ISO-surface baseline
 #   → evaluation against the exact phantom surface (pcl_mesh_distance, pcl_mesh_topology).
 #
-# The neural method runs the CPU default, preset "fast" (a 4×128 network, 400 steps; under a minute on 2 cores). The reference configuration (-preset funsr: 8×256, 15000 steps) takes over an hour on 2 cores.
+# The neural method runs the CPU default, preset "fast" (a 4×128 network, 800 steps; under a minute on 2 cores; `-preset grid` does it in ~3 s, docs/benchmarks.md). The reference configuration (-preset funsr: 8×256, 15000 steps) takes over an hour on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 B=${PNS_BUILD:-build}  # scripts/check_sanitizers.sh runs it with PNS_BUILD=build-san
