@@ -167,26 +167,26 @@ void
 FreehandReconstruction::loadInput (const std::string &path)
 {
   report_ = FreehandReport ();
-  if (isSequencePath (path))
-  {
+  const bool sequence = isSequencePath (path);
+  if (sequence)
     options_.input.validate ();
-    FreehandReport report;
-    started ("loading", "Loading " + path);
+  started ("loading", "Loading " + path);
+  // The setters start a fresh report; the loading phase just timed is carried over into it.
+  if (sequence)
+  {
     MaskSequence ms = loadMaskSequence (path, options_.input);
     finished (std::to_string (ms.sequence.frames.size ()) + " frames " + std::to_string (ms.sequence.width) + "x" +
               std::to_string (ms.sequence.height));
-    report.phases = report_.phases;
+    const auto phases = report_.phases;
     setInputSequence (std::move (ms));
-    report_.phases = report.phases;
+    report_.phases = phases;
     return;
   }
-  FreehandReport report;
-  started ("loading", "Loading " + path);
   const auto cloud = loadPointCloud (path);
   finished (std::to_string (cloud->size ()) + " points");
-  report.phases = report_.phases;
+  const auto phases = report_.phases;
   setInputCloud (cloud);
-  report_.phases = report.phases;
+  report_.phases = phases;
   input_name_ = path;
 }
 
