@@ -47,6 +47,43 @@ cornerOffsets (const SdfGrid &g)
   return off;
 }
 
+/** Calls fn (start, stride) for the first node of every line of nodes along axis a (x fastest). */
+template <typename Fn>
+void
+forEachLine (const std::array<int, 3> &dims, int a, Fn &&fn)
+{
+  const std::size_t strides[3] = {1, std::size_t (dims[0]), std::size_t (dims[0]) * dims[1]};
+  const int b = (a + 1) % 3, c = (a + 2) % 3;
+  for (int j = 0; j < dims[c]; ++j)
+    for (int i = 0; i < dims[b]; ++i)
+      fn (i * strides[b] + j * strides[c], strides[a]);
+}
+
+/** Trilinear weights of a cell's 8 corners (corner = dx + 2·dy + 4·dz) at local coordinates u, and (b non-null) their
+  * derivatives for a cell of size h. */
+template <typename T>
+void
+cornerWeights (const float u[3], T h, T a[8], T (*b)[3] = nullptr)
+{
+  for (int k = 0; k < 8; ++k)
+  {
+    const int d[3] = {k & 1, (k >> 1) & 1, k >> 2};
+    T w[3], dw[3];
+    for (int i = 0; i < 3; ++i)
+    {
+      w[i] = d[i] ? T (u[i]) : T (1) - T (u[i]);
+      dw[i] = (d[i] ? T (1) : T (-1)) / h;
+    }
+    a[k] = w[0] * w[1] * w[2];
+    if (b)
+    {
+      b[k][0] = dw[0] * w[1] * w[2];
+      b[k][1] = w[0] * dw[1] * w[2];
+      b[k][2] = w[0] * w[1] * dw[2];
+    }
+  }
+}
+
 /** One line of the 1-D transform: d[q] = min_p (q − p)² + f[p] (lower envelope of parabolas). */
 void
 distanceTransform1d (const double *f, int n, double *d, std::vector<int> &v, std::vector<double> &z)
@@ -90,19 +127,15 @@ blur (SdfGrid &g, double sigma)
     sum += w[i + r] = float (std::exp (-0.5 * i * i / (sigma * sigma)));
   for (auto &x : w)
     x /= sum;
-  const std::size_t strides[3] = {1, std::size_t (g.dims[0]), std::size_t (g.dims[0]) * g.dims[1]};
   std::vector<float> line, out;
   for (int a = 0; a < 3; ++a)
   {
     const int n = g.dims[a];
     line.resize (n);
     out.resize (n);
-    for (std::size_t start = 0; start < g.nodes (); ++start)
-    {
-      if ((start / strides[a]) % n != 0)
-        continue;  // not the first node of a line along a
+    forEachLine (g.dims, a, [&] (std::size_t start, std::size_t stride) {
       for (int i = 0; i < n; ++i)
-        line[i] = g.values[start + i * strides[a]];
+        line[i] = g.values[start + i * stride];
       for (int i = 0; i < n; ++i)
       {
         float acc = 0;
@@ -111,8 +144,8 @@ blur (SdfGrid &g, double sigma)
         out[i] = acc;
       }
       for (int i = 0; i < n; ++i)
-        g.values[start + i * strides[a]] = out[i];
-    }
+        g.values[start + i * stride] = out[i];
+    });
   }
 }
 
@@ -219,36 +252,28 @@ SdfGrid::sample (const float *p, float *gradient) const
   int ijk[3];
   float u[3], outside[3];
   bool clamped[3];
+  locate (*this, p, ijk, u);
   for (int a = 0; a < 3; ++a)
   {
     const double x = (double (p[a]) - origin[a]) / cell, xc = std::clamp (x, 0.0, double (dims[a] - 1));
     outside[a] = float ((x - xc) * cell);
     clamped[a] = x != xc;
-    ijk[a] = std::min (int (xc), dims[a] - 2);
-    u[a] = float (xc - ijk[a]);
   }
   const std::size_t base = index (ijk[0], ijk[1], ijk[2]);
   const auto off = cornerOffsets (*this);
-  float s = 0, g[3] = {0, 0, 0};
+  float a[8], b[8][3], s = 0, g[3] = {0, 0, 0};
+  cornerWeights (u, float (cell), a, b);
   for (int c = 0; c < 8; ++c)
   {
-    const int d[3] = {c & 1, (c >> 1) & 1, c >> 2};
-    float w[3], dw[3];
-    for (int a = 0; a < 3; ++a)
-    {
-      w[a] = d[a] ? u[a] : 1 - u[a];
-      dw[a] = d[a] ? 1.f : -1.f;
-    }
     const float v = values[base + off[c]];
-    s += w[0] * w[1] * w[2] * v;
-    g[0] += dw[0] * w[1] * w[2] * v;
-    g[1] += w[0] * dw[1] * w[2] * v;
-    g[2] += w[0] * w[1] * dw[2] * v;
+    s += a[c] * v;
+    for (int i = 0; i < 3; ++i)
+      g[i] += b[c][i] * v;
   }
   const float out = std::sqrt (outside[0] * outside[0] + outside[1] * outside[1] + outside[2] * outside[2]);
   if (gradient)
-    for (int a = 0; a < 3; ++a)
-      gradient[a] = (clamped[a] ? 0.f : g[a] / float (cell)) + (out > 0 ? outside[a] / out : 0.f);
+    for (int i = 0; i < 3; ++i)
+      gradient[i] = (clamped[i] ? 0.f : g[i]) + (out > 0 ? outside[i] / out : 0.f);
   return s + out;
 }
 
@@ -257,19 +282,9 @@ queryLossGradient (const float c[8], const float u[3], float h, const float q[3]
                    double lambda_scc, float scale, float dc[8], double &pull, double &scc)
 {
   double a[8], b[8][3], s = 0, g[3] = {0, 0, 0};
+  cornerWeights (u, double (h), a, b);
   for (int k = 0; k < 8; ++k)
   {
-    const int d[3] = {k & 1, (k >> 1) & 1, k >> 2};
-    double w[3], dw[3];
-    for (int i = 0; i < 3; ++i)
-    {
-      w[i] = d[i] ? u[i] : 1.0 - u[i];
-      dw[i] = (d[i] ? 1.0 : -1.0) / h;
-    }
-    a[k] = w[0] * w[1] * w[2];
-    b[k][0] = dw[0] * w[1] * w[2];
-    b[k][1] = w[0] * dw[1] * w[2];
-    b[k][2] = w[0] * w[1] * dw[2];
     s += a[k] * c[k];
     for (int i = 0; i < 3; ++i)
       g[i] += b[k][i] * c[k];
@@ -326,7 +341,6 @@ squaredDistanceTransform (const std::vector<unsigned char> &feature, const std::
   std::vector<double> f (n);
   for (std::size_t i = 0; i < n; ++i)
     f[i] = feature[i] ? 0.0 : far;
-  const std::size_t strides[3] = {1, std::size_t (dims[0]), std::size_t (dims[0]) * dims[1]};
   std::vector<double> line, out;
   std::vector<int> v;
   std::vector<double> z;
@@ -335,16 +349,13 @@ squaredDistanceTransform (const std::vector<unsigned char> &feature, const std::
     const int len = dims[a];
     line.resize (len);
     out.resize (len);
-    for (std::size_t start = 0; start < n; ++start)
-    {
-      if ((start / strides[a]) % len != 0)
-        continue;
+    forEachLine (dims, a, [&] (std::size_t start, std::size_t stride) {
       for (int i = 0; i < len; ++i)
-        line[i] = f[start + i * strides[a]];
+        line[i] = f[start + i * stride];
       distanceTransform1d (line.data (), len, out.data (), v, z);
       for (int i = 0; i < len; ++i)
-        f[start + i * strides[a]] = std::min (out[i], far);
-    }
+        f[start + i * stride] = std::min (out[i], far);
+    });
   }
   return std::vector<float> (f.begin (), f.end ());
 }
@@ -465,15 +476,12 @@ GridPull::train (const PointMatrix &points, TrainingReport &rep, const ProgressC
                                  " boundary points; at least knn_k + 1 = " + std::to_string (o.knn_k + 1) + " are needed");
   const QuerySamples samples = QuerySampler (o).sample (boundary, o.seed);
   const CellQueries cq = CellQueries::inside (g, samples);
-  const std::vector<std::size_t> &cell_base = cq.cell_base;
-  const std::vector<float> &local = cq.local, &qt = cq.qt;
-  const std::size_t uniform = cq.uniform;
-  const std::size_t nq = cell_base.size ();
+  const std::size_t nq = cq.cell_base.size ();
   if (nq == 0)
     throw std::invalid_argument ("no query falls inside the grid field's box");
   rep.training_points = boundary.rows ();
   rep.num_queries = nq;
-  rep.num_uniform_queries = uniform;
+  rep.num_uniform_queries = cq.uniform;
   rep.sampling_s = secondsSince (t_sampling);
 
   const auto off = cornerOffsets (g);
@@ -506,11 +514,11 @@ GridPull::train (const PointMatrix &points, TrainingReport &rep, const ProgressC
     std::size_t used = 0;
     for (const std::int64_t b : idx)
     {
-      const std::size_t base = cell_base[b];
+      const std::size_t base = cq.cell_base[b];
       float c[8], dc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
       for (int k = 0; k < 8; ++k)
         c[k] = g.values[base + off[k]];
-      const float *u = &local[3 * b], *q = &qt[6 * b], *t = q + 3;
+      const float *u = &cq.local[3 * b], *q = &cq.qt[6 * b], *t = q + 3;
       double pull, scc;
       if (!queryLossGradient (c, u, h, q, t, o.squared_pull, o.use_scc ? o.lambda_scc : 0.0, scale, dc, pull, scc))
         continue;
@@ -518,6 +526,9 @@ GridPull::train (const PointMatrix &points, TrainingReport &rep, const ProgressC
       pull_sum += pull;
       scc_sum += scc;
       const int ijk0[3] = {int (base % g.dims[0]), int ((base / g.dims[0]) % g.dims[1]), int (base / step[2])};
+      float weight[8];
+      if (o.lambda_smooth > 0)
+        cornerWeights (u, h, weight);
       for (int k = 0; k < 8; ++k)
       {
         const std::size_t node = base + off[k];
@@ -540,7 +551,7 @@ GridPull::train (const PointMatrix &points, TrainingReport &rep, const ProgressC
         for (int i = 0; i < 6; ++i)
           lap += g.values[nb[i]];
         lap /= h;
-        const float w = (k & 1 ? u[0] : 1 - u[0]) * (k & 2 ? u[1] : 1 - u[1]) * (k & 4 ? u[2] : 1 - u[2]);
+        const float w = weight[k];
         smooth_sum += w * lap * lap;
         const float coef = float (o.lambda_smooth) * scale * w * 2.f * lap / h;
         grad[node] -= 6.f * coef;
