@@ -48,6 +48,7 @@ add_library(pcl_neural_sdf SHARED
   src/io/cloud_io.cpp
   src/io/xml_file.cpp
   src/io/tracked_sequence.cpp
+  src/io/volume_io.cpp
   src/io/metaimage_sequence.cpp
   src/io/nrrd_sequence.cpp
   src/io/png_sequence.cpp

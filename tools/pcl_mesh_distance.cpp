@@ -118,7 +118,7 @@ run (int argc, char **argv)
   {
     try
     {
-      writeMeshWithScalars (vtp, pred, r.pred_vertex_distance, "distance", space == "none" ? "" : space == "lps" ? "LPS" : "RAS");
+      writeMeshWithScalars (vtp, pred, r.pred_vertex_distance, "distance", space);
     }
     catch (const std::exception &e)
     {

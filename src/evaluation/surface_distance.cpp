@@ -19,11 +19,6 @@
 
 #include <array>
 #include <memory>
-#include <vtkDoubleArray.h>
-#include <vtkPointData.h>
-#include <vtkFieldData.h>
-#include <vtkStringArray.h>
-#include <vtkXMLPolyDataWriter.h>
 #include <cstdio>
 
 #include <omp.h>
@@ -465,32 +460,5 @@ compareSurfaces (const pcl::PolygonMesh &pred, const pcl::PolygonMesh &gt, const
   const Eigen::VectorXd pv_bound = nearestDistances (b_index, pv);  // a sample of gt bounds each vertex's distance
   r.pred_vertex_distance = to_gt.distances (pv, &pv_bound);
   return r;
-}
-void
-writeMeshWithScalars (const std::string &path, const pcl::PolygonMesh &mesh, const Eigen::VectorXd &values,
-                      const std::string &name, const std::string &space)
-{
-  const TriangleMesh m = TriangleMesh::fromPolygonMesh (mesh);
-  if (std::size_t (values.size ()) != m.vertices.size ())
-    throw std::runtime_error (path + ": one value per vertex needed");
-  auto poly = detail::toVtkPolyData (m);
-  auto arr = vtkSmartPointer<vtkDoubleArray>::New ();
-  arr->SetName (name.c_str ());
-  for (Eigen::Index i = 0; i < values.size (); ++i)
-    arr->InsertNextValue (values[i]);
-  poly->GetPointData ()->SetScalars (arr);
-  if (!space.empty ())
-  {
-    auto tag = vtkSmartPointer<vtkStringArray>::New ();
-    tag->SetName ("SPACE");
-    tag->InsertNextValue (space.c_str ());
-    poly->GetFieldData ()->AddArray (tag);
-  }
-  writeAtomically (path, [&] (const std::string &tmp) {
-    auto w = vtkSmartPointer<vtkXMLPolyDataWriter>::New ();
-    w->SetFileName (tmp.c_str ());
-    w->SetInputData (poly);
-    return w->Write () == 1;
-  });
 }
 } // namespace pcl_neural_sdf

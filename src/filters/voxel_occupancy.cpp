@@ -1,17 +1,11 @@
 #include <pcl_neural_sdf/filters/voxel_occupancy.h>
-#include <pcl_neural_sdf/io/atomic_file.h>
+#include <pcl_neural_sdf/io/volume_io.h>
 
 #include <pcl/point_types.h>
 
-#include <vtkImageData.h>
-#include <vtkPointData.h>
-#include <vtkSmartPointer.h>
-#include <vtkUnsignedIntArray.h>
-#include <vtkXMLImageDataWriter.h>
 
 #include <cmath>
 #include <cstdio>
-#include <fstream>
 #include <stdexcept>
 
 namespace pcl_neural_sdf
@@ -127,34 +121,7 @@ OccupancyVolume::removeSmallComponents (std::uint32_t min_count, std::size_t min
 void
 OccupancyVolume::write (const std::string &path) const
 {
-  const std::string ext = lowerExtension (path);
-  if (ext != ".vti" && ext != ".mha")
-    throw std::runtime_error (path + ": unsupported volume format (use .vti or .mha)");
-  const Eigen::Vector3d first = centre (0, 0, 0);
-  writeAtomically (path, [&] (const std::string &tmp) {
-    if (ext == ".vti")
-    {
-      auto img = vtkSmartPointer<vtkImageData>::New ();
-      img->SetDimensions (dims.x (), dims.y (), dims.z ());
-      img->SetSpacing (spacing, spacing, spacing);
-      img->SetOrigin (first.x (), first.y (), first.z ());
-      auto arr = vtkSmartPointer<vtkUnsignedIntArray>::New ();
-      arr->SetName ("occupancy");
-      arr->SetArray (const_cast<std::uint32_t *> (counts.data ()), static_cast<vtkIdType> (counts.size ()), 1);
-      img->GetPointData ()->SetScalars (arr);
-      auto w = vtkSmartPointer<vtkXMLImageDataWriter>::New ();
-      w->SetFileName (tmp.c_str ());
-      w->SetInputData (img);
-      return w->Write () == 1;
-    }
-    std::ofstream f (tmp, std::ios::binary);
-    f << "ObjectType = Image\nNDims = 3\nBinaryData = True\nBinaryDataByteOrderMSB = False\nCompressedData = False\n"
-      << "TransformMatrix = 1 0 0 0 1 0 0 0 1\nOffset = " << first.x () << " " << first.y () << " " << first.z ()
-      << "\nElementSpacing = " << spacing << " " << spacing << " " << spacing << "\nDimSize = " << dims.x () << " "
-      << dims.y () << " " << dims.z () << "\nElementType = MET_UINT\nElementDataFile = LOCAL\n";
-    f.write (reinterpret_cast<const char *> (counts.data ()), counts.size () * sizeof (std::uint32_t));
-    return bool (f.flush ());
-  });
+  writeCountVolume (path, CountVolumeView{dims, spacing, centre (0, 0, 0), counts}, "occupancy");
 }
 } // namespace pcl_neural_sdf
 

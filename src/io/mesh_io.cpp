@@ -11,6 +11,12 @@
 #include <pcl/io/vtk_lib_io.h>  // savePolygonFileSTL
 #include <pcl/point_types.h>
 
+#include <vtkDoubleArray.h>
+#include <vtkFieldData.h>
+#include <vtkPointData.h>
+#include <vtkStringArray.h>
+#include <vtkXMLPolyDataWriter.h>
+
 #include <cctype>
 #include <cmath>
 #include <fstream>
@@ -100,6 +106,39 @@ saveMesh (const std::string &path, const pcl::PolygonMesh &mesh, const std::stri
     if (!space.empty () && space != "none")
       tagSpace (tmp, ext, space);
     return true;
+  });
+}
+
+void
+writeMeshWithScalars (const std::string &path, const pcl::PolygonMesh &mesh, const Eigen::VectorXd &values,
+                      const std::string &name, const std::string &space)
+{
+  if (lowerExtension (path) != ".vtp")
+    throw std::runtime_error (path + ": a mesh with per-vertex values is written as .vtp");
+  const TriangleMesh m = TriangleMesh::fromPolygonMesh (mesh);
+  if (std::size_t (values.size ()) != m.vertices.size ())
+    throw std::runtime_error (path + ": one value per vertex needed");
+  auto poly = detail::toVtkPolyData (m);
+  auto arr = vtkSmartPointer<vtkDoubleArray>::New ();
+  arr->SetName (name.c_str ());
+  for (Eigen::Index i = 0; i < values.size (); ++i)
+    arr->InsertNextValue (values[i]);
+  poly->GetPointData ()->SetScalars (arr);
+  if (!space.empty () && space != "none")
+  {
+    std::string upper = space;
+    for (char &c : upper)
+      c = char (std::toupper (static_cast<unsigned char> (c)));
+    auto tag = vtkSmartPointer<vtkStringArray>::New ();
+    tag->SetName ("SPACE");
+    tag->InsertNextValue (upper.c_str ());
+    poly->GetFieldData ()->AddArray (tag);
+  }
+  writeAtomically (path, [&] (const std::string &tmp) {
+    auto w = vtkSmartPointer<vtkXMLPolyDataWriter>::New ();
+    w->SetFileName (tmp.c_str ());
+    w->SetInputData (poly);
+    return w->Write () == 1;
   });
 }
 } // namespace pcl_neural_sdf

@@ -8,6 +8,7 @@
 #include <pcl_neural_sdf/io/file_read.h>
 #include <pcl_neural_sdf/io/mesh_file_check.h>
 #include <pcl_neural_sdf/io/mesh_io.h>
+#include <pcl_neural_sdf/io/volume_io.h>
 
 #include <pcl/io/vtk_lib_io.h>
 
@@ -122,6 +123,45 @@ TEST (MeshIo, WhatIsWrittenReadsBackTagged)
     const pcl::PolygonMesh back = loadMesh (out);
     EXPECT_EQ (back.polygons.size (), 4u) << ext;
   }
+}
+
+TEST (MeshIo, PerVertexValuesAreWrittenAsVtpOrRefused)
+{
+  const pcl::PolygonMesh mesh = loadMesh (write ("tetra_v.obj", kTetra + "f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"));
+  const std::string vtp = scratch ("values.vtp");
+  writeMeshWithScalars (vtp, mesh, Eigen::Vector4d (0.5, 1, 2, 4), "distance", "lps");
+  const std::string text = slurp (vtp);
+  EXPECT_NE (text.find ("Name=\"distance\""), std::string::npos);
+  EXPECT_NE (text.find ("NumberOfPoints=\"4\""), std::string::npos);
+  EXPECT_NE (text.find ("Name=\"SPACE\""), std::string::npos);
+  EXPECT_NE (errorOf ([&] { writeMeshWithScalars (vtp, mesh, Eigen::Vector3d (1, 2, 3), "distance"); })
+                 .find ("one value per vertex"), std::string::npos);
+  EXPECT_EQ (slurp (vtp), text);  // the refused write left the file as it was
+  EXPECT_NE (errorOf ([&] { writeMeshWithScalars (scratch ("values.ply"), mesh, Eigen::Vector4d::Zero (), "d"); })
+                 .find ("values.ply"), std::string::npos);
+}
+
+TEST (VolumeIo, CountsAreWrittenAsMetaImageOrVtiOrRefused)
+{
+  const std::vector<std::uint32_t> counts{0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11};
+  const CountVolumeView v{Eigen::Vector3i (3, 2, 2), 0.5, Eigen::Vector3d (1, 2, 3), counts};
+  const std::string mha = scratch ("counts.mha"), vti = scratch ("counts.vti");
+  writeCountVolume (mha, v, "occupancy");
+  writeCountVolume (vti, v, "occupancy");
+  const std::string m = slurp (mha);
+  EXPECT_NE (m.find ("DimSize = 3 2 2\n"), std::string::npos);
+  EXPECT_NE (m.find ("Offset = 1 2 3\n"), std::string::npos);
+  EXPECT_NE (m.find ("ElementSpacing = 0.5 0.5 0.5\n"), std::string::npos);
+  ASSERT_GE (m.size (), counts.size () * 4);
+  EXPECT_EQ (m.substr (m.size () - counts.size () * 4),
+             std::string (reinterpret_cast<const char *> (counts.data ()), counts.size () * 4));  // raw, little endian
+  EXPECT_NE (slurp (vti).find ("Name=\"occupancy\""), std::string::npos);
+  const std::vector<std::uint32_t> short_counts (5, 1);
+  EXPECT_NE (errorOf ([&] { writeCountVolume (mha, {v.dims, 0.5, v.origin, short_counts}, "occupancy"); })
+                 .find ("do not fill the 3x2x2 grid"), std::string::npos);
+  EXPECT_EQ (slurp (mha), m);
+  EXPECT_NE (errorOf ([&] { writeCountVolume (scratch ("counts.nii"), v, "occupancy"); }).find ("counts.nii"),
+             std::string::npos);
 }
 
 TEST (MeshIo, LegacyVtkIsReadAsVtkWritesIt)

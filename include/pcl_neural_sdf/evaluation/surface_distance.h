@@ -77,10 +77,4 @@ SurfaceDistanceMetrics metricsFromDistances (const Eigen::VectorXd &pred_to_gt, 
                                              const Eigen::VectorXd &pred_to_gt_surface,
                                              const Eigen::VectorXd &gt_to_pred_surface);
 
-/** A .vtp (VTK XML poly data) of the mesh with a per-vertex scalar array `name` (the active point scalars), for 3D
-  * Slicer / ParaView. `space` "LPS" or "RAS" is written as the string field data "SPACE" (how 3D Slicer's model reader
-  * learns the frame of the coordinates; empty: none, which Slicer reads as LPS). Writes to a temporary name, then
-  * renames; throws std::runtime_error naming the file. */
-void writeMeshWithScalars (const std::string &path, const pcl::PolygonMesh &mesh, const Eigen::VectorXd &values,
-                           const std::string &name, const std::string &space = "");
 } // namespace pcl_neural_sdf

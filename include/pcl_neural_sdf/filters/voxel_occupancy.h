@@ -51,8 +51,8 @@ struct OccupancyVolume
   static OccupancyVolume fromPoints (const std::vector<Eigen::Vector3f> &points, double spacing,
                                      const Eigen::Vector3d &grid_origin = Eigen::Vector3d::Zero ());
 
-  /** VTK XML image (.vti) or MetaImage (.mha): counts as unsigned int, origin at the first voxel's centre, in mm.
-    * Writes to a temporary name, then renames. Throws std::runtime_error naming the file. */
+  /** VTK XML image (.vti) or MetaImage (.mha) through writeCountVolume (io/volume_io.h): counts as unsigned int,
+    * origin at the first voxel's centre, in mm. Atomic. Throws std::runtime_error naming the file. */
   void write (const std::string &path) const;
 };
 } // namespace pcl_neural_sdf

@@ -5,6 +5,8 @@
 
 #include <pcl/PolygonMesh.h>
 
+#include <Eigen/Core>
+
 #include <string>
 
 namespace pcl_neural_sdf
@@ -26,4 +28,11 @@ pcl::PolygonMesh readLegacyVtkMesh (const std::string &path);
   * the VTK title, the OBJ comments or the STL header); empty or "none": untagged (Slicer then assumes LPS).
   * Throws std::runtime_error naming the file: an unsupported extension, an empty mesh, a failed write. */
 void saveMesh (const std::string &path, const pcl::PolygonMesh &mesh, const std::string &space = "");
+
+/** A .vtp (VTK XML poly data) of the mesh with one value per vertex as the point scalars named `name` (e.g. a
+  * distance in mm), for 3D Slicer / ParaView; coordinates as in `mesh`. `space` as in saveMesh ("lps" / "ras", written
+  * as the string field data "SPACE" that Slicer's model reader looks for). Atomic (writeAtomically). Throws
+  * std::runtime_error naming the file: not one value per vertex, a failed write. */
+void writeMeshWithScalars (const std::string &path, const pcl::PolygonMesh &mesh, const Eigen::VectorXd &values,
+                           const std::string &name, const std::string &space = "");
 } // namespace pcl_neural_sdf
