@@ -49,6 +49,7 @@ add_library(pcl_neural_sdf SHARED
   src/io/xml_file.cpp
   src/io/tracked_sequence.cpp
   src/io/volume_io.cpp
+  src/io/json_writer.cpp
   src/io/metaimage_sequence.cpp
   src/io/nrrd_sequence.cpp
   src/io/png_sequence.cpp
@@ -68,6 +69,7 @@ add_library(pcl_neural_sdf SHARED
   src/evaluation/mesh_topology.cpp
   src/evaluation/surface_distance.cpp
   src/evaluation/gaussian_curvature.cpp
+  src/evaluation/curvature_report.cpp
   src/evaluation/contour_overlap.cpp
   src/evaluation/render.cpp
   src/evaluation/distance_colour.cpp
@@ -106,7 +108,8 @@ vtk_module_autoinit(TARGETS pcl_neural_sdf MODULES ${VTK_LIBRARIES})
 add_library(pcl_neural_sdf_calibration SHARED
   src/calibration/nwire_calibration.cpp
   src/calibration/target_calibration.cpp
-  src/calibration/self_calibration.cpp)
+  src/calibration/self_calibration.cpp
+  src/calibration/calibration_report.cpp)
 add_library(pcl_neural_sdf::pcl_neural_sdf_calibration ALIAS pcl_neural_sdf_calibration)
 target_include_directories(pcl_neural_sdf_calibration PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_options(pcl_neural_sdf_calibration PRIVATE ${PNS_WARNINGS})

@@ -37,9 +37,9 @@ voxelTable ()
     OptionTable<O> t;
     t.number ("-grid", &O::voxel_size, "voxel size in mm (paper Table V: 0.5 EM tracker, 0.1 optical, 0.2 carotid)", 0.01, 100, "")
         .custom ({"-grid_origin", true, "0,0,0", "fixed origin of the voxel grid, mm (-occupancy union only)", ValueType::text, -inf, inf, {}, true},
-                 [] (int argc, char **argv, O &o) {
+                 [] (const CommandLine &args, O &o) {
                    std::string v;
-                   parseValue (argc, argv, "-grid_origin", v);
+                   args.get ("-grid_origin", v);
                    if (v.empty ())
                      return;
                    const auto g = numberList (v, "-grid_origin");
@@ -51,9 +51,9 @@ voxelTable ()
         .number ("-min_component", &O::min_component, "occupied 26-connected pieces of fewer voxels are dropped (speckle blobs; 0 = keep all)", 0, 1e9, "min_component_voxels")
         .flag ("-spc", &O::boundary_only, true, "keep boundary voxels only (surface point cloud) instead of all (volumetric)", "surface_point_cloud")
         .custom ({"-occupancy", true, "majority (sequences), union (clouds)", "union (a voxel is occupied when -min_count mask points fall in it) | majority (when more than half of the pixels that fall in it, of the frames imaging it, are mask pixels: undoes the tracking noise's dilation; sequences only, grid origin 0)", ValueType::choice, -inf, inf, {"majority", "union"}},
-                 [] (int argc, char **argv, O &o) {
+                 [] (const CommandLine &args, O &o) {
                    std::string v;
-                   parseValue (argc, argv, "-occupancy", v);
+                   args.get ("-occupancy", v);
                    if (!v.empty ())
                      o.occupancy = occupancyRuleFromString (v);
                  });
@@ -81,10 +81,10 @@ freehandOptionDocs ()
 }
 
 MaskSequenceOptions
-parseMaskSequenceOptions (int argc, char **argv)
+parseMaskSequenceOptions (const CommandLine &args)
 {
   MaskSequenceOptions o;
-  maskTable ().parse (argc, argv, o);
+  maskTable ().parse (args, o);
   try
   {
     o.validate ();
@@ -97,24 +97,24 @@ parseMaskSequenceOptions (int argc, char **argv)
 }
 
 VoxelisationOptions
-parseVoxelisationOptions (int argc, char **argv)
+parseVoxelisationOptions (const CommandLine &args)
 {
   VoxelisationOptions o;
-  voxelTable ().parse (argc, argv, o);
+  voxelTable ().parse (args, o);
   // Given with the vote (the default for sequences, decided once the input is known), these are an error there.
   for (const char *union_only : {"-min_count", "-grid_origin"})
-    if (hasSwitch (argc, argv, union_only) && o.occupancy == OccupancyRule::majority)
+    if (args.has (union_only) && o.occupancy == OccupancyRule::majority)
       throw ToolError (std::string ("option ") + union_only +
                        " applies to -occupancy union only (the majority vote counts pixels, on a grid anchored at 0)");
   return o;
 }
 
 FreehandSideOutputs
-parseFreehandSideOutputs (int argc, char **argv)
+parseFreehandSideOutputs (const CommandLine &args)
 {
   FreehandSideOutputs o;
-  parseValue (argc, argv, "-save_cloud", o.save_cloud);
-  parseValue (argc, argv, "-save_volume", o.save_volume);
+  args.get ("-save_cloud", o.save_cloud);
+  args.get ("-save_volume", o.save_volume);
   if (!o.save_cloud.empty ())
     checkWritable (o.save_cloud, {".pcd"});
   if (!o.save_volume.empty ())
@@ -154,9 +154,9 @@ printWarnings (const std::vector<std::string> &warnings)
 }
 
 MaskSequence
-loadMaskSequence (int argc, char **argv, const std::string &input, PhaseTimer &timer)
+loadMaskSequence (const CommandLine &args, const std::string &input, PhaseTimer &timer)
 {
-  const MaskSequenceOptions options = parseMaskSequenceOptions (argc, argv);
+  const MaskSequenceOptions options = parseMaskSequenceOptions (args);
   timer.start ("loading", "Loading " + input);
   MaskSequence ms = pcl_neural_sdf::loadMaskSequence (input, options);
   timer.stop (std::to_string (ms.sequence.frames.size ()) + " frames " + std::to_string (ms.sequence.width) + "x" +

@@ -16,9 +16,9 @@ std::vector<OptionDoc> maskSequenceOptionDocs ();
 /** maskSequenceOptionDocs () and the voxel grid's (-grid … -save_volume). */
 std::vector<OptionDoc> freehandOptionDocs ();
 
-MaskSequenceOptions parseMaskSequenceOptions (int argc, char **argv);
+MaskSequenceOptions parseMaskSequenceOptions (const CommandLine &args);
 /** The voxel grid's options; `input` decides what -occupancy's default means (majority for a sequence). */
-VoxelisationOptions parseVoxelisationOptions (int argc, char **argv);
+VoxelisationOptions parseVoxelisationOptions (const CommandLine &args);
 
 /** -save_cloud and -save_volume, checked writable when parsed; written by saveFreehandOutputs once the run has
   * succeeded, so a failed run leaves existing side outputs as they were. */
@@ -26,7 +26,7 @@ struct FreehandSideOutputs
 {
   std::string save_cloud, save_volume;
 };
-FreehandSideOutputs parseFreehandSideOutputs (int argc, char **argv);
+FreehandSideOutputs parseFreehandSideOutputs (const CommandLine &args);
 void saveFreehandOutputs (const FreehandReconstruction &r, const FreehandSideOutputs &out);
 
 /** Phase lines on stderr through `timer` (which also keeps their seconds for -json). */
@@ -35,7 +35,7 @@ FreehandReconstruction::PhaseEvents phasePrinter (PhaseTimer &timer);
 void printWarnings (const std::vector<std::string> &warnings);
 
 /** The sequence and its mapper per the -config … -labels options, timed as "loading"; warnings printed. */
-MaskSequence loadMaskSequence (int argc, char **argv, const std::string &input, PhaseTimer &timer);
+MaskSequence loadMaskSequence (const CommandLine &args, const std::string &input, PhaseTimer &timer);
 
 /** "input_cloud": frames, points, voxels, grid, filter settings of the run. */
 void addFreehandJson (Json &j, const FreehandReconstruction &r);

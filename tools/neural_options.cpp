@@ -84,11 +84,11 @@ neuralOptionDocs ()
 }
 
 NeuralSdfOptions
-parseNeuralOptions (int argc, char **argv, const std::string &default_preset, std::string *resolved_preset)
+parseNeuralOptions (const CommandLine &args, const std::string &default_preset, std::string *resolved_preset)
 {
   std::string preset = default_preset, device = NeuralSdfOptions ().device;
-  parseValue (argc, argv, "-preset", preset);
-  parseValue (argc, argv, "-device", device);
+  args.get ("-preset", preset);
+  args.get ("-device", device);
   if (preset == "auto")
     preset = NeuralSdfOptions::defaultPreset (device);
   if (resolved_preset)
@@ -102,9 +102,9 @@ parseNeuralOptions (int argc, char **argv, const std::string &default_preset, st
   {
     throw ToolError (e.what ());
   }
-  if (hasSwitch (argc, argv, "-adl") && hasSwitch (argc, argv, "-no_adl"))
+  if (args.has ("-adl") && args.has ("-no_adl"))
     throw ToolError ("options -adl and -no_adl contradict each other");
-  neuralTable ().parse (argc, argv, o);
+  neuralTable ().parse (args, o);
   const unsigned cores = std::max (1u, std::thread::hardware_concurrency ());
   if (o.threads > int (4 * cores))
     throw ToolError ("option -threads: " + std::to_string (o.threads) + " is more than 4 x the " + std::to_string (cores) +

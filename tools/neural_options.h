@@ -19,7 +19,7 @@ namespace tools
 std::vector<OptionDoc> neuralOptionDocs ();
 /** The preset named by -preset (default `default_preset`; "auto" resolved for -device, the name written to
   * `resolved_preset`), then every flag of neuralOptionDocs(). */
-NeuralSdfOptions parseNeuralOptions (int argc, char **argv, const std::string &default_preset = "auto",
+NeuralSdfOptions parseNeuralOptions (const CommandLine &args, const std::string &default_preset = "auto",
                                      std::string *resolved_preset = nullptr);
 Json settingsJson (const NeuralSdfOptions &o, const std::string &preset);
 /** A progress line (iteration, losses, lr, ETA) on stderr; returns false once Ctrl-C was pressed. */

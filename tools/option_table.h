@@ -34,10 +34,10 @@ public:
                  ? integerOption (flag, double (d.*member), help, minimum, maximum, unset_by_default)
                  : numberOption (flag, double (d.*member), help, minimum, maximum, unset_by_default);
     };
-    e.parse = [=] (int argc, char **argv, Options &o) {
+    e.parse = [=] (const CommandLine &args, Options &o) {
       T v = o.*member;
-      parseValue (argc, argv, flag, v);
-      if (!hasValue (argc, argv, flag))
+      args.get (flag, v);
+      if (!args.has (flag))
         return;
       if (set)
         set (o, v);
@@ -57,7 +57,7 @@ public:
     Entry e;
     e.json_key = json_key;
     e.doc = [=] (const Options &d) { return OptionDoc{flag, true, d.*member, help}; };
-    e.parse = [=] (int argc, char **argv, Options &o) { parseValue (argc, argv, flag, o.*member); };
+    e.parse = [=] (const CommandLine &args, Options &o) { args.get (flag, o.*member); };
     if (!json_key.empty ())
       e.json = [=] (Json &j, const Options &o) { j.set (json_key, o.*member); };
     entries_.push_back (std::move (e));
@@ -82,9 +82,9 @@ public:
     Entry e;
     e.json_key = json_key;
     e.doc = [=] (const Options &d) { return choiceOption (flag, name (d.*member), help, names, unset_by_default); };
-    e.parse = [=] (int argc, char **argv, Options &o) {
+    e.parse = [=] (const CommandLine &args, Options &o) {
       std::string word = name (o.*member);
-      parseValue (argc, argv, flag, word);
+      args.get (flag, word);
       for (const auto &nv : values)
         if (nv.first == word)
         {
@@ -110,8 +110,8 @@ public:
     Entry e;
     e.json_key = json_key;
     e.doc = [=] (const Options &d) { return OptionDoc{flag, false, d.*member == value ? "on" : "off", help}; };
-    e.parse = [=] (int argc, char **argv, Options &o) {
-      if (hasSwitch (argc, argv, flag))
+    e.parse = [=] (const CommandLine &args, Options &o) {
+      if (args.has (flag))
         o.*member = value;
     };
     if (!json_key.empty ())
@@ -127,9 +127,9 @@ public:
   {
     Entry e;
     e.doc = [=] (const Options &) { return OptionDoc{flag, true, "", help}; };
-    e.parse = [=] (int argc, char **argv, Options &o) {
+    e.parse = [=] (const CommandLine &args, Options &o) {
       std::string text;
-      parseValue (argc, argv, flag, text);
+      args.get (flag, text);
       if (text.empty ())
         return;
       std::vector<T> values;
@@ -146,12 +146,31 @@ public:
   }
 
   /** An option whose value needs its own parsing (a list, a vector): its doc as written, and how it sets `o`. */
-  OptionTable &custom (const OptionDoc &doc, std::function<void (int, char **, Options &)> parse)
+  OptionTable &custom (const OptionDoc &doc, std::function<void (const CommandLine &, Options &)> parse)
   {
     Entry e;
     e.doc = [doc] (const Options &) { return doc; };
     e.parse = std::move (parse);
     entries_.push_back (std::move (e));
+    return *this;
+  }
+
+  /** Every entry of `sub`, bound to the options struct `part` inside this one (a tool's options holding the library's). */
+  template <typename Part>
+  OptionTable &nested (Part Options::*part, const OptionTable<Part> &sub)
+  {
+    for (const auto &se : sub.entries_)
+    {
+      Entry e;
+      e.json_key = se.json_key;
+      if (se.doc)
+        e.doc = [part, d = se.doc] (const Options &o) { return d (o.*part); };
+      if (se.parse)
+        e.parse = [part, p = se.parse] (const CommandLine &a, Options &o) { p (a, o.*part); };
+      if (se.json)
+        e.json = [part, js = se.json] (Json &j, const Options &o) { js (j, o.*part); };
+      entries_.push_back (std::move (e));
+    }
     return *this;
   }
 
@@ -176,11 +195,11 @@ public:
     return d;
   }
   /** Applies every given option to `o`, in the table's order. */
-  void parse (int argc, char **argv, Options &o) const
+  void parse (const CommandLine &args, Options &o) const
   {
     for (const auto &e : entries_)
       if (e.parse)
-        e.parse (argc, argv, o);
+        e.parse (args, o);
   }
   /** Every setting with a JSON key. */
   void addJson (Json &j, const Options &o) const
@@ -191,20 +210,15 @@ public:
   }
 
 private:
+  template <typename>
+  friend class OptionTable;
   struct Entry
   {
     std::string json_key;
     std::function<OptionDoc (const Options &)> doc;
-    std::function<void (int, char **, Options &)> parse;
+    std::function<void (const CommandLine &, Options &)> parse;
     std::function<void (Json &, const Options &)> json;
   };
-  static bool hasValue (int argc, char **argv, const std::string &flag)
-  {
-    for (int i = 1; i + 1 < argc; ++i)
-      if (argv[i] == flag)
-        return true;
-    return false;
-  }
   template <typename T>
   static void setJson (Json &j, const std::string &key, T v)
   {

@@ -21,23 +21,21 @@ optionDocs ()
 }
 
 int
-run (int argc, char **argv)
+run (const CommandLine &args)
 {
-  const auto docs = optionDocs ();
-  rejectUnknown (argc, argv, docs);
-  const auto files = positionalArguments (argc, argv, docs);
+  const auto &files = args.positional ();
   if (files.size () != 2)
     throw ToolError ("expected a mesh and a tracked sequence (see -h)");
   std::string csv, json_path;
-  parseValue (argc, argv, "-csv", csv);
-  parseValue (argc, argv, "-json", json_path);
+  args.get ("-csv", csv);
+  args.get ("-json", json_path);
   if (!csv.empty ())
     checkWritable (csv, {".csv"});
   if (!json_path.empty ())
     checkWritable (json_path, {".json"});
   const pcl::PolygonMesh mesh = loadMesh (files[0]);
   PhaseTimer timer;
-  MaskSequence ms = loadMaskSequence (argc, argv, files[1], timer);
+  MaskSequence ms = loadMaskSequence (args, files[1], timer);
   const TrackedSequence &seq = ms.sequence;
   MaskToPointCloud &m = ms.mapper;
   const int skip = m.getFrameInterval ();

@@ -23,28 +23,26 @@ optionDocs ()
 }
 
 int
-run (int argc, char **argv)
+run (const CommandLine &args)
 {
-  const auto docs = optionDocs ();
-  rejectUnknown (argc, argv, docs);
   FreehandReconstructionOptions options = FreehandReconstructionOptions::preset ("iso");
   std::string json_path, space = "none";
-  parseValue (argc, argv, "-hole_radius", options.iso.hole_radius);
-  parseValue (argc, argv, "-sigma", options.iso.sigma);
-  parseValue (argc, argv, "-space", space);
-  parseValue (argc, argv, "-iso", options.iso.iso_level);
-  parseValue (argc, argv, "-json", json_path);
+  args.get ("-hole_radius", options.iso.hole_radius);
+  args.get ("-sigma", options.iso.sigma);
+  args.get ("-space", space);
+  args.get ("-iso", options.iso.iso_level);
+  args.get ("-json", json_path);
   if (!(options.iso.iso_level > 0 && options.iso.iso_level < 1))
     throw ToolError ("option -iso must be in (0, 1)");
-  options.input = parseMaskSequenceOptions (argc, argv);
-  options.voxels = parseVoxelisationOptions (argc, argv);
-  const auto files = positionalArguments (argc, argv, docs);
+  options.input = parseMaskSequenceOptions (args);
+  options.voxels = parseVoxelisationOptions (args);
+  const auto &files = args.positional ();
   if (files.size () != 2)
     throw ToolError ("expected an input sequence (or cloud) and an output mesh (see -h)");
   checkWritable (files[1], meshExtensions ());
   if (!json_path.empty ())
     checkWritable (json_path, {".json"});
-  const FreehandSideOutputs side = parseFreehandSideOutputs (argc, argv);
+  const FreehandSideOutputs side = parseFreehandSideOutputs (args);
   PhaseTimer timer;
   FreehandReconstruction r;
   r.setOptions (options);

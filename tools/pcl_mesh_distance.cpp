@@ -34,29 +34,27 @@ optionDocs ()
 }
 
 int
-run (int argc, char **argv)
+run (const CommandLine &args)
 {
-  const auto docs = optionDocs ();
-  rejectUnknown (argc, argv, docs);
-  const auto files = positionalArguments (argc, argv, docs);
+  const auto &files = args.positional ();
   if (files.size () < 2 || files.size () > 4)
     throw ToolError ("expected PRED and GT meshes, optionally the outputs PRED_DISTANCE.vtp and METRICS.csv (see -h)");
   SurfaceDistanceOptions o;
   std::string color, vtp = files.size () >= 3 ? files[2] : "", json_path, table = files.size () == 4 ? files[3] : "",
                      space = "none";
   double scale = 2.0;
-  parseValue (argc, argv, "-samples", o.samples);
-  parseValue (argc, argv, "-repeats", o.repeats);
-  parseValue (argc, argv, "-keep", o.keep_fraction);
-  parseValue (argc, argv, "-seed", o.seed);
-  parseValue (argc, argv, "-color", color);
-  parseValue (argc, argv, "-scale", scale);
-  parseValue (argc, argv, "-vtp", vtp);
-  parseValue (argc, argv, "-json", json_path);
+  args.get ("-samples", o.samples);
+  args.get ("-repeats", o.repeats);
+  args.get ("-keep", o.keep_fraction);
+  args.get ("-seed", o.seed);
+  args.get ("-color", color);
+  args.get ("-scale", scale);
+  args.get ("-vtp", vtp);
+  args.get ("-json", json_path);
   if (files.size () < 4)
-    parseValue (argc, argv, "-table", table);
-  parseValue (argc, argv, "-space", space);
-  if ((files.size () >= 3 && hasSwitch (argc, argv, "-vtp")) || (files.size () == 4 && hasSwitch (argc, argv, "-table")))
+    args.get ("-table", table);
+  args.get ("-space", space);
+  if ((files.size () >= 3 && args.has ("-vtp")) || (files.size () == 4 && args.has ("-table")))
     throw ToolError ("an output is given twice (as an argument and as -vtp or -table)");
   if (!color.empty ())
     checkWritable (color, {".ply"});
@@ -72,7 +70,7 @@ run (int argc, char **argv)
   pcl::PolygonMesh pred = loadMesh (files[0]);
   const pcl::PolygonMesh gt = loadMesh (files[1]);
   timer.stop (std::to_string (pred.polygons.size ()) + " and " + std::to_string (gt.polygons.size ()) + " triangles");
-  if (hasSwitch (argc, argv, "-align"))
+  if (args.has ("-align"))
   {
     timer.start ("aligning", "ICP alignment of PRED to GT");
     const MeshAlignment a = alignMeshes (pred, gt, o.seed);
@@ -132,7 +130,7 @@ run (int argc, char **argv)
   {
     Json j;
     j.set ("tool", "pcl_mesh_distance").set ("pred", files[0]).set ("gt", files[1]).set ("samples", o.samples);
-    j.set ("repeats", o.repeats).set ("keep_fraction", o.keep_fraction).set ("aligned", hasSwitch (argc, argv, "-align"));
+    j.set ("repeats", o.repeats).set ("keep_fraction", o.keep_fraction).set ("aligned", args.has ("-align"));
     j.set ("mean", mean).set ("std", sd).set ("all_samples", all);
     saveJson (json_path, j);
   }

@@ -2,13 +2,12 @@
 // curvature densities written by pcl_mesh_curvature -kde. Headless machines: re-runs itself under xvfb-run.
 #include "neural_options.h"
 
+#include <pcl_neural_sdf/evaluation/curvature_report.h>
 #include <pcl_neural_sdf/evaluation/render.h>
 #include <pcl_neural_sdf/evaluation/surface_distance.h>
 
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
-#include <map>
 #include <unistd.h>
 
 using namespace pcl_neural_sdf;
@@ -31,7 +30,7 @@ optionDocs ()
 
 /** VTK's X render window aborts without a display: re-run under xvfb-run when one is installed. */
 void
-ensureDisplay (int argc, char **argv)
+ensureDisplay (const CommandLine &command_line)
 {
   const char *d = std::getenv ("DISPLAY");
   if ((d && *d) || std::getenv ("PNS_UNDER_XVFB"))
@@ -40,28 +39,26 @@ ensureDisplay (int argc, char **argv)
     return;  // the library then reports the missing display as an error
   ::setenv ("PNS_UNDER_XVFB", "1", 1);
   std::vector<char *> args{const_cast<char *> ("xvfb-run"), const_cast<char *> ("-a")};
-  for (int i = 0; i < argc; ++i)
-    args.push_back (argv[i]);
+  for (const std::string &a : command_line.arguments ())
+    args.push_back (const_cast<char *> (a.c_str ()));
   args.push_back (nullptr);
   ::execv ("/usr/bin/xvfb-run", args.data ());
 }
 
 int
-run (int argc, char **argv)
+run (const CommandLine &args)
 {
-  ensureDisplay (argc, argv);
-  const auto docs = optionDocs ();
-  rejectUnknown (argc, argv, docs);
-  const auto files = positionalArguments (argc, argv, docs);
+  ensureDisplay (args);
+  const auto &files = args.positional ();
   std::string gt, title, size = "1000,800", kde;
   RenderOptions o;
-  parseValue (argc, argv, "-gt", gt);
-  parseValue (argc, argv, "-scale", o.scalar_max);
-  parseValue (argc, argv, "-title", title);
-  parseValue (argc, argv, "-size", size);
-  parseValue (argc, argv, "-azimuth", o.azimuth);
-  parseValue (argc, argv, "-elevation", o.elevation);
-  parseValue (argc, argv, "-kde", kde);
+  args.get ("-gt", gt);
+  args.get ("-scale", o.scalar_max);
+  args.get ("-title", title);
+  args.get ("-size", size);
+  args.get ("-azimuth", o.azimuth);
+  args.get ("-elevation", o.elevation);
+  args.get ("-kde", kde);
   o.title = title;
   // Beyond 8192 pixels a side, X and OpenGL fail with a multi-line error block of their own.
   const std::vector<double> wh = numberList (size, "-size");
@@ -75,44 +72,16 @@ run (int argc, char **argv)
     if (files.size () != 1)
       throw ToolError ("expected the output PNG (see -h)");
     checkWritable (files[0], {".png"});
-    std::ifstream f (kde);
-    if (!f)
-      throw ToolError (kde + ": cannot open for reading");
-    std::string line;
-    std::getline (f, line);
-    if (line != "radius,x,density")
-      throw ToolError (kde + ": not a pcl_mesh_curvature -kde CSV (header 'radius,x,density')");
-    std::vector<std::string> names;
-    std::map<std::string, std::pair<std::vector<double>, std::vector<double>>> curves;
-    for (int lineno = 2; std::getline (f, line); ++lineno)
-    {
-      const auto a = line.find (','), b = line.find (',', a + 1);
-      std::vector<double> xd;
-      try
-      {
-        if (a != std::string::npos && b != std::string::npos)
-          xd = numberList (line.substr (a + 1), kde);
-      }
-      catch (const ToolError &)
-      {
-      }
-      if (xd.size () != 2)
-        throw ToolError (kde + ": line " + std::to_string (lineno) + " is not 'radius,x,density'");
-      const std::string r = line.substr (0, a);
-      if (!curves.count (r))
-        names.push_back (r);
-      curves[r].first.push_back (xd[0]);
-      curves[r].second.push_back (xd[1]);
-    }
+    const CurvatureDensities d = readCurvatureDensityCsv (kde);
     std::vector<std::vector<double>> xs, ys;
     std::vector<std::string> labels;
-    for (const auto &n : names)
+    for (std::size_t i = 0; i < d.labels.size (); ++i)
     {
-      if (n == "vertex")
+      if (d.labels[i] == "vertex")
         continue;  // per-vertex K has another scale; the plot compares radii
-      labels.push_back ("r = " + n);
-      xs.push_back (curves[n].first);
-      ys.push_back (curves[n].second);
+      labels.push_back ("r = " + d.labels[i]);
+      xs.push_back (d.x[i]);
+      ys.push_back (d.density[i]);
     }
     if (labels.empty ())
       throw ToolError (kde + ": no ball-radius densities");

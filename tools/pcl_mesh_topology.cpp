@@ -24,22 +24,20 @@ optionDocs ()
 }
 
 int
-run (int argc, char **argv)
+run (const CommandLine &args)
 {
-  const auto docs = optionDocs ();
-  rejectUnknown (argc, argv, docs);
-  const auto files = positionalArguments (argc, argv, docs);
+  const auto &files = args.positional ();
   if (files.empty ())
     throw ToolError ("expected at least one mesh (see -h)");
   double weld = 0;
   int largest = 0;
   std::string json_path, out_path, table, space = "none";
-  parseValue (argc, argv, "-weld", weld);
-  parseValue (argc, argv, "-json", json_path);
-  parseValue (argc, argv, "-largest", largest);
-  parseValue (argc, argv, "-o", out_path);
-  parseValue (argc, argv, "-table", table);
-  parseValue (argc, argv, "-space", space);
+  args.get ("-weld", weld);
+  args.get ("-json", json_path);
+  args.get ("-largest", largest);
+  args.get ("-o", out_path);
+  args.get ("-table", table);
+  args.get ("-space", space);
   if (!table.empty ())
     checkWritable (table, {".csv"});
   if (!out_path.empty () && files.size () != 1)

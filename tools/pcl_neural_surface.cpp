@@ -25,22 +25,20 @@ optionDocs ()
 }
 
 int
-run (int argc, char **argv)
+run (const CommandLine &args)
 {
-  const auto docs = optionDocs ();
-  rejectUnknown (argc, argv, docs);
-  if (hasSwitch (argc, argv, "-v"))
+  if (args.has ("-v"))
     pcl::console::setVerbosityLevel (pcl::console::L_DEBUG);
 
   std::string preset, save_model, load_model, json_path;
-  const NeuralSdfOptions options = parseNeuralOptions (argc, argv, "auto", &preset);
+  const NeuralSdfOptions options = parseNeuralOptions (args, "auto", &preset);
   int progress_every = 100;
-  parseValue (argc, argv, "-save_model", save_model);
-  parseValue (argc, argv, "-load_model", load_model);
-  parseValue (argc, argv, "-json", json_path);
-  parseValue (argc, argv, "-progress", progress_every);
+  args.get ("-save_model", save_model);
+  args.get ("-load_model", load_model);
+  args.get ("-json", json_path);
+  args.get ("-progress", progress_every);
 
-  const auto files = positionalArguments (argc, argv, docs);
+  const auto &files = args.positional ();
   std::string input, output;
   if (files.size () == 2)
   {

@@ -29,31 +29,29 @@ optionDocs ()
 }
 
 int
-run (int argc, char **argv)
+run (const CommandLine &args)
 {
-  const auto docs = optionDocs ();
-  rejectUnknown (argc, argv, docs);
-  if (hasSwitch (argc, argv, "-v"))
+  if (args.has ("-v"))
     pcl::console::setVerbosityLevel (pcl::console::L_DEBUG);
   std::string method = "neural", json_path, save_model, space = "none";
   int progress_every = 100;
   FreehandReconstructionOptions options;
-  parseValue (argc, argv, "-method", method);
-  parseValue (argc, argv, "-json", json_path);
-  parseValue (argc, argv, "-save_model", save_model);
-  parseValue (argc, argv, "-progress", progress_every);
-  parseValue (argc, argv, "-hole_radius", options.iso.hole_radius);
-  parseValue (argc, argv, "-sigma", options.iso.sigma);
-  parseValue (argc, argv, "-space", space);
+  args.get ("-method", method);
+  args.get ("-json", json_path);
+  args.get ("-save_model", save_model);
+  args.get ("-progress", progress_every);
+  args.get ("-hole_radius", options.iso.hole_radius);
+  args.get ("-sigma", options.iso.sigma);
+  args.get ("-space", space);
   if (method != "neural" && method != "neural_pull" && method != "iso")
     throw ToolError ("option -method: use neural, neural_pull or iso, not '" + method + "'");
   std::string preset;
   options.method = method == "iso" ? SurfaceMethod::iso : SurfaceMethod::neural;
-  options.neural = parseNeuralOptions (argc, argv, method == "neural_pull" ? "neural_pull" : "auto", &preset);
-  options.input = parseMaskSequenceOptions (argc, argv);
-  options.voxels = parseVoxelisationOptions (argc, argv);
+  options.neural = parseNeuralOptions (args, method == "neural_pull" ? "neural_pull" : "auto", &preset);
+  options.input = parseMaskSequenceOptions (args);
+  options.voxels = parseVoxelisationOptions (args);
 
-  const auto files = positionalArguments (argc, argv, docs);
+  const auto &files = args.positional ();
   if (files.size () != 2)
     throw ToolError ("expected an input sequence (or cloud) and an output mesh (see -h)");
   const std::string input = files[0], output = files[1];
@@ -62,7 +60,7 @@ run (int argc, char **argv)
     checkWritable (json_path, {".json"});
   if (!save_model.empty ())
     checkWritable (save_model, {".nsdf"});
-  const FreehandSideOutputs side = parseFreehandSideOutputs (argc, argv);
+  const FreehandSideOutputs side = parseFreehandSideOutputs (args);
 
   PhaseTimer timer;
   FreehandReconstruction r;

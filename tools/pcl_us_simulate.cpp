@@ -1,5 +1,6 @@
 // pcl_us_simulate: a freehand sweep over a phantom → PLUS sequence of masks + config (ImageToProbe) + true mesh.
 #include "neural_options.h"
+#include "option_table.h"
 
 #include <pcl_neural_sdf/io/plus_config.h>
 #include <pcl_neural_sdf/simulation/sweep_simulator.h>
@@ -14,47 +15,72 @@ using namespace pcl_neural_sdf::tools;
 
 namespace
 {
+/** Every option of the tool, parsed once; the sweep's settings are the library's SweepSettings. */
+struct SimulateOptions
+{
+  std::string phantom = "vertebra", name, format = "mha", corruption = "default", image_size = "0,0", views = "0:0",
+              offset = "40,-25,60", json;
+  bool uncompressed = false;
+  SweepSettings sweep;
+};
+
+const OptionTable<SimulateOptions> &
+optionTable ()
+{
+  using O = SimulateOptions;
+  static const OptionTable<O> t = [] {
+    using C = SweepCorruption;
+    OptionTable<C> corruption;
+    corruption.number ("-jitter", &C::boundary_jitter_mm, "boundary jitter amplitude, mm", 0, 1e3, "")
+        .number ("-holes", &C::dropout_holes_per_frame, "dropout holes per frame (mean)", 0, 1e4, "")
+        .number ("-hole_radius", &C::dropout_radius_mm, "dropout hole radius, mm", 0, 1e4, "")
+        .number ("-speckle", &C::speckle_per_frame, "false-positive blobs per frame (mean)", 0, 1e4, "")
+        .number ("-shadow", &C::shadow_depth_mm, "acoustic shadow: keep this depth below the first boundary, mm (0 = off)", 0, 1e6, "")
+        .number ("-drop", &C::dropped_frame_probability, "probability that a frame is missing", 0, 0.99, "")
+        .number ("-tracking_noise_mm", &C::tracking_noise_mm, "tracking position noise (std per axis), mm", 0, 1e3, "")
+        .number ("-tracking_noise_deg", &C::tracking_noise_deg, "tracking rotation noise (std), degrees", 0, 180, "")
+        .number ("-latency", &C::tracking_latency_s, "tracking latency, s: a frame's pose is the probe's this long before", -10, 10, "")
+        .number ("-calibration_error_mm", &C::calibration_error_mm, "error of the written ImageToProbe, mm", 0, 1e3, "")
+        .number ("-calibration_error_deg", &C::calibration_error_deg, "error of the written ImageToProbe, degrees", 0, 180, "");
+    using S = SweepSettings;
+    OptionTable<S> sweep;
+    sweep.number ("-seed", &S::seed, "random seed", 0, 9e15, "")
+        .number ("-pixel_spacing", &S::pixel_spacing_mm, "mm per pixel (both axes)", 1e-3, 100, "")
+        .number ("-frame_spacing", &S::frame_spacing_mm, "probe travel between frames, mm", 1e-3, 1e3, "")
+        .number ("-standoff", &S::standoff_mm, "probe face above the phantom, mm", 0, 1e4, "")
+        .number ("-tremor", &S::tremor_mm, "hand tremor amplitude, mm", 0, 1e3, "")
+        .number ("-tilt", &S::tilt_deg, "probe tilt amplitude, degrees", 0, 90, "")
+        .number ("-frame_rate", &S::frame_rate_hz, "frames per second (timestamps)", 1e-3, 1e6, "");
+    OptionTable<O> t;
+    t.text ("-phantom", &O::phantom, "sphere | ellipsoid | torus | vertebra | carotid | hip | a closed mesh file (.stl/.ply/.obj/.vtk)", "")
+        .custom ({"-name", true, "<phantom>", "file name stem of the outputs"}, [] (const CommandLine &a, O &o) { a.get ("-name", o.name); })
+        .choice ("-format", &O::format, "mha | nrrd", {{"mha", "mha"}, {"nrrd", "nrrd"}}, "")
+        .flag ("-uncompressed", &O::uncompressed, true, "write the image data uncompressed")
+        .custom (choiceOption ("-corruption", "default", "none | mild | default (then the flags below override)",
+                               {"none", "mild", "default"}),
+                 [] (const CommandLine &a, O &o) {  // before the flags that override it (the table's order)
+                   a.get ("-corruption", o.corruption);
+                   o.sweep.corruption = SweepCorruption::preset (o.corruption);
+                 })
+        .nested (&O::sweep, sweep)
+        .text ("-image_size", &O::image_size, "W,H pixels (0 = fit the phantom)", "")
+        .text ("-views", &O::views, "azimuth:roll (degrees) per sweep, comma-separated: one sweep per view, all in one "
+                                    "sequence, seeds seed, seed+1, ... (e.g. 0:0,90:25,-45:-25; several views make "
+                                    "self-calibration possible)", "")
+        .text ("-offset", &O::offset, "phantom position in the tracker frame, mm", "")
+        .nested (&O::sweep, OptionTable<S> ().nested (&S::corruption, corruption))
+        .text ("-json", &O::json, "write the settings and counts as JSON", "");
+    return t;
+  }();
+  return t;
+}
+
 std::vector<OptionDoc>
 optionDocs ()
 {
-  const SweepSettings s;
-  const SweepCorruption c;
-  auto num = [] (double v) {
-    std::ostringstream o;
-    o << v;
-    return o.str ();
-  };
-  return {
-      {"-phantom", true, "vertebra", "sphere | ellipsoid | torus | vertebra | carotid | hip | a closed mesh file (.stl/.ply/.obj/.vtk)"},
-      {"-name", true, "<phantom>", "file name stem of the outputs"},
-      {"-format", true, "mha", "mha | nrrd"},
-      {"-uncompressed", false, "off", "write the image data uncompressed"},
-      {"-seed", true, num (double (s.seed)), "random seed"},
-      {"-corruption", true, "default", "none | mild | default (then the flags below override)"},
-      {"-pixel_spacing", true, num (s.pixel_spacing_mm), "mm per pixel (both axes)"},
-      {"-image_size", true, "0,0", "W,H pixels (0 = fit the phantom)"},
-      {"-frame_spacing", true, num (s.frame_spacing_mm), "probe travel between frames, mm"},
-      {"-standoff", true, num (s.standoff_mm), "probe face above the phantom, mm"},
-      {"-tremor", true, num (s.tremor_mm), "hand tremor amplitude, mm"},
-      {"-tilt", true, num (s.tilt_deg), "probe tilt amplitude, degrees"},
-      {"-frame_rate", true, num (s.frame_rate_hz), "frames per second (timestamps)"},
-      {"-views", true, "0:0", "azimuth:roll (degrees) per sweep, comma-separated: one sweep per view, all in one sequence, seeds "
-                              "seed, seed+1, ... (e.g. 0:0,90:25,-45:-25; several views make self-calibration possible)"},
-      {"-offset", true, "40,-25,60", "phantom position in the tracker frame, mm"},
-      {"-jitter", true, num (c.boundary_jitter_mm), "boundary jitter amplitude, mm"},
-      {"-holes", true, num (c.dropout_holes_per_frame), "dropout holes per frame (mean)"},
-      {"-hole_radius", true, num (c.dropout_radius_mm), "dropout hole radius, mm"},
-      {"-speckle", true, num (c.speckle_per_frame), "false-positive blobs per frame (mean)"},
-      {"-shadow", true, num (c.shadow_depth_mm), "acoustic shadow: keep this depth below the first boundary, mm (0 = off)"},
-      numberOption ("-drop", c.dropped_frame_probability, "probability that a frame is missing", 0, 0.99),
-      {"-tracking_noise_mm", true, num (c.tracking_noise_mm), "tracking position noise (std per axis), mm"},
-      {"-tracking_noise_deg", true, num (c.tracking_noise_deg), "tracking rotation noise (std), degrees"},
-      {"-latency", true, num (c.tracking_latency_s), "tracking latency, s: a frame's pose is the probe's this long before"},
-      {"-calibration_error_mm", true, num (c.calibration_error_mm), "error of the written ImageToProbe, mm"},
-      {"-calibration_error_deg", true, num (c.calibration_error_deg), "error of the written ImageToProbe, degrees"},
-      {"-json", true, "", "write the settings and counts as JSON"},
-      {"-h", false, "", "this help"},
-  };
+  auto docs = optionTable ().docs (SimulateOptions ());
+  docs.push_back ({"-h", false, "", "this help"});
+  return docs;
 }
 
 std::vector<double>
@@ -66,93 +92,54 @@ numbers (const std::string &s, std::size_t n, const std::string &option)
   return v;
 }
 
-int
-run (int argc, char **argv)
+/** "azimuth:roll,…" → one (azimuth, roll) in degrees per sweep. */
+std::vector<std::pair<double, double>>
+parseViews (const std::string &text)
 {
-  const auto docs = optionDocs ();
-  rejectUnknown (argc, argv, docs);
-  const auto files = positionalArguments (argc, argv, docs);
+  std::vector<std::pair<double, double>> views;
+  std::stringstream list (text);
+  std::string item;
+  while (std::getline (list, item, ','))
+  {
+    double a = 0, r = 0;
+    char colon = 0, rest = 0;
+    std::istringstream is (item);
+    if (!(is >> a >> colon >> r) || colon != ':' || (is >> rest) || !std::isfinite (a) || !std::isfinite (r))
+      throw ToolError ("option -views: '" + item + "' is not azimuth:roll in degrees");
+    views.emplace_back (a, r);
+  }
+  if (views.empty ())
+    throw ToolError ("option -views: no view given");
+  return views;
+}
+
+int
+run (const CommandLine &args)
+{
+  const auto &files = args.positional ();
   if (files.size () != 1)
     throw ToolError ("expected one output folder (see -h)");
   const std::string dir = files[0];
-  std::string phantom_name = "vertebra", name, format = "mha", corruption = "default", image_size = "0,0",
-              offset = "40,-25,60", json_path;
-  parseValue (argc, argv, "-phantom", phantom_name);
-  parseValue (argc, argv, "-format", format);
-  parseValue (argc, argv, "-corruption", corruption);
-  parseValue (argc, argv, "-json", json_path);
-  if (format != "mha" && format != "nrrd")
-    throw ToolError ("option -format: use mha or nrrd");
-  SweepSettings s;
-  try
-  {
-    s.corruption = SweepCorruption::preset (corruption);
-  }
-  catch (const std::exception &e)
-  {
-    throw ToolError (e.what ());
-  }
-  parseValue (argc, argv, "-seed", s.seed);
-  parseValue (argc, argv, "-pixel_spacing", s.pixel_spacing_mm);
-  parseValue (argc, argv, "-image_size", image_size);
-  const auto wh = numbers (image_size, 2, "-image_size");
+  SimulateOptions o;
+  optionTable ().parse (args, o);
+  SweepSettings &s = o.sweep;
+  const auto wh = numbers (o.image_size, 2, "-image_size");
   s.image_width = int (wh[0]);
   s.image_height = int (wh[1]);
-  parseValue (argc, argv, "-frame_spacing", s.frame_spacing_mm);
-  parseValue (argc, argv, "-standoff", s.standoff_mm);
-  parseValue (argc, argv, "-tremor", s.tremor_mm);
-  parseValue (argc, argv, "-tilt", s.tilt_deg);
-  parseValue (argc, argv, "-frame_rate", s.frame_rate_hz);
-  std::string views_arg = "0:0";
-  parseValue (argc, argv, "-views", views_arg);
-  std::vector<std::pair<double, double>> views;
-  {
-    std::stringstream list (views_arg);
-    std::string item;
-    while (std::getline (list, item, ','))
-    {
-      double a = 0, r = 0;
-      char colon = 0, rest = 0;
-      std::istringstream is (item);
-      if (!(is >> a >> colon >> r) || colon != ':' || (is >> rest) || !std::isfinite (a) || !std::isfinite (r))
-        throw ToolError ("option -views: '" + item + "' is not azimuth:roll in degrees");
-      views.emplace_back (a, r);
-    }
-    if (views.empty ())
-      throw ToolError ("option -views: no view given");
-  }
-  parseValue (argc, argv, "-offset", offset);
-  const auto off = numbers (offset, 3, "-offset");
+  const auto views = parseViews (o.views);
+  const auto off = numbers (o.offset, 3, "-offset");
   s.phantom_offset_mm = Eigen::Vector3d (off[0], off[1], off[2]);
-  auto &c = s.corruption;
-  parseValue (argc, argv, "-jitter", c.boundary_jitter_mm);
-  parseValue (argc, argv, "-holes", c.dropout_holes_per_frame);
-  parseValue (argc, argv, "-hole_radius", c.dropout_radius_mm);
-  parseValue (argc, argv, "-speckle", c.speckle_per_frame);
-  parseValue (argc, argv, "-shadow", c.shadow_depth_mm);
-  parseValue (argc, argv, "-drop", c.dropped_frame_probability);
-  parseValue (argc, argv, "-tracking_noise_mm", c.tracking_noise_mm);
-  parseValue (argc, argv, "-tracking_noise_deg", c.tracking_noise_deg);
-  parseValue (argc, argv, "-latency", c.tracking_latency_s);
-  parseValue (argc, argv, "-calibration_error_mm", c.calibration_error_mm);
-  parseValue (argc, argv, "-calibration_error_deg", c.calibration_error_deg);
+  const auto &c = s.corruption;
+  const std::string &phantom_name = o.phantom, &format = o.format, &json_path = o.json, &views_arg = o.views;
 
   std::shared_ptr<Phantom> phantom;
   PhaseTimer timer;
   timer.start ("phantom", "Phantom " + phantom_name);
   const auto names = Phantom::builtInNames ();
   const bool built_in = std::find (names.begin (), names.end (), phantom_name) != names.end ();
-  try
-  {
-    phantom = built_in ? Phantom::builtIn (phantom_name) : Phantom::fromMeshFile (phantom_name);
-  }
-  catch (const std::exception &e)
-  {
-    throw ToolError (e.what ());
-  }
+  phantom = built_in ? Phantom::builtIn (phantom_name) : Phantom::fromMeshFile (phantom_name);
   timer.stop ();
-  name = phantom_name.find_last_of ("/.") == std::string::npos ? phantom_name : "phantom";
-  parseValue (argc, argv, "-name", name);
+  const std::string name = !o.name.empty () ? o.name : phantom_name.find_last_of ("/.") == std::string::npos ? phantom_name : "phantom";
   ::mkdir (dir.c_str (), 0755);
   const std::string seq_path = dir + "/" + name + ".igs." + format, cfg_path = dir + "/" + name + "_config.xml",
                     truth_path = dir + "/" + name + "_truth.ply";
@@ -161,38 +148,23 @@ run (int argc, char **argv)
   checkWritable (truth_path, {".ply"});
 
   timer.start ("simulation", "Simulating the sweep");
-  SimulatedSweep sweep;
-  try
+  std::vector<SweepSettings> sweeps;
+  for (std::size_t k = 0; k < views.size (); ++k)
   {
-    std::vector<SweepSettings> sweeps;
-    for (std::size_t k = 0; k < views.size (); ++k)
-    {
-      SweepSettings v = s;
-      v.azimuth_deg = views[k].first;
-      v.roll_deg = views[k].second;
-      v.seed = s.seed + k;
-      sweeps.push_back (v);
-    }
-    sweep = simulateSweeps (*phantom, sweeps);
+    SweepSettings v = s;
+    v.azimuth_deg = views[k].first;
+    v.roll_deg = views[k].second;
+    v.seed = s.seed + k;
+    sweeps.push_back (v);
   }
-  catch (const std::exception &e)
-  {
-    throw ToolError (e.what ());
-  }
+  const SimulatedSweep sweep = simulateSweeps (*phantom, sweeps);
   timer.stop (std::to_string (views.size ()) + (views.size () == 1 ? " sweep, " : " sweeps, ") +
               std::to_string (sweep.sequence.frames.size ()) + " frames " + std::to_string (sweep.sequence.width) + "x" +
               std::to_string (sweep.sequence.height) + ", " + std::to_string (sweep.dropped_frames) + " dropped");
   timer.start ("writing", "Writing");
-  try
-  {
-    writeTrackedSequence (seq_path, sweep.sequence, !hasSwitch (argc, argv, "-uncompressed"));
-    writeConfig (cfg_path, {{{"Image", "Probe"}, sweep.image_to_probe_reported},
-                            {{"Reference", "Tracker"}, Eigen::Matrix4d::Identity ()}});
-  }
-  catch (const std::exception &e)
-  {
-    throw ToolError (e.what ());
-  }
+  writeTrackedSequence (seq_path, sweep.sequence, !o.uncompressed);
+  writeConfig (cfg_path, {{{"Image", "Probe"}, sweep.image_to_probe_reported},
+                          {{"Reference", "Tracker"}, Eigen::Matrix4d::Identity ()}});
   saveMesh (truth_path, sweep.ground_truth);
   timer.stop ();
   std::fprintf (stderr, "Sequence:     %s\nConfig:       %s (ImageToProbe%s)\nGround truth: %s (tracker frame, mm)\n",

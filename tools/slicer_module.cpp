@@ -109,9 +109,9 @@ spaceOptionDoc ()
 }
 
 void
-checkOptionValues (int argc, char **argv, const std::vector<OptionDoc> &docs)
+checkOptionValues (const std::vector<std::string> &argv, const std::vector<OptionDoc> &docs)
 {
-  for (int i = 1; i + 1 < argc; ++i)
+  for (std::size_t i = 1; i + 1 < argv.size (); ++i)
     for (const auto &d : docs)
     {
       if (!d.takes_value || argv[i] != d.name || d.type == ValueType::text)

@@ -25,29 +25,6 @@ onInterrupt (int)
   std::signal (SIGINT, SIG_DFL);  // a second Ctrl-C ends the process
 }
 
-std::string
-quote (const std::string &s)
-{
-  std::ostringstream o;
-  o << '"';
-  for (char c : s)
-  {
-    switch (c)
-    {
-    case '"': o << "\\\""; break;
-    case '\\': o << "\\\\"; break;
-    case '\n': o << "\\n"; break;
-    case '\t': o << "\\t"; break;
-    default:
-      if (static_cast<unsigned char> (c) < 0x20)
-        o << "\\u" << std::hex << std::setw (4) << std::setfill ('0') << int (c) << std::dec;
-      else
-        o << c;
-    }
-  }
-  o << '"';
-  return o.str ();
-}
 } // namespace
 
 std::vector<double>
@@ -70,7 +47,7 @@ numberList (const std::string &s, const std::string &option)
 }
 
 int
-toolMain (int argc, char **argv, const char *name, const ToolHelp &help, int (*run) (int, char **))
+toolMain (int argc, char **argv, const char *name, const ToolHelp &help, int (*run) (const CommandLine &))
 {
   // Slicer passes "--flag value": the same as "-flag value" for every documented option.
   std::vector<std::string> args (argv, argv + argc);
@@ -79,15 +56,10 @@ toolMain (int argc, char **argv, const char *name, const ToolHelp &help, int (*r
       for (const auto &d : help.options)
         if (d.name == a.substr (1))
           a = d.name;
-  std::vector<char *> av;
-  for (auto &a : args)
-    av.push_back (&a[0]);
-  av.push_back (nullptr);
-  argv = av.data ();
   const auto print = [&] {
     std::fprintf (stderr, "%s\n\n", help.about.c_str ());
     for (std::size_t i = 0; i < help.usage.size (); ++i)
-      std::fprintf (stderr, "%s %s %s\n", i == 0 ? "Usage:" : "      ", argv[0], help.usage[i].c_str ());
+      std::fprintf (stderr, "%s %s %s\n", i == 0 ? "Usage:" : "      ", args[0].c_str (), help.usage[i].c_str ());
     if (!help.notes.empty ())
       std::fprintf (stderr, "\n%s\n", help.notes.c_str ());
     std::fprintf (stderr, "\nOptions (default in brackets):\n");
@@ -95,26 +67,25 @@ toolMain (int argc, char **argv, const char *name, const ToolHelp &help, int (*r
     if (!help.slicer_category.empty ())
       std::fprintf (stderr, "  --xml                the 3D Slicer command-line module description (XML) on stdout\n");
   };
-  for (int i = 1; i < argc; ++i)
-    if (std::string (argv[i]) == "-h" || std::string (argv[i]) == "--help")
+  for (std::size_t i = 1; i < args.size (); ++i)
+    if (args[i] == "-h" || args[i] == "--help")
     {
       print ();
       return 0;
     }
-  if (!help.slicer_category.empty () && argc == 2 && std::string (argv[1]) == "--xml")
+  if (!help.slicer_category.empty () && args.size () == 2 && args[1] == "--xml")
   {
     std::fputs (slicerModuleXml (help).c_str (), stdout);
     return 0;
   }
-  if (argc < 2)
+  if (args.size () < 2)
   {
     print ();
     return 1;
   }
   try
   {
-    checkOptionValues (argc, argv, help.options);
-    return run (argc, argv);
+    return run (CommandLine (args, help.options));
   }
   catch (const std::exception &e)
   {
@@ -150,58 +121,45 @@ printOptions (const std::vector<OptionDoc> &docs)
                   o.default_value.c_str ());
 }
 
-void
-rejectUnknown (int argc, char **argv, const std::vector<OptionDoc> &docs)
+CommandLine::CommandLine (std::vector<std::string> arguments, const std::vector<OptionDoc> &docs)
+    : arguments_ (std::move (arguments)), docs_ (docs)
 {
-  std::vector<std::string> known;
-  for (const auto &d : docs)
-    known.push_back (d.name);
-  known.push_back ("--help");
-  rejectUnknownOptions (argc, argv, known);
-}
-
-std::vector<std::string>
-positionalArguments (int argc, char **argv, const std::vector<OptionDoc> &docs)
-{
-  std::vector<std::string> out;
-  for (int i = 1; i < argc; ++i)
+  for (std::size_t i = 1; i < arguments_.size (); ++i)
   {
-    const std::string a = argv[i];
-    auto it = std::find_if (docs.begin (), docs.end (), [&] (const OptionDoc &o) { return a == o.name; });
-    if (it != docs.end ())
+    const std::string &a = arguments_[i];
+    auto it = std::find_if (docs_.begin (), docs_.end (), [&] (const OptionDoc &o) { return a == o.name; });
+    if (it != docs_.end ())
     {
       i += it->takes_value ? 1 : 0;
       continue;
     }
-    out.push_back (a);
+    // Negative numbers are values, not options.
+    if (a.size () >= 2 && a[0] == '-' && !std::isdigit (static_cast<unsigned char> (a[1])) && a[1] != '.')
+      throw ToolError ("unknown option '" + a + "' (see -h)");
+    positional_.push_back (a);
   }
-  return out;
+  checkOptionValues (arguments_, docs_);
 }
 
 bool
-hasSwitch (int argc, char **argv, const std::string &name)
+CommandLine::has (const std::string &flag) const
 {
-  for (int i = 1; i < argc; ++i)
-    if (argv[i] == name)
-      return true;
-  return false;
+  return std::find (arguments_.begin () + (arguments_.empty () ? 0 : 1), arguments_.end (), flag) != arguments_.end ();
 }
 
-
-void
-rejectUnknownOptions (int argc, char **argv, const std::vector<std::string> &known)
+std::vector<const std::string *>
+CommandLine::values (const std::string &flag) const
 {
-  for (int i = 1; i < argc; ++i)
+  std::vector<const std::string *> out;
+  for (std::size_t i = 1; i < arguments_.size (); ++i)
   {
-    const std::string a = argv[i];
-    if (a.size () < 2 || a[0] != '-')
+    if (arguments_[i] != flag)
       continue;
-    // Negative numbers are values, not options.
-    if (std::isdigit (static_cast<unsigned char> (a[1])) || a[1] == '.')
-      continue;
-    if (std::find (known.begin (), known.end (), a) == known.end ())
-      throw ToolError ("unknown option '" + a + "' (see -h)");
+    if (i + 1 >= arguments_.size ())
+      throw ToolError ("option " + flag + " needs a value");
+    out.push_back (&arguments_[i + 1]);
   }
+  return out;
 }
 
 void
@@ -261,67 +219,6 @@ formatDuration (double s)
   else
     std::snprintf (buf, sizeof buf, "%.1fs", s);
   return buf;
-}
-
-Json &
-Json::set (const std::string &key, double v)
-{
-  std::ostringstream o;
-  if (std::isfinite (v))
-    o << std::setprecision (10) << v;
-  else
-    o << "null";
-  items_.emplace_back (key, o.str ());
-  return *this;
-}
-
-Json &
-Json::set (const std::string &key, long v)
-{
-  items_.emplace_back (key, std::to_string (v));
-  return *this;
-}
-
-Json &
-Json::set (const std::string &key, bool v)
-{
-  items_.emplace_back (key, v ? "true" : "false");
-  return *this;
-}
-
-Json &
-Json::set (const std::string &key, const std::string &v)
-{
-  items_.emplace_back (key, quote (v));
-  return *this;
-}
-
-Json &
-Json::set (const std::string &key, const Json &v)
-{
-  items_.emplace_back (key, "\x01");  // placeholder: nested objects are serialised with indentation in str()
-  nested_.push_back (v);
-  return *this;
-}
-
-std::string
-Json::str (int indent) const
-{
-  const std::string pad (indent + 2, ' '), end_pad (indent, ' ');
-  std::ostringstream o;
-  o << "{\n";
-  std::size_t nested = 0;
-  for (std::size_t i = 0; i < items_.size (); ++i)
-  {
-    o << pad << quote (items_[i].first) << ": ";
-    if (items_[i].second == "\x01")
-      o << nested_[nested++].str (indent + 2);
-    else
-      o << items_[i].second;
-    o << (i + 1 < items_.size () ? ",\n" : "\n");
-  }
-  o << end_pad << "}";
-  return o.str ();
 }
 
 void

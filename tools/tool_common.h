@@ -5,6 +5,7 @@
 #include <pcl_neural_sdf/evaluation/mesh_topology.h>
 #include <pcl_neural_sdf/io/atomic_file.h>
 #include <pcl_neural_sdf/io/cloud_io.h>
+#include <pcl_neural_sdf/io/json_writer.h>
 #include <pcl_neural_sdf/io/mesh_io.h>
 
 #include <pcl/PolygonMesh.h>
@@ -67,53 +68,59 @@ OptionDoc numberOption (const std::string &name, double default_value, const std
 OptionDoc choiceOption (const std::string &name, const std::string &default_value, const std::string &help,
                         const std::vector<std::string> &choices, bool unset_by_default = false);
 
-/** Checks every given option's value against its doc (integer, number, range, choice): throws ToolError naming the
-  * option, the value and what it must be. */
-void checkOptionValues (int argc, char **argv, const std::vector<OptionDoc> &docs);
+/** Checks every given option's value (`arguments`, the program first) against its doc (integer, number, range,
+  * choice): throws ToolError naming the option, the value and what it must be. */
+void checkOptionValues (const std::vector<std::string> &arguments, const std::vector<OptionDoc> &docs);
 
 /** A number as the help prints defaults (shortest form: 0.005, 15000). */
 std::string num (double v);
 /** "-h", "-v", "-json", "-progress": options every tool has. */
 std::vector<OptionDoc> commonOptionDocs ();
 void printOptions (const std::vector<OptionDoc> &docs);
-/** Throws ToolError on an argument starting with '-' that no doc names. */
-void rejectUnknown (int argc, char **argv, const std::vector<OptionDoc> &docs);
-/** Arguments that are neither options nor option values. */
-std::vector<std::string> positionalArguments (int argc, char **argv, const std::vector<OptionDoc> &docs);
 
-/** Every occurrence is checked; the last one wins (as when a script appends an override). */
-template <typename T>
-void
-parseValue (int argc, char **argv, const std::string &name, T &value)
+/** One run's arguments, read once when the tool starts: "--name" taken as "-name" for every documented option (how
+  * Slicer passes flags), an argument starting with '-' that no doc names is a ToolError (negative numbers are
+  * values), each value checked against its doc (integer, number, range, choice: a ToolError naming the option, the
+  * value and what it must be), the rest are the positional arguments. Typed values are read with get(). */
+class CommandLine
 {
-  for (int idx = 1; idx < argc; ++idx)
+public:
+  CommandLine (std::vector<std::string> arguments, const std::vector<OptionDoc> &docs);
+
+  /** Whether the option (a switch or one with a value) was given. */
+  bool has (const std::string &flag) const;
+  /** The option's value as a T (every occurrence must parse; the last one wins, as when a script appends an
+    * override); `value` is left as it is when the option is not given. A value that is not a T is a ToolError. */
+  template <typename T>
+  void get (const std::string &flag, T &value) const
   {
-    if (argv[idx] != name)
-      continue;
-    if (idx + 1 >= argc)
-      throw ToolError ("option " + name + " needs a value");
-    std::istringstream s (argv[idx + 1]);
-    T v;
-    if (!(s >> v) || !s.eof ())
-      throw ToolError ("option " + name + ": cannot parse '" + argv[idx + 1] + "'");
-    value = v;
+    for (const std::string *text : values (flag))
+    {
+      std::istringstream s (*text);
+      T v;
+      if (!(s >> v) || !s.eof ())
+        throw ToolError ("option " + flag + ": cannot parse '" + *text + "'");
+      value = v;
+    }
   }
-}
+  /** Arguments that are neither options nor option values, in order. */
+  const std::vector<std::string> &positional () const { return positional_; }
+  /** Every argument, the program first (after the "--name" rewrite). */
+  const std::vector<std::string> &arguments () const { return arguments_; }
+
+private:
+  std::vector<const std::string *> values (const std::string &flag) const;
+  std::vector<std::string> arguments_, positional_;
+  std::vector<OptionDoc> docs_;
+};
 /** Strings are taken whole (titles may hold spaces). */
 template <>
 inline void
-parseValue<std::string> (int argc, char **argv, const std::string &name, std::string &value)
+CommandLine::get<std::string> (const std::string &flag, std::string &value) const
 {
-  for (int idx = 1; idx < argc; ++idx)
-  {
-    if (argv[idx] != name)
-      continue;
-    if (idx + 1 >= argc)
-      throw ToolError ("option " + name + " needs a value");
-    value = argv[idx + 1];
-  }
+  for (const std::string *text : values (flag))
+    value = *text;
 }
-bool hasSwitch (int argc, char **argv, const std::string &name);
 
 /** What -h prints: `about`, then "Usage: <program> <line>" for each usage line, `notes` (if any), then every option
   * with its default. */
@@ -147,12 +154,9 @@ std::string slicerModuleXml (const ToolHelp &help);
 
 /** The shape of every tool's main(): -h/--help (or no argument) prints the help (exit 0, or 1 without arguments);
   * --xml prints the Slicer description (tools that have one); "--name" is taken as "-name" for every documented
-  * option (how Slicer passes flags); option values are checked against their docs; then `run` runs and any exception
-  * becomes "<name>: error: <what>" on one line, exit 1. */
-int toolMain (int argc, char **argv, const char *name, const ToolHelp &help, int (*run) (int, char **));
-
-/** Exits with an error naming the first argument that starts with '-' and is not in `known` (flags and options). */
-void rejectUnknownOptions (int argc, char **argv, const std::vector<std::string> &known);
+  * option (how Slicer passes flags); the arguments are read into a CommandLine against `help.options`; then `run`
+  * runs and any exception becomes "<name>: error: <what>" on one line, exit 1. */
+int toolMain (int argc, char **argv, const char *name, const ToolHelp &help, int (*run) (const CommandLine &));
 
 /** The -space option of the tools that write models. */
 OptionDoc spaceOptionDoc ();
@@ -160,7 +164,6 @@ OptionDoc spaceOptionDoc ();
 /** Writes text to a temporary name, then renames. Throws ToolError. */
 void saveText (const std::string &path, const std::string &text);
 
-class Json;
 /** `json` (one line + newline) to `path` via saveText, and "Wrote <path>" on stderr. */
 void saveJson (const std::string &path, const Json &json);
 
@@ -174,24 +177,6 @@ bool interrupted ();
 /** "1h02m", "3m05s", "12.3s". */
 std::string formatDuration (double seconds);
 
-/** A minimal JSON object writer (values are numbers, strings, booleans or nested objects). */
-class Json
-{
-public:
-  Json &set (const std::string &key, double v);
-  Json &set (const std::string &key, long v);
-  Json &set (const std::string &key, int v) { return set (key, static_cast<long> (v)); }
-  Json &set (const std::string &key, std::size_t v) { return set (key, static_cast<long> (v)); }
-  Json &set (const std::string &key, bool v);
-  Json &set (const std::string &key, const std::string &v);
-  Json &set (const std::string &key, const char *v) { return set (key, std::string (v)); }
-  Json &set (const std::string &key, const Json &v);
-  std::string str (int indent = 0) const;
-
-private:
-  std::vector<std::pair<std::string, std::string>> items_;  // key, serialised value
-  std::vector<Json> nested_;
-};
 
 /** mesh_vertices, mesh_faces, components, genus, watertight. */
 void addTopologyJson (Json &j, const MeshTopology &t);

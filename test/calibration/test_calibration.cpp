@@ -1,5 +1,6 @@
 // N-wire calibration: the real fCal 2.0 data (skipped without ../shared), a simulated phantom with a known
 // calibration, degenerate input.
+#include <pcl_neural_sdf/calibration/calibration_report.h>
 #include <pcl_neural_sdf/calibration/nwire_calibration.h>
 #include <pcl_neural_sdf/calibration/target_calibration.h>
 #include <pcl_neural_sdf/calibration/self_calibration.h>
@@ -252,6 +253,49 @@ TEST (NWireCalibration, SimulatedPhantomRecoversTheKnownCalibration)
   EXPECT_LT ((r.refined.scale.cwiseQuotient (truth.scale) - Eigen::Vector2d::Ones ()).cwiseAbs ().maxCoeff (), 0.01);
   EXPECT_FALSE (r.poorly_conditioned) << r.conditioning_note;
   EXPECT_TRUE (r.outliers.empty ());
+}
+
+TEST (CalibrationReport, TheTextAndJsonCarryTheResult)
+{
+  ImageToProbeParameters truth;
+  truth.angle_axis = Eigen::Vector3d (0.1, -0.2, 1.6);
+  truth.translation = Eigen::Vector3d (11, 48, -0.4);
+  truth.scale = Eigen::Vector2d (0.078, 0.074);
+  const NWireData d = simulatedData (truth, 40, 0.5, true, 3);
+  NWireCalibrationOptions o;
+  o.outlier_mm = 1.25;
+  const NWireCalibrationResult r = calibrateNWire (d, o);
+  const std::string text = nwireReportText (r, d, o);
+  EXPECT_NE (text.find ("ImageToProbe:\n" + matrixText (r.image_to_probe)), std::string::npos) << text;
+  EXPECT_NE (text.find ("N-wire calibration: " + r.model.label ()), std::string::npos) << text;
+  EXPECT_NE (text.find ("calibration " + std::string (r.calibration.points < 1000 ? " " : "") +
+                        std::to_string (r.calibration.points) + " points"), std::string::npos) << text;
+  EXPECT_NE (text.find ("Outliers (3D error > 1.25 mm): " + std::to_string (r.outliers.size ()) + " of " +
+                        std::to_string (r.calibration.points)), std::string::npos) << text;
+  EXPECT_EQ (text.find ("PLUS's result"), d.plus_calibration_mean_mm >= 0 ? text.find ("PLUS's result") : std::string::npos);
+  const std::string json = nwireReportJson (r, d, o).str ();
+  EXPECT_NE (json.find ("\"mode\": \"nwire\""), std::string::npos);
+  EXPECT_NE (json.find ("\"points\": " + std::to_string (r.calibration.points)), std::string::npos) << json;
+  EXPECT_NE (json.find ("\"chosen\": \"" + r.model.label () + "\""), std::string::npos) << json;
+
+  Eigen::Matrix4d m = Eigen::Matrix4d::Identity ();
+  m (1, 3) = 2.5;
+  const std::string mj = matrixJson (m).str ();
+  EXPECT_NE (mj.find ("\"13\": 2.5"), std::string::npos) << mj;
+  EXPECT_NE (mj.find ("\"33\": 1"), std::string::npos) << mj;
+  EXPECT_EQ (matrixText (m).substr (0, 16), "    1 0 0 0\n    ");
+
+  TargetCalibrationResult t;
+  t.image_to_probe = m;
+  t.target = Eigen::Vector3d (1, 2, 3);
+  t.points = 7;
+  t.rms_mm = 0.25;
+  const std::string point = targetReportText ("point", t, TargetCalibrationOptions ());
+  EXPECT_NE (point.find ("Target (Reference frame): 1.0000 2.0000 3.0000 mm"), std::string::npos) << point;
+  EXPECT_NE (point.find ("Residual over 7 points"), std::string::npos) << point;
+  EXPECT_NE (targetReportText ("plane", t, TargetCalibrationOptions ()).find ("Wall (Reference frame): normal 1.00000"),
+             std::string::npos);
+  EXPECT_NE (targetReportJson ("plane", t).str ().find ("\"rms_mm\": 0.25"), std::string::npos);
 }
 
 TEST (NWireCalibration, DegenerateInputIsAnErrorOrAWarning)

@@ -6,6 +6,7 @@
 #include <pcl_neural_sdf/io/atomic_file.h>
 #include <pcl_neural_sdf/io/cloud_io.h>
 #include <pcl_neural_sdf/io/file_read.h>
+#include <pcl_neural_sdf/io/json_writer.h>
 #include <pcl_neural_sdf/io/mesh_file_check.h>
 #include <pcl_neural_sdf/io/mesh_io.h>
 #include <pcl_neural_sdf/io/volume_io.h>
@@ -14,6 +15,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iterator>
@@ -234,6 +236,16 @@ TEST (MeshIo, PlyFacesWithoutAVertexIndexListAreRefused)
   const std::string unnamed = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
                               "element face 1\nproperty list uchar int \nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
   EXPECT_NE (errorOf ([&] { loadMesh (write ("i.ply", unnamed)); }).find ("needs exactly one name"), std::string::npos);
+}
+
+TEST (JsonWriter, KeysInOrderEscapedStringsNullForNonFiniteAndNesting)
+{
+  Json inner;
+  inner.set ("n", 3).set ("ok", true);
+  Json j;
+  j.set ("text", "a \"quoted\" \\ path\nline\x01").set ("nan", std::nan ("")).set ("x", 0.125).set ("inner", inner);
+  EXPECT_EQ (j.str (), "{\n  \"text\": \"a \\\"quoted\\\" \\\\ path\\nline\\u0001\",\n  \"nan\": null,\n  \"x\": 0.125,\n"
+                       "  \"inner\": {\n    \"n\": 3,\n    \"ok\": true\n  }\n}");
 }
 
 TEST (FileRead, DirectoriesAndMissingFilesAreNamedAsSuch)
