@@ -116,20 +116,26 @@ target_compile_options(pcl_neural_sdf_calibration PRIVATE ${PNS_WARNINGS})
 target_link_libraries(pcl_neural_sdf_calibration PUBLIC pcl_neural_sdf PRIVATE Ceres::ceres)
 set_target_properties(pcl_neural_sdf_calibration PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
 
+# The command-line kit (option docs and tables of the library's settings, CommandLine, help, Slicer XML, JSON outputs,
+# phase timing): every pcl_* tool is a main() over it, and other front-ends can be too.
+add_library(pcl_neural_sdf_cli SHARED
+  src/cli/option_doc.cpp
+  src/cli/tool_common.cpp
+  src/cli/neural_options.cpp
+  src/cli/freehand_input.cpp)
+add_library(pcl_neural_sdf::pcl_neural_sdf_cli ALIAS pcl_neural_sdf_cli)
+target_compile_options(pcl_neural_sdf_cli PRIVATE ${PNS_WARNINGS})
+target_link_libraries(pcl_neural_sdf_cli PUBLIC pcl_neural_sdf)
+set_target_properties(pcl_neural_sdf_cli PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
+
 # ---- tools -----------------------------------------------------------------------------------
 set(PNS_TOOLS pcl_neural_surface pcl_us_simulate pcl_us_reconstruct pcl_iso_surface pcl_mesh_distance pcl_mesh_topology
   pcl_mesh_curvature pcl_contour_overlap pcl_mesh_render pcl_us_calibrate)
 if(PCL_NEURAL_SDF_BUILD_TOOLS)
-  # The tools' shared helpers, compiled once.
-  add_library(pns_tool_common STATIC tools/tool_common.cpp tools/slicer_module.cpp tools/neural_options.cpp
-              tools/freehand_input.cpp)
-  target_link_libraries(pns_tool_common PUBLIC pcl_neural_sdf)
-  target_compile_options(pns_tool_common PRIVATE ${PNS_WARNINGS})
   foreach(tool ${PNS_TOOLS})
     add_executable(${tool} tools/${tool}.cpp)
-    target_include_directories(${tool} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tools)
     target_compile_options(${tool} PRIVATE ${PNS_WARNINGS})
-    target_link_libraries(${tool} PRIVATE pns_tool_common)
+    target_link_libraries(${tool} PRIVATE pcl_neural_sdf_cli)
   endforeach()
   target_link_libraries(pcl_us_calibrate PRIVATE pcl_neural_sdf_calibration)
   install(TARGETS ${PNS_TOOLS} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
@@ -163,7 +169,7 @@ endif()
 
 # ---- install and package config --------------------------------------------------------------
 include(CMakePackageConfigHelpers)
-install(TARGETS pcl_neural_sdf pcl_neural_sdf_calibration EXPORT pcl_neural_sdfTargets
+install(TARGETS pcl_neural_sdf pcl_neural_sdf_calibration pcl_neural_sdf_cli EXPORT pcl_neural_sdfTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

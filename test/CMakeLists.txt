@@ -33,6 +33,8 @@ target_compile_definitions(test_calibration PRIVATE PCL_US_CALIBRATE_TOOL="$<TAR
 add_dependencies(test_calibration pcl_us_calibrate)
 
 # The tools' command-line contract.
+pns_test(test_cli cli/test_command_line.cpp)
+target_link_libraries(test_cli PRIVATE pcl_neural_sdf_cli)
 pns_test(test_tools tools/test_tools.cpp)
 target_compile_definitions(test_tools PRIVATE PCL_NEURAL_SURFACE_TOOL="$<TARGET_FILE:pcl_neural_surface>"
   PCL_US_SIMULATE_TOOL="$<TARGET_FILE:pcl_us_simulate>" PCL_US_RECONSTRUCT_TOOL="$<TARGET_FILE:pcl_us_reconstruct>"

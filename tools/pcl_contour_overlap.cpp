@@ -1,12 +1,12 @@
 // pcl_contour_overlap: IoU / Dice of a mesh's cross-sections against the masks of a tracked sequence.
-#include "freehand_input.h"
+#include <pcl_neural_sdf/cli/freehand_input.h>
 
 #include <pcl_neural_sdf/evaluation/contour_overlap.h>
 
 #include <cstdio>
 
 using namespace pcl_neural_sdf;
-using namespace pcl_neural_sdf::tools;
+using namespace pcl_neural_sdf::cli;
 
 namespace
 {

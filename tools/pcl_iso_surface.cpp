@@ -1,10 +1,10 @@
 // pcl_iso_surface: the ISO-surface baseline — voxel occupancy → closing → Gaussian → marching cubes (mm).
-#include "freehand_input.h"
+#include <pcl_neural_sdf/cli/freehand_input.h>
 
 #include <cstdio>
 
 using namespace pcl_neural_sdf;
-using namespace pcl_neural_sdf::tools;
+using namespace pcl_neural_sdf::cli;
 
 namespace
 {

@@ -1,12 +1,12 @@
 // pcl_mesh_curvature: Gaussian curvature per vertex and across radii (the paper's curvature statistics), as CSV.
-#include "neural_options.h"
+#include <pcl_neural_sdf/cli/neural_options.h>
 
 #include <pcl_neural_sdf/evaluation/curvature_report.h>
 
 #include <cstdio>
 
 using namespace pcl_neural_sdf;
-using namespace pcl_neural_sdf::tools;
+using namespace pcl_neural_sdf::cli;
 
 namespace
 {

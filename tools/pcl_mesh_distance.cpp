@@ -1,5 +1,5 @@
 // pcl_mesh_distance: surface distances between a reconstruction and a reference (CAD / ground truth) mesh.
-#include "neural_options.h"
+#include <pcl_neural_sdf/cli/neural_options.h>
 
 #include <pcl_neural_sdf/evaluation/distance_colour.h>
 #include <pcl_neural_sdf/evaluation/mesh_alignment.h>
@@ -9,7 +9,7 @@
 #include <sstream>
 
 using namespace pcl_neural_sdf;
-using namespace pcl_neural_sdf::tools;
+using namespace pcl_neural_sdf::cli;
 
 namespace
 {

@@ -1,6 +1,6 @@
 // pcl_mesh_render: a PNG of a mesh coloured by its distance to a reference (with a scalar bar), or a plot of the
 // curvature densities written by pcl_mesh_curvature -kde. Headless machines: re-runs itself under xvfb-run.
-#include "neural_options.h"
+#include <pcl_neural_sdf/cli/neural_options.h>
 
 #include <pcl_neural_sdf/evaluation/curvature_report.h>
 #include <pcl_neural_sdf/evaluation/render.h>
@@ -11,7 +11,7 @@
 #include <unistd.h>
 
 using namespace pcl_neural_sdf;
-using namespace pcl_neural_sdf::tools;
+using namespace pcl_neural_sdf::cli;
 
 namespace
 {

@@ -1,5 +1,5 @@
 // pcl_mesh_topology: components, Euler characteristic, genus, boundary loops, manifoldness, area and volume.
-#include "neural_options.h"
+#include <pcl_neural_sdf/cli/neural_options.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -7,7 +7,7 @@
 #include <numeric>
 
 using namespace pcl_neural_sdf;
-using namespace pcl_neural_sdf::tools;
+using namespace pcl_neural_sdf::cli;
 
 namespace
 {

@@ -1,9 +1,9 @@
 // pcl_us_calibrate: refine the ultrasound image-to-probe calibration with Ceres (N-wire phantom, PLUS fCal data; point
 // target; single wall; self-consistency of a tracked mask sweep).
-#include "freehand_input.h"
-#include "neural_options.h"
+#include <pcl_neural_sdf/cli/freehand_input.h>
+#include <pcl_neural_sdf/cli/neural_options.h>
 
-#include "option_table.h"
+#include <pcl_neural_sdf/cli/option_table.h>
 
 #include <pcl_neural_sdf/calibration/calibration_report.h>
 #include <pcl_neural_sdf/io/tracked_sequence.h>
@@ -14,7 +14,7 @@
 #include <sstream>
 
 using namespace pcl_neural_sdf;
-using namespace pcl_neural_sdf::tools;
+using namespace pcl_neural_sdf::cli;
 
 namespace
 {

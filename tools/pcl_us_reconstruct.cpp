@@ -1,12 +1,12 @@
 // pcl_us_reconstruct: tracked mask sequence → volumetric point cloud (Eq. 1 + voxel grid) → mesh in mm.
-#include "freehand_input.h"
+#include <pcl_neural_sdf/cli/freehand_input.h>
 
 #include <pcl/console/print.h>
 
 #include <cstdio>
 
 using namespace pcl_neural_sdf;
-using namespace pcl_neural_sdf::tools;
+using namespace pcl_neural_sdf::cli;
 
 namespace
 {

@@ -1,6 +1,6 @@
 // pcl_us_simulate: a freehand sweep over a phantom → PLUS sequence of masks + config (ImageToProbe) + true mesh.
-#include "neural_options.h"
-#include "option_table.h"
+#include <pcl_neural_sdf/cli/neural_options.h>
+#include <pcl_neural_sdf/cli/option_table.h>
 
 #include <pcl_neural_sdf/io/plus_config.h>
 #include <pcl_neural_sdf/simulation/sweep_simulator.h>
@@ -11,7 +11,7 @@
 #include <sys/stat.h>
 
 using namespace pcl_neural_sdf;
-using namespace pcl_neural_sdf::tools;
+using namespace pcl_neural_sdf::cli;
 
 namespace
 {

@@ -1,7 +1,7 @@
 // Options shared by the tools that run the neural reconstruction (pcl_neural_surface, pcl_us_reconstruct).
 #pragma once
 
-#include "tool_common.h"
+#include <pcl_neural_sdf/cli/tool_common.h>
 
 #include <pcl_neural_sdf/sdf/neural_sdf_options.h>
 #include <pcl_neural_sdf/sdf/neural_sdf_trainer.h>
@@ -13,7 +13,7 @@
 
 namespace pcl_neural_sdf
 {
-namespace tools
+namespace cli
 {
 /** The learner's and mesher's options with their defaults. */
 std::vector<OptionDoc> neuralOptionDocs ();
@@ -34,5 +34,5 @@ MeshTopology reportReconstruction (const pcl::NeuralImplicitSurface<pcl::PointXY
 void addReconstructionJson (Json &j, const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, const MeshTopology &topo,
                             const PhaseTimer &timer);
 
-} // namespace tools
+} // namespace cli
 } // namespace pcl_neural_sdf

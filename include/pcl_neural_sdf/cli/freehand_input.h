@@ -3,13 +3,13 @@
 // pcl_us_calibrate -mode self).
 #pragma once
 
-#include "neural_options.h"
+#include <pcl_neural_sdf/cli/neural_options.h>
 
 #include <pcl_neural_sdf/reconstruction/freehand_reconstruction.h>
 
 namespace pcl_neural_sdf
 {
-namespace tools
+namespace cli
 {
 /** The options of a tracked mask sequence: calibration (-config), output frame, frame interval, pixel selection. */
 std::vector<OptionDoc> maskSequenceOptionDocs ();
@@ -39,5 +39,5 @@ MaskSequence loadMaskSequence (const CommandLine &args, const std::string &input
 
 /** "input_cloud": frames, points, voxels, grid, filter settings of the run. */
 void addFreehandJson (Json &j, const FreehandReconstruction &r);
-} // namespace tools
+} // namespace cli
 } // namespace pcl_neural_sdf

@@ -2,7 +2,7 @@
 // one table the -h text (with the struct's defaults), the 3D Slicer description, the parsing and the -json settings.
 #pragma once
 
-#include "tool_common.h"
+#include <pcl_neural_sdf/cli/tool_common.h>
 
 #include <cmath>
 #include <functional>
@@ -13,7 +13,7 @@
 
 namespace pcl_neural_sdf
 {
-namespace tools
+namespace cli
 {
 template <typename Options>
 class OptionTable
@@ -231,5 +231,5 @@ private:
   }
   std::vector<Entry> entries_;
 };
-} // namespace tools
+} // namespace cli
 } // namespace pcl_neural_sdf

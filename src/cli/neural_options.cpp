@@ -1,5 +1,5 @@
-#include "neural_options.h"
-#include "option_table.h"
+#include <pcl_neural_sdf/cli/neural_options.h>
+#include <pcl_neural_sdf/cli/option_table.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -8,7 +8,7 @@
 
 namespace pcl_neural_sdf
 {
-namespace tools
+namespace cli
 {
 namespace
 {
@@ -197,5 +197,5 @@ addReconstructionJson (Json &j, const pcl::NeuralImplicitSurface<pcl::PointXYZ> 
   j.set ("timings", timings).set ("final_losses", losses).set ("counts", counts);
 }
 
-} // namespace tools
+} // namespace cli
 } // namespace pcl_neural_sdf

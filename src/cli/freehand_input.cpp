@@ -1,12 +1,12 @@
-#include "freehand_input.h"
-#include "option_table.h"
+#include <pcl_neural_sdf/cli/freehand_input.h>
+#include <pcl_neural_sdf/cli/option_table.h>
 
 #include <cmath>
 #include <cstdio>
 
 namespace pcl_neural_sdf
 {
-namespace tools
+namespace cli
 {
 namespace
 {
@@ -182,5 +182,5 @@ addFreehandJson (Json &j, const FreehandReconstruction &r)
   voxelTable ().addJson (f, r.getOptions ().voxels);
   j.set ("input_cloud", f);
 }
-} // namespace tools
+} // namespace cli
 } // namespace pcl_neural_sdf

@@ -1,7 +1,8 @@
-// Shared helpers of the pcl_* tools: options, help and Slicer descriptions, JSON, phase timing, Ctrl-C. File I/O is the
-// library's (pcl_neural_sdf/io/).
+// The command-line kit of the pcl_* tools (and of any other front-end): one run's arguments read once (CommandLine),
+// the shape of main() (toolMain: help, --xml, one-line errors), JSON and text outputs, phase timing, Ctrl-C.
 #pragma once
 
+#include <pcl_neural_sdf/cli/option_doc.h>
 #include <pcl_neural_sdf/evaluation/mesh_topology.h>
 #include <pcl_neural_sdf/io/atomic_file.h>
 #include <pcl_neural_sdf/io/cloud_io.h>
@@ -24,56 +25,11 @@
 
 namespace pcl_neural_sdf
 {
-namespace tools
+namespace cli
 {
-/** A user-facing error: main() prints "tool: error: <what>" and exits non-zero. */
-struct ToolError : std::runtime_error
-{
-  using std::runtime_error::runtime_error;
-};
-
 /** "1,2.5,3" → numbers; throws ToolError naming `option` on a token that is not a number. */
 std::vector<double> numberList (const std::string &s, const std::string &option);
 
-/** What an option's value is: checked when the tool starts (one-line error naming the option) and declared in the
-  * 3D Slicer description (--xml). */
-enum class ValueType
-{
-  text,     ///< anything (paths, lists); the tool checks it
-  integer,  ///< a whole number within [minimum, maximum]
-  number,   ///< a finite number within [minimum, maximum]
-  choice    ///< one of `choices`
-};
-
-struct OptionDoc
-{
-  std::string name;
-  bool takes_value;
-  std::string default_value;
-  std::string help;
-  ValueType type = ValueType::text;
-  double minimum = -std::numeric_limits<double>::infinity ();
-  double maximum = std::numeric_limits<double>::infinity ();
-  std::vector<std::string> choices = {};
-  /** Slicer passes every value it shows; an option whose default depends on others (a preset's learner settings,
-    * union-only options) is declared to Slicer as an empty string, which Slicer leaves out, so the tool decides. */
-  bool unset_by_default = false;
-};
-
-/** Builders for typed options (the help's [default] is the value as printed). */
-OptionDoc integerOption (const std::string &name, double default_value, const std::string &help, double minimum,
-                         double maximum, bool unset_by_default = false);
-OptionDoc numberOption (const std::string &name, double default_value, const std::string &help, double minimum,
-                        double maximum, bool unset_by_default = false);
-OptionDoc choiceOption (const std::string &name, const std::string &default_value, const std::string &help,
-                        const std::vector<std::string> &choices, bool unset_by_default = false);
-
-/** Checks every given option's value (`arguments`, the program first) against its doc (integer, number, range,
-  * choice): throws ToolError naming the option, the value and what it must be. */
-void checkOptionValues (const std::vector<std::string> &arguments, const std::vector<OptionDoc> &docs);
-
-/** A number as the help prints defaults (shortest form: 0.005, 15000). */
-std::string num (double v);
 /** "-h", "-v", "-json", "-progress": options every tool has. */
 std::vector<OptionDoc> commonOptionDocs ();
 void printOptions (const std::vector<OptionDoc> &docs);
@@ -122,44 +78,12 @@ CommandLine::get<std::string> (const std::string &flag, std::string &value) cons
     value = *text;
 }
 
-/** What -h prints: `about`, then "Usage: <program> <line>" for each usage line, `notes` (if any), then every option
-  * with its default. */
-/** A positional argument, as 3D Slicer declares it (an index parameter). */
-struct ArgumentDoc
-{
-  std::string name, label, description;
-  std::string tag;         ///< the Slicer element: file, geometry, table
-  bool output = false;     ///< channel output (else input)
-  std::string extensions;  ///< fileExtensions, the first is what Slicer writes or reads: ".vtk,.ply"
-};
-
-/** What -h prints: `about`, then "Usage: <program> <line>" for each usage line, `notes` (if any), then every option
-  * with its default. With a `slicer_category`, --xml prints the 3D Slicer CLI-module description generated from the
-  * same options and `arguments`. */
-struct ToolHelp
-{
-  std::string about;
-  std::vector<std::string> usage;
-  std::string notes;
-  std::vector<OptionDoc> options;
-  std::string slicer_category = {};  ///< e.g. "Ultrasound.Surface reconstruction"; empty: no --xml
-  std::string slicer_title = {};
-  std::vector<ArgumentDoc> arguments = {};
-};
-
-/** The 3D Slicer CLI-module XML (SlicerExecutionModel's ModuleDescription) of a tool: index parameters from
-  * `help.arguments`, one parameter per option (boolean, integer, double, string-enumeration, string), with label,
-  * description, default, longflag (the option without its dash) and constraints where both bounds are finite. */
-std::string slicerModuleXml (const ToolHelp &help);
-
 /** The shape of every tool's main(): -h/--help (or no argument) prints the help (exit 0, or 1 without arguments);
   * --xml prints the Slicer description (tools that have one); "--name" is taken as "-name" for every documented
   * option (how Slicer passes flags); the arguments are read into a CommandLine against `help.options`; then `run`
   * runs and any exception becomes "<name>: error: <what>" on one line, exit 1. */
 int toolMain (int argc, char **argv, const char *name, const ToolHelp &help, int (*run) (const CommandLine &));
 
-/** The -space option of the tools that write models. */
-OptionDoc spaceOptionDoc ();
 
 /** Writes text to a temporary name, then renames. Throws ToolError. */
 void saveText (const std::string &path, const std::string &text);
@@ -196,5 +120,5 @@ private:
   std::map<std::string, double> phases_;
 };
 
-} // namespace tools
+} // namespace cli
 } // namespace pcl_neural_sdf

@@ -1,6 +1,6 @@
-// The command-line contract shared by the tools: typed option checks, Slicer's "--flag" form, and the 3D Slicer
-// CLI-module description (--xml) generated from the same option tables as -h.
-#include "tool_common.h"
+// What an option and a tool are (option_doc.h): the typed value checks, the builders of typed docs, and the 3D Slicer
+// CLI-module description (--xml) generated from the same docs as -h.
+#include <pcl_neural_sdf/cli/option_doc.h>
 
 #include <cctype>
 #include <cerrno>
@@ -10,7 +10,7 @@
 
 namespace pcl_neural_sdf
 {
-namespace tools
+namespace cli
 {
 namespace
 {
@@ -76,6 +76,14 @@ bounds (const OptionDoc &d)
   return s.str ();
 }
 } // namespace
+
+std::string
+num (double v)
+{
+  std::ostringstream o;
+  o << v;
+  return o.str ();
+}
 
 OptionDoc
 integerOption (const std::string &name, double default_value, const std::string &help, double minimum, double maximum,
@@ -217,5 +225,5 @@ slicerModuleXml (const ToolHelp &help)
   return x.str ();
 }
 
-} // namespace tools
+} // namespace cli
 } // namespace pcl_neural_sdf

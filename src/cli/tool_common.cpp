@@ -1,4 +1,4 @@
-#include "tool_common.h"
+#include <pcl_neural_sdf/cli/tool_common.h>
 
 #include <pcl_neural_sdf/io/atomic_file.h>
 
@@ -12,7 +12,7 @@
 
 namespace pcl_neural_sdf
 {
-namespace tools
+namespace cli
 {
 namespace
 {
@@ -92,14 +92,6 @@ toolMain (int argc, char **argv, const char *name, const ToolHelp &help, int (*r
     std::fprintf (stderr, "%s: error: %s\n", name, e.what ());
     return 1;
   }
-}
-
-std::string
-num (double v)
-{
-  std::ostringstream o;
-  o << v;
-  return o.str ();
 }
 
 std::vector<OptionDoc>
@@ -241,5 +233,5 @@ PhaseTimer::stop (const std::string &detail)
   return s;
 }
 
-} // namespace tools
+} // namespace cli
 } // namespace pcl_neural_sdf
