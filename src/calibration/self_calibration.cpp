@@ -82,33 +82,26 @@ change (const ImageToProbeParameters &a, const ImageToProbeParameters &b, int w,
     *centre_mm = (imageToFrame (ma, Eigen::Vector2d (0.5 * w, 0.5 * h)) - imageToFrame (mb, Eigen::Vector2d (0.5 * w, 0.5 * h))).norm ();
   deg = Eigen::AngleAxisd (rotation (b) * rotation (a).transpose ()).angle () * 180.0 / M_PI;
 }
-} // namespace
 
-SelfCalibrationResult
-refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPointCloud &mapper, const SelfCalibrationOptions &o)
+/** The frames of a sweep as the fit uses them: the poses alone (probe → output frame), each frame's selected pixels
+  * and the dilated bounding box of them, and the boundary pixels (selected with an unselected 4-neighbour inside the
+  * image: the image border is not the object's). */
+struct SweepPixels
 {
-  if (!(o.voxel_mm > 0) || o.rounds < 1 || o.icp_iterations < 1 || !(o.max_distance_mm > 0) || o.max_points < 10)
-    throw std::invalid_argument ("self-calibration: voxel and max distance must be > 0, rounds and iterations >= 1, "
-                                 "at least 10 points");
-  // The fit assumes the frames image one object: poses jumping metres apart cannot be right (and would span a grid
-  // of metres, rebuilt every round).
-  const std::string jumps = trackingJumps (seq);
-  if (!jumps.empty ())
-    throw std::invalid_argument ("self-calibration needs a continuous sweep: " + jumps);
-  SelfCalibrationResult res;
-  res.initial = mapper.getImageToProbe ();
-  if (!isRigid (res.initial, true))
-    throw std::invalid_argument ("self-calibration: the initial ImageToProbe is degenerate");
-
-  // The poses alone (probe → output frame) and each frame's selected pixels; boundary = selected with an unselected
-  // 4-neighbour inside the image (the image border is not the object's).
-  MaskToPointCloud pose_only = mapper;
-  pose_only.setImageToProbe (Eigen::Matrix4d::Identity ());
   std::vector<Eigen::Matrix4d> poses;
   std::vector<double> times;
   std::vector<std::vector<Eigen::Vector2d>> pixels;
+  std::vector<Eigen::Vector4i> regions;  ///< per frame: (x0, y0, x1, y1)
   std::vector<BoundaryPoint> boundary;
-  std::vector<Eigen::Vector4i> regions;  ///< per frame: the selected pixels' bounding box (x0, y0, x1, y1), dilated
+  std::size_t mask_points = 0;
+};
+
+SweepPixels
+sweepPixels (const TrackedSequence &seq, const MaskToPointCloud &mapper, const Eigen::Matrix4d &initial, double margin_mm)
+{
+  MaskToPointCloud pose_only = mapper;
+  pose_only.setImageToProbe (Eigen::Matrix4d::Identity ());
+  SweepPixels s;
   const int w = seq.width, h = seq.height;
   for (std::size_t i = 0; i < seq.frames.size (); i += std::size_t (mapper.getFrameInterval ()))
   {
@@ -130,21 +123,184 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
         const bool edge = (x > 0 && !sel[std::size_t (y) * w + x - 1]) || (x + 1 < w && !sel[std::size_t (y) * w + x + 1]) ||
                           (y > 0 && !sel[std::size_t (y - 1) * w + x]) || (y + 1 < h && !sel[std::size_t (y + 1) * w + x]);
         if (edge)
-          boundary.push_back ({Eigen::Vector2d (x, y), poses.size ()});
+          s.boundary.push_back ({Eigen::Vector2d (x, y), s.poses.size ()});
       }
-    res.mask_points += px.size ();
-    regions.push_back (voteRegion (px, w, h, res.initial, o.max_distance_mm));
-    poses.push_back (pose);
-    times.push_back (f.timestamp);
-    pixels.push_back (std::move (px));
+    s.mask_points += px.size ();
+    s.regions.push_back (voteRegion (px, w, h, initial, margin_mm));
+    s.poses.push_back (pose);
+    s.times.push_back (f.timestamp);
+    s.pixels.push_back (std::move (px));
   }
-  res.frames = poses.size ();
-  res.boundary_points = boundary.size ();
-  if (poses.empty ())
+  return s;
+}
+
+/** A seeded random subset of at most `n` points, kept in frame order. */
+void
+keepSeededSubset (std::vector<BoundaryPoint> &points, std::size_t n, std::uint64_t seed)
+{
+  if (points.size () <= n)
+    return;
+  std::mt19937_64 rng (seed);
+  std::vector<std::size_t> idx (points.size ());
+  std::iota (idx.begin (), idx.end (), 0);
+  std::shuffle (idx.begin (), idx.end (), rng);
+  idx.resize (n);
+  std::sort (idx.begin (), idx.end ());
+  std::vector<BoundaryPoint> kept;
+  for (std::size_t i : idx)
+    kept.push_back (points[i]);
+  points.swap (kept);
+}
+
+/** The alternation's two halves for one sweep: the surface of a calibration, and the point-to-plane fit of the
+  * calibration to a surface. With a temporal offset the poses move along their velocities (`setOffset`). */
+class SelfConsistency
+{
+public:
+  SelfConsistency (const SweepPixels &sweep, const SelfCalibrationOptions &o)
+    : s_ (sweep), o_ (o),
+      velocity_ (o.estimate_time_offset ? detail::poseVelocities (sweep.poses, sweep.times, std::max (1, o.velocity_window))
+                                        : std::vector<detail::PoseVelocity> (sweep.poses.size ())),
+      current_ (sweep.poses), x_ (sweep.boundary.size (), 3)
+  {
+    iso_.setHoleFillingRadius (o.hole_radius);
+    iso_.setGaussianSigma (o.sigma);
+  }
+
+  void setOffset (double dt)
+  {
+    for (std::size_t f = 0; f < s_.poses.size (); ++f)
+      current_[f] = detail::shiftedPose (s_.poses[f], velocity_[f], dt);
+  }
+
+  /** The majority vote of the frames. A voxel is inside when more than half of the pixels that fall into it (over
+    * every frame whose image plane passes through it) are mask pixels. With a wrong calibration the views disagree
+    * and this surface lies between them, so the fit pulls them together; the union of the masks (the ISO-surface
+    * baseline) would be their envelope, and fitting to it pulls the views apart (measured: the corner error grew
+    * from 5 to 18 mm). */
+  pcl::PolygonMesh surface (const ImageToProbeParameters &p) const
+  {
+    const Eigen::Matrix4d m = p.matrix ();
+    std::vector<Eigen::Matrix4d> a (s_.poses.size ());
+    for (std::size_t f = 0; f < s_.poses.size (); ++f)
+      a[f] = current_[f] * m;
+    const OccupancyVolume v = majorityVoteOccupancy (a, s_.pixels, s_.regions, o_.voxel_mm);
+    pcl::PolygonMesh mesh;
+    iso_.reconstruct (v, mesh);
+    return mesh;
+  }
+
+  /** The self-consistency measure J: the mean distance of the boundary points to the surface, each capped at
+    * max_distance (a truncated loss: moving points out of reach cannot lower it); and the inlier count. */
+  double evaluate (const ImageToProbeParameters &p, const PointToSurfaceDistance &dist, std::size_t &inliers)
+  {
+    mapBoundary (p);
+    dist.closestPoints (x_, q_, n_);
+    double sum = 0;
+    inliers = 0;
+    for (Eigen::Index i = 0; i < x_.rows (); ++i)
+    {
+      const double d = (x_.row (i) - q_.row (i)).norm ();
+      inliers += d <= o_.max_distance_mm;
+      sum += std::min (d, o_.max_distance_mm);
+    }
+    return sum / double (x_.rows ());
+  }
+
+  /** Point-to-plane ICP of the calibration (and the offset) on `dist`'s surface, closest points renewed each
+    * iteration. */
+  void fit (const PointToSurfaceDistance &dist, double shear, ImageToProbeParameters &p, double &dt)
+  {
+    for (int it = 0; it < o_.icp_iterations; ++it)
+    {
+      setOffset (dt);
+      mapBoundary (p);
+      dist.closestPoints (x_, q_, n_);
+      ceres::Problem problem;
+      std::size_t used = 0;
+      for (std::size_t i = 0; i < s_.boundary.size (); ++i)
+      {
+        if ((x_.row (i) - q_.row (i)).norm () > o_.max_distance_mm || n_.row (i).squaredNorm () == 0)
+          continue;
+        const std::size_t f = s_.boundary[i].frame;
+        auto *cost = new ceres::AutoDiffCostFunction<SurfacePlaneResidual, 1, 3, 3, 2, 1> (new SurfacePlaneResidual{
+            s_.boundary[i].pixel, s_.poses[f], velocity_[f], q_.row (i).transpose (), n_.row (i).transpose (), shear});
+        problem.AddResidualBlock (cost, o_.robust_scale_mm > 0 ? new ceres::HuberLoss (o_.robust_scale_mm) : nullptr,
+                                  p.angle_axis.data (), p.translation.data (), p.scale.data (), &dt);
+        ++used;
+      }
+      if (used < 10)
+        throw std::invalid_argument ("self-calibration: fewer than 10 boundary points lie within " +
+                                     std::to_string (o_.max_distance_mm) + " mm of the reconstructed surface");
+      if (!o_.estimate_scale)
+        problem.SetParameterBlockConstant (p.scale.data ());
+      if (!o_.estimate_time_offset)
+        problem.SetParameterBlockConstant (&dt);
+      detail::solveCalibration (problem, o_.max_ceres_iterations, "self-calibration");
+    }
+  }
+
+private:
+  void mapBoundary (const ImageToProbeParameters &p)
+  {
+    const Eigen::Matrix4d m = p.matrix ();
+    for (std::size_t i = 0; i < s_.boundary.size (); ++i)
+      x_.row (i) = imageToFrame (current_[s_.boundary[i].frame] * m, s_.boundary[i].pixel).transpose ();
+  }
+
+  const SweepPixels &s_;
+  const SelfCalibrationOptions &o_;
+  std::vector<detail::PoseVelocity> velocity_;
+  std::vector<Eigen::Matrix4d> current_;  ///< the poses at the offset in use
+  OccupancyIsoSurface iso_;
+  Eigen::MatrixX3d x_, q_, n_;            ///< mapped boundary points, their closest surface points and normals
+};
+
+/** The surface of a calibration with its distance query (built once per accepted surface, used by the next fit). */
+struct Surface
+{
+  pcl::PolygonMesh mesh;
+  std::unique_ptr<PointToSurfaceDistance> distance;
+  double j = 0;
+  std::size_t inliers = 0;
+};
+
+Surface
+surfaceOf (SelfConsistency &sc, const ImageToProbeParameters &p)
+{
+  Surface s;
+  s.mesh = sc.surface (p);
+  s.distance = std::make_unique<PointToSurfaceDistance> (s.mesh);
+  s.j = sc.evaluate (p, *s.distance, s.inliers);
+  return s;
+}
+} // namespace
+
+SelfCalibrationResult
+refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPointCloud &mapper, const SelfCalibrationOptions &o)
+{
+  if (!(o.voxel_mm > 0) || o.rounds < 1 || o.icp_iterations < 1 || !(o.max_distance_mm > 0) || o.max_points < 10)
+    throw std::invalid_argument ("self-calibration: voxel and max distance must be > 0, rounds and iterations >= 1, "
+                                 "at least 10 points");
+  // The fit assumes the frames image one object: poses jumping metres apart cannot be right (and would span a grid
+  // of metres, rebuilt every round).
+  const std::string jumps = trackingJumps (seq);
+  if (!jumps.empty ())
+    throw std::invalid_argument ("self-calibration needs a continuous sweep: " + jumps);
+  SelfCalibrationResult res;
+  res.initial = mapper.getImageToProbe ();
+  if (!isRigid (res.initial, true))
+    throw std::invalid_argument ("self-calibration: the initial ImageToProbe is degenerate");
+
+  SweepPixels sweep = sweepPixels (seq, mapper, res.initial, o.max_distance_mm);
+  res.mask_points = sweep.mask_points;
+  res.frames = sweep.poses.size ();
+  res.boundary_points = sweep.boundary.size ();
+  if (sweep.poses.empty ())
     throw std::invalid_argument ("self-calibration: no frame has usable transforms");
-  if (boundary.size () < 10)
+  if (sweep.boundary.size () < 10)
     throw std::invalid_argument ("self-calibration: the masks have no boundary (empty masks?)");
-  res.orientation_spread_deg = orientationSpreadDeg (poses);
+  res.orientation_spread_deg = orientationSpreadDeg (sweep.poses);
   if (res.orientation_spread_deg < o.min_orientation_spread_deg)
   {
     res.poorly_conditioned = true;
@@ -153,119 +309,23 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
                             "): a calibration error along it moves every frame alike and cannot be seen from the scan; "
                             "sweep from several directions";
   }
-  if (boundary.size () > o.max_points)  // a seeded random subset, kept in frame order
-  {
-    std::mt19937_64 rng (o.seed);
-    std::vector<std::size_t> idx (boundary.size ());
-    std::iota (idx.begin (), idx.end (), 0);
-    std::shuffle (idx.begin (), idx.end (), rng);
-    idx.resize (o.max_points);
-    std::sort (idx.begin (), idx.end ());
-    std::vector<BoundaryPoint> kept;
-    for (std::size_t i : idx)
-      kept.push_back (boundary[i]);
-    boundary.swap (kept);
-  }
+  keepSeededSubset (sweep.boundary, o.max_points, o.seed);
 
-  // With a temporal offset the poses move along their velocities; `current` holds them for the offset in use.
-  const std::vector<detail::PoseVelocity> velocity = o.estimate_time_offset ? detail::poseVelocities (poses, times, std::max (1, o.velocity_window))
-                                                                    : std::vector<detail::PoseVelocity> (poses.size ());
-  std::vector<Eigen::Matrix4d> current = poses;
-  auto setOffset = [&] (double dt) {
-    for (std::size_t f = 0; f < poses.size (); ++f)
-      current[f] = detail::shiftedPose (poses[f], velocity[f], dt);
-  };
-
-  // The surface of a calibration: the majority vote of the frames. A voxel is inside when more than half of the
-  // pixels that fall into it (over every frame whose image plane passes through it) are mask pixels. With a wrong
-  // calibration the views disagree and this surface lies between them, so the fit pulls them together; the union
-  // of the masks (the ISO-surface baseline) would be their envelope, and fitting to it pulls the views apart
-  // (measured: the corner error grew from 5 to 18 mm).
-  OccupancyIsoSurface iso;
-  iso.setHoleFillingRadius (o.hole_radius);
-  iso.setGaussianSigma (o.sigma);
-  auto surface = [&] (const ImageToProbeParameters &p) {
-    const Eigen::Matrix4d m = p.matrix ();
-    std::vector<Eigen::Matrix4d> a (poses.size ());
-    for (std::size_t f = 0; f < poses.size (); ++f)
-      a[f] = current[f] * m;
-    const OccupancyVolume v = majorityVoteOccupancy (a, pixels, regions, o.voxel_mm);
-    pcl::PolygonMesh mesh;
-    iso.reconstruct (v, mesh);
-    return mesh;
-  };
-  Eigen::MatrixX3d x (boundary.size (), 3), q, n;
-  auto mapBoundary = [&] (const ImageToProbeParameters &p) {
-    const Eigen::Matrix4d m = p.matrix ();
-    for (std::size_t i = 0; i < boundary.size (); ++i)
-      x.row (i) = imageToFrame (current[boundary[i].frame] * m, boundary[i].pixel).transpose ();
-  };
-  // The self-consistency measure J: the mean distance of the boundary points to the surface, each capped at
-  // max_distance (a truncated loss: moving points out of reach cannot lower it); and the inlier count.
-  auto consistency = [&] (std::size_t &inliers) {
-    double sum = 0;
-    inliers = 0;
-    for (Eigen::Index i = 0; i < x.rows (); ++i)
-    {
-      const double d = (x.row (i) - q.row (i)).norm ();
-      inliers += d <= o.max_distance_mm;
-      sum += std::min (d, o.max_distance_mm);
-    }
-    return sum / double (x.rows ());
-  };
-  auto evaluate = [&] (const ImageToProbeParameters &p, const PointToSurfaceDistance &dist, std::size_t &inliers) {
-    mapBoundary (p);
-    dist.closestPoints (x, q, n);
-    return consistency (inliers);
-  };
-
+  SelfConsistency sc (sweep, o);
   res.initial_parameters = ImageToProbeParameters::fromMatrix (res.initial, true);
   ImageToProbeParameters p = res.initial_parameters;
-  const double shear = p.shear;
   double dt = 0;
-  pcl::PolygonMesh mesh = surface (p);
-  auto dist = std::make_unique<PointToSurfaceDistance> (mesh);  // built once per accepted surface, used by the next fit
-  std::size_t inliers = 0;
-  double j = evaluate (p, *dist, inliers);
-  res.residual_before_mm = j;
+  Surface current = surfaceOf (sc, p);
+  res.residual_before_mm = current.j;
   for (int round = 0; round < o.rounds; ++round)
   {
-    // (1) Point-to-plane ICP of the calibration on the current surface (closest points renewed each iteration).
     SelfCalibrationRound r;
-    r.points = inliers;
-    r.residual_mm = j;
+    r.points = current.inliers;
+    r.residual_mm = current.j;
     ImageToProbeParameters fit = p;
     double fit_dt = dt;
-    {
-      for (int it = 0; it < o.icp_iterations; ++it)
-      {
-        setOffset (fit_dt);
-        mapBoundary (fit);
-        dist->closestPoints (x, q, n);
-        ceres::Problem problem;
-        std::size_t used = 0;
-        for (std::size_t i = 0; i < boundary.size (); ++i)
-        {
-          if ((x.row (i) - q.row (i)).norm () > o.max_distance_mm || n.row (i).squaredNorm () == 0)
-            continue;
-          const std::size_t f = boundary[i].frame;
-          auto *cost = new ceres::AutoDiffCostFunction<SurfacePlaneResidual, 1, 3, 3, 2, 1> (new SurfacePlaneResidual{
-              boundary[i].pixel, poses[f], velocity[f], q.row (i).transpose (), n.row (i).transpose (), shear});
-          problem.AddResidualBlock (cost, o.robust_scale_mm > 0 ? new ceres::HuberLoss (o.robust_scale_mm) : nullptr,
-                                    fit.angle_axis.data (), fit.translation.data (), fit.scale.data (), &fit_dt);
-          ++used;
-        }
-        if (used < 10)
-          throw std::invalid_argument ("self-calibration: fewer than 10 boundary points lie within " +
-                                       std::to_string (o.max_distance_mm) + " mm of the reconstructed surface");
-        if (!o.estimate_scale)
-          problem.SetParameterBlockConstant (fit.scale.data ());
-        if (!o.estimate_time_offset)
-          problem.SetParameterBlockConstant (&fit_dt);
-        detail::solveCalibration (problem, o.max_ceres_iterations, "self-calibration");
-      }
-    }
-    // (2) The surface moves with the calibration, and a fit to a biased surface (voxels, smoothing) can drift: a step
+    sc.fit (*current.distance, res.initial_parameters.shear, fit, fit_dt);
+    // The surface moves with the calibration, and a fit to a biased surface (voxels, smoothing) can drift: a step
     // counts only if the sweep then agrees better with its own new surface (J falls); else half the step, twice.
     bool accepted = false;
     double step = 1.0;
@@ -278,42 +338,37 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
       t.translation += step * (fit.translation - p.translation);
       t.scale += step * (fit.scale - p.scale);
       const double tdt = dt + step * (fit_dt - dt);
-      setOffset (tdt);
-      pcl::PolygonMesh m = surface (t);
-      auto d = std::make_unique<PointToSurfaceDistance> (m);
-      std::size_t in = 0;
-      const double jt = evaluate (t, *d, in);
-      if (jt < j)
+      sc.setOffset (tdt);
+      Surface trial_surface = surfaceOf (sc, t);
+      if (trial_surface.j < current.j)
       {
         accepted = true;
         p = t;
         dt = tdt;
-        mesh = std::move (m);
-        dist = std::move (d);
-        j = jt;
-        inliers = in;
+        current = std::move (trial_surface);
       }
     }
-    setOffset (dt);  // the accepted offset (the trials moved it)
-    r.residual_after_mm = j;
+    sc.setOffset (dt);  // the accepted offset (the trials moved it)
+    r.residual_after_mm = current.j;
     r.step = accepted ? 2 * step : 0.0;
-    change (before, p, w, h, r.corner_change_mm, r.rotation_change_deg);
-    res.rounds.push_back (r);
     r.time_offset_s = dt;
+    change (before, p, seq.width, seq.height, r.corner_change_mm, r.rotation_change_deg);
+    res.rounds.push_back (r);
     if (!accepted || (r.corner_change_mm < o.tolerance_mm && std::abs (dt - dt_before) < 1e-3))
     {
       res.converged = true;
       break;
     }
   }
-  res.surface = mesh;
-  res.residual_after_mm = j;
+  res.surface = current.mesh;
+  res.residual_after_mm = current.j;
   res.time_offset_s = dt;
   res.refined = p;
   res.image_to_probe = p.matrix ();
   // The image z column maps no pixel, but configs carry it: keep the initial one, turned with the rotation change.
   res.image_to_probe.block<3, 1> (0, 2) = rotation (p) * rotation (res.initial_parameters).transpose () * res.initial.block<3, 1> (0, 2);
-  change (res.initial_parameters, p, w, h, res.corner_change_mm, res.rotation_change_deg, &res.centre_change_mm);
+  change (res.initial_parameters, p, seq.width, seq.height, res.corner_change_mm, res.rotation_change_deg,
+          &res.centre_change_mm);
   return res;
 }
 

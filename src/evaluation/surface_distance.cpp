@@ -381,14 +381,30 @@ PointToSurfaceDistance::closestPoints (const Eigen::MatrixX3d &points, Eigen::Ma
       int sub_id;
       m.locator->FindClosestPoint (x, c, cell, cell_id, sub_id, d2);
       closest.row (i) << c[0], c[1], c[2];
+      // Where the closest point is on an edge or a vertex, several triangles are as close and VTK's locator (its cell
+      // order comes from a parallel sort) names any of them, so the fit's tangent plane changed from run to run: the
+      // normal is the mean of the unit normals of all of them (the mesh's pseudo-normal there), summed in index order.
+      const Eigen::Vector3d p (x[0], x[1], x[2]);
+      const double tie = std::sqrt (d2) * (1 + 1e-9) + 1e-12;
+      const auto cxyz = m.cellOf (Eigen::Vector3d (c[0], c[1], c[2]));
+      const std::size_t cc = m.index (cxyz[0], cxyz[1], cxyz[2]);
       Eigen::Vector3d nrm = Eigen::Vector3d::Zero ();
-      if (cell_id >= 0 && std::size_t (cell_id) < m.tris.size ())
+      for (std::uint32_t k = m.cell_start[cc]; k < m.cell_start[cc + 1]; ++k)
+      {
+        const auto &t = m.tris[m.cell_tris[k]];
+        if (pointTriangleDistance (p, m.v[t[0]], m.v[t[1]], m.v[t[2]]) > tie)
+          continue;
+        const Eigen::Vector3d fn = (m.v[t[1]] - m.v[t[0]]).cross (m.v[t[2]] - m.v[t[0]]);
+        if (fn.norm () > 0)
+          nrm += fn.normalized ();
+      }
+      if (nrm.norm () == 0 && cell_id >= 0 && std::size_t (cell_id) < m.tris.size ())  // not found in the cell: VTK's
       {
         const auto &t = m.tris[std::size_t (cell_id)];
         nrm = (m.v[t[1]] - m.v[t[0]]).cross (m.v[t[2]] - m.v[t[0]]);
-        const double len = nrm.norm ();
-        nrm = len > 0 ? Eigen::Vector3d (nrm / len) : Eigen::Vector3d::Zero ();
       }
+      const double len = nrm.norm ();
+      nrm = len > 0 ? Eigen::Vector3d (nrm / len) : Eigen::Vector3d::Zero ();
       normals.row (i) = nrm.transpose ();
     }
   }

@@ -130,17 +130,17 @@ binaryValue (const char *p, const std::string &t, bool big_endian)
     return std::memcpy (&f32, b, 4), double (f32);
   return std::memcpy (&f64, b, 8), f64;
 }
-} // namespace
-
-std::uint64_t
-checkPlyFile (const std::string &path)
+/** A PLY header as declared: its format and its elements with their properties. */
+struct PlyHeader
 {
-  const std::uint64_t size = fileSize (path);
-  const std::string data = readAll (path);
-  if (data.size () != size)
-    fail (path, "could not be read whole");
-  // ---- header ----
-  std::size_t pos = 0;
+  std::string format;
+  std::vector<PlyElement> elements;
+};
+
+/** The header, checked line by line (what VTK's and PCL's header parsers would misread); `pos` is left at the body. */
+PlyHeader
+readPlyHeader (const std::string &path, const std::string &data, std::size_t &pos)
+{
   auto nextLine = [&] () -> std::string {
     const std::size_t eol = data.find ('\n', pos);
     if (eol == std::string::npos)
@@ -156,8 +156,9 @@ checkPlyFile (const std::string &path)
   };
   if (nextLine () != "ply")
     fail (path, "not a PLY file (no 'ply' magic line)");
-  std::string format;
-  std::vector<PlyElement> elements;
+  PlyHeader h;
+  std::string &format = h.format;
+  std::vector<PlyElement> &elements = h.elements;
   for (int lines = 0;; ++lines)
   {
     if (lines > 10000)
@@ -226,6 +227,13 @@ checkPlyFile (const std::string &path)
       fail (path, "PLY element " + printable (e.name) + " has no properties");
   if (format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian")
     fail (path, "unknown PLY format '" + printable (format) + "'");
+  return h;
+}
+
+/** The vertex count, once the vertex and face elements are what PCL's and VTK's readers assume. */
+std::uint64_t
+checkPlyElements (const std::string &path, const std::vector<PlyElement> &elements)
+{
   // PCL's and VTK's readers index the x, y, z of a "vertex" element without looking whether there is one.
   const PlyElement *vertex_element = nullptr;
   for (const auto &e : elements)
@@ -258,8 +266,16 @@ checkPlyFile (const std::string &path)
     if (lists != 1)
       fail (path, "PLY face element needs one vertex_indices list, has " + std::to_string (lists));
   }
-  // ---- body: every element walked; the bytes (or words) a header claims must be there ----
-  const bool ascii = format == "ascii", big = format == "binary_big_endian";
+  return vertices;
+}
+
+/** The bytes (or words) the header claims must be there, and ASCII data must be text. */
+void
+checkPlyBodySize (const std::string &path, const std::string &data, std::size_t pos, const PlyHeader &h)
+{
+  const std::uint64_t size = data.size ();
+  const std::vector<PlyElement> &elements = h.elements;
+  const bool ascii = h.format == "ascii";
   std::uint64_t minimum = 0;
   for (const auto &e : elements)
   {
@@ -281,6 +297,14 @@ checkPlyFile (const std::string &path)
       if ((u < 0x20 && u != '\n' && u != '\r' && u != '\t') || u > 0x7e)
         fail (path, "ASCII PLY data holds a binary byte at offset " + std::to_string (c - data.data ()));
     }
+}
+
+/** Every element walked: list counts sane, faces of at least 3 vertices that exist, one element per ASCII line. */
+void
+walkPlyBody (const std::string &path, const std::string &data, std::size_t pos, const PlyHeader &h, std::uint64_t vertices)
+{
+  const bool ascii = h.format == "ascii", big = h.format == "binary_big_endian";
+  const char *p = data.data () + pos, *end = data.data () + data.size ();
   // ASCII PLY is read a line per element (VTK's and PCL's readers): a value is looked for on the element's line only.
   auto blank = [] (char c) { return c == ' ' || c == '\t' || c == '\r'; };
   auto word = [&] (const std::string &what) -> double {
@@ -307,7 +331,7 @@ checkPlyFile (const std::string &path)
     p += n;
     return v;
   };
-  for (const auto &e : elements)
+  for (const auto &e : h.elements)
     for (std::uint64_t i = 0; i < e.count; ++i)
     {
       if (ascii)  // one line per element: VTK's reader takes a blank line for an element of no words and parses
@@ -353,6 +377,21 @@ checkPlyFile (const std::string &path)
       if (p < end)
         ++p;  // the line's end
     }
+}
+} // namespace
+
+std::uint64_t
+checkPlyFile (const std::string &path)
+{
+  const std::uint64_t size = fileSize (path);
+  const std::string data = readAll (path);
+  if (data.size () != size)
+    fail (path, "could not be read whole");
+  std::size_t pos = 0;
+  const PlyHeader h = readPlyHeader (path, data, pos);
+  const std::uint64_t vertices = checkPlyElements (path, h.elements);
+  checkPlyBodySize (path, data, pos, h);
+  walkPlyBody (path, data, pos, h, vertices);
   return vertices;
 }
 

@@ -119,6 +119,82 @@ disc (std::vector<std::uint8_t> &px, int w, int h, int cx, int cy, double r, std
       if ((x - cx) * (x - cx) + (y - cy) * (y - cy) <= r * r)
         px[std::size_t (y) * w + x] = value;
 }
+
+/** The phantom (moved by `offset`) cut by the image plane: 1 where its SDF plus the boundary jitter is negative.
+  * Pixels mapping outside the phantom's box (`lo`, `hi`, moved) plus 2 mm are skipped. */
+std::vector<std::uint8_t>
+phantomMask (const Phantom &phantom, const Eigen::Matrix4d &image_to_tracker, int W, int H, const V &lo, const V &hi,
+             const V &offset, const SmoothNoise &jitter)
+{
+  std::vector<std::uint8_t> pixels (std::size_t (W) * H, 0);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x)
+    {
+      const V p = imageToFrame (image_to_tracker, Eigen::Vector2d (x, y));
+      if ((p.array () < lo.array () - 2.0).any () || (p.array () > hi.array () + 2.0).any ())
+        continue;
+      if (phantom.sdf (p - offset) + jitter (p) < 0)
+        pixels[std::size_t (y) * W + x] = 1;
+    }
+  return pixels;
+}
+
+/** An acoustic shadow: in each column, mask pixels deeper than `depth_mm` below the first one are lost. */
+void
+castShadow (std::vector<std::uint8_t> &pixels, int W, int H, double spacing_mm, double depth_mm)
+{
+  for (int x = 0; x < W; ++x)
+  {
+    int first = -1;
+    for (int y = 0; y < H; ++y)
+    {
+      auto &v = pixels[std::size_t (y) * W + x];
+      if (v && first < 0)
+        first = y;
+      if (first >= 0 && (y - first) * spacing_mm > depth_mm)
+        v = 0;
+    }
+  }
+}
+
+/** `holes` dropout discs (radius in pixels) cleared around random mask pixels, then `specks` false-positive discs set
+  * at random background pixels. */
+void
+addDropoutAndSpeckle (std::vector<std::uint8_t> &pixels, int W, int H, int holes, int specks, double hole_r,
+                      double speck_r, std::mt19937_64 &rng)
+{
+  std::uniform_real_distribution<double> uni (0.0, 1.0);
+  std::vector<std::pair<int, int>> inside;
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x)
+      if (pixels[std::size_t (y) * W + x])
+        inside.emplace_back (x, y);
+  for (int i = 0; i < holes && !inside.empty (); ++i)
+  {
+    const auto &cxy = inside[std::size_t (uni (rng) * inside.size ()) % inside.size ()];
+    disc (pixels, W, H, cxy.first, cxy.second, hole_r, 0);
+  }
+  for (int i = 0; i < specks; ++i)
+  {
+    const int x = int (uni (rng) * W), y = int (uni (rng) * H);
+    if (!pixels[std::size_t (y) * W + x])
+      disc (pixels, W, H, x, y, speck_r, 1);
+  }
+}
+
+/** `mesh` moved by `offset` (mm). */
+pcl::PolygonMesh
+translatedMesh (const pcl::PolygonMesh &mesh, const V &offset)
+{
+  TriangleMesh moved = TriangleMesh::fromPolygonMesh (mesh);
+  for (auto &p : moved.vertices)
+  {
+    p.x += float (offset.x ());
+    p.y += float (offset.y ());
+    p.z += float (offset.z ());
+  }
+  return moved.toPolygonMesh (mesh.header);
+}
 } // namespace
 
 SweepCorruption
@@ -222,47 +298,11 @@ simulateSweep (const Phantom &phantom, const SweepSettings &s)
     const Eigen::Matrix4d noise = randomPerturbation (rng, c.tracking_noise_mm, c.tracking_noise_deg);
 
     TrackedFrame fr;
-    fr.pixels.assign (std::size_t (W) * H, 0);
-    const Eigen::Matrix4d i2t = p2t * mc;
-    for (int y = 0; y < H; ++y)
-      for (int x = 0; x < W; ++x)
-      {
-        const V p = imageToFrame (i2t, Eigen::Vector2d (x, y));
-        if ((p.array () < lo.array () - 2.0).any () || (p.array () > hi.array () + 2.0).any ())
-          continue;
-        if (phantom.sdf (p - s.phantom_offset_mm) + jitter (p) < 0)
-          fr.pixels[std::size_t (y) * W + x] = 1;
-      }
+    fr.pixels = phantomMask (phantom, p2t * mc, W, H, lo, hi, s.phantom_offset_mm, jitter);
     if (c.shadow_depth_mm > 0)
-      for (int x = 0; x < W; ++x)
-      {
-        int first = -1;
-        for (int y = 0; y < H; ++y)
-        {
-          auto &v = fr.pixels[std::size_t (y) * W + x];
-          if (v && first < 0)
-            first = y;
-          if (first >= 0 && (y - first) * sp > c.shadow_depth_mm)
-            v = 0;
-        }
-      }
-    std::vector<std::pair<int, int>> inside;
-    for (int y = 0; y < H; ++y)
-      for (int x = 0; x < W; ++x)
-        if (fr.pixels[std::size_t (y) * W + x])
-          inside.emplace_back (x, y);
+      castShadow (fr.pixels, W, H, sp, c.shadow_depth_mm);
     const int nh = holes (rng), ns = specks (rng);
-    for (int i = 0; i < nh && !inside.empty (); ++i)
-    {
-      const auto &cxy = inside[std::size_t (uni (rng) * inside.size ()) % inside.size ()];
-      disc (fr.pixels, W, H, cxy.first, cxy.second, hole_r, 0);
-    }
-    for (int i = 0; i < ns; ++i)
-    {
-      const int x = int (uni (rng) * W), y = int (uni (rng) * H);
-      if (!fr.pixels[std::size_t (y) * W + x])
-        disc (fr.pixels, W, H, x, y, speck_r, 1);
-    }
+    addDropoutAndSpeckle (fr.pixels, W, H, nh, ns, hole_r, speck_r, rng);
     if (dropped)
     {
       ++out.dropped_frames;
@@ -277,15 +317,7 @@ simulateSweep (const Phantom &phantom, const SweepSettings &s)
     out.probe_to_tracker_true.push_back (p2t);
   }
 
-  const pcl::PolygonMesh truth = phantom.groundTruthMesh (0.25);
-  TriangleMesh moved = TriangleMesh::fromPolygonMesh (truth);
-  for (auto &p : moved.vertices)
-  {
-    p.x += float (s.phantom_offset_mm.x ());
-    p.y += float (s.phantom_offset_mm.y ());
-    p.z += float (s.phantom_offset_mm.z ());
-  }
-  out.ground_truth = moved.toPolygonMesh (truth.header);
+  out.ground_truth = translatedMesh (phantom.groundTruthMesh (0.25), s.phantom_offset_mm);
   if (out.sequence.frames.empty ())
     throw std::invalid_argument ("sweep simulation: every frame was dropped (dropped-frame probability " +
                                  std::to_string (s.corruption.dropped_frame_probability) + ")");

@@ -772,6 +772,21 @@ TEST (SelfCalibration, MultiViewSweepReducesCalibrationErrorAndChamferDistance)
                r.orientation_spread_deg);
 }
 
+TEST (SelfCalibration, TheSameSweepGivesTheSameCalibration)
+{
+  // Deterministic to the bit, whatever the threads (VTK's locator named any of the triangles at an edge; the normal of
+  // the fit's tangent plane is now theirs in index order).
+  const SimulatedSweep sw = multiViewSweep ({{0, 30}, {90, -30}}, 1.5, 1.5);
+  const MaskToPointCloud mapper = reportedCalibration (sw);
+  const SelfCalibrationResult a = refineCalibrationBySelfConsistency (sw.sequence, mapper, sweepOptions (3));
+  const SelfCalibrationResult b = refineCalibrationBySelfConsistency (sw.sequence, mapper, sweepOptions (3));
+  EXPECT_EQ (a.image_to_probe, b.image_to_probe);
+  EXPECT_EQ (a.residual_after_mm, b.residual_after_mm);
+  ASSERT_EQ (a.rounds.size (), b.rounds.size ());
+  for (std::size_t i = 0; i < a.rounds.size (); ++i)
+    EXPECT_EQ (a.rounds[i].points, b.rounds[i].points);
+}
+
 TEST (SelfCalibration, TemporalOffsetIsRecoveredInsteadOfBentIntoTheCalibration)
 {
   // The tracker lags 80 ms (1.6 mm of probe travel at 20 mm/s); the calibration itself is right.

@@ -134,3 +134,39 @@ TEST (SurfaceDistance, BoundedSearchIsExact)
   for (Eigen::Index i = 0; i < q.rows (); i += 50)
     EXPECT_NEAR (exact[i], std::fabs (q.row (i).norm () - 10.0), 0.02);
 }
+
+TEST (SurfaceDistance, ClosestPointNormalsOnFacesEdgesAndCornersAreTheirs)
+{
+  // The cube [0, 1]³, two outward triangles a face; each edge of a face lies in one of its triangles.
+  TriangleMesh cube;
+  for (int i = 0; i < 8; ++i)
+    cube.vertices.push_back (pcl::PointXYZ (float (i & 1), float ((i >> 1) & 1), float ((i >> 2) & 1)));
+  const std::uint32_t quads[6][4] = {{0, 2, 3, 1}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 4, 6, 2}, {1, 3, 7, 5}};
+  for (const auto &q : quads)
+  {
+    cube.faces.push_back ({q[0], q[1], q[2]});
+    cube.faces.push_back ({q[0], q[2], q[3]});
+  }
+  const PointToSurfaceDistance d (cube.toPolygonMesh ());
+  Eigen::MatrixX3d x (3, 3), q, n;
+  x.row (0) << 0.3, 0.6, 1.5;   // above the top face
+  x.row (1) << 1.5, 1.5, 0.4;   // off the edge x = y = 1
+  x.row (2) << 2.0, -1.0, 2.0;  // off the corner (1, 0, 1)
+  d.closestPoints (x, q, n);
+  EXPECT_NEAR ((q.row (0) - Eigen::RowVector3d (0.3, 0.6, 1.0)).norm (), 0.0, 1e-9);
+  EXPECT_NEAR ((n.row (0) - Eigen::RowVector3d (0, 0, 1)).norm (), 0.0, 1e-9);
+  EXPECT_NEAR ((q.row (1) - Eigen::RowVector3d (1, 1, 0.4)).norm (), 0.0, 1e-9);
+  EXPECT_NEAR ((n.row (1) - Eigen::RowVector3d (1, 1, 0).normalized ()).norm (), 0.0, 1e-9);  // the two faces' mean
+  EXPECT_NEAR ((q.row (2) - Eigen::RowVector3d (1, 0, 1)).norm (), 0.0, 1e-9);
+  const Eigen::RowVector3d corner = n.row (2);  // the triangles meeting there, whichever the locator found first
+  EXPECT_GT (corner.x (), 0.3);
+  EXPECT_LT (corner.y (), -0.3);
+  EXPECT_GT (corner.z (), 0.3);
+  Eigen::MatrixX3d q2, n2;
+  for (int run = 0; run < 5; ++run)  // the same every time (threads, VTK's parallel locator build)
+  {
+    const PointToSurfaceDistance again (cube.toPolygonMesh ());
+    again.closestPoints (x, q2, n2);
+    EXPECT_EQ (n2, n);
+  }
+}

@@ -28,8 +28,9 @@ public:
     * the nearest sample of this surface — which narrows the search; the result stays exact. */
   Eigen::VectorXd distances (const PointMatrix &points, const Eigen::VectorXd *upper_bounds = nullptr) const;
 
-  /** For each point (rows x y z): its closest point on the surface and the unit normal of that point's triangle
-    * (its winding's orientation: outward on a closed, outward-oriented mesh), for point-to-plane fitting. */
+  /** For each point (rows x y z): its closest point on the surface and the unit normal there: its triangle's, or where
+    * the closest point is on an edge or a vertex the mean of the unit normals of the triangles that meet there (their
+    * winding's orientation: outward on a closed, outward-oriented mesh), for point-to-plane fitting. Deterministic. */
   void closestPoints (const Eigen::MatrixX3d &points, Eigen::MatrixX3d &closest, Eigen::MatrixX3d &normals) const;
 
 private:
