@@ -105,28 +105,29 @@ vtk_module_autoinit(TARGETS pcl_neural_sdf MODULES ${VTK_LIBRARIES})
 
 # Calibration is its own library: Debian's Ceres pulls in ATLAS's libf77blas, whose sgemm_ then wins over OpenBLAS
 # for LibTorch in the same process (measured: the fast preset's step 3× slower). Only pcl_us_calibrate links it.
-add_library(pcl_neural_sdf_calibration SHARED
+# A library beside the core one: shared, versioned, linked to the core, exported as pcl_neural_sdf::<name>.
+function(pns_companion_library name)
+  add_library(${name} SHARED ${ARGN})
+  add_library(pcl_neural_sdf::${name} ALIAS ${name})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_compile_options(${name} PRIVATE ${PNS_WARNINGS})
+  target_link_libraries(${name} PUBLIC pcl_neural_sdf)
+  set_target_properties(${name} PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
+endfunction()
+pns_companion_library(pcl_neural_sdf_calibration
   src/calibration/nwire_calibration.cpp
   src/calibration/target_calibration.cpp
   src/calibration/self_calibration.cpp
   src/calibration/calibration_report.cpp)
-add_library(pcl_neural_sdf::pcl_neural_sdf_calibration ALIAS pcl_neural_sdf_calibration)
-target_include_directories(pcl_neural_sdf_calibration PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_compile_options(pcl_neural_sdf_calibration PRIVATE ${PNS_WARNINGS})
-target_link_libraries(pcl_neural_sdf_calibration PUBLIC pcl_neural_sdf PRIVATE Ceres::ceres)
-set_target_properties(pcl_neural_sdf_calibration PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
+target_link_libraries(pcl_neural_sdf_calibration PRIVATE Ceres::ceres)
 
 # The command-line kit (option docs and tables of the library's settings, CommandLine, help, Slicer XML, JSON outputs,
 # phase timing): every pcl_* tool is a main() over it, and other front-ends can be too.
-add_library(pcl_neural_sdf_cli SHARED
+pns_companion_library(pcl_neural_sdf_cli
   src/cli/option_doc.cpp
   src/cli/tool_common.cpp
   src/cli/neural_options.cpp
   src/cli/freehand_input.cpp)
-add_library(pcl_neural_sdf::pcl_neural_sdf_cli ALIAS pcl_neural_sdf_cli)
-target_compile_options(pcl_neural_sdf_cli PRIVATE ${PNS_WARNINGS})
-target_link_libraries(pcl_neural_sdf_cli PUBLIC pcl_neural_sdf)
-set_target_properties(pcl_neural_sdf_cli PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION 0)
 
 # ---- tools -----------------------------------------------------------------------------------
 set(PNS_TOOLS pcl_neural_surface pcl_us_simulate pcl_us_reconstruct pcl_iso_surface pcl_mesh_distance pcl_mesh_topology

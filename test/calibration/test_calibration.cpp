@@ -165,6 +165,7 @@ movingProbeData (const ImageToProbeParameters &truth, int frames, double noise_p
   return d;
 }
 
+/** An ImageToProbe like the fCal data's (mm per pixel ~0.08, the probe's origin near the image's top). */
 ImageToProbeParameters
 typicalCalibration ()
 {
@@ -237,10 +238,7 @@ TEST (NWireCalibration, RealFcalDataNoWorseThanPlus)
 
 TEST (NWireCalibration, SimulatedPhantomRecoversTheKnownCalibration)
 {
-  ImageToProbeParameters truth;
-  truth.angle_axis = Eigen::Vector3d (0.1, -0.2, 1.6);
-  truth.translation = Eigen::Vector3d (11, 48, -0.4);
-  truth.scale = Eigen::Vector2d (0.078, 0.074);
+  const ImageToProbeParameters truth = typicalCalibration ();
   const NWireData d = simulatedData (truth, 60, 0.5, true, 7);
   const NWireCalibrationResult r = calibrateNWire (d);
   const Eigen::Matrix3d Rt = truth.matrix ().block<3, 3> (0, 0).colwise ().normalized (),
@@ -257,10 +255,7 @@ TEST (NWireCalibration, SimulatedPhantomRecoversTheKnownCalibration)
 
 TEST (CalibrationReport, TheTextAndJsonCarryTheResult)
 {
-  ImageToProbeParameters truth;
-  truth.angle_axis = Eigen::Vector3d (0.1, -0.2, 1.6);
-  truth.translation = Eigen::Vector3d (11, 48, -0.4);
-  truth.scale = Eigen::Vector2d (0.078, 0.074);
+  const ImageToProbeParameters truth = typicalCalibration ();
   const NWireData d = simulatedData (truth, 40, 0.5, true, 3);
   NWireCalibrationOptions o;
   o.outlier_mm = 1.25;
