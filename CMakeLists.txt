@@ -127,7 +127,8 @@ pns_companion_library(pcl_neural_sdf_cli
   src/cli/option_doc.cpp
   src/cli/tool_common.cpp
   src/cli/neural_options.cpp
-  src/cli/freehand_input.cpp)
+  src/cli/freehand_input.cpp
+  src/cli/evaluation_options.cpp)
 
 # ---- tools -----------------------------------------------------------------------------------
 set(PNS_TOOLS pcl_neural_surface pcl_us_simulate pcl_us_reconstruct pcl_iso_surface pcl_mesh_distance pcl_mesh_topology

@@ -11,9 +11,8 @@ namespace
 std::vector<OptionDoc>
 optionDocs ()
 {
-  std::vector<OptionDoc> d{integerOption ("-hole_radius", IsoSurfaceOptions ().hole_radius, "morphological closing radius, voxels (0 = off)", 0, 50),
-                           numberOption ("-sigma", IsoSurfaceOptions ().sigma, "Gaussian smoothing, voxels (0 = off)", 0, 50),
-                           numberOption ("-iso", IsoSurfaceOptions ().iso_level, "iso-level on the smoothed occupancy (0..1)", 0, 1), spaceOptionDoc ()};
+  std::vector<OptionDoc> d = isoSurfaceOptionDocs (true);
+  d.push_back (spaceOptionDoc ());
   for (const auto &v : freehandOptionDocs ())
     d.push_back (v);
   for (const auto &v : commonOptionDocs ())
@@ -27,13 +26,9 @@ run (const CommandLine &args)
 {
   FreehandReconstructionOptions options = FreehandReconstructionOptions::preset ("iso");
   std::string json_path, space = "none";
-  args.get ("-hole_radius", options.iso.hole_radius);
-  args.get ("-sigma", options.iso.sigma);
+  options.iso = parseIsoSurfaceOptions (args, true, options.iso);
   args.get ("-space", space);
-  args.get ("-iso", options.iso.iso_level);
   args.get ("-json", json_path);
-  if (!(options.iso.iso_level > 0 && options.iso.iso_level < 1))
-    throw ToolError ("option -iso must be in (0, 1)");
   options.input = parseMaskSequenceOptions (args);
   options.voxels = parseVoxelisationOptions (args);
   const auto &files = args.positional ();

@@ -1,4 +1,5 @@
 // pcl_mesh_distance: surface distances between a reconstruction and a reference (CAD / ground truth) mesh.
+#include <pcl_neural_sdf/cli/evaluation_options.h>
 #include <pcl_neural_sdf/cli/neural_options.h>
 
 #include <pcl_neural_sdf/evaluation/distance_colour.h>
@@ -16,12 +17,8 @@ namespace
 std::vector<OptionDoc>
 optionDocs ()
 {
-  const SurfaceDistanceOptions d;
-  return {
-      integerOption ("-samples", double (d.samples), "points sampled uniformly by area on each mesh", 1, 1e8),
-      integerOption ("-repeats", d.repeats, "repeats of the paper's protocol (keep a random fraction of each side)", 1, 1000),
-      numberOption ("-keep", 0.8, "fraction kept per repeat", 0.01, 1),
-      integerOption ("-seed", double (d.seed), "random seed of the sampling", 0, 9e15),
+  std::vector<OptionDoc> docs = surfaceDistanceOptionDocs ();
+  docs.insert (docs.end (), {
       {"-align", false, "off", "rigidly align PRED to GT first (ICP)"},
       {"-color", true, "", "write PRED as a PLY coloured by its distance to GT (blue 0 → red at -scale)"},
       numberOption ("-scale", 2, "distance (mm) shown red in -color", 1e-6, 1e6),
@@ -30,7 +27,8 @@ optionDocs ()
       {"-table", true, "", "write the metrics as a CSV table (metric, mean, std, all_samples; 3D Slicer loads it as a table; also a fourth argument)"},
       {"-json", true, "", "write the metrics as JSON"},
       {"-h", false, "", "this help"},
-  };
+  });
+  return docs;
 }
 
 int
@@ -39,14 +37,10 @@ run (const CommandLine &args)
   const auto &files = args.positional ();
   if (files.size () < 2 || files.size () > 4)
     throw ToolError ("expected PRED and GT meshes, optionally the outputs PRED_DISTANCE.vtp and METRICS.csv (see -h)");
-  SurfaceDistanceOptions o;
+  const SurfaceDistanceOptions o = parseSurfaceDistanceOptions (args);
   std::string color, vtp = files.size () >= 3 ? files[2] : "", json_path, table = files.size () == 4 ? files[3] : "",
                      space = "none";
   double scale = 2.0;
-  args.get ("-samples", o.samples);
-  args.get ("-repeats", o.repeats);
-  args.get ("-keep", o.keep_fraction);
-  args.get ("-seed", o.seed);
   args.get ("-color", color);
   args.get ("-scale", scale);
   args.get ("-vtp", vtp);

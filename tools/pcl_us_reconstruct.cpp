@@ -14,11 +14,11 @@ std::vector<OptionDoc>
 optionDocs ()
 {
   std::vector<OptionDoc> d{choiceOption ("-method", "neural", "neural (the paper) | neural_pull (baseline) | iso (ISO-surface)",
-                                         {"neural", "neural_pull", "iso"}),
-                           integerOption ("-hole_radius", IsoSurfaceOptions ().hole_radius, "iso: morphological closing radius, voxels", 0, 50),
-                           numberOption ("-sigma", IsoSurfaceOptions ().sigma, "iso: Gaussian smoothing, voxels (0 = off)", 0, 50),
-                           spaceOptionDoc (),
-                           {"-save_model", true, "", "neural: save the learned field (.nsdf)"}};
+                                         {"neural", "neural_pull", "iso"})};
+  for (const auto &v : isoSurfaceOptionDocs (false))  // -iso is the neural mesher's
+    d.push_back (v);
+  d.push_back (spaceOptionDoc ());
+  d.push_back ({"-save_model", true, "", "neural: save the learned field (.nsdf)"});
   for (const auto &v : freehandOptionDocs ())
     d.push_back (v);
   for (const auto &v : neuralOptionDocs ())
@@ -40,8 +40,7 @@ run (const CommandLine &args)
   args.get ("-json", json_path);
   args.get ("-save_model", save_model);
   args.get ("-progress", progress_every);
-  args.get ("-hole_radius", options.iso.hole_radius);
-  args.get ("-sigma", options.iso.sigma);
+  options.iso = parseIsoSurfaceOptions (args, false, options.iso);
   args.get ("-space", space);
   if (method != "neural" && method != "neural_pull" && method != "iso")
     throw ToolError ("option -method: use neural, neural_pull or iso, not '" + method + "'");

@@ -61,7 +61,44 @@ voxelTable ()
   }();
   return t;
 }
+const OptionTable<IsoSurfaceOptions> &
+isoTable (bool with_level)
+{
+  using O = IsoSurfaceOptions;
+  static const auto make = [] (bool level) {
+    const std::string prefix = level ? "" : "iso: ";
+    OptionTable<O> t;
+    t.number ("-hole_radius", &O::hole_radius, prefix + "morphological closing radius, voxels (0 = off)", 0, 50, "")
+        .number ("-sigma", &O::sigma, prefix + "Gaussian smoothing, voxels (0 = off)", 0, 50, "");
+    if (level)
+      t.number ("-iso", &O::iso_level, "iso-level on the smoothed occupancy (0..1)", 0, 1, "");
+    return t;
+  };
+  static const OptionTable<O> alone = make (true), beside = make (false);
+  return with_level ? alone : beside;
+}
 } // namespace
+
+std::vector<OptionDoc>
+isoSurfaceOptionDocs (bool with_level)
+{
+  return isoTable (with_level).docs (IsoSurfaceOptions ());
+}
+
+IsoSurfaceOptions
+parseIsoSurfaceOptions (const CommandLine &args, bool with_level, IsoSurfaceOptions o)
+{
+  isoTable (with_level).parse (args, o);
+  try
+  {
+    o.validate ();
+  }
+  catch (const std::invalid_argument &e)
+  {
+    throw ToolError (e.what ());
+  }
+  return o;
+}
 
 std::vector<OptionDoc>
 maskSequenceOptionDocs ()

@@ -16,6 +16,12 @@ std::vector<OptionDoc> maskSequenceOptionDocs ();
 /** maskSequenceOptionDocs () and the voxel grid's (-grid … -save_volume). */
 std::vector<OptionDoc> freehandOptionDocs ();
 
+/** The ISO-surface baseline's settings: -hole_radius, -sigma and (`with_level`) -iso; where the tool has other methods
+  * too, the helps are prefixed "iso: " and -iso is left to the neural mesher's iso-level (`with_level` false). */
+std::vector<OptionDoc> isoSurfaceOptionDocs (bool with_level);
+/** `o` with the given options of isoSurfaceOptionDocs (with_level); validated (a one-line ToolError). */
+IsoSurfaceOptions parseIsoSurfaceOptions (const CommandLine &args, bool with_level, IsoSurfaceOptions o = IsoSurfaceOptions ());
+
 MaskSequenceOptions parseMaskSequenceOptions (const CommandLine &args);
 /** The voxel grid's options; `input` decides what -occupancy's default means (majority for a sequence). */
 VoxelisationOptions parseVoxelisationOptions (const CommandLine &args);
