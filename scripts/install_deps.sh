@@ -7,7 +7,8 @@ if [ "$(id -u)" != "0" ]; then SUDO="sudo"; fi
 PKGS=(build-essential cmake pkg-config
       libpcl-dev libflann-dev libeigen3-dev libceres-dev libtorch-dev libvtk9-dev
       libgtest-dev libbenchmark-dev zlib1g-dev libopenmpi-dev
-      libopenblas0-pthread xvfb xauth)
+      libopenblas0-pthread xvfb xauth
+      snakemake python3-matplotlib)  # the experiment workflow (workflow/Snakefile) and its pictures
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -1,0 +1,32 @@
+# The experiment matrix (issue 14): datasets × methods × learner seeds → one JSON per cell → results.csv / results.md.
+# Run from the repository root:  snakemake -s workflow/Snakefile -j 2 --profile workflow/profiles/local
+# Edit a copy and pass it with --configfile to run another matrix; finished cells are kept (delete `out` to redo).
+build: build                # where the pcl_* tools are (scripts/build.sh)
+out: out/workflow           # every cell's files and the tables
+threads_per_cell: 1         # learner threads per cell; snakemake -j N runs N / this cells at once
+
+# Simulated datasets: phantoms (built-in names, or name=path/to/closed_mesh.ply) × sweep seeds × tracking noise (mm),
+# the simulator's corruption preset (none | mild | default) for the rest.
+phantoms: [vertebra, torus, carotid]
+sweep_seeds: [1]
+tracking_noise_mm: [1.0]
+corruption: default
+# Real datasets: a tracked sequence, its PLUS config and a reference surface in the same frame, e.g.
+# real:
+#   spine: {sequence: ../shared/data/plus/SpinePhantomFreehand.igs.mha,
+#           config: ../shared/data/plus/PlusDeviceSet_SpinePhantomFreehandReconstructionOnly.xml, truth: spine.stl}
+real: {}
+
+# Methods: "label=pcl_us_reconstruct flags" (anything it takes: a preset, -spc for boundary-only input, -grid). A list,
+# so a --configfile replaces it whole.
+methods:
+  - "fast=-preset fast"
+  - "grid=-preset grid"
+  - "iso=-method iso"
+learner_seeds: [2024, 1, 2, 3]
+
+# Evaluation of each mesh against the truth (pcl_mesh_distance) and, with contour_overlap, the Dice of its resliced
+# contours against the masks (pcl_contour_overlap; sequences only).
+distance_samples: 100000
+distance_repeats: 3
+contour_overlap: true
