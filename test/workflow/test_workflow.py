@@ -2,7 +2,7 @@
 """The experiment workflow (workflow/Snakefile): the default matrix and the Slurm profile plan (dry runs); a tiny matrix
 really runs, puts a failing method's reason in its table cell while the other cells finish, and a second run redoes
 nothing. Exit 77 (skipped) without snakemake.  usage: test_workflow.py BUILD_DIR"""
-import os, shutil, subprocess, sys, tempfile
+import os, re, shutil, subprocess, sys, tempfile
 
 build = os.path.abspath(sys.argv[1])
 root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -27,9 +27,10 @@ def check(cond, what):
 
 
 # The default matrix: 3 phantoms × 3 methods × 4 seeds = 36 cells, 3 simulations, one table.
-rc, text = snakemake("-n", "-j", "2")
+rc, text = snakemake("-n", "-j", "2", "--nolock")
 check(rc == 0, "dry run of the default config: " + text[-500:])
-check("cell            36" in text and "simulate         3" in text, "default plan: 36 cells, 3 simulations\n" + text[-800:])
+check(re.search(r"\ncell\s+36\s", text) and re.search(r"\nsimulate\s+3\s", text) and re.search(r"\nside_by_side\s+1\s", text),
+      "default plan: 36 cells, 3 simulations, one picture of meshes\n" + text[-800:])
 rc, text = snakemake("-n", "--profile", os.path.join(root, "workflow", "profiles", "slurm"))
 check(rc == 0, "dry run with the Slurm profile: " + text[-500:])
 
@@ -49,6 +50,9 @@ check("broken / seed 1: reconstruct: pcl_us_reconstruct: error: option -preset" 
 csv_path = os.path.join(work, "out", "results.csv")
 rows = open(csv_path).read().splitlines() if os.path.exists(csv_path) else []
 check(len(rows) == 3 and rows[0].startswith("dataset,method,seed,failed,cd_l1"), "results.csv: a header and 2 cells")
+for picture in ("cd_vs_noise.png", "accuracy_vs_time.png", "meshes_sphere_s1_t1.0.png"):
+    path = os.path.join(work, "out", picture)
+    check(os.path.exists(path) and open(path, "rb").read(8) == b"\x89PNG\r\n\x1a\n", picture + " is a PNG")
 rc, text = snakemake("--configfile", tiny, "-j", "2")
 check(rc == 0 and "Nothing to be done" in text, "a second run redoes nothing: " + text[-500:])
 shutil.rmtree(work, ignore_errors=True)
