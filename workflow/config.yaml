@@ -9,7 +9,7 @@ threads_per_cell: 1         # learner threads per cell; snakemake -j N runs N / 
 # the simulator's corruption preset (none | mild | default) for the rest.
 phantoms: [vertebra, torus, carotid]
 sweep_seeds: [1]
-tracking_noise_mm: [1.0]
+tracking_noise_mm: [0.5, 1.0, 2.0]
 corruption: default
 # Real datasets: a tracked sequence, its PLUS config and a reference surface in the same frame, e.g.
 # real:

@@ -395,9 +395,12 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix &boundary) const
   const std::size_t n = g.nodes ();
 
   // Occupied: within r of a point (0.9 spacing covers a lattice's nodes; 0.9 cell keeps a thin shell closed).
+  // rb (boundary points: a node within rb that no point is near): 1.7 cells covers every offset of a voxelised
+  // cloud's lattice against the grid's nodes (half a cell on each axis needs 1.66; at 1.65 the held-out vertebra at
+  // 0.5 mm tracking noise had no boundary point at all).
   // A closing of radius R: occupy within r + R, then move the signed distance of that set inward by R.
   const double close = o.grid_close * spacing;
-  const double r0 = 0.9 * std::max (spacing, g.cell), r = r0 + close, rb = r0 + 0.75 * g.cell;
+  const double r0 = 0.9 * std::max (spacing, g.cell), r = r0 + close, rb = r0 + 0.8 * g.cell;
   std::vector<unsigned char> occupied (n, 0), near (n, 0);
   auto forNodesNear = [&] (const float *p, double radius, auto &&fn) {
     int from[3], to[3];

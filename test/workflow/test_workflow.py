@@ -26,17 +26,17 @@ def check(cond, what):
         print("FAILED:", what)
 
 
-# The default matrix: 3 phantoms × 3 methods × 4 seeds = 36 cells, 3 simulations, one table.
+# The default matrix: 3 phantoms × 3 noise levels × 3 methods × 4 seeds = 108 cells, 9 simulations, one table.
 rc, text = snakemake("-n", "-j", "2", "--nolock")
 check(rc == 0, "dry run of the default config: " + text[-500:])
-check(re.search(r"\ncell\s+36\s", text) and re.search(r"\nsimulate\s+3\s", text) and re.search(r"\nside_by_side\s+1\s", text),
-      "default plan: 36 cells, 3 simulations, one picture of meshes\n" + text[-800:])
+check(re.search(r"\ncell\s+108\s", text) and re.search(r"\nsimulate\s+9\s", text) and re.search(r"\nside_by_side\s+1\s", text),
+      "default plan: 108 cells, 9 simulations, one picture of meshes\n" + text[-800:])
 rc, text = snakemake("-n", "--profile", os.path.join(root, "workflow", "profiles", "slurm"))
 check(rc == 0, "dry run with the Slurm profile: " + text[-500:])
 
 tiny = os.path.join(work, "tiny.yaml")
 with open(tiny, "w") as f:
-    f.write('phantoms: [sphere]\nmethods: ["iso=-method iso", "broken=-preset nosuch"]\nlearner_seeds: [1]\n'
+    f.write('phantoms: [sphere]\ntracking_noise_mm: [1.0]\nmethods: ["iso=-method iso", "broken=-preset nosuch"]\nlearner_seeds: [1]\n'
             'distance_samples: 5000\ndistance_repeats: 1\ncontour_overlap: true\n')
 rc, text = snakemake("--configfile", tiny, "-j", "2", "--profile", os.path.join(root, "workflow", "profiles", "local"))
 check(rc == 0, "tiny matrix runs: " + text[-1500:])
