@@ -7,8 +7,9 @@ if [ "$(id -u)" != "0" ]; then SUDO="sudo"; fi
 PKGS=(build-essential cmake pkg-config
       libpcl-dev libflann-dev libeigen3-dev libceres-dev libtorch-dev libvtk9-dev
       libgtest-dev libbenchmark-dev zlib1g-dev libopenmpi-dev
-      libopenblas0-pthread xvfb xauth
-      snakemake python3-matplotlib)  # the experiment workflow (workflow/Snakefile) and its pictures
+      libopenblas0-pthread xvfb xauth)
+# The experiment workflow (workflow/Snakefile) and its pictures: wanted, not needed to build or test (its test skips).
+OPTIONAL=(snakemake python3-matplotlib)
 missing=()
 for p in "${PKGS[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
@@ -20,6 +21,16 @@ if [ ${#missing[@]} -gt 0 ]; then
   $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
 else
   echo "[install_deps] all packages present"
+fi
+optional=()
+for p in "${OPTIONAL[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || optional+=("$p")
+done
+if [ ${#optional[@]} -gt 0 ]; then
+  echo "[install_deps] installing (optional): ${optional[*]}"
+  [ ${#missing[@]} -gt 0 ] || $SUDO apt-get update -qq || true
+  $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${optional[@]}" ||
+    echo "[install_deps] warning: could not install ${optional[*]}: the workflow (workflow/) will not run here"
 fi
 # libpcl-dev pulls in ATLAS; LibTorch is ~3x faster with OpenBLAS (SPEC §4).
 arch=$(dpkg-architecture -qDEB_HOST_MULTIARCH 2>/dev/null || echo x86_64-linux-gnu)
