@@ -10,10 +10,13 @@ PKGS=(build-essential cmake pkg-config
       libopenblas0-pthread xvfb xauth)
 # The experiment workflow (workflow/Snakefile) and its pictures: wanted, not needed to build or test (its test skips).
 OPTIONAL=(snakemake python3-matplotlib)
-missing=()
-for p in "${PKGS[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
+# The packages of the arguments that are not installed.
+notInstalled () {
+  for p in "$@"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || echo "$p"
+  done
+}
+mapfile -t missing < <(notInstalled "${PKGS[@]}")
 if [ ${#missing[@]} -gt 0 ]; then
   echo "[install_deps] installing: ${missing[*]}"
   export DEBIAN_FRONTEND=noninteractive
@@ -22,10 +25,7 @@ if [ ${#missing[@]} -gt 0 ]; then
 else
   echo "[install_deps] all packages present"
 fi
-optional=()
-for p in "${OPTIONAL[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || optional+=("$p")
-done
+mapfile -t optional < <(notInstalled "${OPTIONAL[@]}")
 if [ ${#optional[@]} -gt 0 ]; then
   echo "[install_deps] installing (optional): ${optional[*]}"
   [ ${#missing[@]} -gt 0 ] || $SUDO apt-get update -qq || true

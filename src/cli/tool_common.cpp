@@ -114,13 +114,13 @@ printOptions (const std::vector<OptionDoc> &docs)
 }
 
 CommandLine::CommandLine (std::vector<std::string> arguments, const std::vector<OptionDoc> &docs)
-    : arguments_ (std::move (arguments)), docs_ (docs)
+    : arguments_ (std::move (arguments))
 {
   for (std::size_t i = 1; i < arguments_.size (); ++i)
   {
     const std::string &a = arguments_[i];
-    auto it = std::find_if (docs_.begin (), docs_.end (), [&] (const OptionDoc &o) { return a == o.name; });
-    if (it != docs_.end ())
+    auto it = std::find_if (docs.begin (), docs.end (), [&] (const OptionDoc &o) { return a == o.name; });
+    if (it != docs.end ())
     {
       i += it->takes_value ? 1 : 0;
       continue;
@@ -130,7 +130,7 @@ CommandLine::CommandLine (std::vector<std::string> arguments, const std::vector<
       throw ToolError ("unknown option '" + a + "' (see -h)");
     positional_.push_back (a);
   }
-  checkOptionValues (arguments_, docs_);
+  checkOptionValues (arguments_, docs);
 }
 
 bool

@@ -67,7 +67,6 @@ public:
 private:
   std::vector<const std::string *> values (const std::string &flag) const;
   std::vector<std::string> arguments_, positional_;
-  std::vector<OptionDoc> docs_;
 };
 /** Strings are taken whole (titles may hold spaces). */
 template <>
