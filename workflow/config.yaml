@@ -25,6 +25,22 @@ methods:
   - "iso=-method iso"
 learner_seeds: [2024, 1, 2, 3]
 
+# The ablation (the paper's Table III, on the fast schedule) and the on-surface constraint's formulations (issue 14
+# item 4, docs/method.md), run on the simulated datasets at ablation_noise_mm only (and on the real ones). A label
+# also in `methods` (fast = pull + SCC) is not run twice. Not here because they give the same meshes as a row above:
+# the reference discriminator (-disc_init reference; saturated, its gradient ~1e-22) with or without SCC is fast /
+# neural_pull bit for bit. Other axes as method lines, e.g. "fast_spc=-preset fast -spc" (boundary-only input),
+# "fast_g0.3=-preset fast -grid 0.3" (Table V's grid sizes), "funsr=-preset funsr" (the 15000-step reference: over
+# an hour a cell on 2 cores; run it with --profile workflow/profiles/slurm).
+ablation_noise_mm: [1.0]
+ablation_methods:
+  - "neural_pull=-preset fast -no_scc"
+  - "fast=-preset fast"
+  - "adl_projected=-preset fast -adl -disc_init default -adl_samples projected"
+  - "adl_boundary=-preset fast -adl -disc_init default -adl_samples boundary"
+  - "adl_hinge=-preset fast -adl -adl_samples boundary -adl_loss hinge"
+  - "adl_boundary_alone=-preset fast -no_scc -adl -disc_init default -adl_samples boundary"
+
 # Evaluation of each mesh against the truth (pcl_mesh_distance) and, with contour_overlap, the Dice of its resliced
 # contours against the masks (pcl_contour_overlap; sequences only).
 distance_samples: 100000

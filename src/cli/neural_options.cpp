@@ -41,8 +41,11 @@ neuralTable ()
         .number ("-disc_layers", &O::disc_hidden_layers, "discriminator hidden layers", 0, 64, "disc_hidden_layers", P)
         .choice ("-disc_init", &O::disc_init, "reference (SPEC 2; saturated, see docs/method.md) | default (LibTorch's)",
                  {{"reference", DiscriminatorInit::Reference}, {"default", DiscriminatorInit::Default}}, "disc_init", P)
-        .choice ("-adl_samples", &O::adversarial_samples, "queries (reference: s at every query) | projected (s at the pulled queries, on the surface)",
-                 {{"queries", AdversarialSamples::Queries}, {"projected", AdversarialSamples::Projected}}, "adl_samples", P)
+        .choice ("-adl_samples", &O::adversarial_samples, "queries (reference: s at every query) | projected (s at the pulled queries) | boundary (s at the cloud's boundary points)",
+                 {{"queries", AdversarialSamples::Queries}, {"projected", AdversarialSamples::Projected},
+                  {"boundary", AdversarialSamples::Boundary}}, "adl_samples", P)
+        .choice ("-adl_loss", &O::adversarial_loss, "lsgan (reference: sigmoid discriminator, least squares) | hinge (spectrally normalised critic, hinge loss)",
+                 {{"lsgan", AdversarialLoss::LeastSquares}, {"hinge", AdversarialLoss::Hinge}}, "adl_loss", P)
         .number ("-plateau", &O::plateau_window, "convergence detection window, steps (0 = off; then a final decay over one window)", 0, 1e9, "plateau_window", P)
         .number ("-plateau_tol", &O::plateau_tolerance, "relative pull-loss improvement per window below which training ends", 0, 1, "plateau_tolerance", P)
         .number ("-knn", &O::knn_k, "sigma = distance to the k-th neighbour", 1, 10000, "knn_k", P)
@@ -189,6 +192,7 @@ addReconstructionJson (Json &j, const pcl::NeuralImplicitSurface<pcl::PointXYZ> 
   counts.set ("input_points", tr.input_points)
       .set ("training_points", tr.training_points)
       .set ("queries", tr.num_queries)
+      .set ("boundary_points", tr.boundary_points)
       .set ("iterations_run", tr.iterations_run)
       .set ("stopped_early", tr.stopped_early)
       .set ("converged_at", tr.converged_at)

@@ -48,5 +48,17 @@ generatorAdversarialLoss (const torch::Tensor &d_fake, bool half)
   return half ? 0.5 * l : l;
 }
 
+torch::Tensor
+hingeCriticLoss (const torch::Tensor &d_real, const torch::Tensor &d_fake)
+{
+  return torch::relu (1.0 - d_real).mean () + torch::relu (1.0 + d_fake).mean ();
+}
+
+torch::Tensor
+hingeGeneratorLoss (const torch::Tensor &d_fake)
+{
+  return -d_fake.mean ();
+}
+
 } // namespace detail
 } // namespace pcl_neural_sdf

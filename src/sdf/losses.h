@@ -22,6 +22,12 @@ torch::Tensor discriminatorLoss (const torch::Tensor &d_real, const torch::Tenso
 /** Least-squares generator loss: mean (D(fake) − 1)², times ½ when `half`. */
 torch::Tensor generatorAdversarialLoss (const torch::Tensor &d_fake, bool half);
 
+/** Hinge critic loss: mean relu(1 − D(real)) + mean relu(1 + D(fake)). */
+torch::Tensor hingeCriticLoss (const torch::Tensor &d_real, const torch::Tensor &d_fake);
+
+/** The hinge game's generator loss: −mean D(fake). */
+torch::Tensor hingeGeneratorLoss (const torch::Tensor &d_fake);
+
 /** ∇f at q with a graph for the double backward (q must require grad). */
 torch::Tensor sdfGradient (const torch::Tensor &s, const torch::Tensor &q, bool create_graph);
 

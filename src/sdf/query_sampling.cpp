@@ -2,6 +2,7 @@
 
 #include "mesh/point_index.h"
 
+#include <Eigen/Eigenvalues>
 #include <omp.h>
 
 #include <algorithm>
@@ -101,6 +102,53 @@ kthNeighbourDistance (const PointMatrix &cloud, int k, int threads)
   Eigen::VectorXf out (cloud.rows ());
   for (Eigen::Index i = 0; i < cloud.rows (); ++i)
     out[i] = dist[std::size_t (i) * (k + 1) + k];
+  return out;
+}
+
+CloudBoundary
+boundaryPoints (const PointMatrix &cloud, int k, int threads)
+{
+  if (cloud.rows () <= k || k < 3)
+    throw std::invalid_argument ("boundary points need more than k = " + std::to_string (k) + " >= 3 points; the cloud has " +
+                                 std::to_string (cloud.rows ()));
+  std::vector<int> idx;
+  std::vector<float> dist;
+  detail::PointIndex (cloud).knn (cloud, k + 1, idx, dist, threadCount (threads));
+  const Eigen::Index n = cloud.rows ();
+  std::vector<char> flag (n, 0);
+  PointMatrix outward = PointMatrix::Zero (n, 3);
+  std::vector<float> nearest (n);
+#pragma omp parallel for num_threads(threadCount (threads))
+  for (Eigen::Index i = 0; i < n; ++i)
+  {
+    const int *nb = &idx[std::size_t (i) * (k + 1)];
+    nearest[i] = dist[std::size_t (i) * (k + 1) + 1];
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero ();
+    for (int j = 1; j <= k; ++j)  // neighbour 0 is the point itself
+      mean += cloud.row (nb[j]).cast<double> ().transpose ();
+    mean /= k;
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero ();
+    for (int j = 1; j <= k; ++j)
+    {
+      const Eigen::Vector3d d = cloud.row (nb[j]).cast<double> ().transpose () - mean;
+      cov += d * d.transpose ();
+    }
+    const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> (cov, Eigen::EigenvaluesOnly).eigenvalues ();
+    const Eigen::Vector3d away = cloud.row (i).cast<double> ().transpose () - mean;
+    const bool cut = away.norm () > 0.2 * dist[std::size_t (i) * (k + 1) + k], flat = ev[0] < 0.05 * ev[2];
+    flag[i] = cut || flat;
+    if (cut && !flat)
+      outward.row (i) = away.normalized ().cast<float> ().transpose ();
+  }
+  CloudBoundary out;
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (flag[i])
+      out.index.push_back (static_cast<int> (i));
+  out.outward.resize (out.index.size (), 3);
+  for (std::size_t j = 0; j < out.index.size (); ++j)
+    out.outward.row (j) = outward.row (out.index[j]);
+  std::nth_element (nearest.begin (), nearest.begin () + n / 2, nearest.end ());
+  out.spacing = nearest[n / 2];
   return out;
 }
 

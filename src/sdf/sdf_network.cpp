@@ -117,8 +117,8 @@ MlpSdf::architecture () const
 
 // ---- the discriminator ----------------------------------------------------------------------------
 
-Discriminator::Discriminator (int hidden_layers, int width, double leaky_slope, DiscriminatorInit init)
-  : slope_ (leaky_slope)
+Discriminator::Discriminator (int hidden_layers, int width, double leaky_slope, DiscriminatorInit init, bool critic)
+  : slope_ (leaky_slope), critic_ (critic)
 {
   torch::NoGradGuard ng;
   for (int l = 0; l <= hidden_layers; ++l)
@@ -126,6 +126,12 @@ Discriminator::Discriminator (int hidden_layers, int width, double leaky_slope, 
     const int in = (l == 0) ? 1 : width, out = (l == hidden_layers) ? 1 : width;
     auto lin = register_module ("fc" + std::to_string (l + 1), torch::nn::Linear (in, out));
     layers_.push_back (lin);
+    if (critic_)
+    {
+      // Drawn from the global generator after the layer's own init, so a seed fixes it.
+      torch::Tensor u = torch::randn ({out});
+      u_.push_back (register_buffer ("u" + std::to_string (l + 1), u / u.norm ()));
+    }
     if (init == DiscriminatorInit::Default)
       continue;
     // SPEC §2: fc1–3 W ~ N(0, √2/√width), b = −0.5; fc4 W ~ N(√π, 1e-4), b = −0.5.
@@ -138,13 +144,47 @@ Discriminator::Discriminator (int hidden_layers, int width, double leaky_slope, 
 }
 
 torch::Tensor
+Discriminator::effectiveWeight (std::size_t l) const
+{
+  const torch::Tensor &w = layers_[l]->weight;
+  if (!critic_)
+    return w;
+  torch::Tensor v;
+  {
+    torch::NoGradGuard ng;
+    v = torch::mv (w.t (), u_[l]);
+    v = v / (v.norm () + 1e-12);
+  }
+  // σ = uᵀWv, differentiated through W only (u and v are constants), as torch.nn.utils.spectral_norm; u is copied
+  // because the next forward's power iteration updates it in place while this graph still needs it.
+  return w / torch::dot (u_[l].clone (), torch::mv (w, v));
+}
+
+torch::Tensor
 Discriminator::forward (const torch::Tensor &s)
 {
   torch::Tensor x = s;
   for (std::size_t l = 0; l < layers_.size (); ++l)
   {
-    x = layers_[l]->forward (x);
-    x = (l + 1 < layers_.size ()) ? torch::leaky_relu (x, slope_) : torch::sigmoid (x);
+    if (critic_)
+    {
+      {
+        // One power-iteration step: u ← W v / ‖W v‖ with v = Wᵀu / ‖Wᵀu‖.
+        torch::NoGradGuard ng;
+        const torch::Tensor &w = layers_[l]->weight;
+        torch::Tensor v = torch::mv (w.t (), u_[l]);
+        v = v / (v.norm () + 1e-12);
+        torch::Tensor u = torch::mv (w, v);
+        u_[l].copy_ (u / (u.norm () + 1e-12));
+      }
+      x = torch::nn::functional::linear (x, effectiveWeight (l), layers_[l]->bias);
+    }
+    else
+      x = layers_[l]->forward (x);
+    if (l + 1 < layers_.size ())
+      x = torch::leaky_relu (x, slope_);
+    else if (!critic_)
+      x = torch::sigmoid (x);
   }
   return x;
 }

@@ -54,16 +54,23 @@ private:
   std::vector<WeightNormLinear> layers_;
 };
 
-/** The OSC-ADL discriminator: 1 → L×W LeakyReLU → 1, sigmoid. */
+/** The OSC-ADL discriminator: 1 → L×W LeakyReLU → 1, a sigmoid at the end; or, `critic` (the hinge game), no sigmoid
+  * and every layer's weight divided by its largest singular value (spectral normalisation, one power iteration per
+  * forward as Miyato et al. 2018), so D is 1-Lipschitz in s. */
 class Discriminator : public torch::nn::Module
 {
 public:
-  Discriminator (int hidden_layers, int width, double leaky_slope, DiscriminatorInit init = DiscriminatorInit::Reference);
+  Discriminator (int hidden_layers, int width, double leaky_slope, DiscriminatorInit init = DiscriminatorInit::Reference,
+                 bool critic = false);
   torch::Tensor forward (const torch::Tensor &s);
+  /** Layer l's weight as forward applies it (spectrally normalised for a critic, without advancing the iteration). */
+  torch::Tensor effectiveWeight (std::size_t l) const;
 
 private:
   double slope_;
+  bool critic_;
   std::vector<torch::nn::Linear> layers_;
+  std::vector<torch::Tensor> u_;  ///< per layer: the power iteration's left singular vector estimate (critic only)
 };
 
 /** Builds an SDF model from options (training) or from a saved architecture map (loading). */

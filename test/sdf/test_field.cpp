@@ -137,3 +137,65 @@ TEST (Field, SaveLoadRoundTripAndCorruptFiles)
   std::remove (path.c_str ());
   std::remove ((path + ".cut").c_str ());
 }
+
+TEST (Field, OnSurfaceConstraintAtBoundaryPointsPullsThemOntoTheZeroLevel)
+{
+  // -adl_samples boundary -adl_loss hinge: the critic judges s at the solid cloud's boundary; with a heavy
+  // weight (0.1: mean |s| there −33 %) the learned s there is closer to 0 than without it. Same seed, same result.
+  const auto solid = test_shapes::solidTorus (6, 2.5, 0.5, Eigen::Vector3d (1, 2, 3));
+  const PointMatrix cloud = test_shapes::toMatrix (*solid);
+  NeuralSdfOptions o = tinyOptions ();
+  o.hidden_width = 64;
+  o.iterations = 150;
+  o.warmup_iterations = 10;
+  o.use_scc = false;
+  o.use_adl = false;
+  const NeuralSdfField plain = NeuralSdfTrainer (o).train (cloud);
+  o.use_adl = true;
+  o.adversarial_samples = AdversarialSamples::Boundary;
+  o.adversarial_loss = AdversarialLoss::Hinge;
+  o.disc_init = DiscriminatorInit::Default;
+  o.lambda_adv = 0.1;  // 0.5 and more: the game oscillates and |s| grows (measured on this cloud)
+  TrainingReport rep;
+  const NeuralSdfField judged = NeuralSdfTrainer (o).train (cloud, &rep);
+  EXPECT_GT (rep.boundary_points, 0u);
+  EXPECT_LT (rep.boundary_points, rep.training_points);
+  EXPECT_TRUE (std::isfinite (rep.last.loss_adv) && std::isfinite (rep.last.loss_disc));
+  // Where the constraint judges s: the outer voxels moved half a voxel outward, onto the solid's face.
+  const CloudBoundary cb = boundaryPoints (cloud, 26, 1);
+  PointMatrix on (cb.index.size (), 3);
+  for (std::size_t i = 0; i < cb.index.size (); ++i)
+    on.row (i) = cloud.row (cb.index[i]) + 0.5f * cb.spacing * cb.outward.row (i);
+  const float plain_abs = plain.evaluate (on).cwiseAbs ().mean (), judged_abs = judged.evaluate (on).cwiseAbs ().mean ();
+  std::printf ("mean |s| at the boundary points: %g without, %g with\n", plain_abs, judged_abs);
+  EXPECT_LT (judged_abs, 0.8f * plain_abs);
+  const NeuralSdfField again = NeuralSdfTrainer (o).train (cloud);
+  EXPECT_EQ ((again.evaluate (on) - judged.evaluate (on)).cwiseAbs ().maxCoeff (), 0.f);
+}
+
+TEST (Field, OnSurfaceConstraintSkipsTheWallsOfSmallCavities)
+{
+  // A solid 14³ lattice cube with a crack 2 voxels wide and 8 × 8 inside (a lost frame inside a solid): the crack's
+  // walls are the cloud's boundary too, but s = 0 there would blow an inner bubble; only the outer layer is judged.
+  PointMatrix cube (14 * 14 * 14 - 2 * 8 * 8, 3);
+  int r = 0, outer = 0;
+  for (int i = 0; i < 14; ++i)
+    for (int j = 0; j < 14; ++j)
+      for (int k = 0; k < 14; ++k)
+      {
+        if (i >= 6 && i <= 7 && j >= 3 && j <= 10 && k >= 3 && k <= 10)
+          continue;
+        cube.row (r++) << 0.5f * i, 0.5f * j, 0.5f * k;
+        outer += std::min ({i, j, k}) == 0 || std::max ({i, j, k}) == 13;
+      }
+  const CloudBoundary cb = boundaryPoints (cube, 26, 1);
+  EXPECT_GT (cb.index.size (), std::size_t (outer));  // the cavity's walls are found
+  NeuralSdfOptions o = tinyOptions ();
+  o.iterations = 2;
+  o.use_adl = true;
+  o.adversarial_samples = AdversarialSamples::Boundary;
+  o.disc_init = DiscriminatorInit::Default;
+  TrainingReport rep;
+  NeuralSdfTrainer (o).train (cube, &rep);
+  EXPECT_EQ (rep.boundary_points, std::size_t (outer));
+}

@@ -139,3 +139,46 @@ TEST (Network, DefaultDiscriminatorInitHasAGradient)
   const auto g = torch::autograd::grad ({(out - 1).pow (2).mean ()}, {s})[0];
   EXPECT_GT (g.abs ().max ().item<float> (), 1e-4f);
 }
+
+TEST (Losses, HingeCriticAndGeneratorLossesByHand)
+{
+  // relu(1 − D(real)) + relu(1 + D(fake)): D(real) = 0.5 → 0.5; D(fake) = {−2, 0} → mean(0, 1) = 0.5. Generator −mean.
+  const auto real = rows ({{0.5f}}), fake = rows ({{-2.f}, {0.f}});
+  EXPECT_NEAR (hingeCriticLoss (real, fake).item<float> (), 1.0f, 1e-6f);
+  EXPECT_NEAR (hingeGeneratorLoss (fake).item<float> (), 1.0f, 1e-6f);
+}
+
+TEST (Network, SpectrallyNormalisedCriticIsLipschitzAndKeepsAGradient)
+{
+  // The hinge game's critic (-adl_loss hinge): after the power iteration has converged every layer's weight has
+  // spectral norm 1, so |D(a) − D(b)| ≤ |a − b|; trained to tell s = 0 from s = ±0.5 (fakes off the surface, in the
+  // query spread's units as the trainer gives them) the generator's gradient still points every fake towards 0 —
+  // unlike the sigmoid one, whose gradient vanishes once it is confident.
+  torch::manual_seed (5);
+  Discriminator d (2, 64, 0.2, pcl_neural_sdf::DiscriminatorInit::Default, true);
+  torch::optim::Adam opt (d.parameters (), torch::optim::AdamOptions (1e-3));
+  const auto real = torch::zeros ({1, 1});
+  const auto fake = torch::cat ({torch::full ({50, 1}, 0.5f), torch::full ({50, 1}, -0.5f)});
+  for (int i = 0; i < 300; ++i)
+  {
+    opt.zero_grad ();
+    const auto l = hingeCriticLoss (d.forward (real), d.forward (fake));
+    l.backward ();
+    opt.step ();
+  }
+  for (int i = 0; i < 20; ++i)
+    d.forward (real);  // let the power iteration catch up with the last step
+  for (std::size_t l = 0; l < 3; ++l)
+    EXPECT_NEAR (torch::linalg_svdvals (d.effectiveWeight (l).detach ()).max ().item<float> (), 1.0f, 1e-3f) << l;
+  const auto s = torch::linspace (-1, 1, 201).reshape ({201, 1});
+  const auto out = d.forward (s).detach ();
+  EXPECT_LE ((out.slice (0, 1) - out.slice (0, 0, 200)).abs ().max ().item<float> (), 0.01f + 1e-5f);
+  // The critic prefers 0 to both fakes, and the generator loss moves each fake towards 0.
+  const auto f = fake.clone ().requires_grad_ (true);
+  const auto g = torch::autograd::grad ({hingeGeneratorLoss (d.forward (f))}, {f})[0];
+  EXPECT_GT (d.forward (real).item<float> (), d.forward (fake).max ().item<float> ());
+  // (each of the 100 fakes gets at most 1/100: the critic is 1-Lipschitz)
+  EXPECT_GT (g.slice (0, 0, 50).min ().item<float> (), 1e-4f);   // s = +0.5: gradient > 0, a step lowers s
+  EXPECT_LT (g.slice (0, 50).max ().item<float> (), -1e-4f);     // s = −0.5: gradient < 0, a step raises s
+  std::printf ("critic slope at +-0.5: %g %g (at most 1)\n", 100 * g[0].item<float> (), 100 * g[99].item<float> ());
+}

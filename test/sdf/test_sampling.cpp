@@ -114,6 +114,52 @@ TEST (Sampling, CountsLatticeShareAndTargets)
   }
 }
 
+TEST (Sampling, BoundaryPointsOfASolidAndOfASurface)
+{
+  // A solid 16³ lattice cube: the outer layer is boundary, the interior beyond two layers is not.
+  PointMatrix cube (16 * 16 * 16, 3);
+  int r = 0;
+  for (int i = 0; i < 16; ++i)
+    for (int j = 0; j < 16; ++j)
+      for (int k = 0; k < 16; ++k)
+        cube.row (r++) << float (i), float (j), float (k);
+  const CloudBoundary cb = boundaryPoints (cube, 50, 1);
+  const std::vector<int> &b = cb.index;
+  std::set<int> in (b.begin (), b.end ());
+  int outer = 0, outer_found = 0, deep = 0, deep_found = 0;
+  for (int i = 0; i < cube.rows (); ++i)
+  {
+    const Eigen::Array3f p = cube.row (i).transpose ().array ();
+    const float layer = std::min (p.minCoeff (), 15.f - p.maxCoeff ());  // 0 = on a face
+    if (layer == 0)
+      ++outer, outer_found += in.count (i);
+    if (layer >= 3)
+      ++deep, deep_found += in.count (i);
+  }
+  EXPECT_EQ (outer_found, outer);
+  EXPECT_EQ (deep_found, 0) << "of " << deep;
+  EXPECT_EQ (b, boundaryPoints (cube, 50, 2).index);  // independent of the thread count
+  EXPECT_FLOAT_EQ (cb.spacing, 1.f);
+  // Outward: the middle of the face x = 0 points along −x; a corner along the diagonal away from the cube.
+  for (std::size_t j = 0; j < b.size (); ++j)
+  {
+    const Eigen::Vector3f p = cube.row (b[j]).transpose (), d = cb.outward.row (j).transpose ();
+    if (p == Eigen::Vector3f (0, 7, 8))
+      EXPECT_GT (d.dot (Eigen::Vector3f (-1, 0, 0)), 0.99f);
+    if (p == Eigen::Vector3f (15, 15, 15))
+      EXPECT_GT (d.dot (Eigen::Vector3f (1, 1, 1).normalized ()), 0.99f);
+  }
+  // A sphere's surface sampled densely: every point is on the boundary (flat neighbourhoods).
+  PointMatrix sphere (2000, 3);
+  const PointMatrix raw = test_shapes::randomPoints (2000, 3);
+  for (int i = 0; i < 2000; ++i)
+    sphere.row (i) = raw.row (i).normalized () * 10.f;
+  const CloudBoundary sb = boundaryPoints (sphere, 20, 1);
+  EXPECT_EQ (sb.index.size (), 2000u);
+  EXPECT_EQ (sb.outward.cwiseAbs ().maxCoeff (), 0.f);  // flat: no side known
+  EXPECT_THROW (boundaryPoints (sphere.topRows (10), 20), std::invalid_argument);
+}
+
 TEST (Sampling, DownsamplingAboveTheLimit)
 {
   NeuralSdfOptions o;

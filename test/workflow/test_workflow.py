@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """The experiment workflow (workflow/Snakefile): the default matrix and the Slurm profile plan (dry runs); a tiny matrix
-really runs, puts a failing method's reason in its table cell while the other cells finish, and a second run redoes
-nothing. Exit 77 (skipped) without snakemake.  usage: test_workflow.py BUILD_DIR"""
-import os, re, shutil, subprocess, sys, tempfile
+(two datasets, two methods and an ablation method, one seed) really runs, its tables hold the cells' values, a failing
+method's reason is in its table cell while the other cells finish, a second run redoes nothing, and a deleted cell is
+the only one computed again. Exit 77 (skipped) without snakemake.  usage: test_workflow.py BUILD_DIR"""
+import json, os, re, shutil, subprocess, sys, tempfile
 
 build = os.path.abspath(sys.argv[1])
 root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -26,34 +27,57 @@ def check(cond, what):
         print("FAILED:", what)
 
 
-# The default matrix: 3 phantoms × 3 noise levels × 3 methods × 4 seeds = 108 cells, 9 simulations, one table.
+# The default matrix: 3 phantoms × 3 noise levels × 3 methods × 4 seeds = 108 cells, and the ablation at 1 mm: 3
+# phantoms × 5 methods not in the main list × 4 seeds = 60; 9 simulations, one table.
 rc, text = snakemake("-n", "-j", "2", "--nolock")
 check(rc == 0, "dry run of the default config: " + text[-500:])
-check(re.search(r"\ncell\s+108\s", text) and re.search(r"\nsimulate\s+9\s", text) and re.search(r"\nside_by_side\s+1\s", text),
-      "default plan: 108 cells, 9 simulations, one picture of meshes\n" + text[-800:])
+check(re.search(r"\ncell\s+168\s", text) and re.search(r"\nsimulate\s+9\s", text) and re.search(r"\nside_by_side\s+1\s", text),
+      "default plan: 168 cells, 9 simulations, one picture of meshes\n" + text[-800:])
 rc, text = snakemake("-n", "--profile", os.path.join(root, "workflow", "profiles", "slurm"))
 check(rc == 0, "dry run with the Slurm profile: " + text[-500:])
+# The 15000-step reference's matrix (for a cluster): 3 phantoms × 2 methods × 4 seeds.
+rc, text = snakemake("-n", "--configfile", os.path.join(root, "workflow", "reference.yaml"), "--profile",
+                     os.path.join(root, "workflow", "profiles", "slurm"))
+check(rc == 0 and re.search(r"\ncell\s+24\s", text), "dry run of workflow/reference.yaml on Slurm: " + text[-800:])
 
 tiny = os.path.join(work, "tiny.yaml")
 with open(tiny, "w") as f:
-    f.write('phantoms: [sphere]\ntracking_noise_mm: [1.0]\nmethods: ["iso=-method iso", "broken=-preset nosuch"]\nlearner_seeds: [1]\n'
-            'distance_samples: 5000\ndistance_repeats: 1\ncontour_overlap: true\n')
+    f.write('phantoms: [sphere]\ntracking_noise_mm: [0.5, 1.0]\nmethods: ["iso=-method iso", "broken=-preset nosuch"]\n'
+            'ablation_noise_mm: [1.0]\nablation_methods: ["iso=-method iso", "iso_raw=-method iso -sigma 0"]\n'
+            'learner_seeds: [1]\ndistance_samples: 5000\ndistance_repeats: 1\ncontour_overlap: true\n')
 rc, text = snakemake("--configfile", tiny, "-j", "2", "--profile", os.path.join(root, "workflow", "profiles", "local"))
 check(rc == 0, "tiny matrix runs: " + text[-1500:])
 md_path = os.path.join(work, "out", "results.md")
 md = open(md_path).read() if os.path.exists(md_path) else ""
 print(md)
-iso = [l for l in md.splitlines() if l.startswith("| sphere_s1_t1.0 | iso |")]
-check(len(iso) == 1 and "failed" not in iso[0] and " 0." in iso[0], "the iso row has its numbers")
-check("| sphere_s1_t1.0 | broken | failed |" in md, "the broken method's cell says failed")
+for ds in ("sphere_s1_t0.5", "sphere_s1_t1.0"):
+    iso = [l for l in md.splitlines() if l.startswith(f"| {ds} | iso |")]
+    cell_path = os.path.join(work, "out", ds, "iso", "seed1.json")
+    cell = json.load(open(cell_path)) if os.path.exists(cell_path) else {}
+    check(len(iso) == 1 and "failed" not in iso[0] and f"| {cell.get('cd_l1', -1):.3f} ± 0.000" in iso[0],
+          f"the {ds} iso row has its cell's CD-L1 ({cell.get('cd_l1')})")
+    check(f"| {ds} | broken | failed |" in md, f"the broken method's {ds} cell says failed")
 check("broken / seed 1: reconstruct: pcl_us_reconstruct: error: option -preset" in md, "and why")
+check("| sphere_s1_t1.0 | iso_raw |" in md and "| sphere_s1_t0.5 | iso_raw |" not in md,
+      "the ablation method ran at the ablation noise only")
+ablation = md.split("### Ablation: CD-L1")[1].split("###")[0] if "### Ablation: CD-L1" in md else ""
+check("| method | sphere_s1_t1.0 |" in ablation and "| iso |" in ablation and "| iso_raw |" in ablation,
+      "the ablation table (methods as rows, the ablation datasets as columns):\n" + ablation)
 csv_path = os.path.join(work, "out", "results.csv")
 rows = open(csv_path).read().splitlines() if os.path.exists(csv_path) else []
-check(len(rows) == 3 and rows[0].startswith("dataset,method,seed,failed,cd_l1"), "results.csv: a header and 2 cells")
-for picture in ("cd_vs_noise.png", "accuracy_vs_time.png", "meshes_sphere_s1_t1.0.png"):
+check(len(rows) == 6 and rows[0].startswith("dataset,method,seed,failed,cd_l1"), "results.csv: a header and 5 cells")
+for picture in ("cd_vs_noise.png", "accuracy_vs_time.png", "meshes_sphere_s1_t0.5.png"):
     path = os.path.join(work, "out", picture)
     check(os.path.exists(path) and open(path, "rb").read(8) == b"\x89PNG\r\n\x1a\n", picture + " is a PNG")
 rc, text = snakemake("--configfile", tiny, "-j", "2")
 check(rc == 0 and "Nothing to be done" in text, "a second run redoes nothing: " + text[-500:])
+# One cell's result deleted (with the tables, as README says): only that cell is computed again.
+os.remove(os.path.join(work, "out", "sphere_s1_t1.0", "iso_raw", "seed1.json"))
+for table in ("results.csv", "results.md"):
+    os.remove(os.path.join(work, "out", table))
+rc, text = snakemake("--configfile", tiny, "-j", "2")
+check(rc == 0 and re.search(r"\ncell\s+1\s", text) and not re.search(r"\nsimulate\s", text),
+      "after deleting one cell only it is recomputed: " + text[-800:])
+check(os.path.exists(os.path.join(work, "out", "sphere_s1_t1.0", "iso_raw", "seed1.json")), "and it is back")
 shutil.rmtree(work, ignore_errors=True)
 sys.exit(1 if failures else 0)

@@ -1,9 +1,19 @@
 #!/usr/bin/env python3
 """The cells' JSONs → results.csv (one row per cell) and results.md (per dataset × method: mean ± sd over the learner
-seeds, the worst seed in brackets; topology as "right in k of n"; a failed cell is counted and its reason listed)."""
-import csv, json, math, os, statistics, sys
+seeds, the worst seed in brackets; topology as "right in k of n"; a failed cell is counted and its reason listed),
+then the paper's layout (methods as rows, datasets as columns): the main methods, and the ablation methods at the
+datasets they ran on.
+  aggregate.py results.csv results.md [--main a,b] [--ablation c,d|none] [--] cell.json..."""
+import argparse, csv, json, math, os, statistics, sys
 
-out_csv, out_md, cells = sys.argv[1], sys.argv[2], sys.argv[3:]
+ap = argparse.ArgumentParser()
+ap.add_argument("out_csv")
+ap.add_argument("out_md")
+ap.add_argument("--main", default="", help="the main methods in table order (default: every method, sorted)")
+ap.add_argument("--ablation", default="none", help="the ablation methods in table order")
+ap.add_argument("cells", nargs="*")
+args = ap.parse_intermixed_args()
+out_csv, out_md, cells = args.out_csv, args.out_md, args.cells
 rows = []
 for path in cells:
     r = json.load(open(path))
@@ -50,6 +60,47 @@ for (ds, m), rs in sorted(groups.items()):
                  f"({ok[0].get('truth_genus')}) | {stat(g('volume_error_pct'), worst=lambda v: max(v, key=abs), digits=1)} | "
                  f"{stat(g('area_error_pct'), worst=lambda v: max(v, key=abs), digits=1)} | "
                  f"{stat(g('dice'), worst=min)} | {stat(g('reconstruction_s'), digits=1)} | {stat(g('peak_mib'), digits=0)} |")
+
+
+def pivot(title, methods, value, column_methods=None):
+    """Methods as rows, the datasets any of `column_methods` (default: `methods`) ran on as columns (the paper's
+    Tables I and III)."""
+    methods = [m for m in methods if any(k[1] == m for k in groups)]
+    datasets = sorted({ds for ds, m in groups if m in (column_methods or methods)})
+    if not methods or not datasets:
+        return []
+    out = ["", f"### {title}", "", "| method | " + " | ".join(datasets) + " |", "|" + "---|" * (len(datasets) + 1)]
+    for m in methods:
+        out.append(f"| {m} | " + " | ".join(value(groups[(ds, m)]) if (ds, m) in groups else "–" for ds in datasets) + " |")
+    return out
+
+
+def cd_and_topology(rs):
+    ok = [r for r in rs if "failed" not in r]
+    if not ok:
+        return "failed"
+    right = sum(1 for r in ok if r["components"] == r.get("truth_components", 1) and r["genus"] == r.get("truth_genus"))
+    v = [r["cd_l1"] for r in ok]
+    sd = statistics.stdev(v) if len(v) > 1 else 0.0
+    return f"{statistics.mean(v):.3f} ± {sd:.3f} · {right}/{len(rs)}"
+
+
+def volume_error(rs):
+    v = [r["volume_error_pct"] for r in rs if "failed" not in r]
+    return f"{statistics.mean(v):+.1f}" if v else "failed"
+
+
+all_methods = sorted({m for _, m in groups})
+main = [m for m in args.main.split(",") if m] or all_methods
+ablation = [m for m in args.ablation.split(",") if m and m != "none"]
+lines += pivot("Main methods: CD-L1 mm (mean ± sd over seeds) · seeds with the right components and genus", main,
+               cd_and_topology)
+lines += pivot("Main methods: volume error % (mean over seeds)", main, volume_error)
+# The ablation's columns: where its own methods ran (a main method among its rows also ran elsewhere).
+own = [m for m in ablation if m not in main] or ablation
+lines += pivot("Ablation: CD-L1 mm (mean ± sd over seeds) · seeds with the right components and genus", ablation,
+               cd_and_topology, own)
+lines += pivot("Ablation: volume error % (mean over seeds)", ablation, volume_error, own)
 text = "\n".join(lines) + "\n"
 if failures:
     text += "\nFailed cells:\n" + "\n".join(failures) + "\n"

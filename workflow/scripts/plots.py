@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """Pictures of results.csv (issue 14): CD-L1 against tracking noise per phantom and method (mean, error bar = sd over
 seeds), and accuracy against reconstruction time (every cell). Failed cells are left out (they are in results.md).
-  plots.py results.csv cd_vs_noise.png accuracy_vs_time.png"""
+  plots.py results.csv cd_vs_noise.png accuracy_vs_time.png [main,methods]
+The noise picture shows the main methods only (default: every method); the time picture every method."""
 import csv, re, statistics, sys
 
 import matplotlib
@@ -13,8 +14,9 @@ for r in rows:
     m = re.match(r"(.+)_s(\d+)_t([0-9.]+)$", r["dataset"])
     r["phantom"], r["noise"] = (m.group(1), float(m.group(3))) if m else (r["dataset"], float("nan"))
 phantoms = sorted({r["phantom"] for r in rows})
-methods = sorted({r["method"] for r in rows})
-colour = {m: plt.cm.tab10(i % 10) for i, m in enumerate(methods)}
+all_methods = sorted({r["method"] for r in rows})
+colour = {m: plt.cm.tab20(i % 20) for i, m in enumerate(all_methods)}
+methods = [m for m in (sys.argv[4].split(",") if len(sys.argv) > 4 else all_methods) if m in all_methods]
 
 fig, axes = plt.subplots(1, max(1, len(phantoms)), figsize=(4 * max(1, len(phantoms)), 3.4), squeeze=False)
 for ax, ph in zip(axes[0], phantoms):
@@ -39,7 +41,7 @@ fig.tight_layout()
 fig.savefig(sys.argv[2], dpi=120)
 
 fig, ax = plt.subplots(figsize=(5.5, 4))
-for m in methods:
+for m in all_methods:
     pts = [(float(r["reconstruction_s"]), float(r["cd_l1"])) for r in rows if r["method"] == m and r["reconstruction_s"]]
     if pts:
         ax.scatter(*zip(*pts), label=m, color=colour[m], s=18)

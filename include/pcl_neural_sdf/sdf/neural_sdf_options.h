@@ -21,7 +21,20 @@ enum class DownsampleMethod
 enum class AdversarialSamples
 {
   Queries,   ///< the reference code: s at the batch's queries, off the surface as well as on it
-  Projected  ///< s at the pulled queries q′ = q − s·∇s/‖∇s‖, which the pull loss places on the surface
+  Projected, ///< s at the pulled queries q′ = q − s·∇s/‖∇s‖, which the pull loss places on the surface
+  /** s at the cloud's boundary points (boundaryPoints in query_sampling.h): in a volumetric cloud only these are on
+    * the surface, so the prior s = 0 is true where it is judged (issue 14 item 4, docs/method.md). */
+  Boundary
+};
+
+/** The adversarial game of OSC-ADL. */
+enum class AdversarialLoss
+{
+  LeastSquares, ///< the reference: a sigmoid discriminator, (D(0) − 1)² + D(s)², generator (D(s) − 1)²
+  /** A critic without the sigmoid, every layer spectrally normalised (Lipschitz ≤ 1), judging s/σ̄ (σ̄ the mean query
+    * spread), the hinge loss relu(1 − D(0)) + relu(1 + D(s/σ̄)), generator −D(s/σ̄): its gradient cannot vanish as
+    * the saturated sigmoid's does, nor exceed 1/σ̄. */
+  Hinge
 };
 
 /** How the discriminator's layers start. */
@@ -89,6 +102,7 @@ struct NeuralSdfOptions
   double lambda_adv = 0.005;
   bool half_adversarial = false; ///< the paper's ½ factors in L_G and L_D (the code has none)
   AdversarialSamples adversarial_samples = AdversarialSamples::Queries;
+  AdversarialLoss adversarial_loss = AdversarialLoss::LeastSquares;
 
   // ---- optimisation -----------------------------------------------------------------------------------
   int iterations = 15000;

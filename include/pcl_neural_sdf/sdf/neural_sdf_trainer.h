@@ -31,6 +31,7 @@ struct TrainingReport
   std::size_t training_points = 0;   ///< after downsampling
   std::size_t num_queries = 0;
   std::size_t num_uniform_queries = 0;
+  std::size_t boundary_points = 0;   ///< training points the discriminator judges (adversarial samples "boundary")
   int iterations_run = 0;
   bool stopped_early = false;        ///< stopped by the progress callback
   int converged_at = 0;              ///< iteration at which convergence detection began the final decay; 0 = never

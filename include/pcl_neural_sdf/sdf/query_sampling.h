@@ -52,4 +52,21 @@ std::vector<int> nearestNeighbours (const PointMatrix &cloud, const PointMatrix 
 /** For each point of `cloud`, the distance to its k-th nearest other point. */
 Eigen::VectorXf kthNeighbourDistance (const PointMatrix &cloud, int k, int threads = 0);
 
+/** The points of a cloud on its boundary (boundaryPoints). */
+struct CloudBoundary
+{
+  std::vector<int> index;  ///< ascending
+  /** Per boundary point: the unit direction away from its neighbours' centroid (outward), or 0 where the neighbourhood
+    * is flat (a surface cloud's point: no side is known). */
+  PointMatrix outward;
+  float spacing = 0;       ///< the cloud's median nearest-neighbour distance
+};
+
+/** The points of `cloud` on its boundary, judged from each point's k nearest others: a point whose neighbours'
+  * centroid lies more than a fifth of the k-th neighbour distance from it (a voxel of a solid's outer layer: its
+  * neighbourhood is cut by the surface; a solid's interior point has a symmetric one), or whose neighbourhood is flat
+  * (smallest covariance eigenvalue below 5 % of the largest: a point of a surface cloud). Deterministic; the result
+  * does not depend on `threads`. Throws std::invalid_argument when the cloud has no more than k points or k < 3. */
+CloudBoundary boundaryPoints (const PointMatrix &cloud, int k, int threads = 0);
+
 } // namespace pcl_neural_sdf
