@@ -11,7 +11,8 @@ phantoms: [vertebra, torus, carotid]
 sweep_seeds: [1]
 tracking_noise_mm: [0.5, 1.0, 2.0]
 corruption: default
-# Real datasets: a tracked sequence, its PLUS config and a reference surface in the same frame, e.g.
+# Real datasets: a tracked sequence, its PLUS config and a reference surface in the same frame (without `truth` its
+# own masks judge the mesh: the Dice of the resliced contours, topology, area, volume), e.g.
 # real:
 #   spine: {sequence: ../shared/data/plus/SpinePhantomFreehand.igs.mha,
 #           config: ../shared/data/plus/PlusDeviceSet_SpinePhantomFreehandReconstructionOnly.xml, truth: spine.stl}

@@ -35,16 +35,23 @@ check(re.search(r"\ncell\s+168\s", text) and re.search(r"\nsimulate\s+9\s", text
       "default plan: 168 cells, 9 simulations, one picture of meshes\n" + text[-800:])
 rc, text = snakemake("-n", "--profile", os.path.join(root, "workflow", "profiles", "slurm"))
 check(rc == 0, "dry run with the Slurm profile: " + text[-500:])
-# The 15000-step reference's matrix (for a cluster): 3 phantoms × 2 methods × 4 seeds.
+# The 15000-step reference's matrix (for a cluster): 3 phantoms × 3 methods × 4 seeds.
 rc, text = snakemake("-n", "--configfile", os.path.join(root, "workflow", "reference.yaml"), "--profile",
                      os.path.join(root, "workflow", "profiles", "slurm"))
-check(rc == 0 and re.search(r"\ncell\s+24\s", text), "dry run of workflow/reference.yaml on Slurm: " + text[-800:])
+check(rc == 0 and re.search(r"\ncell\s+36\s", text), "dry run of workflow/reference.yaml on Slurm: " + text[-800:])
 
 tiny = os.path.join(work, "tiny.yaml")
+# A "real" dataset with masks but no reference surface: a sweep simulated beforehand, as a recorded one would be there.
+r = subprocess.run([os.path.join(build, "pcl_us_simulate"), os.path.join(work, "real"), "-name", "sweep", "-phantom",
+                    "sphere", "-seed", "3"], capture_output=True, text=True)
+check(r.returncode == 0, "the real dataset's sweep: " + r.stderr[-300:])
 with open(tiny, "w") as f:
-    f.write('phantoms: [sphere]\ntracking_noise_mm: [0.5, 1.0]\nmethods: ["iso=-method iso", "broken=-preset nosuch"]\n'
+    f.write('phantoms: [sphere, nosuch]\ntracking_noise_mm: [0.5, 1.0]\nmethods: ["iso=-method iso", "broken=-preset nosuch"]\n'
             'ablation_noise_mm: [1.0]\nablation_methods: ["iso=-method iso", "iso_raw=-method iso -sigma 0"]\n'
-            'learner_seeds: [1]\ndistance_samples: 5000\ndistance_repeats: 1\ncontour_overlap: true\n')
+            'learner_seeds: [1]\ndistance_samples: 5000\ndistance_repeats: 1\ncontour_overlap: true\n'
+            f'real: {{masks_only: {{sequence: {work}/real/sweep.igs.mha, config: {work}/real/sweep_config.xml}}, '
+            # two broken dataset entries: an unknown phantom (above) and a sequence that is not there
+            f'missing: {{sequence: {work}/nowhere.igs.mha, truth: {work}/nowhere.ply}}}}\n')
 rc, text = snakemake("--configfile", tiny, "-j", "2", "--profile", os.path.join(root, "workflow", "profiles", "local"))
 check(rc == 0, "tiny matrix runs: " + text[-1500:])
 md_path = os.path.join(work, "out", "results.md")
@@ -61,11 +68,20 @@ check("broken / seed 1: reconstruct: pcl_us_reconstruct: error: option -preset" 
 check("| sphere_s1_t1.0 | iso_raw |" in md and "| sphere_s1_t0.5 | iso_raw |" not in md,
       "the ablation method ran at the ablation noise only")
 ablation = md.split("### Ablation: CD-L1")[1].split("###")[0] if "### Ablation: CD-L1" in md else ""
-check("| method | sphere_s1_t1.0 |" in ablation and "| iso |" in ablation and "| iso_raw |" in ablation,
+check("| method | masks_only | missing | nosuch_s1_t1.0 | sphere_s1_t1.0 |" in ablation and "| iso |" in ablation and "| iso_raw |" in ablation,
       "the ablation table (methods as rows, the ablation datasets as columns):\n" + ablation)
 csv_path = os.path.join(work, "out", "results.csv")
 rows = open(csv_path).read().splitlines() if os.path.exists(csv_path) else []
-check(len(rows) == 6 and rows[0].startswith("dataset,method,seed,failed,cd_l1"), "results.csv: a header and 5 cells")
+# 6 datasets × 2 main methods + the ablation method on the 4 at 1 mm or real
+check(len(rows) == 17 and rows[0].startswith("dataset,method,seed,failed,cd_l1"), "results.csv: a header and 16 cells")
+check("| nosuch_s1_t1.0 | iso | failed |" in md and "nosuch_s1_t1.0 / iso / seed 1: simulate: " in md and
+      "nosuch" in md.split("nosuch_s1_t1.0 / iso / seed 1: simulate: ")[1].splitlines()[0],
+      "an unknown phantom fails its cells only, naming it")
+check("| missing | iso | failed |" in md and "nowhere.igs.mha" in md.split("missing / iso / seed 1: ")[1].splitlines()[0],
+      "a missing sequence fails its cells only, naming the file")
+masks_only = [l for l in md.splitlines() if l.startswith("| masks_only | iso |")]
+check(len(masks_only) == 1 and "| – of 1 |" in masks_only[0] and re.search(r"\| 0\.\d{3} ± 0\.000 \(0\.\d{3}\) \| [0-9.]+ ± ", masks_only[0]),
+      "a dataset without a reference surface: no distance, no right topology, its Dice: " + str(masks_only))
 for picture in ("cd_vs_noise.png", "accuracy_vs_time.png", "meshes_sphere_s1_t0.5.png"):
     path = os.path.join(work, "out", picture)
     check(os.path.exists(path) and open(path, "rb").read(8) == b"\x89PNG\r\n\x1a\n", picture + " is a PNG")

@@ -39,6 +39,13 @@ def stat(values, worst=max, digits=3):
     return f"{statistics.mean(v):.{digits}f} ± {sd:.{digits}f} ({worst(v):.{digits}f})"
 
 
+def right_topology(ok):
+    """How many of the cells have the truth's components and genus ("–" without a reference surface)."""
+    if any("truth_genus" not in r for r in ok):
+        return "–"
+    return sum(1 for r in ok if r["components"] == r["truth_components"] and r["genus"] == r["truth_genus"])
+
+
 groups = {}
 for r in rows:
     groups.setdefault((r["dataset"], r["method"]), []).append(r)
@@ -53,11 +60,10 @@ for (ds, m), rs in sorted(groups.items()):
     if not ok:
         lines.append(f"| {ds} | {m} | failed |" + " |" * 12)
         continue
-    right = sum(1 for r in ok if r["components"] == r.get("truth_components", 1) and r["genus"] == r.get("truth_genus"))
     g = lambda k: [r.get(k) for r in ok]
     lines.append(f"| {ds} | {m} | {stat(g('cd_l1'))}{note} | {stat(g('hd'))} | {stat(g('hd95'))} | {stat(g('aad'))} | "
-                 f"{right} of {len(ok)} | {stat(g('components'), digits=1)} | {stat(g('genus'), digits=1)} "
-                 f"({ok[0].get('truth_genus')}) | {stat(g('volume_error_pct'), worst=lambda v: max(v, key=abs), digits=1)} | "
+                 f"{right_topology(ok)} of {len(ok)} | {stat(g('components'), digits=1)} | {stat(g('genus'), digits=1)} "
+                 f"({ok[0].get('truth_genus', '–')}) | {stat(g('volume_error_pct'), worst=lambda v: max(v, key=abs), digits=1)} | "
                  f"{stat(g('area_error_pct'), worst=lambda v: max(v, key=abs), digits=1)} | "
                  f"{stat(g('dice'), worst=min)} | {stat(g('reconstruction_s'), digits=1)} | {stat(g('peak_mib'), digits=0)} |")
 
@@ -79,15 +85,19 @@ def cd_and_topology(rs):
     ok = [r for r in rs if "failed" not in r]
     if not ok:
         return "failed"
-    right = sum(1 for r in ok if r["components"] == r.get("truth_components", 1) and r["genus"] == r.get("truth_genus"))
-    v = [r["cd_l1"] for r in ok]
+    v = [r["cd_l1"] for r in ok if r.get("cd_l1") is not None]
+    if not v:  # no reference surface: the Dice of the resliced contours instead
+        d = [r["dice"] for r in ok if r.get("dice") is not None]
+        return f"Dice {statistics.mean(d):.3f}" if d else "–"
     sd = statistics.stdev(v) if len(v) > 1 else 0.0
-    return f"{statistics.mean(v):.3f} ± {sd:.3f} · {right}/{len(rs)}"
+    return f"{statistics.mean(v):.3f} ± {sd:.3f} · {right_topology(ok)}/{len(rs)}"
 
 
 def volume_error(rs):
-    v = [r["volume_error_pct"] for r in rs if "failed" not in r]
-    return f"{statistics.mean(v):+.1f}" if v else "failed"
+    if all("failed" in r for r in rs):
+        return "failed"
+    v = [r["volume_error_pct"] for r in rs if "failed" not in r and r.get("volume_error_pct") is not None]
+    return f"{statistics.mean(v):+.1f}" if v else "–"
 
 
 all_methods = sorted({m for _, m in groups})

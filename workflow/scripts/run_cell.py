@@ -9,7 +9,7 @@ ap = argparse.ArgumentParser()
 ap.add_argument("--build", required=True)
 ap.add_argument("--sequence", required=True)
 ap.add_argument("--config", default="")
-ap.add_argument("--truth", required=True)
+ap.add_argument("--truth", default="", help="the reference surface; without it only the masks judge the mesh")
 ap.add_argument("--flags", default="")
 ap.add_argument("--seed", required=True)
 ap.add_argument("--threads", default="1")
@@ -17,6 +17,7 @@ ap.add_argument("--samples", default="100000")
 ap.add_argument("--repeats", default="3")
 ap.add_argument("--overlap", action="store_true")
 ap.add_argument("--label", default="")
+ap.add_argument("--dataset_failed", default="", help="where a failed simulation left its error (the cell reports it)")
 ap.add_argument("--out", required=True, help="the cell's JSON; its mesh, logs and tool JSONs go beside it")
 a = ap.parse_args()
 stem = a.out[: -len(".json")] if a.out.endswith(".json") else a.out
@@ -48,6 +49,9 @@ def finish():
     sys.exit(0)
 
 
+if a.dataset_failed and os.path.exists(a.dataset_failed):
+    cell["failed"] = "simulate: " + (open(a.dataset_failed, errors="replace").read().strip() or "failed")
+    finish()
 mesh = stem + ".ply"
 cmd = [os.path.join(B, "pcl_us_reconstruct"), a.sequence, mesh, "-seed", a.seed, "-json", stem + "_reconstruct.json",
        "-progress", "1000000", "-threads", a.threads] + (["-config", a.config] if a.config else []) + shlex.split(a.flags)
@@ -60,24 +64,29 @@ cell.update(wall_s=wall, peak_mib=peak, reconstruction_s=timings.get("reconstruc
             training_s=timings.get("training_s"), components=rec["counts"]["components"], genus=rec["counts"]["genus"],
             watertight=rec["counts"]["watertight"])
 
-ok, _, _ = step("distance", [os.path.join(B, "pcl_mesh_distance"), mesh, a.truth, "-samples", a.samples, "-repeats",
-                             a.repeats, "-json", stem + "_distance.json"])
-if not ok:
-    finish()
-d = json.load(open(stem + "_distance.json"))
-for key, name in (("CD-L1", "cd_l1"), ("CD-L2 (mm^2)", "cd_l2"), ("HD", "hd"), ("HD95", "hd95"), ("AAD", "aad")):
-    cell[name] = d["mean"][key]
-    cell[name + "_sd"] = d["std"][key]
+if a.truth:
+    ok, _, _ = step("distance", [os.path.join(B, "pcl_mesh_distance"), mesh, a.truth, "-samples", a.samples,
+                                 "-repeats", a.repeats, "-json", stem + "_distance.json"])
+    if not ok:
+        finish()
+    d = json.load(open(stem + "_distance.json"))
+    for key, name in (("CD-L1", "cd_l1"), ("CD-L2 (mm^2)", "cd_l2"), ("HD", "hd"), ("HD95", "hd95"), ("AAD", "aad")):
+        cell[name] = d["mean"][key]
+        cell[name + "_sd"] = d["std"][key]
 
-ok, _, _ = step("topology", [os.path.join(B, "pcl_mesh_topology"), mesh, a.truth, "-json", stem + "_topology.json"])
+ok, _, _ = step("topology", [os.path.join(B, "pcl_mesh_topology"), mesh] + ([a.truth] if a.truth else []) +
+                ["-json", stem + "_topology.json"])
 if not ok:
     finish()
 t = json.load(open(stem + "_topology.json"))
-mt, tt = t[mesh], t[a.truth]
-cell.update(area=mt["area"], volume=mt["volume"], truth_area=tt["area"], truth_volume=tt["volume"],
-            truth_components=tt["components"], truth_genus=tt["genus"])
-cell["area_error_pct"] = 100 * (mt["area"] / tt["area"] - 1) if tt["area"] else float("nan")
-cell["volume_error_pct"] = 100 * (mt["volume"] / tt["volume"] - 1) if tt["volume"] else float("nan")
+mt = t[mesh]
+cell.update(area=mt["area"], volume=mt["volume"])
+if a.truth:
+    tt = t[a.truth]
+    cell.update(truth_area=tt["area"], truth_volume=tt["volume"], truth_components=tt["components"],
+                truth_genus=tt["genus"])
+    cell["area_error_pct"] = 100 * (mt["area"] / tt["area"] - 1) if tt["area"] else float("nan")
+    cell["volume_error_pct"] = 100 * (mt["volume"] / tt["volume"] - 1) if tt["volume"] else float("nan")
 
 if a.overlap:
     cmd = [os.path.join(B, "pcl_contour_overlap"), mesh, a.sequence, "-json", stem + "_overlap.json"]
