@@ -7,8 +7,10 @@
 #include "sdf/training_schedule.h"
 #include "sdf/neural_sdf_field_impl.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <random>
 
 namespace pcl_neural_sdf
@@ -28,6 +30,106 @@ toTensor (const PointMatrix &m, const torch::Device &device)
 {
   return torch::from_blob (const_cast<float *> (m.data ()), {m.rows (), 3}, torch::kFloat32).clone ().to (device);
 }
+/** Where -adl_samples boundary judges s (normalised cloud in, points out). Found in the whole cloud, not the
+  * downsampled centres: sparse centres' neighbourhoods reach deep inside, so interior points would be judged "on the
+  * surface". 26 neighbours = a voxel lattice's 3×3×3 cube, so on a voxelised cloud exactly the outer layer is found.
+  * A voxel centre lies half a voxel inside the mask's boundary: the judged point is moved there, half the point
+  * spacing outward. Points facing a gap of two spacings or less (a cavity the pull loss closes: a lost frame or
+  * dropout inside a solid) are not judged: s = 0 there blew inner bubbles (measured on the vertebra). The probe 2
+  * spacings outward finds the far wall within 1.5 (not 1: a lattice's k-NN ties tilt the outward direction by up to
+  * 20°). */
+PointMatrix
+judgedBoundaryPoints (const PointMatrix &normalised, int threads)
+{
+  const CloudBoundary cb = boundaryPoints (normalised, std::min<int> (26, int (normalised.rows ()) - 1), threads);
+  PointMatrix probes (cb.index.size (), 3);
+  for (std::size_t i = 0; i < cb.index.size (); ++i)
+    probes.row (i) = normalised.row (cb.index[i]) + 2.f * cb.spacing * cb.outward.row (i);
+  const std::vector<int> across = nearestNeighbours (normalised, probes, threads);
+  std::vector<Eigen::Index> judged;
+  for (std::size_t i = 0; i < cb.index.size (); ++i)
+    if (cb.outward.row (i).squaredNorm () == 0 ||
+        (normalised.row (across[i]) - probes.row (i)).norm () > 1.5f * cb.spacing)
+      judged.push_back (Eigen::Index (i));
+  if (judged.empty ())
+    throw std::invalid_argument ("the cloud has no boundary points for the adversarial constraint to judge");
+  PointMatrix pts (judged.size (), 3);
+  for (std::size_t j = 0; j < judged.size (); ++j)
+    pts.row (j) = normalised.row (cb.index[judged[j]]) + 0.5f * cb.spacing * cb.outward.row (judged[j]);
+  return pts;
+}
+
+/** OSC-ADL: the discriminator, its optimiser and where it judges s. Built before training whether or not the
+  * constraint is on, as the reference does (the discriminator's init draws from the global generator). */
+class OnSurfaceConstraint
+{
+public:
+  OnSurfaceConstraint (const NeuralSdfOptions &o, const QuerySamples &samples, const PointMatrix &points,
+                       const UnitBoxNormalisation &norm, const torch::Device &device, TrainingReport &rep)
+    : o_ (o), device_ (device), hinge_ (o.adversarial_loss == AdversarialLoss::Hinge),
+      critic_scale_ (std::max (1e-12, double (samples.sigma.mean ()) * o.sigma_scale)), rng_ (o.seed + 2)
+  {
+    disc_ = std::make_shared<detail::Discriminator> (o.disc_hidden_layers, o.disc_width, o.disc_leaky_slope,
+                                                     o.disc_init, hinge_);
+    disc_->to (device);
+    opt_ = std::make_unique<torch::optim::Adam> (
+        disc_->parameters (), torch::optim::AdamOptions (o.disc_learning_rate).betas ({o.adam_beta1, o.adam_beta2}));
+    real_ = torch::zeros ({1, 1}, torch::TensorOptions ().device (device));
+    if (o.use_adl && o.adversarial_samples == AdversarialSamples::Boundary)
+    {
+      const PointMatrix pts = judgedBoundaryPoints (norm.toNormalised (points), o.threads);
+      boundary_ = toTensor (pts, device);
+      // A batch of them per step: as many as the queries, at most all.
+      idx_.resize (std::min<std::size_t> (pts.rows (), o.batch_size));
+      rep.boundary_points = pts.rows ();
+    }
+  }
+
+  /** One round: a discriminator step, then the generator's loss (unweighted) for the SDF's step. "Real" is the
+    * on-surface prior s = 0, "fake" the SDF where it is judged: at the batch's queries q (s given, the reference), at
+    * the pulled queries q′, or at a batch of the cloud's boundary points. */
+  torch::Tensor step (detail::SdfModel &model, const torch::Tensor &s, const torch::Tensor &q_proj, TrainingProgress &prog)
+  {
+    torch::Tensor judged = s;
+    if (o_.adversarial_samples == AdversarialSamples::Projected)
+      judged = model.forward (q_proj);
+    else if (o_.adversarial_samples == AdversarialSamples::Boundary)
+    {
+      std::uniform_int_distribution<std::int64_t> pick (0, boundary_.size (0) - 1);
+      for (auto &i : idx_)
+        i = pick (rng_);
+      const torch::Tensor b = torch::from_blob (idx_.data (), {std::int64_t (idx_.size ())}, torch::kInt64).to (device_);
+      judged = model.forward (boundary_.index_select (0, b));
+    }
+    // The 1-Lipschitz critic sees s in units of the mean query spread σ̄, where a field's errors are O(1): on the
+    // normalised scale (s ~ 10⁻³) its slope, and so the generator's gradient, would be as small as s.
+    if (hinge_)
+      judged = judged / critic_scale_;
+    opt_->zero_grad ();
+    const torch::Tensor d_real = disc_->forward (real_), d_fake = disc_->forward (judged.detach ());
+    const torch::Tensor l_disc = hinge_ ? detail::hingeCriticLoss (d_real, d_fake)
+                                        : detail::discriminatorLoss (d_real, d_fake, o_.half_adversarial);
+    l_disc.backward ();
+    opt_->step ();
+    const torch::Tensor d_judged = disc_->forward (judged);
+    const torch::Tensor l_adv = hinge_ ? detail::hingeGeneratorLoss (d_judged)
+                                       : detail::generatorAdversarialLoss (d_judged, o_.half_adversarial);
+    prog.loss_disc = l_disc.item<double> ();
+    prog.loss_adv = l_adv.item<double> ();
+    return l_adv;
+  }
+
+private:
+  const NeuralSdfOptions &o_;
+  torch::Device device_;
+  bool hinge_;
+  double critic_scale_;
+  std::shared_ptr<detail::Discriminator> disc_;
+  std::unique_ptr<torch::optim::Adam> opt_;
+  torch::Tensor real_, boundary_;
+  std::mt19937_64 rng_;
+  std::vector<std::int64_t> idx_;
+};
 } // namespace
 
 NeuralSdfField
@@ -96,53 +198,10 @@ NeuralSdfTrainer::train (const PointMatrix &points, const NeuralSdfField &start,
   impl->model->to (device);
   impl->model->train ();
 
-  const bool hinge = o.adversarial_loss == AdversarialLoss::Hinge;
-  const double critic_scale = std::max (1e-12, double (samples.sigma.mean ()) * o.sigma_scale);
-  detail::Discriminator disc (o.disc_hidden_layers, o.disc_width, o.disc_leaky_slope, o.disc_init, hinge);
-  disc.to (device);
+  OnSurfaceConstraint osc (o, samples, points, norm, device, rep);
   torch::optim::Adam opt_sdf (impl->model->parameters (),
                               torch::optim::AdamOptions (o.learning_rate).betas ({o.adam_beta1, o.adam_beta2}));
-  torch::optim::Adam opt_disc (disc.parameters (),
-                               torch::optim::AdamOptions (o.disc_learning_rate).betas ({o.adam_beta1, o.adam_beta2}));
-  const torch::Tensor real_input = torch::zeros ({1, 1}, torch::TensorOptions ().device (device));
-
   detail::BatchSelector batches (samples.queries.rows (), o, o.seed + 1);
-  // The boundary points the discriminator judges, and a batch of them per step (as many as the queries, at most all).
-  torch::Tensor boundary;
-  std::mt19937_64 boundary_rng (o.seed + 2);
-  std::vector<std::int64_t> boundary_idx;
-  if (o.use_adl && o.adversarial_samples == AdversarialSamples::Boundary)
-  {
-    // Found in the whole cloud, not the downsampled centres: sparse centres' neighbourhoods reach deep inside, so
-    // interior points would be judged "on the surface". 26 neighbours = a voxel lattice's 3×3×3 cube, so on a
-    // voxelised cloud exactly the outer layer is found. A voxel centre lies half a voxel inside the mask's boundary:
-    // the judged point is moved there, half the point spacing outward. Points facing a gap of two spacings or less
-    // (a cavity the pull loss closes: a lost frame or dropout inside a solid) are not judged: s = 0 there blew inner
-    // bubbles (measured on the vertebra). The probe 2 spacings outward finds the far wall within 1.5 (not 1: a
-    // lattice's k-NN ties tilt the outward direction by up to 20°).
-    const PointMatrix normalised = norm.toNormalised (points);
-    const CloudBoundary cb = boundaryPoints (normalised, std::min<int> (26, int (normalised.rows ()) - 1), o.threads);
-    PointMatrix probes (cb.index.size (), 3);
-    for (std::size_t i = 0; i < cb.index.size (); ++i)
-      probes.row (i) = normalised.row (cb.index[i]) + 2.f * cb.spacing * cb.outward.row (i);
-    const std::vector<int> across = nearestNeighbours (normalised, probes, o.threads);
-    std::vector<Eigen::Index> judged_rows;
-    for (std::size_t i = 0; i < cb.index.size (); ++i)
-      if (cb.outward.row (i).squaredNorm () == 0 ||
-          (normalised.row (across[i]) - probes.row (i)).norm () > 1.5f * cb.spacing)
-        judged_rows.push_back (Eigen::Index (i));
-    if (judged_rows.empty ())
-      throw std::invalid_argument ("the cloud has no boundary points for the adversarial constraint to judge");
-    PointMatrix pts (judged_rows.size (), 3);
-    for (std::size_t j = 0; j < judged_rows.size (); ++j)
-    {
-      const Eigen::Index i = judged_rows[j];
-      pts.row (j) = normalised.row (cb.index[i]) + 0.5f * cb.spacing * cb.outward.row (i);
-    }
-    boundary = toTensor (pts, device);
-    boundary_idx.resize (std::min<std::size_t> (judged_rows.size (), o.batch_size));
-    rep.boundary_points = judged_rows.size ();
-  }
   std::vector<std::int64_t> idx;
   const auto t_train = Clock::now ();
   TrainingProgress prog;
@@ -172,38 +231,7 @@ NeuralSdfTrainer::train (const PointMatrix &points, const NeuralSdfField &start,
       prog.loss_scc = scc.item<double> ();
     }
     if (o.use_adl)
-    {
-      // Discriminator step: "real" is the on-surface prior s = 0, "fake" the SDF where it is judged: at the batch's
-      // queries (the reference), at the pulled queries q′, or at a batch of the cloud's boundary points.
-      torch::Tensor judged = s;
-      if (o.adversarial_samples == AdversarialSamples::Projected)
-        judged = impl->model->forward (q_proj);
-      else if (o.adversarial_samples == AdversarialSamples::Boundary)
-      {
-        std::uniform_int_distribution<std::int64_t> pick (0, boundary.size (0) - 1);
-        for (auto &i : boundary_idx)
-          i = pick (boundary_rng);
-        const torch::Tensor b =
-            torch::from_blob (boundary_idx.data (), {std::int64_t (boundary_idx.size ())}, torch::kInt64).to (device);
-        judged = impl->model->forward (boundary.index_select (0, b));
-      }
-      // The 1-Lipschitz critic sees s in units of the mean query spread σ̄, where a field's errors are O(1): on the
-      // normalised scale (s ~ 10⁻³) its slope, and so the generator's gradient, would be as small as s.
-      if (hinge)
-        judged = judged / critic_scale;
-      opt_disc.zero_grad ();
-      const torch::Tensor d_real = disc.forward (real_input), d_fake = disc.forward (judged.detach ());
-      const torch::Tensor l_disc = hinge ? detail::hingeCriticLoss (d_real, d_fake)
-                                         : detail::discriminatorLoss (d_real, d_fake, o.half_adversarial);
-      l_disc.backward ();
-      opt_disc.step ();
-      const torch::Tensor d_judged = disc.forward (judged);
-      const torch::Tensor l_adv =
-          hinge ? detail::hingeGeneratorLoss (d_judged) : detail::generatorAdversarialLoss (d_judged, o.half_adversarial);
-      loss = loss + o.lambda_adv * l_adv;
-      prog.loss_disc = l_disc.item<double> ();
-      prog.loss_adv = l_adv.item<double> ();
-    }
+      loss = loss + o.lambda_adv * osc.step (*impl->model, s, q_proj, prog);
     opt_sdf.zero_grad ();
     loss.backward ();
     opt_sdf.step ();
