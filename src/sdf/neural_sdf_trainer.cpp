@@ -64,8 +64,8 @@ judgedBoundaryPoints (const PointMatrix &normalised, int threads)
 class OnSurfaceConstraint
 {
 public:
-  OnSurfaceConstraint (const NeuralSdfOptions &o, const QuerySamples &samples, const PointMatrix &points,
-                       const UnitBoxNormalisation &norm, const torch::Device &device, TrainingReport &rep)
+  OnSurfaceConstraint (const NeuralSdfOptions &o, const QuerySamples &samples, const PointMatrix &normalised_cloud,
+                       const torch::Device &device, TrainingReport &rep)
     : o_ (o), device_ (device), hinge_ (o.adversarial_loss == AdversarialLoss::Hinge),
       critic_scale_ (std::max (1e-12, double (samples.sigma.mean ()) * o.sigma_scale)), rng_ (o.seed + 2)
   {
@@ -77,7 +77,7 @@ public:
     real_ = torch::zeros ({1, 1}, torch::TensorOptions ().device (device));
     if (o.use_adl && o.adversarial_samples == AdversarialSamples::Boundary)
     {
-      const PointMatrix pts = judgedBoundaryPoints (norm.toNormalised (points), o.threads);
+      const PointMatrix pts = judgedBoundaryPoints (normalised_cloud, o.threads);
       boundary_ = toTensor (pts, device);
       // A batch of them per step: as many as the queries, at most all.
       idx_.resize (std::min<std::size_t> (pts.rows (), o.batch_size));
@@ -173,7 +173,8 @@ NeuralSdfTrainer::train (const PointMatrix &points, const NeuralSdfField &start,
   torch::manual_seed (o.seed);
 
   const auto t_sampling = Clock::now ();
-  const QuerySamples samples = QuerySampler (o).sample (norm.toNormalised (points), o.seed);
+  const PointMatrix normalised = norm.toNormalised (points);
+  const QuerySamples samples = QuerySampler (o).sample (normalised, o.seed);
   rep.training_points = samples.centres.rows ();
   rep.num_queries = samples.queries.rows ();
   rep.num_uniform_queries = samples.num_uniform;
@@ -198,7 +199,7 @@ NeuralSdfTrainer::train (const PointMatrix &points, const NeuralSdfField &start,
   impl->model->to (device);
   impl->model->train ();
 
-  OnSurfaceConstraint osc (o, samples, points, norm, device, rep);
+  OnSurfaceConstraint osc (o, samples, normalised, device, rep);
   torch::optim::Adam opt_sdf (impl->model->parameters (),
                               torch::optim::AdamOptions (o.learning_rate).betas ({o.adam_beta1, o.adam_beta2}));
   detail::BatchSelector batches (samples.queries.rows (), o, o.seed + 1);

@@ -143,18 +143,25 @@ Discriminator::Discriminator (int hidden_layers, int width, double leaky_slope, 
   }
 }
 
+namespace
+{
+/** The power iteration's right singular vector estimate v = Wᵀu / ‖Wᵀu‖ (no gradient). */
+torch::Tensor
+rightSingularVector (const torch::Tensor &w, const torch::Tensor &u)
+{
+  torch::NoGradGuard ng;
+  const torch::Tensor v = torch::mv (w.t (), u);
+  return v / (v.norm () + 1e-12);
+}
+} // namespace
+
 torch::Tensor
 Discriminator::effectiveWeight (std::size_t l) const
 {
   const torch::Tensor &w = layers_[l]->weight;
   if (!critic_)
     return w;
-  torch::Tensor v;
-  {
-    torch::NoGradGuard ng;
-    v = torch::mv (w.t (), u_[l]);
-    v = v / (v.norm () + 1e-12);
-  }
+  const torch::Tensor v = rightSingularVector (w, u_[l]);
   // σ = uᵀWv, differentiated through W only (u and v are constants), as torch.nn.utils.spectral_norm; u is copied
   // because the next forward's power iteration updates it in place while this graph still needs it.
   return w / torch::dot (u_[l].clone (), torch::mv (w, v));
@@ -172,9 +179,7 @@ Discriminator::forward (const torch::Tensor &s)
         // One power-iteration step: u ← W v / ‖W v‖ with v = Wᵀu / ‖Wᵀu‖.
         torch::NoGradGuard ng;
         const torch::Tensor &w = layers_[l]->weight;
-        torch::Tensor v = torch::mv (w.t (), u_[l]);
-        v = v / (v.norm () + 1e-12);
-        torch::Tensor u = torch::mv (w, v);
+        const torch::Tensor u = torch::mv (w, rightSingularVector (w, u_[l]));
         u_[l].copy_ (u / (u.norm () + 1e-12));
       }
       x = torch::nn::functional::linear (x, effectiveWeight (l), layers_[l]->bias);
