@@ -70,6 +70,40 @@ cylinderX (const V &p, double radius, double half_length)
   return std::min (std::max (dr, dx), 0.0) + std::hypot (std::max (dr, 0.0), std::max (dx, 0.0));
 }
 
+/** A triangle's 2D signed distance (exact; Quilez's formulation), negative inside. */
+double
+triangle2d (const Eigen::Vector2d &p, const Eigen::Vector2d &a, const Eigen::Vector2d &b, const Eigen::Vector2d &c)
+{
+  const Eigen::Vector2d e[3] = {b - a, c - b, a - c}, v[3] = {p - a, p - b, p - c};
+  const double s = e[0].x () * e[2].y () - e[0].y () * e[2].x () > 0 ? 1.0 : -1.0;
+  double d2 = std::numeric_limits<double>::infinity (), side = std::numeric_limits<double>::infinity ();
+  for (int k = 0; k < 3; ++k)
+  {
+    const Eigen::Vector2d q = v[k] - e[k] * std::clamp (v[k].dot (e[k]) / e[k].squaredNorm (), 0.0, 1.0);
+    d2 = std::min (d2, q.squaredNorm ());
+    side = std::min (side, s * (v[k].x () * e[k].y () - v[k].y () * e[k].x ()));
+  }
+  return side < 0 ? std::sqrt (d2) : -std::sqrt (d2);
+}
+
+/** A 2D shape of signed distance `d2` extruded to |h| ≤ `half`: exact where d2 is. */
+double
+extrude (double d2, double h, double half)
+{
+  const double wx = d2, wy = std::fabs (h) - half;
+  return std::min (std::max (wx, wy), 0.0) + std::hypot (std::max (wx, 0.0), std::max (wy, 0.0));
+}
+
+/** A ring around the x axis through `centre`: radius R to the middle of its wall, a rectangular wall of radial half
+  * thickness `half_wall` and axial half length `half_x`, edges rounded by `round`. Exact. */
+double
+ringX (const V &p, const V &centre, double R, double half_wall, double half_x, double round)
+{
+  const V q = p - centre;
+  const double wr = std::fabs (std::hypot (q.y (), q.z ()) - R) - half_wall + round, wx = std::fabs (q.x ()) - half_x + round;
+  return std::min (std::max (wr, wx), 0.0) + std::hypot (std::max (wr, 0.0), std::max (wx, 0.0)) - round;
+}
+
 class AnalyticPhantom : public Phantom
 {
 public:
@@ -90,8 +124,6 @@ private:
   int genus_;
 };
 
-/** A closed mesh: VTK's signed distance, sampled once on a grid and interpolated trilinearly (the simulator
-  * evaluates millions of pixels; the exact distance costs microseconds each). */
 /** A closed triangle mesh as a phantom, exactly: the distance is to the nearest triangle (VTK's static cell locator)
   * and the sign that of the angle-weighted pseudo-normal of the nearest feature — face, edge or vertex — which is
   * exact for a closed, consistently oriented mesh (Bærentzen & Aanæs 2005), thin plates and sharp edges included.
@@ -276,7 +308,7 @@ Phantom::groundTruthMesh (double voxel) const
 std::vector<std::string>
 Phantom::builtInNames ()
 {
-  return {"sphere", "ellipsoid", "torus", "vertebra", "carotid", "hip"};
+  return {"sphere", "ellipsoid", "torus", "vertebra", "carotid", "hip", "atlas", "sacrum", "scapula"};
 }
 
 std::shared_ptr<Phantom>
@@ -336,7 +368,64 @@ Phantom::builtIn (const std::string &name)
           return std::max (plate, -hole);
         },
         V (-22, -15, -3), V (22, 15, 3 + 0.012 * (22 * 22 + 15 * 15)), 1);
-  throw std::invalid_argument ("unknown phantom '" + name + "' (built-in: sphere, ellipsoid, torus, vertebra, carotid, hip; or a mesh file)");
+  if (name == "atlas")
+    return std::make_shared<AnalyticPhantom> (
+        name,
+        [] (const V &p) {
+          // The first cervical vertebra, genus 3 with 3 mm arches (issue 15 item 5): a ring around the canal (the
+          // anterior arch deep, the posterior one towards the probe; wall 3 mm radially, 8 mm along the spine), two
+          // lateral masses, two transverse processes each a ring around its foramen (7 mm across, wall 4 mm).
+          const double ring = ringX (p, V::Zero (), 15.0, 1.5, 4.0, 0.5);
+          const V m (p.x (), std::fabs (p.y ()), p.z ());
+          const double mass = roundedBox (m - V (0, 16, 0), V (8, 5, 9), 2.0);
+          const double transverse = ringX (m, V (0, 27, 2), 5.5, 2.0, 3.0, 0.5);
+          const double tubercle = roundedBox (p - V (0, 0, 17), V (3, 3, 2), 1.0);
+          return smoothUnion (smoothUnion (smoothUnion (ring, mass, 1.5), transverse, 1.5), tubercle, 1.0);
+        },
+        V (-8, -34.5, -16.5), V (8, 34.5, 19), 3);
+  if (name == "sacrum")
+    return std::make_shared<AnalyticPhantom> (
+        name,
+        [] (const V &p) {
+          // A large bone (127 mm, issue 15 item 2): a tapered wedge (22 mm thick at the base, 8 at the tip), curved
+          // along the spine, with four pairs of foramina through it (radius 5 down to 3.5 mm): genus 8. The bend and
+          // the taper shear space by up to 0.48 near the box (largest stretch 1.27): divided by it, the distance
+          // stays a conservative bound.
+          const double bend = -0.003 * (p.x () - 5.0) * (p.x () - 5.0);
+          const double half = 11.0 - 0.06 * (p.x () + 55.0);
+          const double outline = triangle2d (p.head<2> (), {-55, -52}, {62, 0}, {-55, 52}) - 5.0;
+          double d = extrude (outline, p.z () - bend, half) / 1.28;
+          for (int k = 0; k < 4; ++k)
+          {
+            const double xc = -35.0 + 20.0 * k, yc = 20.0 - 0.12 * (xc + 35.0), r = 5.0 - 0.5 * k;
+            d = std::max (d, r - std::hypot (p.x () - xc, std::fabs (p.y ()) - yc));
+          }
+          return d;
+        },
+        V (-60, -57, -24.5), V (67, 57, 8), 8);
+  if (name == "scapula")
+    return std::make_shared<AnalyticPhantom> (
+        name,
+        [] (const V &p) {
+          // A large thin bone (133 mm, issue 15 item 2): a triangular blade 2 mm thick, bent across (its edges 8 mm
+          // below its middle), with a spine (a wall rising from the blade to 10 mm above it at the acromion) and a
+          // glenoid (a 12 x 10 x 18 mm block at the lateral angle), both placed on the bent blade. The bend shears
+          // space by up to 0.42 near the box (largest stretch 1.23, the spine's slope on top): divided by 1.25, the
+          // distance stays a conservative bound.
+          const V q (p.x (), p.y (), p.z () + 0.004 * p.y () * p.y ());
+          const double outline = triangle2d (q.head<2> (), {-60, -35}, {65, -35}, {-50, 40}) - 4.0;
+          const double blade = extrude (outline, q.z (), 1.0);
+          // The spine: a 4 mm wall along a line across the blade, its top rising from 3 to 10 mm above the mid-surface.
+          const Eigen::Vector2d a (-25, -33), ab = Eigen::Vector2d (-54, 40) - a;
+          const double t = std::clamp ((q.head<2> () - a).dot (ab) / ab.squaredNorm (), 0.0, 1.0);
+          const double half_height = 0.5 * (3.0 + 7.0 * t);
+          const double spine = std::max ((q.head<2> () - a - t * ab).norm () - 2.0, std::fabs (q.z () - half_height) - half_height);
+          const double glenoid = roundedBox (q - V (-52, 42, 0), V (6, 5, 9), 3.0);
+          return smoothUnion (smoothUnion (blade, spine, 2.0), glenoid, 2.0) / 1.25;
+        },
+        V (-64, -39, -17.5), V (69, 47, 7.5), 0);
+  throw std::invalid_argument ("unknown phantom '" + name +
+                               "' (built-in: sphere, ellipsoid, torus, vertebra, carotid, hip, atlas, sacrum, scapula; or a mesh file)");
 }
 
 std::shared_ptr<Phantom>

@@ -20,6 +20,8 @@
 #include <Eigen/Geometry>
 
 #include <cctype>
+#include <limits>
+#include <random>
 #include <cstdio>
 #include <fstream>
 #include <set>
@@ -117,4 +119,84 @@ TEST (MeshPhantom, TheTruthIsTheInputMeshAndThinPlatesSurvive)
   EXPECT_GE (frames_with_plate, sw.sequence.frames.size () * 8 / 10);
   EXPECT_LE (worst, s.pixel_spacing_mm + 1e-6);
   std::remove (ply.c_str ());
+}
+
+TEST (Phantom, EveryBuiltInLiesInItsBoxAsOneClosedPieceOfItsGenus)
+{
+  for (const std::string &name : Phantom::builtInNames ())
+  {
+    const auto ph = Phantom::builtIn (name);
+    const Eigen::Vector3d lo = ph->boxMin (), hi = ph->boxMax ();
+    // Outside on every face of the box (so the simulator's images and the truth mesh hold the whole object)…
+    const int n = 40;
+    double lowest = std::numeric_limits<double>::infinity ();
+    for (int a = 0; a < 3; ++a)
+      for (int side = 0; side < 2; ++side)
+        for (int i = 0; i <= n; ++i)
+          for (int j = 0; j <= n; ++j)
+          {
+            Eigen::Vector3d p;
+            p[a] = side ? hi[a] : lo[a];
+            p[(a + 1) % 3] = lo[(a + 1) % 3] + (hi[(a + 1) % 3] - lo[(a + 1) % 3]) * i / n;
+            p[(a + 2) % 3] = lo[(a + 2) % 3] + (hi[(a + 2) % 3] - lo[(a + 2) % 3]) * j / n;
+            lowest = std::min (lowest, ph->sdf (p));
+          }
+    EXPECT_GE (lowest, -1e-9) << name << ": the object leaves its box";
+    // …and not a loose box (each face within 2.5 mm of the object; the first six's boxes are as they were).
+    const auto truth = ph->groundTruthMesh (0.5);
+    const auto verts = test_shapes::meshVertices (truth);
+    Eigen::Vector3d mlo = Eigen::Vector3d::Constant (1e9), mhi = -mlo;
+    for (const auto &v : verts)
+    {
+      mlo = mlo.cwiseMin (v.getVector3fMap ().cast<double> ());
+      mhi = mhi.cwiseMax (v.getVector3fMap ().cast<double> ());
+    }
+    EXPECT_LT ((mlo - lo).maxCoeff (), 2.5) << name << ": box min " << lo.transpose () << ", surface from " << mlo.transpose ();
+    EXPECT_LT ((hi - mhi).maxCoeff (), 2.5) << name << ": box max " << hi.transpose () << ", surface to " << mhi.transpose ();
+    const MeshTopology t = computeMeshTopology (truth);
+    EXPECT_EQ (t.components, 1u) << name;
+    EXPECT_EQ (t.genus, ph->expectedGenus ()) << name;
+    EXPECT_TRUE (t.watertight) << name;
+  }
+}
+
+TEST (Phantom, TheLargeAndThinOnesAreLargeAndThin)
+{
+  // Issue 15 item 2: >= 120 mm, and a curved plate <= 2 mm thick; item 5: a genus-3 shape with 3 mm arches.
+  for (const std::string name : {"sacrum", "scapula"})
+  {
+    const auto ph = Phantom::builtIn (name);
+    EXPECT_GE ((ph->boxMax () - ph->boxMin ()).maxCoeff (), 120.0) << name;
+  }
+  const auto scapula = Phantom::builtIn ("scapula");
+  // Across the blade at (20, -10), where it is bent by 0.4 mm: inside within 1 mm of its mid-surface, outside beyond.
+  const double mid = -0.004 * 10 * 10;
+  EXPECT_LT (scapula->sdf (Eigen::Vector3d (20, -10, mid + 0.9)), 0);
+  EXPECT_LT (scapula->sdf (Eigen::Vector3d (20, -10, mid - 0.9)), 0);
+  EXPECT_GT (scapula->sdf (Eigen::Vector3d (20, -10, mid + 1.1)), 0);
+  EXPECT_GT (scapula->sdf (Eigen::Vector3d (20, -10, mid - 1.1)), 0);
+  const auto atlas = Phantom::builtIn ("atlas");
+  // The posterior arch (towards the probe, radius 15 mm): its wall 3 mm from z 13.5 to 16.5 over the canal.
+  EXPECT_GT (atlas->sdf (Eigen::Vector3d (0, 0, 13.2)), 0);
+  EXPECT_LT (atlas->sdf (Eigen::Vector3d (0, 0, 13.8)), 0);
+  EXPECT_LT (atlas->sdf (Eigen::Vector3d (0, 0, -16.2)), 0);
+  EXPECT_GT (atlas->sdf (Eigen::Vector3d (0, 0, -16.8)), 0);
+  // The new ones' distances (bent, tapered, max-combined) are divided down to stay 1-Lipschitz, so a conservative
+  // bound: |sdf(p) - sdf(q)| <= |p - q| on random pairs. (Not the ellipsoid's: Quilez's approximation is not a bound.)
+  std::mt19937 rng (3);
+  for (const std::string name : {"atlas", "sacrum", "scapula"})
+  {
+    const auto ph = Phantom::builtIn (name);
+    std::uniform_real_distribution<double> u (0, 1);
+    for (int i = 0; i < 20000; ++i)
+    {
+      Eigen::Vector3d p, q;
+      for (int a = 0; a < 3; ++a)
+      {
+        p[a] = ph->boxMin ()[a] - 5 + (ph->boxMax ()[a] - ph->boxMin ()[a] + 10) * u (rng);
+        q[a] = p[a] + 2 * (u (rng) - 0.5);
+      }
+      ASSERT_LE (std::fabs (ph->sdf (p) - ph->sdf (q)), (p - q).norm () * (1 + 1e-9)) << name;
+    }
+  }
 }

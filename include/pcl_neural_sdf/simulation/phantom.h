@@ -15,7 +15,8 @@ class Phantom
 {
 public:
   virtual ~Phantom () = default;
-  /** Signed distance (exact or a conservative bound) at a point of the phantom's frame. */
+  /** Signed distance at a point of the phantom's frame: exact, or a conservative bound (the ellipsoid's is Quilez's
+    * approximation, right in sign only). */
   virtual double sdf (const Eigen::Vector3d &p) const = 0;
   virtual Eigen::Vector3d boxMin () const = 0;
   virtual Eigen::Vector3d boxMax () const = 0;
@@ -27,7 +28,8 @@ public:
     * phantoms; a mesh phantom's own triangles (`voxel` unused). */
   virtual pcl::PolygonMesh groundTruthMesh (double voxel = 0.25) const;
 
-  /** Built-ins: sphere, ellipsoid, torus, vertebra, carotid, hip. Throws std::invalid_argument on another name. */
+  /** Built-ins: sphere, ellipsoid, torus, vertebra, carotid, hip, and for issue 15 atlas (genus 3, 3 mm arches),
+    * sacrum (127 mm, genus 8), scapula (133 mm, a 2 mm blade). Throws std::invalid_argument on another name. */
   static std::shared_ptr<Phantom> builtIn (const std::string &name);
   static std::vector<std::string> builtInNames ();
   /** A closed triangle mesh file (.stl, .ply, .obj, .vtk) as a phantom, exactly: distance to the nearest triangle,
