@@ -28,6 +28,8 @@ neuralTable ()
         .number ("-disc_lr", &O::disc_learning_rate, "discriminator learning rate", 0, 1, "disc_learning_rate", P)
         .choice ("-field", &O::field, "mlp (a network, the paper) | grid (SDF values on a grid, seconds on a CPU; docs/method.md)",
                  {{"mlp", FieldType::Mlp}, {"grid", FieldType::Grid}}, "field", P)
+        .number ("-warm_start", &O::warm_start_steps, "network: steps fitting it to the occupancy's signed distance before the pull loss (0 = off)", 0, 1e9, "warm_start_steps", P)
+        .number ("-warm_start_blur", &O::warm_start_blur, "network: Gaussian blur of that signed distance, cells", 0, 10, "warm_start_blur", P)
         .number ("-grid_cell", &O::grid_cell, "grid field: node spacing, in point spacings", 0.25, 100, "grid_cell", P)
         .number ("-lambda_smooth", &O::lambda_smooth, "grid field: weight of the smoothness term (cell * Laplacian)^2", 0, 1e6, "lambda_smooth", P)
         .number ("-grid_blur", &O::grid_init_blur, "grid field: Gaussian blur of the warm start, cells (0 = off)", 0, 10, "grid_init_blur", P)
@@ -167,6 +169,11 @@ reportReconstruction (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, cons
     std::fprintf (stderr, "  training: %.3f s (%d iterations, %.1f ms each%s%s)\n", tr.training_s, tr.iterations_run,
                   tr.iterations_run ? 1e3 * tr.training_s / tr.iterations_run : 0.0, tr.stopped_early ? ", stopped early" : "",
                   tr.converged_at ? (", converged at " + std::to_string (tr.converged_at)).c_str () : "");
+    if (tr.warm_start_steps)
+      std::fprintf (stderr, "  warm start: %.3f s of it (%d steps fitting the occupancy's distance, last |error| %.2g)\n",
+                    tr.warm_start_s, tr.warm_start_steps, tr.warm_start_loss);
+    if (!tr.warm_start_skipped.empty ())
+      std::fprintf (stderr, "  warning: warm start skipped: %s\n", tr.warm_start_skipped.c_str ());
   }
   std::fprintf (stderr, "  meshing:  %.3f s (grid %dx%dx%d, %zu field evaluations, marching cubes %.3f s)\n",
                 nis.getMeshingSeconds (), mr.dims[0], mr.dims[1], mr.dims[2], mr.evaluations, mr.marching_s);
@@ -181,6 +188,8 @@ addReconstructionJson (Json &j, const pcl::NeuralImplicitSurface<pcl::PointXYZ> 
   const auto &mr = nis.getMeshingReport ();
   Json timings, losses, counts;
   timings.set ("sampling_s", tr.sampling_s).set ("training_s", tr.training_s).set ("meshing_s", nis.getMeshingSeconds ());
+  if (tr.warm_start_steps)
+    timings.set ("warm_start_s", tr.warm_start_s);
   // The tool's own phases (loading, reconstruction, saving) as measured around the calls.
   for (const auto &kv : timer.phases ())
     timings.set (kv.first, kv.second);
@@ -193,6 +202,7 @@ addReconstructionJson (Json &j, const pcl::NeuralImplicitSurface<pcl::PointXYZ> 
       .set ("training_points", tr.training_points)
       .set ("queries", tr.num_queries)
       .set ("boundary_points", tr.boundary_points)
+      .set ("warm_start_steps", tr.warm_start_steps)
       .set ("iterations_run", tr.iterations_run)
       .set ("stopped_early", tr.stopped_early)
       .set ("converged_at", tr.converged_at)

@@ -148,6 +148,8 @@ NeuralSdfOptions::validate () const
   require (grid_cell >= 0.25 && grid_cell <= 100, "grid_cell must be in [0.25, 100] point spacings");
   require (lambda_smooth >= 0, "lambda_smooth must be >= 0");
   require (grid_init_blur >= 0 && grid_init_blur <= 10, "grid_init_blur must be in [0, 10] cells");
+  require (warm_start_steps >= 0, "warm_start_steps must be >= 0");
+  require (warm_start_blur >= 0 && warm_start_blur <= 10, "warm_start_blur must be in [0, 10] cells");
   require (grid_close >= 0 && grid_close <= 50, "grid_close must be in [0, 50] point spacings");
   require (grid_target_band >= 0, "grid_target_band must be >= 0 (0 = every boundary point is a target)");
   require (field != FieldType::Grid || !use_adl, "the grid field has no adversarial constraint (use -no_adl)");

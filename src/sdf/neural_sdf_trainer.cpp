@@ -130,6 +130,49 @@ private:
   std::mt19937_64 rng_;
   std::vector<std::int64_t> idx_;
 };
+/** The warm start (options.warm_start_steps): the network fitted, by L1 at the queries (near the cloud and the
+  * uniform ones), to the signed distance of the cloud's occupancy — the grid field's start, with its closing and a
+  * blur of warm_start_blur cells. The pull loss is blind to the sign (s and −s pull a query to the same point), so
+  * without this, which side is inside is the initial sphere's: a canal around the box centre stays filled. */
+void
+fitOccupancyDistance (detail::SdfModel &model, const PointMatrix &normalised, const QuerySamples &samples,
+                      const torch::Tensor &queries, const torch::Device &device, const NeuralSdfOptions &o,
+                      TrainingReport &rep)
+{
+  const auto t0 = Clock::now ();
+  NeuralSdfOptions go = o;
+  go.grid_init_blur = o.warm_start_blur;
+  PointMatrix boundary;
+  detail::SdfGrid grid;
+  try
+  {
+    grid = detail::GridPull (go).initialGrid (normalised, boundary);
+  }
+  catch (const std::invalid_argument &e)
+  {
+    rep.warm_start_skipped = e.what ();
+    return;
+  }
+  std::vector<float> d (std::size_t (samples.queries.rows ()));
+  for (Eigen::Index i = 0; i < samples.queries.rows (); ++i)
+    d[std::size_t (i)] = grid.sample (samples.queries.row (i).data ());
+  const torch::Tensor target = torch::from_blob (d.data (), {std::int64_t (d.size ()), 1}, torch::kFloat32).clone ().to (device);
+  torch::optim::Adam opt (model.parameters (), torch::optim::AdamOptions (o.learning_rate).betas ({o.adam_beta1, o.adam_beta2}));
+  detail::BatchSelector batches (samples.queries.rows (), o, o.seed + 2);
+  std::vector<std::int64_t> idx;
+  for (int it = 0; it < o.warm_start_steps; ++it)
+  {
+    batches.next (idx);
+    const torch::Tensor bi = torch::from_blob (idx.data (), {std::int64_t (idx.size ())}, torch::kInt64).to (device);
+    const torch::Tensor loss = (model.forward (queries.index_select (0, bi)) - target.index_select (0, bi)).abs ().mean ();
+    opt.zero_grad ();
+    loss.backward ();
+    opt.step ();
+    rep.warm_start_loss = loss.item<double> ();
+  }
+  rep.warm_start_steps = o.warm_start_steps;
+  rep.warm_start_s = secondsSince (t0);
+}
 } // namespace
 
 NeuralSdfField
@@ -198,6 +241,8 @@ NeuralSdfTrainer::train (const PointMatrix &points, const NeuralSdfField &start,
   }
   impl->model->to (device);
   impl->model->train ();
+  if (o.warm_start_steps > 0 && start.empty ())
+    fitOccupancyDistance (*impl->model, normalised, samples, queries, device, o, rep);
 
   OnSurfaceConstraint osc (o, samples, normalised, device, rep);
   torch::optim::Adam opt_sdf (impl->model->parameters (),
@@ -244,7 +289,7 @@ NeuralSdfTrainer::train (const PointMatrix &points, const NeuralSdfField &start,
   }
   prog.elapsed_s = secondsSince (t_train);
   rep.last = prog;
-  rep.training_s = prog.elapsed_s;
+  rep.training_s = prog.elapsed_s + rep.warm_start_s;
   impl->model->eval ();
   return NeuralSdfField (impl);
 }

@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <set>
@@ -198,4 +199,55 @@ TEST (Field, OnSurfaceConstraintSkipsTheWallsOfSmallCavities)
   TrainingReport rep;
   NeuralSdfTrainer (o).train (cube, &rep);
   EXPECT_EQ (rep.boundary_points, std::size_t (outer));
+}
+
+TEST (Field, WarmStartTakesTheSignFromTheOccupancy)
+{
+  // A short ring around the x axis, its canal at the box centre (the atlas phantom's case): the pull loss cannot
+  // tell s from -s, so from the initial sphere the canal stays inside; fitted first to the occupancy's signed
+  // distance, the canal is outside and the wall inside.
+  pcl::PointCloud<pcl::PointXYZ> ring;
+  for (float x = -2; x <= 2; x += 0.5f)
+    for (float y = -9; y <= 9; y += 0.5f)
+      for (float z = -9; z <= 9; z += 0.5f)
+        if (std::hypot (y, z) >= 7 && std::hypot (y, z) <= 9)
+          ring.push_back (pcl::PointXYZ (x, y, z));
+  const PointMatrix cloud = test_shapes::toMatrix (ring);
+  NeuralSdfOptions o = tinyOptions ();
+  o.hidden_layers = 3;
+  o.skip_layer = -1;
+  o.hidden_width = 64;
+  o.learning_rate = 2e-3;  // the fast preset's
+  o.iterations = 150;
+  o.warmup_iterations = 10;
+  o.use_adl = false;
+  PointMatrix probe (3, 3);
+  probe << 0, 0, 0,  // the canal's centre
+      0, 8, 0,       // in the wall
+      0, 0, 12;      // outside
+  const Eigen::VectorXf plain = NeuralSdfTrainer (o).train (cloud).evaluate (probe);
+  o.warm_start_steps = 300;  // 100 moved the canal's s from -3 to -0.5 only
+  TrainingReport rep;
+  const Eigen::VectorXf warm = NeuralSdfTrainer (o).train (cloud, &rep).evaluate (probe);
+  std::printf ("canal / wall / outside: %g %g %g from the sphere, %g %g %g warm (%d steps, |error| %g)\n", plain[0],
+               plain[1], plain[2], warm[0], warm[1], warm[2], rep.warm_start_steps, rep.warm_start_loss);
+  EXPECT_LT (plain[0], 0);  // the failure the warm start is for
+  EXPECT_GT (warm[0], 0);
+  EXPECT_LT (warm[1], 0);
+  EXPECT_GT (warm[2], 0);
+  EXPECT_EQ (rep.warm_start_steps, 300);
+  EXPECT_TRUE (rep.warm_start_skipped.empty ());
+  EXPECT_GT (rep.warm_start_s, 0);
+  EXPECT_EQ ((NeuralSdfTrainer (o).train (cloud).evaluate (probe) - warm).cwiseAbs ().maxCoeff (), 0.f);
+  // A cloud whose grid would be too fine (a dense cluster sets the spacing, one far point the extent): the warm start
+  // is skipped with the reason, and training runs as without it.
+  pcl::PointCloud<pcl::PointXYZ> odd;
+  for (int i = 0; i < 200; ++i)
+    odd.push_back (pcl::PointXYZ (0.001f * i, 0.0005f * (i % 7), 0));
+  odd.push_back (pcl::PointXYZ (50, 50, 50));
+  TrainingReport skipped;
+  NeuralSdfTrainer (o).train (test_shapes::toMatrix (odd), &skipped);
+  EXPECT_EQ (skipped.warm_start_steps, 0);
+  EXPECT_NE (skipped.warm_start_skipped.find ("more than 2^27"), std::string::npos) << skipped.warm_start_skipped;
+  EXPECT_EQ (skipped.iterations_run, o.iterations);
 }

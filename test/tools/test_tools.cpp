@@ -113,6 +113,7 @@ TEST (Tool, HelpListsEveryOptionWithDefault)
   EXPECT_EQ (r.rc, 0);
   for (const char *o : {"-preset", "-iterations", "-batch", "-resolution", "-seed", "-device", "-threads", "-no_scc",
                         "-no_adl", "-adl", "-disc_init", "-adl_samples", "-adl_loss", "-plateau", "-plateau_tol", "-iso",
+                        "-warm_start", "-warm_start_blur",
                         "-save_model", "-load_model", "-json"})
     EXPECT_NE (r.err.find (o), std::string::npos) << o;
   // The defaults shown are those a plain run on a CPU gets: preset auto = fast.

@@ -64,6 +64,12 @@ struct NeuralSdfOptions
   int skip_layer = 4;          ///< layer whose input is concat(h, x)/√2; < 0 disables the skip
   bool weight_norm = true;     ///< w = g·v/‖v‖ per output row on every layer
   double init_radius = 0.5;    ///< geometric init: the initial zero set is a sphere of this radius (normalised)
+  /** Before the pull loss: this many steps fitting the network to the signed distance of the cloud's occupancy (the
+    * grid field's start, closed by grid_close, blurred by warm_start_blur cells), so which side is inside comes from
+    * the data, not from the initial sphere (a ring around the box centre — the atlas's canal — stayed filled). 0 = off
+    * (the reference's start). Skipped, with TrainingReport::warm_start_skipped, when the cloud encloses no volume. */
+  int warm_start_steps = 0;
+  double warm_start_blur = 1.0;
 
   // ---- grid field (field = Grid; no reference exists: these are the values chosen for preset "grid") --------
   double grid_cell = 1.0;      ///< grid spacing, in units of the cloud's point spacing (median nearest-neighbour distance)

@@ -4,6 +4,7 @@
 #include <pcl_neural_sdf/sdf/neural_sdf_options.h>
 
 #include <functional>
+#include <string>
 
 namespace pcl_neural_sdf
 {
@@ -38,6 +39,10 @@ struct TrainingReport
   TrainingProgress last;             ///< losses of the last iteration run
   double sampling_s = 0;
   double training_s = 0;
+  int warm_start_steps = 0;          ///< occupancy-fitting steps run before the pull loss (options.warm_start_steps)
+  double warm_start_s = 0;           ///< their time (part of training_s)
+  double warm_start_loss = 0;        ///< their last mean |s - occupancy distance| (normalised units)
+  std::string warm_start_skipped;    ///< why a requested warm start did not run (the cloud encloses no volume), or ""
 };
 
 /** Learns a NeuralSdfField from a point cloud with the pull loss, SCC and the on-surface adversarial
