@@ -1,7 +1,7 @@
 # Issue 15: the network's warm start (-warm_start N: N steps fitting it to the occupancy's signed distance before the
-# pull loss, docs/method.md) against the fast preset's sphere start, and SCC at half its weight (the outward bias,
-# workflow/bias.yaml), alone and together, on the three tuning phantoms and the three added in issue 15, at 1 mm
-# tracking noise, 4 learner seeds:
+# pull loss, docs/method.md) against the fast preset's sphere start, on the three tuning phantoms and the three added
+# in issue 15, at 1 mm tracking noise, 4 learner seeds (add "fast_warm_scc0.0025=-preset fast -warm_start 400
+# -lambda_scc 0.0025" for the combination with half SCC, docs/benchmarks.md):
 #   snakemake -s workflow/Snakefile -j 2 --configfile workflow/warm_start.yaml --profile workflow/profiles/local
 # Keys not given here are config.yaml's; it shares out/issue15 (datasets, fast cells) with phantoms.yaml.
 out: out/issue15
@@ -10,6 +10,4 @@ tracking_noise_mm: [1.0]
 methods:
   - "fast=-preset fast"
   - "fast_warm=-preset fast -warm_start 400"
-  - "fast_scc0.0025=-preset fast -lambda_scc 0.0025"
-  - "fast_warm_scc0.0025=-preset fast -warm_start 400 -lambda_scc 0.0025"
 ablation_methods: []
