@@ -62,12 +62,19 @@ torus (const V &p, double R, double r, int axis)
   return std::hypot (b - R, p[axis]) - r;
 }
 
+/** A 2D shape of signed distance `d2` extruded to |h| ≤ `half`: exact where d2 is. */
+double
+extrude (double d2, double h, double half)
+{
+  const double wx = d2, wy = std::fabs (h) - half;
+  return std::min (std::max (wx, wy), 0.0) + std::hypot (std::max (wx, 0.0), std::max (wy, 0.0));
+}
+
 /** A capped cylinder along x. */
 double
 cylinderX (const V &p, double radius, double half_length)
 {
-  const double dr = std::hypot (p.y (), p.z ()) - radius, dx = std::fabs (p.x ()) - half_length;
-  return std::min (std::max (dr, dx), 0.0) + std::hypot (std::max (dr, 0.0), std::max (dx, 0.0));
+  return extrude (std::hypot (p.y (), p.z ()) - radius, p.x (), half_length);
 }
 
 /** A triangle's 2D signed distance (exact; Quilez's formulation), negative inside. */
@@ -86,22 +93,13 @@ triangle2d (const Eigen::Vector2d &p, const Eigen::Vector2d &a, const Eigen::Vec
   return side < 0 ? std::sqrt (d2) : -std::sqrt (d2);
 }
 
-/** A 2D shape of signed distance `d2` extruded to |h| ≤ `half`: exact where d2 is. */
-double
-extrude (double d2, double h, double half)
-{
-  const double wx = d2, wy = std::fabs (h) - half;
-  return std::min (std::max (wx, wy), 0.0) + std::hypot (std::max (wx, 0.0), std::max (wy, 0.0));
-}
-
 /** A ring around the x axis through `centre`: radius R to the middle of its wall, a rectangular wall of radial half
   * thickness `half_wall` and axial half length `half_x`, edges rounded by `round`. Exact. */
 double
 ringX (const V &p, const V &centre, double R, double half_wall, double half_x, double round)
 {
   const V q = p - centre;
-  const double wr = std::fabs (std::hypot (q.y (), q.z ()) - R) - half_wall + round, wx = std::fabs (q.x ()) - half_x + round;
-  return std::min (std::max (wr, wx), 0.0) + std::hypot (std::max (wr, 0.0), std::max (wx, 0.0)) - round;
+  return extrude (std::fabs (std::hypot (q.y (), q.z ()) - R) - half_wall + round, q.x (), half_x - round) - round;
 }
 
 class AnalyticPhantom : public Phantom

@@ -67,7 +67,7 @@ struct NeuralSdfOptions
   /** Before the pull loss: this many steps fitting the network to the signed distance of the cloud's occupancy (the
     * grid field's start, closed by grid_close, blurred by warm_start_blur cells), so which side is inside comes from
     * the data, not from the initial sphere (a ring around the box centre — the atlas's canal — stayed filled). 0 = off
-    * (the reference's start). Skipped, with TrainingReport::warm_start_skipped, when the cloud encloses no volume. */
+    * (the reference's start). Skipped, with TrainingReport::warm_start_skipped, when that grid cannot be built. */
   int warm_start_steps = 0;
   double warm_start_blur = 1.0;
 

@@ -42,7 +42,7 @@ struct TrainingReport
   int warm_start_steps = 0;          ///< occupancy-fitting steps run before the pull loss (options.warm_start_steps)
   double warm_start_s = 0;           ///< their time (part of training_s)
   double warm_start_loss = 0;        ///< their last mean |s - occupancy distance| (normalised units)
-  std::string warm_start_skipped;    ///< why a requested warm start did not run (the cloud encloses no volume), or ""
+  std::string warm_start_skipped;    ///< why a requested warm start did not run (its grid could not be built), or ""
 };
 
 /** Learns a NeuralSdfField from a point cloud with the pull loss, SCC and the on-surface adversarial
