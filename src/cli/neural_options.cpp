@@ -58,6 +58,7 @@ neuralTable ()
         .choice ("-downsample", &O::downsample_method, "fps (farthest point, 5000+15000) | random",
                  {{"fps", DownsampleMethod::FarthestPoint}, {"random", DownsampleMethod::Random}}, "downsample", P)
         .number ("-lambda_scc", &O::lambda_scc, "weight of the sign consistency constraint", 0, 1000, "lambda_scc", P)
+        .number ("-lambda_scc_spacing", &O::lambda_scc_spacing, "SCC's weight in point spacings, replacing -lambda_scc (0 = off): the same outward push on any object size (docs/method.md)", 0, 1000, "lambda_scc_spacing", P)
         .number ("-lambda_adv", &O::lambda_adv, "weight of the adversarial on-surface constraint", 0, 1000, "lambda_adv", P)
         .flag ("-no_scc", &O::use_scc, false, "disable the sign consistency constraint", "use_scc")
         .flag ("-no_adl", &O::use_adl, false, "disable the adversarial on-surface constraint", "use_adl")
@@ -169,6 +170,9 @@ reportReconstruction (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, cons
     std::fprintf (stderr, "  training: %.3f s (%d iterations, %.1f ms each%s%s)\n", tr.training_s, tr.iterations_run,
                   tr.iterations_run ? 1e3 * tr.training_s / tr.iterations_run : 0.0, tr.stopped_early ? ", stopped early" : "",
                   tr.converged_at ? (", converged at " + std::to_string (tr.converged_at)).c_str () : "");
+    if (nis.getLambdaSignConsistencySpacing () > 0 && tr.lambda_scc > 0)
+      std::fprintf (stderr, "  SCC weight: %.4g (%g point spacings of %.4g mm)\n", tr.lambda_scc,
+                    nis.getLambdaSignConsistencySpacing (), tr.point_spacing * nis.getField ().normalisation ().scale);
     if (tr.warm_start_steps)
       std::fprintf (stderr, "  warm start: %.3f s of it (%d steps fitting the occupancy's distance, last |error| %.2g)\n",
                     tr.warm_start_s, tr.warm_start_steps, tr.warm_start_loss);
@@ -196,6 +200,7 @@ addReconstructionJson (Json &j, const pcl::NeuralImplicitSurface<pcl::PointXYZ> 
   losses.set ("total", tr.last.loss_total)
       .set ("pull", tr.last.loss_pull)
       .set ("scc", tr.last.loss_scc)
+      .set ("scc_weight", tr.lambda_scc)
       .set ("adversarial", tr.last.loss_adv)
       .set ("discriminator", tr.last.loss_disc);
   counts.set ("input_points", tr.input_points)

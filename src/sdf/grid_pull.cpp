@@ -366,15 +366,11 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix &boundary) const
   const NeuralSdfOptions &o = options_;
   if (points.rows () < 2)
     throw std::invalid_argument ("the grid field needs at least 2 points");
-  Eigen::VectorXf nn = kthNeighbourDistance (points, 1, o.threads);
-  std::vector<float> positive;
-  for (Eigen::Index i = 0; i < nn.size (); ++i)
-    if (nn[i] > 0)
-      positive.push_back (nn[i]);
-  if (positive.empty ())
+  float median_nn = 0;
+  kthNeighbourDistance (points, 1, o.threads, &median_nn);
+  if (median_nn <= 0)
     throw std::invalid_argument ("the point cloud's points all coincide");
-  std::nth_element (positive.begin (), positive.begin () + positive.size () / 2, positive.end ());
-  const double spacing = positive[positive.size () / 2];
+  const double spacing = median_nn;
 
   SdfGrid g;
   g.cell = o.grid_cell * spacing;
@@ -485,6 +481,8 @@ GridPull::train (const PointMatrix &points, TrainingReport &rep, const ProgressC
   rep.training_points = boundary.rows ();
   rep.num_queries = nq;
   rep.num_uniform_queries = cq.uniform;
+  rep.point_spacing = samples.spacing;
+  rep.lambda_scc = o.use_scc ? o.sccWeight (samples.spacing) : 0.0;
   rep.sampling_s = secondsSince (t_sampling);
 
   const auto off = cornerOffsets (g);
@@ -523,7 +521,7 @@ GridPull::train (const PointMatrix &points, TrainingReport &rep, const ProgressC
         c[k] = g.values[base + off[k]];
       const float *u = &cq.local[3 * b], *q = &cq.qt[6 * b], *t = q + 3;
       double pull, scc;
-      if (!queryLossGradient (c, u, h, q, t, o.squared_pull, o.use_scc ? o.lambda_scc : 0.0, scale, dc, pull, scc))
+      if (!queryLossGradient (c, u, h, q, t, o.squared_pull, rep.lambda_scc, scale, dc, pull, scc))
         continue;
       ++used;
       pull_sum += pull;
@@ -571,7 +569,7 @@ GridPull::train (const PointMatrix &points, TrainingReport &rep, const ProgressC
     prog.loss_pull = pull_sum * inv;
     prog.loss_scc = o.use_scc ? scc_sum * inv : 0.0;
     prog.loss_adv = prog.loss_disc = 0;
-    prog.loss_total = prog.loss_pull + (o.use_scc ? o.lambda_scc * prog.loss_scc : 0.0) +
+    prog.loss_total = prog.loss_pull + rep.lambda_scc * prog.loss_scc +
                       o.lambda_smooth * smooth_sum / double (idx.size ());
     prog.learning_rate = lr;
     if (!finishStep (it, schedule, prog, rep, callback, callback_interval, t_train))

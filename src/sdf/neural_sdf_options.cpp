@@ -104,6 +104,12 @@ NeuralSdfOptions::defaultPreset (const std::string &device)
   return device.rfind ("cuda", 0) == 0 ? "funsr" : "fast";
 }
 
+double
+NeuralSdfOptions::sccWeight (double spacing) const
+{
+  return lambda_scc_spacing > 0 ? lambda_scc_spacing * spacing : lambda_scc;
+}
+
 void
 NeuralSdfOptions::setHiddenLayers (int n)
 {
@@ -148,6 +154,7 @@ NeuralSdfOptions::validate () const
   require (grid_cell >= 0.25 && grid_cell <= 100, "grid_cell must be in [0.25, 100] point spacings");
   require (lambda_smooth >= 0, "lambda_smooth must be >= 0");
   require (grid_init_blur >= 0 && grid_init_blur <= 10, "grid_init_blur must be in [0, 10] cells");
+  require (lambda_scc_spacing >= 0 && lambda_scc_spacing <= 1000, "lambda_scc_spacing must be in [0, 1000] point spacings");
   require (warm_start_steps >= 0, "warm_start_steps must be >= 0");
   require (warm_start_blur >= 0 && warm_start_blur <= 10, "warm_start_blur must be in [0, 10] cells");
   require (grid_close >= 0 && grid_close <= 50, "grid_close must be in [0, 50] point spacings");

@@ -221,6 +221,8 @@ NeuralSdfTrainer::train (const PointMatrix &points, const NeuralSdfField &start,
   rep.training_points = samples.centres.rows ();
   rep.num_queries = samples.queries.rows ();
   rep.num_uniform_queries = samples.num_uniform;
+  rep.point_spacing = samples.spacing;
+  rep.lambda_scc = o.use_scc ? o.sccWeight (samples.spacing) : 0.0;
   const torch::Tensor queries = toTensor (samples.queries, device);
   const torch::Tensor targets = toTensor (samples.targets, device);
   rep.sampling_s = secondsSince (t_sampling);
@@ -273,7 +275,7 @@ NeuralSdfTrainer::train (const PointMatrix &points, const NeuralSdfField &start,
     if (o.use_scc)
     {
       const torch::Tensor scc = detail::signConsistencyLoss (grad, q_proj, t);
-      loss = loss + o.lambda_scc * scc;
+      loss = loss + rep.lambda_scc * scc;
       prog.loss_scc = scc.item<double> ();
     }
     if (o.use_adl)

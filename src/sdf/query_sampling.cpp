@@ -90,7 +90,7 @@ nearestNeighbours (const PointMatrix &cloud, const PointMatrix &queries, int thr
 }
 
 Eigen::VectorXf
-kthNeighbourDistance (const PointMatrix &cloud, int k, int threads)
+kthNeighbourDistance (const PointMatrix &cloud, int k, int threads, float *spacing)
 {
   if (cloud.rows () <= k)
     throw std::invalid_argument ("the point cloud has " + std::to_string (cloud.rows ()) + " points, fewer than k+1 = " +
@@ -102,6 +102,24 @@ kthNeighbourDistance (const PointMatrix &cloud, int k, int threads)
   Eigen::VectorXf out (cloud.rows ());
   for (Eigen::Index i = 0; i < cloud.rows (); ++i)
     out[i] = dist[std::size_t (i) * (k + 1) + k];
+  if (spacing)
+  {
+    std::vector<float> positive;
+    positive.reserve (std::size_t (cloud.rows ()));
+    for (Eigen::Index i = 0; i < cloud.rows (); ++i)
+      for (int j = 1; j <= k; ++j)  // the first neighbour not on the point (0: itself)
+        if (dist[std::size_t (i) * (k + 1) + j] > 0)
+        {
+          positive.push_back (dist[std::size_t (i) * (k + 1) + j]);
+          break;
+        }
+    *spacing = 0;
+    if (!positive.empty ())
+    {
+      std::nth_element (positive.begin (), positive.begin () + positive.size () / 2, positive.end ());
+      *spacing = positive[positive.size () / 2];
+    }
+  }
   return out;
 }
 
@@ -206,7 +224,7 @@ QuerySampler::sample (const PointMatrix &normalised_points, std::uint64_t seed) 
 {
   QuerySamples s;
   s.centres = downsample (normalised_points, seed);
-  s.sigma = kthNeighbourDistance (s.centres, options_.knn_k, options_.threads);
+  s.sigma = kthNeighbourDistance (s.centres, options_.knn_k, options_.threads, &s.spacing);
 
   const std::size_t n = s.centres.rows (), qpp = options_.queries_per_point;
   s.num_near = n * qpp;

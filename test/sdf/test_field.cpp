@@ -251,3 +251,48 @@ TEST (Field, WarmStartTakesTheSignFromTheOccupancy)
   EXPECT_NE (skipped.warm_start_skipped.find ("more than 2^27"), std::string::npos) << skipped.warm_start_skipped;
   EXPECT_EQ (skipped.iterations_run, o.iterations);
 }
+
+TEST (Field, SccWeightInPointSpacingsIsTheSpacingTimesTheSetting)
+{
+  // A lattice ball of spacing 0.5: normalised, its spacing is 0.5 / the largest extent, and lambda_scc_spacing c
+  // trains exactly as lambda_scc = c × that spacing; twice the ball at the same spacing gets half the weight.
+  auto ball = [] (float radius) {
+    pcl::PointCloud<pcl::PointXYZ> c;
+    for (float x = -radius; x <= radius; x += 0.5f)
+      for (float y = -radius; y <= radius; y += 0.5f)
+        for (float z = -radius; z <= radius; z += 0.5f)
+          if (x * x + y * y + z * z <= radius * radius)
+            c.push_back (pcl::PointXYZ (x, y, z));
+    return test_shapes::toMatrix (c);
+  };
+  NeuralSdfOptions o = tinyOptions ();
+  o.iterations = 20;
+  o.use_adl = false;
+  o.lambda_scc_spacing = 0.4;
+  const PointMatrix small = ball (4), large = ball (8);
+  TrainingReport rs, rl;
+  const Eigen::VectorXf by_spacing = NeuralSdfTrainer (o).train (small, &rs).evaluate (small.topRows (50));
+  NeuralSdfTrainer (o).train (large, &rl);
+  const double extent_small = (small.colwise ().maxCoeff () - small.colwise ().minCoeff ()).maxCoeff ();
+  const double extent_large = (large.colwise ().maxCoeff () - large.colwise ().minCoeff ()).maxCoeff ();
+  EXPECT_NEAR (rs.point_spacing, 0.5 / extent_small, 1e-6);
+  EXPECT_NEAR (rs.lambda_scc, 0.4 * 0.5 / extent_small, 1e-7);
+  EXPECT_NEAR (rl.lambda_scc, 0.4 * 0.5 / extent_large, 1e-7);
+  EXPECT_NEAR (rs.lambda_scc / rl.lambda_scc, extent_large / extent_small, 1e-5);
+  NeuralSdfOptions fixed = o;
+  fixed.lambda_scc_spacing = 0;
+  fixed.lambda_scc = rs.lambda_scc;
+  TrainingReport rf;
+  const Eigen::VectorXf by_value = NeuralSdfTrainer (fixed).train (small, &rf).evaluate (small.topRows (50));
+  EXPECT_EQ (rf.lambda_scc, rs.lambda_scc);
+  EXPECT_EQ ((by_value - by_spacing).cwiseAbs ().maxCoeff (), 0.f);
+  // Off by default (every preset): the weight is lambda_scc; without SCC it is 0.
+  TrainingReport rd;
+  NeuralSdfTrainer (tinyOptions ()).train (small, &rd);
+  EXPECT_EQ (rd.lambda_scc, tinyOptions ().lambda_scc);
+  fixed.use_scc = false;
+  NeuralSdfTrainer (fixed).train (small, &rd);
+  EXPECT_EQ (rd.lambda_scc, 0.0);
+  o.lambda_scc_spacing = -1;
+  EXPECT_THROW (o.validate (), std::invalid_argument);
+}

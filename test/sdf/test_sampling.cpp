@@ -56,6 +56,16 @@ TEST (Sampling, SigmaIsTheKthNeighbourDistance)
   const auto centre = 3 * 49 + 3 * 7 + 3;
   EXPECT_NEAR (kthNeighbourDistance (grid, 6)[centre], h, 1e-6);
   EXPECT_NEAR (kthNeighbourDistance (grid, 18)[centre], h * std::sqrt (2.f), 1e-6);
+  // The median nearest-neighbour distance from the same search; a duplicated point's 0 is not counted.
+  float spacing = -1;
+  kthNeighbourDistance (grid, 6, 0, &spacing);
+  EXPECT_NEAR (spacing, h, 1e-6);
+  PointMatrix doubled (2 * grid.rows (), 3);
+  doubled << grid, grid;
+  kthNeighbourDistance (doubled, 6, 0, &spacing);
+  EXPECT_NEAR (spacing, h, 1e-6);
+  kthNeighbourDistance (PointMatrix::Zero (10, 3), 3, 0, &spacing);
+  EXPECT_EQ (spacing, 0.f);
   // Brute force on random points.
   const PointMatrix r = test_shapes::randomPoints (300, 3);
   const Eigen::VectorXf s = kthNeighbourDistance (r, 50);

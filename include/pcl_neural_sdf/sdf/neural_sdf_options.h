@@ -105,6 +105,12 @@ struct NeuralSdfOptions
   bool use_scc = true;           ///< sign consistency constraint (Eq. 5)
   bool use_adl = true;           ///< on-surface constraint with adversarial learning
   double lambda_scc = 0.005;
+  /** When > 0, SCC's weight in point spacings: λ_scc = lambda_scc_spacing × the training points' median
+    * nearest-neighbour distance (normalised), instead of lambda_scc. SCC's optimum pushes the surface ≈ λ_scc
+    * normalised units outward (docs/method.md), i.e. λ_scc × the cloud's largest extent: a fixed λ_scc pushes a
+    * 133 mm scapula 3.5× as far as a 38 mm torus; in spacings the push is the same number of voxels on any size.
+    * 0 = off (every preset). */
+  double lambda_scc_spacing = 0.0;
   double lambda_adv = 0.005;
   bool half_adversarial = false; ///< the paper's ½ factors in L_G and L_D (the code has none)
   AdversarialSamples adversarial_samples = AdversarialSamples::Queries;
@@ -145,6 +151,10 @@ struct NeuralSdfOptions
   static std::vector<std::string> presetNames ();
   /** The preset "auto" stands for on a device: "fast" on "cpu", "funsr" on a GPU. */
   static std::string defaultPreset (const std::string &device);
+
+  /** SCC's weight for training points of this median nearest-neighbour distance (normalised units): lambda_scc, or
+    * lambda_scc_spacing × spacing when that is set. */
+  double sccWeight (double spacing) const;
 
   /** Throws std::invalid_argument naming the first setting that is out of range. */
   void validate () const;

@@ -33,6 +33,8 @@ struct TrainingReport
   std::size_t num_queries = 0;
   std::size_t num_uniform_queries = 0;
   std::size_t boundary_points = 0;   ///< training points the discriminator judges (adversarial samples "boundary")
+  double point_spacing = 0;          ///< the training points' median nearest-neighbour distance (normalised units)
+  double lambda_scc = 0;             ///< SCC's weight used (options.sccWeight (point_spacing)); 0 when SCC is off
   int iterations_run = 0;
   bool stopped_early = false;        ///< stopped by the progress callback
   int converged_at = 0;              ///< iteration at which convergence detection began the final decay; 0 = never

@@ -15,6 +15,7 @@ struct QuerySamples
   Eigen::VectorXf sigma;     ///< per centre: distance to its k-th neighbour
   PointMatrix queries;       ///< near queries first (queries_per_point per centre, centre-major), then uniform ones
   PointMatrix targets;       ///< nearest centre of each query
+  float spacing = 0;         ///< the centres' median nearest-neighbour distance (coincident points not counted)
   std::size_t num_near = 0;
   std::size_t num_uniform = 0;
 };
@@ -49,8 +50,10 @@ std::vector<int> farthestPointSampling (const PointMatrix &points, int m, std::u
 /** For each query, the index of its nearest point in `cloud` (FLANN kd-tree). */
 std::vector<int> nearestNeighbours (const PointMatrix &cloud, const PointMatrix &queries, int threads = 0);
 
-/** For each point of `cloud`, the distance to its k-th nearest other point. */
-Eigen::VectorXf kthNeighbourDistance (const PointMatrix &cloud, int k, int threads = 0);
+/** For each point of `cloud`, the distance to its k-th nearest other point. With `spacing`, also the cloud's median
+  * nearest-neighbour distance from the same search: per point the nearest of its k neighbours not on it (duplicates
+  * skipped), 0 when there is none. */
+Eigen::VectorXf kthNeighbourDistance (const PointMatrix &cloud, int k, int threads = 0, float *spacing = nullptr);
 
 /** The points of a cloud on its boundary (boundaryPoints). */
 struct CloudBoundary

@@ -70,6 +70,7 @@ public:
   PCL_NEURAL_SDF_PARAM (UseSignConsistency, use_scc, bool)
   PCL_NEURAL_SDF_PARAM (UseAdversarial, use_adl, bool)
   PCL_NEURAL_SDF_PARAM (LambdaSignConsistency, lambda_scc, double)
+  PCL_NEURAL_SDF_PARAM (LambdaSignConsistencySpacing, lambda_scc_spacing, double)
   PCL_NEURAL_SDF_PARAM (LambdaAdversarial, lambda_adv, double)
   PCL_NEURAL_SDF_PARAM (HalfAdversarial, half_adversarial, bool)
   PCL_NEURAL_SDF_PARAM (Iterations, iterations, int)
