@@ -361,7 +361,7 @@ squaredDistanceTransform (const std::vector<unsigned char> &feature, const std::
 }
 
 SdfGrid
-GridPull::initialGrid (const PointMatrix &points, PointMatrix &boundary) const
+GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary) const
 {
   const NeuralSdfOptions &o = options_;
   if (points.rows () < 2)
@@ -397,7 +397,7 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix &boundary) const
   // A closing of radius R: occupy within r + R, then move the signed distance of that set inward by R.
   const double close = o.grid_close * spacing;
   const double r0 = 0.9 * std::max (spacing, g.cell), r = r0 + close, rb = r0 + 0.8 * g.cell;
-  std::vector<unsigned char> occupied (n, 0), near (n, 0);
+  std::vector<unsigned char> occupied (n, 0), near (boundary ? n : 0, 0);
   auto forNodesNear = [&] (const float *p, double radius, auto &&fn) {
     int from[3], to[3];
     for (int a = 0; a < 3; ++a)
@@ -422,10 +422,11 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix &boundary) const
       occupied[node] = 1;
       return false;
     });
-    forNodesNear (points.row (p).data (), r0, [&] (std::size_t node) {
-      near[node] = 1;
-      return false;
-    });
+    if (boundary)
+      forNodesNear (points.row (p).data (), r0, [&] (std::size_t node) {
+        near[node] = 1;
+        return false;
+      });
   }
 
   // Outside: what the box border reaches through unoccupied nodes (6-connected).
@@ -446,6 +447,8 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix &boundary) const
     g.values[i] = float (g.cell * (inside[i] ? -(std::sqrt (to_outside[i]) - 0.5) : std::sqrt (to_inside[i]) - 0.5) + close);
   blur (g, o.grid_init_blur);
 
+  if (!boundary)
+    return g;
   // The boundary: points with a node within rb that no point is near: the cloud's own surface, also where the
   // closing covered it (a concavity's floor, a gap's faces), so the pull loss can move the closed start back to it.
   // Only those near the start's zero level are targets: a blob the start's blur and closing dissolved (speckle
@@ -456,9 +459,9 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix &boundary) const
     if ((band <= 0 || std::fabs (g.sample (points.row (p).data ())) <= band) &&
         forNodesNear (points.row (p).data (), rb, [&] (std::size_t node) { return near[node] == 0; }))
       keep.push_back (p);
-  boundary.resize (Eigen::Index (keep.size ()), 3);
+  boundary->resize (Eigen::Index (keep.size ()), 3);
   for (std::size_t i = 0; i < keep.size (); ++i)
-    boundary.row (Eigen::Index (i)) = points.row (keep[i]);
+    boundary->row (Eigen::Index (i)) = points.row (keep[i]);
   return g;
 }
 
@@ -469,7 +472,7 @@ GridPull::train (const PointMatrix &points, TrainingReport &rep, const ProgressC
   const NeuralSdfOptions &o = options_;
   const auto t_sampling = Clock::now ();
   PointMatrix boundary;
-  SdfGrid g = initialGrid (points, boundary);
+  SdfGrid g = initialGrid (points, &boundary);
   if (boundary.rows () <= o.knn_k)
     throw std::invalid_argument ("the point cloud has " + std::to_string (boundary.rows ()) +
                                  " boundary points; at least knn_k + 1 = " + std::to_string (o.knn_k + 1) + " are needed");

@@ -46,10 +46,11 @@ public:
 
   /** The warm start: nodes within 0.9 point spacing (or cell) of a point are occupied; what the box border reaches
     * through unoccupied nodes is outside, the rest inside (a volumetric cloud's solid, a surface cloud's enclosed
-    * space); the signed distance to that interface (negative inside), blurred by grid_init_blur. `boundary` gets
-    * the points next to the outside: the surface the pull loss aims at (a volumetric cloud's interior tells a grid
-    * nothing about the surface). Throws std::invalid_argument when the grid would exceed 2^27 nodes. */
-  SdfGrid initialGrid (const PointMatrix &points, PointMatrix &boundary) const;
+    * space); the signed distance to that interface (negative inside), blurred by grid_init_blur. `boundary`, when
+    * given, gets the points next to the outside: the surface the pull loss aims at (a volumetric cloud's interior
+    * tells a grid nothing about the surface; the network's warm start needs only the grid and passes none). Throws
+    * std::invalid_argument when the grid would exceed 2^27 nodes. */
+  SdfGrid initialGrid (const PointMatrix &points, PointMatrix *boundary = nullptr) const;
 
   /** Warm start, query sampling around the boundary points, then the schedule of options.iterations steps. */
   SdfGrid train (const PointMatrix &points, TrainingReport &report, const ProgressCallback &callback,

@@ -3,10 +3,21 @@
 
 #include <torch/torch.h>
 
+#include <cstdint>
+#include <vector>
+
 namespace pcl_neural_sdf
 {
 namespace detail
 {
+/** A batch's row indices as an int64 tensor on `device` for index_select. On the CPU it shares `idx`'s memory (no copy):
+  * keep `idx` unchanged until the step that uses it is done. */
+inline torch::Tensor
+indexTensor (std::vector<std::int64_t> &idx, const torch::Device &device)
+{
+  return torch::from_blob (idx.data (), {std::int64_t (idx.size ())}, torch::kInt64).to (device);
+}
+
 /** q′ = q − s·∇f/‖∇f‖ (Eq. 3). */
 torch::Tensor projectQueries (const torch::Tensor &q, const torch::Tensor &s, const torch::Tensor &grad);
 

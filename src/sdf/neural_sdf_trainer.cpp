@@ -98,8 +98,7 @@ public:
       std::uniform_int_distribution<std::int64_t> pick (0, boundary_.size (0) - 1);
       for (auto &i : idx_)
         i = pick (rng_);
-      const torch::Tensor b = torch::from_blob (idx_.data (), {std::int64_t (idx_.size ())}, torch::kInt64).to (device_);
-      judged = model.forward (boundary_.index_select (0, b));
+      judged = model.forward (boundary_.index_select (0, detail::indexTensor (idx_, device_)));
     }
     // The 1-Lipschitz critic sees s in units of the mean query spread σ̄, where a field's errors are O(1): on the
     // normalised scale (s ~ 10⁻³) its slope, and so the generator's gradient, would be as small as s.
@@ -142,11 +141,10 @@ fitOccupancyDistance (detail::SdfModel &model, const PointMatrix &normalised, co
   const auto t0 = Clock::now ();
   NeuralSdfOptions go = o;
   go.grid_init_blur = o.warm_start_blur;
-  PointMatrix boundary;
   detail::SdfGrid grid;
   try
   {
-    grid = detail::GridPull (go).initialGrid (normalised, boundary);
+    grid = detail::GridPull (go).initialGrid (normalised);
   }
   catch (const std::invalid_argument &e)
   {
@@ -163,7 +161,7 @@ fitOccupancyDistance (detail::SdfModel &model, const PointMatrix &normalised, co
   for (int it = 0; it < o.warm_start_steps; ++it)
   {
     batches.next (idx);
-    const torch::Tensor bi = torch::from_blob (idx.data (), {std::int64_t (idx.size ())}, torch::kInt64).to (device);
+    const torch::Tensor bi = detail::indexTensor (idx, device);
     const torch::Tensor loss = (model.forward (queries.index_select (0, bi)) - target.index_select (0, bi)).abs ().mean ();
     opt.zero_grad ();
     loss.backward ();
@@ -261,7 +259,7 @@ NeuralSdfTrainer::train (const PointMatrix &points, const NeuralSdfField &start,
     static_cast<torch::optim::AdamOptions &> (opt_sdf.param_groups ()[0].options ()).lr (lr);
 
     batches.next (idx);
-    const torch::Tensor bi = torch::from_blob (idx.data (), {std::int64_t (idx.size ())}, torch::kInt64).to (device);
+    const torch::Tensor bi = detail::indexTensor (idx, device);
     const torch::Tensor q = queries.index_select (0, bi).requires_grad_ (true);
     const torch::Tensor t = targets.index_select (0, bi);
 

@@ -1,0 +1,89 @@
+#!/usr/bin/env python3
+"""Issue 15 item 6's clean dense cloud and its error against the analytic surface (docs/benchmarks.md).
+
+  clean_torus.py make OUT.pcd [SEED]   a solid torus (R 15, r 5 mm) filled on a 0.5 mm lattice, 0.1 mm Gaussian jitter
+  clean_torus.py corrupt OUT.pcd [SEED]  the same, corrupted as a sweep is: two missing 1.5 mm slabs (lost frames),
+                                       20 dropout holes (balls of 1.5 mm radius), 1 % speckle (uniform in the box)
+  clean_torus.py error MESH.ply        the mesh's |d| to the analytic torus: mean over the vertices and over 2e5
+                                       area-uniform surface samples, the signed mean (+ outside), area against 4*pi^2*R*r
+
+Needs numpy (/usr/bin/python3 on Debian 12 with python3-numpy). Then, e.g.:
+  pcl_neural_surface torus.pcd torus.ply -iterations 1500 -resolution 128 && clean_torus.py error torus.ply
+"""
+import sys
+
+import numpy as np
+
+R, r, H, JITTER = 15.0, 5.0, 0.5, 0.1
+
+
+def make(path, seed, corrupt):
+    rng = np.random.default_rng(seed)
+    g = np.arange(-21, 21 + 1e-9, H)
+    x, y, z = np.meshgrid(g, g, np.arange(-6, 6 + 1e-9, H), indexing="ij")
+    p = np.stack([x.ravel(), y.ravel(), z.ravel()], 1)
+    p = p[distance(p) <= 0]
+    p = p + rng.normal(0, JITTER, p.shape)
+    if corrupt:
+        keep = (np.abs(p[:, 0] - 4) > 0.75) & (np.abs(p[:, 1] + 9) > 0.75)  # two lost frames' slabs
+        for c in p[rng.choice(len(p), 20, replace=False)]:  # dropout
+            keep &= np.linalg.norm(p - c, axis=1) > 1.5
+        lo, hi = p.min(0), p.max(0)
+        p = np.concatenate([p[keep], lo + (hi - lo) * rng.random((int(0.01 * keep.sum()), 3))])
+    with open(path, "w") as f:
+        f.write("# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
+                "WIDTH %d\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS %d\nDATA ascii\n" % (len(p), len(p)))
+        np.savetxt(f, p, fmt="%.5f")
+    print("%s: %d points" % (path, len(p)))
+
+
+def distance(p):
+    return np.sqrt((np.hypot(p[:, 0], p[:, 1]) - R) ** 2 + p[:, 2] ** 2) - r
+
+
+def read_ply(path):
+    with open(path, "rb") as f:
+        header = []
+        while True:
+            line = f.readline()
+            if not line:
+                sys.exit("%s: not a PLY file (no end_header)" % path)
+            header.append(line.decode("ascii", "replace").strip())
+            if header[-1] == "end_header":
+                break
+        nv = int(next(l for l in header if l.startswith("element vertex")).split()[2])
+        nf = int(next(l for l in header if l.startswith("element face")).split()[2])
+        props = [l for l in header if l.startswith("property") and "list" not in l]
+        if any("binary_little_endian" in l for l in header):
+            v = np.frombuffer(f.read(nv * 4 * len(props)), dtype="<f4").reshape(nv, len(props))[:, :3]
+            faces = np.frombuffer(f.read(nf * 13), dtype=np.dtype([("n", "u1"), ("i", "<i4", 3)]))["i"]
+        elif any("ascii" in l for l in header):
+            v = np.loadtxt(f, max_rows=nv)[:, :3]
+            faces = np.loadtxt(f, max_rows=nf, dtype=int)[:, 1:4]
+        else:
+            sys.exit("%s: only float binary little-endian or ASCII PLY triangle meshes are read" % path)
+    return v.astype(float), faces
+
+
+def error(path):
+    v, f = read_ply(path)
+    a = 0.5 * np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1)
+    rng = np.random.default_rng(0)
+    t = rng.choice(len(f), 200000, p=a / a.sum())
+    u = rng.random((200000, 2))
+    flip = u.sum(1) > 1
+    u[flip] = 1 - u[flip]
+    s = v[f[t, 0]] + u[:, :1] * (v[f[t, 1]] - v[f[t, 0]]) + u[:, 1:] * (v[f[t, 2]] - v[f[t, 0]])
+    d = distance(s)
+    print("%s: mean |d| %.4f mm (vertices) %.4f mm (area samples), signed mean %+.4f mm, max %.3f mm, "
+          "area %.0f mm^2 (truth %.0f)" % (path, np.abs(distance(v)).mean(), np.abs(d).mean(), d.mean(),
+                                           np.abs(distance(v)).max(), a.sum(), 4 * np.pi ** 2 * R * r))
+
+
+if __name__ == "__main__":
+    if len(sys.argv) >= 3 and sys.argv[1] in ("make", "corrupt"):
+        make(sys.argv[2], int(sys.argv[3]) if len(sys.argv) > 3 else 0, sys.argv[1] == "corrupt")
+    elif len(sys.argv) == 3 and sys.argv[1] == "error":
+        error(sys.argv[2])
+    else:
+        sys.exit(__doc__)
