@@ -4,6 +4,7 @@
   clean_torus.py make OUT.pcd [SEED]   a solid torus (R 15, r 5 mm) filled on a 0.5 mm lattice, 0.1 mm Gaussian jitter
   clean_torus.py corrupt OUT.pcd [SEED]  the same, corrupted as a sweep is: two missing 1.5 mm slabs (lost frames),
                                        20 dropout holes (balls of 1.5 mm radius), 1 % speckle (uniform in the box)
+  clean_torus.py boundary OUT.pcd [SEED] the clean cloud's outer layer only (lattice points missing a face neighbour)
   clean_torus.py error MESH.ply        the mesh's |d| to the analytic torus: mean over the vertices and over 2e5
                                        area-uniform surface samples, the signed mean (+ outside), area against 4*pi^2*R*r
 
@@ -17,12 +18,17 @@ import numpy as np
 R, r, H, JITTER = 15.0, 5.0, 0.5, 0.1
 
 
-def make(path, seed, corrupt):
+def make(path, seed, corrupt, boundary=False):
     rng = np.random.default_rng(seed)
     g = np.arange(-21, 21 + 1e-9, H)
     x, y, z = np.meshgrid(g, g, np.arange(-6, 6 + 1e-9, H), indexing="ij")
     p = np.stack([x.ravel(), y.ravel(), z.ravel()], 1)
-    p = p[distance(p) <= 0]
+    inside = distance(p) <= 0
+    if boundary:
+        occ = np.pad(inside.reshape(x.shape), 1)
+        faces = sum(np.roll(occ, s, a)[1:-1, 1:-1, 1:-1] for a in range(3) for s in (1, -1)).ravel()
+        inside &= faces < 6
+    p = p[inside]
     p = p + rng.normal(0, JITTER, p.shape)
     if corrupt:
         keep = (np.abs(p[:, 0] - 4) > 0.75) & (np.abs(p[:, 1] + 9) > 0.75)  # two lost frames' slabs
@@ -81,8 +87,9 @@ def error(path):
 
 
 if __name__ == "__main__":
-    if len(sys.argv) >= 3 and sys.argv[1] in ("make", "corrupt"):
-        make(sys.argv[2], int(sys.argv[3]) if len(sys.argv) > 3 else 0, sys.argv[1] == "corrupt")
+    if len(sys.argv) >= 3 and sys.argv[1] in ("make", "corrupt", "boundary"):
+        make(sys.argv[2], int(sys.argv[3]) if len(sys.argv) > 3 else 0, sys.argv[1] == "corrupt",
+             sys.argv[1] == "boundary")
     elif len(sys.argv) == 3 and sys.argv[1] == "error":
         error(sys.argv[2])
     else:

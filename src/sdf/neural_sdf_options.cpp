@@ -159,6 +159,7 @@ NeuralSdfOptions::validate () const
   require (warm_start_blur >= 0 && warm_start_blur <= 10, "warm_start_blur must be in [0, 10] cells");
   require (grid_close >= 0 && grid_close <= 50, "grid_close must be in [0, 50] point spacings");
   require (grid_target_band >= 0, "grid_target_band must be >= 0 (0 = every boundary point is a target)");
+  require (field != FieldType::Grid || !boundary_only, "the grid field finds its own boundary targets (no boundary_only)");
   require (field != FieldType::Grid || !use_adl, "the grid field has no adversarial constraint (use -no_adl)");
 }
 

@@ -214,7 +214,18 @@ NeuralSdfTrainer::train (const PointMatrix &points, const NeuralSdfField &start,
   torch::manual_seed (o.seed);
 
   const auto t_sampling = Clock::now ();
-  const PointMatrix normalised = norm.toNormalised (points);
+  PointMatrix normalised = norm.toNormalised (points);
+  if (o.boundary_only)
+  {
+    const CloudBoundary cb = boundaryPoints (normalised, std::min<int> (26, int (normalised.rows ()) - 1), o.threads);
+    if (cb.index.size () <= std::size_t (o.knn_k))
+      throw std::invalid_argument ("the point cloud has " + std::to_string (cb.index.size ()) +
+                                   " boundary points; at least knn_k + 1 = " + std::to_string (o.knn_k + 1) + " are needed");
+    PointMatrix outer (Eigen::Index (cb.index.size ()), 3);
+    for (std::size_t i = 0; i < cb.index.size (); ++i)
+      outer.row (Eigen::Index (i)) = normalised.row (cb.index[i]);
+    normalised = outer;
+  }
   const QuerySamples samples = QuerySampler (o).sample (normalised, o.seed);
   rep.training_points = samples.centres.rows ();
   rep.num_queries = samples.queries.rows ();

@@ -296,3 +296,37 @@ TEST (Field, SccWeightInPointSpacingsIsTheSpacingTimesTheSetting)
   o.lambda_scc_spacing = -1;
   EXPECT_THROW (o.validate (), std::invalid_argument);
 }
+
+TEST (Field, BoundaryOnlyTrainsOnTheSolidsOuterLayerAndOnAllOfASurface)
+{
+  // A lattice ball: only its outer layer is trained on (boundaryPoints' count, far fewer than all); a spherical shell
+  // (a surface cloud) is its own boundary and is kept whole. The grid field refuses the setting.
+  pcl::PointCloud<pcl::PointXYZ> ball, shell;
+  for (float x = -4; x <= 4; x += 0.5f)
+    for (float y = -4; y <= 4; y += 0.5f)
+      for (float z = -4; z <= 4; z += 0.5f)
+        if (x * x + y * y + z * z <= 16)
+          ball.push_back (pcl::PointXYZ (x, y, z));
+  for (int i = 0; i < 2000; ++i)
+  {
+    const double t = std::acos (1 - 2 * (i + 0.5) / 2000), p = i * 2.399963;  // a Fibonacci sphere
+    shell.push_back (pcl::PointXYZ (float (4 * std::sin (t) * std::cos (p)), float (4 * std::sin (t) * std::sin (p)),
+                                    float (4 * std::cos (t))));
+  }
+  NeuralSdfOptions o = tinyOptions ();
+  o.use_adl = false;
+  o.boundary_only = true;
+  const PointMatrix solid = test_shapes::toMatrix (ball), surface = test_shapes::toMatrix (shell);
+  const UnitBoxNormalisation norm = UnitBoxNormalisation::fromPoints (solid);
+  const std::size_t outer = boundaryPoints (norm.toNormalised (solid), 26).index.size ();
+  TrainingReport rep;
+  NeuralSdfTrainer (o).train (solid, &rep);
+  EXPECT_EQ (rep.input_points, std::size_t (solid.rows ()));
+  EXPECT_EQ (rep.training_points, outer);
+  EXPECT_LT (outer, std::size_t (solid.rows ()) / 2);
+  EXPECT_GT (outer, std::size_t (4 * M_PI * 16 / 0.25 / 2));  // at least half the sphere's area in lattice cells
+  NeuralSdfTrainer (o).train (surface, &rep);
+  EXPECT_EQ (rep.training_points, std::size_t (surface.rows ()));
+  o.field = FieldType::Grid;
+  EXPECT_THROW (o.validate (), std::invalid_argument);
+}

@@ -90,6 +90,11 @@ struct NeuralSdfOptions
   DiscriminatorInit disc_init = DiscriminatorInit::Reference;
 
   // ---- query sampling ---------------------------------------------------------------------------------
+  /** Train on the cloud's boundary points only (boundaryPoints in query_sampling.h: a volumetric cloud's outer layer;
+    * every point of a surface cloud), as the freehand tools' -spc does with voxels. On a clean dense solid the
+    * interior points, as pull targets, draw the zero level inward (issue 15 item 6: the clean torus −0.14 mm, docs/
+    * benchmarks.md); on the sweeps the interior holds the sign (-spc: crumbs). Network only. */
+  bool boundary_only = false;
   int knn_k = 50;                ///< σ of a point = distance to its k-th neighbour (self excluded)
   double sigma_scale = 1.0;      ///< queries ~ p + sigma_scale·σ·N(0, I)
   int queries_per_point = 20;

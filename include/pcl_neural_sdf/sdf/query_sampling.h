@@ -15,7 +15,7 @@ struct QuerySamples
   Eigen::VectorXf sigma;     ///< per centre: distance to its k-th neighbour
   PointMatrix queries;       ///< near queries first (queries_per_point per centre, centre-major), then uniform ones
   PointMatrix targets;       ///< nearest centre of each query
-  float spacing = 0;         ///< the centres' median nearest-neighbour distance (coincident points not counted)
+  float spacing = 0;         ///< the centres' median nearest-neighbour distance (duplicates skipped)
   std::size_t num_near = 0;
   std::size_t num_uniform = 0;
 };

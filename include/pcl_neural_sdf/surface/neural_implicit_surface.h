@@ -57,6 +57,7 @@ public:
   PCL_NEURAL_SDF_PARAM (DiscriminatorHiddenLayers, disc_hidden_layers, int)
   PCL_NEURAL_SDF_PARAM (DiscriminatorWidth, disc_width, int)
   PCL_NEURAL_SDF_PARAM (DiscriminatorLeakySlope, disc_leaky_slope, double)
+  PCL_NEURAL_SDF_PARAM (BoundaryOnly, boundary_only, bool)
   PCL_NEURAL_SDF_PARAM (KNearest, knn_k, int)
   PCL_NEURAL_SDF_PARAM (SigmaScale, sigma_scale, double)
   PCL_NEURAL_SDF_PARAM (QueriesPerPoint, queries_per_point, int)
