@@ -48,7 +48,11 @@ def distance(p):
 
 
 def read_ply(path):
-    with open(path, "rb") as f:
+    try:
+        f = open(path, "rb")
+    except OSError as e:
+        sys.exit("%s: cannot be read (%s)" % (path, e.strerror))
+    with f:
         header = []
         while True:
             line = f.readline()
@@ -61,8 +65,11 @@ def read_ply(path):
         nf = int(next(l for l in header if l.startswith("element face")).split()[2])
         props = [l for l in header if l.startswith("property") and "list" not in l]
         if any("binary_little_endian" in l for l in header):
-            v = np.frombuffer(f.read(nv * 4 * len(props)), dtype="<f4").reshape(nv, len(props))[:, :3]
-            faces = np.frombuffer(f.read(nf * 13), dtype=np.dtype([("n", "u1"), ("i", "<i4", 3)]))["i"]
+            vb, fb = f.read(nv * 4 * len(props)), f.read(nf * 13)
+            if len(vb) < nv * 4 * len(props) or len(fb) < nf * 13:
+                sys.exit("%s: truncated (the header declares %d vertices and %d faces)" % (path, nv, nf))
+            v = np.frombuffer(vb, dtype="<f4").reshape(nv, len(props))[:, :3]
+            faces = np.frombuffer(fb, dtype=np.dtype([("n", "u1"), ("i", "<i4", 3)]))["i"]
         elif any("ascii" in l for l in header):
             v = np.loadtxt(f, max_rows=nv)[:, :3]
             faces = np.loadtxt(f, max_rows=nf, dtype=int)[:, 1:4]
