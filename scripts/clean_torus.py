@@ -8,20 +8,27 @@
   clean_torus.py error MESH.ply        the mesh's |d| to the analytic torus: mean over the vertices and over 2e5
                                        area-uniform surface samples, the signed mean (+ outside), area against 4*pi^2*R*r
 
+SHAPE=capsule in the environment makes and judges a held-out shape instead: a capsule (a 24 mm segment on the x axis,
+radius 6 mm), for a check that what helps the torus is not the torus's.
+
 Needs numpy (/usr/bin/python3 on Debian 12 with python3-numpy). Then, e.g.:
   pcl_neural_surface torus.pcd torus.ply -iterations 1500 -resolution 128 && clean_torus.py error torus.ply
 """
+import os
 import sys
 
 import numpy as np
 
 R, r, H, JITTER = 15.0, 5.0, 0.5, 0.1
+CAPSULE = os.environ.get("SHAPE", "torus") == "capsule"
+HALF, RC = 12.0, 6.0  # the capsule's half length and radius
 
 
 def make(path, seed, corrupt, boundary=False):
     rng = np.random.default_rng(seed)
     g = np.arange(-21, 21 + 1e-9, H)
-    x, y, z = np.meshgrid(g, g, np.arange(-6, 6 + 1e-9, H), indexing="ij")
+    side = np.arange(-7, 7 + 1e-9, H) if CAPSULE else g
+    x, y, z = np.meshgrid(g, side, np.arange(-7, 7 + 1e-9, H) if CAPSULE else np.arange(-6, 6 + 1e-9, H), indexing="ij")
     p = np.stack([x.ravel(), y.ravel(), z.ravel()], 1)
     inside = distance(p) <= 0
     if boundary:
@@ -44,6 +51,8 @@ def make(path, seed, corrupt, boundary=False):
 
 
 def distance(p):
+    if CAPSULE:
+        return np.sqrt((np.abs(p[:, 0]) - np.minimum(np.abs(p[:, 0]), HALF)) ** 2 + p[:, 1] ** 2 + p[:, 2] ** 2) - RC
     return np.sqrt((np.hypot(p[:, 0], p[:, 1]) - R) ** 2 + p[:, 2] ** 2) - r
 
 
@@ -90,7 +99,8 @@ def error(path):
     d = distance(s)
     print("%s: mean |d| %.4f mm (vertices) %.4f mm (area samples), signed mean %+.4f mm, max %.3f mm, "
           "area %.0f mm^2 (truth %.0f)" % (path, np.abs(distance(v)).mean(), np.abs(d).mean(), d.mean(),
-                                           np.abs(distance(v)).max(), a.sum(), 4 * np.pi ** 2 * R * r))
+                                           np.abs(distance(v)).max(), a.sum(),
+                                           4 * np.pi * RC * (HALF + RC) if CAPSULE else 4 * np.pi ** 2 * R * r))
 
 
 if __name__ == "__main__":
