@@ -473,9 +473,7 @@ GridPull::train (const PointMatrix &points, TrainingReport &rep, const ProgressC
   const auto t_sampling = Clock::now ();
   PointMatrix boundary;
   SdfGrid g = initialGrid (points, &boundary);
-  if (boundary.rows () <= o.knn_k)
-    throw std::invalid_argument ("the point cloud has " + std::to_string (boundary.rows ()) +
-                                 " boundary points; at least knn_k + 1 = " + std::to_string (o.knn_k + 1) + " are needed");
+  requireMoreThanKnn (std::size_t (boundary.rows ()), "boundary points", o);
   const QuerySamples samples = QuerySampler (o).sample (boundary, o.seed);
   const CellQueries cq = CellQueries::inside (g, samples);
   const std::size_t nq = cq.cell_base.size ();

@@ -191,9 +191,7 @@ NeuralSdfTrainer::train (const PointMatrix &points, const NeuralSdfField &start,
 
   // Validate and normalise before any LibTorch work, so bad input fails fast.
   const UnitBoxNormalisation norm = start.empty () ? UnitBoxNormalisation::fromPoints (points) : start.normalisation ();
-  if (points.rows () <= o.knn_k)
-    throw std::invalid_argument ("the point cloud has " + std::to_string (points.rows ()) +
-                                 " points; at least knn_k + 1 = " + std::to_string (o.knn_k + 1) + " are needed");
+  detail::requireMoreThanKnn (std::size_t (points.rows ()), "points", o);
   const torch::Device device = detail::parseDevice (o.device);
   detail::configureThreads (o.threads);
   if (o.field == FieldType::Grid)
@@ -218,13 +216,8 @@ NeuralSdfTrainer::train (const PointMatrix &points, const NeuralSdfField &start,
   if (o.boundary_only)
   {
     const CloudBoundary cb = boundaryPoints (normalised, std::min<int> (26, int (normalised.rows ()) - 1), o.threads);
-    if (cb.index.size () <= std::size_t (o.knn_k))
-      throw std::invalid_argument ("the point cloud has " + std::to_string (cb.index.size ()) +
-                                   " boundary points; at least knn_k + 1 = " + std::to_string (o.knn_k + 1) + " are needed");
-    PointMatrix outer (Eigen::Index (cb.index.size ()), 3);
-    for (std::size_t i = 0; i < cb.index.size (); ++i)
-      outer.row (Eigen::Index (i)) = normalised.row (cb.index[i]);
-    normalised = outer;
+    detail::requireMoreThanKnn (cb.index.size (), "boundary points", o);
+    normalised = PointMatrix (normalised (cb.index, Eigen::all));  // a copy first: the rows are read from itself
   }
   const QuerySamples samples = QuerySampler (o).sample (normalised, o.seed);
   rep.training_points = samples.centres.rows ();

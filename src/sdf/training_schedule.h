@@ -9,12 +9,24 @@
 #include <cmath>
 #include <cstdint>
 #include <random>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 namespace pcl_neural_sdf
 {
 namespace detail
 {
+/** Either learner's check before its σ search (the knn_k-th neighbour of each point): `count` `what` ("points",
+  * "boundary points") are more than knn_k, or std::invalid_argument says how many are needed. */
+inline void
+requireMoreThanKnn (std::size_t count, const char *what, const NeuralSdfOptions &o)
+{
+  if (count <= std::size_t (o.knn_k))
+    throw std::invalid_argument ("the point cloud has " + std::to_string (count) + " " + what +
+                                 "; at least knn_k + 1 = " + std::to_string (o.knn_k + 1) + " are needed");
+}
+
 /** Linear warm-up then cosine decay to 0 (the reference schedule); with convergence detection, once the pull
   * loss has stopped improving, a linear decay from the rate reached to 0 over one more window, then the end. */
 class LearningRateSchedule
