@@ -70,6 +70,8 @@ neuralTable ()
         .number ("-padding", &O::padding, "box padding per side, fraction of the largest extent", 0, 1, "padding", P)
         .number ("-iso", &O::iso_level, "iso-level of the surface, input units (mm)", -1e6, 1e6, "iso_level", P)
         .number ("-band", &O::band_factor, "coarse-to-fine band, in cell diagonals", 0.01, 100, "band_factor", P)
+        .flag ("-keep_cavities", &O::fill_cavities, false, "mesh the field's cavities too (inner shells where f > iso does not reach the box border)", "fill_cavities")
+        .flag ("-fill_cavities", &O::fill_cavities, true, "turn the field's cavities inside before meshing (the fast and grid presets' setting)")
         .number ("-seed", &O::seed, "random seed (same seed => same mesh on CPU)", 0, 9e15, "seed")
         .text ("-device", &O::device, "cpu | cuda | cuda:N", "device")
         .number ("-threads", &O::threads, "threads (0 = all cores)", 0, 1024, "threads");
@@ -180,8 +182,9 @@ reportReconstruction (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, cons
     if (!tr.warm_start_skipped.empty ())
       std::fprintf (stderr, "  warning: warm start skipped: %s\n", tr.warm_start_skipped.c_str ());
   }
-  std::fprintf (stderr, "  meshing:  %.3f s (grid %dx%dx%d, %zu field evaluations, marching cubes %.3f s)\n",
-                nis.getMeshingSeconds (), mr.dims[0], mr.dims[1], mr.dims[2], mr.evaluations, mr.marching_s);
+  std::fprintf (stderr, "  meshing:  %.3f s (grid %dx%dx%d, %zu field evaluations, marching cubes %.3f s%s)\n",
+                nis.getMeshingSeconds (), mr.dims[0], mr.dims[1], mr.dims[2], mr.evaluations, mr.marching_s,
+                mr.cavities_filled ? (", " + std::to_string (mr.cavities_filled) + (mr.cavities_filled == 1 ? " cavity" : " cavities") + " filled").c_str () : "");
   return reportMesh (mesh);
 }
 
@@ -212,7 +215,8 @@ addReconstructionJson (Json &j, const pcl::NeuralImplicitSurface<pcl::PointXYZ> 
       .set ("iterations_run", tr.iterations_run)
       .set ("stopped_early", tr.stopped_early)
       .set ("converged_at", tr.converged_at)
-      .set ("field_evaluations", mr.evaluations);
+      .set ("field_evaluations", mr.evaluations)
+      .set ("cavities_filled", mr.cavities_filled);
   addTopologyJson (counts, topo);
   j.set ("timings", timings).set ("final_losses", losses).set ("counts", counts);
 }

@@ -3,8 +3,10 @@
 #include "mesh/marching_cubes.h"
 
 #include <chrono>
+#include <cstdint>
 #include <cmath>
 #include <stdexcept>
+#include <vector>
 
 namespace pcl_neural_sdf
 {
@@ -49,6 +51,67 @@ evaluateNodes (const SdfMesher::BatchEvaluator &field, const Grid &g, const std:
       values[nodes[start + r]] = out[r];
     }
   }
+}
+/** Fills the field's cavities: nodes outside (value > iso) that the box border cannot reach through outside nodes
+  * (6-connected: two such nodes are never separated by the surface) each enclose an inward-facing closed shell.
+  * Their values are reflected through the iso-level (inside, at the same distance, so the cells they share with the
+  * outer surface keep its shape). Returns the number of pockets; `filled` gets their nodes. */
+std::size_t
+fillCavities (const Grid &g, float iso, std::vector<float> &values, std::size_t &filled)
+{
+  std::vector<std::uint8_t> seen (values.size (), 0);
+  std::vector<std::int64_t> stack;
+  const std::int64_t step[3] = {1, g.n[0], g.n[0] * g.n[1]};
+  // Visits every outside node 6-connected to the pushed ones; `reflect` turns them inside.
+  auto flood = [&] (bool reflect) {
+    while (!stack.empty ())
+    {
+      const std::int64_t id = stack.back ();
+      stack.pop_back ();
+      if (reflect)
+      {
+        values[id] = 2.f * iso - values[id];
+        ++filled;
+      }
+      const std::int64_t c[3] = {id % g.n[0], (id / g.n[0]) % g.n[1], id / (g.n[0] * g.n[1])};
+      for (int a = 0; a < 3; ++a)
+        for (int d = -1; d <= 1; d += 2)
+        {
+          if (c[a] + d < 0 || c[a] + d >= g.n[a])
+            continue;
+          const std::int64_t nb = id + d * step[a];
+          if (!seen[nb] && values[nb] > iso)
+          {
+            seen[nb] = 1;
+            stack.push_back (nb);
+          }
+        }
+    }
+  };
+  for (std::int64_t k = 0; k < g.n[2]; ++k)
+    for (std::int64_t j = 0; j < g.n[1]; ++j)
+      for (std::int64_t i = 0; i < g.n[0]; ++i)
+        if (i == 0 || j == 0 || k == 0 || i == g.n[0] - 1 || j == g.n[1] - 1 || k == g.n[2] - 1)
+        {
+          const std::int64_t id = g.index (i, j, k);
+          if (!seen[id] && values[id] > iso)
+          {
+            seen[id] = 1;
+            stack.push_back (id);
+            flood (false);
+          }
+        }
+  std::size_t pockets = 0;
+  filled = 0;
+  for (std::size_t id = 0; id < values.size (); ++id)
+    if (!seen[id] && values[id] > iso)
+    {
+      ++pockets;
+      seen[id] = 1;
+      stack.push_back (std::int64_t (id));
+      flood (true);
+    }
+  return pockets;
 }
 } // namespace
 
@@ -165,6 +228,8 @@ SdfMesher::extract (const BatchEvaluator &field, const Eigen::Vector3d &box_min,
             v = std::max (v, outside);
           }
   }
+  if (fill_cavities_)
+    rep.cavities_filled = fillCavities (g, iso, values, rep.cavity_nodes);
   rep.evaluation_s = std::chrono::duration<double> (Clock::now () - t_eval).count ();
 
   const auto t_mc = Clock::now ();

@@ -62,6 +62,7 @@ NeuralSdfOptions::preset (const std::string &name)
     o.downsample_method = DownsampleMethod::Random;
     o.resolution = 192;
     o.band_factor = 1.0;
+    o.fill_cavities = true;
     return o;
   }
   if (name == "grid")
@@ -84,6 +85,7 @@ NeuralSdfOptions::preset (const std::string &name)
     o.downsample_method = DownsampleMethod::Random;
     o.resolution = 192;
     o.band_factor = 1.0;
+    o.fill_cavities = true;
     return o;
   }
   if (name == "auto")

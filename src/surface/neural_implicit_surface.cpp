@@ -20,6 +20,7 @@ meshField (const NeuralSdfField &field, const NeuralSdfOptions &options, pcl::Po
   mesher.setIsoLevel (options.iso_level / n.scale);
   mesher.setBandFactor (options.band_factor);
   mesher.setCloseAtBoundary (options.close_at_boundary);
+  mesher.setFillCavities (options.fill_cavities);
   mesher.setOutputTransform (n.scale, n.centre);
   mesher.extract ([&field] (const float *xyz, std::size_t m, float *out) { field.evaluateNormalised (xyz, m, out); },
                   lo, hi, mesh, report);

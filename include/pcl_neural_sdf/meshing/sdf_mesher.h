@@ -28,6 +28,8 @@ public:
     std::size_t evaluations = 0;        ///< field evaluations over all levels
     std::vector<std::size_t> evaluations_per_level;
     double evaluation_s = 0, marching_s = 0;
+    std::size_t cavities_filled = 0;    ///< enclosed pockets of f > iso turned inside (setFillCavities)
+    std::size_t cavity_nodes = 0;       ///< grid nodes they held
   };
 
   void setResolution (int r) { resolution_ = r; }
@@ -41,6 +43,11 @@ public:
   bool getDense () const { return dense_; }
   void setCloseAtBoundary (bool c) { close_at_boundary_ = c; }
   bool getCloseAtBoundary () const { return close_at_boundary_; }
+  /** Fill the field's cavities before marching: every region of f > iso that does not reach the box border (an
+    * inward-facing closed shell inside the solid) is turned inside, so each surface bounds the outside. Off by
+    * default: the field as it is. */
+  void setFillCavities (bool f) { fill_cavities_ = f; }
+  bool getFillCavities () const { return fill_cavities_; }
   /** Vertices are written as v·output_scale + output_offset (e.g. normalised → input frame). */
   void setOutputTransform (double scale, const Eigen::Vector3d &offset)
   {
@@ -58,6 +65,7 @@ private:
   double band_factor_ = 1.5;
   bool dense_ = false;
   bool close_at_boundary_ = true;
+  bool fill_cavities_ = false;
   double out_scale_ = 1.0;
   Eigen::Vector3d out_offset_ = Eigen::Vector3d::Zero ();
 };

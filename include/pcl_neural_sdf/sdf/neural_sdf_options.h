@@ -147,6 +147,12 @@ struct NeuralSdfOptions
   double iso_level = 0.0;         ///< level of the extracted surface, input units
   double band_factor = 1.5;       ///< coarse-to-fine: refine cells with |sdf| < band_factor × cell diagonal
   bool close_at_boundary = true;  ///< treat the box border as outside so meshes are always closed
+  /** Turn the field's cavities inside before marching cubes (SdfMesher::setFillCavities): a region of f > iso that
+    * the box border does not reach is an inward-facing shell inside the solid. The pull loss cannot tell inside from
+    * outside, so a gap inside the cloud (a lost frame's slab, a dropout hole) can become one: every extra component
+    * of the fast preset, the warm start or a low SCC weight on the six sweeps was such a shell (docs/method.md). A
+    * solid imaged by filled masks has none. Off in the reference presets (the field as the reference meshes it). */
+  bool fill_cavities = false;
 
   /** Named presets: "funsr" (reference code, the default), "paper" (the paper's text), "neural_pull"
     * (pull loss only), "scc_only", "adl_only", "fast" (the CPU fast path: a 4×128 network, a short schedule,

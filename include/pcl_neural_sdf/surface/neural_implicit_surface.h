@@ -90,6 +90,7 @@ public:
   PCL_NEURAL_SDF_PARAM (IsoLevel, iso_level, double)
   PCL_NEURAL_SDF_PARAM (BandFactor, band_factor, double)
   PCL_NEURAL_SDF_PARAM (CloseAtBoundary, close_at_boundary, bool)
+  PCL_NEURAL_SDF_PARAM (FillCavities, fill_cavities, bool)
 #undef PCL_NEURAL_SDF_PARAM
 
   // ---- training control and results --------------------------------------------------------------------------
