@@ -60,19 +60,21 @@ tinyOptions ()
 
 using Sdf = std::function<double (const Eigen::Vector3d &)>;
 
-/** The zero level set of `f` on [-half, half]³ (the library's mesher). */
+/** The zero level set of `f` on [-half, half]³ (the library's mesher; its report in `report`). */
 inline pcl::PolygonMesh
-meshOf (const Sdf &f, double half, int resolution = 80)
+meshOf (const Sdf &f, double half, int resolution = 80, bool fill_cavities = false,
+        pcl_neural_sdf::SdfMesher::Report *report = nullptr)
 {
   pcl_neural_sdf::SdfMesher m;
   m.setResolution (resolution);
+  m.setFillCavities (fill_cavities);
   pcl::PolygonMesh mesh;
   m.extract (
       [&] (const float *x, std::size_t n, float *out) {
         for (std::size_t i = 0; i < n; ++i)
           out[i] = float (f (Eigen::Vector3d (x[3 * i], x[3 * i + 1], x[3 * i + 2])));
       },
-      Eigen::Vector3d::Constant (-half), Eigen::Vector3d::Constant (half), mesh);
+      Eigen::Vector3d::Constant (-half), Eigen::Vector3d::Constant (half), mesh, report);
   return mesh;
 }
 

@@ -18,17 +18,7 @@ namespace
 pcl::PolygonMesh
 mesh (const Sdf &f, bool fill, SdfMesher::Report &rep)
 {
-  SdfMesher m;
-  m.setResolution (48);
-  m.setFillCavities (fill);
-  pcl::PolygonMesh out;
-  m.extract (
-      [&] (const float *x, std::size_t n, float *v) {
-        for (std::size_t i = 0; i < n; ++i)
-          v[i] = float (f (Eigen::Vector3d (x[3 * i], x[3 * i + 1], x[3 * i + 2])));
-      },
-      Eigen::Vector3d::Constant (-1), Eigen::Vector3d::Constant (1), out, &rep);
-  return out;
+  return meshOf (f, 1.0, 48, fill, &rep);
 }
 
 double
