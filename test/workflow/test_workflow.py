@@ -41,9 +41,9 @@ rc, text = snakemake("-n", "--configfile", os.path.join(root, "workflow", "refer
 check(rc == 0 and re.search(r"\ncell\s+36\s", text), "dry run of workflow/reference.yaml on Slurm: " + text[-800:])
 # Issue 15's matrices, whatever is already computed here (-F): the new phantoms (3 × 3 methods × 4 seeds) and the
 # outward-bias knobs (3 phantoms × 6 settings × 2 seeds), the warm start (6 phantoms × 2 methods × 4 seeds), SCC's
-# weight in spacings (6 phantoms × 5 methods × 2 seeds).
+# weight in spacings (6 phantoms × 5 methods × 2 seeds), the warm start with it (6 phantoms × 2 methods × 4 seeds).
 for name, cells, sims in (("phantoms.yaml", 36, 3), ("bias.yaml", 36, 3), ("warm_start.yaml", 48, 6),
-                          ("scc_spacing.yaml", 60, 6)):
+                          ("scc_spacing.yaml", 60, 6), ("warm_scc.yaml", 48, 6)):
     rc, text = snakemake("-n", "-F", "-j", "2", "--nolock", "--configfile", os.path.join(root, "workflow", name))
     check(rc == 0 and re.search(r"\ncell\s+%d\s" % cells, text) and re.search(r"\nsimulate\s+%d\s" % sims, text),
           "dry run of workflow/%s: %d cells, %d simulations\n" % (name, cells, sims) + text[-800:])
