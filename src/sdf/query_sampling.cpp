@@ -21,15 +21,6 @@ threadCount (int threads)
 {
   return threads > 0 ? threads : omp_get_num_procs ();
 }
-
-PointMatrix
-gather (const PointMatrix &m, const std::vector<int> &idx)
-{
-  PointMatrix out (idx.size (), 3);
-  for (std::size_t i = 0; i < idx.size (); ++i)
-    out.row (i) = m.row (idx[i]);
-  return out;
-}
 } // namespace
 
 std::vector<int>
@@ -216,7 +207,7 @@ QuerySampler::downsample (const PointMatrix &points, std::uint64_t seed) const
     std::shuffle (all.begin (), all.end (), rng);
     idx.assign (all.begin (), all.begin () + m);
   }
-  return gather (points, idx);
+  return points (idx, Eigen::all);
 }
 
 QuerySamples
@@ -254,7 +245,7 @@ QuerySampler::sample (const PointMatrix &normalised_points, std::uint64_t seed) 
       s.queries.row (s.num_near + i) = grid.row (all[i]);
     }
   }
-  s.targets = gather (s.centres, nearestNeighbours (s.centres, s.queries, options_.threads));
+  s.targets = s.centres (nearestNeighbours (s.centres, s.queries, options_.threads), Eigen::all);
   return s;
 }
 
