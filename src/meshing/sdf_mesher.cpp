@@ -1,7 +1,9 @@
 #include <pcl_neural_sdf/meshing/sdf_mesher.h>
 
+#include "mesh/grid_flood.h"
 #include "mesh/marching_cubes.h"
 
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <cmath>
@@ -59,57 +61,26 @@ evaluateNodes (const SdfMesher::BatchEvaluator &field, const Grid &g, const std:
 std::size_t
 fillCavities (const Grid &g, float iso, std::vector<float> &values, std::size_t &filled)
 {
-  std::vector<std::uint8_t> seen (values.size (), 0);
+  const std::array<std::int64_t, 3> dims{{g.n[0], g.n[1], g.n[2]}};
+  const auto outside = [&] (std::int64_t node) { return values[node] > iso; };
+  std::vector<unsigned char> reached = detail::floodFromBorder (dims, outside);  // 1: reached from the border
   std::vector<std::int64_t> stack;
-  const std::int64_t step[3] = {1, g.n[0], g.n[0] * g.n[1]};
-  // Visits every outside node 6-connected to the pushed ones; `reflect` turns them inside.
-  auto flood = [&] (bool reflect) {
-    while (!stack.empty ())
-    {
-      const std::int64_t id = stack.back ();
-      stack.pop_back ();
-      if (reflect)
-      {
-        values[id] = 2.f * iso - values[id];
-        ++filled;
-      }
-      const std::int64_t c[3] = {id % g.n[0], (id / g.n[0]) % g.n[1], id / (g.n[0] * g.n[1])};
-      for (int a = 0; a < 3; ++a)
-        for (int d = -1; d <= 1; d += 2)
-        {
-          if (c[a] + d < 0 || c[a] + d >= g.n[a])
-            continue;
-          const std::int64_t nb = id + d * step[a];
-          if (!seen[nb] && values[nb] > iso)
-          {
-            seen[nb] = 1;
-            stack.push_back (nb);
-          }
-        }
-    }
-  };
-  for (std::int64_t k = 0; k < g.n[2]; ++k)
-    for (std::int64_t j = 0; j < g.n[1]; ++j)
-      for (std::int64_t i = 0; i < g.n[0]; ++i)
-        if (i == 0 || j == 0 || k == 0 || i == g.n[0] - 1 || j == g.n[1] - 1 || k == g.n[2] - 1)
-        {
-          const std::int64_t id = g.index (i, j, k);
-          if (!seen[id] && values[id] > iso)
-          {
-            seen[id] = 1;
-            stack.push_back (id);
-            flood (false);
-          }
-        }
+  constexpr unsigned char kPocket = 2;
   std::size_t pockets = 0;
-  filled = 0;
   for (std::size_t id = 0; id < values.size (); ++id)
-    if (!seen[id] && values[id] > iso)
+    if (!reached[id] && outside (std::int64_t (id)))
     {
       ++pockets;
-      seen[id] = 1;
+      reached[id] = kPocket;
       stack.push_back (std::int64_t (id));
-      flood (true);
+      detail::floodFill (dims, stack, reached, outside, kPocket);
+    }
+  filled = 0;
+  for (std::size_t id = 0; id < values.size (); ++id)
+    if (reached[id] == kPocket)
+    {
+      values[id] = 2.f * iso - values[id];
+      ++filled;
     }
   return pockets;
 }

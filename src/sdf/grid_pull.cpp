@@ -1,4 +1,5 @@
 #include "sdf/grid_pull.h"
+#include "mesh/grid_flood.h"
 #include "sdf/training_schedule.h"
 
 #include <pcl_neural_sdf/sdf/query_sampling.h>
@@ -147,47 +148,6 @@ blur (SdfGrid &g, double sigma)
         g.values[start + i * stride] = out[i];
     });
   }
-}
-
-/** The nodes the box border reaches through unoccupied nodes (6-connected). */
-std::vector<unsigned char>
-floodFromBorder (const SdfGrid &g, const std::vector<unsigned char> &occupied)
-{
-  const std::size_t n = g.nodes ();
-  std::vector<unsigned char> outside (n, 0);
-  std::vector<std::size_t> queue;
-  for (int k = 0; k < g.dims[2]; ++k)
-    for (int j = 0; j < g.dims[1]; ++j)
-      for (int i = 0; i < g.dims[0]; ++i)
-        if (i == 0 || j == 0 || k == 0 || i == g.dims[0] - 1 || j == g.dims[1] - 1 || k == g.dims[2] - 1)
-        {
-          const std::size_t node = g.index (i, j, k);
-          if (!occupied[node])
-          {
-            outside[node] = 1;
-            queue.push_back (node);
-          }
-        }
-  const std::ptrdiff_t step[3] = {1, g.dims[0], std::ptrdiff_t (g.dims[0]) * g.dims[1]};
-  for (std::size_t head = 0; head < queue.size (); ++head)
-  {
-    const std::size_t node = queue[head];
-    const int ijk[3] = {int (node % g.dims[0]), int ((node / g.dims[0]) % g.dims[1]), int (node / step[2])};
-    for (int a = 0; a < 3; ++a)
-      for (int sgn = -1; sgn <= 1; sgn += 2)
-      {
-        const int x = ijk[a] + sgn;
-        if (x < 0 || x >= g.dims[a])
-          continue;
-        const std::size_t nb = node + sgn * step[a];
-        if (!occupied[nb] && !outside[nb])
-        {
-          outside[nb] = 1;
-          queue.push_back (nb);
-        }
-      }
-  }
-  return outside;
 }
 
 /** The queries inside the grid's box (the outer lattice reaches [-1, 1]³: outside the box a query tells the grid
@@ -430,7 +390,8 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary) const
   }
 
   // Outside: what the box border reaches through unoccupied nodes (6-connected).
-  const std::vector<unsigned char> outside = floodFromBorder (g, occupied);
+  const std::vector<unsigned char> outside =
+      floodFromBorder ({g.dims[0], g.dims[1], g.dims[2]}, [&] (std::int64_t node) { return !occupied[node]; });
   std::vector<unsigned char> inside (n);
   std::size_t inside_count = 0;
   for (std::size_t i = 0; i < n; ++i)
