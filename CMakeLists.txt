@@ -76,6 +76,7 @@ add_library(pcl_neural_sdf SHARED
   src/evaluation/mesh_alignment.cpp
   src/meshing/iso_surface.cpp
   src/freehand/tracking_jumps.cpp
+  src/freehand/pose_smoothing.cpp
   src/freehand/mask_to_points.cpp
   src/freehand/majority_occupancy.cpp
   src/freehand/mask_sequence.cpp

@@ -22,7 +22,8 @@ maskTable ()
         .number ("-skip", &O::frame_interval, "use every N-th frame", 1, 1e6, "")
         .list ("-clip", &O::clip, "x0,y0,w,h: only pixels in this rectangle")
         .list ("-fan", &O::fan, "ax,ay,rmin,rmax,amin,amax: convex-probe fan (apex and radii in pixels, angles in degrees from +y)")
-        .list ("-labels", &O::labels, "comma-separated mask values that are the object (default: any non-zero)");
+        .list ("-labels", &O::labels, "comma-separated mask values that are the object (default: any non-zero)")
+        .number ("-pose_smoothing", &O::pose_smoothing, "Savitzky-Golay smoothing of the tracked poses, valid frames each side (0 = off; docs/method.md)", 0, 1e6, "");
     return t;
   }();
   return t;
@@ -196,8 +197,7 @@ loadMaskSequence (const CommandLine &args, const std::string &input, PhaseTimer 
   const MaskSequenceOptions options = parseMaskSequenceOptions (args);
   timer.start ("loading", "Loading " + input);
   MaskSequence ms = pcl_neural_sdf::loadMaskSequence (input, options);
-  timer.stop (std::to_string (ms.sequence.frames.size ()) + " frames " + std::to_string (ms.sequence.width) + "x" +
-              std::to_string (ms.sequence.height));
+  timer.stop (describeMaskSequence (ms));
   printWarnings (ms.warnings);
   return ms;
 }
@@ -217,6 +217,21 @@ addFreehandJson (Json &j, const FreehandReconstruction &r)
       .set ("grid_mm", r.getOccupancy ().spacing)
       .set ("occupancy", toString (rep.occupancy));  // the rule used (the option may say "automatic")
   voxelTable ().addJson (f, r.getOptions ().voxels);
+  if (!rep.pose_smoothing.empty ())
+  {
+    Json ps;
+    for (const auto &[pose, st] : rep.pose_smoothing)
+    {
+      Json one;
+      one.set ("half_window", r.getOptions ().input.pose_smoothing)
+          .set ("frames", st.frames)
+          .set ("rms_translation_mm", st.rms_translation_mm)
+          .set ("max_translation_mm", st.max_translation_mm)
+          .set ("rms_rotation_deg", st.rms_rotation_deg);
+      ps.set (pose, one);
+    }
+    f.set ("pose_smoothing", ps);
+  }
   j.set ("input_cloud", f);
 }
 } // namespace cli

@@ -2,6 +2,7 @@
 #include <pcl_neural_sdf/freehand/tracking_jumps.h>
 #include <pcl_neural_sdf/io/plus_config.h>
 
+#include <cstdio>
 #include <stdexcept>
 
 namespace pcl_neural_sdf
@@ -13,6 +14,8 @@ MaskSequenceOptions::validate () const
     throw std::invalid_argument ("frame interval must be >= 1, not " + std::to_string (frame_interval));
   if (!clip.empty () && clip.size () != 4)
     throw std::invalid_argument ("clip needs x0,y0,w,h (4 numbers), not " + std::to_string (clip.size ()));
+  if (pose_smoothing < 0)
+    throw std::invalid_argument ("pose smoothing must be >= 0 frames, not " + std::to_string (pose_smoothing));
   if (!fan.empty () && (fan.size () != 6 || !(fan[3] > fan[2]) || !(fan[5] > fan[4])))
     throw std::invalid_argument ("fan needs ax,ay,rmin,rmax,amin,amax with rmax > rmin and amax > amin");
 }
@@ -24,7 +27,7 @@ makeMaskSequence (TrackedSequence sequence, const std::string &source, const Mas
   MaskSequence ms;
   ms.sequence = std::move (sequence);
   ms.source = source;
-  const TrackedSequence &seq = ms.sequence;
+  TrackedSequence &seq = ms.sequence;
   // The poses Eq. 1 uses: ProbeToTracker, and ReferenceToTracker for the reference frame.
   std::vector<std::string> poses{"ProbeToTracker"};
   if (options.frame == MaskToPointCloud::Frame::Reference)
@@ -35,6 +38,10 @@ makeMaskSequence (TrackedSequence sequence, const std::string &source, const Mas
     if (!jumps.empty ())
       ms.warnings.push_back (source + ": " + jumps);
   }
+  // After the jump check, which must see the poses as tracked.
+  if (options.pose_smoothing > 0)
+    for (const auto &pose : poses)
+      ms.pose_smoothing.emplace_back (pose, smoothTrackedPoses (seq, pose, options.pose_smoothing));
   Eigen::Matrix4d i2p;
   if (!options.config_file.empty ())
     i2p = readConfigTransform (options.config_file, "Image", "Probe");
@@ -58,6 +65,21 @@ makeMaskSequence (TrackedSequence sequence, const std::string &source, const Mas
     m2p.setFanMask (options.fan[0], options.fan[1], options.fan[2], options.fan[3], options.fan[4], options.fan[5]);
   m2p.setLabels (options.labels);
   return ms;
+}
+
+std::string
+describeMaskSequence (const MaskSequence &ms)
+{
+  std::string s = std::to_string (ms.sequence.frames.size ()) + " frames " + std::to_string (ms.sequence.width) + "x" +
+                  std::to_string (ms.sequence.height);
+  for (const auto &[pose, st] : ms.pose_smoothing)
+  {
+    char buf[160];
+    std::snprintf (buf, sizeof buf, ", %s smoothed on %zu frames (moved %.2f mm RMS, %.2f max, %.2f deg RMS)",
+                   pose.c_str (), st.frames, st.rms_translation_mm, st.max_translation_mm, st.rms_rotation_deg);
+    s += buf;
+  }
+  return s;
 }
 
 MaskSequence

@@ -175,8 +175,7 @@ FreehandReconstruction::loadInput (const std::string &path)
   if (sequence)
   {
     MaskSequence ms = loadMaskSequence (path, options_.input);
-    finished (std::to_string (ms.sequence.frames.size ()) + " frames " + std::to_string (ms.sequence.width) + "x" +
-              std::to_string (ms.sequence.height));
+    finished (describeMaskSequence (ms));
     const auto phases = report_.phases;
     setInputSequence (std::move (ms));
     report_.phases = phases;
@@ -198,6 +197,7 @@ FreehandReconstruction::setInputSequence (MaskSequence sequence)
   sequence_ = std::make_shared<MaskSequence> (std::move (sequence));
   report_.from_sequence = true;
   report_.warnings = sequence_->warnings;
+  report_.pose_smoothing = sequence_->pose_smoothing;
   mask_points_.reset ();
   voxel_cloud_.reset ();
 }

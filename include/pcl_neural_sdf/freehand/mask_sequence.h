@@ -1,6 +1,7 @@
 #pragma once
 
 #include <pcl_neural_sdf/freehand/mask_to_points.h>
+#include <pcl_neural_sdf/freehand/pose_smoothing.h>
 #include <pcl_neural_sdf/io/tracked_sequence.h>
 
 #include <string>
@@ -19,6 +20,9 @@ struct MaskSequenceOptions
   std::vector<int> clip;    ///< x0, y0, w, h: only pixels in this rectangle; empty: the whole image
   std::vector<double> fan;  ///< apex x, y, r_min, r_max (pixels), a_min, a_max (degrees from +y); empty: none
   std::vector<int> labels;  ///< mask values that are the object; empty: any non-zero value
+  /** Savitzky–Golay smoothing of the poses Eq. 1 uses (smoothTrackedPoses), over this many valid frames each side;
+    * 0 = off (the poses as tracked). */
+  int pose_smoothing = 0;
 
   /** Throws std::invalid_argument naming the setting and what it must be. */
   void validate () const;
@@ -32,7 +36,12 @@ struct MaskSequence
   std::string source;              ///< the sequence's file (or the name given)
   std::string calibration_source;  ///< the file the ImageToProbe came from (the config, or the sequence)
   std::vector<std::string> warnings;  ///< tracking jumps of the poses Eq. 1 uses ("<source>: …")
+  /** Per pose Eq. 1 uses (ProbeToTracker, ReferenceToTracker), what the pose smoothing moved; empty when off. */
+  std::vector<std::pair<std::string, PoseSmoothingStats>> pose_smoothing;
 };
+
+/** One line for the loading phase: "N frames WxH" plus, with pose smoothing, how far it moved the poses. */
+std::string describeMaskSequence (const MaskSequence &sequence);
 
 /** The mapper of `sequence` per `options`: Image→Probe from options.config_file, else from the first frame's
   * ImageToProbe field; checked to be rotation × pixel scales. Throws std::runtime_error naming the file. */

@@ -87,6 +87,7 @@ struct FreehandReport
   std::size_t mask_points = 0;                         ///< Eq. 1 points (or the input cloud's)
   std::size_t voxels = 0;                              ///< points of the voxelised cloud
   std::vector<std::string> warnings;                   ///< e.g. tracking jumps, with the file and frame numbers
+  std::vector<std::pair<std::string, PoseSmoothingStats>> pose_smoothing;  ///< MaskSequence::pose_smoothing
   double seconds (const std::string &phase) const;     ///< 0 when the phase did not run
 };
 

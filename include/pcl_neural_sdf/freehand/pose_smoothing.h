@@ -1,0 +1,27 @@
+#pragma once
+
+#include <pcl_neural_sdf/io/tracked_sequence.h>
+
+#include <cstddef>
+#include <string>
+
+namespace pcl_neural_sdf
+{
+/** What smoothTrackedPoses changed. */
+struct PoseSmoothingStats
+{
+  std::size_t frames = 0;             ///< frames whose pose was smoothed (those with a valid pose)
+  double rms_translation_mm = 0;      ///< RMS of the translation moved
+  double max_translation_mm = 0;
+  double rms_rotation_deg = 0;        ///< RMS of the rotation angle moved
+};
+
+/** A Savitzky–Golay filter of the valid poses `name` along the sequence: each frame's pose is replaced by the value at
+  * its own time of a least-squares quadratic in time fitted over the `half_window` valid poses before and after it
+  * (fewer at the ends; translation per axis, rotation as the rotation vector relative to the frame's own). A tracker's
+  * jitter is independent from frame to frame while a hand's motion is smooth at the frame rate, so the jitter falls by
+  * about √(9 / (8·half_window)) and a motion with constant acceleration is kept exactly. The abscissa is the frames'
+  * timestamps when they increase strictly (dropped frames then leave a gap), else the frame index. Frames with a
+  * missing or invalid pose are left as they are and are not neighbours. half_window <= 0: nothing changes. */
+PoseSmoothingStats smoothTrackedPoses (TrackedSequence &sequence, const std::string &name, int half_window);
+} // namespace pcl_neural_sdf

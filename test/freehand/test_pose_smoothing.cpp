@@ -1,0 +1,116 @@
+// smoothTrackedPoses: a tracker's frame-to-frame jitter falls, a smooth motion is kept, invalid poses are left alone.
+#include <pcl_neural_sdf/freehand/mask_sequence.h>
+#include <pcl_neural_sdf/freehand/pose_smoothing.h>
+#include <pcl_neural_sdf/simulation/sweep_simulator.h>
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include <cmath>
+
+using namespace pcl_neural_sdf;
+
+namespace
+{
+double
+rmsTranslationError (const TrackedSequence &seq, const std::vector<Eigen::Matrix4d> &truth)
+{
+  double s = 0;
+  for (std::size_t i = 0; i < truth.size (); ++i)
+    s += (seq.frames[i].transforms.at ("ProbeToTracker").topRightCorner<3, 1> () - truth[i].topRightCorner<3, 1> ())
+             .squaredNorm ();
+  return std::sqrt (s / double (truth.size ()));
+}
+} // namespace
+
+TEST (PoseSmoothing, ReducesTheSimulatedTrackersJitter)
+{
+  // The simulator's default corruption: 1 mm / 0.5 deg independent per frame, a hand's tremor and tilt as slow
+  // sinusoids, dropped frames (gaps in the timestamps).
+  SweepSettings s;
+  s.pixel_spacing_mm = 0.5;
+  const auto sw = simulateSweep (*Phantom::builtIn ("sphere"), s);
+  ASSERT_GT (sw.dropped_frames, 0u);
+  TrackedSequence seq = sw.sequence;
+  const double before = rmsTranslationError (seq, sw.probe_to_tracker_true);
+  const PoseSmoothingStats st = smoothTrackedPoses (seq, "ProbeToTracker", 5);
+  const double after = rmsTranslationError (seq, sw.probe_to_tracker_true);
+  EXPECT_EQ (st.frames, seq.frames.size ());
+  EXPECT_GT (before, 1.4);  // √3 mm expected for 1 mm per axis
+  // √(9/40) = 0.47 at the centre of a window of 11; the ends' shorter windows do less.
+  EXPECT_LT (after, 0.6 * before) << "before " << before << " after " << after;
+  EXPECT_NEAR (st.rms_translation_mm, before, 0.35 * before);
+  for (const auto &f : seq.frames)
+  {
+    const Eigen::Matrix3d r = f.transforms.at ("ProbeToTracker").topLeftCorner<3, 3> ();
+    EXPECT_NEAR ((r.transpose () * r - Eigen::Matrix3d::Identity ()).norm (), 0, 1e-9);
+    EXPECT_NEAR (r.determinant (), 1, 1e-9);
+  }
+}
+
+TEST (PoseSmoothing, KeepsAMotionOfConstantAccelerationAndSkipsInvalidPoses)
+{
+  TrackedSequence seq;
+  seq.width = seq.height = 1;
+  std::vector<Eigen::Matrix4d> truth;
+  for (int i = 0; i < 40; ++i)
+  {
+    const double t = 0.05 * i;
+    TrackedFrame f;
+    f.pixels = {1};
+    f.timestamp = t;
+    Eigen::Matrix4d m = Eigen::Matrix4d::Identity ();
+    // Rotation at a constant rate about a fixed axis: a straight line in the rotation vector.
+    m.topLeftCorner<3, 3> () = Eigen::AngleAxisd (0.3 * t, Eigen::Vector3d (1, 2, 2).normalized ()).toRotationMatrix ();
+    m.topRightCorner<3, 1> () = Eigen::Vector3d (10 + 20 * t + 3 * t * t, -5 * t * t, 7);
+    f.transforms["ProbeToTracker"] = m;
+    f.transform_ok["ProbeToTracker"] = true;
+    truth.push_back (m);
+    seq.frames.push_back (f);
+  }
+  // An invalid pose: neither moved nor used (its matrix is far off, it would pull the neighbours).
+  seq.frames[17].transforms["ProbeToTracker"].topRightCorner<3, 1> () += Eigen::Vector3d (500, 0, 0);
+  seq.frames[17].transform_ok["ProbeToTracker"] = false;
+  const Eigen::Matrix4d invalid = seq.frames[17].transforms["ProbeToTracker"];
+
+  TrackedSequence unchanged = seq;
+  EXPECT_EQ (smoothTrackedPoses (unchanged, "ProbeToTracker", 0).frames, 0u);
+  for (std::size_t i = 0; i < seq.frames.size (); ++i)
+    EXPECT_EQ (unchanged.frames[i].transforms["ProbeToTracker"], seq.frames[i].transforms["ProbeToTracker"]);
+
+  const PoseSmoothingStats st = smoothTrackedPoses (seq, "ProbeToTracker", 4);
+  EXPECT_EQ (st.frames, 39u);
+  EXPECT_LT (st.max_translation_mm, 1e-9);
+  for (std::size_t i = 0; i < seq.frames.size (); ++i)
+    if (i != 17)
+      EXPECT_LT ((seq.frames[i].transforms["ProbeToTracker"] - truth[i]).norm (), 1e-9) << "frame " << i;
+  EXPECT_EQ (seq.frames[17].transforms["ProbeToTracker"], invalid);
+}
+
+TEST (PoseSmoothing, MaskSequenceSmoothsThePosesEq1UsesAndRefusesANegativeWindow)
+{
+  SweepSettings s;
+  s.pixel_spacing_mm = 0.5;
+  const auto sw = simulateSweep (*Phantom::builtIn ("sphere"), s);
+  MaskSequenceOptions o;
+  o.pose_smoothing = 5;
+  TrackedSequence withImageToProbe = sw.sequence;
+  for (auto &f : withImageToProbe.frames)
+  {
+    f.transforms["ImageToProbe"] = sw.image_to_probe_reported;
+    f.transform_ok["ImageToProbe"] = true;
+  }
+  const MaskSequence ms = makeMaskSequence (withImageToProbe, "sweep", o);
+  ASSERT_EQ (ms.pose_smoothing.size (), 1u);
+  EXPECT_EQ (ms.pose_smoothing[0].first, "ProbeToTracker");
+  EXPECT_GT (ms.pose_smoothing[0].second.rms_translation_mm, 0.5);
+  EXPECT_LT (rmsTranslationError (ms.sequence, sw.probe_to_tracker_true),
+             0.6 * rmsTranslationError (sw.sequence, sw.probe_to_tracker_true));
+  EXPECT_NE (describeMaskSequence (ms).find ("ProbeToTracker smoothed"), std::string::npos);
+
+  o.frame = MaskToPointCloud::Frame::Reference;
+  EXPECT_EQ (makeMaskSequence (withImageToProbe, "sweep", o).pose_smoothing.size (), 2u);
+  o.pose_smoothing = -1;
+  EXPECT_THROW (makeMaskSequence (withImageToProbe, "sweep", o), std::invalid_argument);
+}
