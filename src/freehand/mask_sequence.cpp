@@ -14,8 +14,9 @@ MaskSequenceOptions::validate () const
     throw std::invalid_argument ("frame interval must be >= 1, not " + std::to_string (frame_interval));
   if (!clip.empty () && clip.size () != 4)
     throw std::invalid_argument ("clip needs x0,y0,w,h (4 numbers), not " + std::to_string (clip.size ()));
-  if (pose_smoothing < 0)
-    throw std::invalid_argument ("pose smoothing must be >= 0 frames, not " + std::to_string (pose_smoothing));
+  if (pose_smoothing < -1)
+    throw std::invalid_argument ("pose smoothing must be >= 0 frames (or -1: chosen per sequence), not " +
+                                 std::to_string (pose_smoothing));
   if (!fan.empty () && (fan.size () != 6 || !(fan[3] > fan[2]) || !(fan[5] > fan[4])))
     throw std::invalid_argument ("fan needs ax,ay,rmin,rmax,amin,amax with rmax > rmin and amax > amin");
 }
@@ -39,7 +40,7 @@ makeMaskSequence (TrackedSequence sequence, const std::string &source, const Mas
       ms.warnings.push_back (source + ": " + jumps);
   }
   // After the jump check, which must see the poses as tracked.
-  if (options.pose_smoothing > 0)
+  if (options.pose_smoothing != 0)
     for (const auto &pose : poses)
       ms.pose_smoothing.emplace_back (pose, smoothTrackedPoses (seq, pose, options.pose_smoothing));
   Eigen::Matrix4d i2p;
@@ -75,8 +76,9 @@ describeMaskSequence (const MaskSequence &ms)
   for (const auto &[pose, st] : ms.pose_smoothing)
   {
     char buf[160];
-    std::snprintf (buf, sizeof buf, ", %s smoothed on %zu frames (moved %.2f mm RMS, %.2f max, %.2f deg RMS)",
-                   pose.c_str (), st.frames, st.rms_translation_mm, st.max_translation_mm, st.rms_rotation_deg);
+    std::snprintf (buf, sizeof buf, ", %s smoothed on %zu frames, %d each side (moved %.2f mm RMS, %.2f max, %.2f deg RMS)",
+                   pose.c_str (), st.frames, st.half_window, st.rms_translation_mm, st.max_translation_mm,
+                   st.rms_rotation_deg);
     s += buf;
   }
   return s;

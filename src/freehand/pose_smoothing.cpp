@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <vector>
 
 namespace pcl_neural_sdf
@@ -41,65 +42,125 @@ rotationOf (const Eigen::Matrix4d &m)
 }
 } // namespace
 
+namespace
+{
+/** The valid poses of one name along the sequence, with the abscissa of the fits. */
+struct PoseTrack
+{
+  std::vector<std::size_t> frame;  ///< index into the sequence
+  std::vector<double> t;
+  std::vector<Eigen::Matrix3d> r;
+  std::vector<Eigen::Vector3d> p;
+
+  std::size_t size () const { return frame.size (); }
+
+  /** The quadratic fit over the valid poses within h of k (k itself left out when leave_out), at k's time: position
+    * and rotation vector relative to r[k]. Needs h >= 1 and a pose each side or two on one. */
+  void fitAt (std::size_t k, int h, bool leave_out, Eigen::Vector3d &pos, Eigen::Vector3d &rot) const
+  {
+    const std::size_t n = size ();
+    const std::size_t a = k >= std::size_t (h) ? k - h : 0, b = std::min (n - 1, k + h);
+    const int m = int (b - a + 1) - (leave_out ? 1 : 0), order = std::min (2, m - 1);
+    // Abscissa centred on the frame and scaled by the window's span, so the normal equations stay well conditioned.
+    const double span = std::max (std::fabs (t[b] - t[k]), std::fabs (t[k] - t[a]));
+    Eigen::MatrixXd basis (m, order + 1), values (m, 6);
+    int row = 0;
+    for (std::size_t j = a; j <= b; ++j)
+    {
+      if (leave_out && j == k)
+        continue;
+      const double x = (t[j] - t[k]) / span;
+      for (int c = 0; c <= order; ++c)
+        basis (row, c) = std::pow (x, c);
+      values.block<1, 3> (row, 0) = p[j].transpose ();
+      values.block<1, 3> (row, 3) = rotationVector (r[k].transpose () * r[j]).transpose ();
+      ++row;
+    }
+    // The fit's value at x = 0 is its constant coefficient.
+    const Eigen::MatrixXd coef = basis.colPivHouseholderQr ().solve (values);
+    pos = coef.block<1, 3> (0, 0).transpose ();
+    rot = coef.block<1, 3> (0, 3).transpose ();
+  }
+};
+
+PoseTrack
+trackOf (const TrackedSequence &seq, const std::string &name)
+{
+  PoseTrack tr;
+  for (std::size_t i = 0; i < seq.frames.size (); ++i)
+    if (seq.frames[i].validTransform (name))
+      tr.frame.push_back (i);
+  bool by_time = true;
+  for (std::size_t k = 1; k < tr.size () && by_time; ++k)
+    by_time = seq.frames[tr.frame[k]].timestamp > seq.frames[tr.frame[k - 1]].timestamp;
+  for (const std::size_t i : tr.frame)
+  {
+    const Eigen::Matrix4d &m = seq.frames[i].transforms.at (name);
+    tr.t.push_back (by_time ? seq.frames[i].timestamp : double (i));
+    tr.r.push_back (rotationOf (m));
+    tr.p.push_back (m.topRightCorner<3, 1> ());
+  }
+  return tr;
+}
+} // namespace
+
+int
+choosePoseSmoothing (const TrackedSequence &seq, const std::string &name, int max_half_window, double lever_mm)
+{
+  const PoseTrack tr = trackOf (seq, name);
+  const std::size_t n = tr.size ();
+  if (n < 4)
+    return 1;
+  int best = 1;
+  double best_score = std::numeric_limits<double>::infinity ();
+  for (int h = 1; h <= max_half_window && std::size_t (2 * h) < n; ++h)
+  {
+    double score = 0;
+    for (std::size_t k = 0; k < n; ++k)
+    {
+      Eigen::Vector3d pos, rot;
+      tr.fitAt (k, h, true, pos, rot);
+      score += (pos - tr.p[k]).squaredNorm () + lever_mm * lever_mm * rot.squaredNorm ();
+    }
+    // A wider window must predict better by a margin, so ties (a noiseless motion) keep the narrower one.
+    if (score < 0.999 * best_score)
+    {
+      best_score = score;
+      best = h;
+    }
+  }
+  return best;
+}
+
 PoseSmoothingStats
 smoothTrackedPoses (TrackedSequence &seq, const std::string &name, int half_window)
 {
   PoseSmoothingStats stats;
-  if (half_window <= 0)
+  if (half_window == 0)
     return stats;
-  std::vector<std::size_t> idx;
-  for (std::size_t i = 0; i < seq.frames.size (); ++i)
-    if (seq.frames[i].validTransform (name))
-      idx.push_back (i);
-  const std::size_t n = idx.size ();
+  if (half_window < 0)
+    half_window = choosePoseSmoothing (seq, name);
+  stats.half_window = half_window;
+  const PoseTrack tr = trackOf (seq, name);
+  const std::size_t n = tr.size ();
   if (n < 3)
     return stats;
-  bool by_time = true;
-  for (std::size_t k = 1; k < n && by_time; ++k)
-    by_time = seq.frames[idx[k]].timestamp > seq.frames[idx[k - 1]].timestamp;
-  std::vector<double> t (n);
-  std::vector<Eigen::Matrix3d> r (n);
-  std::vector<Eigen::Vector3d> p (n);
-  for (std::size_t k = 0; k < n; ++k)
-  {
-    const Eigen::Matrix4d &m = seq.frames[idx[k]].transforms.at (name);
-    t[k] = by_time ? seq.frames[idx[k]].timestamp : double (idx[k]);
-    r[k] = rotationOf (m);
-    p[k] = m.topRightCorner<3, 1> ();
-  }
-
   double sum_t2 = 0, sum_a2 = 0;
   std::vector<Eigen::Matrix4d> out (n);
   for (std::size_t k = 0; k < n; ++k)
   {
-    const std::size_t a = k >= std::size_t (half_window) ? k - half_window : 0, b = std::min (n - 1, k + half_window);
-    const int m = int (b - a + 1), order = std::min (2, m - 1);
-    // Abscissa centred on the frame and scaled by the window's span, so the normal equations stay well conditioned.
-    const double span = std::max (std::fabs (t[b] - t[k]), std::fabs (t[k] - t[a]));
-    Eigen::MatrixXd basis (m, order + 1);
-    Eigen::MatrixXd values (m, 6);
-    for (int j = 0; j < m; ++j)
-    {
-      const double x = (t[a + j] - t[k]) / span;
-      for (int c = 0; c <= order; ++c)
-        basis (j, c) = std::pow (x, c);
-      values.block<1, 3> (j, 0) = p[a + j].transpose ();
-      values.block<1, 3> (j, 3) = rotationVector (r[k].transpose () * r[a + j]).transpose ();
-    }
-    // The fit's value at x = 0 is its constant coefficient.
-    const Eigen::MatrixXd coef = basis.colPivHouseholderQr ().solve (values);
-    const Eigen::Vector3d pos = coef.block<1, 3> (0, 0).transpose ();
-    const Eigen::Vector3d rot = coef.block<1, 3> (0, 3).transpose ();
+    Eigen::Vector3d pos, rot;
+    tr.fitAt (k, half_window, false, pos, rot);
     out[k] = Eigen::Matrix4d::Identity ();
-    out[k].topLeftCorner<3, 3> () = r[k] * rotationFromVector (rot);
+    out[k].topLeftCorner<3, 3> () = tr.r[k] * rotationFromVector (rot);
     out[k].topRightCorner<3, 1> () = pos;
-    const double moved = (pos - p[k]).norm ();
+    const double moved = (pos - tr.p[k]).norm ();
     sum_t2 += moved * moved;
     sum_a2 += rot.squaredNorm ();
     stats.max_translation_mm = std::max (stats.max_translation_mm, moved);
   }
   for (std::size_t k = 0; k < n; ++k)
-    seq.frames[idx[k]].transforms[name] = out[k];
+    seq.frames[tr.frame[k]].transforms[name] = out[k];
   stats.frames = n;
   stats.rms_translation_mm = std::sqrt (sum_t2 / double (n));
   stats.rms_rotation_deg = std::sqrt (sum_a2 / double (n)) * 180.0 / M_PI;

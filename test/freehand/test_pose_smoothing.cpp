@@ -88,6 +88,44 @@ TEST (PoseSmoothing, KeepsAMotionOfConstantAccelerationAndSkipsInvalidPoses)
   EXPECT_EQ (seq.frames[17].transforms["ProbeToTracker"], invalid);
 }
 
+TEST (PoseSmoothing, CrossValidationPicksAWideWindowForJitterAndNoneForASmoothMotion)
+{
+  SweepSettings s;
+  s.pixel_spacing_mm = 0.5;
+  const auto noisy = simulateSweep (*Phantom::builtIn ("sphere"), s);
+  s.corruption.tracking_noise_mm = s.corruption.tracking_noise_deg = 0;
+  const auto clean = simulateSweep (*Phantom::builtIn ("sphere"), s);
+  const int wide = choosePoseSmoothing (noisy.sequence, "ProbeToTracker");
+  EXPECT_GE (wide, 4);
+  EXPECT_LT (choosePoseSmoothing (clean.sequence, "ProbeToTracker"), wide);
+
+  // Chosen on the noisy sweep, the window brings the poses nearer the truth than the fixed 5 of the test above does
+  // or nearly so (cross-validation minimises the prediction error, not the error to the truth).
+  TrackedSequence chosen = noisy.sequence, fixed = noisy.sequence;
+  EXPECT_EQ (smoothTrackedPoses (chosen, "ProbeToTracker", -1).half_window, wide);
+  smoothTrackedPoses (fixed, "ProbeToTracker", 5);
+  EXPECT_LT (rmsTranslationError (chosen, noisy.probe_to_tracker_true),
+             1.1 * rmsTranslationError (fixed, noisy.probe_to_tracker_true));
+
+  // A noiseless motion of constant acceleration: whatever window is chosen (the ends' fits need 3 neighbours to be
+  // exact, so it may be a few frames), smoothing with it moves nothing.
+  TrackedSequence line;
+  line.width = line.height = 1;
+  for (int i = 0; i < 30; ++i)
+  {
+    TrackedFrame f;
+    f.pixels = {1};
+    f.timestamp = 0.05 * i;
+    Eigen::Matrix4d m = Eigen::Matrix4d::Identity ();
+    m.topRightCorner<3, 1> () = Eigen::Vector3d (2 * f.timestamp * f.timestamp, 10 * f.timestamp, 1);
+    f.transforms["ProbeToTracker"] = m;
+    f.transform_ok["ProbeToTracker"] = true;
+    line.frames.push_back (f);
+  }
+  EXPECT_LE (choosePoseSmoothing (line, "ProbeToTracker"), 5);
+  EXPECT_LT (smoothTrackedPoses (line, "ProbeToTracker", -1).max_translation_mm, 1e-9);
+}
+
 TEST (PoseSmoothing, MaskSequenceSmoothsThePosesEq1UsesAndRefusesANegativeWindow)
 {
   SweepSettings s;
@@ -111,6 +149,6 @@ TEST (PoseSmoothing, MaskSequenceSmoothsThePosesEq1UsesAndRefusesANegativeWindow
 
   o.frame = MaskToPointCloud::Frame::Reference;
   EXPECT_EQ (makeMaskSequence (withImageToProbe, "sweep", o).pose_smoothing.size (), 2u);
-  o.pose_smoothing = -1;
+  o.pose_smoothing = -2;
   EXPECT_THROW (makeMaskSequence (withImageToProbe, "sweep", o), std::invalid_argument);
 }

@@ -10,6 +10,7 @@ namespace pcl_neural_sdf
 /** What smoothTrackedPoses changed. */
 struct PoseSmoothingStats
 {
+  int half_window = 0;                ///< the window used (chosen by choosePoseSmoothing when asked for -1)
   std::size_t frames = 0;             ///< frames whose pose was smoothed (those with a valid pose)
   double rms_translation_mm = 0;      ///< RMS of the translation moved
   double max_translation_mm = 0;
@@ -22,6 +23,15 @@ struct PoseSmoothingStats
   * jitter is independent from frame to frame while a hand's motion is smooth at the frame rate, so the jitter falls by
   * about √(9 / (8·half_window)) and a motion with constant acceleration is kept exactly. The abscissa is the frames'
   * timestamps when they increase strictly (dropped frames then leave a gap), else the frame index. Frames with a
-  * missing or invalid pose are left as they are and are not neighbours. half_window <= 0: nothing changes. */
+  * missing or invalid pose are left as they are and are not neighbours. half_window 0: nothing changes; 1: nothing
+  * either in the interior (a quadratic through 3 poses); -1: the window choosePoseSmoothing picks. */
 PoseSmoothingStats smoothTrackedPoses (TrackedSequence &sequence, const std::string &name, int half_window);
+
+/** The half window, 1 … max_half_window, whose fit predicts each valid pose best from its neighbours alone
+  * (leave-one-out cross-validation of the same filter): the squared error of the translation plus that of the
+  * rotation at `lever_mm` from the probe (an image's depth). The jitter a tracker adds is unpredictable from the
+  * neighbours, the motion is not, so a noisy track gets a wide window and a clean one 1 (no change). A wider
+  * window has to predict better by 0.1 % to be chosen. */
+int choosePoseSmoothing (const TrackedSequence &sequence, const std::string &name, int max_half_window = 10,
+                         double lever_mm = 50.0);
 } // namespace pcl_neural_sdf
