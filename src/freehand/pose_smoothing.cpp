@@ -51,6 +51,7 @@ struct PoseTrack
   std::vector<double> t;
   std::vector<Eigen::Matrix3d> r;
   std::vector<Eigen::Vector3d> p;
+  std::vector<int> segment;  ///< poses on either side of a tracking jump are never neighbours
 
   std::size_t size () const { return frame.size (); }
 
@@ -59,7 +60,17 @@ struct PoseTrack
   void fitAt (std::size_t k, int h, bool leave_out, Eigen::Vector3d &pos, Eigen::Vector3d &rot) const
   {
     const std::size_t n = size ();
-    const std::size_t a = k >= std::size_t (h) ? k - h : 0, b = std::min (n - 1, k + h);
+    std::size_t a = k >= std::size_t (h) ? k - h : 0, b = std::min (n - 1, k + h);
+    while (segment[a] != segment[k])
+      ++a;
+    while (segment[b] != segment[k])
+      --b;
+    if (b == a)  // alone between two jumps: kept (and, left out, predicted by nothing: no error counted)
+    {
+      pos = p[k];
+      rot = Eigen::Vector3d::Zero ();
+      return;
+    }
     const int m = int (b - a + 1) - (leave_out ? 1 : 0), order = std::min (2, m - 1);
     // Abscissa centred on the frame and scaled by the window's span, so the normal equations stay well conditioned.
     const double span = std::max (std::fabs (t[b] - t[k]), std::fabs (t[k] - t[a]));
@@ -99,6 +110,14 @@ trackOf (const TrackedSequence &seq, const std::string &name)
     tr.t.push_back (by_time ? seq.frames[i].timestamp : double (i));
     tr.r.push_back (rotationOf (m));
     tr.p.push_back (m.topRightCorner<3, 1> ());
+  }
+  // The jumps trackingJumps warns of (> 200 mm, faster than 2000 mm/s or without timestamps): two sweeps in one file,
+  // a tracker that lost the marker.
+  tr.segment.assign (tr.size (), 0);
+  for (std::size_t k = 1; k < tr.size (); ++k)
+  {
+    const double jump = (tr.p[k] - tr.p[k - 1]).norm (), dt = seq.frames[tr.frame[k]].timestamp - seq.frames[tr.frame[k - 1]].timestamp;
+    tr.segment[k] = tr.segment[k - 1] + (jump > 200 && (!(dt > 0) || jump / dt > 2000) ? 1 : 0);
   }
   return tr;
 }

@@ -76,6 +76,10 @@ NeuralSdfOptions::preset (const std::string &name)
     // start carries most of the accuracy; the closing bridges the sweeps' small gaps, the blur their tracking ripples
     // (2: torus +15 % CD-L1; 4: the vertebra's foramen shut). The rate is in SDF units per step (1e-3 = 1/8 cell a
     // step made crumbs).
+    // Blur 2, not the field's 3 (session 15): on sweeps whose poses are smoothed (the tools' default) the ripples
+    // are smaller, and 3 cells dissolved the scapula's 2 mm blade (3 … 6 pieces); 2 gives the truth's components and
+    // genus on all twelve test sweeps in every seed, at +5 … +21 % CD-L1 on the smooth convex ones (docs/benchmarks.md).
+    o.grid_init_blur = 2.0;
     o.iterations = 400;
     o.warmup_iterations = 0;
     o.learning_rate = 1e-4;

@@ -152,3 +152,23 @@ TEST (PoseSmoothing, MaskSequenceSmoothsThePosesEq1UsesAndRefusesANegativeWindow
   o.pose_smoothing = -2;
   EXPECT_THROW (makeMaskSequence (withImageToProbe, "sweep", o), std::invalid_argument);
 }
+
+TEST (PoseSmoothing, NeverSmoothsAcrossATrackingJump)
+{
+  // Two straight sweeps in one file, a metre apart (trackingJumps warns of it): each stays exactly as it was.
+  TrackedSequence seq;
+  seq.width = seq.height = 1;
+  for (int i = 0; i < 30; ++i)
+  {
+    TrackedFrame f;
+    f.pixels = {1};
+    f.timestamp = 0.05 * i;
+    Eigen::Matrix4d m = Eigen::Matrix4d::Identity ();
+    m.topRightCorner<3, 1> () = Eigen::Vector3d (0.5 * i + (i >= 15 ? 1000 : 0), 0, 0);
+    f.transforms["ProbeToTracker"] = m;
+    f.transform_ok["ProbeToTracker"] = true;
+    seq.frames.push_back (f);
+  }
+  EXPECT_LT (smoothTrackedPoses (seq, "ProbeToTracker", 5).max_translation_mm, 1e-9);
+  EXPECT_LT (smoothTrackedPoses (seq, "ProbeToTracker", -1).max_translation_mm, 1e-9);
+}

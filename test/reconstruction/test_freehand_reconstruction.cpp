@@ -117,14 +117,15 @@ TEST (FreehandReconstruction, VoxelOptionsChangeTheCloudAsTheyShould)
   union_rule.occupancy = OccupancyRule::union_;
   coarse.voxel_size = 1.0;
   const auto solid = voxels (majority), shell = voxels (boundary);
-  // The boundary voxels are some of the solid's (a 0.5 mm shell of a 12 mm sphere: about half of them).
+  // The boundary voxels are some of the solid's: at least the sphere's surface in voxels (3 / r = 1/8 of a sphere
+  // of r = 24 voxels), more where the surface is ragged, never most.
   std::set<std::tuple<float, float, float>> in_solid;
   for (const auto &p : solid)
     in_solid.insert ({p.x, p.y, p.z});
   for (const auto &p : shell)
     ASSERT_TRUE (in_solid.count ({p.x, p.y, p.z})) << "a boundary voxel that is not occupied";
   EXPECT_LT (shell.size (), solid.size () * 3 / 4);
-  EXPECT_GT (shell.size (), solid.size () / 4);
+  EXPECT_GT (shell.size (), solid.size () / 8);
   EXPECT_GT (voxels (union_rule).size (), solid.size ()) << "the union of the masks is dilated by the tracking noise";
   const double n = double (solid.size ()), c = double (voxels (coarse).size ());
   EXPECT_GT (c, n / 8) << "twice the voxel: an eighth of the voxels, plus the partly covered ones";

@@ -23,7 +23,8 @@ struct PoseSmoothingStats
   * jitter is independent from frame to frame while a hand's motion is smooth at the frame rate, so the jitter falls by
   * about √(9 / (8·half_window)) and a motion with constant acceleration is kept exactly. The abscissa is the frames'
   * timestamps when they increase strictly (dropped frames then leave a gap), else the frame index. Frames with a
-  * missing or invalid pose are left as they are and are not neighbours. half_window 0: nothing changes; 1: nothing
+  * missing or invalid pose are left as they are and are not neighbours, nor are two poses either side of a tracking
+  * jump (trackingJumps' rule: > 200 mm at > 2000 mm/s). half_window 0: nothing changes; 1: nothing
   * either in the interior (a quadratic through 3 poses); -1: the window choosePoseSmoothing picks. */
 PoseSmoothingStats smoothTrackedPoses (TrackedSequence &sequence, const std::string &name, int half_window);
 
