@@ -22,6 +22,27 @@ rmsTranslationError (const TrackedSequence &seq, const std::vector<Eigen::Matrix
              .squaredNorm ();
   return std::sqrt (s / double (truth.size ()));
 }
+
+/** n frames 0.05 s apart whose ProbeToTracker is a translation position (t) (no rotation). */
+template <typename F>
+TrackedSequence
+translationSequence (int n, F position)
+{
+  TrackedSequence seq;
+  seq.width = seq.height = 1;
+  for (int i = 0; i < n; ++i)
+  {
+    TrackedFrame f;
+    f.pixels = {1};
+    f.timestamp = 0.05 * i;
+    Eigen::Matrix4d m = Eigen::Matrix4d::Identity ();
+    m.topRightCorner<3, 1> () = position (f.timestamp);
+    f.transforms["ProbeToTracker"] = m;
+    f.transform_ok["ProbeToTracker"] = true;
+    seq.frames.push_back (f);
+  }
+  return seq;
+}
 } // namespace
 
 TEST (PoseSmoothing, ReducesTheSimulatedTrackersJitter)
@@ -109,19 +130,8 @@ TEST (PoseSmoothing, CrossValidationPicksAWideWindowForJitterAndNoneForASmoothMo
 
   // A noiseless motion of constant acceleration: whatever window is chosen (the ends' fits need 3 neighbours to be
   // exact, so it may be a few frames), smoothing with it moves nothing.
-  TrackedSequence line;
-  line.width = line.height = 1;
-  for (int i = 0; i < 30; ++i)
-  {
-    TrackedFrame f;
-    f.pixels = {1};
-    f.timestamp = 0.05 * i;
-    Eigen::Matrix4d m = Eigen::Matrix4d::Identity ();
-    m.topRightCorner<3, 1> () = Eigen::Vector3d (2 * f.timestamp * f.timestamp, 10 * f.timestamp, 1);
-    f.transforms["ProbeToTracker"] = m;
-    f.transform_ok["ProbeToTracker"] = true;
-    line.frames.push_back (f);
-  }
+  TrackedSequence line =
+      translationSequence (30, [] (double t) { return Eigen::Vector3d (2 * t * t, 10 * t, 1); });
   EXPECT_LE (choosePoseSmoothing (line, "ProbeToTracker"), 5);
   EXPECT_LT (smoothTrackedPoses (line, "ProbeToTracker", -1).max_translation_mm, 1e-9);
 }
@@ -156,19 +166,9 @@ TEST (PoseSmoothing, MaskSequenceSmoothsThePosesEq1UsesAndRefusesANegativeWindow
 TEST (PoseSmoothing, NeverSmoothsAcrossATrackingJump)
 {
   // Two straight sweeps in one file, a metre apart (trackingJumps warns of it): each stays exactly as it was.
-  TrackedSequence seq;
-  seq.width = seq.height = 1;
-  for (int i = 0; i < 30; ++i)
-  {
-    TrackedFrame f;
-    f.pixels = {1};
-    f.timestamp = 0.05 * i;
-    Eigen::Matrix4d m = Eigen::Matrix4d::Identity ();
-    m.topRightCorner<3, 1> () = Eigen::Vector3d (0.5 * i + (i >= 15 ? 1000 : 0), 0, 0);
-    f.transforms["ProbeToTracker"] = m;
-    f.transform_ok["ProbeToTracker"] = true;
-    seq.frames.push_back (f);
-  }
+  // 10 mm/s, and 1 m further from 0.75 s on.
+  TrackedSequence seq = translationSequence (
+      30, [] (double t) { return Eigen::Vector3d (10 * t + (t >= 0.7499 ? 1000 : 0), 0, 0); });
   EXPECT_LT (smoothTrackedPoses (seq, "ProbeToTracker", 5).max_translation_mm, 1e-9);
   EXPECT_LT (smoothTrackedPoses (seq, "ProbeToTracker", -1).max_translation_mm, 1e-9);
 }
