@@ -1,4 +1,5 @@
 #include <pcl_neural_sdf/freehand/pose_smoothing.h>
+#include <pcl_neural_sdf/freehand/tracking_jumps.h>
 
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
@@ -40,10 +41,7 @@ rotationOf (const Eigen::Matrix4d &m)
   }
   return r;
 }
-} // namespace
 
-namespace
-{
 /** The valid poses of one name along the sequence, with the abscissa of the fits. */
 struct PoseTrack
 {
@@ -111,22 +109,19 @@ trackOf (const TrackedSequence &seq, const std::string &name)
     tr.r.push_back (rotationOf (m));
     tr.p.push_back (m.topRightCorner<3, 1> ());
   }
-  // The jumps trackingJumps warns of (> 200 mm, faster than 2000 mm/s or without timestamps): two sweeps in one file,
-  // a tracker that lost the marker.
+  // The jumps trackingJumps warns of: two sweeps in one file, a tracker that lost the marker.
   tr.segment.assign (tr.size (), 0);
   for (std::size_t k = 1; k < tr.size (); ++k)
   {
-    const double jump = (tr.p[k] - tr.p[k - 1]).norm (), dt = seq.frames[tr.frame[k]].timestamp - seq.frames[tr.frame[k - 1]].timestamp;
-    tr.segment[k] = tr.segment[k - 1] + (jump > 200 && (!(dt > 0) || jump / dt > 2000) ? 1 : 0);
+    const double dt = seq.frames[tr.frame[k]].timestamp - seq.frames[tr.frame[k - 1]].timestamp;
+    tr.segment[k] = tr.segment[k - 1] + (isTrackingJump ((tr.p[k] - tr.p[k - 1]).norm (), dt) ? 1 : 0);
   }
   return tr;
 }
-} // namespace
 
 int
-choosePoseSmoothing (const TrackedSequence &seq, const std::string &name, int max_half_window, double lever_mm)
+chooseWindow (const PoseTrack &tr, int max_half_window, double lever_mm)
 {
-  const PoseTrack tr = trackOf (seq, name);
   const std::size_t n = tr.size ();
   if (n < 4)
     return 1;
@@ -150,6 +145,13 @@ choosePoseSmoothing (const TrackedSequence &seq, const std::string &name, int ma
   }
   return best;
 }
+} // namespace
+
+int
+choosePoseSmoothing (const TrackedSequence &seq, const std::string &name, int max_half_window, double lever_mm)
+{
+  return chooseWindow (trackOf (seq, name), max_half_window, lever_mm);
+}
 
 PoseSmoothingStats
 smoothTrackedPoses (TrackedSequence &seq, const std::string &name, int half_window)
@@ -157,10 +159,10 @@ smoothTrackedPoses (TrackedSequence &seq, const std::string &name, int half_wind
   PoseSmoothingStats stats;
   if (half_window == 0)
     return stats;
-  if (half_window < 0)
-    half_window = choosePoseSmoothing (seq, name);
-  stats.half_window = half_window;
   const PoseTrack tr = trackOf (seq, name);
+  if (half_window < 0)
+    half_window = chooseWindow (tr, kPoseSmoothingMaxHalfWindow, kPoseSmoothingLeverMm);
+  stats.half_window = half_window;
   const std::size_t n = tr.size ();
   if (n < 3)
     return stats;

@@ -20,7 +20,7 @@ trackingJumps (const TrackedSequence &seq, const std::string &name, double max_j
     {
       const double jump = (t->topRightCorner<3, 1> () - last->topRightCorner<3, 1> ()).norm ();
       const double dt = seq.frames[i].timestamp - seq.frames[previous].timestamp;
-      if (jump > max_jump_mm && (!(dt > 0) || jump / dt > max_speed_mm_s))
+      if (isTrackingJump (jump, dt, max_jump_mm, max_speed_mm_s))
       {
         if (++count <= 5)
           pairs << (count > 1 ? ", " : "") << previous << "-" << i << " (" << std::fixed << std::setprecision (0) << jump << " mm)";

@@ -105,7 +105,9 @@ TEST (PoseSmoothing, KeepsAMotionOfConstantAccelerationAndSkipsInvalidPoses)
   EXPECT_LT (st.max_translation_mm, 1e-9);
   for (std::size_t i = 0; i < seq.frames.size (); ++i)
     if (i != 17)
+    {
       EXPECT_LT ((seq.frames[i].transforms["ProbeToTracker"] - truth[i]).norm (), 1e-9) << "frame " << i;
+    }
   EXPECT_EQ (seq.frames[17].transforms["ProbeToTracker"], invalid);
 }
 

@@ -33,6 +33,8 @@ PoseSmoothingStats smoothTrackedPoses (TrackedSequence &sequence, const std::str
   * rotation at `lever_mm` from the probe (an image's depth). The jitter a tracker adds is unpredictable from the
   * neighbours, the motion is not, so a noisy track gets a wide window and a clean one 1 (no change). A wider
   * window has to predict better by 0.1 % to be chosen. */
-int choosePoseSmoothing (const TrackedSequence &sequence, const std::string &name, int max_half_window = 10,
-                         double lever_mm = 50.0);
+constexpr int kPoseSmoothingMaxHalfWindow = 10;
+constexpr double kPoseSmoothingLeverMm = 50.0;
+int choosePoseSmoothing (const TrackedSequence &sequence, const std::string &name,
+                         int max_half_window = kPoseSmoothingMaxHalfWindow, double lever_mm = kPoseSmoothingLeverMm);
 } // namespace pcl_neural_sdf
