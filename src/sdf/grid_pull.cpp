@@ -335,7 +335,12 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary) const
   SdfGrid g;
   g.cell = o.grid_cell * spacing;
   const Eigen::Vector3f lo = points.colwise ().minCoeff (), hi = points.colwise ().maxCoeff ();
-  const double margin = o.padding * double ((hi - lo).maxCoeff ()) + 3 * g.cell;
+  // A whole number of cells, so that on a voxelised cloud (a lattice of the point spacing) the nodes are the voxel
+  // centres: then the occupied nodes are the voxels and the start's interface their faces. At an arbitrary offset u
+  // of the nodes against the centres (per axis, the same on all three) the 0.9-spacing occupancy below put the
+  // interface up to 0.7 spacing outside the faces (u = 0.7) and 0.1 inside (u = 0.9), a per-cloud outward bias of
+  // about 0.3 spacing on average (docs/benchmarks.md, "The grid's lattice").
+  const double margin = std::ceil (o.padding * double ((hi - lo).maxCoeff ()) / g.cell + 3) * g.cell;
   double count = 1;
   for (int a = 0; a < 3; ++a)
   {

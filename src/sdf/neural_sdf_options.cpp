@@ -78,7 +78,8 @@ NeuralSdfOptions::preset (const std::string &name)
     // step made crumbs).
     // Blur 2, not the field's 3 (session 15): on sweeps whose poses are smoothed (the tools' default) the ripples
     // are smaller, and 3 cells dissolved the scapula's 2 mm blade (3 … 6 pieces); 2 gives the truth's components and
-    // genus on all twelve test sweeps in every seed, at +5 … +21 % CD-L1 on the smooth convex ones (docs/benchmarks.md).
+    // genus on eleven of the twelve test sweeps in every seed (the scapula's blade has holes: docs/benchmarks.md, "The
+    // grid's lattice"), at +5 … +21 % CD-L1 on the smooth convex ones.
     o.grid_init_blur = 2.0;
     o.iterations = 400;
     o.warmup_iterations = 0;

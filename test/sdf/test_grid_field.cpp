@@ -147,3 +147,42 @@ TEST (GridField, TorchModuleMatchesInterpolationInsideAndOutside)
   bad["grid_nx"] = "1";
   EXPECT_THROW (makeGridSdf (bad), std::runtime_error);
 }
+
+TEST (GridField, WarmStartOfAVoxelisedBoxLiesOnTheVoxelFaces)
+{
+  // The voxel centres of a 12 × 10 × 8 box (spacing 0.02, corner at an arbitrary offset): unblurred and unclosed, the
+  // start's zero level is the voxels' faces, whatever padding puts the box against the grid. When the grid's nodes
+  // fell between the centres (a margin of a fractional number of cells), the faces moved outward by up to 0.7 spacing.
+  const float s = 0.02f;
+  const Eigen::Vector3f lo (0.0137f, -0.2104f, 0.0511f);
+  const int n[3] = {12, 10, 8};
+  PointMatrix pts (n[0] * n[1] * n[2], 3);
+  Eigen::Index row = 0;
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i)
+        pts.row (row++) = lo + s * Eigen::Vector3f (float (i), float (j), float (k));
+  for (const double padding : {0.1, 0.117, 0.135, 0.152})
+  {
+    NeuralSdfOptions o = NeuralSdfOptions::preset ("grid");
+    o.padding = padding;
+    o.grid_init_blur = 0;
+    o.grid_close = 0;
+    o.threads = 1;
+    const SdfGrid g = GridPull (o).initialGrid (pts);
+    // Along each axis through the box's middle: the zero crossing at the first and last centre ∓ half a spacing.
+    for (int a = 0; a < 3; ++a)
+    {
+      Eigen::Vector3f mid = lo + 0.5f * s * Eigen::Vector3f (float (n[0] - 1), float (n[1] - 1), float (n[2] - 1));
+      mid[a] = lo[a];
+      for (const float face : {lo[a] - 0.5f * s, lo[a] + s * float (n[a] - 1) + 0.5f * s})
+      {
+        Eigen::Vector3f p = mid;
+        p[a] = face;
+        EXPECT_NEAR (g.sample (p.data ()), 0.f, 0.02f * s) << "padding " << padding << " axis " << a << " face " << face;
+        p[a] = face + (face < lo[a] ? 0.25f : -0.25f) * s;  // a quarter spacing inside
+        EXPECT_LT (g.sample (p.data ()), 0.f) << "padding " << padding << " axis " << a;
+      }
+    }
+  }
+}
