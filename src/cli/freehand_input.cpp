@@ -224,6 +224,7 @@ addFreehandJson (Json &j, const FreehandReconstruction &r)
     {
       Json one;
       one.set ("half_window", st.half_window)
+          .set ("rotation_half_window", st.rotation_half_window)
           .set ("frames", st.frames)
           .set ("rms_translation_mm", st.rms_translation_mm)
           .set ("max_translation_mm", st.max_translation_mm)

@@ -75,10 +75,11 @@ describeMaskSequence (const MaskSequence &ms)
                   std::to_string (ms.sequence.height);
   for (const auto &[pose, st] : ms.pose_smoothing)
   {
-    char buf[160];
-    std::snprintf (buf, sizeof buf, ", %s smoothed on %zu frames, %d each side (moved %.2f mm RMS, %.2f max, %.2f deg RMS)",
-                   pose.c_str (), st.frames, st.half_window, st.rms_translation_mm, st.max_translation_mm,
-                   st.rms_rotation_deg);
+    char buf[200];
+    std::snprintf (buf, sizeof buf,
+                   ", %s smoothed on %zu frames, %d (rotation %d) each side (moved %.2f mm RMS, %.2f max, %.2f deg RMS)",
+                   pose.c_str (), st.frames, st.half_window, st.rotation_half_window, st.rms_translation_mm,
+                   st.max_translation_mm, st.rms_rotation_deg);
     s += buf;
   }
   return s;

@@ -119,38 +119,49 @@ trackOf (const TrackedSequence &seq, const std::string &name)
   return tr;
 }
 
-int
-chooseWindow (const PoseTrack &tr, int max_half_window, double lever_mm)
+PoseSmoothingWindows
+chooseWindows (const PoseTrack &tr, int max_half_window)
 {
   const std::size_t n = tr.size ();
+  PoseSmoothingWindows best{1, 1};
   if (n < 4)
-    return 1;
-  int best = 1;
-  double best_score = std::numeric_limits<double>::infinity ();
+    return best;
+  double best_t = std::numeric_limits<double>::infinity (), best_r = best_t;
+  // A wider window must predict better by a margin, so ties (a noiseless motion) keep the narrower one: 0.1 %, and
+  // a micrometre² (microradian²) a pose — the rounding of exact fits is not an improvement.
+  const double floor = 1e-6 * double (n);
+  auto better = [floor] (double score, double best_score) {
+    return score < 0.999 * best_score && best_score - score > floor;
+  };
   for (int h = 1; h <= max_half_window && std::size_t (2 * h) < n; ++h)
   {
-    double score = 0;
+    double score_t = 0, score_r = 0;
     for (std::size_t k = 0; k < n; ++k)
     {
       Eigen::Vector3d pos, rot;
       tr.fitAt (k, h, true, pos, rot);
-      score += (pos - tr.p[k]).squaredNorm () + lever_mm * lever_mm * rot.squaredNorm ();
+      score_t += (pos - tr.p[k]).squaredNorm ();
+      score_r += rot.squaredNorm () * 1e6;  // mrad², so that the floor is a µrad² a pose
     }
-    // A wider window must predict better by a margin, so ties (a noiseless motion) keep the narrower one.
-    if (score < 0.999 * best_score)
+    if (better (score_t, best_t))
     {
-      best_score = score;
-      best = h;
+      best_t = score_t;
+      best.translation = h;
+    }
+    if (better (score_r, best_r))
+    {
+      best_r = score_r;
+      best.rotation = h;
     }
   }
   return best;
 }
 } // namespace
 
-int
-choosePoseSmoothing (const TrackedSequence &seq, const std::string &name, int max_half_window, double lever_mm)
+PoseSmoothingWindows
+choosePoseSmoothing (const TrackedSequence &seq, const std::string &name, int max_half_window)
 {
-  return chooseWindow (trackOf (seq, name), max_half_window, lever_mm);
+  return chooseWindows (trackOf (seq, name), max_half_window);
 }
 
 PoseSmoothingStats
@@ -160,9 +171,10 @@ smoothTrackedPoses (TrackedSequence &seq, const std::string &name, int half_wind
   if (half_window == 0)
     return stats;
   const PoseTrack tr = trackOf (seq, name);
-  if (half_window < 0)
-    half_window = chooseWindow (tr, kPoseSmoothingMaxHalfWindow, kPoseSmoothingLeverMm);
-  stats.half_window = half_window;
+  const PoseSmoothingWindows w =
+      half_window < 0 ? chooseWindows (tr, kPoseSmoothingMaxHalfWindow) : PoseSmoothingWindows{half_window, half_window};
+  stats.half_window = w.translation;
+  stats.rotation_half_window = w.rotation;
   const std::size_t n = tr.size ();
   if (n < 3)
     return stats;
@@ -170,8 +182,10 @@ smoothTrackedPoses (TrackedSequence &seq, const std::string &name, int half_wind
   std::vector<Eigen::Matrix4d> out (n);
   for (std::size_t k = 0; k < n; ++k)
   {
-    Eigen::Vector3d pos, rot;
-    tr.fitAt (k, half_window, false, pos, rot);
+    Eigen::Vector3d pos, rot, pos_of_rotation_fit;
+    tr.fitAt (k, w.translation, false, pos, rot);
+    if (w.rotation != w.translation)
+      tr.fitAt (k, w.rotation, false, pos_of_rotation_fit, rot);
     out[k] = Eigen::Matrix4d::Identity ();
     out[k].topLeftCorner<3, 3> () = tr.r[k] * rotationFromVector (rot);
     out[k].topRightCorner<3, 1> () = pos;

@@ -118,14 +118,20 @@ TEST (PoseSmoothing, CrossValidationPicksAWideWindowForJitterAndNoneForASmoothMo
   const auto noisy = simulateSweep (*Phantom::builtIn ("sphere"), s);
   s.corruption.tracking_noise_mm = s.corruption.tracking_noise_deg = 0;
   const auto clean = simulateSweep (*Phantom::builtIn ("sphere"), s);
-  const int wide = choosePoseSmoothing (noisy.sequence, "ProbeToTracker");
+  const PoseSmoothingWindows noisy_w = choosePoseSmoothing (noisy.sequence, "ProbeToTracker");
+  const int wide = noisy_w.translation;
   EXPECT_GE (wide, 4);
-  EXPECT_LT (choosePoseSmoothing (clean.sequence, "ProbeToTracker"), wide);
+  EXPECT_GE (noisy_w.rotation, 4);
+  const PoseSmoothingWindows clean_w = choosePoseSmoothing (clean.sequence, "ProbeToTracker");
+  EXPECT_LT (clean_w.translation, wide);
+  EXPECT_LT (clean_w.rotation, noisy_w.rotation);
 
   // Chosen on the noisy sweep, the window brings the poses nearer the truth than the fixed 5 of the test above does
   // or nearly so (cross-validation minimises the prediction error, not the error to the truth).
   TrackedSequence chosen = noisy.sequence, fixed = noisy.sequence;
-  EXPECT_EQ (smoothTrackedPoses (chosen, "ProbeToTracker", -1).half_window, wide);
+  const PoseSmoothingStats st = smoothTrackedPoses (chosen, "ProbeToTracker", -1);
+  EXPECT_EQ (st.half_window, wide);
+  EXPECT_EQ (st.rotation_half_window, noisy_w.rotation);
   smoothTrackedPoses (fixed, "ProbeToTracker", 5);
   EXPECT_LT (rmsTranslationError (chosen, noisy.probe_to_tracker_true),
              1.1 * rmsTranslationError (fixed, noisy.probe_to_tracker_true));
@@ -134,8 +140,26 @@ TEST (PoseSmoothing, CrossValidationPicksAWideWindowForJitterAndNoneForASmoothMo
   // exact, so it may be a few frames), smoothing with it moves nothing.
   TrackedSequence line =
       translationSequence (30, [] (double t) { return Eigen::Vector3d (2 * t * t, 10 * t, 1); });
-  EXPECT_LE (choosePoseSmoothing (line, "ProbeToTracker"), 5);
+  EXPECT_LE (choosePoseSmoothing (line, "ProbeToTracker").translation, 5);
+  EXPECT_LE (choosePoseSmoothing (line, "ProbeToTracker").rotation, 5);
   EXPECT_LT (smoothTrackedPoses (line, "ProbeToTracker", -1).max_translation_mm, 1e-9);
+}
+
+TEST (PoseSmoothing, TranslationAndRotationGetTheirOwnWindows)
+{
+  // Jitter in one of them only: that one gets the wide window, the other stays narrow (the hand's motion, the
+  // simulator's tremor included, is what its neighbours predict).
+  SweepSettings s;
+  s.pixel_spacing_mm = 0.5;
+  s.corruption.tracking_noise_mm = 0;
+  const PoseSmoothingWindows rotation_only =
+      choosePoseSmoothing (simulateSweep (*Phantom::builtIn ("sphere"), s).sequence, "ProbeToTracker");
+  s.corruption.tracking_noise_mm = 1;
+  s.corruption.tracking_noise_deg = 0;
+  const PoseSmoothingWindows translation_only =
+      choosePoseSmoothing (simulateSweep (*Phantom::builtIn ("sphere"), s).sequence, "ProbeToTracker");
+  EXPECT_LT (rotation_only.translation, rotation_only.rotation);
+  EXPECT_LT (translation_only.rotation, translation_only.translation);
 }
 
 TEST (PoseSmoothing, MaskSequenceSmoothsThePosesEq1UsesAndRefusesANegativeWindow)

@@ -10,7 +10,8 @@ namespace pcl_neural_sdf
 /** What smoothTrackedPoses changed. */
 struct PoseSmoothingStats
 {
-  int half_window = 0;                ///< the window used (chosen by choosePoseSmoothing when asked for -1)
+  int half_window = 0;                ///< the translation's window (chosen by choosePoseSmoothing when asked for -1)
+  int rotation_half_window = 0;       ///< the rotation's (the same unless chosen)
   std::size_t frames = 0;             ///< frames whose pose was smoothed (those with a valid pose)
   double rms_translation_mm = 0;      ///< RMS of the translation moved
   double max_translation_mm = 0;
@@ -25,16 +26,26 @@ struct PoseSmoothingStats
   * timestamps when they increase strictly (dropped frames then leave a gap), else the frame index. Frames with a
   * missing or invalid pose are left as they are and are not neighbours, nor are two poses either side of a tracking
   * jump (trackingJumps' rule: > 200 mm at > 2000 mm/s). half_window 0: nothing changes; 1: nothing
-  * either in the interior (a quadratic through 3 poses); -1: the window choosePoseSmoothing picks. */
+  * either in the interior (a quadratic through 3 poses); -1: the windows choosePoseSmoothing picks, one for the
+  * translation and one for the rotation. */
 PoseSmoothingStats smoothTrackedPoses (TrackedSequence &sequence, const std::string &name, int half_window);
 
-/** The half window, 1 … max_half_window, whose fit predicts each valid pose best from its neighbours alone
-  * (leave-one-out cross-validation of the same filter): the squared error of the translation plus that of the
-  * rotation at `lever_mm` from the probe (an image's depth). The jitter a tracker adds is unpredictable from the
-  * neighbours, the motion is not, so a noisy track gets a wide window and a clean one 1 (no change). A wider
-  * window has to predict better by 0.1 % to be chosen. */
-constexpr int kPoseSmoothingMaxHalfWindow = 10;
-constexpr double kPoseSmoothingLeverMm = 50.0;
-int choosePoseSmoothing (const TrackedSequence &sequence, const std::string &name,
-                         int max_half_window = kPoseSmoothingMaxHalfWindow, double lever_mm = kPoseSmoothingLeverMm);
+/** Half windows of the translation and the rotation. */
+struct PoseSmoothingWindows
+{
+  int translation = 0;
+  int rotation = 0;
+};
+
+/** For the translation and for the rotation separately, the half window, 1 … max_half_window, whose fit predicts each
+  * valid pose best from its neighbours alone (leave-one-out cross-validation of the same filter; squared error of the
+  * position, of the rotation angle). The jitter a tracker adds is unpredictable from the neighbours, the motion is
+  * not, so a noisy track gets a wide window and a clean one 1 (no change). Apart because the two jitters are
+  * independent: an EM tracker's 0.5° on a 0.3 mm position jitter wants a wide window for the rotation and would
+  * flatten the hand's tremor if the position took it too (docs/benchmarks.md, "Pose smoothing's window"). A wider
+  * window has to predict better by 0.1 % (and by 1 µm², 1 µrad² a pose: the rounding of exact fits is no gain). The
+  * cap, 30 frames each side, is not reached on the test sweeps. */
+constexpr int kPoseSmoothingMaxHalfWindow = 30;
+PoseSmoothingWindows choosePoseSmoothing (const TrackedSequence &sequence, const std::string &name,
+                                          int max_half_window = kPoseSmoothingMaxHalfWindow);
 } // namespace pcl_neural_sdf
