@@ -23,7 +23,7 @@ maskTable ()
         .list ("-clip", &O::clip, "x0,y0,w,h: only pixels in this rectangle")
         .list ("-fan", &O::fan, "ax,ay,rmin,rmax,amin,amax: convex-probe fan (apex and radii in pixels, angles in degrees from +y)")
         .list ("-labels", &O::labels, "comma-separated mask values that are the object (default: any non-zero)")
-        .number ("-pose_smoothing", &O::pose_smoothing, "Savitzky-Golay smoothing of the tracked poses, valid frames each side (0 = off, -1 = chosen per sequence by cross-validation; docs/method.md)", -1, 1e6, "");
+        .number ("-pose_smoothing", &O::pose_smoothing, "Savitzky-Golay smoothing of the tracked poses, valid frames each side (0 = off, -1 = chosen per sequence by cross-validation, 1-30 for the translation and for the rotation apart; N = both N; docs/method.md)", -1, 1e6, "");
     return t;
   }();
   return t;
