@@ -21,8 +21,9 @@ struct MaskSequenceOptions
   std::vector<double> fan;  ///< apex x, y, r_min, r_max (pixels), a_min, a_max (degrees from +y); empty: none
   std::vector<int> labels;  ///< mask values that are the object; empty: any non-zero value
   /** Savitzky–Golay smoothing of the poses Eq. 1 uses (smoothTrackedPoses), over this many valid frames each side;
-    * 0 = off (the poses as tracked), -1 (the default) = the window leave-one-out cross-validation picks per pose
-    * (choosePoseSmoothing; docs/method.md, "Tracking jitter"). */
+    * 0 = off (the poses as tracked), -1 (the default) = the windows leave-one-out cross-validation picks per
+    * sequence, one for the translation and one for the rotation (choosePoseSmoothing; docs/method.md, "Tracking
+    * jitter"). */
   int pose_smoothing = -1;
 
   /** Throws std::invalid_argument naming the setting and what it must be. */
