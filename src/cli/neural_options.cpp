@@ -72,6 +72,7 @@ neuralTable ()
         .number ("-band", &O::band_factor, "coarse-to-fine band, in cell diagonals", 0.01, 100, "band_factor", P)
         .flag ("-keep_cavities", &O::fill_cavities, false, "mesh the field's cavities too (inner shells where f > iso does not reach the box border)", "fill_cavities")
         .flag ("-fill_cavities", &O::fill_cavities, true, "turn the field's cavities inside before meshing (the fast and grid presets' setting)")
+        .number ("-min_piece", &O::min_piece_volume, "remove mesh pieces enclosing less than this many cubes of the point spacing (0 = keep all)", 0, 1e9, "min_piece_volume", P)
         .number ("-seed", &O::seed, "random seed (same seed => same mesh on CPU)", 0, 9e15, "seed")
         .text ("-device", &O::device, "cpu | cuda | cuda:N", "device")
         .number ("-threads", &O::threads, "threads (0 = all cores)", 0, 1024, "threads");
@@ -182,9 +183,14 @@ reportReconstruction (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, cons
     if (!tr.warm_start_skipped.empty ())
       std::fprintf (stderr, "  warning: warm start skipped: %s\n", tr.warm_start_skipped.c_str ());
   }
+  std::string extra;
+  if (mr.cavities_filled)
+    extra += ", " + std::to_string (mr.cavities_filled) + (mr.cavities_filled == 1 ? " cavity" : " cavities") + " filled";
+  if (mr.pieces_removed)
+    extra += ", " + std::to_string (mr.pieces_removed) + (mr.pieces_removed == 1 ? " piece" : " pieces") + " under -min_piece removed (" +
+             std::to_string (mr.piece_faces_removed) + " faces)";
   std::fprintf (stderr, "  meshing:  %.3f s (grid %dx%dx%d, %zu field evaluations, marching cubes %.3f s%s)\n",
-                nis.getMeshingSeconds (), mr.dims[0], mr.dims[1], mr.dims[2], mr.evaluations, mr.marching_s,
-                mr.cavities_filled ? (", " + std::to_string (mr.cavities_filled) + (mr.cavities_filled == 1 ? " cavity" : " cavities") + " filled").c_str () : "");
+                nis.getMeshingSeconds (), mr.dims[0], mr.dims[1], mr.dims[2], mr.evaluations, mr.marching_s, extra.c_str ());
   return reportMesh (mesh);
 }
 
@@ -216,7 +222,8 @@ addReconstructionJson (Json &j, const pcl::NeuralImplicitSurface<pcl::PointXYZ> 
       .set ("stopped_early", tr.stopped_early)
       .set ("converged_at", tr.converged_at)
       .set ("field_evaluations", mr.evaluations)
-      .set ("cavities_filled", mr.cavities_filled);
+      .set ("cavities_filled", mr.cavities_filled)
+      .set ("pieces_removed", mr.pieces_removed);
   addTopologyJson (counts, topo);
   j.set ("timings", timings).set ("final_losses", losses).set ("counts", counts);
 }

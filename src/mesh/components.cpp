@@ -62,4 +62,44 @@ largestComponents (const pcl::PolygonMesh &input, std::size_t count, double weld
       out.faces.push_back (f);
   return weldMesh (out).toPolygonMesh (input.header);  // drops the vertices of the other components
 }
+
+std::size_t
+removeSmallComponents (pcl::PolygonMesh &mesh, double min_volume, std::size_t *faces_removed)
+{
+  if (faces_removed)
+    *faces_removed = 0;
+  if (!(min_volume > 0) || mesh.polygons.empty ())
+    return 0;
+  const TriangleMesh tm = TriangleMesh::fromPolygonMesh (mesh, true);
+  std::size_t components = 0;
+  const std::vector<long> label = componentLabels (tm, components);
+  // Volumes relative to a vertex of each piece: a crumb's 0.1 mm³ is not lost in products of coordinates of 100 mm.
+  std::vector<double> volume (components, 0.0);
+  std::vector<long> reference (components, -1);
+  for (const auto &f : tm.faces)
+  {
+    const long c = label[f[0]];
+    if (reference[c] < 0)
+      reference[c] = long (f[0]);
+    const Eigen::Vector3d o = tm.vertex (std::size_t (reference[c]));
+    volume[c] += (tm.vertex (f[0]) - o).dot ((tm.vertex (f[1]) - o).cross (tm.vertex (f[2]) - o)) / 6.0;
+  }
+  std::size_t removed = 0;
+  for (double v : volume)
+    removed += std::fabs (v) < min_volume;
+  if (removed == 0)
+    return 0;
+  TriangleMesh out;
+  out.vertices = tm.vertices;
+  std::size_t dropped_faces = 0;
+  for (const auto &f : tm.faces)
+    if (std::fabs (volume[label[f[0]]]) < min_volume)
+      ++dropped_faces;
+    else
+      out.faces.push_back (f);
+  if (faces_removed)
+    *faces_removed = dropped_faces;
+  mesh = weldMesh (out).toPolygonMesh (mesh.header);  // drops the vertices only the removed pieces used
+  return removed;
+}
 } // namespace pcl_neural_sdf

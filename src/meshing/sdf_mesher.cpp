@@ -1,5 +1,7 @@
 #include <pcl_neural_sdf/meshing/sdf_mesher.h>
 
+#include <pcl_neural_sdf/mesh/components.h>
+
 #include "mesh/grid_flood.h"
 #include "mesh/marching_cubes.h"
 
@@ -206,6 +208,8 @@ SdfMesher::extract (const BatchEvaluator &field, const Eigen::Vector3d &box_min,
   const auto t_mc = Clock::now ();
   const int dims[3] = {static_cast<int> (g.n[0]), static_cast<int> (g.n[1]), static_cast<int> (g.n[2])};
   marchingCubes (values, dims, g.origin, g.h, iso_, out_scale_, out_offset_, mesh);
+  if (min_piece_volume_ > 0)
+    rep.pieces_removed = removeSmallComponents (mesh, min_piece_volume_, &rep.piece_faces_removed);
   rep.marching_s = std::chrono::duration<double> (Clock::now () - t_mc).count ();
   if (report)
     *report = rep;

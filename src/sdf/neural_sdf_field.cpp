@@ -52,6 +52,13 @@ NeuralSdfField::device () const
   return impl_->device.str ();
 }
 
+double
+NeuralSdfField::pointSpacing () const
+{
+  requireField (impl_.get ());
+  return impl_->point_spacing;
+}
+
 void
 NeuralSdfField::evaluateNormalised (const float *xyz, std::size_t n, float *sdf) const
 {
@@ -117,6 +124,8 @@ NeuralSdfField::save (const std::string &path) const
     for (int a = 0; a < 3; ++a)
       f << "box_min_" << "xyz"[a] << ' ' << impl_->norm.box_min[a] << "\nbox_max_" << "xyz"[a] << ' '
         << impl_->norm.box_max[a] << '\n';
+    if (impl_->point_spacing > 0)
+      f << "point_spacing " << impl_->point_spacing << '\n';
     const auto params = impl_->model->named_parameters ();
     f << "num_tensors " << params.size () << "\nend_header\n";
     for (const auto &p : params)
@@ -194,6 +203,12 @@ NeuralSdfField::load (const std::string &path, const std::string &device)
     {
       impl->norm.box_min[a] = number (std::string ("box_min_") + "xyz"[a]);
       impl->norm.box_max[a] = number (std::string ("box_max_") + "xyz"[a]);
+    }
+    if (header.count ("point_spacing"))
+    {
+      impl->point_spacing = number ("point_spacing");
+      if (impl->point_spacing < 0)
+        throw std::runtime_error ("header point_spacing is negative");
     }
     impl->model = detail::makeSdfModel (header);
   }

@@ -12,5 +12,6 @@ struct NeuralSdfField::Impl
   std::shared_ptr<detail::SdfModel> model;
   UnitBoxNormalisation norm;
   torch::Device device{torch::kCPU};
+  double point_spacing = 0;  ///< training cloud's median nearest-neighbour distance, normalised; 0 = unknown
 };
 } // namespace pcl_neural_sdf

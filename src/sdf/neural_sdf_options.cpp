@@ -81,6 +81,9 @@ NeuralSdfOptions::preset (const std::string &name)
     // genus on eleven of the twelve test sweeps in every seed (the scapula's blade has holes: docs/benchmarks.md, "The
     // grid's lattice"), at +5 … +21 % CD-L1 on the smooth convex ones.
     o.grid_init_blur = 2.0;
+    // Pieces smaller than one voxel go (session 17): the scapula's one crumb on every seed, a node the pull loss
+    // turned inside at an edge of its blade 1.7 mm from the main surface; nothing else on the 30 sweeps measured.
+    o.min_piece_volume = 1.0;
     o.iterations = 400;
     o.warmup_iterations = 0;
     o.learning_rate = 1e-4;
@@ -165,6 +168,7 @@ NeuralSdfOptions::validate () const
   require (warm_start_steps >= 0, "warm_start_steps must be >= 0");
   require (warm_start_blur >= 0 && warm_start_blur <= 10, "warm_start_blur must be in [0, 10] cells");
   require (grid_close >= 0 && grid_close <= 50, "grid_close must be in [0, 50] point spacings");
+  require (min_piece_volume >= 0 && min_piece_volume <= 1e9, "min_piece_volume must be in [0, 1e9] point-spacing cubes");
   require (grid_target_band >= 0, "grid_target_band must be >= 0 (0 = every boundary point is a target)");
   require (field != FieldType::Grid || !boundary_only, "the grid field finds its own boundary targets (no boundary_only)");
   require (field != FieldType::Grid || !use_adl, "the grid field has no adversarial constraint (use -no_adl)");

@@ -207,6 +207,7 @@ NeuralSdfTrainer::train (const PointMatrix &points, const NeuralSdfField &start,
     impl->norm = norm;
     impl->device = device;
     impl->model = model;
+    impl->point_spacing = rep.point_spacing;
     return NeuralSdfField (impl);
   }
   torch::manual_seed (o.seed);
@@ -232,6 +233,7 @@ NeuralSdfTrainer::train (const PointMatrix &points, const NeuralSdfField &start,
   auto impl = std::make_shared<NeuralSdfField::Impl> ();
   impl->norm = norm;
   impl->device = device;
+  impl->point_spacing = samples.spacing;
   if (start.empty ())
     impl->model = detail::makeSdfModel (o);
   else

@@ -21,9 +21,15 @@ meshField (const NeuralSdfField &field, const NeuralSdfOptions &options, pcl::Po
   mesher.setBandFactor (options.band_factor);
   mesher.setCloseAtBoundary (options.close_at_boundary);
   mesher.setFillCavities (options.fill_cavities);
+  const double spacing_out = field.pointSpacing () * n.scale;  // the mesh comes out in input units
+  if (options.min_piece_volume > 0 && spacing_out > 0)
+    mesher.setMinPieceVolume (options.min_piece_volume * spacing_out * spacing_out * spacing_out);
   mesher.setOutputTransform (n.scale, n.centre);
   mesher.extract ([&field] (const float *xyz, std::size_t m, float *out) { field.evaluateNormalised (xyz, m, out); },
                   lo, hi, mesh, report);
+  if (mesh.polygons.empty () && mesher.getMinPieceVolume () > 0)
+    throw ReconstructionError ("every piece of the surface encloses less than min_piece_volume (" +
+                               std::to_string (options.min_piece_volume) + " point-spacing cubes)");
   if (mesh.polygons.empty ())
     throw ReconstructionError ("no surface at iso-level " + std::to_string (options.iso_level) +
                                ": the field does not cross it inside the padded bounding box");

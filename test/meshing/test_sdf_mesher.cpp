@@ -1,8 +1,10 @@
 // SdfMesher's cavity filling: an enclosed region of f > iso is turned inside; holes that reach the border are not.
+// Its piece filter: closed pieces under a volume are removed, the rest left as they were.
 #include "test_shapes.h"
 #include "test_support.h"
 
 #include <pcl_neural_sdf/evaluation/mesh_topology.h>
+#include <pcl_neural_sdf/mesh/components.h>
 #include <pcl_neural_sdf/meshing/sdf_mesher.h>
 #include <pcl_neural_sdf/sdf/neural_sdf_options.h>
 
@@ -78,4 +80,76 @@ TEST (SdfMesher, FillCavitiesIsOnInTheFastAndGridPresetsAndOffInTheReference)
   for (const char *p : {"funsr", "paper", "neural_pull", "scc_only", "adl_only"})
     EXPECT_FALSE (NeuralSdfOptions::preset (p).fill_cavities) << p;
   EXPECT_FALSE (SdfMesher ().getFillCavities ());
+}
+
+TEST (SdfMesher, MinPieceVolumeRemovesCrumbsAndKeepsTheRestAsItWas)
+{
+  // A ball of radius 0.6 and a crumb of radius 0.06 (0.0009 in volume) beside it, and a second ball of 0.2 (0.034).
+  const Sdf balls = [] (const Eigen::Vector3d &p) {
+    return std::min ({p.norm () - 0.6, (p - Eigen::Vector3d (0.8, 0.8, 0.8)).norm () - 0.06,
+                      (p - Eigen::Vector3d (-0.75, -0.75, 0.75)).norm () - 0.2});
+  };
+  SdfMesher::Report all_rep, rep;
+  const pcl::PolygonMesh all = mesh (balls, false, all_rep);
+  ASSERT_EQ (computeMeshTopology (all).components, 3u);
+  EXPECT_EQ (all_rep.pieces_removed, 0u);
+
+  SdfMesher m;
+  m.setResolution (48);
+  m.setMinPieceVolume (0.01);
+  pcl::PolygonMesh kept;
+  m.extract (
+      [&] (const float *x, std::size_t n, float *out) {
+        for (std::size_t i = 0; i < n; ++i)
+          out[i] = float (balls (Eigen::Vector3d (x[3 * i], x[3 * i + 1], x[3 * i + 2])));
+      },
+      Eigen::Vector3d::Constant (-1.0), Eigen::Vector3d::Constant (1.0), kept, &rep);
+  const auto t = computeMeshTopology (kept);
+  EXPECT_EQ (t.components, 2u);
+  EXPECT_TRUE (t.watertight);
+  EXPECT_EQ (rep.pieces_removed, 1u);
+  EXPECT_EQ (rep.piece_faces_removed, all.polygons.size () - kept.polygons.size ());
+  EXPECT_GT (rep.piece_faces_removed, 0u);
+  EXPECT_NEAR (t.volume, computeMeshTopology (all).volume, 0.002);  // only the crumb's ~0.0009 went
+  for (const auto &p : test_shapes::meshVertices (kept))
+    EXPECT_GT ((Eigen::Vector3f (p.x, p.y, p.z) - Eigen::Vector3f (0.8f, 0.8f, 0.8f)).norm (), 0.2f);
+}
+
+TEST (MeshComponents, RemoveSmallComponentsMeasuresVolumeFarFromTheOrigin)
+{
+  // The same two balls 1000 units from the origin: the crumb's volume is measured about its own vertex, so it goes
+  // and the large ball stays (by coordinates' products it would be lost in rounding).
+  const Sdf two = [] (const Eigen::Vector3d &p) {
+    return std::min (p.norm () - 0.5, (p - Eigen::Vector3d (0.75, 0.75, 0.75)).norm () - 0.08);
+  };
+  SdfMesher m;
+  m.setResolution (48);
+  m.setOutputTransform (1.0, Eigen::Vector3d (1000, -1000, 1000));
+  pcl::PolygonMesh mesh_far;
+  m.extract (
+      [&] (const float *x, std::size_t n, float *out) {
+        for (std::size_t i = 0; i < n; ++i)
+          out[i] = float (two (Eigen::Vector3d (x[3 * i], x[3 * i + 1], x[3 * i + 2])));
+      },
+      Eigen::Vector3d::Constant (-1.0), Eigen::Vector3d::Constant (1.0), mesh_far);
+  ASSERT_EQ (computeMeshTopology (mesh_far).components, 2u);
+  pcl::PolygonMesh copy = mesh_far;
+  EXPECT_EQ (removeSmallComponents (copy, 0.0), 0u);  // 0 keeps all
+  EXPECT_EQ (copy.polygons.size (), mesh_far.polygons.size ());
+  std::size_t faces = 0;
+  EXPECT_EQ (removeSmallComponents (copy, 0.01, &faces), 1u);  // the crumb: 4/3 pi 0.08^3 = 0.0021
+  EXPECT_GT (faces, 0u);
+  const auto t = computeMeshTopology (copy);
+  EXPECT_EQ (t.components, 1u);
+  EXPECT_NEAR (t.volume, 4.0 / 3.0 * M_PI * 0.125, 0.01);
+  EXPECT_EQ (removeSmallComponents (copy, 1.0), 1u);  // and the ball itself under a larger bound
+  EXPECT_TRUE (copy.polygons.empty ());
+}
+
+TEST (SdfMesher, MinPieceIsOnInTheGridPresetAndOffInTheReference)
+{
+  EXPECT_EQ (NeuralSdfOptions::preset ("grid").min_piece_volume, 1.0);
+  for (const char *p : {"funsr", "paper", "neural_pull", "scc_only", "adl_only"})
+    EXPECT_EQ (NeuralSdfOptions::preset (p).min_piece_volume, 0.0) << p;
+  EXPECT_EQ (SdfMesher ().getMinPieceVolume (), 0.0);
 }

@@ -55,6 +55,7 @@ expectSavedFieldLoadsTheSame (const NeuralSdfField &f, const std::string &path, 
   const PointMatrix x = test_shapes::randomPoints (200, 4, lo, hi);
   EXPECT_LT ((f.evaluate (x) - g.evaluate (x)).cwiseAbs ().maxCoeff (), 1e-6f);
   EXPECT_EQ (f.architecture (), g.architecture ());
+  EXPECT_EQ (f.pointSpacing (), g.pointSpacing ());  // the mesher's -min_piece is in its cubes
   return g;
 }
 
@@ -72,6 +73,7 @@ TEST (Field, GridFieldSavesLoadsAndRefusesBadClouds)
   o.iterations = 100;
   const NeuralSdfField f = NeuralSdfTrainer (o).train (test_shapes::toMatrix (ball));
   EXPECT_EQ (f.architecture ().at ("type"), "grid");
+  EXPECT_NEAR (f.pointSpacing () * f.normalisation ().scale, 1.0, 1e-6);  // the lattice's 1 mm, in input units
   PointMatrix probe (3, 3);
   probe << 20.f, 0.f, 0.f, 40.f, 0.f, 0.f, 20.f, 0.f, 8.5f;  // centre, far outside (beyond the grid), on the surface
   const Eigen::VectorXf s = f.evaluate (probe);

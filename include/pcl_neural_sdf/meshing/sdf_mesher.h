@@ -30,6 +30,8 @@ public:
     double evaluation_s = 0, marching_s = 0;
     std::size_t cavities_filled = 0;    ///< enclosed pockets of f > iso turned inside (setFillCavities)
     std::size_t cavity_nodes = 0;       ///< grid nodes they held
+    std::size_t pieces_removed = 0;     ///< closed pieces under the minimum volume (setMinPieceVolume)
+    std::size_t piece_faces_removed = 0;
   };
 
   void setResolution (int r) { resolution_ = r; }
@@ -48,6 +50,10 @@ public:
     * default: the field as it is. */
   void setFillCavities (bool f) { fill_cavities_ = f; }
   bool getFillCavities () const { return fill_cavities_; }
+  /** Remove the mesh's closed pieces that enclose less than `v` (output units cubed; 0 = keep all) after marching:
+    * crumbs below what the input resolves. */
+  void setMinPieceVolume (double v) { min_piece_volume_ = v; }
+  double getMinPieceVolume () const { return min_piece_volume_; }
   /** Vertices are written as v·output_scale + output_offset (e.g. normalised → input frame). */
   void setOutputTransform (double scale, const Eigen::Vector3d &offset)
   {
@@ -66,6 +72,7 @@ private:
   bool dense_ = false;
   bool close_at_boundary_ = true;
   bool fill_cavities_ = false;
+  double min_piece_volume_ = 0.0;
   double out_scale_ = 1.0;
   Eigen::Vector3d out_offset_ = Eigen::Vector3d::Zero ();
 };

@@ -19,7 +19,8 @@ namespace pcl_neural_sdf
   *   line 1  "PCL_NEURAL_SDF_FIELD 1"
   *   then "key value" text lines: type, hidden_layers, hidden_width, skip_layer, weight_norm (the architecture),
   *        centre_x/y/z, scale (the normalisation: input = normalised·scale + centre),
-  *        box_min_x/y/z, box_max_x/y/z (the training cloud's bounding box, input frame), num_tensors
+  *        box_min_x/y/z, box_max_x/y/z (the training cloud's bounding box, input frame),
+  *        point_spacing (the training cloud's median nearest-neighbour distance, normalised; optional), num_tensors
   *   then a line "end_header"
   *   then per tensor: a text line "name ndims d0 d1 …" and prod(d) float32 values in row-major order.
   * Tensors are the network's parameters by name (lin<l>.v, lin<l>.g, lin<l>.b for the MLP). */
@@ -38,6 +39,9 @@ public:
   const UnitBoxNormalisation &normalisation () const;
   std::map<std::string, std::string> architecture () const;
   std::string device () const;
+  /** The training cloud's median nearest-neighbour distance, normalised units; 0 when unknown (a field file from
+    * before it was saved). The mesher's island size (NeuralSdfOptions::min_island) is in its cubes. */
+  double pointSpacing () const;
 
   /** SDF at points given in the input frame; out has one value per row. */
   Eigen::VectorXf evaluate (const PointMatrix &points) const;

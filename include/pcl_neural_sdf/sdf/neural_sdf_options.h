@@ -153,6 +153,11 @@ struct NeuralSdfOptions
     * of the fast preset, the warm start or a low SCC weight on the six sweeps was such a shell (docs/method.md). A
     * solid imaged by filled masks has none. Off in the reference presets (the field as the reference meshes it). */
   bool fill_cavities = false;
+  /** Remove the mesh's closed pieces that enclose less than this many cubes of the training cloud's point spacing
+    * (NeuralSdfField::pointSpacing; 0 = keep all). A piece smaller than one voxel cannot be imaged by the cloud: on
+    * the sweeps such a crumb is one grid node the pull loss turned inside near an edge (docs/benchmarks.md). Off in
+    * the reference presets, and for a field file that does not record its spacing. */
+  double min_piece_volume = 0.0;
 
   /** Named presets: "funsr" (reference code, the default), "paper" (the paper's text), "neural_pull"
     * (pull loss only), "scc_only", "adl_only", "fast" (the CPU fast path: a 4×128 network, a short schedule,

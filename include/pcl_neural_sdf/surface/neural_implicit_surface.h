@@ -91,6 +91,7 @@ public:
   PCL_NEURAL_SDF_PARAM (BandFactor, band_factor, double)
   PCL_NEURAL_SDF_PARAM (CloseAtBoundary, close_at_boundary, bool)
   PCL_NEURAL_SDF_PARAM (FillCavities, fill_cavities, bool)
+  PCL_NEURAL_SDF_PARAM (MinPieceVolume, min_piece_volume, double)
 #undef PCL_NEURAL_SDF_PARAM
 
   // ---- training control and results --------------------------------------------------------------------------
