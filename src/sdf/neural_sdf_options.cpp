@@ -81,8 +81,13 @@ NeuralSdfOptions::preset (const std::string &name)
     // genus on eleven of the twelve test sweeps in every seed (the scapula's blade has holes: docs/benchmarks.md, "The
     // grid's lattice"), at +5 … +21 % CD-L1 on the smooth convex ones.
     o.grid_init_blur = 2.0;
-    // Pieces smaller than one voxel go (session 17): the scapula's one crumb on every seed, a node the pull loss
-    // turned inside at an edge of its blade 1.7 mm from the main surface; nothing else on the 30 sweeps measured.
+    // Closing 2 spacings, not the field's 1 (session 17): where the majority vote thins the scapula's 2 mm blade, 1
+    // left one or two holes in it in every seed; 2 keeps it whole in every seed, and the truth's topology on all 12
+    // test sweeps and the 18 noise-level sweeps, at +0.5 … +1.3 points of volume (the scapula +5.2 %) and CD-L1
+    // +0 … +0.015 mm (docs/benchmarks.md, "Crumbs and the closing").
+    o.grid_close = 2.0;
+    // Pieces smaller than one voxel go (session 17): the scapula's crumb (a node the pull loss turned inside at an
+    // edge of its blade, 1.7 mm from the main surface); no other piece on the 30 sweeps measured was that small.
     o.min_piece_volume = 1.0;
     o.iterations = 400;
     o.warmup_iterations = 0;
