@@ -40,7 +40,7 @@ public:
   std::map<std::string, std::string> architecture () const;
   std::string device () const;
   /** The training cloud's median nearest-neighbour distance, normalised units; 0 when unknown (a field file from
-    * before it was saved). The mesher's island size (NeuralSdfOptions::min_island) is in its cubes. */
+    * before it was saved). NeuralSdfOptions::min_piece_volume is in its cubes. */
   double pointSpacing () const;
 
   /** SDF at points given in the input frame; out has one value per row. */
