@@ -149,3 +149,58 @@ TEST (TorusEndToEnd, FastPresetWithoutSccIsWorse)
   std::cout << "fast without SCC: " << r.topo.summary () << "\n  mean error " << r.mean_error << " mm\n";
   EXPECT_TRUE (r.topo.components != 1 || r.topo.genus != 1 || r.mean_error > kSpacing);
 }
+
+namespace
+{
+/** A 2 mm plate (4 voxels of 0.5 mm, 60 × 60) as a voxelised cloud: square through-holes of `small` voxels at four
+  * places (where a majority vote thins a blade) and one of 14 voxels in the middle (a real hole). */
+pcl::PointCloud<pcl::PointXYZ>::Ptr
+holedPlate (int small)
+{
+  auto in_hole = [small] (int i, int j) {
+    if (i >= 23 && i < 37 && j >= 23 && j < 37)
+      return true;
+    for (const int ci : {12, 47})
+      for (const int cj : {12, 47})
+        if (i >= ci - small / 2 && i < ci - small / 2 + small && j >= cj - small / 2 && j < cj - small / 2 + small)
+          return true;
+    return false;
+  };
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);
+  for (int i = 0; i < 60; ++i)
+    for (int j = 0; j < 60; ++j)
+      if (!in_hole (i, j))
+        for (int k = 0; k < 4; ++k)
+          cloud->push_back (pcl::PointXYZ (10.f + 0.5f * float (i), -5.f + 0.5f * float (j), 3.f + 0.5f * float (k)));
+  return cloud;
+}
+
+MeshTopology
+gridPlate (int small, double close)
+{
+  NeuralSdfOptions o = NeuralSdfOptions::preset ("grid");
+  o.grid_close = close;
+  pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
+  nis.setOptions (o);
+  nis.setInputCloud (holedPlate (small));
+  pcl::PolygonMesh mesh;
+  nis.reconstruct (mesh);
+  const MeshTopology t = computeMeshTopology (mesh);
+  std::cout << "plate with " << small << "-voxel holes, closing " << close << ": " << t.summary () << "\n";
+  return t;
+}
+} // namespace
+
+TEST (GridPreset, ClosingBridgesAThinPlatesSmallHolesAndKeepsItsRealOnes)
+{
+  // The grid preset's closing of 2 spacings bridges 4-voxel holes in a 4-voxel plate (the scapula's blade where the
+  // majority vote thins it; closing 1 leaves them open) and keeps holes of 6 voxels (3 mm) and 14: measured, closing 1
+  // bridges up to 2 voxels, closing 2 up to 4.
+  const double preset_close = NeuralSdfOptions::preset ("grid").grid_close;
+  const MeshTopology t = gridPlate (4, preset_close);
+  EXPECT_EQ (t.components, 1u);
+  EXPECT_EQ (t.genus, 1);  // the 14-voxel hole alone
+  EXPECT_TRUE (t.watertight);
+  EXPECT_EQ (gridPlate (4, 1.0).genus, 5);
+  EXPECT_EQ (gridPlate (6, preset_close).genus, 5);
+}
