@@ -60,14 +60,11 @@ tinyOptions ()
 
 using Sdf = std::function<double (const Eigen::Vector3d &)>;
 
-/** The zero level set of `f` on [-half, half]³ (the library's mesher; its report in `report`). */
+/** The zero level set of `f` on [-half, half]³ by a configured mesher (its report in `report`). */
 inline pcl::PolygonMesh
-meshOf (const Sdf &f, double half, int resolution = 80, bool fill_cavities = false,
-        pcl_neural_sdf::SdfMesher::Report *report = nullptr)
+meshWith (const pcl_neural_sdf::SdfMesher &m, const Sdf &f, double half,
+          pcl_neural_sdf::SdfMesher::Report *report = nullptr)
 {
-  pcl_neural_sdf::SdfMesher m;
-  m.setResolution (resolution);
-  m.setFillCavities (fill_cavities);
   pcl::PolygonMesh mesh;
   m.extract (
       [&] (const float *x, std::size_t n, float *out) {
@@ -76,6 +73,17 @@ meshOf (const Sdf &f, double half, int resolution = 80, bool fill_cavities = fal
       },
       Eigen::Vector3d::Constant (-half), Eigen::Vector3d::Constant (half), mesh, report);
   return mesh;
+}
+
+/** The zero level set of `f` on [-half, half]³ (the library's mesher; its report in `report`). */
+inline pcl::PolygonMesh
+meshOf (const Sdf &f, double half, int resolution = 80, bool fill_cavities = false,
+        pcl_neural_sdf::SdfMesher::Report *report = nullptr)
+{
+  pcl_neural_sdf::SdfMesher m;
+  m.setResolution (resolution);
+  m.setFillCavities (fill_cavities);
+  return meshWith (m, f, half, report);
 }
 
 inline double

@@ -18,6 +18,22 @@ namespace pcl_neural_sdf
 {
 using detail::UnionFind;
 
+namespace
+{
+/** The faces of the components marked in `keep` (by their label), welded so that the other components' vertices go. */
+pcl::PolygonMesh
+keptComponents (const TriangleMesh &mesh, const std::vector<long> &label, const std::vector<char> &keep,
+                const pcl::PCLHeader &header)
+{
+  TriangleMesh out;
+  out.vertices = mesh.vertices;
+  for (const auto &f : mesh.faces)
+    if (keep[label[f[0]]])
+      out.faces.push_back (f);
+  return weldMesh (out).toPolygonMesh (header);
+}
+} // namespace
+
 std::vector<long>
 componentLabels (const TriangleMesh &mesh, std::size_t &count)
 {
@@ -55,12 +71,7 @@ largestComponents (const pcl::PolygonMesh &input, std::size_t count, double weld
   std::vector<char> keep (faces.size (), 0);
   for (std::size_t i = 0; i < std::min (count, order.size ()); ++i)
     keep[order[i]] = 1;
-  TriangleMesh out;
-  out.vertices = mesh.vertices;
-  for (const auto &f : mesh.faces)
-    if (keep[label[f[0]]])
-      out.faces.push_back (f);
-  return weldMesh (out).toPolygonMesh (input.header);  // drops the vertices of the other components
+  return keptComponents (mesh, label, keep, input.header);
 }
 
 std::size_t
@@ -84,22 +95,19 @@ removeSmallComponents (pcl::PolygonMesh &mesh, double min_volume, std::size_t *f
     const Eigen::Vector3d o = tm.vertex (std::size_t (reference[c]));
     volume[c] += (tm.vertex (f[0]) - o).dot ((tm.vertex (f[1]) - o).cross (tm.vertex (f[2]) - o)) / 6.0;
   }
+  std::vector<char> keep (components);
   std::size_t removed = 0;
-  for (double v : volume)
-    removed += std::fabs (v) < min_volume;
+  for (std::size_t c = 0; c < components; ++c)
+  {
+    keep[c] = std::fabs (volume[c]) >= min_volume;
+    removed += !keep[c];
+  }
   if (removed == 0)
     return 0;
-  TriangleMesh out;
-  out.vertices = tm.vertices;
-  std::size_t dropped_faces = 0;
-  for (const auto &f : tm.faces)
-    if (std::fabs (volume[label[f[0]]]) < min_volume)
-      ++dropped_faces;
-    else
-      out.faces.push_back (f);
   if (faces_removed)
-    *faces_removed = dropped_faces;
-  mesh = weldMesh (out).toPolygonMesh (mesh.header);  // drops the vertices only the removed pieces used
+    for (const auto &f : tm.faces)
+      *faces_removed += !keep[label[f[0]]];
+  mesh = keptComponents (tm, label, keep, mesh.header);
   return removed;
 }
 } // namespace pcl_neural_sdf

@@ -25,9 +25,12 @@ meshField (const NeuralSdfField &field, const NeuralSdfOptions &options, pcl::Po
   if (options.min_piece_volume > 0 && spacing_out > 0)
     mesher.setMinPieceVolume (options.min_piece_volume * spacing_out * spacing_out * spacing_out);
   mesher.setOutputTransform (n.scale, n.centre);
+  SdfMesher::Report rep;
   mesher.extract ([&field] (const float *xyz, std::size_t m, float *out) { field.evaluateNormalised (xyz, m, out); },
-                  lo, hi, mesh, report);
-  if (mesh.polygons.empty () && mesher.getMinPieceVolume () > 0)
+                  lo, hi, mesh, &rep);
+  if (report)
+    *report = rep;
+  if (mesh.polygons.empty () && rep.pieces_removed > 0)
     throw ReconstructionError ("every piece of the surface encloses less than min_piece_volume (" +
                                std::to_string (options.min_piece_volume) + " point-spacing cubes)");
   if (mesh.polygons.empty ())

@@ -97,13 +97,7 @@ TEST (SdfMesher, MinPieceVolumeRemovesCrumbsAndKeepsTheRestAsItWas)
   SdfMesher m;
   m.setResolution (48);
   m.setMinPieceVolume (0.01);
-  pcl::PolygonMesh kept;
-  m.extract (
-      [&] (const float *x, std::size_t n, float *out) {
-        for (std::size_t i = 0; i < n; ++i)
-          out[i] = float (balls (Eigen::Vector3d (x[3 * i], x[3 * i + 1], x[3 * i + 2])));
-      },
-      Eigen::Vector3d::Constant (-1.0), Eigen::Vector3d::Constant (1.0), kept, &rep);
+  const pcl::PolygonMesh kept = meshWith (m, balls, 1.0, &rep);
   const auto t = computeMeshTopology (kept);
   EXPECT_EQ (t.components, 2u);
   EXPECT_TRUE (t.watertight);
@@ -125,13 +119,7 @@ TEST (MeshComponents, RemoveSmallComponentsMeasuresVolumeFarFromTheOrigin)
   SdfMesher m;
   m.setResolution (48);
   m.setOutputTransform (1.0, Eigen::Vector3d (1000, -1000, 1000));
-  pcl::PolygonMesh mesh_far;
-  m.extract (
-      [&] (const float *x, std::size_t n, float *out) {
-        for (std::size_t i = 0; i < n; ++i)
-          out[i] = float (two (Eigen::Vector3d (x[3 * i], x[3 * i + 1], x[3 * i + 2])));
-      },
-      Eigen::Vector3d::Constant (-1.0), Eigen::Vector3d::Constant (1.0), mesh_far);
+  const pcl::PolygonMesh mesh_far = meshWith (m, two, 1.0);
   ASSERT_EQ (computeMeshTopology (mesh_far).components, 2u);
   pcl::PolygonMesh copy = mesh_far;
   EXPECT_EQ (removeSmallComponents (copy, 0.0), 0u);  // 0 keeps all
