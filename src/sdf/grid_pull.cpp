@@ -150,6 +150,34 @@ blur (SdfGrid &g, double sigma)
   }
 }
 
+/** The warm start's smoothing, in place: near the surface the signed distance of the blurred occupancy,
+  * (½ − G_σ * [g < 0])·σ·√(2π) (slope 1 across a flat face; it levels off at ±1.25σ), beyond 3σ the unblurred
+  * distance g, blended between 2σ and 3σ (σ in cells). Blurring the distance itself raises it wherever two faces are
+  * within a few σ (a plate's mid-plane by σ·√(2/π)), so thin parts thin (a 4-voxel plate's faces 0.36 voxel inward
+  * each at σ = 2); the blurred occupancy moves them 0.14 (docs/benchmarks.md, "Blurring the occupancy"). The blend
+  * keeps the field a distance far from the surface (the target band, the uniform queries). */
+void
+blurOccupancy (SdfGrid &g, double sigma)
+{
+  if (sigma <= 0)
+    return;
+  SdfGrid occ;
+  occ.dims = g.dims;
+  occ.values.resize (g.values.size ());
+  for (std::size_t i = 0; i < g.values.size (); ++i)
+    occ.values[i] = g.values[i] < 0 ? 1.f : 0.f;
+  blur (occ, sigma);
+  const double kPi = 3.14159265358979323846;
+  const double slope = sigma * g.cell * std::sqrt (2 * kPi), from = 2 * sigma * g.cell, to = 3 * sigma * g.cell;
+  for (std::size_t i = 0; i < g.values.size (); ++i)
+  {
+    const double s = (0.5 - occ.values[i]) * slope, d = g.values[i];
+    const double w = std::clamp ((std::fabs (d) - from) / (to - from), 0.0, 1.0);
+    // Where the two disagree in sign (a blob the blur dissolved, a gap it filled), the blurred occupancy decides.
+    g.values[i] = float ((s < 0) == (d < 0) ? s + w * (d - s) : s);
+  }
+}
+
 /** The queries inside the grid's box (the outer lattice reaches [-1, 1]³: outside the box a query tells the grid
   * nothing), each with its cell, local coordinates and target, located once. */
 struct CellQueries
@@ -411,7 +439,10 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary) const
   g.values.resize (n);
   for (std::size_t i = 0; i < n; ++i)
     g.values[i] = float (g.cell * (inside[i] ? -(std::sqrt (to_outside[i]) - 0.5) : std::sqrt (to_inside[i]) - 0.5) + close);
-  blur (g, o.grid_init_blur);
+  if (o.grid_blur_occupancy)
+    blurOccupancy (g, o.grid_init_blur);
+  else
+    blur (g, o.grid_init_blur);
 
   if (!boundary)
     return g;

@@ -186,3 +186,48 @@ TEST (GridField, WarmStartOfAVoxelisedBoxLiesOnTheVoxelFaces)
     }
   }
 }
+
+namespace
+{
+/** The grid preset's warm start of a plate 4 voxels thick (30 × 30 × 4 centres, spacing s, corner lo). */
+SdfGrid
+plateWarmStart (bool blur_occupancy, float s, const Eigen::Vector3f &lo)
+{
+  const int n[3] = {30, 30, 4};
+  PointMatrix pts (n[0] * n[1] * n[2], 3);
+  Eigen::Index row = 0;
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i)
+        pts.row (row++) = lo + s * Eigen::Vector3f (float (i), float (j), float (k));
+  NeuralSdfOptions o = NeuralSdfOptions::preset ("grid");
+  o.threads = 1;
+  o.grid_blur_occupancy = blur_occupancy;
+  return GridPull (o).initialGrid (pts);
+}
+} // namespace
+
+TEST (GridField, BlurredOccupancyThinsAThinPlateLess)
+{
+  // A plate 4 voxels (2σ) thick under the grid preset's blur of σ = 2 cells: blurring the signed distance lifts the
+  // mid-plane (the two faces' distances overlap) and moves each face about 0.36 voxel inward; blurring the occupancy
+  // moves it about 0.14 (a slab's blurred indicator is ½ at its faces only when it is much thicker than σ). Far from
+  // the plate both are the unblurred distance.
+  const float s = 0.02f;
+  const Eigen::Vector3f lo (-0.3013f, -0.2871f, 0.0207f);
+  ASSERT_GT (NeuralSdfOptions::preset ("grid").grid_init_blur, 0);
+  const SdfGrid occupancy = plateWarmStart (true, s, lo), distance = plateWarmStart (false, s, lo);
+  Eigen::Vector3f p = lo + 0.5f * s * Eigen::Vector3f (29.f, 29.f, 0.f);
+  const float bottom = lo.z () - 0.5f * s, top = lo.z () + 3.5f * s;
+  for (const float face : {bottom, top})
+  {
+    p.z () = face;  // the voxels' face: the start's value there is how far inside the start's surface lies
+    EXPECT_GT (occupancy.sample (p.data ()), 0.f) << "face at z = " << face;
+    EXPECT_LT (occupancy.sample (p.data ()), 0.18f * s) << "face at z = " << face;
+    EXPECT_GT (distance.sample (p.data ()), 0.3f * s) << "face at z = " << face;
+    p.z () = face + (face == bottom ? 0.5f : -0.5f) * s;
+    EXPECT_LT (occupancy.sample (p.data ()), 0.f) << "half a spacing inside the face at z = " << face;
+  }
+  p.z () = top + 8 * s;
+  EXPECT_NEAR (occupancy.sample (p.data ()), distance.sample (p.data ()), 0.1f * s) << "8 spacings above the plate";
+}
