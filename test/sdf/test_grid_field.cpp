@@ -148,6 +148,22 @@ TEST (GridField, TorchModuleMatchesInterpolationInsideAndOutside)
   EXPECT_THROW (makeGridSdf (bad), std::runtime_error);
 }
 
+namespace
+{
+/** The centres of an n[0] × n[1] × n[2] box of voxels of size s, the first at lo. */
+PointMatrix
+voxelBox (const int n[3], float s, const Eigen::Vector3f &lo)
+{
+  PointMatrix pts (n[0] * n[1] * n[2], 3);
+  Eigen::Index row = 0;
+  for (int k = 0; k < n[2]; ++k)
+    for (int j = 0; j < n[1]; ++j)
+      for (int i = 0; i < n[0]; ++i)
+        pts.row (row++) = lo + s * Eigen::Vector3f (float (i), float (j), float (k));
+  return pts;
+}
+} // namespace
+
 TEST (GridField, WarmStartOfAVoxelisedBoxLiesOnTheVoxelFaces)
 {
   // The voxel centres of a 12 × 10 × 8 box (spacing 0.02, corner at an arbitrary offset): unblurred and unclosed, the
@@ -156,12 +172,7 @@ TEST (GridField, WarmStartOfAVoxelisedBoxLiesOnTheVoxelFaces)
   const float s = 0.02f;
   const Eigen::Vector3f lo (0.0137f, -0.2104f, 0.0511f);
   const int n[3] = {12, 10, 8};
-  PointMatrix pts (n[0] * n[1] * n[2], 3);
-  Eigen::Index row = 0;
-  for (int k = 0; k < n[2]; ++k)
-    for (int j = 0; j < n[1]; ++j)
-      for (int i = 0; i < n[0]; ++i)
-        pts.row (row++) = lo + s * Eigen::Vector3f (float (i), float (j), float (k));
+  const PointMatrix pts = voxelBox (n, s, lo);
   for (const double padding : {0.1, 0.117, 0.135, 0.152})
   {
     NeuralSdfOptions o = NeuralSdfOptions::preset ("grid");
@@ -194,12 +205,7 @@ SdfGrid
 plateWarmStart (bool blur_occupancy, float s, const Eigen::Vector3f &lo)
 {
   const int n[3] = {30, 30, 4};
-  PointMatrix pts (n[0] * n[1] * n[2], 3);
-  Eigen::Index row = 0;
-  for (int k = 0; k < n[2]; ++k)
-    for (int j = 0; j < n[1]; ++j)
-      for (int i = 0; i < n[0]; ++i)
-        pts.row (row++) = lo + s * Eigen::Vector3f (float (i), float (j), float (k));
+  const PointMatrix pts = voxelBox (n, s, lo);
   NeuralSdfOptions o = NeuralSdfOptions::preset ("grid");
   o.threads = 1;
   o.grid_blur_occupancy = blur_occupancy;
