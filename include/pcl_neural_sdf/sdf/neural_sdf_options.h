@@ -79,10 +79,10 @@ struct NeuralSdfOptions
   double grid_init_blur = 3.0;
   /** Blur the warm start's occupancy (1 inside, 0 outside) instead of its signed distance, and take the signed
     * distance of the blurred occupancy near the surface: thin parts thin less (a 4-voxel plate's faces move 0.14
-    * voxel inward at σ = 2 cells, 0.36 with the distance blurred). Off in every preset: on
-    * the simulated sweeps it lowers CD-L1 on 8 of 12, but it shrinks convex shapes by the full σ²·H (the held-out
-    * capsule cloud 0.050 → 0.074 mm) and opened a hole in the scapula's blade in 1 of 4 seeds (docs/benchmarks.md,
-    * "Blurring the occupancy"). */
+    * voxel inward at σ = 2 cells, 0.36 with the distance blurred). Off in every preset: on the simulated sweeps it
+    * lowers CD-L1 on 8 of 12, but it shrinks convex shapes by the full σ²·H (the held-out capsule cloud 0.050 →
+    * 0.074 mm) and opened a hole in the scapula's blade in 1 of 4 seeds (docs/benchmarks.md, "Blurring the
+    * occupancy"). */
   bool grid_blur_occupancy = false;
   /** The warm start's occupancy is closed (dilated, then eroded) by a ball of this radius, in point spacings: gaps of
     * missing frames and dropout holes narrower than twice it are bridged (0 = off). */
