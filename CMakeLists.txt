@@ -78,6 +78,7 @@ add_library(pcl_neural_sdf SHARED
   src/freehand/tracking_jumps.cpp
   src/freehand/pose_smoothing.cpp
   src/freehand/mask_to_points.cpp
+  src/freehand/sweep_direction.cpp
   src/freehand/majority_occupancy.cpp
   src/freehand/mask_sequence.cpp
   src/filters/voxel_occupancy.cpp

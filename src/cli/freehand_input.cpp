@@ -217,6 +217,12 @@ addFreehandJson (Json &j, const FreehandReconstruction &r)
       .set ("grid_mm", r.getOccupancy ().spacing)
       .set ("occupancy", toString (rep.occupancy));  // the rule used (the option may say "automatic")
   voxelTable ().addJson (f, r.getOptions ().voxels);
+  if (rep.from_sequence)
+  {
+    Json d;  // the frames' common normal (zero: not parallel enough to be one sweep)
+    d.set ("x", rep.sweep.direction.x ()).set ("y", rep.sweep.direction.y ()).set ("z", rep.sweep.direction.z ());
+    f.set ("sweep_direction", d).set ("sweep_coherence", rep.sweep.coherence);
+  }
   if (!rep.pose_smoothing.empty ())
   {
     Json ps;

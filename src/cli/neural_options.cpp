@@ -34,6 +34,7 @@ neuralTable ()
         .number ("-lambda_smooth", &O::lambda_smooth, "grid field: weight of the smoothness term (cell * Laplacian)^2", 0, 1e6, "lambda_smooth", P)
         .number ("-grid_blur", &O::grid_init_blur, "grid field: Gaussian blur of the warm start, cells (0 = off)", 0, 10, "grid_init_blur", P)
         .flag ("-grid_blur_occupancy", &O::grid_blur_occupancy, true, "grid field: blur the warm start's occupancy, not its signed distance (thin parts thin less, convex ones shrink more)", "grid_blur_occupancy")
+        .number ("-grid_sweep_blur", &O::grid_sweep_blur, "grid field: the warm start's blur along a sequence's sweep (its frames' common normal), times -grid_blur (1 = the same as across)", 1, 10, "grid_sweep_blur", P)
         .number ("-grid_close", &O::grid_close, "grid field: closing radius of the warm start's occupancy, point spacings (0 = off)", 0, 50, "grid_close", P)
         .number ("-grid_band", &O::grid_target_band, "grid field: boundary points within this many cells of the warm start's surface are targets (0 = all)", 0, 1e6, "grid_target_band", P)
         .number<int> ("-hidden_layers", &O::hidden_layers, "SDF network hidden layers", 1, 64, "hidden_layers", P,

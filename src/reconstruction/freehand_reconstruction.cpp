@@ -7,7 +7,9 @@
 
 #include <chrono>
 #include <cmath>
+#include <iomanip>
 #include <limits>
+#include <sstream>
 #include <stdexcept>
 
 namespace pcl_neural_sdf
@@ -321,12 +323,35 @@ FreehandReconstruction::reconstruct (pcl::PolygonMesh &mesh)
     finished ();
     return;
   }
+  NeuralSdfOptions neural = options_.neural;
+  if (sequence_)
+  {
+    report_.sweep = sweepDirection (sequence_->sequence, sequence_->mapper);
+    if (neural.sweep_direction == std::array<double, 3>{{0, 0, 0}})
+      for (int a = 0; a < 3; ++a)
+        neural.sweep_direction[a] = report_.sweep.direction[a];
+  }
   neural_ = std::make_shared<pcl::NeuralImplicitSurface<pcl::PointXYZ>> ();
-  neural_->setOptions (options_.neural);
+  neural_->setOptions (neural);
   if (progress_)
     neural_->setProgressCallback (progress_, progress_interval_);
   neural_->setInputCloud (voxel_cloud_);
-  started ("reconstruction", "Reconstructing (sampling, training, meshing)\n");
+  std::string along;
+  if (neural.field == FieldType::Grid && neural.grid_sweep_blur > 1)
+  {
+    const Eigen::Vector3d d (neural.sweep_direction[0], neural.sweep_direction[1], neural.sweep_direction[2]);
+    std::ostringstream m;
+    m << std::fixed << std::setprecision (2);
+    if (d.norm () > 0)
+      m << "; warm start blurred " << neural.grid_sweep_blur << "x along the sweep (" << d.x () << ", " << d.y () << ", "
+        << d.z () << ")";
+    else if (sequence_)
+      m << "; no sweep direction (the frames' normals' coherence " << report_.sweep.coherence << " < 0.90): the blur the same in all";
+    else
+      m << "; a point cloud has no sweep direction: the blur the same in all";
+    along = m.str ();
+  }
+  started ("reconstruction", "Reconstructing (sampling, training, meshing" + along + ")\n");
   naming (input_name_, [&] { neural_->reconstruct (mesh); });
   finished ();
 }

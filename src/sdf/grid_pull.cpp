@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <omp.h>
 #include <stdexcept>
 #include <string>
 
@@ -176,6 +177,59 @@ blurOccupancy (SdfGrid &g, double sigma)
     // Where the two disagree in sign (a blob the blur dissolved, a gap it filled), the blurred occupancy decides.
     g.values[i] = float ((s < 0) == (d < 0) ? s + w * (d - s) : s);
   }
+}
+
+/** A Gaussian of σ cells along the part of d (unit) tangent to the level sets, in place: a node within (⌈3σ⌉ + 3)
+  * cells of the zero level takes the weighted mean of the trilinear values at node + k·cell·t, k = −⌈3σ⌉ … ⌈3σ⌉,
+  * t = d − (d·n)n with n the field's normal there (central differences). Tangent only, because a blur across a
+  * face moves it where the face is part of something thin (a 3 mm lamina across the sweep thins), and jitter that
+  * moves frames within their planes does not move a face whose normal is the sweep's (atlas, vertebra: CD-L1 +0.02 mm
+  * with d itself, +0.004 / +0.011 tangent; docs/benchmarks.md). A farther node keeps its value (a mean over
+  * ±⌈3σ⌉ cells cannot change its sign there; targets and queries are within 3 cells of the zero level). */
+void
+blurAlong (SdfGrid &g, const Eigen::Vector3d &d, double sigma, int threads)
+{
+  if (sigma <= 0)
+    return;
+  const int r = int (std::ceil (3 * sigma));
+  std::vector<float> w (2 * r + 1);
+  float sum = 0;
+  for (int i = -r; i <= r; ++i)
+    sum += w[i + r] = float (std::exp (-0.5 * i * i / (sigma * sigma)));
+  for (auto &x : w)
+    x /= sum;
+  const SdfGrid src = g;
+  const float reach = float ((r + 3) * g.cell);
+  const Eigen::Vector3d step = d.normalized () * g.cell;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads > 0 ? threads : omp_get_num_procs ())
+  for (int k = 0; k < g.dims[2]; ++k)
+    for (int j = 0; j < g.dims[1]; ++j)
+      for (int i = 0; i < g.dims[0]; ++i)
+      {
+        const std::size_t node = g.index (i, j, k);
+        if (std::fabs (src.values[node]) > reach)
+          continue;
+        const Eigen::Vector3d p = g.origin + g.cell * Eigen::Vector3d (i, j, k);
+        const int ijk[3] = {i, j, k};
+        Eigen::Vector3d n;
+        for (int a = 0; a < 3; ++a)
+        {
+          int lo[3] = {i, j, k}, hi[3] = {i, j, k};
+          lo[a] = std::max (0, ijk[a] - 1);
+          hi[a] = std::min (g.dims[a] - 1, ijk[a] + 1);
+          n[a] = src.values[g.index (hi[0], hi[1], hi[2])] - src.values[g.index (lo[0], lo[1], lo[2])];
+        }
+        if (n.norm () > 0)
+          n.normalize ();
+        const Eigen::Vector3d st = step - step.dot (n) * n;  // n = 0 (a flat spot): along d itself
+        float acc = 0;
+        for (int o = -r; o <= r; ++o)
+        {
+          const Eigen::Vector3f q = (p + double (o) * st).cast<float> ();
+          acc += w[o + r] * src.sample (q.data ());
+        }
+        g.values[node] = acc;
+      }
 }
 
 /** The queries inside the grid's box (the outer lattice reaches [-1, 1]³: outside the box a query tells the grid
@@ -443,6 +497,10 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary) const
     blurOccupancy (g, o.grid_init_blur);
   else
     blur (g, o.grid_init_blur);
+  // More blur along the sweep, the same Gaussian in all: along it the variances add (σ² + σ_extra² = (fσ)²).
+  const Eigen::Vector3d along (o.sweep_direction[0], o.sweep_direction[1], o.sweep_direction[2]);
+  if (o.grid_sweep_blur > 1 && along.norm () > 0)
+    blurAlong (g, along, o.grid_init_blur * std::sqrt (o.grid_sweep_blur * o.grid_sweep_blur - 1), o.threads);
 
   if (!boundary)
     return g;

@@ -1,5 +1,6 @@
 #include <pcl_neural_sdf/sdf/neural_sdf_options.h>
 
+#include <cmath>
 #include <stdexcept>
 
 namespace pcl_neural_sdf
@@ -172,6 +173,9 @@ NeuralSdfOptions::validate () const
   require (lambda_scc_spacing >= 0 && lambda_scc_spacing <= 1000, "lambda_scc_spacing must be in [0, 1000] point spacings");
   require (warm_start_steps >= 0, "warm_start_steps must be >= 0");
   require (warm_start_blur >= 0 && warm_start_blur <= 10, "warm_start_blur must be in [0, 10] cells");
+  require (grid_sweep_blur >= 1 && grid_sweep_blur <= 10, "grid_sweep_blur must be in [1, 10] (times grid_init_blur)");
+  require (std::isfinite (sweep_direction[0]) && std::isfinite (sweep_direction[1]) && std::isfinite (sweep_direction[2]),
+           "sweep_direction must be finite");
   require (grid_close >= 0 && grid_close <= 50, "grid_close must be in [0, 50] point spacings");
   require (min_piece_volume >= 0 && min_piece_volume <= 1e9, "min_piece_volume must be in [0, 1e9] point-spacing cubes");
   require (grid_target_band >= 0, "grid_target_band must be >= 0 (0 = every boundary point is a target)");

@@ -202,13 +202,17 @@ namespace
 {
 /** The grid preset's warm start of a plate 4 voxels thick (30 × 30 × 4 centres, spacing s, corner lo). */
 SdfGrid
-plateWarmStart (bool blur_occupancy, float s, const Eigen::Vector3f &lo)
+plateWarmStart (bool blur_occupancy, float s, const Eigen::Vector3f &lo, double sweep_blur = 1,
+                const Eigen::Vector3d &sweep = Eigen::Vector3d::Zero ())
 {
   const int n[3] = {30, 30, 4};
   const PointMatrix pts = voxelBox (n, s, lo);
   NeuralSdfOptions o = NeuralSdfOptions::preset ("grid");
   o.threads = 1;
   o.grid_blur_occupancy = blur_occupancy;
+  o.grid_sweep_blur = sweep_blur;
+  for (int a = 0; a < 3; ++a)
+    o.sweep_direction[a] = sweep[a];
   return GridPull (o).initialGrid (pts);
 }
 } // namespace
@@ -236,4 +240,67 @@ TEST (GridField, BlurredOccupancyThinsAThinPlateLess)
   }
   p.z () = top + 8 * s;
   EXPECT_NEAR (occupancy.sample (p.data ()), distance.sample (p.data ()), 0.1f * s) << "8 spacings above the plate";
+}
+
+namespace
+{
+/** The grid preset's warm start of a voxelised cylinder along x (radius 6 voxels, 40 long, spacing s, axis through
+  * c), with its blur along `direction` 1.5 times that across (zero: none). */
+SdfGrid
+cylinderWarmStart (const Eigen::Vector3d &direction, float s, const Eigen::Vector3f &c)
+{
+  std::vector<Eigen::Vector3f> centres;
+  for (int i = -20; i < 20; ++i)
+    for (int j = -6; j <= 6; ++j)
+      for (int k = -6; k <= 6; ++k)
+        if (j * j + k * k <= 36)
+          centres.push_back (c + s * Eigen::Vector3f (float (i), float (j), float (k)));
+  PointMatrix pts (Eigen::Index (centres.size ()), 3);
+  for (std::size_t r = 0; r < centres.size (); ++r)
+    pts.row (Eigen::Index (r)) = centres[r];
+  NeuralSdfOptions o = NeuralSdfOptions::preset ("grid");
+  o.threads = 2;
+  o.padding = 0.5;  // room for nodes beyond the line blur's reach
+  o.grid_sweep_blur = 1.5;
+  for (int a = 0; a < 3; ++a)
+    o.sweep_direction[a] = direction[a];
+  return GridPull (o).initialGrid (pts);
+}
+} // namespace
+
+TEST (GridField, BlurAlongTheSweepSmoothsAlongItOnly)
+{
+  // The extra blur along the sweep (σ 2 → 3 cells along it, tangent to the surface) on a cylinder: along its axis (x)
+  // the surface has no curvature, so its middle stays where the isotropic blur put it; across it (y) the blur shrinks
+  // it where y is tangent to the surface (at +z: by ≈ σ_extra²/2R, 0.3 … 0.4 voxel) and leaves it where y is its
+  // normal (at +y: a blur across a face would thin a thin part); an oblique direction (y + z)/√2 shrinks it half as
+  // much at +z (its tangent part is y/√2). Any length of direction is the same.
+  const float s = 0.02f;
+  const Eigen::Vector3f c (0.0113f, -0.0391f, 0.0207f);
+  const SdfGrid none = cylinderWarmStart (Eigen::Vector3d::Zero (), s, c);
+  const SdfGrid along = cylinderWarmStart (Eigen::Vector3d (2, 0, 0), s, c);
+  const SdfGrid across = cylinderWarmStart (Eigen::Vector3d (0, 1, 0), s, c);
+  const SdfGrid oblique = cylinderWarmStart (Eigen::Vector3d (0, 1, 1), s, c);
+  const Eigen::Vector3f top = c + Eigen::Vector3f (0, 0, 6.5f * s), side = c + Eigen::Vector3f (0, 6.5f * s, 0);
+  const float base_top = none.sample (top.data ()), base_side = none.sample (side.data ());
+  EXPECT_NEAR (along.sample (top.data ()), base_top, 0.03f * s);
+  EXPECT_NEAR (along.sample (side.data ()), base_side, 0.03f * s);
+  const float shrink_top = across.sample (top.data ()) - base_top;
+  EXPECT_GT (shrink_top, 0.2f * s);
+  EXPECT_LT (shrink_top, 0.6f * s);
+  EXPECT_NEAR (across.sample (side.data ()), base_side, 0.03f * s);
+  const float shrink_oblique = oblique.sample (top.data ()) - base_top;
+  EXPECT_NEAR (shrink_oblique, 0.5f * shrink_top, 0.1f * s);
+  // A plate 4 voxels thick across the sweep (its normal the sweep's): blurred along its normal it would thin; tangent
+  // only, its faces stay where the isotropic blur put them.
+  const Eigen::Vector3f lo (-0.3013f, -0.2871f, 0.0207f);
+  const SdfGrid plate = plateWarmStart (false, s, lo), plate_along = plateWarmStart (false, s, lo, 1.5, {0, 0, 1});
+  for (const float z : {lo.z () - 0.5f * s, lo.z () + 3.5f * s, lo.z () + 1.5f * s})
+  {
+    const Eigen::Vector3f p (lo.x () + 14.5f * s, lo.y () + 14.5f * s, z);
+    EXPECT_NEAR (plate_along.sample (p.data ()), plate.sample (p.data ()), 0.02f * s) << "z = " << z;
+  }
+  // Beyond the blur's reach (⌈3σ_extra⌉ + 3 = 10 cells) the values are the isotropic start's.
+  const Eigen::Vector3f far = c + Eigen::Vector3f (0, 0, 18 * s);
+  EXPECT_EQ (across.sample (far.data ()), none.sample (far.data ()));
 }

@@ -2,6 +2,7 @@
 
 #include <pcl_neural_sdf/filters/voxel_occupancy.h>
 #include <pcl_neural_sdf/freehand/mask_sequence.h>
+#include <pcl_neural_sdf/freehand/sweep_direction.h>
 #include <pcl_neural_sdf/sdf/neural_sdf_options.h>
 #include <pcl_neural_sdf/surface/neural_implicit_surface.h>
 
@@ -88,6 +89,7 @@ struct FreehandReport
   std::size_t voxels = 0;                              ///< points of the voxelised cloud
   std::vector<std::string> warnings;                   ///< e.g. tracking jumps, with the file and frame numbers
   std::vector<std::pair<std::string, PoseSmoothingStats>> pose_smoothing;  ///< MaskSequence::pose_smoothing
+  SweepDirection sweep;  ///< sequences: the frames' common normal (NeuralSdfOptions::sweep_direction, when not set)
   double seconds (const std::string &phase) const;     ///< 0 when the phase did not run
 };
 

@@ -4,6 +4,7 @@
  */
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -84,6 +85,16 @@ struct NeuralSdfOptions
     * 0.074 mm) and opened a hole in the scapula's blade in 1 of 4 seeds (docs/benchmarks.md, "Blurring the
     * occupancy"). */
   bool grid_blur_occupancy = false;
+  /** The warm start's blur along sweep_direction (its part tangent to the surface), as a multiple of grid_init_blur
+    * (1 = the same as across it, every preset; nothing without a direction). Tracking jitter moves whole frames
+    * within their planes, so its ripple varies from frame to frame only; within a frame the masks' shape is as
+    * imaged. Vessels swept along their length gain, bones swept across their short axis lose a little
+    * (docs/benchmarks.md, "Blurring along the sweep"). */
+  double grid_sweep_blur = 1.0;
+  /** The direction in which the sweep's frames follow each other (any length; input frame): FreehandReconstruction
+    * sets it from a sequence's poses (sweepDirection: the frames' common normal) when they are near parallel; zero
+    * (a point cloud, several views) = none. Used only by grid_sweep_blur. */
+  std::array<double, 3> sweep_direction{{0, 0, 0}};
   /** The warm start's occupancy is closed (dilated, then eroded) by a ball of this radius, in point spacings: gaps of
     * missing frames and dropout holes narrower than twice it are bridged (0 = off). */
   double grid_close = 1.0;
