@@ -116,12 +116,10 @@ distanceTransform1d (const double *f, int n, double *d, std::vector<int> &v, std
   }
 }
 
-/** Separable Gaussian blur (σ in cells, edges clamped), in place. */
-void
-blur (SdfGrid &g, double sigma)
+/** A normalised Gaussian of σ cells sampled at −⌈3σ⌉ … ⌈3σ⌉ cells. */
+std::vector<float>
+gaussianWeights (double sigma)
 {
-  if (sigma <= 0)
-    return;
   const int r = int (std::ceil (3 * sigma));
   std::vector<float> w (2 * r + 1);
   float sum = 0;
@@ -129,6 +127,17 @@ blur (SdfGrid &g, double sigma)
     sum += w[i + r] = float (std::exp (-0.5 * i * i / (sigma * sigma)));
   for (auto &x : w)
     x /= sum;
+  return w;
+}
+
+/** Separable Gaussian blur (σ in cells, edges clamped), in place. */
+void
+blur (SdfGrid &g, double sigma)
+{
+  if (sigma <= 0)
+    return;
+  const std::vector<float> w = gaussianWeights (sigma);
+  const int r = int (w.size () / 2);
   std::vector<float> line, out;
   for (int a = 0; a < 3; ++a)
   {
@@ -191,13 +200,8 @@ blurAlong (SdfGrid &g, const Eigen::Vector3d &d, double sigma, int threads)
 {
   if (sigma <= 0)
     return;
-  const int r = int (std::ceil (3 * sigma));
-  std::vector<float> w (2 * r + 1);
-  float sum = 0;
-  for (int i = -r; i <= r; ++i)
-    sum += w[i + r] = float (std::exp (-0.5 * i * i / (sigma * sigma)));
-  for (auto &x : w)
-    x /= sum;
+  const std::vector<float> w = gaussianWeights (sigma);
+  const int r = int (w.size () / 2);
   const SdfGrid src = g;
   const float reach = float ((r + 3) * g.cell);
   const Eigen::Vector3d step = d.normalized () * g.cell;
