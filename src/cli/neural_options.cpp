@@ -184,6 +184,11 @@ reportReconstruction (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, cons
                     tr.warm_start_s, tr.warm_start_steps, tr.warm_start_loss);
     if (!tr.warm_start_skipped.empty ())
       std::fprintf (stderr, "  warning: warm start skipped: %s\n", tr.warm_start_skipped.c_str ());
+    const auto &o = nis.getOptions ();
+    if (o.field == pcl_neural_sdf::FieldType::Grid && o.grid_sweep_blur > 1 &&
+        o.sweep_direction == std::array<double, 3>{{0, 0, 0}})
+      std::fprintf (stderr, "  warning: -grid_sweep_blur did nothing: the input has no sweep direction (a point cloud, "
+                            "or a sequence whose frames are not near parallel)\n");
   }
   std::string extra;
   if (mr.cavities_filled)

@@ -284,6 +284,27 @@ TEST (FreehandTools, SimulateThenReconstructIsoAndNeural)
   EXPECT_TRUE (exists (d + "/iso2.stl"));
 }
 
+TEST (FreehandTools, GridSweepBlurNamesItsDirectionOrSaysItDidNothing)
+{
+  // A sequence has a sweep direction (the simulator sweeps along x); the tool says which and writes it to the JSON.
+  // A point cloud has none: -grid_sweep_blur then does nothing, and the tool says so instead of staying silent.
+  const std::string d = simulatedSphere ();
+  ASSERT_TRUE (exists (d + "/sphere.igs.mha"));
+  const std::string seq = d + "/sphere.igs.mha -config " + d + "/sphere_config.xml", json = d + "/sweep.json",
+                    cloud = d + "/sweep_vpc.pcd";
+  auto r = runTool (seq + " " + d + "/sweep.ply -preset grid -grid_sweep_blur 1.5 -json " + json + " -save_cloud " + cloud,
+                    kReconstruct);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  EXPECT_NE (r.err.find ("blurred 1.50x along the sweep ("), std::string::npos) << r.err;
+  EXPECT_EQ (r.err.find ("did nothing"), std::string::npos) << r.err;
+  const std::string js = slurp (json);
+  EXPECT_NE (js.find ("\"sweep_direction\""), std::string::npos);
+  EXPECT_NE (js.find ("\"sweep_coherence\""), std::string::npos);
+  r = runTool (cloud + " " + d + "/sweep_cloud.ply -preset grid -grid_sweep_blur 1.5");
+  ASSERT_EQ (r.rc, 0) << r.err;
+  EXPECT_NE (r.err.find ("-grid_sweep_blur did nothing"), std::string::npos) << r.err;
+}
+
 TEST (FreehandTools, BadSequencesAndOptionsAreClearErrors)
 {
   const std::string d = simulatedSphere ();
