@@ -127,7 +127,7 @@ BM_SurfaceDistance1M (benchmark::State &state)
 } // namespace
 
 /** The README's vertebra sweep through the library (FreehandReconstruction) → Eq. 1 → majority-vote voxels at 0.5 mm →
-  * a mesh by the preset: "iso" (the ISO-surface), "grid" (the grid learner), "fast" (the CPU default). Issue 18's
+  * a mesh by the preset: "iso" (the ISO-surface), "grid" (the grid learner, the CPU default), "fast" (the network). Issue 18's
   * target is the neural presets' reconstruction phase (sampling + training + meshing): ≤ 8 s on 2 cores. */
 void
 freehandVertebra (benchmark::State &state, const std::string &preset)

@@ -9,7 +9,7 @@ names the file or option, and when no existing output was touched. The time limi
 
   python3 scripts/bad_input_table.py [BUILD_DIR] > table.md     (BUILD_DIR default: build)
 """
-import os, shutil, struct, subprocess, sys, tempfile, time, zlib
+import os, re, shutil, struct, subprocess, sys, tempfile, time, zlib
 
 B = os.path.abspath(sys.argv[1] if len(sys.argv) > 1 else "build")
 W = tempfile.mkdtemp(prefix="pns_bad_")
@@ -134,8 +134,8 @@ def main():
     # Fields.
     # A small field to corrupt: a few training steps on the sphere's truth vertices.
     model = os.path.join(W, "field.nsdf")
-    subprocess.run([tool("pcl_neural_surface"), truth, os.path.join(W, "f.ply"), "-iterations", "5", "-resolution", "16",
-                    "-save_model", model], check=True, capture_output=True)
+    subprocess.run([tool("pcl_neural_surface"), truth, os.path.join(W, "f.ply"), "-preset", "fast", "-iterations", "5",
+                    "-resolution", "16", "-save_model", model], check=True, capture_output=True)
     field = open(model, "rb").read()
     if field:
         text = field.decode("latin-1")
@@ -143,6 +143,18 @@ def main():
             bad = text.replace("hidden_width 128", "hidden_width " + w, 1).encode("latin-1")
             case(".nsdf whose header says width %s" % w, [tool("pcl_neural_surface"), "-load_model", write("w%s.nsdf" % w, bad), out],
                  "truncated" if w in ("100000", "1000000000") else "hidden_width")
+    # The same for a grid field (the CPU default's): its node counts.
+    gmodel = os.path.join(W, "grid.nsdf")
+    subprocess.run([tool("pcl_neural_surface"), truth, os.path.join(W, "g.ply"), "-preset", "grid", "-iterations", "5",
+                    "-resolution", "16", "-save_model", gmodel], check=True, capture_output=True)
+    gtext = open(gmodel, "rb").read().decode("latin-1")
+    nx = re.search(r"grid_nx (\d+)", gtext)
+    if nx:
+        for w in ("100000000", "0", "-7"):
+            bad = gtext.replace(nx.group(0), "grid_nx " + w, 1).encode("latin-1")
+            case(".nsdf grid whose header says grid_nx %s" % w, [tool("pcl_neural_surface"), "-load_model",
+                                                               write("g%s.nsdf" % w, bad), out],
+                 "more bytes than the file holds" if w == "100000000" else "grid_nx")
     # Sequences.
     case("MHA with a huge DimSize and compressed data", [rec, mha("h.mha", b"60000 60000 1000", zlib.compress(b"\0" * 100), compressed=True),
                                                          "-config", cfg, out], "more than")

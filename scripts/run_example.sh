@@ -4,7 +4,9 @@
 #   → pcl_us_reconstruct (Eq. 1, 0.5 mm voxel grid, the neural method) and the ISO-surface baseline
 #   → evaluation against the exact phantom surface (pcl_mesh_distance, pcl_mesh_topology).
 #
-# The neural method runs the CPU default, preset "fast" (a 4×128 network, 800 steps; under a minute on 2 cores; `-preset grid` does it in ~3 s, docs/benchmarks.md). The reference configuration (-preset funsr: 8×256, 15000 steps) takes over an hour on 2 cores.
+# The neural method runs the CPU default, preset "grid" (the pull loss and SCC on a grid field, a few seconds on 2 cores;
+# `-preset fast`, a 4×128 network, under a minute; docs/benchmarks.md). The reference configuration (-preset funsr:
+# 8×256, 15000 steps) takes over an hour on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 B=${PNS_BUILD:-build}  # scripts/check_sanitizers.sh runs it with PNS_BUILD=build-san
@@ -14,7 +16,7 @@ mkdir -p "$out"
 echo "== 1. simulated sweep (vertebra phantom, seed 1, default corruption)"
 $B/pcl_us_simulate "$out" -phantom vertebra -seed 1
 seq="$out/vertebra.igs.mha"; cfg="$out/vertebra_config.xml"; truth="$out/vertebra_truth.ply"
-echo "== 2a. neural reconstruction (preset fast, the CPU default; see the header of this script)"
+echo "== 2a. neural reconstruction (preset grid, the CPU default; see the header of this script)"
 $B/pcl_us_reconstruct "$seq" -config "$cfg" "$out/vertebra_neural.ply" -method neural -progress 100 \
   -save_cloud "$out/vertebra_vpc.pcd" -save_model "$out/vertebra_field.nsdf" -json "$out/neural.json"
 echo "== 2b. ISO-surface baseline"
@@ -29,7 +31,7 @@ done
 $B/pcl_mesh_topology "$out/vertebra_neural.ply" "$out/vertebra_iso.ply" "$truth" | tee "$out/topology.txt"
 $B/pcl_contour_overlap "$out/vertebra_neural.ply" "$seq" -config "$cfg" -json "$out/overlap_neural.json" | tee "$out/overlap_neural.txt"
 echo "== 4. pictures"
-$B/pcl_mesh_render "$out/vertebra_neural.ply" "$out/vertebra_neural.png" -gt "$truth" -title "neural (fast preset) vs truth" \
+$B/pcl_mesh_render "$out/vertebra_neural.ply" "$out/vertebra_neural.png" -gt "$truth" -title "neural (grid preset) vs truth" \
   || echo "   (no picture: rendering needs an X display or xvfb-run)"
 echo "== outputs (tracker frame, mm)"
 echo "   input:       $seq, $cfg (PLUS sequence + ImageToProbe), volumetric cloud $out/vertebra_vpc.pcd"

@@ -33,6 +33,20 @@ solidTorus (double R, double r, double h, const Eigen::Vector3d &c)
   return cloud;
 }
 
+/** An open surface: points on the upper half of a sphere of radius r (a scan of a dome), deterministic spiral points. */
+inline pcl::PointCloud<pcl::PointXYZ>::Ptr
+openHemisphere (double r, std::size_t n)
+{
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);
+  const double golden = 3.14159265358979 * (3.0 - std::sqrt (5.0));
+  for (std::size_t i = 0; i < n; ++i)
+  {
+    const double z = 1.0 - (double (i) + 0.5) / double (n), rho = std::sqrt (1.0 - z * z), phi = golden * double (i);
+    cloud->push_back (pcl::PointXYZ (float (r * rho * std::cos (phi)), float (r * rho * std::sin (phi)), float (r * z)));
+  }
+  return cloud;
+}
+
 /** Unsigned distance from p to the torus surface. */
 inline double
 torusDistance (const Eigen::Vector3d &p, double R, double r, const Eigen::Vector3d &c)

@@ -31,7 +31,8 @@ run (const CommandLine &args)
     pcl::console::setVerbosityLevel (pcl::console::L_DEBUG);
 
   std::string preset, save_model, load_model, json_path;
-  const NeuralSdfOptions options = parseNeuralOptions (args, "auto", &preset);
+  std::optional<NeuralSdfOptions> fallback;
+  const NeuralSdfOptions options = parseNeuralOptions (args, "auto", &preset, &fallback);
   int progress_every = 100;
   args.get ("-save_model", save_model);
   args.get ("-load_model", load_model);
@@ -67,6 +68,8 @@ run (const CommandLine &args)
 
   pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
   nis.setOptions (options);
+  if (fallback)
+    nis.setFallbackOptions (*fallback);
   if (!load_model.empty ())
   {
     timer.start ("loading_field", "Loading field " + load_model);
@@ -96,7 +99,7 @@ run (const CommandLine &args)
     throw ToolError ((input.empty () ? std::string ("") : input + ": ") + e.what ());
   }
   timer.stop ();
-  const MeshTopology topo = reportReconstruction (nis, mesh);
+  const MeshTopology topo = reportReconstruction (nis, mesh, args.has ("-grid_sweep_blur"));
 
   timer.start ("saving", "Saving " + output);
   saveMesh (output, mesh);
@@ -118,7 +121,7 @@ run (const CommandLine &args)
   {
     Json j;
     j.set ("tool", "pcl_neural_surface").set ("input", input).set ("output", output);
-    j.set ("settings", settingsJson (options, preset));
+    j.set ("settings", settingsJson (nis.getOptionsUsed (), nis.getFallbackReason ().empty () ? preset : "fast"));
     addReconstructionJson (j, nis, topo, timer);
     saveJson (json_path, j);
   }

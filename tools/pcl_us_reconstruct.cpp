@@ -46,7 +46,7 @@ run (const CommandLine &args)
     throw ToolError ("option -method: use neural, neural_pull or iso, not '" + method + "'");
   std::string preset;
   options.method = method == "iso" ? SurfaceMethod::iso : SurfaceMethod::neural;
-  options.neural = parseNeuralOptions (args, method == "neural_pull" ? "neural_pull" : "auto", &preset);
+  options.neural = parseNeuralOptions (args, method == "neural_pull" ? "neural_pull" : "auto", &preset, &options.neural_fallback);
   options.input = parseMaskSequenceOptions (args);
   options.voxels = parseVoxelisationOptions (args);
 
@@ -85,8 +85,9 @@ run (const CommandLine &args)
   }
   else
   {
-    const MeshTopology topo = reportReconstruction (r.getNeuralSurface (), mesh);
-    j.set ("settings", settingsJson (options.neural, preset));
+    const MeshTopology topo = reportReconstruction (r.getNeuralSurface (), mesh, args.has ("-grid_sweep_blur"));
+    const auto &nis = r.getNeuralSurface ();
+    j.set ("settings", settingsJson (nis.getOptionsUsed (), nis.getFallbackReason ().empty () ? preset : "fast"));
     if (!save_model.empty ())
       r.getNeuralSurface ().getField ().save (save_model);
     addReconstructionJson (j, r.getNeuralSurface (), topo, timer);

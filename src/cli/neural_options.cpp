@@ -36,6 +36,7 @@ neuralTable ()
         .flag ("-grid_blur_occupancy", &O::grid_blur_occupancy, true, "grid field: blur the warm start's occupancy, not its signed distance (thin parts thin less, convex ones shrink more)", "grid_blur_occupancy")
         .number ("-grid_sweep_blur", &O::grid_sweep_blur, "grid field: the warm start's blur along a sequence's sweep (its frames' common normal), times -grid_blur (1 = the same as across)", 1, 10, "grid_sweep_blur", P)
         .number ("-grid_close", &O::grid_close, "grid field: closing radius of the warm start's occupancy, point spacings (0 = off)", 0, 50, "grid_close", P)
+        .number ("-grid_close_min", &O::grid_close_min, "grid field: a smaller closing, used when its warm start has the same pieces and genus as -grid_close's (negative = off)", -1, 50, "grid_close_min", P)
         .number ("-grid_band", &O::grid_target_band, "grid field: boundary points within this many cells of the warm start's surface are targets (0 = all)", 0, 1e6, "grid_target_band", P)
         .number<int> ("-hidden_layers", &O::hidden_layers, "SDF network hidden layers", 1, 64, "hidden_layers", P,
                       [] (O &o, int n) { o.setHiddenLayers (n); })
@@ -82,27 +83,76 @@ neuralTable ()
   }();
   return t;
 }
+/** Options only a network uses: given with -preset auto on a CPU they ask for one (preset fast), not the grid. */
+const std::vector<std::string> &
+networkOnlyFlags ()
+{
+  static const std::vector<std::string> flags{"-hidden_layers", "-hidden_width", "-skip_layer", "-disc_lr", "-disc_width",
+                                              "-disc_layers", "-disc_init", "-adl_samples", "-adl_loss", "-adl",
+                                              "-lambda_adv", "-warm_start", "-warm_start_blur", "-boundary_only"};
+  return flags;
+}
+
+/** What a plain run on a CPU gets (auto): the grid's settings, and fast's for what only a network uses. */
+NeuralSdfOptions
+autoDefaults ()
+{
+  NeuralSdfOptions o = NeuralSdfOptions::preset ("auto");
+  const NeuralSdfOptions net = NeuralSdfOptions::preset ("fast");
+  o.hidden_layers = net.hidden_layers;
+  o.hidden_width = net.hidden_width;
+  o.skip_layer = net.skip_layer;
+  o.disc_learning_rate = net.disc_learning_rate;
+  o.disc_width = net.disc_width;
+  o.disc_hidden_layers = net.disc_hidden_layers;
+  o.disc_init = net.disc_init;
+  o.adversarial_samples = net.adversarial_samples;
+  o.adversarial_loss = net.adversarial_loss;
+  o.lambda_adv = net.lambda_adv;
+  o.warm_start_steps = net.warm_start_steps;
+  o.warm_start_blur = net.warm_start_blur;
+  o.boundary_only = net.boundary_only;
+  return o;
+}
 } // namespace
 
 std::vector<OptionDoc>
 neuralOptionDocs ()
 {
-  // The defaults shown are those of the preset a plain run gets on a CPU (auto = fast).
-  std::vector<OptionDoc> d{choiceOption ("-preset", "auto", "auto (fast on cpu, funsr on cuda) | fast | grid | funsr | paper | neural_pull | scc_only | adl_only; applied first, flags below override; [defaults] below are fast's",
+  // The defaults shown are those a plain run gets on a CPU (auto = grid; the network's options: fast's).
+  std::vector<OptionDoc> d{choiceOption ("-preset", "auto", "auto (grid on cpu: fast instead where the cloud encloses no volume, or a network option below is given; funsr on cuda) | grid | fast | funsr | paper | neural_pull | scc_only | adl_only; applied first, flags below override; [defaults] below are grid's, the network options' fast's",
                                          {"auto", "fast", "grid", "funsr", "paper", "neural_pull", "scc_only", "adl_only"})};
-  for (auto &o : neuralTable ().docs (NeuralSdfOptions::preset ("auto")))
+  for (auto &o : neuralTable ().docs (autoDefaults ()))
     d.push_back (std::move (o));
   return d;
 }
 
 NeuralSdfOptions
-parseNeuralOptions (const CommandLine &args, const std::string &default_preset, std::string *resolved_preset)
+parseNeuralOptions (const CommandLine &args, const std::string &default_preset, std::string *resolved_preset,
+                    std::optional<NeuralSdfOptions> *fallback)
 {
   std::string preset = default_preset, device = NeuralSdfOptions ().device;
   args.get ("-preset", preset);
   args.get ("-device", device);
+  if (fallback)
+    fallback->reset ();
   if (preset == "auto")
+  {
     preset = NeuralSdfOptions::defaultPreset (device);
+    const std::string net = NeuralSdfOptions::fallbackPreset (device);
+    if (!net.empty ())
+    {
+      std::string field;
+      args.get ("-field", field);
+      bool network = field == "mlp";
+      for (const auto &f : networkOnlyFlags ())
+        network = network || args.has (f);
+      if (network)
+        preset = net;  // a network's option given: the network preset, not the grid
+      else if (fallback)
+        *fallback = parseNeuralOptions (args, net);  // the same flags on the network, for a cloud without an inside
+    }
+  }
   if (resolved_preset)
     *resolved_preset = preset;
   NeuralSdfOptions o;
@@ -165,7 +215,8 @@ meshExtensions ()
 }
 
 MeshTopology
-reportReconstruction (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, const pcl::PolygonMesh &mesh)
+reportReconstruction (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, const pcl::PolygonMesh &mesh,
+                      bool sweep_blur_given)
 {
   const auto &tr = nis.getTrainingReport ();
   const auto &mr = nis.getMeshingReport ();
@@ -184,12 +235,17 @@ reportReconstruction (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, cons
                     tr.warm_start_s, tr.warm_start_steps, tr.warm_start_loss);
     if (!tr.warm_start_skipped.empty ())
       std::fprintf (stderr, "  warning: warm start skipped: %s\n", tr.warm_start_skipped.c_str ());
+    if (!tr.grid_close_choice.empty ())
+      std::fprintf (stderr, "  grid closing: %g point spacings (%s)\n", tr.grid_close_used, tr.grid_close_choice.c_str ());
     const auto &o = nis.getOptions ();
-    if (o.field == pcl_neural_sdf::FieldType::Grid && o.grid_sweep_blur > 1 &&
+    if (sweep_blur_given && o.field == pcl_neural_sdf::FieldType::Grid && o.grid_sweep_blur > 1 &&
         o.sweep_direction == std::array<double, 3>{{0, 0, 0}})
       std::fprintf (stderr, "  warning: -grid_sweep_blur did nothing: the input has no sweep direction (a point cloud, "
                             "or a sequence whose frames are not near parallel)\n");
   }
+  if (!nis.getFallbackReason ().empty ())
+    std::fprintf (stderr, "  note: preset auto trained fast instead of the grid field: %s\n",
+                  nis.getFallbackReason ().c_str ());
   std::string extra;
   if (mr.cavities_filled)
     extra += ", " + std::to_string (mr.cavities_filled) + (mr.cavities_filled == 1 ? " cavity" : " cavities") + " filled";
@@ -231,7 +287,11 @@ addReconstructionJson (Json &j, const pcl::NeuralImplicitSurface<pcl::PointXYZ> 
       .set ("field_evaluations", mr.evaluations)
       .set ("cavities_filled", mr.cavities_filled)
       .set ("pieces_removed", mr.pieces_removed);
+  if (tr.grid_close_used >= 0)
+    counts.set ("grid_close_used", tr.grid_close_used);
   addTopologyJson (counts, topo);
+  if (!nis.getFallbackReason ().empty ())
+    j.set ("fallback_reason", nis.getFallbackReason ());
   j.set ("timings", timings).set ("final_losses", losses).set ("counts", counts);
 }
 

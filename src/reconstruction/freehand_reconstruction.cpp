@@ -111,8 +111,21 @@ FreehandReconstructionOptions::preset (const std::string &name)
   if (name == "iso")
     o.method = SurfaceMethod::iso;
   else
+  {
     o.neural = NeuralSdfOptions::preset (name);
+    if (name != "auto")
+      o.neural_fallback.reset ();
+  }
   return o;
+}
+
+std::optional<NeuralSdfOptions>
+FreehandReconstructionOptions::autoFallback ()
+{
+  const std::string net = NeuralSdfOptions::fallbackPreset (NeuralSdfOptions ().device);
+  if (net.empty ())
+    return std::nullopt;
+  return NeuralSdfOptions::preset (net);
 }
 
 void
@@ -333,6 +346,8 @@ FreehandReconstruction::reconstruct (pcl::PolygonMesh &mesh)
   }
   neural_ = std::make_shared<pcl::NeuralImplicitSurface<pcl::PointXYZ>> ();
   neural_->setOptions (neural);
+  if (options_.neural_fallback && neural.field == FieldType::Grid)
+    neural_->setFallbackOptions (*options_.neural_fallback);
   if (progress_)
     neural_->setProgressCallback (progress_, progress_interval_);
   neural_->setInputCloud (voxel_cloud_);

@@ -1,12 +1,15 @@
 #include "sdf/grid_pull.h"
 #include "mesh/grid_flood.h"
+#include "mesh/marching_cubes.h"
 #include "sdf/training_schedule.h"
 
+#include <pcl_neural_sdf/mesh/components.h>
 #include <pcl_neural_sdf/sdf/query_sampling.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <omp.h>
 #include <stdexcept>
@@ -406,8 +409,24 @@ squaredDistanceTransform (const std::vector<unsigned char> &feature, const std::
   return std::vector<float> (f.begin (), f.end ());
 }
 
+SurfaceTopology
+zeroLevelTopology (const SdfGrid &g)
+{
+  std::vector<float> values = g.values;
+  const int dims[3] = {g.dims[0], g.dims[1], g.dims[2]};
+  pcl::PolygonMesh mesh;
+  marchingCubes (values, dims, g.origin, g.cell, 0.0, 1.0, Eigen::Vector3d::Zero (), mesh);
+  SurfaceTopology t;
+  const TriangleMesh tm = TriangleMesh::fromPolygonMesh (mesh, true);
+  if (tm.faces.empty ())
+    return t;
+  componentLabels (tm, t.pieces);
+  t.euler = long (tm.vertices.size ()) - long (tm.faces.size ()) / 2;
+  return t;
+}
+
 SdfGrid
-GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary) const
+GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, TrainingReport *report) const
 {
   const NeuralSdfOptions &o = options_;
   if (points.rows () < 2)
@@ -446,9 +465,7 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary) const
   // cloud's lattice against the grid's nodes (half a cell on each axis needs 1.66; at 1.65 the held-out vertebra at
   // 0.5 mm tracking noise had no boundary point at all).
   // A closing of radius R: occupy within r + R, then move the signed distance of that set inward by R.
-  const double close = o.grid_close * spacing;
-  const double r0 = 0.9 * std::max (spacing, g.cell), r = r0 + close, rb = r0 + 0.8 * g.cell;
-  std::vector<unsigned char> occupied (n, 0), near (boundary ? n : 0, 0);
+  const double r0 = 0.9 * std::max (spacing, g.cell), rb = r0 + 0.8 * g.cell;
   auto forNodesNear = [&] (const float *p, double radius, auto &&fn) {
     int from[3], to[3];
     for (int a = 0; a < 3; ++a)
@@ -467,45 +484,107 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary) const
         }
     return false;
   };
-  for (Eigen::Index p = 0; p < points.rows (); ++p)
-  {
-    forNodesNear (points.row (p).data (), r, [&] (std::size_t node) {
-      occupied[node] = 1;
-      return false;
-    });
-    if (boundary)
+  std::vector<unsigned char> near (boundary ? n : 0, 0);
+  if (boundary)
+    for (Eigen::Index p = 0; p < points.rows (); ++p)
       forNodesNear (points.row (p).data (), r0, [&] (std::size_t node) {
         near[node] = 1;
         return false;
       });
+
+  // The start closed by `close_spacings`: occupancy, outside, signed distance, blurs.
+  auto startValues = [&] (double close_spacings) {
+    const double close = close_spacings * spacing, r = r0 + close;
+    std::vector<unsigned char> occupied (n, 0);
+    for (Eigen::Index p = 0; p < points.rows (); ++p)
+      forNodesNear (points.row (p).data (), r, [&] (std::size_t node) {
+        occupied[node] = 1;
+        return false;
+      });
+    // Outside: what the box border reaches through unoccupied nodes (6-connected).
+    const std::vector<unsigned char> outside =
+        floodFromBorder ({g.dims[0], g.dims[1], g.dims[2]}, [&] (std::int64_t node) { return !occupied[node]; });
+    std::vector<unsigned char> inside (n);
+    std::size_t inside_count = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      inside_count += inside[i] = !outside[i];
+    if (inside_count == 0 || inside_count == n)
+      throw EnclosesNoVolume ("the point cloud encloses no volume at the grid's spacing (a surface cloud with holes?): "
+                                   "use a network preset (fast, funsr) or a larger grid_cell");
+    // Signed distance to the interface (half a cell each side of it), negative inside.
+    const std::vector<float> to_inside = squaredDistanceTransform (inside, g.dims);
+    const std::vector<float> to_outside = squaredDistanceTransform (outside, g.dims);
+    SdfGrid s;
+    s.dims = g.dims;
+    s.origin = g.origin;
+    s.cell = g.cell;
+    s.values.resize (n);
+    for (std::size_t i = 0; i < n; ++i)
+      s.values[i] = float (g.cell * (inside[i] ? -(std::sqrt (to_outside[i]) - 0.5) : std::sqrt (to_inside[i]) - 0.5) + close);
+    if (o.grid_blur_occupancy)
+      blurOccupancy (s, o.grid_init_blur);
+    else
+      blur (s, o.grid_init_blur);
+    // More blur along the sweep, the same Gaussian in all: along it the variances add (σ² + σ_extra² = (fσ)²).
+    const Eigen::Vector3d along (o.sweep_direction[0], o.sweep_direction[1], o.sweep_direction[2]);
+    if (o.grid_sweep_blur > 1 && along.norm () > 0)
+      blurAlong (s, along, o.grid_init_blur * std::sqrt (o.grid_sweep_blur * o.grid_sweep_blur - 1), o.threads);
+    return s;
+  };
+  g = startValues (o.grid_close);
+  if (report)
+    report->grid_close_used = o.grid_close;
+  if (o.grid_close_min >= 0 && o.grid_close_min < o.grid_close)
+  {
+    // The smaller closing where it gives the same surface topology: the larger one is there for the gaps and thin
+    // plates the smaller leaves open, and elsewhere only fills the ripple's valleys and concavities.
+    SdfGrid small;
+    std::string why;
+    try
+    {
+      small = startValues (o.grid_close_min);
+    }
+    catch (const std::invalid_argument &e)
+    {
+      why = "encloses nothing";
+    }
+    const SurfaceTopology big_t = zeroLevelTopology (g);
+    auto describe = [] (const SurfaceTopology &t) {
+      return std::to_string (t.pieces) + (t.pieces == 1 ? " piece" : " pieces") + ", genus " + std::to_string (t.genus ());
+    };
+    char small_c[32], big_c[32];
+    std::snprintf (small_c, sizeof small_c, "%g", o.grid_close_min);
+    std::snprintf (big_c, sizeof big_c, "%g", o.grid_close);
+    if (why.empty ())
+    {
+      const SurfaceTopology small_t = zeroLevelTopology (small);
+      if (small_t == big_t)
+      {
+        g = std::move (small);
+        if (report)
+        {
+          report->grid_close_used = o.grid_close_min;
+          report->grid_close_choice = std::string ("the same topology as closing ") + big_c + ": " + describe (big_t);
+        }
+      }
+      else
+        why = describe (small_t);
+    }
+    if (!why.empty () && report)
+      report->grid_close_choice = std::string ("closing ") + small_c + " " + why + ", closing " + big_c + " " + describe (big_t);
   }
 
-  // Outside: what the box border reaches through unoccupied nodes (6-connected).
-  const std::vector<unsigned char> outside =
-      floodFromBorder ({g.dims[0], g.dims[1], g.dims[2]}, [&] (std::int64_t node) { return !occupied[node]; });
-  std::vector<unsigned char> inside (n);
-  std::size_t inside_count = 0;
-  for (std::size_t i = 0; i < n; ++i)
-    inside_count += inside[i] = !outside[i];
-  if (inside_count == 0 || inside_count == n)
-    throw std::invalid_argument ("the point cloud encloses no volume at the grid's spacing (a surface cloud with holes?): "
-                                 "use a network preset (fast, funsr) or a larger grid_cell");
-
-  // Signed distance to the interface (half a cell each side of it), negative inside.
-  const std::vector<float> to_inside = squaredDistanceTransform (inside, g.dims);
-  const std::vector<float> to_outside = squaredDistanceTransform (outside, g.dims);
-  g.values.resize (n);
-  for (std::size_t i = 0; i < n; ++i)
-    g.values[i] = float (g.cell * (inside[i] ? -(std::sqrt (to_outside[i]) - 0.5) : std::sqrt (to_inside[i]) - 0.5) + close);
-  if (o.grid_blur_occupancy)
-    blurOccupancy (g, o.grid_init_blur);
-  else
-    blur (g, o.grid_init_blur);
-  // More blur along the sweep, the same Gaussian in all: along it the variances add (σ² + σ_extra² = (fσ)²).
-  const Eigen::Vector3d along (o.sweep_direction[0], o.sweep_direction[1], o.sweep_direction[2]);
-  if (o.grid_sweep_blur > 1 && along.norm () > 0)
-    blurAlong (g, along, o.grid_init_blur * std::sqrt (o.grid_sweep_blur * o.grid_sweep_blur - 1), o.threads);
-
+  // A volumetric cloud lies inside its start (a 4-voxel plate: ~40 % of its points, the blur thins it; a solid: most),
+  // a closed shell's points on or in it; a surface with holes (an open scan) encloses nothing: its occupied shell is
+  // the only inside, the blur dissolves it and leaves the points outside (an open hemisphere: 0 %).
+  std::size_t points_inside = 0;
+  for (Eigen::Index p = 0; p < points.rows (); ++p)
+    points_inside += g.sample (points.row (p).data ()) < 0;
+  if (10 * points_inside < std::size_t (points.rows ()))
+    throw EnclosesNoVolume ("the point cloud encloses no volume at the grid's spacing (" +
+                            std::to_string (int (100.0 * double (points_inside) / double (points.rows ()))) +
+                            " % of its points inside the warm start: a surface cloud with holes?): use a network preset "
+                            "(fast, funsr) or a larger grid_cell");
   if (!boundary)
     return g;
   // The boundary: points with a node within rb that no point is near: the cloud's own surface, also where the
@@ -531,7 +610,7 @@ GridPull::train (const PointMatrix &points, TrainingReport &rep, const ProgressC
   const NeuralSdfOptions &o = options_;
   const auto t_sampling = Clock::now ();
   PointMatrix boundary;
-  SdfGrid g = initialGrid (points, &boundary);
+  SdfGrid g = initialGrid (points, &boundary, &rep);
   requireMoreThanKnn (std::size_t (boundary.rows ()), "boundary points", o);
   const QuerySamples samples = QuerySampler (o).sample (boundary, o.seed);
   const CellQueries cq = CellQueries::inside (g, samples);

@@ -50,7 +50,7 @@ public:
     * given, gets the points next to the outside: the surface the pull loss aims at (a volumetric cloud's interior
     * tells a grid nothing about the surface; the network's warm start needs only the grid and passes none). Throws
     * std::invalid_argument when the grid would exceed 2^27 nodes. */
-  SdfGrid initialGrid (const PointMatrix &points, PointMatrix *boundary = nullptr) const;
+  SdfGrid initialGrid (const PointMatrix &points, PointMatrix *boundary = nullptr, TrainingReport *report = nullptr) const;
 
   /** Warm start, query sampling around the boundary points, then the schedule of options.iterations steps. */
   SdfGrid train (const PointMatrix &points, TrainingReport &report, const ProgressCallback &callback,
@@ -59,6 +59,17 @@ public:
 private:
   NeuralSdfOptions options_;
 };
+
+/** Pieces and Euler characteristic (V − F/2 of the closed, welded marching-cubes surface) of a grid's zero level at its
+  * nodes; genus = pieces − χ/2. */
+struct SurfaceTopology
+{
+  std::size_t pieces = 0;
+  long euler = 0;
+  long genus () const { return long (pieces) - euler / 2; }
+  bool operator== (const SurfaceTopology &o) const { return pieces == o.pieces && euler == o.euler; }
+};
+SurfaceTopology zeroLevelTopology (const SdfGrid &g);
 
 /** Exact squared Euclidean distance transform (Felzenszwalb & Huttenlocher, linear time) of a binary grid, in cells²:
   * for every node, the squared distance to the nearest node with `feature` set (a large value where there is none). */

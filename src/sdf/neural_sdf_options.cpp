@@ -87,6 +87,14 @@ NeuralSdfOptions::preset (const std::string &name)
     // test sweeps and the 18 noise-level sweeps, at +0.5 … +1.3 points of volume (the scapula +5.2 %) and CD-L1
     // +0 … +0.015 mm (docs/benchmarks.md, "Crumbs and the closing").
     o.grid_close = 2.0;
+    // ... but closing 1 where it gives the warm start the same pieces and genus (session 20): closing 2 also fills the
+    // sweep's ripple valleys and concavities (outward, +2 … +5 % volume), and is needed only where 1 leaves a thin
+    // plate with pinholes (the scapula's blade on 3 of its 3 sweeps) or a cloud's gaps open. With the blur 1.25× as
+    // long along the sweep (tracking jitter moves whole frames): CD-L1 and HD95 below fast's, mean and worst seed, on
+    // the 12 test sweeps and the held-out carotid sweeps 3–5 (docs/benchmarks.md, "The smaller closing where it
+    // keeps the topology").
+    o.grid_close_min = 1.0;
+    o.grid_sweep_blur = 1.25;
     // Pieces smaller than one voxel go (session 17): the scapula's crumb (a node the pull loss turned inside at an
     // edge of its blade, 1.7 mm from the main surface); no other piece on the 30 sweeps measured was that small.
     o.min_piece_volume = 1.0;
@@ -117,7 +125,15 @@ NeuralSdfOptions::presetNames ()
 std::string
 NeuralSdfOptions::defaultPreset (const std::string &device)
 {
-  return device.rfind ("cuda", 0) == 0 ? "funsr" : "fast";
+  // The grid on a CPU since session 20: CD-L1 and HD95 below fast's on every test sweep, mean and worst seed, the
+  // truth's topology in every run, 20-40x faster (docs/benchmarks.md, "The smaller closing where it keeps the topology").
+  return device.rfind ("cuda", 0) == 0 ? "funsr" : "grid";
+}
+
+std::string
+NeuralSdfOptions::fallbackPreset (const std::string &device)
+{
+  return defaultPreset (device) == "grid" ? "fast" : "";
 }
 
 double
@@ -177,6 +193,8 @@ NeuralSdfOptions::validate () const
   require (std::isfinite (sweep_direction[0]) && std::isfinite (sweep_direction[1]) && std::isfinite (sweep_direction[2]),
            "sweep_direction must be finite");
   require (grid_close >= 0 && grid_close <= 50, "grid_close must be in [0, 50] point spacings");
+  require (grid_close_min < 0 || grid_close_min <= grid_close,
+           "grid_close_min must be negative (off) or in [0, grid_close] point spacings");
   require (min_piece_volume >= 0 && min_piece_volume <= 1e9, "min_piece_volume must be in [0, 1e9] point-spacing cubes");
   require (grid_target_band >= 0, "grid_target_band must be >= 0 (0 = every boundary point is a target)");
   require (field != FieldType::Grid || !boundary_only, "the grid field finds its own boundary targets (no boundary_only)");

@@ -196,3 +196,45 @@ TEST (Reconstruction, BadInputIsAClearError)
   nis.setDevice ("tpu");
   expectError (test_shapes::solidTorus (6, 2.5, 0.8, Eigen::Vector3d (0, 0, 0)), "unknown device");
 }
+
+TEST (Reconstruction, AutoIsTheGridAndFallsBackToANetworkWhereTheCloudEnclosesNothing)
+{
+  // On a CPU the default (preset auto) is the grid field; a cloud without an inside (an open dome) has no warm start
+  // for it, so the fallback options (preset fast; here a tiny network) learn it, and the reason is kept. Asked for
+  // by name, the grid is an error instead.
+  ASSERT_EQ (NeuralSdfOptions::defaultPreset ("cpu"), "grid");
+  EXPECT_EQ (NeuralSdfOptions::fallbackPreset ("cpu"), "fast");
+  EXPECT_EQ (NeuralSdfOptions::fallbackPreset ("cuda"), "");
+  pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
+  EXPECT_EQ (nis.getOptions ().field, FieldType::Grid);
+  ASSERT_TRUE (nis.hasFallbackOptions ());
+  nis.setFallbackOptions (tinyOptions ());
+  nis.setInputCloud (test_shapes::openHemisphere (10.0, 4000));
+  pcl::PolygonMesh mesh;
+  nis.reconstruct (mesh);
+  EXPECT_FALSE (mesh.polygons.empty ());
+  EXPECT_NE (nis.getFallbackReason ().find ("encloses no volume"), std::string::npos) << nis.getFallbackReason ();
+  EXPECT_EQ (nis.getOptionsUsed ().field, FieldType::Mlp);
+  EXPECT_EQ (nis.getOptionsUsed ().hidden_width, tinyOptions ().hidden_width);
+
+  // A solid: the grid itself, no fallback.
+  nis.setInputCloud (test_shapes::solidTorus (6.0, 2.5, 0.5, Eigen::Vector3d::Zero ()));
+  nis.reconstruct (mesh);
+  EXPECT_TRUE (nis.getFallbackReason ().empty ());
+  EXPECT_EQ (nis.getOptionsUsed ().field, FieldType::Grid);
+  EXPECT_EQ (computeMeshTopology (mesh).genus, 1);
+
+  // The grid by name (setPreset / setOptions drop the fallback): the open dome is a clear error.
+  nis.setPreset ("grid");
+  EXPECT_FALSE (nis.hasFallbackOptions ());
+  nis.setInputCloud (test_shapes::openHemisphere (10.0, 4000));
+  try
+  {
+    nis.reconstruct (mesh);
+    ADD_FAILURE () << "no error";
+  }
+  catch (const ReconstructionError &e)
+  {
+    EXPECT_NE (std::string (e.what ()).find ("encloses no volume"), std::string::npos) << e.what ();
+  }
+}

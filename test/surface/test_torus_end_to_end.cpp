@@ -129,7 +129,7 @@ expectPresetRecoversTorus (const std::string &preset)
 
 TEST (TorusEndToEnd, FastPresetAsIsRecoversTopologyAndSurface)
 {
-  expectPresetRecoversTorus ("fast");  // the CPU default
+  expectPresetRecoversTorus ("fast");  // the network on a CPU (the default's fallback)
 }
 
 TEST (TorusEndToEnd, GridPresetRecoversTopologyAndSurface)
@@ -203,4 +203,34 @@ TEST (GridPreset, ClosingBridgesAThinPlatesSmallHolesAndKeepsItsRealOnes)
   EXPECT_TRUE (t.watertight);
   EXPECT_EQ (gridPlate (4, 1.0).genus, 5);
   EXPECT_EQ (gridPlate (6, preset_close).genus, 5);
+}
+
+TEST (GridPreset, UsesTheSmallerClosingWhereItKeepsTheTopology)
+{
+  // grid_close_min: the warm start closes by 1 spacing where that gives the same pieces and genus as closing 2, and
+  // by 2 where 1 would leave the plate's 4-voxel holes open. Either way the 14-voxel hole stays.
+  const NeuralSdfOptions o = NeuralSdfOptions::preset ("grid");
+  ASSERT_LT (o.grid_close_min, o.grid_close);
+  auto run = [&o] (int small, double &close_used, std::string &choice) {
+    pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
+    nis.setOptions (o);
+    nis.setInputCloud (holedPlate (small));
+    pcl::PolygonMesh mesh;
+    nis.reconstruct (mesh);
+    close_used = nis.getTrainingReport ().grid_close_used;
+    choice = nis.getTrainingReport ().grid_close_choice;
+    return computeMeshTopology (mesh);
+  };
+  double used = 0;
+  std::string choice;
+  MeshTopology t = run (4, used, choice);
+  EXPECT_EQ (used, o.grid_close) << choice;
+  EXPECT_NE (choice.find ("genus 5"), std::string::npos) << choice;  // what closing 1 would have left
+  EXPECT_EQ (t.components, 1u);
+  EXPECT_EQ (t.genus, 1);
+  t = run (0, used, choice);  // no small holes: both closings agree
+  EXPECT_EQ (used, o.grid_close_min) << choice;
+  EXPECT_NE (choice.find ("the same topology"), std::string::npos) << choice;
+  EXPECT_EQ (t.components, 1u);
+  EXPECT_EQ (t.genus, 1);
 }

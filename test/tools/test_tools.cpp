@@ -116,10 +116,16 @@ TEST (Tool, HelpListsEveryOptionWithDefault)
                         "-warm_start", "-warm_start_blur",
                         "-save_model", "-load_model", "-json"})
     EXPECT_NE (r.err.find (o), std::string::npos) << o;
-  // The defaults shown are those a plain run on a CPU gets: preset auto = fast.
-  const NeuralSdfOptions fast = NeuralSdfOptions::preset ("fast");
-  EXPECT_NE (r.err.find ("[" + std::to_string (fast.iterations) + "]"), std::string::npos);
-  EXPECT_NE (r.err.find ("[" + std::to_string (fast.resolution) + "]"), std::string::npos);
+  // The defaults shown are those a plain run on a CPU gets: preset auto = grid, and fast's for a network's options.
+  const NeuralSdfOptions grid = NeuralSdfOptions::preset ("grid"), fast = NeuralSdfOptions::preset ("fast");
+  auto shown = [&r] (const std::string &flag) {
+    const auto at = r.err.find ("  " + flag + " ");
+    return at == std::string::npos ? std::string () : r.err.substr (at, r.err.find ('\n', at) - at);
+  };
+  EXPECT_NE (shown ("-iterations").find ("[" + std::to_string (grid.iterations) + "]"), std::string::npos) << shown ("-iterations");
+  EXPECT_NE (shown ("-resolution").find ("[" + std::to_string (grid.resolution) + "]"), std::string::npos);
+  EXPECT_NE (shown ("-hidden_width").find ("[" + std::to_string (fast.hidden_width) + "]"), std::string::npos) << shown ("-hidden_width");
+  EXPECT_NE (shown ("-grid_close_min").find ("[1]"), std::string::npos) << shown ("-grid_close_min");
   EXPECT_NE (r.err.find ("[auto]"), std::string::npos);
 }
 
@@ -142,6 +148,39 @@ TEST (Tool, ReconstructsWritesJsonAndRemeshesASavedField)
   r = runTool ("-load_model " + model + " " + out2 + " -resolution 32");
   EXPECT_EQ (r.rc, 0) << r.err;
   EXPECT_TRUE (exists (out2));
+}
+
+TEST (Tool, DefaultIsTheGridANetworkOptionOrAnOpenCloudTrainsFast)
+{
+  // Preset auto on a CPU: the grid on a solid; fast when a network's option is given, and where the cloud encloses
+  // nothing (an open dome), with a note and the reason in the JSON; -preset grid on the dome is a one-line error.
+  const std::string json = dir () + "auto.json";
+  auto r = runTool (torusFile () + " " + dir () + "auto.ply -resolution 24 -threads 1 -json " + json);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  EXPECT_NE (slurp (json).find ("\"preset\": \"grid\""), std::string::npos) << slurp (json);
+  EXPECT_NE (r.err.find ("grid closing:"), std::string::npos) << r.err;
+  r = runTool (torusFile () + " " + dir () + "auto_net.ply" + kSmall + " -json " + json);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  EXPECT_NE (slurp (json).find ("\"preset\": \"fast\""), std::string::npos) << slurp (json);
+  EXPECT_NE (slurp (json).find ("\"hidden_width\": 32"), std::string::npos);
+
+  const std::string dome = dir () + "dome.xyz";
+  {
+    std::ofstream f (dome);
+    for (const auto &p : *test_shapes::openHemisphere (10.0, 3000))
+      f << p.x << " " << p.y << " " << p.z << "\n";
+  }
+  // The fallback gets the same flags: -iterations and -resolution apply to the network as well.
+  r = runTool (dome + " " + dir () + "dome.ply -iterations 20 -batch 256 -knn 10 -queries_per_point 5 -uniform_queries 200 "
+                      "-resolution 24 -threads 1 -json " + json);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  EXPECT_NE (r.err.find ("note: preset auto trained fast instead of the grid field"), std::string::npos) << r.err;
+  const std::string js = slurp (json);
+  EXPECT_NE (js.find ("\"preset\": \"fast\""), std::string::npos) << js;
+  EXPECT_NE (js.find ("\"fallback_reason\""), std::string::npos) << js;
+  EXPECT_NE (js.find ("\"iterations\": 20"), std::string::npos) << js;
+  expectCleanFailure (runTool (dome + " " + dir () + "dome_grid.ply -preset grid -resolution 24"), "encloses no volume",
+                      dir () + "dome_grid.ply");
 }
 
 TEST (Tool, UnreadableMissingOrCorruptInput)

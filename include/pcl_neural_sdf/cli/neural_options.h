@@ -8,6 +8,7 @@
 #include <pcl_neural_sdf/evaluation/mesh_topology.h>
 #include <pcl_neural_sdf/surface/neural_implicit_surface.h>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,9 +19,12 @@ namespace cli
 /** The learner's and mesher's options with their defaults. */
 std::vector<OptionDoc> neuralOptionDocs ();
 /** The preset named by -preset (default `default_preset`; "auto" resolved for -device, the name written to
-  * `resolved_preset`), then every flag of neuralOptionDocs(). */
+  * `resolved_preset`), then every flag of neuralOptionDocs(). On a CPU "auto" is the grid — or fast when a network's
+  * option (-hidden_layers, -adl, -boundary_only, ... or -field mlp) is given; with the grid, `fallback` gets the same
+  * flags on fast, for a cloud that encloses no volume (NeuralImplicitSurface::setFallbackOptions). */
 NeuralSdfOptions parseNeuralOptions (const CommandLine &args, const std::string &default_preset = "auto",
-                                     std::string *resolved_preset = nullptr);
+                                     std::string *resolved_preset = nullptr,
+                                     std::optional<NeuralSdfOptions> *fallback = nullptr);
 Json settingsJson (const NeuralSdfOptions &o, const std::string &preset);
 /** A progress line (iteration, losses, lr, ETA) on stderr; returns false once Ctrl-C was pressed. */
 ProgressCallback progressPrinter ();
@@ -28,8 +32,10 @@ ProgressCallback progressPrinter ();
 /** ".ply", ".stl", ".obj", ".vtk". */
 std::vector<std::string> meshExtensions ();
 
-/** Prints the sampling / training / meshing timings and the mesh's topology; returns the topology. */
-MeshTopology reportReconstruction (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, const pcl::PolygonMesh &mesh);
+/** Prints the sampling / training / meshing timings and the mesh's topology; returns the topology. With
+  * `sweep_blur_given` (the user set -grid_sweep_blur) it warns when the input has no sweep direction to blur along. */
+MeshTopology reportReconstruction (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, const pcl::PolygonMesh &mesh,
+                                   bool sweep_blur_given = false);
 /** Adds "timings", "final_losses" and "counts" of a reconstruction to `j`. */
 void addReconstructionJson (Json &j, const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, const MeshTopology &topo,
                             const PhaseTimer &timer);

@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -67,12 +68,17 @@ struct FreehandReconstructionOptions
   VoxelisationOptions voxels;
   SurfaceMethod method = SurfaceMethod::neural;
   NeuralSdfOptions neural = NeuralSdfOptions::preset ("auto");
+  /** The learner used instead of `neural` where its grid field finds no enclosed volume (a -spc shell with holes);
+    * preset auto on a CPU (the grid) falls back to fast, every other preset to none (an error). */
+  std::optional<NeuralSdfOptions> neural_fallback = autoFallback ();
   IsoSurfaceOptions iso;
 
   /** "iso" (the ISO-surface), or a learner preset (NeuralSdfOptions::presetNames (): auto, fast, funsr, paper,
     * neural_pull, scc_only, adl_only) with the neural method; the other settings keep their defaults. Throws
     * std::invalid_argument on an unknown name. */
   static FreehandReconstructionOptions preset (const std::string &name);
+  /** Preset auto's fallback on a CPU (NeuralSdfOptions::fallbackPreset), or none. */
+  static std::optional<NeuralSdfOptions> autoFallback ();
 
   /** Every part's validate (), and the rules between them. Throws std::invalid_argument naming the setting. */
   void validate () const;

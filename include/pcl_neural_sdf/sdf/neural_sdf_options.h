@@ -98,6 +98,11 @@ struct NeuralSdfOptions
   /** The warm start's occupancy is closed (dilated, then eroded) by a ball of this radius, in point spacings: gaps of
     * missing frames and dropout holes narrower than twice it are bridged (0 = off). */
   double grid_close = 1.0;
+  /** A smaller closing tried first, in point spacings (negative = off): the warm start closes by it instead of by
+    * grid_close when its surface has the same pieces and genus as grid_close's (marching cubes of each start at the
+    * grid's nodes). A smaller closing fills less of the sweep's ripple and of concavities; grid_close stays where it
+    * is needed, where the smaller one leaves a thin plate with holes or a cloud's gap open (docs/method.md). */
+  double grid_close_min = -1.0;
   /** Boundary points farther than this from the warm start's zero level, in cells, are not targets (0 = all are). */
   double grid_target_band = 3.0;
 
@@ -179,12 +184,15 @@ struct NeuralSdfOptions
 
   /** Named presets: "funsr" (reference code, the default), "paper" (the paper's text), "neural_pull"
     * (pull loss only), "scc_only", "adl_only", "fast" (the CPU fast path: a 4×128 network, a short schedule,
-    * random downsampling; docs/method.md), "grid" (the pull loss and SCC on a grid field, seconds on a CPU), and "auto" ("fast" on
+    * random downsampling; docs/method.md), "grid" (the pull loss and SCC on a grid field, seconds on a CPU), and "auto" ("grid" on
     * a CPU, "funsr" elsewhere; see defaultPreset). Throws std::invalid_argument on an unknown name. */
   static NeuralSdfOptions preset (const std::string &name);
   static std::vector<std::string> presetNames ();
-  /** The preset "auto" stands for on a device: "fast" on "cpu", "funsr" on a GPU. */
+  /** The preset "auto" stands for on a device: "grid" on "cpu" (since session 20; "fast" before), "funsr" on a GPU. */
   static std::string defaultPreset (const std::string &device);
+  /** The network preset "auto" falls back to where its grid field cannot be built (a cloud that encloses no volume at
+    * its spacing: a surface scan with holes, an open patch): "fast" when defaultPreset (device) is "grid", else "". */
+  static std::string fallbackPreset (const std::string &device);
 
   /** SCC's weight for training points of this median nearest-neighbour distance (normalised units): lambda_scc, or
     * lambda_scc_spacing × spacing when that is set. */

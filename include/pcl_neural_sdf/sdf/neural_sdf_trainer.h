@@ -45,6 +45,16 @@ struct TrainingReport
   double warm_start_s = 0;           ///< their time (part of training_s)
   double warm_start_loss = 0;        ///< their last mean |s - occupancy distance| (normalised units)
   std::string warm_start_skipped;    ///< why a requested warm start did not run (its grid could not be built), or ""
+  double grid_close_used = -1;       ///< the grid field's closing, point spacings (grid_close or grid_close_min); -1 = none
+  std::string grid_close_choice;     ///< why that closing (grid_close_min on): both starts' pieces and genus, or ""
+};
+
+/** Thrown (by a grid field's training) when the cloud encloses no volume at the grid's spacing: the warm start has
+  * no inside. A network preset learns such a cloud (NeuralImplicitSurface's fallback options). */
+class EnclosesNoVolume : public std::invalid_argument
+{
+public:
+  using std::invalid_argument::invalid_argument;
 };
 
 /** Learns a NeuralSdfField from a point cloud with the pull loss, SCC and the on-surface adversarial

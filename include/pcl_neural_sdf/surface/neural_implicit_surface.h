@@ -8,6 +8,7 @@
 #include <pcl/surface/reconstruction.h>
 #include <pcl/pcl_exports.h>
 
+#include <memory>
 #include <stdexcept>
 #include <string>
 
@@ -39,11 +40,29 @@ public:
   std::string getClassName () const override { return "NeuralImplicitSurface"; }
 
   // ---- all settings at once, and the named presets ------------------------------------------------------
-  void setOptions (const pcl_neural_sdf::NeuralSdfOptions &o) { options_ = o; }
+  /** Replaces every setting and drops the fallback (setFallbackOptions): the learner asked for is the one used. */
+  void setOptions (const pcl_neural_sdf::NeuralSdfOptions &o)
+  {
+    options_ = o;
+    fallback_.reset ();
+  }
   const pcl_neural_sdf::NeuralSdfOptions &getOptions () const { return options_; }
-  /** auto (the default: fast on a CPU), fast, funsr (the reference code), paper, neural_pull, scc_only, adl_only.
-    * Replaces every setting; set the device after it (auto resolves for the default device, the CPU). */
-  void setPreset (const std::string &name) { options_ = pcl_neural_sdf::NeuralSdfOptions::preset (name); }
+  /** auto (the default: grid on a CPU, falling back to fast where the cloud encloses no volume), grid, fast, funsr
+    * (the reference code), paper, neural_pull, scc_only, adl_only. Replaces every setting; set the device after it
+    * (auto resolves for the default device, the CPU). */
+  void setPreset (const std::string &name);
+  /** Options used instead when the grid field cannot be built because the cloud encloses no volume at its spacing
+    * (a surface scan with holes, an open patch): a network learns it. Set by the default constructor and
+    * setPreset ("auto") on a CPU (preset fast); setOptions drops it. */
+  void setFallbackOptions (const pcl_neural_sdf::NeuralSdfOptions &o) { fallback_ = std::make_shared<pcl_neural_sdf::NeuralSdfOptions> (o); }
+  bool hasFallbackOptions () const { return fallback_ != nullptr; }
+  /** Why the last reconstruction used the fallback options (the grid's error), or "" when it did not. */
+  const std::string &getFallbackReason () const { return fallback_reason_; }
+  /** The options the last reconstruction trained and meshed with: getOptions (), or the fallback's. */
+  const pcl_neural_sdf::NeuralSdfOptions &getOptionsUsed () const
+  {
+    return fallback_reason_.empty () || !fallback_ ? options_ : *fallback_;
+  }
 
   // ---- one setter/getter per hyperparameter (SPEC §2) ------------------------------------------------------
 #define PCL_NEURAL_SDF_PARAM(Name, member, Type)                                                                   \
@@ -119,6 +138,8 @@ private:
   pcl_neural_sdf::PointMatrix inputMatrix () const;
 
   pcl_neural_sdf::NeuralSdfOptions options_;
+  std::shared_ptr<const pcl_neural_sdf::NeuralSdfOptions> fallback_;
+  std::string fallback_reason_;
   pcl_neural_sdf::ProgressCallback callback_;
   int callback_interval_ = 10;
   bool train_ = true;

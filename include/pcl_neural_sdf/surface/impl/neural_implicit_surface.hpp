@@ -9,10 +9,20 @@
 
 template <typename PointInT>
 pcl::NeuralImplicitSurface<PointInT>::NeuralImplicitSurface ()
-  : options_ (pcl_neural_sdf::NeuralSdfOptions::preset ("auto"))  // the CPU fast path; setPreset ("funsr") for the reference
 {
+  setPreset ("auto");  // the grid on a CPU, fast where the cloud encloses nothing; setPreset ("funsr") for the reference
   // The learner builds its own kd-trees on the normalised cloud; no search method is needed from the base.
   this->check_tree_ = false;
+}
+
+template <typename PointInT> void
+pcl::NeuralImplicitSurface<PointInT>::setPreset (const std::string &name)
+{
+  options_ = pcl_neural_sdf::NeuralSdfOptions::preset (name);
+  fallback_.reset ();
+  const std::string fallback = pcl_neural_sdf::NeuralSdfOptions::fallbackPreset (options_.device);
+  if (name == "auto" && !fallback.empty ())
+    setFallbackOptions (pcl_neural_sdf::NeuralSdfOptions::preset (fallback));
 }
 
 template <typename PointInT> pcl_neural_sdf::PointMatrix
@@ -36,6 +46,7 @@ pcl::NeuralImplicitSurface<PointInT>::inputMatrix () const
 template <typename PointInT> void
 pcl::NeuralImplicitSurface<PointInT>::performReconstruction (PolygonMesh &output)
 {
+  fallback_reason_.clear ();
   try
   {
     options_.validate ();
@@ -44,12 +55,25 @@ pcl::NeuralImplicitSurface<PointInT>::performReconstruction (PolygonMesh &output
       const pcl_neural_sdf::PointMatrix pts = inputMatrix ();
       pcl_neural_sdf::NeuralSdfTrainer trainer (options_);
       trainer.setProgressCallback (callback_, callback_interval_);
-      field_ = trainer.train (pts, &training_report_);
+      try
+      {
+        field_ = trainer.train (pts, &training_report_);
+      }
+      catch (const pcl_neural_sdf::EnclosesNoVolume &e)
+      {
+        // A cloud without an inside (a surface scan with holes): the grid has no warm start, a network learns it.
+        if (!fallback_)
+          throw;
+        fallback_->validate ();
+        fallback_reason_ = e.what ();
+        trainer.setOptions (*fallback_);
+        field_ = trainer.train (pts, &training_report_);
+      }
     }
     else if (field_.empty ())
       throw pcl_neural_sdf::ReconstructionError ("training is disabled but no field was set (setField)");
     const auto t0 = std::chrono::steady_clock::now ();
-    pcl_neural_sdf::meshField (field_, options_, output, &meshing_report_);
+    pcl_neural_sdf::meshField (field_, getOptionsUsed (), output, &meshing_report_);
     meshing_s_ = std::chrono::duration<double> (std::chrono::steady_clock::now () - t0).count ();
   }
   catch (const pcl_neural_sdf::ReconstructionError &)
