@@ -93,27 +93,6 @@ networkOnlyFlags ()
   return flags;
 }
 
-/** What a plain run on a CPU gets (auto): the grid's settings, and fast's for what only a network uses. */
-NeuralSdfOptions
-autoDefaults ()
-{
-  NeuralSdfOptions o = NeuralSdfOptions::preset ("auto");
-  const NeuralSdfOptions net = NeuralSdfOptions::preset ("fast");
-  o.hidden_layers = net.hidden_layers;
-  o.hidden_width = net.hidden_width;
-  o.skip_layer = net.skip_layer;
-  o.disc_learning_rate = net.disc_learning_rate;
-  o.disc_width = net.disc_width;
-  o.disc_hidden_layers = net.disc_hidden_layers;
-  o.disc_init = net.disc_init;
-  o.adversarial_samples = net.adversarial_samples;
-  o.adversarial_loss = net.adversarial_loss;
-  o.lambda_adv = net.lambda_adv;
-  o.warm_start_steps = net.warm_start_steps;
-  o.warm_start_blur = net.warm_start_blur;
-  o.boundary_only = net.boundary_only;
-  return o;
-}
 } // namespace
 
 std::vector<OptionDoc>
@@ -122,8 +101,17 @@ neuralOptionDocs ()
   // The defaults shown are those a plain run gets on a CPU (auto = grid; the network's options: fast's).
   std::vector<OptionDoc> d{choiceOption ("-preset", "auto", "auto (grid on cpu: fast instead where the cloud encloses no volume, or a network option below is given; funsr on cuda) | grid | fast | funsr | paper | neural_pull | scc_only | adl_only; applied first, flags below override; [defaults] below are grid's, the network options' fast's",
                                          {"auto", "fast", "grid", "funsr", "paper", "neural_pull", "scc_only", "adl_only"})};
-  for (auto &o : neuralTable ().docs (autoDefaults ()))
+  // The network's options show fast's values: under auto they select it.
+  const auto net = neuralTable ().docs (NeuralSdfOptions::preset ("fast"));
+  const auto &only = networkOnlyFlags ();
+  for (auto &o : neuralTable ().docs (NeuralSdfOptions::preset ("auto")))
+  {
+    if (std::find (only.begin (), only.end (), o.name) != only.end ())
+      for (const auto &n : net)
+        if (n.name == o.name)
+          o = n;
     d.push_back (std::move (o));
+  }
   return d;
 }
 
