@@ -115,34 +115,10 @@ neuralOptionDocs ()
   return d;
 }
 
-NeuralSdfOptions
-parseNeuralOptions (const CommandLine &args, const std::string &default_preset, std::string *resolved_preset,
-                    std::optional<NeuralSdfOptions> *fallback)
+/** A preset, then every flag of the table over it; checked. */
+static NeuralSdfOptions
+presetWithFlags (const CommandLine &args, const std::string &preset)
 {
-  std::string preset = default_preset, device = NeuralSdfOptions ().device;
-  args.get ("-preset", preset);
-  args.get ("-device", device);
-  if (fallback)
-    fallback->reset ();
-  if (preset == "auto")
-  {
-    preset = NeuralSdfOptions::defaultPreset (device);
-    const std::string net = NeuralSdfOptions::fallbackPreset (device);
-    if (!net.empty ())
-    {
-      std::string field;
-      args.get ("-field", field);
-      bool network = field == "mlp";
-      for (const auto &f : networkOnlyFlags ())
-        network = network || args.has (f);
-      if (network)
-        preset = net;  // a network's option given: the network preset, not the grid
-      else if (fallback)
-        *fallback = parseNeuralOptions (args, net);  // the same flags on the network, for a cloud without an inside
-    }
-  }
-  if (resolved_preset)
-    *resolved_preset = preset;
   NeuralSdfOptions o;
   try
   {
@@ -168,6 +144,37 @@ parseNeuralOptions (const CommandLine &args, const std::string &default_preset, 
     throw ToolError (e.what ());
   }
   return o;
+}
+
+NeuralSdfOptions
+parseNeuralOptions (const CommandLine &args, const std::string &default_preset, std::string *resolved_preset,
+                    std::optional<NeuralSdfOptions> *fallback)
+{
+  std::string preset = default_preset, device = NeuralSdfOptions ().device;
+  args.get ("-preset", preset);
+  args.get ("-device", device);
+  if (fallback)
+    fallback->reset ();
+  if (preset == "auto")
+  {
+    preset = NeuralSdfOptions::defaultPreset (device);
+    const std::string net = NeuralSdfOptions::fallbackPreset (device);
+    if (!net.empty ())
+    {
+      std::string field;
+      args.get ("-field", field);
+      bool network = field == "mlp";
+      for (const auto &f : networkOnlyFlags ())
+        network = network || args.has (f);
+      if (network)
+        preset = net;  // a network's option given: the network preset, not the grid
+      else if (fallback)
+        *fallback = presetWithFlags (args, net);  // the same flags on the network, for a cloud without an inside
+    }
+  }
+  if (resolved_preset)
+    *resolved_preset = preset;
+  return presetWithFlags (args, preset);
 }
 
 Json

@@ -193,8 +193,7 @@ NeuralSdfOptions::validate () const
   require (std::isfinite (sweep_direction[0]) && std::isfinite (sweep_direction[1]) && std::isfinite (sweep_direction[2]),
            "sweep_direction must be finite");
   require (grid_close >= 0 && grid_close <= 50, "grid_close must be in [0, 50] point spacings");
-  require (grid_close_min < 0 || grid_close_min <= grid_close,
-           "grid_close_min must be negative (off) or in [0, grid_close] point spacings");
+  require (grid_close_min <= 50, "grid_close_min must be at most 50 point spacings (negative = off)");
   require (min_piece_volume >= 0 && min_piece_volume <= 1e9, "min_piece_volume must be in [0, 1e9] point-spacing cubes");
   require (grid_target_band >= 0, "grid_target_band must be >= 0 (0 = every boundary point is a target)");
   require (field != FieldType::Grid || !boundary_only, "the grid field finds its own boundary targets (no boundary_only)");

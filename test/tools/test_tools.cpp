@@ -159,6 +159,10 @@ TEST (Tool, DefaultIsTheGridANetworkOptionOrAnOpenCloudTrainsFast)
   ASSERT_EQ (r.rc, 0) << r.err;
   EXPECT_NE (slurp (json).find ("\"preset\": \"grid\""), std::string::npos) << slurp (json);
   EXPECT_NE (r.err.find ("grid closing:"), std::string::npos) << r.err;
+  // Named: the same, and its fallback is fast with these flags (which -grid_close_min 1.5 does not break).
+  r = runTool (torusFile () + " " + dir () + "auto2.ply -preset auto -grid_close_min 1.5 -resolution 24 -threads 1");
+  ASSERT_EQ (r.rc, 0) << r.err;
+  EXPECT_NE (r.err.find ("grid closing: 1.5 point spacings"), std::string::npos) << r.err;
   r = runTool (torusFile () + " " + dir () + "auto_net.ply" + kSmall + " -json " + json);
   ASSERT_EQ (r.rc, 0) << r.err;
   EXPECT_NE (slurp (json).find ("\"preset\": \"fast\""), std::string::npos) << slurp (json);
