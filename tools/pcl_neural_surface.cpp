@@ -121,7 +121,7 @@ run (const CommandLine &args)
   {
     Json j;
     j.set ("tool", "pcl_neural_surface").set ("input", input).set ("output", output);
-    j.set ("settings", settingsJson (nis.getOptionsUsed (), nis.getFallbackReason ().empty () ? preset : "fast"));
+    j.set ("settings", usedSettingsJson (nis, preset));
     addReconstructionJson (j, nis, topo, timer);
     saveJson (json_path, j);
   }

@@ -86,8 +86,7 @@ run (const CommandLine &args)
   else
   {
     const MeshTopology topo = reportReconstruction (r.getNeuralSurface (), mesh, args.has ("-grid_sweep_blur"));
-    const auto &nis = r.getNeuralSurface ();
-    j.set ("settings", settingsJson (nis.getOptionsUsed (), nis.getFallbackReason ().empty () ? preset : "fast"));
+    j.set ("settings", usedSettingsJson (r.getNeuralSurface (), preset));
     if (!save_model.empty ())
       r.getNeuralSurface ().getField ().save (save_model);
     addReconstructionJson (j, r.getNeuralSurface (), topo, timer);

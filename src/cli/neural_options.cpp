@@ -186,6 +186,13 @@ settingsJson (const NeuralSdfOptions &o, const std::string &preset)
   return j;
 }
 
+Json
+usedSettingsJson (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, const std::string &preset)
+{
+  const NeuralSdfOptions &used = nis.getOptionsUsed ();
+  return settingsJson (used, nis.getFallbackReason ().empty () ? preset : NeuralSdfOptions::fallbackPreset (used.device));
+}
+
 ProgressCallback
 progressPrinter ()
 {
@@ -239,8 +246,8 @@ reportReconstruction (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, cons
                             "or a sequence whose frames are not near parallel)\n");
   }
   if (!nis.getFallbackReason ().empty ())
-    std::fprintf (stderr, "  note: preset auto trained fast instead of the grid field: %s\n",
-                  nis.getFallbackReason ().c_str ());
+    std::fprintf (stderr, "  note: preset auto trained %s instead of the grid field: %s\n",
+                  NeuralSdfOptions::fallbackPreset (nis.getOptionsUsed ().device).c_str (), nis.getFallbackReason ().c_str ());
   std::string extra;
   if (mr.cavities_filled)
     extra += ", " + std::to_string (mr.cavities_filled) + (mr.cavities_filled == 1 ? " cavity" : " cavities") + " filled";

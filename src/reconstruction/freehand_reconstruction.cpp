@@ -346,7 +346,7 @@ FreehandReconstruction::reconstruct (pcl::PolygonMesh &mesh)
   }
   neural_ = std::make_shared<pcl::NeuralImplicitSurface<pcl::PointXYZ>> ();
   neural_->setOptions (neural);
-  if (options_.neural_fallback && neural.field == FieldType::Grid)
+  if (options_.neural_fallback)  // used only where the grid finds no enclosed volume
     neural_->setFallbackOptions (*options_.neural_fallback);
   if (progress_)
     neural_->setProgressCallback (progress_, progress_interval_);

@@ -544,7 +544,7 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
     {
       small = startValues (o.grid_close_min);
     }
-    catch (const std::invalid_argument &e)
+    catch (const EnclosesNoVolume &)
     {
       why = "encloses nothing";
     }

@@ -26,6 +26,8 @@ NeuralSdfOptions parseNeuralOptions (const CommandLine &args, const std::string 
                                      std::string *resolved_preset = nullptr,
                                      std::optional<NeuralSdfOptions> *fallback = nullptr);
 Json settingsJson (const NeuralSdfOptions &o, const std::string &preset);
+/** settingsJson of what the last reconstruction used: `preset` (as parsed), or the fallback's when it ran. */
+Json usedSettingsJson (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, const std::string &preset);
 /** A progress line (iteration, losses, lr, ETA) on stderr; returns false once Ctrl-C was pressed. */
 ProgressCallback progressPrinter ();
 
