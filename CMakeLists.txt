@@ -35,6 +35,7 @@ add_library(pcl_neural_sdf SHARED
   src/mesh/triangle_mesh.cpp
   src/mesh/weld.cpp
   src/mesh/components.cpp
+  src/mesh/winding_number.cpp
   src/mesh/vtk_poly_data.cpp
   src/mesh/vtk_messages.cpp
   src/mesh/marching_cubes.cpp

@@ -22,7 +22,8 @@ maskTable ()
         .number ("-skip", &O::frame_interval, "use every N-th frame", 1, 1e6, "")
         .list ("-clip", &O::clip, "x0,y0,w,h: only pixels in this rectangle")
         .list ("-fan", &O::fan, "ax,ay,rmin,rmax,amin,amax: convex-probe fan (apex and radii in pixels, angles in degrees from +y)")
-        .list ("-labels", &O::labels, "comma-separated mask values that are the object (default: any non-zero)")
+        .list ("-labels", &O::labels, "comma-separated mask values that are the object (default: any non-zero; a sequence of more than 16 grey levels, an intensity image, is refused without -labels or -threshold)")
+        .number ("-threshold", &O::threshold, "pixels >= T are the object, for masks saved as soft probabilities or intensities (0 = off; on a B-mode image it selects bright tissue and speckle, not an organ)", 0, 255, "threshold")
         .number ("-pose_smoothing", &O::pose_smoothing, "Savitzky-Golay smoothing of the tracked poses, valid frames each side (0 = off, -1 = chosen per sequence by cross-validation, 1-30 for the translation and for the rotation apart; N = both N; docs/method.md)", -1, 1e6, "");
     return t;
   }();

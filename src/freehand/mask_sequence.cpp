@@ -17,6 +17,10 @@ MaskSequenceOptions::validate () const
   if (pose_smoothing < -1)
     throw std::invalid_argument ("pose smoothing must be >= 0 frames (or -1: chosen per sequence), not " +
                                  std::to_string (pose_smoothing));
+  if (threshold < 0 || threshold > 255)
+    throw std::invalid_argument ("threshold must be 1-255 (0 = off), not " + std::to_string (threshold));
+  if (threshold > 0 && !labels.empty ())
+    throw std::invalid_argument ("threshold and labels select the object each on their own: give one");
   if (!fan.empty () && (fan.size () != 6 || !(fan[3] > fan[2]) || !(fan[5] > fan[4])))
     throw std::invalid_argument ("fan needs ax,ay,rmin,rmax,amin,amax with rmax > rmin and amax > amin");
 }
@@ -29,6 +33,15 @@ makeMaskSequence (TrackedSequence sequence, const std::string &source, const Mas
   ms.sequence = std::move (sequence);
   ms.source = source;
   TrackedSequence &seq = ms.sequence;
+  if (options.labels.empty () && options.threshold == 0)
+  {
+    const int levels = countGreyLevels (seq);
+    if (levels > kMaxMaskGreyLevels)
+      throw std::runtime_error (
+          source + ": the frames hold " + std::to_string (levels) + " grey levels (a mask has 2, a label map a few): " +
+          "an intensity (B-mode) image, not a segmentation; segment it first (e.g. 3D Slicer's Segment Editor), or " +
+          "say which pixels are the object: -threshold T (pixels >= T) or -labels a,b");
+  }
   // The poses Eq. 1 uses: ProbeToTracker, and ReferenceToTracker for the reference frame.
   std::vector<std::string> poses{"ProbeToTracker"};
   if (options.frame == MaskToPointCloud::Frame::Reference)
@@ -65,6 +78,7 @@ makeMaskSequence (TrackedSequence sequence, const std::string &source, const Mas
   if (!options.fan.empty ())
     m2p.setFanMask (options.fan[0], options.fan[1], options.fan[2], options.fan[3], options.fan[4], options.fan[5]);
   m2p.setLabels (options.labels);
+  m2p.setThreshold (options.threshold);
   return ms;
 }
 

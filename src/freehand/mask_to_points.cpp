@@ -36,9 +36,14 @@ MaskToPointCloud::frameMatrix (const TrackedFrame &f, Eigen::Matrix4d &m) const
 bool
 MaskToPointCloud::selected (int x, int y, std::uint8_t v) const
 {
-  if (v == 0 && labels_.empty ())
+  if (threshold_ > 0)
+  {
+    if (v < threshold_)
+      return false;
+  }
+  else if (v == 0 && labels_.empty ())
     return false;
-  if (!labels_.empty () && std::find (labels_.begin (), labels_.end (), int (v)) == labels_.end ())
+  else if (!labels_.empty () && std::find (labels_.begin (), labels_.end (), int (v)) == labels_.end ())
     return false;
   if (clip_[2] > 0 && clip_[3] > 0 && (x < clip_[0] || y < clip_[1] || x >= clip_[0] + clip_[2] || y >= clip_[1] + clip_[3]))
     return false;
@@ -50,6 +55,25 @@ MaskToPointCloud::selected (int x, int y, std::uint8_t v) const
       return false;
   }
   return true;
+}
+
+int
+countGreyLevels (const TrackedSequence &seq)
+{
+  bool seen[256] = {};
+  int levels = 0;
+  for (const auto &f : seq.frames)
+  {
+    for (const std::uint8_t v : f.pixels)
+      if (!seen[v])
+      {
+        seen[v] = true;
+        ++levels;
+      }
+    if (levels == 256)
+      break;
+  }
+  return levels;
 }
 
 std::vector<std::uint8_t>

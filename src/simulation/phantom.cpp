@@ -1,7 +1,10 @@
 #include <pcl_neural_sdf/simulation/phantom.h>
 #include <pcl_neural_sdf/meshing/sdf_mesher.h>
+#include <pcl_neural_sdf/mesh/triangle_mesh.h>
+#include <pcl_neural_sdf/mesh/winding_number.h>
 
 #include "io/poly_data_file.h"
+#include "mesh/union_find.h"
 
 #include <vtkCleanPolyData.h>
 #include <vtkCellArray.h>
@@ -9,7 +12,6 @@
 #include <vtkStaticCellLocator.h>
 #include <vtkPolyData.h>
 #include <vtkPolyDataAlgorithm.h>
-#include <vtkPolyDataNormals.h>
 #include <vtkSmartPointer.h>
 #include <vtkTriangleFilter.h>
 
@@ -18,9 +20,12 @@
 
 #include <algorithm>
 #include <array>
+#include <tuple>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
 #include <unordered_map>
+#include <unordered_set>
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -122,11 +127,56 @@ private:
   int genus_;
 };
 
-/** A closed triangle mesh as a phantom, exactly: the distance is to the nearest triangle (VTK's static cell locator)
-  * and the sign that of the angle-weighted pseudo-normal of the nearest feature — face, edge or vertex — which is
-  * exact for a closed, consistently oriented mesh (Bærentzen & Aanæs 2005), thin plates and sharp edges included.
-  * A coarse grid of the same exact values answers far from the surface, where its trilinear value (1-Lipschitz, off by
-  * at most a cell diagonal) cannot have the wrong sign; nearer, every query is exact. The truth mesh is the input. */
+/** Where on a triangle the closest point to p lies: a vertex (0, 1, 2), an edge (3 + k: from vertex k to k + 1) or
+  * the face (6). Decided by sign tests on the triangle's Voronoi regions (Ericson, Real-Time Collision Detection
+  * 5.1.5), not by a tolerance on barycentric weights: a point far beyond a sharp tip or edge is classified by how
+  * it lies, however the weights round. */
+struct TrianglePoint
+{
+  V q;
+  int feature = 6;
+};
+
+TrianglePoint
+closestOnTriangle (const V &p, const V &a, const V &b, const V &c)
+{
+  const V ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot (ap), d2 = ac.dot (ap);
+  if (d1 <= 0 && d2 <= 0)
+    return {a, 0};
+  const V bp = p - b;
+  const double d3 = ab.dot (bp), d4 = ac.dot (bp);
+  if (d3 >= 0 && d4 <= d3)
+    return {b, 1};
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0)
+    return {a + ab * (d1 / (d1 - d3)), 3};
+  const V cp = p - c;
+  const double d5 = ab.dot (cp), d6 = ac.dot (cp);
+  if (d6 >= 0 && d5 <= d6)
+    return {c, 2};
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0)
+    return {a + ac * (d2 / (d2 - d6)), 5};
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0)
+    return {b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))), 4};
+  const double den = va + vb + vc;
+  if (!(den > 0))  // zero area: its corners are marked singular, so the winding number signs what lands here
+    return {a, 0};
+  return {a + ab * (vb / den) + ac * (vc / den), 6};
+}
+
+/** A closed triangle mesh as a phantom, exactly: the distance is to the nearest triangle and the sign that of the
+  * angle-weighted pseudo-normal of the nearest feature — face, edge or vertex — which is exact for a closed,
+  * consistently oriented 2-manifold (Bærentzen & Aanæs 2005), thin plates and sharp edges included. VTK's static
+  * cell locator finds the nearest triangle; which of its features holds the closest point is decided by exact
+  * region tests; where the pseudo-normal is not defined (an edge of four triangles, two sheets touching at a vertex,
+  * a zero-area triangle) or is perpendicular to p − q, the winding number signs the distance. A coarse grid of
+  * the same exact values answers far from the surface, where its trilinear value (1-Lipschitz, off by at most a cell
+  * diagonal) cannot have the wrong sign; nearer, every query is exact. The truth mesh is the input.
+  * On construction the mesh is checked (closed and consistently oriented; turned outward if it was inside out) and
+  * the signs against the generalised winding number near its sharpest features (selfTest). */
 class MeshPhantom : public Phantom
 {
 public:
@@ -136,38 +186,29 @@ public:
     poly->GetBounds (b);
     lo_ = V (b[0], b[2], b[4]);
     hi_ = V (b[1], b[3], b[5]);
-    // Triangles only (the locator's cell ids are then triangle indices), and the adjacency the pseudo-normals need.
     for (vtkIdType i = 0; i < poly->GetNumberOfPoints (); ++i)
     {
       double x[3];
       poly->GetPoint (i, x);
       points_.emplace_back (x[0], x[1], x[2]);
+      mesh_.vertices.push_back (pcl::PointXYZ (float (x[0]), float (x[1]), float (x[2])));
     }
-    auto cells = vtkSmartPointer<vtkCellArray>::New ();
     vtkIdType n = 0;
     const vtkIdType *ids = nullptr;
     auto polys = poly->GetPolys ();
     for (polys->InitTraversal (); polys->GetNextCell (n, ids);)
       if (n == 3)
-      {
         triangles_.push_back ({ids[0], ids[1], ids[2]});
-        cells->InsertNextCell (3, ids);
-      }
-    vertex_normal_.assign (points_.size (), V::Zero ());
+    removeCancellingPairs ();
+    checkClosedManifold ();
+    orientOutward ();
+    buildNormals ();
+    auto cells = vtkSmartPointer<vtkCellArray>::New ();
     for (const auto &t : triangles_)
     {
-      const V &p0 = points_[t[0]], &p1 = points_[t[1]], &p2 = points_[t[2]];
-      const V nrm = (p1 - p0).cross (p2 - p0);
-      const V unit = nrm.norm () > 0 ? V (nrm.normalized ()) : V::Zero ();
-      face_normal_.push_back (unit);
-      for (int k = 0; k < 3; ++k)
-      {
-        const V e1 = points_[t[(k + 1) % 3]] - points_[t[k]], e2 = points_[t[(k + 2) % 3]] - points_[t[k]];
-        const double angle = std::atan2 (e1.cross (e2).norm (), e1.dot (e2));
-        vertex_normal_[t[k]] += angle * unit;
-        // emplace, not operator[]: an Eigen vector's default constructor leaves it uninitialised.
-        edge_normal_.emplace (edgeKey (t[k], t[(k + 1) % 3]), V::Zero ()).first->second += unit;
-      }
+      const vtkIdType tri[3] = {t[0], t[1], t[2]};
+      cells->InsertNextCell (3, tri);
+      mesh_.faces.push_back ({std::uint32_t (t[0]), std::uint32_t (t[1]), std::uint32_t (t[2])});
     }
     tris_ = vtkSmartPointer<vtkPolyData>::New ();
     tris_->SetPoints (poly->GetPoints ());
@@ -187,6 +228,7 @@ public:
       for (int j = 0; j < n_[1]; ++j)
         for (int i = 0; i < n_[0]; ++i)
           grid_[idx (i, j, k)] = float (exactSdf (origin_ + V (i, j, k) * h_));
+    selfTest ();
   }
   double sdf (const V &p) const override
   {
@@ -205,22 +247,9 @@ public:
   V boxMin () const override { return lo_; }
   V boxMax () const override { return hi_; }
   std::string name () const override { return name_; }
-  /** The input mesh itself (triangles, welded as read), not a re-meshing. */
-  pcl::PolygonMesh groundTruthMesh (double) const override
-  {
-    pcl::PointCloud<pcl::PointXYZ> cloud;
-    for (const auto &p : points_)
-      cloud.push_back (pcl::PointXYZ (float (p.x ()), float (p.y ()), float (p.z ())));
-    pcl::PolygonMesh mesh;
-    pcl::toPCLPointCloud2 (cloud, mesh.cloud);
-    for (const auto &t : triangles_)
-    {
-      pcl::Vertices v;
-      v.vertices = {pcl::index_t (t[0]), pcl::index_t (t[1]), pcl::index_t (t[2])};
-      mesh.polygons.push_back (v);
-    }
-    return mesh;
-  }
+  int expectedGenus () const override { return genus_; }
+  /** The input mesh itself (triangles, welded as read; turned outward if it was inside out), not a re-meshing. */
+  pcl::PolygonMesh groundTruthMesh (double) const override { return mesh_.toPolygonMesh (); }
 
   /** Distance to the nearest triangle, signed by the pseudo-normal of the nearest feature. */
   double exactSdf (const V &p) const
@@ -231,40 +260,278 @@ public:
     locator_->FindClosestPoint (x, closest, cell_, cell, sub, d2);
     if (cell < 0)
       return std::numeric_limits<double>::infinity ();
-    const auto &t = triangles_[std::size_t (cell)];
-    const V a = points_[t[0]], b = points_[t[1]], c = points_[t[2]], q (closest[0], closest[1], closest[2]);
-    // Barycentric weights of the closest point: which feature it lies on.
-    const V e0 = b - a, e1 = c - a, r = q - a;
-    const double d00 = e0.dot (e0), d01 = e0.dot (e1), d11 = e1.dot (e1), d20 = r.dot (e0), d21 = r.dot (e1);
-    const double den = d00 * d11 - d01 * d01;
-    double w[3] = {1, 0, 0};
-    if (den > 0)
+    // The feature of the locator's triangle that holds the closest point, by exact region tests: where several
+    // triangles share that point (an edge, a tip), each gives the same feature and so the same pseudo-normal.
+    const std::size_t best_t = std::size_t (cell);
+    const TrianglePoint best = closest3 (p, best_t);
+    const double best_d2 = (p - best.q).squaredNorm ();
+    const auto &t = triangles_[best_t];
+    const double d = std::sqrt (best_d2);
+    V normal = face_normal_[best_t];
+    if (best.feature < 3)
     {
-      w[1] = (d11 * d20 - d01 * d21) / den;
-      w[2] = (d00 * d21 - d01 * d20) / den;
-      w[0] = 1 - w[1] - w[2];
+      const std::size_t v = std::size_t (t[best.feature]);
+      if (singular_vertex_[v])
+        return windingNumber (mesh_, p) > 0.5 ? -d : d;
+      normal = vertex_normal_[v];
     }
-    const double eps = 1e-7;
-    int zero = 0, nz[3] = {0, 0, 0}, nnz = 0;
-    for (int k = 0; k < 3; ++k)
-      if (w[k] < eps)
-        ++zero;
-      else
-        nz[nnz++] = k;
-    V normal = face_normal_[std::size_t (cell)];
-    if (zero == 1)  // on the edge opposite the zero weight
+    else if (best.feature < 6)
     {
-      const auto it = edge_normal_.find (edgeKey (t[nz[0]], t[nz[1]]));
-      if (it != edge_normal_.end ())
-        normal = it->second;
+      const int k = best.feature - 3;
+      const std::uint64_t e = edgeKey (t[k], t[(k + 1) % 3]);
+      if (singular_edge_.count (e))
+        return windingNumber (mesh_, p) > 0.5 ? -d : d;
+      normal = edge_normal_.at (e);
     }
-    else if (zero >= 2)  // at the vertex with the non-zero weight
-      normal = vertex_normal_[t[nnz ? nz[0] : 0]];
-    const double d = std::sqrt (d2);
-    return (p - q).dot (normal) >= 0 ? d : -d;
+    // Where the pseudo-normal is (nearly) perpendicular to p − q the sign is ill-conditioned (a knife edge whose
+    // faces nearly cancel): the winding number decides.
+    const double side = (p - best.q).dot (normal);
+    if (std::fabs (side) <= 1e-3 * d * normal.norm ())
+      return windingNumber (mesh_, p) > 0.5 ? -d : d;
+    return side >= 0 ? d : -d;
   }
 
 private:
+  TrianglePoint closest3 (const V &p, std::size_t t) const
+  {
+    const auto &tri = triangles_[t];
+    return closestOnTriangle (p, points_[std::size_t (tri[0])], points_[std::size_t (tri[1])], points_[std::size_t (tri[2])]);
+  }
+
+  /** Drops pairs of triangles on the same three vertices with opposite orientations (a fin folded flat by
+    * decimation) and triangles with a repeated corner: they enclose nothing and leave the winding number as it is,
+    * but a pair's edge normals cancel. */
+  void removeCancellingPairs ()
+  {
+    std::unordered_map<std::string, std::vector<std::size_t>> by_corners[2];  // by orientation parity
+    auto key = [] (std::array<vtkIdType, 3> t, int &parity) {
+      parity = 0;
+      for (int i = 0; i < 2; ++i)
+        for (int j = 0; j < 2 - i; ++j)
+          if (t[std::size_t (j)] > t[std::size_t (j + 1)])
+          {
+            std::swap (t[std::size_t (j)], t[std::size_t (j + 1)]);
+            parity ^= 1;
+          }
+      return std::to_string (t[0]) + "," + std::to_string (t[1]) + "," + std::to_string (t[2]);
+    };
+    for (std::size_t i = 0; i < triangles_.size (); ++i)
+    {
+      int parity = 0;
+      const std::string k = key (triangles_[i], parity);
+      by_corners[parity][k].push_back (i);
+    }
+    std::vector<bool> drop (triangles_.size (), false);
+    for (std::size_t i = 0; i < triangles_.size (); ++i)  // a repeated corner: no area, no solid angle
+      drop[i] = triangles_[i][0] == triangles_[i][1] || triangles_[i][1] == triangles_[i][2] || triangles_[i][0] == triangles_[i][2];
+    for (const auto &[k, even] : by_corners[0])
+    {
+      const auto odd = by_corners[1].find (k);
+      if (odd == by_corners[1].end ())
+        continue;
+      for (std::size_t i = 0; i < std::min (even.size (), odd->second.size ()); ++i)
+        drop[even[i]] = drop[odd->second[i]] = true;
+    }
+    std::vector<std::array<vtkIdType, 3>> kept;
+    for (std::size_t i = 0; i < triangles_.size (); ++i)
+      if (!drop[i])
+        kept.push_back (triangles_[i]);
+    triangles_.swap (kept);
+  }
+
+  /** Refuses what no sign can be given for: an open mesh, or neighbours that disagree on the orientation (an edge
+    * used more often in one direction than in the other). Edges of more than two triangles, vertices where separate
+    * sheets touch (a thin part decimated until two sides meet: the winding number is still 0 or 1 around them) and
+    * the corners and edges of zero-area triangles are kept and marked: the pseudo-normal is not defined there, so
+    * queries whose nearest point lies on them are signed by the winding number instead. */
+  void checkClosedManifold ()
+  {
+    std::unordered_map<std::uint64_t, int> directed;  // (a → b) uses
+    singular_vertex_.assign (points_.size (), false);
+    for (const auto &t : triangles_)
+    {
+      const V nrm = (points_[std::size_t (t[1])] - points_[std::size_t (t[0])]).cross (points_[std::size_t (t[2])] - points_[std::size_t (t[0])]);
+      if (!(nrm.norm () > 0))  // zero area: no normal of its own, so its corners and edges are signed by winding
+        for (int k = 0; k < 3; ++k)
+        {
+          singular_vertex_[std::size_t (t[k])] = true;
+          singular_edge_.insert (edgeKey (t[k], t[(k + 1) % 3]));
+        }
+      for (int k = 0; k < 3; ++k)
+        ++directed[(std::uint64_t (t[k]) << 32) | std::uint64_t (t[(k + 1) % 3])];
+    }
+    std::size_t open = 0, flipped = 0;
+    for (const auto &[key, uses] : directed)
+    {
+      const std::uint64_t a = key >> 32, b = key & 0xffffffffu;
+      const auto back = directed.find ((b << 32) | a);
+      const int reverse = back == directed.end () ? 0 : back->second;
+      if (reverse == 0 && uses == 1)
+        ++open;
+      else if (uses != reverse)
+        ++flipped;
+      else if (uses > 1)
+      {
+        singular_edge_.insert (edgeKey (vtkIdType (a), vtkIdType (b)));
+        singular_vertex_[a] = singular_vertex_[b] = true;
+      }
+    }
+    if (flipped)
+      throw std::runtime_error (name_ + ": not a phantom: the mesh is inconsistently oriented (" +
+                                std::to_string (flipped) + " edges used more often in one direction than the other)");
+    if (open)
+      throw std::runtime_error (name_ + ": not a phantom: the mesh is open (" + std::to_string (open) +
+                                " boundary edges); a phantom must be a closed surface");
+    std::vector<std::vector<std::size_t>> around (points_.size ());
+    for (std::size_t i = 0; i < triangles_.size (); ++i)
+      for (int k = 0; k < 3; ++k)
+        around[std::size_t (triangles_[i][k])].push_back (i);
+    for (std::size_t v = 0; v < around.size (); ++v)
+      if (!around[v].empty () && fanSize (vtkIdType (v), around[v]) != around[v].size ())
+        singular_vertex_[v] = true;
+  }
+
+  /** The triangles reached from the first one around vertex v across shared edges. */
+  std::size_t fanSize (vtkIdType v, const std::vector<std::size_t> &tris) const
+  {
+    std::vector<bool> seen (tris.size (), false);
+    std::vector<std::size_t> stack{0};
+    seen[0] = true;
+    std::size_t count = 1;
+    auto others = [&] (std::size_t t) {
+      std::array<vtkIdType, 2> o{};
+      int n = 0;
+      for (int k = 0; k < 3; ++k)
+        if (triangles_[t][k] != v)
+          o[std::size_t (n++ & 1)] = triangles_[t][k];
+      return o;
+    };
+    while (!stack.empty ())
+    {
+      const auto oa = others (tris[stack.back ()]);
+      stack.pop_back ();
+      for (std::size_t j = 0; j < tris.size (); ++j)
+      {
+        if (seen[j])
+          continue;
+        const auto ob = others (tris[j]);
+        if (ob[0] == oa[0] || ob[0] == oa[1] || ob[1] == oa[0] || ob[1] == oa[1])
+        {
+          seen[j] = true;
+          ++count;
+          stack.push_back (j);
+        }
+      }
+    }
+    return count;
+  }
+
+  /** A consistently oriented closed mesh encloses a signed volume: negative means inside out, so every triangle is
+    * flipped (the truth mesh too). */
+  void orientOutward ()
+  {
+    double volume = 0;
+    for (const auto &t : triangles_)
+      volume += points_[std::size_t (t[0])].dot (points_[std::size_t (t[1])].cross (points_[std::size_t (t[2])])) / 6.0;
+    if (volume < 0)
+      for (auto &t : triangles_)
+        std::swap (t[1], t[2]);
+    if (volume == 0)
+      throw std::runtime_error (name_ + ": not a phantom: the closed mesh encloses no volume");
+  }
+
+  void buildNormals ()
+  {
+    vertex_normal_.assign (points_.size (), V::Zero ());
+    for (const auto &t : triangles_)
+    {
+      const V &p0 = points_[std::size_t (t[0])], &p1 = points_[std::size_t (t[1])], &p2 = points_[std::size_t (t[2])];
+      const V unit = (p1 - p0).cross (p2 - p0).normalized ();
+      face_normal_.push_back (unit);
+      for (int k = 0; k < 3; ++k)
+      {
+        const V e1 = points_[std::size_t (t[(k + 1) % 3])] - points_[std::size_t (t[k])],
+                e2 = points_[std::size_t (t[(k + 2) % 3])] - points_[std::size_t (t[k])];
+        const double angle = std::atan2 (e1.cross (e2).norm (), e1.dot (e2));
+        vertex_normal_[std::size_t (t[k])] += angle * unit;
+        // emplace, not operator[]: an Eigen vector's default constructor leaves it uninitialised.
+        edge_normal_.emplace (edgeKey (t[k], t[(k + 1) % 3]), V::Zero ()).first->second += unit;
+      }
+    }
+    // Genus of the closed pieces by Euler's formula: Σ gᵢ = (2·pieces − (V − E + F)) / 2.
+    detail::UnionFind pieces (points_.size ());
+    for (const auto &t : triangles_)
+    {
+      pieces.unite (std::size_t (t[0]), std::size_t (t[1]));
+      pieces.unite (std::size_t (t[0]), std::size_t (t[2]));
+    }
+    long count = 0;
+    for (std::size_t v = 0; v < points_.size (); ++v)
+      count += pieces.find (v) == v;
+    const long chi = long (points_.size ()) - long (edge_normal_.size ()) + long (triangles_.size ());
+    genus_ = int ((2 * count - chi) / 2);
+  }
+
+  /** The signs near the sharpest features (the points a wrong feature choice gets wrong) and a few grid cells
+    * beyond them (what sdf() answers far away) against the generalised winding number: a disagreement is an error
+    * naming the mesh, not a silently wrong sweep. Every feature of a mesh of a few thousand triangles; the sharpest
+    * within ~5·10⁷ solid angles (about a second) of a large one. */
+  void selfTest () const
+  {
+    // (sharpness, point, outward direction): 1 − cos of an edge's dihedral angle; for a vertex, 1 − |Σ αᵢnᵢ| / Σ αᵢ.
+    std::vector<std::tuple<double, V, V>> features;
+    std::vector<double> angle_sum (points_.size (), 0.0);
+    for (const auto &t : triangles_)
+      for (int k = 0; k < 3; ++k)
+      {
+        const V e1 = points_[std::size_t (t[(k + 1) % 3])] - points_[std::size_t (t[k])],
+                e2 = points_[std::size_t (t[(k + 2) % 3])] - points_[std::size_t (t[k])];
+        angle_sum[std::size_t (t[k])] += std::atan2 (e1.cross (e2).norm (), e1.dot (e2));
+      }
+    for (std::size_t v = 0; v < points_.size (); ++v)
+      if (angle_sum[v] > 0)
+        features.emplace_back (1.0 - vertex_normal_[v].norm () / angle_sum[v], points_[v], vertex_normal_[v]);
+    for (const auto &t : triangles_)
+      for (int k = 0; k < 3; ++k)
+      {
+        const auto a = t[k], b = t[(k + 1) % 3];
+        if (a < b)
+        {
+          const V &n = edge_normal_.at (edgeKey (a, b));
+          features.emplace_back (2.0 - 0.5 * n.squaredNorm (), 0.5 * (points_[std::size_t (a)] + points_[std::size_t (b)]), n);
+        }
+      }
+    std::stable_sort (features.begin (), features.end (),
+                      [] (const auto &x, const auto &y) { return std::get<0> (x) > std::get<0> (y); });
+    const std::size_t budget = std::max<std::size_t> (400, std::size_t (5e7) / std::max<std::size_t> (1, triangles_.size ()));
+    std::size_t wrong = 0, tested = 0;
+    V first = V::Zero ();
+    for (std::size_t f = 0; f < features.size () && tested < budget; ++f)
+    {
+      const V &q = std::get<1> (features[f]);
+      const V u = std::get<2> (features[f]).normalized ();
+      // Out along the feature's normal (near: exact; 1.5 and 4 cells: the coarse grid), and a little in.
+      for (const double step : {0.15, 0.5, 1.5, 4.0, -0.15, -0.4})
+      {
+        const V p = q + step * h_ * u;
+        const double d = sdf (p);
+        if (std::fabs (d) < 0.1 * h_)
+          continue;  // within a tenth of a cell (a few hundredths of a mm): a fold of a decimated mesh, not a tip
+        ++tested;
+        if ((windingNumber (mesh_, p) > 0.5) != (d < 0) && wrong++ == 0)
+          first = p;
+      }
+    }
+    if (wrong)
+    {
+      char buf[200];
+      std::snprintf (buf, sizeof buf, "%zu of %zu points near its sharpest edges and tips (the first at %.4g, %.4g, %.4g)",
+                     wrong, tested, first.x (), first.y (), first.z ());
+      throw std::runtime_error (name_ + ": not a phantom: its signed distance disagrees with the winding number at " +
+                                buf + "; is the mesh self-intersecting?");
+    }
+  }
+
   static std::uint64_t edgeKey (vtkIdType a, vtkIdType b)
   {
     return (std::uint64_t (std::min (a, b)) << 32) | std::uint64_t (std::max (a, b));
@@ -274,11 +541,15 @@ private:
   V lo_, hi_, origin_;
   double h_ = 1;
   int n_[3];
+  int genus_ = 0;
   std::vector<float> grid_;
   std::vector<V> points_;
   std::vector<std::array<vtkIdType, 3>> triangles_;
+  TriangleMesh mesh_;  ///< the same triangles, outward, for the truth file and the winding number
   std::vector<V> face_normal_, vertex_normal_;
   std::unordered_map<std::uint64_t, V> edge_normal_;
+  std::unordered_set<std::uint64_t> singular_edge_;  ///< edges of more than two triangles
+  std::vector<bool> singular_vertex_;                ///< their ends, and vertices where separate sheets touch
   vtkSmartPointer<vtkPolyData> tris_;
   vtkSmartPointer<vtkStaticCellLocator> locator_;
   vtkSmartPointer<vtkGenericCell> cell_;  ///< the locator's scratch cell (the simulator queries from one thread)
@@ -434,13 +705,14 @@ Phantom::fromMeshFile (const std::string &path)
   tri->SetInputData (read);
   auto clean = vtkSmartPointer<vtkCleanPolyData>::New ();
   clean->SetInputConnection (tri->GetOutputPort ());
-  auto normals = vtkSmartPointer<vtkPolyDataNormals>::New ();
-  normals->SetInputConnection (clean->GetOutputPort ());
-  normals->ConsistencyOn ();
-  normals->AutoOrientNormalsOn ();
-  normals->SplittingOff ();
-  normals->Update ();
-  vtkSmartPointer<vtkPolyData> poly = normals->GetOutput ();
+  // Coincident points merged (an STL repeats them per triangle); the orientation is the file's, checked, not repaired.
+  clean->PointMergingOn ();
+  clean->SetTolerance (0.0);
+  clean->ConvertLinesToPointsOff ();
+  clean->ConvertPolysToLinesOff ();
+  clean->ConvertStripsToPolysOff ();
+  clean->Update ();
+  vtkSmartPointer<vtkPolyData> poly = clean->GetOutput ();
   if (poly->GetNumberOfPolys () == 0)
     throw std::runtime_error (path + ": the mesh has no triangles (unreadable or empty)");
   return std::make_shared<MeshPhantom> (path, poly);

@@ -11,6 +11,9 @@
 #include <pcl_neural_sdf/io/png_sequence.h>
 #include <pcl_neural_sdf/io/tracked_sequence.h>
 #include <pcl_neural_sdf/meshing/iso_surface.h>
+#include <pcl_neural_sdf/evaluation/surface_distance.h>
+#include <pcl_neural_sdf/mesh/triangle_mesh.h>
+#include <pcl_neural_sdf/mesh/winding_number.h>
 #include <pcl_neural_sdf/simulation/sweep_simulator.h>
 
 #include <gtest/gtest.h>
@@ -18,6 +21,11 @@
 #include <pcl/conversions.h>
 #include <pcl/io/vtk_lib_io.h>
 #include <Eigen/Geometry>
+
+#include <vtkPolyData.h>
+#include <vtkQuadricDecimation.h>
+#include <vtkSmartPointer.h>
+#include <vtkTriangleFilter.h>
 
 #include <cctype>
 #include <limits>
@@ -62,6 +70,154 @@ boxSurfaceDistance (const Eigen::Vector3d &p, const Eigen::Vector3d &half)
 {
   const Eigen::Vector3d q = p.cwiseAbs () - half;
   return q.maxCoeff () > 0 ? q.cwiseMax (0.0).norm () : -q.maxCoeff ();
+}
+/** A mesh of `v` and triangles `f` (their orientation as given). */
+pcl::PolygonMesh
+meshOf (const std::vector<Eigen::Vector3d> &v, const std::vector<std::array<int, 3>> &f)
+{
+  pcl::PointCloud<pcl::PointXYZ> c;
+  for (const auto &p : v)
+    c.push_back (pcl::PointXYZ (float (p.x ()), float (p.y ()), float (p.z ())));
+  pcl::PolygonMesh m;
+  pcl::toPCLPointCloud2 (c, m.cloud);
+  for (const auto &t : f)
+  {
+    pcl::Vertices tri;
+    tri.vertices = {t[0], t[1], t[2]};
+    m.polygons.push_back (tri);
+  }
+  return m;
+}
+
+/** A regular-ish tetrahedron with 20 mm edges along the axes: four sharp tips. */
+pcl::PolygonMesh
+tetrahedron ()
+{
+  return meshOf ({{0, 0, 0}, {20, 0, 0}, {0, 20, 0}, {0, 0, 20}}, {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}});
+}
+
+/** A thin spike: a cone of base radius `r` and height `h` on 12 segments, closed by its base. */
+pcl::PolygonMesh
+spike (double r, double h)
+{
+  std::vector<Eigen::Vector3d> v{{0, 0, 0}, {0, 0, h}};
+  std::vector<std::array<int, 3>> f;
+  const int n = 12;
+  for (int i = 0; i < n; ++i)
+    v.emplace_back (r * std::cos (2 * M_PI * i / n), r * std::sin (2 * M_PI * i / n), 0);
+  for (int i = 0; i < n; ++i)
+  {
+    const int a = 2 + i, b = 2 + (i + 1) % n;
+    f.push_back ({a, b, 1});
+    f.push_back ({0, b, a});
+  }
+  return meshOf (v, f);
+}
+
+/** A five-armed star of thin prisms: the star polygon (arms 20 mm long, 2.5 mm from the centre at their roots)
+  * extruded 3 mm. */
+pcl::PolygonMesh
+star ()
+{
+  std::vector<Eigen::Vector3d> v{{0, 0, 0}, {0, 0, 3}};
+  std::vector<std::array<int, 3>> f;
+  const int n = 10;
+  for (int z = 0; z < 2; ++z)
+    for (int i = 0; i < n; ++i)
+    {
+      const double r = i % 2 ? 2.5 : 20.0, a = 2 * M_PI * i / n;
+      v.emplace_back (r * std::cos (a), r * std::sin (a), 3.0 * z);
+    }
+  for (int i = 0; i < n; ++i)
+  {
+    const int b0 = 2 + i, b1 = 2 + (i + 1) % n, t0 = b0 + n, t1 = b1 + n;
+    f.push_back ({0, b1, b0});
+    f.push_back ({1, t0, t1});
+    f.push_back ({b0, b1, t1});
+    f.push_back ({b0, t1, t0});
+  }
+  return meshOf (v, f);
+}
+
+/** A built-in phantom's surface decimated by VTK's quadric decimation to about `triangles` triangles: a coarse mesh
+  * with sharp creases and thin parts, as anatomical meshes of a few hundred triangles are. */
+pcl::PolygonMesh
+decimated (const std::string &name, std::size_t triangles)
+{
+  const pcl::PolygonMesh fine = Phantom::builtIn (name)->groundTruthMesh (0.5);
+  vtkSmartPointer<vtkPolyData> poly;
+  pcl::io::mesh2vtk (fine, poly);
+  auto dec = vtkSmartPointer<vtkQuadricDecimation>::New ();
+  dec->SetInputData (poly);
+  dec->SetTargetReduction (1.0 - double (triangles) / double (fine.polygons.size ()));
+  dec->VolumePreservationOn ();
+  dec->Update ();
+  pcl::PolygonMesh out;
+  pcl::io::vtk2mesh (dec->GetOutput (), out);
+  return out;
+}
+
+struct MaskAgreement
+{
+  std::size_t pixels = 0, disagree = 0;
+  double worst_mm = 0;  ///< the largest distance to the surface of a disagreeing pixel
+};
+
+/** Every pixel of a corruption-free, noise-free sweep over `mesh` (as a mesh phantom) within the phantom's box
+  * (plus 2 mm, where the simulator cuts) against the mesh's winding number: inside ⇔ w > 0.5. */
+MaskAgreement
+masksAgainstWindingNumber (const pcl::PolygonMesh &mesh, const std::string &name, double pixel_mm)
+{
+  const std::string ply = tempPath (name + ".ply");
+  EXPECT_EQ (pcl::io::savePolygonFilePLY (ply, mesh, true), true);
+  const auto phantom = Phantom::fromMeshFile (ply);
+  std::remove (ply.c_str ());
+  SweepSettings s;
+  s.pixel_spacing_mm = pixel_mm;
+  s.frame_spacing_mm = 1.0;
+  s.corruption = SweepCorruption::preset ("none");
+  const SimulatedSweep sw = simulateSweep (*phantom, s);
+  const TriangleMesh truth = TriangleMesh::fromPolygonMesh (sw.ground_truth);
+  const Eigen::Vector3d lo = phantom->boxMin () + s.phantom_offset_mm - Eigen::Vector3d::Constant (2.0),
+                        hi = phantom->boxMax () + s.phantom_offset_mm + Eigen::Vector3d::Constant (2.0);
+  MaskAgreement a;
+  std::vector<Eigen::Vector3d> wrong;
+  const int W = sw.sequence.width, H = sw.sequence.height;
+  // A pixel in every `stride` (about 300 000 winding numbers a mesh): an extruded tip covers hundreds of pixels.
+  std::size_t in_box = 0;
+  for (std::size_t f = 0; f < sw.sequence.frames.size (); ++f)
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x)
+      {
+        const Eigen::Vector3d p = imageToFrame (sw.probe_to_tracker_true[f] * sw.image_to_probe_true, Eigen::Vector2d (x, y));
+        in_box += (p.array () >= lo.array ()).all () && (p.array () <= hi.array ()).all ();
+      }
+  const std::size_t stride = std::max<std::size_t> (1, in_box / 300000);
+  std::size_t seen = 0;
+  for (std::size_t f = 0; f < sw.sequence.frames.size (); ++f)
+  {
+    const Eigen::Matrix4d image_to_tracker = sw.probe_to_tracker_true[f] * sw.image_to_probe_true;
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x)
+      {
+        const Eigen::Vector3d p = imageToFrame (image_to_tracker, Eigen::Vector2d (x, y));
+        if ((p.array () < lo.array ()).any () || (p.array () > hi.array ()).any () || seen++ % stride)
+          continue;
+        ++a.pixels;
+        const bool mask = sw.sequence.frames[f].pixels[std::size_t (y) * W + x] != 0;
+        if (mask != (windingNumber (truth, p) > 0.5))
+          wrong.push_back (p);
+      }
+  }
+  a.disagree = wrong.size ();
+  if (!wrong.empty ())
+  {
+    PointMatrix m (Eigen::Index (wrong.size ()), 3);
+    for (std::size_t i = 0; i < wrong.size (); ++i)
+      m.row (Eigen::Index (i)) = wrong[i].transpose ().cast<PointMatrix::Scalar> ();
+    a.worst_mm = PointToSurfaceDistance (sw.ground_truth).distances (m).maxCoeff ();
+  }
+  return a;
 }
 } // namespace
 
@@ -200,3 +356,110 @@ TEST (Phantom, TheLargeAndThinOnesAreLargeAndThin)
     }
   }
 }
+
+TEST (MeshPhantom, EveryMaskPixelAgreesWithTheWindingNumberOnSharpAndThinMeshes)
+{
+  // Sharp tips and edges, thin parts, and coarse decimated anatomy (a few hundred triangles): a sign taken from the
+  // wrong feature's normal extrudes the tips into the masks (up to 15 mm on a coarse cervical vertebra).
+  // Two tetrahedra touching at a tip: a vertex where two sheets meet, which has no pseudo-normal.
+  const pcl::PolygonMesh pinched = meshOf ({{0, 0, 0}, {10, 0, 0}, {0, 10, 0}, {0, 0, 10}, {-10, 0, 0}, {0, -10, 0}, {0, 0, -10}},
+                                           {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}, {0, 4, 5}, {0, 6, 4}, {0, 5, 6}, {4, 6, 5}});
+  std::vector<std::pair<std::string, pcl::PolygonMesh>> meshes{
+      {"tetrahedron", tetrahedron ()},  {"cube", boxMesh (Eigen::Vector3d (10, 10, 10))},
+      {"spike", spike (1.5, 30.0)},      {"star", star ()}, {"pinched", pinched},
+      {"vertebra_120", decimated ("vertebra", 120)}, {"vertebra_300", decimated ("vertebra", 300)},
+      {"atlas_500", decimated ("atlas", 500)},       {"torus_300", decimated ("torus", 300)},
+      {"carotid_300", decimated ("carotid", 300)},   {"sacrum_300", decimated ("sacrum", 300)}};
+  // A vertebra decimated to 104 triangles whose spinous process folded onto itself (three edges of four
+  // triangles): the old sign, taken after VTK's normal "repair", put 21 % of these pixels on the wrong side, up to
+  // 19 mm from the surface.
+  pcl::PolygonMesh folded;
+  const std::string here = std::string (__FILE__).substr (0, std::string (__FILE__).rfind ('/'));
+  ASSERT_GE (pcl::io::loadPolygonFilePLY (here + "/data/vertebra_decimated_120.ply", folded), 0);
+  meshes.emplace_back ("vertebra_decimated_120.ply", folded);
+  const double pixel = 0.25;
+  std::size_t non_manifold = 0;
+  for (const auto &[name, mesh] : meshes)
+  {
+    SCOPED_TRACE (name);
+    const MeshTopology t = computeMeshTopology (mesh);
+    non_manifold += t.non_manifold_edges + t.non_manifold_vertices + t.degenerate_faces;
+    const MaskAgreement a = masksAgainstWindingNumber (mesh, name, pixel);
+    EXPECT_GT (a.pixels, 10000u);
+    // Only pixels on the surface to rounding may disagree: none farther than a hundredth of a pixel, at most 1 in 10⁴.
+    EXPECT_LE (a.disagree, a.pixels / 10000) << a.disagree << " of " << a.pixels;
+    EXPECT_LE (a.worst_mm, 0.01 * pixel) << a.disagree << " disagreeing pixels";
+  }
+  // The coarse decimations touch themselves (edges of four triangles, pinched vertices) or have zero-area
+  // triangles, as coarse anatomical meshes do: the case that extruded the tips.
+  EXPECT_GT (non_manifold, 0u);
+}
+
+TEST (MeshPhantom, OpenNonManifoldAndInconsistentMeshesAreRefusedNamingTheFile)
+{
+  auto refusal = [] (const pcl::PolygonMesh &m, const std::string &name) {
+    const std::string ply = tempPath (name);
+    EXPECT_EQ (pcl::io::savePolygonFilePLY (ply, m, true), true);
+    std::string what;
+    try
+    {
+      Phantom::fromMeshFile (ply);
+    }
+    catch (const std::runtime_error &e)
+    {
+      what = e.what ();
+    }
+    std::remove (ply.c_str ());
+    EXPECT_EQ (what.rfind (ply + ": not a phantom: ", 0), 0u) << what;
+    return what;
+  };
+  pcl::PolygonMesh open = boxMesh (Eigen::Vector3d (5, 5, 5));
+  open.polygons.pop_back ();
+  EXPECT_NE (refusal (open, "open.ply").find ("open"), std::string::npos);
+  pcl::PolygonMesh flipped = boxMesh (Eigen::Vector3d (5, 5, 5));
+  std::swap (flipped.polygons[3].vertices[1], flipped.polygons[3].vertices[2]);
+  EXPECT_NE (refusal (flipped, "flipped.ply").find ("inconsistently oriented"), std::string::npos);
+  // A fin: a third triangle on one of a tetrahedron's edges (open, and that edge used twice one way).
+  {
+    std::vector<Eigen::Vector3d> v{{0, 0, 0}, {20, 0, 0}, {0, 20, 0}, {0, 0, 20}, {10, -10, -10}};
+    const pcl::PolygonMesh fin = meshOf (v, {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}, {0, 1, 4}});
+    refusal (fin, "fin.ply");
+  }
+  // Two cubes overlapping: no local defect, but the winding number is 2 where they overlap and the signed distance
+  // cannot say so: the self-test on load finds it.
+  {
+    pcl::PolygonMesh a = boxMesh (Eigen::Vector3d (5, 5, 5)), b = boxMesh (Eigen::Vector3d (5, 5, 5));
+    pcl::PointCloud<pcl::PointXYZ> va, vb;
+    pcl::fromPCLPointCloud2 (a.cloud, va);
+    pcl::fromPCLPointCloud2 (b.cloud, vb);
+    for (auto &p : vb)
+      p.x += 3.f, p.y += 2.f, p.z += 1.f;
+    for (const auto &p : vb)
+      va.push_back (p);
+    for (auto t : b.polygons)
+    {
+      for (auto &i : t.vertices)
+        i += 8;
+      a.polygons.push_back (t);
+    }
+    pcl::toPCLPointCloud2 (va, a.cloud);
+    EXPECT_NE (refusal (a, "overlap.ply").find ("winding number"), std::string::npos);
+  }
+  // Inside out as a whole: accepted, turned outward (the truth mesh too).
+  pcl::PolygonMesh inverted = tetrahedron ();
+  for (auto &t : inverted.polygons)
+    std::swap (t.vertices[1], t.vertices[2]);
+  const std::string ply = tempPath ("inverted.ply");
+  ASSERT_EQ (pcl::io::savePolygonFilePLY (ply, inverted, true), true);
+  const auto ph = Phantom::fromMeshFile (ply);
+  std::remove (ply.c_str ());
+  EXPECT_LT (ph->sdf (Eigen::Vector3d (2, 2, 2)), 0);
+  EXPECT_GT (ph->sdf (Eigen::Vector3d (-2, -2, -2)), 0);
+  EXPECT_GT (computeMeshTopology (ph->groundTruthMesh ()).volume, 0);
+  // The genus is the mesh's: a decimated torus has genus 1.
+  const std::string torus = tempPath ("torus_genus.ply");
+  ASSERT_EQ (pcl::io::savePolygonFilePLY (torus, decimated ("torus", 300), true), true);
+  EXPECT_EQ (Phantom::fromMeshFile (torus)->expectedGenus (), 1);
+  std::remove (torus.c_str ());
+}
+

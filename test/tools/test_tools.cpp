@@ -468,6 +468,23 @@ const std::string kCalibrate = PCL_US_CALIBRATE_TOOL;
 const std::string kPlus = PNS_SHARED_DATA;
 } // namespace
 
+TEST (FreehandTools, RealBModeSequenceIsRefusedAndReadWithAThreshold)
+{
+  const std::string mha = kPlus + "/SpinePhantomFreehand.igs.mha",
+                    cfg = kPlus + "/PlusDeviceSet_SpinePhantomFreehandReconstructionOnly.xml";
+  if (!exists (mha))
+    GTEST_SKIP () << "no ../shared/data/plus";
+  const std::string out = dir () + "spine.ply";
+  const std::string args = mha + " -config " + cfg + " -frame reference " + out;
+  // Read as a mask it would be the box of the imaged volume: refused, naming the file and its grey levels.
+  expectCleanFailure (runTool (args, kReconstruct), "grey levels", out);
+  expectCleanFailure (runTool (args + " -method iso", kReconstruct), "-threshold T", out);
+  // Told which pixels are the object, it runs (bright echoes: not a segmentation, but what the user asked for).
+  const auto r = runTool (args + " -method iso -threshold 200 -grid 1", kReconstruct);
+  EXPECT_EQ (r.rc, 0) << r.err;
+  EXPECT_TRUE (exists (out));
+}
+
 TEST (CalibrationTool, NWireOnRealFcalDataWritesAPlusConfig)
 {
   const std::string results = kPlus + "/FreehandCalibration3NWires_fCal2.0.results.xml",

@@ -20,6 +20,9 @@ struct MaskSequenceOptions
   std::vector<int> clip;    ///< x0, y0, w, h: only pixels in this rectangle; empty: the whole image
   std::vector<double> fan;  ///< apex x, y, r_min, r_max (pixels), a_min, a_max (degrees from +y); empty: none
   std::vector<int> labels;  ///< mask values that are the object; empty: any non-zero value
+  /** Pixels >= this are the object (1–255; 0 = off): for masks saved as soft probabilities or intensities. The
+    * risk: on a B-mode image a threshold selects bright tissue and speckle, not an organ (docs/method.md). */
+  int threshold = 0;
   /** Savitzky–Golay smoothing of the poses Eq. 1 uses (smoothTrackedPoses), over this many valid frames each side;
     * 0 = off (the poses as tracked), -1 (the default) = the windows leave-one-out cross-validation picks per
     * sequence, one for the translation and one for the rotation (choosePoseSmoothing; docs/method.md, "Tracking
@@ -46,7 +49,9 @@ struct MaskSequence
 std::string describeMaskSequence (const MaskSequence &sequence);
 
 /** The mapper of `sequence` per `options`: Image→Probe from options.config_file, else from the first frame's
-  * ImageToProbe field; checked to be rotation × pixel scales. Throws std::runtime_error naming the file. */
+  * ImageToProbe field; checked to be rotation × pixel scales. Throws std::runtime_error naming the file, also when
+  * the frames hold more than kMaxMaskGreyLevels grey levels and neither labels nor a threshold says which pixels are
+  * the object (an intensity image read as a mask would give the box of the imaged volume). */
 MaskSequence makeMaskSequence (TrackedSequence sequence, const std::string &source, const MaskSequenceOptions &options);
 
 /** readTrackedSequence (path), then makeMaskSequence. Throws std::runtime_error naming the file. */

@@ -57,6 +57,10 @@ public:
   /** Pixel values that count as the object; empty = any non-zero value. */
   void setLabels (const std::vector<int> &labels) { labels_ = labels; }
   const std::vector<int> &getLabels () const { return labels_; }
+  /** Pixels with a value >= `t` count as the object (a soft or intensity mask); 0 = off (labels, else non-zero).
+    * Takes precedence over the labels. */
+  void setThreshold (int t) { threshold_ = t < 0 ? 0 : t; }
+  int getThreshold () const { return threshold_; }
 
   /** Throws std::runtime_error on a non-rigid ImageToProbe. */
   pcl::PointCloud<pcl::PointXYZ>::Ptr compute (const TrackedSequence &seq, Stats *stats = nullptr) const;
@@ -76,6 +80,15 @@ private:
   std::vector<int> clip_{0, 0, 0, 0};
   std::vector<double> fan_{0, 0, 0, 0, 0, 0};
   std::vector<int> labels_;
+  int threshold_ = 0;
 };
+
+/** The number of distinct pixel values over the sequence's frames (1–256; 0 without pixels). A binary mask has 2,
+  * a label map a few, an intensity (B-mode) image or a soft probability map many. */
+int countGreyLevels (const TrackedSequence &seq);
+
+/** More distinct values than this and a sequence read without -labels or -threshold is taken for an intensity
+  * image, not a mask (makeMaskSequence refuses it). */
+constexpr int kMaxMaskGreyLevels = 16;
 
 } // namespace pcl_neural_sdf

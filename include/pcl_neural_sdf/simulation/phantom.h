@@ -28,14 +28,16 @@ public:
     * phantoms; a mesh phantom's own triangles (`voxel` unused). */
   virtual pcl::PolygonMesh groundTruthMesh (double voxel = 0.25) const;
 
-  /** Built-ins: sphere, ellipsoid, torus, vertebra, carotid, hip, and for issue 15 atlas (genus 3, 3 mm arches),
-    * sacrum (127 mm, genus 8), scapula (133 mm, a 2 mm blade). Throws std::invalid_argument on another name. */
+  /** Built-ins: sphere, ellipsoid, torus, vertebra, carotid, hip, atlas (genus 3, thin arches), sacrum (127 mm,
+    * genus 8), scapula (133 mm, a 2 mm blade). Throws std::invalid_argument on another name. */
   static std::shared_ptr<Phantom> builtIn (const std::string &name);
   static std::vector<std::string> builtInNames ();
   /** A closed triangle mesh file (.stl, .ply, .obj, .vtk) as a phantom, exactly: distance to the nearest triangle,
-    * sign by the angle-weighted pseudo-normal (right for thin plates and sharp edges of a closed, consistently
-    * oriented mesh); its truth mesh is the file's triangles. Throws std::runtime_error naming the file when it cannot
-    * be read or is empty. */
+    * sign by the angle-weighted pseudo-normal of its nearest face, edge or vertex (right for thin plates, sharp edges
+    * and tips of a closed, consistently oriented mesh); its truth mesh is the file's triangles (turned outward when
+    * the file's are inside out); its genus is the mesh's. On load the sign is checked against the generalised
+    * winding number near the mesh's sharpest features. Throws std::runtime_error naming the file when it cannot be
+    * read, is empty, open, non-manifold, inconsistently oriented, has a zero-area triangle, or fails that check. */
   static std::shared_ptr<Phantom> fromMeshFile (const std::string &path);
 };
 } // namespace pcl_neural_sdf
