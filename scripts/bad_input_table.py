@@ -187,6 +187,12 @@ def main():
     case("odd frames moved 10 m (reconstruction)", [rec, jumpy, "-config", cfg, out, "-method", "iso"], "more than any ultrasound sweep")
     case("odd frames moved 10 m (self-calibration)", [tool("pcl_us_calibrate"), "-mode", "self", jumpy, "-config", cfg],
          "continuous sweep")
+    # An intensity image read as a mask: 16 x 16 frames of 256 grey levels (a B-mode recording), guarded output.
+    ramp = bytes(range(256))
+    bmode = mha("bmode.mha", b"16 16 2", ramp * 2, fields=b"Seq_Frame0000_ProbeToTrackerTransform = " + eye.encode() +
+                b"\nSeq_Frame0001_ProbeToTrackerTransform = " + eye.encode() + b"\n")
+    case("a B-mode (intensity) sequence as masks", [rec, bmode, "-config", cfg, kept, "-method", "iso"], "grey levels", guard=kept)
+    case("-threshold 300", [rec, seq, "-config", cfg, out, "-threshold", "300"], "-threshold")
     # Outputs.
     side = write("side.pcd", "keep me")
     case("failed run keeps -save_cloud", [rec, write("bad.xyz", "0 0 nan\n"), kept, "-save_cloud", side], ":", guard=side)

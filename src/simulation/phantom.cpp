@@ -577,7 +577,7 @@ Phantom::groundTruthMesh (double voxel) const
 std::vector<std::string>
 Phantom::builtInNames ()
 {
-  return {"sphere", "ellipsoid", "torus", "vertebra", "carotid", "hip", "atlas", "sacrum", "scapula"};
+  return {"sphere", "ellipsoid", "torus", "vertebra", "carotid", "hip", "atlas", "atlas_thin", "sacrum", "scapula"};
 }
 
 std::shared_ptr<Phantom>
@@ -641,7 +641,7 @@ Phantom::builtIn (const std::string &name)
     return std::make_shared<AnalyticPhantom> (
         name,
         [] (const V &p) {
-          // The first cervical vertebra, genus 3 with 3 mm arches (issue 15 item 5): a ring around the canal (the
+          // The first cervical vertebra, genus 3 with 3 mm arches: a ring around the canal (the
           // anterior arch deep, the posterior one towards the probe; wall 3 mm radially, 8 mm along the spine), two
           // lateral masses, two transverse processes each a ring around its foramen (7 mm across, wall 4 mm).
           const double ring = ringX (p, V::Zero (), 15.0, 1.5, 4.0, 0.5);
@@ -652,6 +652,21 @@ Phantom::builtIn (const std::string &name)
           return smoothUnion (smoothUnion (smoothUnion (ring, mass, 1.5), transverse, 1.5), tubercle, 1.0);
         },
         V (-8, -34.5, -16.5), V (8, 34.5, 19), 3);
+  if (name == "atlas_thin")
+    return std::make_shared<AnalyticPhantom> (
+        name,
+        [] (const V &p) {
+          // The atlas with thin arches, as a real C1's are: the ring around the canal 1.6 mm thick radially (8 mm along
+          // the spine), the transverse rings 2 mm thick around their 7 mm foramina. Genus 3; the arches are 3 to 4
+          // voxels of a 0.5 mm grid, where a closing or a blur can cut or fill them.
+          const double ring = ringX (p, V::Zero (), 15.0, 0.8, 4.0, 0.4);
+          const V m (p.x (), std::fabs (p.y ()), p.z ());
+          const double mass = roundedBox (m - V (0, 16, 0), V (8, 5, 9), 2.0);
+          const double transverse = ringX (m, V (0, 26, 2), 4.5, 1.0, 3.0, 0.4);
+          const double tubercle = roundedBox (p - V (0, 0, 17), V (3, 3, 2), 1.0);
+          return smoothUnion (smoothUnion (smoothUnion (ring, mass, 1.5), transverse, 1.5), tubercle, 1.0);
+        },
+        V (-8, -31.5, -15.8), V (8, 31.5, 19), 3);
   if (name == "sacrum")
     return std::make_shared<AnalyticPhantom> (
         name,
@@ -694,7 +709,7 @@ Phantom::builtIn (const std::string &name)
         },
         V (-64, -39, -17.5), V (69, 47, 7.5), 0);
   throw std::invalid_argument ("unknown phantom '" + name +
-                               "' (built-in: sphere, ellipsoid, torus, vertebra, carotid, hip, atlas, sacrum, scapula; or a mesh file)");
+                               "' (built-in: sphere, ellipsoid, torus, vertebra, carotid, hip, atlas, atlas_thin, sacrum, scapula; or a mesh file)");
 }
 
 std::shared_ptr<Phantom>

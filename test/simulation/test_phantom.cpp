@@ -340,7 +340,7 @@ TEST (Phantom, TheLargeAndThinOnesAreLargeAndThin)
   // The new ones' distances (bent, tapered, max-combined) are divided down to stay 1-Lipschitz, so a conservative
   // bound: |sdf(p) - sdf(q)| <= |p - q| on random pairs. (Not the ellipsoid's: Quilez's approximation is not a bound.)
   std::mt19937 rng (3);
-  for (const std::string name : {"atlas", "sacrum", "scapula"})
+  for (const std::string name : {"atlas", "atlas_thin", "sacrum", "scapula"})
   {
     const auto ph = Phantom::builtIn (name);
     std::uniform_real_distribution<double> u (0, 1);

@@ -28,7 +28,7 @@ public:
     * phantoms; a mesh phantom's own triangles (`voxel` unused). */
   virtual pcl::PolygonMesh groundTruthMesh (double voxel = 0.25) const;
 
-  /** Built-ins: sphere, ellipsoid, torus, vertebra, carotid, hip, atlas (genus 3, thin arches), sacrum (127 mm,
+  /** Built-ins: sphere, ellipsoid, torus, vertebra, carotid, hip, atlas (genus 3, 3 mm arches), atlas_thin (the same with 1.6–2 mm arches), sacrum (127 mm,
     * genus 8), scapula (133 mm, a 2 mm blade). Throws std::invalid_argument on another name. */
   static std::shared_ptr<Phantom> builtIn (const std::string &name);
   static std::vector<std::string> builtInNames ();
