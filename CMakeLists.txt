@@ -43,6 +43,7 @@ add_library(pcl_neural_sdf SHARED
   src/io/file_read.cpp
   src/io/printable.cpp
   src/io/mesh_file_check.cpp
+  src/io/ply_file.cpp
   src/io/mesh_io.cpp
   src/io/legacy_vtk_mesh.cpp
   src/io/poly_data_file.cpp

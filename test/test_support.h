@@ -17,6 +17,7 @@
 #include <cmath>
 #include <functional>
 #include <string>
+#include <vector>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -56,6 +57,24 @@ tinyOptions ()
   o.resolution = 24;
   o.threads = 1;
   return o;
+}
+
+/** A mesh of the vertices `v` and the triangles `f` (their orientation as given). */
+inline pcl::PolygonMesh
+meshOf (const std::vector<Eigen::Vector3d> &v, const std::vector<std::array<int, 3>> &f)
+{
+  pcl::PointCloud<pcl::PointXYZ> c;
+  for (const auto &p : v)
+    c.push_back (pcl::PointXYZ (float (p.x ()), float (p.y ()), float (p.z ())));
+  pcl::PolygonMesh m;
+  pcl::toPCLPointCloud2 (c, m.cloud);
+  for (const auto &t : f)
+  {
+    pcl::Vertices tri;
+    tri.vertices = {t[0], t[1], t[2]};
+    m.polygons.push_back (tri);
+  }
+  return m;
 }
 
 using Sdf = std::function<double (const Eigen::Vector3d &)>;

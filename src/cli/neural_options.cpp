@@ -37,6 +37,7 @@ neuralTable ()
         .number ("-grid_sweep_blur", &O::grid_sweep_blur, "grid field: the warm start's blur along a sequence's sweep (its frames' common normal), times -grid_blur (1 = the same as across)", 1, 10, "grid_sweep_blur", P)
         .number ("-grid_close", &O::grid_close, "grid field: closing radius of the warm start's occupancy, point spacings (0 = off)", 0, 50, "grid_close", P)
         .number ("-grid_close_min", &O::grid_close_min, "grid field: a smaller closing, used when its warm start has the same pieces and genus as -grid_close's (negative = off)", -1, 50, "grid_close_min", P)
+        .number ("-grid_blur_min", &O::grid_blur_min, "grid field: a smaller warm-start blur, cells, used when at it both closings agree on pieces and genus that differ from the chosen start's (a thin arch the larger blur cut; negative = off)", -1, 10, "grid_blur_min", P)
         .number ("-grid_band", &O::grid_target_band, "grid field: boundary points within this many cells of the warm start's surface are targets (0 = all)", 0, 1e6, "grid_target_band", P)
         .number<int> ("-hidden_layers", &O::hidden_layers, "SDF network hidden layers", 1, 64, "hidden_layers", P,
                       [] (O &o, int n) { o.setHiddenLayers (n); })
@@ -238,7 +239,8 @@ reportReconstruction (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, cons
     if (!tr.warm_start_skipped.empty ())
       std::fprintf (stderr, "  warning: warm start skipped: %s\n", tr.warm_start_skipped.c_str ());
     if (!tr.grid_close_choice.empty ())
-      std::fprintf (stderr, "  grid closing: %g point spacings (%s)\n", tr.grid_close_used, tr.grid_close_choice.c_str ());
+      std::fprintf (stderr, "  grid closing: %g point spacings, blur %g cells (%s)\n", tr.grid_close_used, tr.grid_blur_used,
+                    tr.grid_close_choice.c_str ());
     const auto &o = nis.getOptions ();
     if (sweep_blur_given && o.field == pcl_neural_sdf::FieldType::Grid && o.grid_sweep_blur > 1 &&
         o.sweep_direction == std::array<double, 3>{{0, 0, 0}})
@@ -291,6 +293,8 @@ addReconstructionJson (Json &j, const pcl::NeuralImplicitSurface<pcl::PointXYZ> 
       .set ("pieces_removed", mr.pieces_removed);
   if (tr.grid_close_used >= 0)
     counts.set ("grid_close_used", tr.grid_close_used);
+  if (tr.grid_blur_used >= 0)
+    counts.set ("grid_blur_used", tr.grid_blur_used);
   addTopologyJson (counts, topo);
   if (!nis.getFallbackReason ().empty ())
     j.set ("fallback_reason", nis.getFallbackReason ());

@@ -1,12 +1,12 @@
 #include <pcl_neural_sdf/io/atomic_file.h>
 #include <pcl_neural_sdf/io/cloud_io.h>
+#include <pcl_neural_sdf/io/ply_file.h>
 #include <pcl_neural_sdf/io/file_read.h>
 #include <pcl_neural_sdf/io/mesh_file_check.h>
 #include <pcl_neural_sdf/io/printable.h>
 #include <pcl_neural_sdf/mesh/vtk_messages.h>
 
 #include <pcl/io/pcd_io.h>
-#include <pcl/io/ply_io.h>
 
 #include <algorithm>
 #include <cctype>
@@ -177,12 +177,9 @@ loadPointCloud (const std::string &path)
     checkPcdHeader (path);
     rc = pcl::io::loadPCDFile (path, *cloud);
   }
-  else if (ext == ".ply")
-  {
-    if (checkPlyFile (path) == 0)  // (PCL's conversion of an empty cloud takes &cloud[0])
-      throw std::runtime_error (path + ": the point cloud is empty");
-    rc = pcl::io::loadPLYFile (path, *cloud);
-  }
+  else if (ext == ".ply")  // our reader: PCL's builds width × height points from an obj_info line
+    for (const auto &v : readPlyFile (path).vertices)
+      cloud->push_back (pcl::PointXYZ (v[0], v[1], v[2]));
   else if (ext == ".xyz" || ext == ".txt")
   {
     std::ifstream f (path);

@@ -5,20 +5,51 @@
 #include <pcl_neural_sdf/io/file_read.h>
 #include <pcl_neural_sdf/io/mesh_file_check.h>
 #include <pcl_neural_sdf/io/mesh_io.h>
+#include <pcl_neural_sdf/io/ply_file.h>
 #include <pcl_neural_sdf/mesh/vtk_messages.h>
 
 #include <vtkAlgorithm.h>
 #include <vtkOBJReader.h>
-#include <vtkPLYReader.h>
+#include <vtkCellArray.h>
+#include <vtkPoints.h>
 #include <vtkSTLReader.h>
 
 #include <fstream>
 #include <stdexcept>
+#include <vector>
 
 namespace pcl_neural_sdf
 {
 namespace detail
 {
+namespace
+{
+/** Our PLY reader's vertices and faces as VTK poly data (float points and polygons, as VTK's PLY reader made them). */
+vtkSmartPointer<vtkPolyData>
+plyPolyData (const std::string &path)
+{
+  const PlyData ply = readPlyFile (path);
+  if (ply.faces.empty ())
+    throw std::runtime_error (path + ": cannot parse as a mesh (corrupt, or no faces)");
+  auto points = vtkSmartPointer<vtkPoints>::New ();
+  points->SetDataTypeToFloat ();
+  points->SetNumberOfPoints (vtkIdType (ply.vertices.size ()));
+  for (std::size_t i = 0; i < ply.vertices.size (); ++i)
+    points->SetPoint (vtkIdType (i), ply.vertices[i][0], ply.vertices[i][1], ply.vertices[i][2]);
+  auto polys = vtkSmartPointer<vtkCellArray>::New ();
+  std::vector<vtkIdType> ids;
+  for (const auto &f : ply.faces)
+  {
+    ids.assign (f.begin (), f.end ());
+    polys->InsertNextCell (vtkIdType (ids.size ()), ids.data ());
+  }
+  auto poly = vtkSmartPointer<vtkPolyData>::New ();
+  poly->SetPoints (points);
+  poly->SetPolys (polys);
+  return poly;
+}
+} // namespace
+
 vtkSmartPointer<vtkPolyData>
 readPolyDataFile (const std::string &path)
 {
@@ -26,12 +57,8 @@ readPolyDataFile (const std::string &path)
   const std::string ext = lowerExtension (path);
   vtkSmartPointer<vtkAlgorithm> reader;
   if (ext == ".ply")
-  {
-    auto r = vtkSmartPointer<vtkPLYReader>::New ();
-    r->SetFileName (path.c_str ());
-    reader = r;
-  }
-  else if (ext == ".stl")
+    return plyPolyData (path);
+  if (ext == ".stl")
   {
     auto r = vtkSmartPointer<vtkSTLReader>::New ();
     r->SetFileName (path.c_str ());

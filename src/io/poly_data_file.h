@@ -1,4 +1,4 @@
-// Internal (VTK types): VTK's mesh readers behind the structure checks.
+// Internal (VTK types): mesh files as VTK poly data (our PLY and legacy-VTK readers, VTK's for STL and OBJ).
 #pragma once
 
 #include <vtkPolyData.h>
@@ -10,7 +10,7 @@ namespace pcl_neural_sdf
 {
 namespace detail
 {
-/** .ply, .stl or .obj through VTK's reader for the extension after checkMeshFile; .vtk by readLegacyVtkMesh. Throws
+/** .ply by our reader (readPlyFile); .stl or .obj through VTK's reader after checkMeshFile; .vtk by readLegacyVtkMesh. Throws
   * std::runtime_error "<path>: <problem>" on a missing, unsupported or malformed file. VTK's own messages are
   * suppressed. */
 vtkSmartPointer<vtkPolyData> readPolyDataFile (const std::string &path);

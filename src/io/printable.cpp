@@ -13,4 +13,15 @@ printable (const std::string &bytes, std::size_t max)
       c = '?';
   return s;
 }
+
+std::string
+printableWord (const char *p, const char *end, std::size_t max)
+{
+  while (p < end && std::isspace (static_cast<unsigned char> (*p)))
+    ++p;
+  std::string token;
+  for (; p < end && token.size () < max && !std::isspace (static_cast<unsigned char> (*p)); ++p)
+    token += std::isprint (static_cast<unsigned char> (*p)) ? *p : '?';
+  return token;
+}
 } // namespace pcl_neural_sdf

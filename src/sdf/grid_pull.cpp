@@ -7,6 +7,7 @@
 #include <pcl_neural_sdf/sdf/query_sampling.h>
 
 #include <algorithm>
+#include <functional>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -425,6 +426,38 @@ zeroLevelTopology (const SdfGrid &g)
   return t;
 }
 
+/** Replaces the chosen start `g` by the start at a smaller blur where that blur's starts at both closings
+  * (`start_at (close_min)`, `start_at (close)`) have the same pieces and genus and those differ from `g`'s: the data
+  * show the feature at either closing, and only the larger blur took it (a thin arch cut; a noise tunnel is filled by
+  * the larger closing, so the two disagree and `g` stays). The smaller closing's start is taken. */
+void
+chooseSmallerBlur (SdfGrid &g, const std::function<SdfGrid (double)> &start_at, double close_min, double close,
+                   double blur_min, TrainingReport *report)
+{
+  SdfGrid small, big;
+  try
+  {
+    small = start_at (close_min);
+    big = start_at (close);
+  }
+  catch (const EnclosesNoVolume &)
+  {
+    return;
+  }
+  const SurfaceTopology t = zeroLevelTopology (small), chosen = zeroLevelTopology (g);
+  if (!(t == zeroLevelTopology (big)) || t == chosen)
+    return;
+  g = std::move (small);
+  if (!report)
+    return;
+  char buf[200];
+  std::snprintf (buf, sizeof buf, "; blur %g: both closings give %zu piece(s), genus %ld, where the larger blur gives %zu, genus %ld",
+                 blur_min, t.pieces, t.genus (), chosen.pieces, chosen.genus ());
+  report->grid_close_used = close_min;
+  report->grid_blur_used = blur_min;
+  report->grid_close_choice += buf;
+}
+
 SdfGrid
 GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, TrainingReport *report) const
 {
@@ -492,8 +525,8 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
         return false;
       });
 
-  // The start closed by `close_spacings`: occupancy, outside, signed distance, blurs.
-  auto startValues = [&] (double close_spacings) {
+  // The start closed by `close_spacings` and blurred by `blur` cells: occupancy, outside, signed distance, blurs.
+  auto startValues = [&] (double close_spacings, double blur_cells) {
     const double close = close_spacings * spacing, r = r0 + close;
     std::vector<unsigned char> occupied (n, 0);
     for (Eigen::Index p = 0; p < points.rows (); ++p)
@@ -522,18 +555,21 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
     for (std::size_t i = 0; i < n; ++i)
       s.values[i] = float (g.cell * (inside[i] ? -(std::sqrt (to_outside[i]) - 0.5) : std::sqrt (to_inside[i]) - 0.5) + close);
     if (o.grid_blur_occupancy)
-      blurOccupancy (s, o.grid_init_blur);
+      blurOccupancy (s, blur_cells);
     else
-      blur (s, o.grid_init_blur);
+      blur (s, blur_cells);
     // More blur along the sweep, the same Gaussian in all: along it the variances add (σ² + σ_extra² = (fσ)²).
     const Eigen::Vector3d along (o.sweep_direction[0], o.sweep_direction[1], o.sweep_direction[2]);
     if (o.grid_sweep_blur > 1 && along.norm () > 0)
-      blurAlong (s, along, o.grid_init_blur * std::sqrt (o.grid_sweep_blur * o.grid_sweep_blur - 1), o.threads);
+      blurAlong (s, along, blur_cells * std::sqrt (o.grid_sweep_blur * o.grid_sweep_blur - 1), o.threads);
     return s;
   };
-  g = startValues (o.grid_close);
+  g = startValues (o.grid_close, o.grid_init_blur);
   if (report)
+  {
     report->grid_close_used = o.grid_close;
+    report->grid_blur_used = o.grid_init_blur;
+  }
   if (o.grid_close_min >= 0 && o.grid_close_min < o.grid_close)
   {
     // The smaller closing where it gives the same surface topology: the larger one is there for the gaps and thin
@@ -542,7 +578,7 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
     std::string why;
     try
     {
-      small = startValues (o.grid_close_min);
+      small = startValues (o.grid_close_min, o.grid_init_blur);
     }
     catch (const EnclosesNoVolume &)
     {
@@ -572,6 +608,9 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
     }
     if (!why.empty () && report)
       report->grid_close_choice = std::string ("closing ") + small_c + " " + why + ", closing " + big_c + " " + describe (big_t);
+    if (o.grid_blur_min >= 0 && o.grid_blur_min < o.grid_init_blur)
+      chooseSmallerBlur (g, [&] (double close) { return startValues (close, o.grid_blur_min); }, o.grid_close_min,
+                         o.grid_close, o.grid_blur_min, report);
   }
 
   // A volumetric cloud lies inside its start (a 4-voxel plate: ~40 % of its points, the blur thins it; a solid: most),

@@ -95,6 +95,9 @@ NeuralSdfOptions::preset (const std::string &name)
     // keeps the topology").
     o.grid_close_min = 1.0;
     o.grid_sweep_blur = 1.25;
+    // ... and blur 1 where both closings at blur 1 agree on a topology that blur 2 does not have: a thin arch
+    // (1.6-2 mm, atlas_thin) that blur 2 cuts (docs/benchmarks.md, "Thin arches and the blur").
+    o.grid_blur_min = 1.0;
     // Pieces smaller than one voxel go (session 17): the scapula's crumb (a node the pull loss turned inside at an
     // edge of its blade, 1.7 mm from the main surface); no other piece on the 30 sweeps measured was that small.
     o.min_piece_volume = 1.0;
@@ -193,6 +196,7 @@ NeuralSdfOptions::validate () const
   require (std::isfinite (sweep_direction[0]) && std::isfinite (sweep_direction[1]) && std::isfinite (sweep_direction[2]),
            "sweep_direction must be finite");
   require (grid_close >= 0 && grid_close <= 50, "grid_close must be in [0, 50] point spacings");
+  require (grid_blur_min <= 10, "grid_blur_min must be at most 10 cells (negative = off)");
   require (grid_close_min <= 50, "grid_close_min must be at most 50 point spacings (negative = off)");
   require (min_piece_volume >= 0 && min_piece_volume <= 1e9, "min_piece_volume must be in [0, 1e9] point-spacing cubes");
   require (grid_target_band >= 0, "grid_target_band must be >= 0 (0 = every boundary point is a target)");

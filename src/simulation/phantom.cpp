@@ -107,6 +107,21 @@ ringX (const V &p, const V &centre, double R, double half_wall, double half_x, d
   return extrude (std::fabs (std::hypot (q.y (), q.z ()) - R) - half_wall + round, q.x (), half_x - round) - round;
 }
 
+/** An atlas (C1), genus 3: a ring around the canal along x (radius 15 mm to the middle of its wall, radial half
+  * thickness `ring_half`, 8 mm along the spine; the anterior arch deep, the posterior towards the probe), two lateral
+  * masses, two transverse processes each a ring of radius `tr_radius` and radial half thickness `tr_half` around its
+  * foramen at y = ±`tr_y`, and a posterior tubercle. */
+double
+atlas (const V &p, double ring_half, double round, double tr_y, double tr_radius, double tr_half)
+{
+  const double ring = ringX (p, V::Zero (), 15.0, ring_half, 4.0, round);
+  const V m (p.x (), std::fabs (p.y ()), p.z ());
+  const double mass = roundedBox (m - V (0, 16, 0), V (8, 5, 9), 2.0);
+  const double transverse = ringX (m, V (0, tr_y, 2), tr_radius, tr_half, 3.0, round);
+  const double tubercle = roundedBox (p - V (0, 0, 17), V (3, 3, 2), 1.0);
+  return smoothUnion (smoothUnion (smoothUnion (ring, mass, 1.5), transverse, 1.5), tubercle, 1.0);
+}
+
 class AnalyticPhantom : public Phantom
 {
 public:
@@ -638,35 +653,15 @@ Phantom::builtIn (const std::string &name)
         },
         V (-22, -15, -3), V (22, 15, 3 + 0.012 * (22 * 22 + 15 * 15)), 1);
   if (name == "atlas")
+    // The first cervical vertebra, genus 3 with 3 mm arches: the ring around the canal 3 mm thick radially,
+    // the transverse rings 4 mm thick around their 7 mm foramina.
     return std::make_shared<AnalyticPhantom> (
-        name,
-        [] (const V &p) {
-          // The first cervical vertebra, genus 3 with 3 mm arches: a ring around the canal (the
-          // anterior arch deep, the posterior one towards the probe; wall 3 mm radially, 8 mm along the spine), two
-          // lateral masses, two transverse processes each a ring around its foramen (7 mm across, wall 4 mm).
-          const double ring = ringX (p, V::Zero (), 15.0, 1.5, 4.0, 0.5);
-          const V m (p.x (), std::fabs (p.y ()), p.z ());
-          const double mass = roundedBox (m - V (0, 16, 0), V (8, 5, 9), 2.0);
-          const double transverse = ringX (m, V (0, 27, 2), 5.5, 2.0, 3.0, 0.5);
-          const double tubercle = roundedBox (p - V (0, 0, 17), V (3, 3, 2), 1.0);
-          return smoothUnion (smoothUnion (smoothUnion (ring, mass, 1.5), transverse, 1.5), tubercle, 1.0);
-        },
-        V (-8, -34.5, -16.5), V (8, 34.5, 19), 3);
+        name, [] (const V &p) { return atlas (p, 1.5, 0.5, 27.0, 5.5, 2.0); }, V (-8, -34.5, -16.5), V (8, 34.5, 19), 3);
   if (name == "atlas_thin")
+    // The atlas with thin arches, as a real C1's are: the ring 1.6 mm thick radially, the transverse rings 2 mm
+    // thick around the same 7 mm foramina — 3 to 4 voxels of a 0.5 mm grid, where a closing or a blur can cut them.
     return std::make_shared<AnalyticPhantom> (
-        name,
-        [] (const V &p) {
-          // The atlas with thin arches, as a real C1's are: the ring around the canal 1.6 mm thick radially (8 mm along
-          // the spine), the transverse rings 2 mm thick around their 7 mm foramina. Genus 3; the arches are 3 to 4
-          // voxels of a 0.5 mm grid, where a closing or a blur can cut or fill them.
-          const double ring = ringX (p, V::Zero (), 15.0, 0.8, 4.0, 0.4);
-          const V m (p.x (), std::fabs (p.y ()), p.z ());
-          const double mass = roundedBox (m - V (0, 16, 0), V (8, 5, 9), 2.0);
-          const double transverse = ringX (m, V (0, 26, 2), 4.5, 1.0, 3.0, 0.4);
-          const double tubercle = roundedBox (p - V (0, 0, 17), V (3, 3, 2), 1.0);
-          return smoothUnion (smoothUnion (smoothUnion (ring, mass, 1.5), transverse, 1.5), tubercle, 1.0);
-        },
-        V (-8, -31.5, -15.8), V (8, 31.5, 19), 3);
+        name, [] (const V &p) { return atlas (p, 0.8, 0.4, 26.0, 4.5, 1.0); }, V (-8, -31.5, -15.8), V (8, 31.5, 19), 3);
   if (name == "sacrum")
     return std::make_shared<AnalyticPhantom> (
         name,

@@ -28,18 +28,10 @@ namespace
 pcl::PolygonMesh
 makeMesh (const std::vector<Eigen::Vector3f> &v, const std::vector<std::array<int, 3>> &f)
 {
-  pcl::PointCloud<pcl::PointXYZ> c;
+  std::vector<Eigen::Vector3d> d;
   for (const auto &p : v)
-    c.push_back (pcl::PointXYZ (p.x (), p.y (), p.z ()));
-  pcl::PolygonMesh m;
-  pcl::toPCLPointCloud2 (c, m.cloud);
-  for (const auto &t : f)
-  {
-    pcl::Vertices tri;
-    tri.vertices = {t[0], t[1], t[2]};
-    m.polygons.push_back (tri);
-  }
-  return m;
+    d.push_back (p.cast<double> ());
+  return test_support::meshOf (d, f);
 }
 
 pcl::PolygonMesh

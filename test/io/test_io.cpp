@@ -9,13 +9,16 @@
 #include <pcl_neural_sdf/io/json_writer.h>
 #include <pcl_neural_sdf/io/mesh_file_check.h>
 #include <pcl_neural_sdf/io/mesh_io.h>
+#include <pcl_neural_sdf/io/ply_file.h>
 #include <pcl_neural_sdf/io/volume_io.h>
 
 #include <pcl/io/vtk_lib_io.h>
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <fstream>
 #include <iterator>
@@ -333,4 +336,113 @@ TEST (PlusXml, NestingHiddenInAttributeValuesIsStillCounted)
                                           "<CoordinateDefinitions><Transform From=\"Image\" To=\"Probe\" Matrix=\"1 0 0 0 "
                                           "0 1 0 0 0 0 1 0 0 0 0 1\"/></CoordinateDefinitions></PlusConfiguration>");
   EXPECT_EQ (errorOf ([&] { readConfigTransform (ok, "Image", "Probe"); }), "");
+}
+
+namespace
+{
+/** `v` as `n` bytes in the byte order asked for. */
+template <typename T>
+std::string
+bytesOf (T v, bool big_endian)
+{
+  std::string b (sizeof (T), '\0');
+  std::memcpy (&b[0], &v, sizeof (T));
+  if (big_endian)
+    std::reverse (b.begin (), b.end ());
+  return b;
+}
+
+const float kTetraVertices[4][3] = {{0, 0, 0}, {10, 0, 0}, {0, 10, 0}, {0, 0, 10}};
+const int kTetraFaces[4][3] = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+
+/** A tetrahedron as PLY in `format`, with properties the reader must skip: a double x, a normal, a colour, a list of
+  * texture coordinates on the faces, face indices as uint16 in a uint8-counted list, and an extra element. */
+std::string
+tetraPly (const std::string &format)
+{
+  const bool ascii = format == "ascii", big = format == "binary_big_endian";
+  std::string h = "ply\nformat " + format + " 1.0\ncomment made by a test\nelement vertex 4\nproperty double x\n"
+                  "property float nx\nproperty float y\nproperty float z\nproperty uchar red\nelement face 4\n"
+                  "property list uchar ushort vertex_indices\nproperty list int float texcoord\nelement edge 1\n"
+                  "property int vertex1\nproperty int vertex2\nend_header\n";
+  std::string body;
+  for (const auto &v : kTetraVertices)
+    body += ascii ? std::to_string (double (v[0])) + " 0.5 " + std::to_string (v[1]) + " " + std::to_string (v[2]) + " 200\n"
+                  : bytesOf (double (v[0]), big) + bytesOf (0.5f, big) + bytesOf (v[1], big) + bytesOf (v[2], big) +
+                        bytesOf (std::uint8_t (200), big);
+  for (const auto &f : kTetraFaces)
+  {
+    if (ascii)
+      body += "3 " + std::to_string (f[0]) + " " + std::to_string (f[1]) + " " + std::to_string (f[2]) + " 2 0.25 0.75\n";
+    else
+    {
+      body += bytesOf (std::uint8_t (3), big);
+      for (int k = 0; k < 3; ++k)
+        body += bytesOf (std::uint16_t (f[k]), big);
+      body += bytesOf (std::int32_t (2), big) + bytesOf (0.25f, big) + bytesOf (0.75f, big);
+    }
+  }
+  body += ascii ? "0 1\n" : bytesOf (std::int32_t (0), big) + bytesOf (std::int32_t (1), big);
+  return h + body;
+}
+
+void
+expectTetra (const PlyData &d, const std::string &what)
+{
+  ASSERT_EQ (d.vertices.size (), 4u) << what;
+  ASSERT_EQ (d.faces.size (), 4u) << what;
+  for (int i = 0; i < 4; ++i)
+    for (int a = 0; a < 3; ++a)
+    {
+      EXPECT_EQ (d.vertices[std::size_t (i)][std::size_t (a)], kTetraVertices[i][a]) << what;
+      EXPECT_EQ (d.faces[std::size_t (i)][std::size_t (a)], std::uint32_t (kTetraFaces[i][a])) << what;
+    }
+}
+} // namespace
+
+TEST (PlyReader, AsciiAndBothBinaryByteOrdersWithExtraPropertiesListTypesAndElements)
+{
+  for (const std::string format : {"ascii", "binary_little_endian", "binary_big_endian"})
+  {
+    const std::string path = write ("tetra_" + format + ".ply", tetraPly (format));
+    expectTetra (readPlyFile (path), format);
+    EXPECT_EQ (loadMesh (path).polygons.size (), 4u) << format;
+    EXPECT_EQ (loadPointCloud (path)->size (), 4u) << format;
+  }
+}
+
+TEST (PlyReader, FilesVtksReaderCrashedOnReadAsTheyAre)
+{
+  const std::string good = tetraPly ("ascii");
+  // No newline after the last line (VTK 9.1: double free).
+  expectTetra (readPlyFile (write ("no_final_newline.ply", good.substr (0, good.size () - 1))), "no final newline");
+  // A header line over 4 KiB (VTK: segmentation fault), a 5000-character comment (VTK: refused as corrupt), a body
+  // line over 4 KiB (VTK: invalid free).
+  std::string wide_header = good;
+  wide_header.replace (wide_header.find ("property float y"), 16, "property float" + std::string (5000, ' ') + "y");
+  expectTetra (readPlyFile (write ("wide_header.ply", wide_header)), "a 5000-blank header line");
+  std::string comment = good;
+  comment.replace (comment.find ("made by a test"), 14, std::string (5000, 'c'));
+  expectTetra (readPlyFile (write ("long_comment.ply", comment)), "a 5000-character comment");
+  std::string wide_body = good;
+  wide_body.insert (wide_body.find ("\n", wide_body.find ("end_header\n") + 11), std::string (5000, ' '));
+  expectTetra (readPlyFile (write ("wide_body.ply", wide_body)), "a 5000-blank body line");
+}
+
+TEST (PlyReader, ObjInfoDoesNotSizeACloudAndLiesAreErrorsBeforeAllocating)
+{
+  // PCL's reader built num_cols × num_rows = 144 M points from these two lines (9 GB).
+  const std::string grid = "ply\nformat ascii 1.0\nobj_info num_cols 12000\nobj_info num_rows 12000\nelement vertex 3\n"
+                           "property float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n1 0 0\n0 1 0\n";
+  EXPECT_EQ (loadPointCloud (write ("obj_info.ply", grid))->size (), 3u);
+  // A vertex count the file cannot hold, a face list of 2^31 entries, an index past the vertices.
+  const std::string head = "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\n"
+                           "property float y\nproperty float z\nend_header\n";
+  EXPECT_NE (errorOf ([&] { readPlyFile (write ("huge.ply", head + std::string (24, '\0'))); }).find ("truncated"), std::string::npos);
+  std::string long_list = tetraPly ("binary_little_endian");
+  long_list.replace (long_list.find ("list uchar ushort"), 17, "list int ushort  ");
+  EXPECT_NE (errorOf ([&] { readPlyFile (write ("long_list.ply", long_list)); }), "");
+  std::string past = tetraPly ("ascii");
+  past.replace (past.find ("3 1 2 3 "), 8, "3 1 2 9 ");
+  EXPECT_NE (errorOf ([&] { readPlyFile (write ("past.ply", past)); }).find ("refers to vertex 9"), std::string::npos);
 }

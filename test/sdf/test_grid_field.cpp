@@ -304,3 +304,63 @@ TEST (GridField, BlurAlongTheSweepSmoothsAlongItOnly)
   const Eigen::Vector3f far = c + Eigen::Vector3f (0, 0, 18 * s);
   EXPECT_EQ (across.sample (far.data ()), none.sample (far.data ()));
 }
+
+namespace
+{
+/** Voxel centres (spacing s) of a block 16 × 16 × 8 voxels with a ring in the x-z plane standing on it: tube radius
+  * `tube` voxels around a circle of radius 10 voxels; one piece of genus 1. */
+PointMatrix
+blockWithRing (double tube, float s)
+{
+  std::vector<Eigen::Vector3f> centres;
+  for (int i = -20; i <= 20; ++i)
+    for (int j = -10; j <= 10; ++j)
+      for (int k = -8; k <= 26; ++k)
+      {
+        const bool block = std::abs (i) < 8 && std::abs (j) < 8 && k < 0;
+        const double r = std::hypot (double (i), double (k) - 10.0);
+        const bool ring = std::hypot (r - 10.0, double (j)) <= tube;
+        if (block || ring)
+          centres.push_back (s * Eigen::Vector3f (float (i), float (j), float (k)));
+      }
+  PointMatrix pts (Eigen::Index (centres.size ()), 3);
+  for (std::size_t r = 0; r < centres.size (); ++r)
+    pts.row (Eigen::Index (r)) = centres[r];
+  return pts;
+}
+} // namespace
+
+TEST (GridField, SmallerBlurWhereBothClosingsKeepAThinRingTheLargerBlurCuts)
+{
+  // The grid preset's blur (σ = 2 cells) cuts a ring 3 voxels thick; at σ = 1 both closings keep it (genus 1), so the
+  // start takes blur 1. A ring 8 voxels thick survives blur 2: the start keeps it, as without grid_blur_min.
+  const float s = 0.02f;
+  NeuralSdfOptions o = NeuralSdfOptions::preset ("grid");
+  o.threads = 1;
+  ASSERT_GT (o.grid_init_blur, o.grid_blur_min);
+  ASSERT_GE (o.grid_blur_min, 0);
+  for (const double tube : {1.5, 4.0})
+  {
+    SCOPED_TRACE ("tube radius " + std::to_string (tube) + " voxels");
+    const PointMatrix pts = blockWithRing (tube, s);
+    TrainingReport with, without;
+    const SdfGrid g = GridPull (o).initialGrid (pts, nullptr, &with);
+    NeuralSdfOptions off = o;
+    off.grid_blur_min = -1;
+    const SdfGrid h = GridPull (off).initialGrid (pts, nullptr, &without);
+    EXPECT_EQ (zeroLevelTopology (g).pieces, 1u);
+    EXPECT_EQ (zeroLevelTopology (g).genus (), 1);
+    EXPECT_EQ (without.grid_blur_used, o.grid_init_blur);
+    if (tube < 2)
+    {
+      EXPECT_EQ (zeroLevelTopology (h).genus (), 0) << "blur 2 no longer cuts the thin ring: the test proves nothing";
+      EXPECT_EQ (with.grid_blur_used, o.grid_blur_min) << with.grid_close_choice;
+      EXPECT_NE (with.grid_close_choice.find ("blur 1"), std::string::npos) << with.grid_close_choice;
+    }
+    else
+    {
+      EXPECT_EQ (with.grid_blur_used, o.grid_init_blur) << with.grid_close_choice;
+      EXPECT_EQ (g.values, h.values);
+    }
+  }
+}

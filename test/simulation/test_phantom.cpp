@@ -71,24 +71,6 @@ boxSurfaceDistance (const Eigen::Vector3d &p, const Eigen::Vector3d &half)
   const Eigen::Vector3d q = p.cwiseAbs () - half;
   return q.maxCoeff () > 0 ? q.cwiseMax (0.0).norm () : -q.maxCoeff ();
 }
-/** A mesh of `v` and triangles `f` (their orientation as given). */
-pcl::PolygonMesh
-meshOf (const std::vector<Eigen::Vector3d> &v, const std::vector<std::array<int, 3>> &f)
-{
-  pcl::PointCloud<pcl::PointXYZ> c;
-  for (const auto &p : v)
-    c.push_back (pcl::PointXYZ (float (p.x ()), float (p.y ()), float (p.z ())));
-  pcl::PolygonMesh m;
-  pcl::toPCLPointCloud2 (c, m.cloud);
-  for (const auto &t : f)
-  {
-    pcl::Vertices tri;
-    tri.vertices = {t[0], t[1], t[2]};
-    m.polygons.push_back (tri);
-  }
-  return m;
-}
-
 /** A regular-ish tetrahedron with 20 mm edges along the axes: four sharp tips. */
 pcl::PolygonMesh
 tetrahedron ()

@@ -103,6 +103,11 @@ struct NeuralSdfOptions
     * grid's nodes). A smaller closing fills less of the sweep's ripple and of concavities; grid_close stays where it
     * is needed, where the smaller one leaves a thin plate with holes or a cloud's gap open (docs/method.md). */
   double grid_close_min = -1.0;
+  /** A smaller blur of the warm start, in cells (negative = off; needs grid_close_min): used instead of
+    * grid_init_blur when, at this blur, the starts of both closings have the same pieces and genus and those differ
+    * from the chosen start's — a feature the data show at either closing that the larger blur took away (a 1.6 mm
+    * arch cut). A noise tunnel does not pass: the larger closing fills it. */
+  double grid_blur_min = -1.0;
   /** Boundary points farther than this from the warm start's zero level, in cells, are not targets (0 = all are). */
   double grid_target_band = 3.0;
 

@@ -47,6 +47,7 @@ struct TrainingReport
   std::string warm_start_skipped;    ///< why a requested warm start did not run (its grid could not be built), or ""
   double grid_close_used = -1;       ///< the grid field's closing, point spacings (grid_close or grid_close_min); -1 = none
   std::string grid_close_choice;     ///< why that closing (grid_close_min on): both starts' pieces and genus, or ""
+  double grid_blur_used = -1;        ///< the grid field's warm-start blur, cells (grid_init_blur or grid_blur_min); -1 = none
 };
 
 /** Thrown (by a grid field's training) when the cloud encloses no volume at the grid's spacing: the warm start has
