@@ -193,6 +193,13 @@ def main():
                 b"\nSeq_Frame0001_ProbeToTrackerTransform = " + eye.encode() + b"\n")
     case("a B-mode (intensity) sequence as masks", [rec, bmode, "-config", cfg, kept, "-method", "iso"], "grey levels", guard=kept)
     case("-threshold 300", [rec, seq, "-config", cfg, out, "-threshold", "300"], "-threshold")
+    # A mesh phantom that is not a closed, consistently oriented surface.
+    tet = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\nelement face %d\n" \
+          "property list uchar int vertex_indices\nend_header\n0 0 0\n10 0 0\n0 10 0\n0 0 10\n"
+    case("an open mesh as -phantom", [tool("pcl_us_simulate"), os.path.join(W, "sim_open"), "-phantom",
+                                      write("open.ply", tet % 3 + "3 0 2 1\n3 0 1 3\n3 0 3 2\n")], "the mesh is open")
+    case("an inconsistently oriented mesh as -phantom", [tool("pcl_us_simulate"), os.path.join(W, "sim_flip"), "-phantom",
+                                      write("flip.ply", tet % 4 + "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 3 2\n")], "inconsistently oriented")
     # Outputs.
     side = write("side.pcd", "keep me")
     case("failed run keeps -save_cloud", [rec, write("bad.xyz", "0 0 nan\n"), kept, "-save_cloud", side], ":", guard=side)

@@ -11,11 +11,11 @@ phantoms: [vertebra, torus, carotid]
 sweep_seeds: [1]
 tracking_noise_mm: [0.5, 1.0, 2.0]
 corruption: default
-# Real datasets: a tracked sequence, its PLUS config and a reference surface in the same frame (without `truth` its
-# own masks judge the mesh: the Dice of the resliced contours, topology, area, volume), e.g.
+# Real datasets: a tracked sequence of segmentation masks, its PLUS config and a reference surface in the same frame
+# (without `truth` its own masks judge the mesh: the Dice of the resliced contours, topology, area, volume). The PLUS
+# sequences in ../shared/data/plus are B-mode images, not masks: the tools refuse them (segment them first). E.g.
 # real:
-#   spine: {sequence: ../shared/data/plus/SpinePhantomFreehand.igs.mha,
-#           config: ../shared/data/plus/PlusDeviceSet_SpinePhantomFreehandReconstructionOnly.xml, truth: spine.stl}
+#   spine: {sequence: spine_masks.igs.mha, config: spine_config.xml, truth: spine.stl}
 real: {}
 
 # Methods: "label=pcl_us_reconstruct flags" (anything it takes: a preset, -spc for boundary-only input, -grid). A list,
