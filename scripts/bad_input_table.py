@@ -200,6 +200,20 @@ def main():
                                       write("open.ply", tet % 3 + "3 0 2 1\n3 0 1 3\n3 0 3 2\n")], "the mesh is open")
     case("an inconsistently oriented mesh as -phantom", [tool("pcl_us_simulate"), os.path.join(W, "sim_flip"), "-phantom",
                                       write("flip.ply", tet % 4 + "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 3 2\n")], "inconsistently oriented")
+    # Options and configs that were accepted and silently did something else.
+    case("-fan nan,...", [rec, seq, "-config", cfg, out, "-fan", "nan,0,10,200,-30,30"], "-fan")
+    case("-clip -5,-5,-10,-10", [rec, seq, "-config", cfg, out, "-clip", "-5,-5,-10,-10"], "-clip")
+    case("an option given twice", [rec, seq, "-config", cfg, out, "-seed", "1", "-seed", "2"], "given twice")
+    case("-json ''", [rec, seq, "-config", cfg, out, "-json", ""], "-json")
+    cfg_text = open(cfg).read()
+    m = re.search(r'From="Image" To="Probe"[^>]*Matrix="([^"]*)"', cfg_text) or re.search(r'Matrix="([^"]*)"[^>]*From="Image"', cfg_text)
+    seventeen = cfg_text.replace(m.group(1), m.group(1) + " 1")
+    case("a config matrix of 17 numbers", [rec, seq, "-config", write("c17.xml", seventeen), out], "more than 16 numbers")
+    twice = cfg_text.replace("</CoordinateDefinitions>", '<Transform From="Image" To="Probe" Matrix="%s"/></CoordinateDefinitions>' % m.group(1))
+    case("two Image-to-Probe transforms in a config", [rec, seq, "-config", write("c2.xml", twice), out], "keep one")
+    reverse = cfg_text.replace('From="Image" To="Probe"', 'From="Probe" To="Image"')
+    case("ImageToProbe written the other way round", [rec, seq, "-config", write("rev.xml", reverse), out, "-method", "iso"],
+         "ImageToProbe")
     # Outputs.
     side = write("side.pcd", "keep me")
     case("failed run keeps -save_cloud", [rec, write("bad.xyz", "0 0 nan\n"), kept, "-save_cloud", side], ":", guard=side)

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # libFuzzer over every reader a user's file reaches (test/fuzz/fuzz_targets.cpp): the library built with clang-14 and
 # -fsanitize=fuzzer-no-link,address,undefined into build-fuzz/, one fuzzer binary per target, each run for RUNS
-# executions from its seed corpus test/fuzz/corpus/<target>/ (new inputs go to build-fuzz/corpus/<target>/).
+# executions from its seed corpus test/fuzz/corpus/<target>/ (new inputs go to build-fuzz/corpus/<target>/), with the
+# format's header keywords (test/fuzz/dict/<target>.dict: element, property, DimSize, ElementType, …) as a libFuzzer
+# dictionary, so that header lies are tried by the fuzzer.
 # A crash, sanitizer report, timeout or out-of-memory input is written to build-fuzz/findings/<target>/; copy it to
 # test/fuzz/regressions/<target>/ once fixed (CI replays that folder through the gcc build: FuzzReplay.<target>).
 #
@@ -41,7 +43,9 @@ run_one () {
   # A timeout is re-run alone: an input that then takes under a tenth of TIMEOUT was starved by the machine's load
   # (other fuzzers, builds), not slow; it is set aside in findings/<target>.load/ and the round goes on.
   while [ "$done_runs" -lt "$RUNS" ]; do
-    $B/test/fuzz/fuzz_$t -runs=$((RUNS - done_runs)) -max_len="$MAX_LEN" -rss_limit_mb=4096 -timeout="$TIMEOUT" \
+    local dict=()
+    [ -f test/fuzz/dict/$t.dict ] && dict=(-dict=test/fuzz/dict/$t.dict)  # the format's header keywords
+    $B/test/fuzz/fuzz_$t "${dict[@]}" -runs=$((RUNS - done_runs)) -max_len="$MAX_LEN" -rss_limit_mb=4096 -timeout="$TIMEOUT" \
       -report_slow_units=100000 -print_final_stats=1 -artifact_prefix=$B/findings/$t/ $B/corpus/$t test/fuzz/corpus/$t > $B/findings/$t.round.log 2>&1
     rc=$?
     cat $B/findings/$t.round.log >> $B/findings/$t.log

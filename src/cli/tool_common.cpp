@@ -122,6 +122,10 @@ CommandLine::CommandLine (std::vector<std::string> arguments, const std::vector<
     auto it = std::find_if (docs.begin (), docs.end (), [&] (const OptionDoc &o) { return a == o.name; });
     if (it != docs.end ())
     {
+      if (std::count (arguments_.begin () + 1, arguments_.begin () + std::ptrdiff_t (i), a) > 0)
+        throw ToolError ("option " + a + " given twice: give it once");
+      if (it->takes_value && i + 1 < arguments_.size () && arguments_[i + 1].empty ())
+        throw ToolError ("option " + a + " needs a value, not an empty one");
       i += it->takes_value ? 1 : 0;
       continue;
     }

@@ -2,6 +2,8 @@
 #include <pcl_neural_sdf/freehand/tracking_jumps.h>
 #include <pcl_neural_sdf/io/plus_config.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <stdexcept>
 
@@ -14,6 +16,14 @@ MaskSequenceOptions::validate () const
     throw std::invalid_argument ("frame interval must be >= 1, not " + std::to_string (frame_interval));
   if (!clip.empty () && clip.size () != 4)
     throw std::invalid_argument ("clip needs x0,y0,w,h (4 numbers), not " + std::to_string (clip.size ()));
+  if (!clip.empty () && (clip[0] < 0 || clip[1] < 0 || clip[2] <= 0 || clip[3] <= 0))
+    throw std::invalid_argument ("clip needs x0, y0 >= 0 and w, h > 0 (pixels), not " + std::to_string (clip[0]) + "," +
+                                 std::to_string (clip[1]) + "," + std::to_string (clip[2]) + "," + std::to_string (clip[3]));
+  for (const double v : fan)
+    if (!std::isfinite (v))
+      throw std::invalid_argument ("fan values must be finite numbers");
+  if (fan.size () == 6 && (fan[2] < 0 || fan[4] < -180 || fan[5] > 180))
+    throw std::invalid_argument ("fan needs rmin >= 0 and angles within -180..180 degrees");
   if (pose_smoothing < -1)
     throw std::invalid_argument ("pose smoothing must be >= 0 frames (or -1: chosen per sequence), not " +
                                  std::to_string (pose_smoothing));
@@ -23,6 +33,33 @@ MaskSequenceOptions::validate () const
     throw std::invalid_argument ("threshold and labels select the object each on their own: give one");
   if (!fan.empty () && (fan.size () != 6 || !(fan[3] > fan[2]) || !(fan[5] > fan[4])))
     throw std::invalid_argument ("fan needs ax,ay,rmin,rmax,amin,amax with rmax > rmin and amax > amin");
+}
+
+void
+checkPlausibleCalibration (const Eigen::Matrix4d &i2p, int width, int height, const std::string &source)
+{
+  const double sx = i2p.block<3, 1> (0, 0).norm (), sy = i2p.block<3, 1> (0, 1).norm ();
+  char buf[300];
+  if (!(sx >= kMinPixelMm && sx <= kMaxPixelMm && sy >= kMinPixelMm && sy <= kMaxPixelMm))
+  {
+    std::snprintf (buf, sizeof buf,
+                   ": ImageToProbe gives pixels of %.4g x %.4g mm, outside %g-%g mm: is it written the other way round "
+                   "(From=\"Probe\" To=\"Image\"), or in other units?",
+                   sx, sy, kMinPixelMm, kMaxPixelMm);
+    throw std::runtime_error (source + buf);
+  }
+  double farthest = 0;
+  for (const double x : {0.0, double (width)})
+    for (const double y : {0.0, double (height)})
+      farthest = std::max (farthest, (i2p * Eigen::Vector4d (x, y, 0, 1)).head<3> ().norm ());
+  if (farthest > kMaxImageReachMm)
+  {
+    std::snprintf (buf, sizeof buf,
+                   ": ImageToProbe puts the %d x %d image's corners up to %.4g mm from the probe (more than %g): "
+                   "a wrong translation, or units other than mm?",
+                   width, height, farthest, kMaxImageReachMm);
+    throw std::runtime_error (source + buf);
+  }
 }
 
 MaskSequence
@@ -69,6 +106,7 @@ makeMaskSequence (TrackedSequence sequence, const std::string &source, const Mas
   ms.calibration_source = options.config_file.empty () ? source : options.config_file;
   if (!isRigid (i2p, true))
     throw std::runtime_error (ms.calibration_source + ": ImageToProbe is degenerate (not rotation × pixel scales)");
+  checkPlausibleCalibration (i2p, seq.width, seq.height, ms.calibration_source);
   MaskToPointCloud &m2p = ms.mapper;
   m2p.setImageToProbe (i2p);
   m2p.setCoordinateFrame (options.frame);

@@ -7,6 +7,12 @@
 
 namespace pcl_neural_sdf
 {
+void
+failReading (const std::string &path, const std::string &what)
+{
+  throw std::runtime_error (path + ": " + what);
+}
+
 std::uint64_t
 regularFileSize (const std::string &path)
 {

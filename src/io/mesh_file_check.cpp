@@ -24,12 +24,6 @@ namespace pcl_neural_sdf
 {
 namespace
 {
-[[noreturn]] void
-fail (const std::string &path, const std::string &what)
-{
-  throw std::runtime_error (path + ": " + what);
-}
-
 std::uint64_t
 fileSize (const std::string &path)
 {
@@ -69,7 +63,7 @@ checkObjFile (const std::string &path)
       char *end = nullptr;
       const double x = std::strtod (c, &end);
       if (end == c || !std::isfinite (x))
-        fail (path, "line " + std::to_string (lineno) + ": vertex coordinate '" +
+        failReading (path, "line " + std::to_string (lineno) + ": vertex coordinate '" +
                         printableWord (c, rest.c_str () + rest.size ()) + "' is not a finite number");
       c = end;
     }
@@ -107,16 +101,16 @@ checkObjFile (const std::string &path)
         char *end = nullptr;
         const long long i = std::strtoll (index.c_str (), &end, 10);
         if (index.empty () || *end != '\0')
-          fail (path, where + "face index '" + printable (word) +
+          failReading (path, where + "face index '" + printable (word) +
                           "' is not v, v/t, v//n or v/t/n");
         const long long resolved = i < 0 ? (long long) (seen[part]) + i + 1 : i;
         if (i == 0 || resolved < 1 || resolved > (long long) (total[part]))
-          fail (path, where + "face refers to " + names[part] + " " + std::to_string (i) + ", but there are " +
+          failReading (path, where + "face refers to " + names[part] + " " + std::to_string (i) + ", but there are " +
                           std::to_string (total[part]) + " " + plural[part]);
         if (last)
           break;
         if (part == 2)
-          fail (path, where + "face index '" + printable (word) +
+          failReading (path, where + "face index '" + printable (word) +
                           "' has more than three parts");
       }
     }
@@ -141,15 +135,15 @@ checkStlFile (const std::string &path)
     text += c == '\n' || c == '\r' || c == '\t' || (c >= 0x20 && c <= 0x7f);
   }
   if (got == 0)
-    fail (path, "empty STL file");
+    failReading (path, "empty STL file");
   if (double (got - text) / double (got) < 0.05)
     return;  // ASCII: VTK's reader parses words and stops at the end
   if (size < 84)
-    fail (path, "truncated STL (" + std::to_string (size) + " bytes, a binary STL has at least 84)");
+    failReading (path, "truncated STL (" + std::to_string (size) + " bytes, a binary STL has at least 84)");
   std::uint32_t n = 0;
   std::memcpy (&n, head + 80, 4);
   if (84 + 50 * std::uint64_t (n) != size)
-    fail (path, "binary STL claims " + std::to_string (n) + " triangles, the file holds " + std::to_string ((size - 84) / 50) +
+    failReading (path, "binary STL claims " + std::to_string (n) + " triangles, the file holds " + std::to_string ((size - 84) / 50) +
                     (((size - 84) % 50) ? " and a partial one" : ""));
 }
 

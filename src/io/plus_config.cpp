@@ -1,5 +1,6 @@
 // PLUS device-set configuration files: the transforms of <CoordinateDefinitions>.
 #include <pcl_neural_sdf/io/plus_config.h>
+#include <pcl_neural_sdf/io/printable.h>
 #include <pcl_neural_sdf/io/atomic_file.h>
 #include <pcl_neural_sdf/io/tracked_sequence.h>
 
@@ -11,6 +12,7 @@
 #include <Eigen/LU>
 
 #include <cmath>
+#include <cstdlib>
 #include <sstream>
 
 namespace pcl_neural_sdf
@@ -26,6 +28,10 @@ readConfigTransform (const std::string &config_path, const std::string &from, co
   if (!root)
     fail (config_path, "not a PLUS configuration (no <PlusConfiguration>)");
   const auto defs = root->get_child_optional ("CoordinateDefinitions");
+  // Every transform between the two frames, either way round: more than one is ambiguous, not "the first".
+  int found = 0;
+  Eigen::Matrix4d result = Eigen::Matrix4d::Identity ();
+  double result_error = -1.0;
   if (defs)
     for (const auto &c : *defs)
     {
@@ -35,22 +41,27 @@ readConfigTransform (const std::string &config_path, const std::string &from, co
       if (!attrs)
         continue;
       const pt::ptree &a = *attrs;
-      if (a.get<std::string> ("From", "") == from && a.get<std::string> ("To", "") == to)
-      {
-        const Eigen::Matrix4d m = parsePlusMatrix (a.get<std::string> ("Matrix", ""), config_path, from + "To" + to);
-        if (error)
-          *error = a.get<double> ("Error", -1.0);
-        return m;
-      }
-      if (a.get<std::string> ("From", "") == to && a.get<std::string> ("To", "") == from)
-      {
-        const Eigen::Matrix4d m = parsePlusMatrix (a.get<std::string> ("Matrix", ""), config_path, to + "To" + from);
-        if (error)
-          *error = a.get<double> ("Error", -1.0);
-        return m.inverse ();
-      }
+      const std::string f = a.get<std::string> ("From", ""), t = a.get<std::string> ("To", "");
+      const bool forward = f == from && t == to, backward = f == to && t == from;
+      if (!forward && !backward)
+        continue;
+      ++found;
+      const Eigen::Matrix4d m = parsePlusMatrix (a.get<std::string> ("Matrix", ""), config_path, f + "To" + t);
+      result = forward ? m : Eigen::Matrix4d (m.inverse ());
+      const std::string e = a.get<std::string> ("Error", "");
+      char *end = nullptr;
+      result_error = e.empty () ? -1.0 : std::strtod (e.c_str (), &end);
+      if (!e.empty () && (end == e.c_str () || *end != '\0'))
+        fail (config_path, "the Error of <Transform From=\"" + printable (f) + "\" To=\"" + printable (t) + "\"> is not a number");
     }
-  fail (config_path, "no <Transform From=\"" + from + "\" To=\"" + to + "\"> in <CoordinateDefinitions>");
+  if (found > 1)
+    fail (config_path, std::to_string (found) + " transforms between " + from + " and " + to +
+                           " in <CoordinateDefinitions>: keep one");
+  if (found == 0)
+    fail (config_path, "no <Transform From=\"" + from + "\" To=\"" + to + "\"> in <CoordinateDefinitions>");
+  if (error)
+    *error = result_error;
+  return result;
 }
 
 void

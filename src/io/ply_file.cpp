@@ -14,23 +14,17 @@ namespace pcl_neural_sdf
 {
 namespace
 {
-[[noreturn]] void
-fail (const std::string &path, const std::string &what)
-{
-  throw std::runtime_error (path + ": " + what);
-}
-
 /** A whole non-negative number, or an error naming `what`. */
 std::uint64_t
 count (const std::string &path, const std::string &word, const std::string &what)
 {
   if (word.empty () || !std::isdigit (static_cast<unsigned char> (word[0])))
-    fail (path, what + " '" + word + "' is not a count");
+    failReading (path, what + " '" + word + "' is not a count");
   errno = 0;
   char *end = nullptr;
   const unsigned long long v = std::strtoull (word.c_str (), &end, 10);
   if (*end != '\0' || errno != 0)
-    fail (path, what + " '" + word + "' is not a count");
+    failReading (path, what + " '" + word + "' is not a count");
   return v;
 }
 
@@ -107,41 +101,41 @@ readPlyHeader (const std::string &path, const std::string &data, std::size_t &po
   auto nextLine = [&] () -> std::string {
     const std::size_t eol = data.find ('\n', pos);
     if (eol == std::string::npos)
-      fail (path, "truncated PLY header (no end_header)");
+      failReading (path, "truncated PLY header (no end_header)");
     std::string line = data.substr (pos, eol - pos);
     pos = eol + 1;
     if (!line.empty () && line.back () == '\r')
       line.pop_back ();
     for (char c : line)  // the readers split a header line at a CR or NUL where this check would not
       if (static_cast<unsigned char> (c) < 0x20 && c != '\t')
-        fail (path, "PLY header line holds a control byte");
+        failReading (path, "PLY header line holds a control byte");
     return line;
   };
   if (nextLine () != "ply")
-    fail (path, "not a PLY file (no 'ply' magic line)");
+    failReading (path, "not a PLY file (no 'ply' magic line)");
   PlyHeader h;
   std::string &format = h.format;
   std::vector<PlyElement> &elements = h.elements;
   for (int lines = 0;; ++lines)
   {
     if (lines > 10000)
-      fail (path, "PLY header of more than 10000 lines");
+      failReading (path, "PLY header of more than 10000 lines");
     const std::string line = nextLine ();
     std::istringstream ls (line);
     std::string key;
     ls >> key;
     if (key.empty ())  // VTK's header parser reads a line of no words as one and corrupts its state (ply_close freed garbage; fuzzing)
-      fail (path, "PLY header line " + std::to_string (lines + 2) + " is empty");
+      failReading (path, "PLY header line " + std::to_string (lines + 2) + " is empty");
     if (key == "end_header")
       break;
     if (key == "format")
     {
       if (!format.empty ())
-        fail (path, "PLY format line given twice");
+        failReading (path, "PLY format line given twice");
       std::string version;
       ls >> format >> version;
       if (version != "1.0")
-        fail (path, "PLY version '" + printable (version) + "' is not 1.0");
+        failReading (path, "PLY version '" + printable (version) + "' is not 1.0");
     }
     else if (key == "element")
     {
@@ -149,17 +143,17 @@ readPlyHeader (const std::string &path, const std::string &data, std::size_t &po
       std::string n;
       ls >> e.name >> n;
       if (e.name.empty () || !std::isalpha (static_cast<unsigned char> (e.name[0])))
-        fail (path, "PLY element name '" + printable (e.name) + "' is not a name");
+        failReading (path, "PLY element name '" + printable (e.name) + "' is not a name");
       e.count = count (path, n, "PLY element " + printable (e.name) + " count");
       for (const auto &other : elements)
         if (other.name == e.name)
-          fail (path, "PLY element " + printable (e.name) + " declared twice");
+          failReading (path, "PLY element " + printable (e.name) + " declared twice");
       elements.push_back (e);
     }
     else if (key == "property")
     {
       if (elements.empty ())
-        fail (path, "PLY property before any element");
+        failReading (path, "PLY property before any element");
       PlyProperty p;
       std::string t;
       ls >> t;
@@ -168,28 +162,28 @@ readPlyHeader (const std::string &path, const std::string &data, std::size_t &po
         p.list = true;
         ls >> p.count_type >> p.type >> p.name;
         if (!plyTypeSize (p.count_type) || p.count_type == "float" || p.count_type == "double")
-          fail (path, "PLY list count type '" + printable (p.count_type) + "' is not an integer type");
+          failReading (path, "PLY list count type '" + printable (p.count_type) + "' is not an integer type");
       }
       else
         p.type = t, ls >> p.name;
       if (!plyTypeSize (p.type))
-        fail (path, "unknown PLY property type '" + printable (p.type) + "'");
+        failReading (path, "unknown PLY property type '" + printable (p.type) + "'");
       std::string extra;
       if (p.name.empty () || (ls >> extra))  // VTK reads the name from a word that is not there (strdup of garbage; fuzzing)
-        fail (path, "PLY property line '" + printable (line) + "' needs exactly one name after its type(s)");
+        failReading (path, "PLY property line '" + printable (line) + "' needs exactly one name after its type(s)");
       for (const auto &other : elements.back ().properties)
         if (other.name == p.name)
-          fail (path, "PLY property " + printable (p.name) + " declared twice in element " + printable (elements.back ().name));
+          failReading (path, "PLY property " + printable (p.name) + " declared twice in element " + printable (elements.back ().name));
       elements.back ().properties.push_back (p);
     }
     else if (key != "comment" && key != "obj_info" && !key.empty ())
-      fail (path, "unexpected PLY header line starting '" + printable (line) + "'");
+      failReading (path, "unexpected PLY header line starting '" + printable (line) + "'");
   }
   for (const auto &e : elements)  // VTK's reader frees garbage for an element without properties
     if (e.properties.empty ())
-      fail (path, "PLY element " + printable (e.name) + " has no properties");
+      failReading (path, "PLY element " + printable (e.name) + " has no properties");
   if (format != "ascii" && format != "binary_little_endian" && format != "binary_big_endian")
-    fail (path, "unknown PLY format '" + printable (format) + "'");
+    failReading (path, "unknown PLY format '" + printable (format) + "'");
   return h;
 }
 
@@ -206,12 +200,12 @@ checkPlyElements (const std::string &path, const std::vector<PlyElement> &elemen
   for (const auto &p : vertex_element ? vertex_element->properties : std::vector<PlyProperty> ())
   {
     if (p.list)
-      fail (path, "PLY vertex property " + printable (p.name) +
+      failReading (path, "PLY vertex property " + printable (p.name) +
                         " is a list (PCL's reader asserts on it)");
     xyz += p.name == "x" || p.name == "y" || p.name == "z";
   }
   if (xyz != 3)
-    fail (path, "no PLY 'vertex' element with x, y and z properties");
+    failReading (path, "no PLY 'vertex' element with x, y and z properties");
   const std::uint64_t vertices = vertex_element->count;
   // VTK's reader frees garbage for a face element whose vertex indices are missing or not a list.
   for (const auto &e : elements)
@@ -223,11 +217,11 @@ checkPlyElements (const std::string &path, const std::vector<PlyElement> &elemen
       if (p.name == "vertex_indices" || p.name == "vertex_index")
       {
         if (!p.list)
-          fail (path, "PLY face property " + p.name + " is not a list");
+          failReading (path, "PLY face property " + p.name + " is not a list");
         ++lists;
       }
     if (lists != 1)
-      fail (path, "PLY face element needs one vertex_indices list, has " + std::to_string (lists));
+      failReading (path, "PLY face element needs one vertex_indices list, has " + std::to_string (lists));
   }
   return vertices;
 }
@@ -246,11 +240,11 @@ checkPlyBodySize (const std::string &path, const std::string &data, std::size_t 
     for (const auto &p : e.properties)
       item += ascii ? 2 : std::uint64_t (plyTypeSize (p.list ? p.count_type : p.type));
     if (item && e.count > (size - pos) / item)
-      fail (path, "truncated: the header claims " + std::to_string (e.count) + " " + e.name + " elements, more than the file holds");
+      failReading (path, "truncated: the header claims " + std::to_string (e.count) + " " + e.name + " elements, more than the file holds");
     minimum += e.count * item;
   }
   if (minimum > size - pos)
-    fail (path, "truncated: the header claims more data than the file holds");
+    failReading (path, "truncated: the header claims more data than the file holds");
   const char *p = data.data () + pos, *end = data.data () + data.size ();
   // VTK's ASCII tokenizer runs past a NUL or other binary byte (strtol on a dangling word).
   if (ascii)
@@ -258,7 +252,7 @@ checkPlyBodySize (const std::string &path, const std::string &data, std::size_t 
     {
       const unsigned char u = static_cast<unsigned char> (*c);
       if ((u < 0x20 && u != '\n' && u != '\r' && u != '\t') || u > 0x7e)
-        fail (path, "ASCII PLY data holds a binary byte at offset " + std::to_string (c - data.data ()));
+        failReading (path, "ASCII PLY data holds a binary byte at offset " + std::to_string (c - data.data ()));
     }
 }
 
@@ -276,13 +270,13 @@ readPlyBody (const std::string &path, const std::string &data, std::size_t pos, 
     while (p < end && blank (*p))
       ++p;
     if (p >= end || *p == '\n')
-      fail (path, "truncated: " + what + " missing" + (p < end ? " on its line" : ""));
+      failReading (path, "truncated: " + what + " missing" + (p < end ? " on its line" : ""));
     char *stop = nullptr;
     const double v = std::strtod (p, &stop);
     // A word ends at a blank or the line's end, as VTK's and PCL's tokenizers split: "10+0" is one word to them
     // (strtod would read 10 and leave "+0" as a second value; VTK then parsed a missing word: strtod on null).
     if (stop == p || (stop < end && !blank (*stop) && *stop != '\n'))
-      fail (path, what + ": '" + printableWord (p, end) + "' is not a number");
+      failReading (path, what + ": '" + printableWord (p, end) + "' is not a number");
     p = stop;
     return v;
   };
@@ -291,7 +285,7 @@ readPlyBody (const std::string &path, const std::string &data, std::size_t pos, 
       return word (what);
     const int n = plyTypeSize (type);
     if (end - p < n)
-      fail (path, "truncated: " + what + " missing");
+      failReading (path, "truncated: " + what + " missing");
     const double v = binaryValue (p, type, big);
     p += n;
     return v;
@@ -311,7 +305,7 @@ readPlyBody (const std::string &path, const std::string &data, std::size_t pos, 
         while (p < end && blank (*p))
           ++p;
         if (p < end && *p == '\n')
-          fail (path, "ASCII PLY data: the line of " + e.name + " " + std::to_string (i) + " is empty (one element per line)");
+          failReading (path, "ASCII PLY data: the line of " + e.name + " " + std::to_string (i) + " is empty (one element per line)");
       }
       for (const auto &prop : e.properties)
       {
@@ -325,10 +319,10 @@ readPlyBody (const std::string &path, const std::string &data, std::size_t pos, 
         }
         const double n = value (prop.count_type, what + " count");
         if (!(n >= 0) || n > 1e6 || n != double (std::uint64_t (n)))
-          fail (path, what + ": a list of " + std::to_string (n) + " items");
+          failReading (path, what + ": a list of " + std::to_string (n) + " items");
         const bool indices = e.name == "face" && (prop.name == "vertex_indices" || prop.name == "vertex_index");
         if (indices && n < 3)  // VTK's reader frees twice on some of these; a face has at least 3 vertices
-          fail (path, "face " + std::to_string (i) + " has " + std::to_string (int (n)) + " vertices (at least 3)");
+          failReading (path, "face " + std::to_string (i) + " has " + std::to_string (int (n)) + " vertices (at least 3)");
         std::vector<std::uint32_t> face;
         if (indices)
           face.reserve (std::size_t (n));
@@ -338,7 +332,7 @@ readPlyBody (const std::string &path, const std::string &data, std::size_t pos, 
           if (!indices)
             continue;
           if (!(v >= 0 && v < double (vertices)) || v != double (std::uint64_t (v)))
-            fail (path, "face " + std::to_string (i) + " refers to vertex " + std::to_string (v) + ", but there are " +
+            failReading (path, "face " + std::to_string (i) + " refers to vertex " + std::to_string (v) + ", but there are " +
                             std::to_string (vertices) + " vertices");
           face.push_back (std::uint32_t (v));
         }
@@ -352,7 +346,7 @@ readPlyBody (const std::string &path, const std::string &data, std::size_t pos, 
       while (p < end && blank (*p))
         ++p;
       if (p < end && *p != '\n')
-        fail (path, e.name + " " + std::to_string (i) + ": more values on its line than the header's properties");
+        failReading (path, e.name + " " + std::to_string (i) + ": more values on its line than the header's properties");
       if (p < end)
         ++p;  // the line's end
     }
@@ -368,7 +362,7 @@ readPlyFile (const std::string &path)
   const PlyHeader h = readPlyHeader (path, data, pos);
   const std::uint64_t vertices = checkPlyElements (path, h.elements);
   if (vertices >= (std::uint64_t (1) << 32))
-    fail (path, "more than 2^32 PLY vertices");
+    failReading (path, "more than 2^32 PLY vertices");
   checkPlyBodySize (path, data, pos, h);
   PlyData out;
   readPlyBody (path, data, pos, h, vertices, out);

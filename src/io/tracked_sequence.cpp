@@ -1,4 +1,5 @@
 #include <pcl_neural_sdf/io/tracked_sequence.h>
+#include <pcl_neural_sdf/io/printable.h>
 #include <pcl_neural_sdf/io/atomic_file.h>
 #include <pcl_neural_sdf/io/file_read.h>
 
@@ -224,18 +225,22 @@ parsePlusMatrix (const std::string &text, const std::string &path, const std::st
 {
   std::istringstream s (text);
   Eigen::Matrix4d m;
+  const std::string name = printable (field, 80);  // the file's bytes: never echoed raw
   for (int i = 0; i < 16; ++i)
   {
     std::string tok;
     if (!(s >> tok))
-      fail (path, "field " + field + " has fewer than 16 numbers");
+      fail (path, "field " + name + " has fewer than 16 numbers");
     char *end = nullptr;
     m (i / 4, i % 4) = std::strtod (tok.c_str (), &end);
     if (end == tok.c_str () || *end != '\0')
-      fail (path, "field " + field + " has a non-number '" + tok + "'");
+      fail (path, "field " + name + " has a non-number '" + printable (tok) + "'");
   }
+  std::string extra;
+  if (s >> extra)
+    fail (path, "field " + name + " has more than 16 numbers");
   if (!m.allFinite ())
-    fail (path, "field " + field + " has non-finite values");
+    fail (path, "field " + name + " has non-finite values");
   return m;
 }
 

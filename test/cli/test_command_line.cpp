@@ -61,10 +61,10 @@ errorOf (const std::vector<std::string> &args, Outer *out = nullptr)
 }
 } // namespace
 
-TEST (CommandLine, ValuesAreTypedLastOneWinsAndTheRestIsPositional)
+TEST (CommandLine, ValuesAreTypedAndTheRestIsPositional)
 {
   const auto docs = table ().docs (Outer ());
-  const CommandLine c ({"tool", "in.ply", "-scale", "2", "-name", "a b", "-scale", "0.75e2", "out.ply", "-verbose"}, docs);
+  const CommandLine c ({"tool", "in.ply", "-name", "a b", "-scale", "0.75e2", "out.ply", "-verbose"}, docs);
   EXPECT_EQ (c.positional (), (std::vector<std::string>{"in.ply", "out.ply"}));
   EXPECT_TRUE (c.has ("-verbose"));
   EXPECT_FALSE (c.has ("-count"));
@@ -91,6 +91,10 @@ TEST (CommandLine, UnknownOptionsAndBadValuesAreOneLineErrorsNamingTheOption)
   EXPECT_EQ (errorOf ({"tool", "-ids", "1,x"}), "option -ids: 'x' is not a number");
   EXPECT_EQ (errorOf ({"tool", "-ids", "1,2.5"}), "option -ids: 2.5 is not a whole number within +-1e9");
   EXPECT_EQ (errorOf ({"tool", "-name"}), "option -name needs a value");
+  // Given twice, which value is meant is a guess; an empty value is a missing one (-json '' wrote nothing).
+  EXPECT_EQ (errorOf ({"tool", "-scale", "2", "in.ply", "-scale", "3"}), "option -scale given twice: give it once");
+  EXPECT_EQ (errorOf ({"tool", "-verbose", "-verbose"}), "option -verbose given twice: give it once");
+  EXPECT_EQ (errorOf ({"tool", "-name", ""}), "option -name needs a value, not an empty one");
 }
 
 TEST (OptionTable, ParsesIntoNestedStructsAndDocsAndJsonFollowTheMembers)

@@ -182,3 +182,30 @@ TEST (MaskSequence, RealPlusSpineBModeSequenceIsNotAMask)
   // The bright pixels are a small part of the images, not nearly all of them as without a threshold.
   EXPECT_LT (double (cloud->size ()), 0.2 * double (st.frames_used) * ms.sequence.width * ms.sequence.height);
 }
+
+TEST (MaskSequence, ClipFanAndImplausibleCalibrationsAreErrorsBeforeAnyPoint)
+{
+  const TrackedSequence s = sequenceOf ([] (int x, int y) { return inDisc (x, y) ? 1 : 0; });
+  MaskSequenceOptions o;
+  o.clip = {-5, -5, -10, -10};
+  EXPECT_THROW (makeMaskSequence (s, "m.mha", o), std::invalid_argument);
+  o.clip.clear ();
+  o.fan = {std::nan (""), 0, 10, 200, -30, 30};
+  EXPECT_THROW (makeMaskSequence (s, "m.mha", o), std::invalid_argument);
+  o.fan.clear ();
+  // ImageToProbe written the other way round: 5 mm pixels (the inverse of 0.2 mm), an image metres from the probe.
+  TrackedSequence inverted = s;
+  for (auto &f : inverted.frames)
+  {
+    Eigen::Matrix4d i2p = Eigen::Matrix4d::Identity ();
+    i2p (0, 0) = i2p (1, 1) = i2p (2, 2) = 6.0;
+    f.transforms["ImageToProbe"] = i2p;
+  }
+  EXPECT_NE (errorOf (inverted, o).find ("pixels of 6 x 6 mm"), std::string::npos) << errorOf (inverted, o);
+  Eigen::Matrix4d far = Eigen::Matrix4d::Identity ();
+  far (0, 0) = far (1, 1) = far (2, 2) = 0.2;
+  far (0, 3) = 2000;
+  EXPECT_THROW (checkPlausibleCalibration (far, 32, 24, "c.xml"), std::runtime_error);
+  far (0, 3) = 20;
+  EXPECT_NO_THROW (checkPlausibleCalibration (far, 32, 24, "c.xml"));
+}

@@ -446,3 +446,25 @@ TEST (PlyReader, ObjInfoDoesNotSizeACloudAndLiesAreErrorsBeforeAllocating)
   past.replace (past.find ("3 1 2 3 "), 8, "3 1 2 9 ");
   EXPECT_NE (errorOf ([&] { readPlyFile (write ("past.ply", past)); }).find ("refers to vertex 9"), std::string::npos);
 }
+
+TEST (PlusXml, AMatrixOf17NumbersOrTwoTransformsBetweenTheFramesAreErrors)
+{
+  const std::string m = "1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1";
+  auto config = [] (const std::string &transforms) {
+    return "<PlusConfiguration><CoordinateDefinitions>" + transforms + "</CoordinateDefinitions></PlusConfiguration>";
+  };
+  EXPECT_NE (errorOf ([&] { readConfigTransform (write ("c17.xml", config ("<Transform From=\"Image\" To=\"Probe\" Matrix=\"" + m + " 1\"/>")), "Image", "Probe"); })
+                 .find ("more than 16 numbers"),
+             std::string::npos);
+  const std::string one = "<Transform From=\"Image\" To=\"Probe\" Matrix=\"" + m + "\"/>",
+                    back = "<Transform From=\"Probe\" To=\"Image\" Matrix=\"" + m + "\"/>";
+  EXPECT_NE (errorOf ([&] { readConfigTransform (write ("c2.xml", config (one + back)), "Image", "Probe"); }).find ("2 transforms between Image and Probe"),
+             std::string::npos);
+  EXPECT_TRUE (readConfigTransform (write ("c1.xml", config (back)), "Image", "Probe").isIdentity ());
+  // The file's bytes are never echoed raw: an escape sequence in a matrix is quoted printably.
+  const std::string esc = errorOf ([&] {
+    readConfigTransform (write ("esc.xml", config ("<Transform From=\"Image\" To=\"Probe\" Matrix=\"1 \x1b[2J 0\"/>")), "Image", "Probe");
+  });
+  EXPECT_NE (esc, "");
+  EXPECT_EQ (esc.find ('\x1b'), std::string::npos) << esc;
+}

@@ -319,7 +319,9 @@ TEST (FreehandTools, SimulateThenReconstructIsoAndNeural)
   EXPECT_TRUE (exists (d + "/occ.vti"));
   EXPECT_TRUE (exists (d + "/vpc.pcd"));
   EXPECT_NE (r.err.find ("1 component(s), genus 0"), std::string::npos) << r.err;
-  r = runTool (seq + " " + d + "/neural.ply -spc -grid 1" + kSmall + " -knn 5", kReconstruct);
+  std::string small = kSmall;
+  small.replace (small.find ("-knn 10"), 7, "-knn 5");  // an option is given once
+  r = runTool (seq + " " + d + "/neural.ply -spc -grid 1" + small, kReconstruct);
   ASSERT_EQ (r.rc, 0) << r.err;
   EXPECT_TRUE (exists (d + "/neural.ply"));
   r = runTool (seq + " " + d + "/iso2.stl -sigma 0.5", kIso);

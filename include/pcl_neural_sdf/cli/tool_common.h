@@ -45,8 +45,8 @@ public:
 
   /** Whether the option (a switch or one with a value) was given. */
   bool has (const std::string &flag) const;
-  /** The option's value as a T (every occurrence must parse; the last one wins, as when a script appends an
-    * override); `value` is left as it is when the option is not given. A value that is not a T is a ToolError. */
+  /** The option's value as a T (an option given twice is refused when the command line is read); `value` is left
+    * as it is when the option is not given. A value that is not a T is a ToolError. */
   template <typename T>
   void get (const std::string &flag, T &value) const
   {

@@ -45,6 +45,16 @@ struct MaskSequence
   std::vector<std::pair<std::string, PoseSmoothingStats>> pose_smoothing;
 };
 
+/** Plausible ultrasound calibrations: a pixel of kMinPixelMm to kMaxPixelMm, an image within kMaxImageReachMm of
+  * the probe. A transform written the other way round (Probe→Image read as Image→Probe) gives pixels of several mm and
+  * an image metres wide; it built a grid of gigabytes and a mesh 400 mm away before it was refused. */
+constexpr double kMinPixelMm = 0.005, kMaxPixelMm = 5.0, kMaxImageReachMm = 1000.0;
+
+/** Throws std::runtime_error "<source>: …" when `image_to_probe` (rotation × pixel scales) has a pixel size outside
+  * [kMinPixelMm, kMaxPixelMm] or puts a corner of the width × height image farther than kMaxImageReachMm from the
+  * probe. makeMaskSequence calls it before any point is mapped. */
+void checkPlausibleCalibration (const Eigen::Matrix4d &image_to_probe, int width, int height, const std::string &source);
+
 /** One line for the loading phase: "N frames WxH" plus, with pose smoothing, how far it moved the poses. */
 std::string describeMaskSequence (const MaskSequence &sequence);
 

@@ -11,4 +11,7 @@ std::uint64_t regularFileSize (const std::string &path);
 
 /** The whole regular file, refused beyond `max_bytes` ("<path>: larger than <max_bytes> bytes"). */
 std::string readWholeFile (const std::string &path, std::uint64_t max_bytes = std::uint64_t (1) << 34);
+
+/** Throws std::runtime_error "<path>: <what>", the form of every reader's error. */
+[[noreturn]] void failReading (const std::string &path, const std::string &what);
 } // namespace pcl_neural_sdf
