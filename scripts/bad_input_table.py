@@ -214,6 +214,11 @@ def main():
     reverse = cfg_text.replace('From="Image" To="Probe"', 'From="Probe" To="Image"')
     case("ImageToProbe written the other way round", [rec, seq, "-config", write("rev.xml", reverse), out, "-method", "iso"],
          "ImageToProbe")
+    # An output that is one of the inputs (the same inode under another name): refused, the input kept.
+    seq_copy = write("copy.igs.mha", open(seq, "rb").read())
+    case("-save_volume is the input sequence (./ path)", [rec, seq_copy, "-config", cfg, out, "-method", "iso",
+                                                           "-save_volume", os.path.join(W, ".", "copy.igs.mha")],
+         "one of this run's inputs", guard=seq_copy)
     # Outputs.
     side = write("side.pcd", "keep me")
     case("failed run keeps -save_cloud", [rec, write("bad.xyz", "0 0 nan\n"), kept, "-save_cloud", side], ":", guard=side)

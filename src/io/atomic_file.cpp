@@ -1,4 +1,5 @@
 #include <pcl_neural_sdf/io/atomic_file.h>
+#include <pcl_neural_sdf/io/file_read.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -37,12 +38,17 @@ temporaryName (const std::string &path)
   const auto slash = path.find_last_of ('/');
   const std::string dir = slash == std::string::npos ? "" : path.substr (0, slash + 1);
   const std::string base = slash == std::string::npos ? path : path.substr (slash + 1);
-  return dir + "." + base + ".partial." + std::to_string (::getpid ()) + lowerExtension (path);
+  const std::string tail = ".partial." + std::to_string (::getpid ()) + lowerExtension (path);
+  // Within NAME_MAX (255 bytes): a valid 244-character output name must not fail for its hidden temporary's length.
+  const std::size_t room = 255 - 1 - tail.size ();
+  return dir + "." + (base.size () > room ? base.substr (0, room) : base) + tail;
 }
 
 void
 writeAtomically (const std::string &path, const std::function<bool (const std::string &temporary)> &write)
 {
+  if (isInputOfThisRun (path))
+    throw std::runtime_error (path + ": is one of this run's inputs: not overwritten (write the output elsewhere)");
   const std::string tmp = temporaryName (path);
   bool ok = false;
   try

@@ -468,3 +468,26 @@ TEST (PlusXml, AMatrixOf17NumbersOrTwoTransformsBetweenTheFramesAreErrors)
   EXPECT_NE (esc, "");
   EXPECT_EQ (esc.find ('\x1b'), std::string::npos) << esc;
 }
+
+TEST (AtomicFile, ALongValidNameIsWrittenItsTemporaryWithinNameMax)
+{
+  // A 244-character name is valid; its hidden temporary used to exceed NAME_MAX and the write was refused.
+  const std::string dir = ::testing::TempDir ();
+  const std::string name = std::string (240, 'n') + ".ply";
+  const std::string path = dir + name;
+  EXPECT_LE (temporaryName (path).size () - dir.size (), 255u);
+  writeFileAtomically (path, "mesh");
+  EXPECT_EQ (slurp (path), "mesh");
+  std::remove (path.c_str ());
+}
+
+TEST (AtomicFile, AFileThisRunReadIsNotOverwrittenUnderAnyName)
+{
+  const std::string path = write ("input.txt", "input");
+  readWholeFile (path);
+  const std::string other = ::testing::TempDir () + "./" + path.substr (::testing::TempDir ().size ());
+  EXPECT_TRUE (isInputOfThisRun (other));
+  EXPECT_NE (errorOf ([&] { writeFileAtomically (other, "output"); }).find ("one of this run's inputs"), std::string::npos);
+  EXPECT_EQ (slurp (path), "input");
+  EXPECT_FALSE (isInputOfThisRun (scratch ("never_read.txt")));
+}
