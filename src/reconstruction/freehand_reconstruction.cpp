@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <iomanip>
 #include <limits>
 #include <sstream>
@@ -299,10 +300,13 @@ FreehandReconstruction::computeVoxelCloud ()
     }
     const Eigen::Vector3f span = hi - lo;
     if (span.maxCoeff () > kMaxSweepSpanMm)
-      throw std::runtime_error (input_name_ + ": the masks' points span " + std::to_string (int (span.x ())) + " x " +
-                                std::to_string (int (span.y ())) + " x " + std::to_string (int (span.z ())) +
-                                " mm, more than any ultrasound sweep (" + std::to_string (int (kMaxSweepSpanMm)) +
-                                " mm): tracking jumps (see the warning) or a wrong unit in the poses");
+    {
+      char buf[200];  // as doubles: an int cast of a span of 1e12 mm printed -2147483648
+      std::snprintf (buf, sizeof buf, "%.0f x %.0f x %.0f mm, more than any ultrasound sweep (%.0f mm)", span.x (),
+                     span.y (), span.z (), kMaxSweepSpanMm);
+      throw std::runtime_error (input_name_ + ": the masks' points span " + buf +
+                                ": tracking jumps (see the warning) or a wrong unit in the poses");
+    }
   }
   report_.mask_points = mask_points_->size ();
   if (rule == OccupancyRule::majority)

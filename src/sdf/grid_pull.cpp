@@ -488,9 +488,13 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
     g.dims[a] = count <= double (kMaxNodes) ? int (cells) + 1 : 0;
   }
   if (count > double (kMaxNodes))
-    throw std::invalid_argument ("the grid field would have " + std::to_string (std::llround (count)) +
+  {
+    char nodes[32];  // llround of 1e30 nodes printed -9223372036854775808
+    std::snprintf (nodes, sizeof nodes, "%.3g", count);
+    throw std::invalid_argument (std::string ("the grid field would have ") + nodes +
                                  " nodes (more than 2^27): raise grid_cell (now " + std::to_string (o.grid_cell) +
                                  " point spacings)");
+  }
   const std::size_t n = g.nodes ();
 
   // Occupied: within r of a point (0.9 spacing covers a lattice's nodes; 0.9 cell keeps a thin shell closed).

@@ -364,3 +364,26 @@ TEST (GridField, SmallerBlurWhereBothClosingsKeepAThinRingTheLargerBlurCuts)
     }
   }
 }
+
+TEST (GridField, AGridTooLargeIsRefusedWithItsSizeNotAnOverflow)
+{
+  // Two points 2e15 apart: 10^45 nodes. The message printed llround's overflow (-9223372036854775808 nodes).
+  PointMatrix pts (12, 3);
+  for (int i = 0; i < 12; ++i)
+    pts.row (i) = Eigen::Vector3f (float (i % 3), float (i % 4), float (i % 5)) * 1e-3f;
+  pts.row (0) = Eigen::Vector3f::Constant (-1e15f);
+  pts.row (1) = Eigen::Vector3f::Constant (1e15f);
+  NeuralSdfOptions o = NeuralSdfOptions::preset ("grid");
+  o.threads = 1;
+  try
+  {
+    GridPull (o).initialGrid (pts);
+    FAIL () << "no error";
+  }
+  catch (const std::invalid_argument &e)
+  {
+    const std::string what = e.what ();
+    EXPECT_NE (what.find ("e+"), std::string::npos) << what;
+    EXPECT_EQ (what.find ("-9223372036854775808"), std::string::npos) << what;
+  }
+}
