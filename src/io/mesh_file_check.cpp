@@ -8,6 +8,7 @@
 
 #include <pcl_neural_sdf/io/file_read.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
@@ -74,6 +75,7 @@ checkObjFile (const std::string &path)
   f.seekg (0);
   lineno = 0;
   std::uint64_t seen[3] = {0, 0, 0};
+  std::string face_form;  // the first face index's form: v, v/t, v//n or v/t/n
   while (std::getline (f, line))
   {
     ++lineno;
@@ -88,6 +90,17 @@ checkObjFile (const std::string &path)
     const std::string where = "line " + std::to_string (lineno) + ": ";
     while (ls >> word)
     {
+      if (key == "f")  // VTK's reader drops the faces of a file whose faces are written in different index forms
+      {
+        const std::size_t slashes = std::size_t (std::count (word.begin (), word.end (), '/'));
+        const std::string form = slashes == 0 ? "v" : slashes == 1 ? "v/t" : word.find ("//") != std::string::npos ? "v//n" : "v/t/n";
+        // (measured on VTK 9.1: 2 of 4 faces mixing v and v/t/n loaded, 3 of 4 mixing v/t/n, v//n and v/t)
+        if (face_form.empty ())
+          face_form = form;
+        else if (form != face_form)
+          failReading (path, where + "faces mix the index forms " + face_form + " and " + form +
+                                 " (VTK's reader would drop some faces): write every face the same way");
+      }
       // v, v/t, v//n or v/t/n: 1-based, negative counts back from the elements read so far.
       std::size_t start = 0;
       for (int part = 0; part < 3 && start <= word.size (); ++part)

@@ -96,10 +96,15 @@ TEST (MeshIo, ObjFaceIndicesOfEveryKindAreCheckedAgainstTheirElements)
     EXPECT_NE (e.find (c.message), std::string::npos) << c.body << " → " << e;
   }
   // Texture coordinates and normals used correctly, relative indices, a tab after the keyword.
-  const std::string good = write ("good.obj", kTetra + "vt 0 0\nvn 0 0 1\nf 1/1/1 3/1/1 2/-1/-1\nf 1//1 2//1 4//1\n"
-                                              "f 2/1 3/1 4/1\nf\t-4 -1 -2\n");
+  // Relative and absolute indices, a tab; one index form for every face (VTK drops faces of files that mix them).
+  const std::string good = write ("good.obj", kTetra + "vt 0 0\nvn 0 0 1\nf 1/1/1 3/1/1 2/-1/-1\nf 1/1/1 2/1/1 4/1/1\n"
+                                              "f 2/1/1 3/1/1 4/1/1\nf\t-4/1/1 -1/1/1 -2/1/1\n");
   EXPECT_EQ (errorOf ([&] { checkObjFile (good); }), "");
   EXPECT_EQ (errorOf ([&] { loadMesh (good); }), "");
+  EXPECT_EQ (loadMesh (good).polygons.size (), 4u);
+  for (const std::string &mixed : {std::string ("f 1//1 2//1 4//1\nf 2/1 3/1 4/1\n"), std::string ("f 1 2 3\nf 1/1/1 2/1/1 4/1/1\n")})
+    EXPECT_NE (errorOf ([&] { checkObjFile (write ("mixed2.obj", kTetra + "vt 0 0\nvn 0 0 1\n" + mixed)); }).find ("faces mix"),
+               std::string::npos);
 }
 
 TEST (MeshIo, MissingUnsupportedAndEmptyMeshesNameTheFile)
@@ -490,4 +495,15 @@ TEST (AtomicFile, AFileThisRunReadIsNotOverwrittenUnderAnyName)
   EXPECT_NE (errorOf ([&] { writeFileAtomically (other, "output"); }).find ("one of this run's inputs"), std::string::npos);
   EXPECT_EQ (slurp (path), "input");
   EXPECT_FALSE (isInputOfThisRun (scratch ("never_read.txt")));
+}
+
+TEST (MeshIo, ObjFacesMixingIndexFormsAreRefused)
+{
+  // VTK's reader loaded 4 of these 8 faces: the "f a b c" ones or the "f a/t/n" ones, not both.
+  std::string obj = kTetra + "vt 0 0\nvn 0 0 1\n";
+  for (int i = 0; i < 4; ++i)
+    obj += "f 1 2 3\nf 1/1/1 2/1/1 4/1/1\n";
+  EXPECT_NE (errorOf ([&] { loadMesh (write ("mixed.obj", obj)); }).find ("faces mix the index forms v and v/t/n"),
+             std::string::npos);
+  EXPECT_EQ (loadMesh (write ("one_form.obj", kTetra + "vt 0 0\nvn 0 0 1\nf 1/1/1 2/1/1 3/1/1\nf 1/1/1 2/1/1 4/1/1\n")).polygons.size (), 2u);
 }

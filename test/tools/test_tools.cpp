@@ -858,9 +858,14 @@ TEST (Reliability, MalformedMeshFilesAreOneLineErrors)
   writeText (dir () + "good.ply", good);
   EXPECT_EQ (runTool (dir () + "good.ply", topo).rc, 0);
   writeText (dir () + "good.obj", "# a tetrahedron\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvn 0 0 1\n"
-                                  "f 1//1 3//1 2//1\nf 1 2 4\nf 2 3 4\nf -4 -1 -2\n");
+                                  "f 1//1 3//1 2//1\nf 1//1 2//1 4//1\nf 2//1 3//1 4//1\nf -4//1 -1//1 -2//1\n");
   const auto tet = runTool (dir () + "good.obj", topo);
   EXPECT_EQ (tet.rc, 0) << tet.err;
+  EXPECT_NE (tet.out.find (" 4      1 "), std::string::npos) << tet.out;  // 4 faces, 1 component: none dropped
+  // Faces in two index forms: VTK's reader loaded 2 of these 4; refused.
+  check ("mixed.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvt 0 0\nvn 0 0 1\nf 1 3 2\nf 1/1/1 2/1/1 4/1/1\nf 1 4 3\n"
+                      "f 2/1/1 3/1/1 4/1/1\n",
+         "faces mix the index forms v and v/t/n");
 }
 
 TEST (Reliability, HeadersThatClaimTooMuchAndDegenerateInput)
