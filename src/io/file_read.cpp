@@ -13,13 +13,17 @@ namespace pcl_neural_sdf
 namespace
 {
 /** Every file this process has read (device, inode): an output must not replace one of them. */
-std::set<std::pair<dev_t, ino_t>> &
-filesRead (std::mutex *&lock)
+struct FilesRead
 {
-  static std::mutex m;
-  static std::set<std::pair<dev_t, ino_t>> files;
-  lock = &m;
-  return files;
+  std::mutex lock;
+  std::set<std::pair<dev_t, ino_t>> files;
+};
+
+FilesRead &
+filesRead ()
+{
+  static FilesRead f;
+  return f;
 }
 } // namespace
 
@@ -29,10 +33,9 @@ isInputOfThisRun (const std::string &path)
   struct stat st;
   if (::stat (path.c_str (), &st) != 0)
     return false;
-  std::mutex *lock = nullptr;
-  auto &files = filesRead (lock);
-  std::lock_guard<std::mutex> guard (*lock);
-  return files.count ({st.st_dev, st.st_ino}) > 0;
+  FilesRead &f = filesRead ();
+  std::lock_guard<std::mutex> guard (f.lock);
+  return f.files.count ({st.st_dev, st.st_ino}) > 0;
 }
 
 void
@@ -49,10 +52,9 @@ regularFileSize (const std::string &path)
     throw std::runtime_error (path + ": cannot open for reading");
   if (!S_ISREG (st.st_mode))
     throw std::runtime_error (path + ": not a regular file (a directory?)");
-  std::mutex *lock = nullptr;
-  auto &files = filesRead (lock);
-  std::lock_guard<std::mutex> guard (*lock);
-  files.insert ({st.st_dev, st.st_ino});
+  FilesRead &f = filesRead ();
+  std::lock_guard<std::mutex> guard (f.lock);
+  f.files.insert ({st.st_dev, st.st_ino});
   return std::uint64_t (st.st_size);
 }
 

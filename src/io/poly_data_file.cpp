@@ -29,8 +29,6 @@ vtkSmartPointer<vtkPolyData>
 plyPolyData (const std::string &path)
 {
   const PlyData ply = readPlyFile (path);
-  if (ply.faces.empty ())
-    throw std::runtime_error (path + ": cannot parse as a mesh (corrupt, or no faces)");
   auto points = vtkSmartPointer<vtkPoints>::New ();
   points->SetDataTypeToFloat ();
   points->SetNumberOfPoints (vtkIdType (ply.vertices.size ()));
@@ -56,9 +54,10 @@ readPolyDataFile (const std::string &path)
   regularFileSize (path);
   const std::string ext = lowerExtension (path);
   vtkSmartPointer<vtkAlgorithm> reader;
+  vtkSmartPointer<vtkPolyData> poly;
   if (ext == ".ply")
-    return plyPolyData (path);
-  if (ext == ".stl")
+    poly = plyPolyData (path);
+  else if (ext == ".stl")
   {
     auto r = vtkSmartPointer<vtkSTLReader>::New ();
     r->SetFileName (path.c_str ());
@@ -74,12 +73,15 @@ readPolyDataFile (const std::string &path)
     return toVtkPolyData (readLegacyVtkMesh (path));  // VTK's legacy reader crashes on malformed sections
   else
     throw std::runtime_error (path + ": unsupported mesh format '" + ext + "' (use .ply, .stl, .obj or .vtk)");
-  checkMeshFile (path);
+  if (reader)  // VTK's STL and OBJ readers, behind our checks
   {
-    QuietReaders quiet;
-    reader->Update ();
+    checkMeshFile (path);
+    {
+      QuietReaders quiet;
+      reader->Update ();
+    }
+    poly = vtkPolyData::SafeDownCast (reader->GetOutputDataObject (0));
   }
-  vtkSmartPointer<vtkPolyData> poly = vtkPolyData::SafeDownCast (reader->GetOutputDataObject (0));
   if (!poly || poly->GetNumberOfPolys () == 0)
     throw std::runtime_error (path + ": cannot parse as a mesh (corrupt, or no faces)");
   return poly;

@@ -426,13 +426,13 @@ zeroLevelTopology (const SdfGrid &g)
   return t;
 }
 
-/** Replaces the chosen start `g` by the start at a smaller blur where that blur's starts at both closings
-  * (`start_at (close_min)`, `start_at (close)`) have the same pieces and genus and those differ from `g`'s: the data
+/** Replaces the chosen start `g` (of topology `chosen`) by the start at a smaller blur where that blur's starts at
+  * both closings (`start_at (close_min)`, `start_at (close)`) have the same pieces and genus and those differ: the data
   * show the feature at either closing, and only the larger blur took it (a thin arch cut; a noise tunnel is filled by
   * the larger closing, so the two disagree and `g` stays). The smaller closing's start is taken. */
 void
-chooseSmallerBlur (SdfGrid &g, const std::function<SdfGrid (double)> &start_at, double close_min, double close,
-                   double blur_min, TrainingReport *report)
+chooseSmallerBlur (SdfGrid &g, const SurfaceTopology &chosen, const std::function<SdfGrid (double)> &start_at,
+                   double close_min, double close, double blur_min, TrainingReport *report)
 {
   SdfGrid small, big;
   try
@@ -444,7 +444,7 @@ chooseSmallerBlur (SdfGrid &g, const std::function<SdfGrid (double)> &start_at, 
   {
     return;
   }
-  const SurfaceTopology t = zeroLevelTopology (small), chosen = zeroLevelTopology (g);
+  const SurfaceTopology t = zeroLevelTopology (small);
   if (!(t == zeroLevelTopology (big)) || t == chosen)
     return;
   g = std::move (small);
@@ -613,7 +613,8 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
     if (!why.empty () && report)
       report->grid_close_choice = std::string ("closing ") + small_c + " " + why + ", closing " + big_c + " " + describe (big_t);
     if (o.grid_blur_min >= 0 && o.grid_blur_min < o.grid_init_blur)
-      chooseSmallerBlur (g, [&] (double close) { return startValues (close, o.grid_blur_min); }, o.grid_close_min,
+      // g has the larger closing's topology either way (the smaller closing is taken only where they agree).
+      chooseSmallerBlur (g, big_t, [&] (double close) { return startValues (close, o.grid_blur_min); }, o.grid_close_min,
                          o.grid_close, o.grid_blur_min, report);
   }
 
