@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.18)
-# VTK 9.1's config needs the C language enabled (SPEC §4).
+# VTK 9.1's config needs the C language enabled.
 project(pcl_neural_sdf VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 17)

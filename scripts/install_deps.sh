@@ -32,7 +32,7 @@ if [ ${#optional[@]} -gt 0 ]; then
   $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${optional[@]}" ||
     echo "[install_deps] warning: could not install ${optional[*]}: the workflow (workflow/) will not run here"
 fi
-# libpcl-dev pulls in ATLAS; LibTorch is ~3x faster with OpenBLAS (SPEC §4).
+# libpcl-dev pulls in ATLAS; LibTorch is ~3x faster with OpenBLAS.
 arch=$(dpkg-architecture -qDEB_HOST_MULTIARCH 2>/dev/null || echo x86_64-linux-gnu)
 for lib in libblas.so.3 liblapack.so.3; do
   target=/usr/lib/$arch/openblas-pthread/$lib

@@ -46,6 +46,10 @@ target_compile_definitions(test_tools PRIVATE PCL_NEURAL_SURFACE_TOOL="$<TARGET_
 add_dependencies(test_tools pcl_neural_surface pcl_us_simulate pcl_us_reconstruct pcl_iso_surface pcl_mesh_distance
   pcl_mesh_topology pcl_mesh_curvature pcl_contour_overlap pcl_mesh_render pcl_us_calibrate)
 
+# Tracked files speak of the product, not of its history.
+add_test(NAME Repository.NoSessionOrSpecSectionWords
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/history_words_check.cmake)
+
 # The installed package works for another CMake project.
 add_test(NAME PackageConfig.FindPackageAndLink
   COMMAND ${CMAKE_COMMAND} -DBUILD=${PROJECT_BINARY_DIR} -DSRC=${CMAKE_CURRENT_SOURCE_DIR}/package_consumer

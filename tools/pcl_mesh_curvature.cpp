@@ -83,7 +83,7 @@ run (const CommandLine &args)
 int
 main (int argc, char **argv)
 {
-  const ToolHelp help{"Gaussian curvature (SPEC §6): per vertex, the angle deficit (2pi - sum of angles; pi - sum on the\n"
+  const ToolHelp help{"Gaussian curvature: per vertex, the angle deficit (2pi - sum of angles; pi - sum on the\n"
                       "boundary) over the mixed Voronoi area; across radii, the integral of K in a ball of radius r on the\n"
                       "mesh scaled to unit size, divided by pi r^2. Prints mean, median and IQR; writes CSVs.",
                       {"MESH.{ply,stl,obj,vtk} [options]"},

@@ -135,7 +135,7 @@ run (const CommandLine &args)
 int
 main (int argc, char **argv)
 {
-  const ToolHelp help{"Surface distances between a predicted and a reference mesh (SPEC §6), in the meshes' units (mm).",
+  const ToolHelp help{"Surface distances between a predicted and a reference mesh, in the meshes' units (mm).",
                       {"PRED.{ply,stl,obj,vtk} GT.{ply,stl,obj,vtk} [PRED_DISTANCE.vtp [METRICS.csv]] [options]"},
                       "d(a,B) = min over b in B |a-b|, on points sampled uniformly by area (seeded).\n"
                       "  CD-L1 = (mean d(pred,GT) + mean d(GT,pred))/2     CD-L2 = (mean d^2 + mean d^2)/2 (and its root)\n"

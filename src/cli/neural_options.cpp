@@ -12,7 +12,7 @@ namespace cli
 {
 namespace
 {
-/** Every learner and mesher setting: flag, member, help, range, JSON key (SPEC §2). Preset-dependent settings are
+/** Every learner and mesher setting: flag, member, help, range, JSON key. Preset-dependent settings are
   * left unset in the Slicer description (P): Slicer then passes nothing and the preset decides. */
 const OptionTable<NeuralSdfOptions> &
 neuralTable ()

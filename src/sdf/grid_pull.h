@@ -1,5 +1,5 @@
 // Internal: the grid learner (FieldType::Grid, preset "grid"). Plain C++ (no LibTorch): the pull loss and SCC of
-// SPEC §2 with hand-written derivatives on trilinear SDF values, sparse Adam on the nodes a batch touches.
+// The pull loss and SCC with hand-written derivatives on trilinear SDF values, sparse Adam on the nodes a batch touches.
 #pragma once
 
 #include <pcl_neural_sdf/mesh/point_matrix.h>

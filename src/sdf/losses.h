@@ -1,4 +1,4 @@
-// Internal: the loss terms of SPEC §2, as free functions so each can be tested on hand-computed inputs.
+// Internal: the loss terms of the method (pull, SCC, adversarial), as free functions so each can be tested on hand-computed inputs.
 #pragma once
 
 #include <torch/torch.h>

@@ -77,17 +77,17 @@ NeuralSdfOptions::preset (const std::string &name)
     // start carries most of the accuracy; the closing bridges the sweeps' small gaps, the blur their tracking ripples
     // (2: torus +15 % CD-L1; 4: the vertebra's foramen shut). The rate is in SDF units per step (1e-3 = 1/8 cell a
     // step made crumbs).
-    // Blur 2, not the field's 3 (session 15): on sweeps whose poses are smoothed (the tools' default) the ripples
+    // Blur 2, not the field's 3: on sweeps whose poses are smoothed (the tools' default) the ripples
     // are smaller, and 3 cells dissolved the scapula's 2 mm blade (3 … 6 pieces); 2 gives the truth's components and
     // genus on eleven of the twelve test sweeps in every seed (the scapula's blade has holes: docs/benchmarks.md, "The
     // grid's lattice"), at +5 … +21 % CD-L1 on the smooth convex ones.
     o.grid_init_blur = 2.0;
-    // Closing 2 spacings, not the field's 1 (session 17): where the majority vote thins the scapula's 2 mm blade, 1
+    // Closing 2 spacings, not the field's 1: where the majority vote thins the scapula's 2 mm blade, 1
     // left one or two holes in it in every seed; 2 keeps it whole in every seed, and the truth's topology on all 12
     // test sweeps and the 18 noise-level sweeps, at +0.5 … +1.3 points of volume (the scapula +5.2 %) and CD-L1
     // +0 … +0.015 mm (docs/benchmarks.md, "Crumbs and the closing").
     o.grid_close = 2.0;
-    // ... but closing 1 where it gives the warm start the same pieces and genus (session 20): closing 2 also fills the
+    // ... but closing 1 where it gives the warm start the same pieces and genus: closing 2 also fills the
     // sweep's ripple valleys and concavities (outward, +2 … +5 % volume), and is needed only where 1 leaves a thin
     // plate with pinholes (the scapula's blade on 3 of its 3 sweeps) or a cloud's gaps open. With the blur 1.25× as
     // long along the sweep (tracking jitter moves whole frames): CD-L1 and HD95 below fast's, mean and worst seed, on
@@ -98,7 +98,7 @@ NeuralSdfOptions::preset (const std::string &name)
     // ... and blur 1 where both closings at blur 1 agree on a topology that blur 2 does not have: a thin arch
     // (1.6-2 mm, atlas_thin) that blur 2 cuts (docs/benchmarks.md, "Thin arches and the blur").
     o.grid_blur_min = 1.0;
-    // Pieces smaller than one voxel go (session 17): the scapula's crumb (a node the pull loss turned inside at an
+    // Pieces smaller than one voxel go: the scapula's crumb (a node the pull loss turned inside at an
     // edge of its blade, 1.7 mm from the main surface); no other piece on the 30 sweeps measured was that small.
     o.min_piece_volume = 1.0;
     o.iterations = 400;
@@ -128,7 +128,7 @@ NeuralSdfOptions::presetNames ()
 std::string
 NeuralSdfOptions::defaultPreset (const std::string &device)
 {
-  // The grid on a CPU since session 20: CD-L1 and HD95 below fast's on every test sweep, mean and worst seed, the
+  // The grid on a CPU: CD-L1 and HD95 below fast's on every test sweep, mean and worst seed, the
   // truth's topology in every run, 20-40x faster (docs/benchmarks.md, "The smaller closing where it keeps the topology").
   return device.rfind ("cuda", 0) == 0 ? "funsr" : "grid";
 }

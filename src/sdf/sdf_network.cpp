@@ -134,7 +134,7 @@ Discriminator::Discriminator (int hidden_layers, int width, double leaky_slope, 
     }
     if (init == DiscriminatorInit::Default)
       continue;
-    // SPEC §2: fc1–3 W ~ N(0, √2/√width), b = −0.5; fc4 W ~ N(√π, 1e-4), b = −0.5.
+    // The reference's geometric init: fc1–3 W ~ N(0, √2/√width), b = −0.5; fc4 W ~ N(√π, 1e-4), b = −0.5.
     if (l == hidden_layers)
       lin->weight.normal_ (std::sqrt (M_PI), 1e-4);
     else

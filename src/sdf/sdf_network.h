@@ -45,7 +45,7 @@ public:
   MlpSdf (int hidden_layers, int width, int skip_layer, bool weight_norm, double init_radius);
   torch::Tensor forward (const torch::Tensor &x) override;
   std::map<std::string, std::string> architecture () const override;
-  /** The geometric initialisation (SPEC §2); draws from the global torch generator. */
+  /** The geometric initialisation; draws from the global torch generator. */
   void geometricInit (double init_radius);
 
 private:

@@ -1,4 +1,4 @@
-// Surface distances (SPEC §6): Chamfer, Hausdorff, AAD; sampling; the bounded exact search.
+// Surface distances: Chamfer, Hausdorff, AAD; sampling; the bounded exact search.
 #include "test_shapes.h"
 
 #include <pcl_neural_sdf/evaluation/mesh_topology.h>

@@ -1,4 +1,4 @@
-// Each loss term and network piece against hand-computed values (SPEC §2).
+// Each loss term and network piece against hand-computed values.
 #include "sdf/losses.h"
 #include "sdf/sdf_network.h"
 
@@ -119,7 +119,7 @@ TEST (Network, GeometricInitIsASphereOfTheInitRadius)
 
 TEST (Network, ReferenceDiscriminatorInitIsSaturated)
 {
-  // Documents a property of the reference code's discriminator init (SPEC §2): the pre-sigmoid output is about
+  // Documents a property of the reference code's discriminator init: the pre-sigmoid output is about
   // −45 for any input, so D ≈ 0, both adversarial losses ≈ 1 and their gradients vanish. See docs/method.md.
   torch::manual_seed (5);
   Discriminator d (3, 256, 0.2);

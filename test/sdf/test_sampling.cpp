@@ -1,4 +1,4 @@
-// The unit-box normalisation and the query sampling (SPEC §2).
+// The unit-box normalisation and the query sampling.
 #include "test_shapes.h"
 
 #include <pcl_neural_sdf/evaluation/mesh_topology.h>

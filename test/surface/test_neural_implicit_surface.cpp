@@ -71,7 +71,7 @@ TEST (Reconstruction, ProgressCallbackStopsEarlyAndStillMeshes)
 TEST (Reconstruction, TrainingRunsOnOpenBlasNotAtlas)
 {
   // libpcl-dev pulls in ATLAS and Debian's Ceres links ATLAS's libf77blas: in a process that loads either, LibTorch's
-  // sgemm_ can bind to ATLAS, 3x slower (SPEC §4). The library must not load them (calibration is a separate
+  // sgemm_ can bind to ATLAS, 3x slower. The library must not load them (calibration is a separate
   // library for this reason), and scripts/install_deps.sh points libblas.so.3 at OpenBLAS.
   auto cloud = test_shapes::solidTorus (6, 2.5, 0.8, Eigen::Vector3d (0, 0, 0));
   NeuralSdfOptions o = tinyOptions ();

@@ -100,7 +100,7 @@ TEST (TorusEndToEnd, FunsrRecoversTopologyAndSurfaceInTheInputFrame)
 
 TEST (TorusEndToEnd, PullLossAloneIsWorse)
 {
-  // The paper's claim in small (SPEC §3): without SCC (and ADL) the same configuration breaks the surface apart.
+  // The paper's claim in small: without SCC (and ADL) the same configuration breaks the surface apart.
   // Seeded, so the outcome is fixed for this build; measured: 4 components, genus 2, mean error 1.37 mm.
   const Result np = reconstruct ("neural_pull");
   std::cout << "neural_pull: " << np.topo.summary () << "\n  mean error " << np.mean_error << " mm\n";

@@ -16,7 +16,7 @@
 namespace pcl_neural_sdf
 {
 /** The middle (diagonal) wire's point in the Phantom frame from the three dots of one pattern, by similar
-  * triangles: its offset across the two parallel wires is ‖a−b‖/‖a−c‖ of their spacing (SPEC §7). */
+  * triangles: its offset across the two parallel wires is ‖a−b‖/‖a−c‖ of their spacing. */
 Eigen::Vector3d middleWirePoint (const NWirePattern &pattern, const Eigen::Vector2d &a, const Eigen::Vector2d &b,
                                  const Eigen::Vector2d &c);
 
@@ -164,7 +164,7 @@ struct NWireCalibrationResult
   * when folds < 2 or frames < folds. */
 std::vector<int> frameFolds (std::size_t frames, int folds);
 
-/** N-wire calibration (SPEC §7). Every setting left automatic in `options` (loss, shear, residual) is chosen by
+/** N-wire calibration. Every setting left automatic in `options` (loss, shear, residual) is chosen by
   * k-fold cross-validation over the calibration frames (each candidate fitted on k−1 folds and scored by PLUS's
   * measure over all held-out points; the simplest within one standard error of the best); then the chosen setting is fitted on all calibration frames: a linear estimate of
   * ImageToProbe from every middle-wire point, then Ceres over rotation, translation, two pixel scales (and the shear,

@@ -11,7 +11,7 @@
 
 namespace pcl_neural_sdf
 {
-/** Discrete Gaussian curvature (SPEC §6). Per vertex: the angle deficit (2π − Σθ, π − Σθ on the boundary) and the
+/** Discrete Gaussian curvature. Per vertex: the angle deficit (2π − Σθ, π − Σθ on the boundary) and the
   * mixed Voronoi area (Meyer et al. 2003); K = deficit / area. Σ deficit = 2πχ on a closed mesh (Gauss–Bonnet).
   * Computed on the welded mesh (weldMesh): per-vertex values index its vertices. */
 struct GaussianCurvature

@@ -11,7 +11,7 @@
 
 namespace pcl_neural_sdf
 {
-/** Topology and size of a triangle mesh (SPEC §6). Vertices are welded first (within `weld_tolerance`),
+/** Topology and size of a triangle mesh. Vertices are welded first (within `weld_tolerance`),
   * degenerate triangles dropped. Per component i: χᵢ = Vᵢ − Eᵢ + Fᵢ = 2 − 2gᵢ − bᵢ. */
 struct MeshTopology
 {

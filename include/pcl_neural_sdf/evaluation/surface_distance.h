@@ -41,7 +41,7 @@ private:
 /** The exact distance of each vertex of `mesh` to the surface of `reference` (what pictures colour by). */
 Eigen::VectorXd vertexDistances (const pcl::PolygonMesh &mesh, const pcl::PolygonMesh &reference);
 
-/** SPEC §6. d(a, B) = min_b ‖a − b‖ over samples (kd-tree), both directions. */
+/** d(a, B) = min_b ‖a − b‖ over samples (kd-tree), both directions. */
 struct SurfaceDistanceMetrics
 {
   double cd_l1 = 0;        ///< ½(mean_a d(a,B) + mean_b d(b,A))

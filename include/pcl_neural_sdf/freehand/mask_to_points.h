@@ -19,7 +19,7 @@ imageToFrame (const Eigen::Matrix4d &image_to_frame, const Eigen::Vector2d &pixe
   return (image_to_frame * Eigen::Vector4d (pixel.x (), pixel.y (), 0, 1)).head<3> ();
 }
 
-/** Eq. 1 of the paper (SPEC §1): every selected mask pixel v_s = [x, y, 0, 1]ᵀ (x = column, y = row, in pixels)
+/** Eq. 1 of the paper: every selected mask pixel v_s = [x, y, 0, 1]ᵀ (x = column, y = row, in pixels)
   * maps to v_t = M_t · M_c · v_s, with M_c = ImageToProbe (pixel spacing in its column norms) and M_t = the frame's
   * ProbeToTracker. In the Reference frame: ImageToReference = ReferenceToTracker⁻¹ · ProbeToTracker · ImageToProbe.
   * Frames whose needed transform is missing or INVALID, or whose image status is INVALID, are skipped and counted. */

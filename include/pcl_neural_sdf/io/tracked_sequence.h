@@ -23,7 +23,7 @@ struct TrackedFrame
   const Eigen::Matrix4d *validTransform (const std::string &name) const;
 };
 
-/** A PLUS tracked sequence (SPEC §5): frames of equal size plus sequence-level fields. */
+/** A PLUS tracked sequence: frames of equal size plus sequence-level fields. */
 struct TrackedSequence
 {
   int width = 0, height = 0;

@@ -41,18 +41,18 @@ enum class AdversarialLoss
 /** How the discriminator's layers start. */
 enum class DiscriminatorInit
 {
-  Reference,  ///< SPEC §2's values. They saturate the sigmoid (D ≡ 0), so OSC-ADL has no gradient: docs/method.md
+  Reference,  ///< the reference implementation's values. They saturate the sigmoid (D ≡ 0), so OSC-ADL has no gradient: docs/method.md
   Default     ///< LibTorch's Linear init (Kaiming-uniform): D starts near 0.5 and the adversarial term acts
 };
 
 /** What the field is. */
 enum class FieldType
 {
-  Mlp,  ///< the reference: an MLP (SPEC §2), trained with LibTorch on any device
+  Mlp,  ///< the reference: an MLP, trained with LibTorch on any device
   Grid  ///< SDF values on a regular grid, trilinear, trained on the CPU without a network (preset "grid", docs/method.md)
 };
 
-/** Every hyperparameter of the method (SPEC §2). The defaults are the reference code's (preset "funsr").
+/** Every hyperparameter of the method. The defaults are the reference code's (preset "funsr").
   * Lengths marked "normalised" are in the unit box the cloud is mapped to ([-0.5, 0.5]³ along its
   * largest extent); lengths marked "input" are in the input cloud's units (mm for ultrasound). */
 struct NeuralSdfOptions
@@ -193,7 +193,7 @@ struct NeuralSdfOptions
     * a CPU, "funsr" elsewhere; see defaultPreset). Throws std::invalid_argument on an unknown name. */
   static NeuralSdfOptions preset (const std::string &name);
   static std::vector<std::string> presetNames ();
-  /** The preset "auto" stands for on a device: "grid" on "cpu" (since session 20; "fast" before), "funsr" on a GPU. */
+  /** The preset "auto" stands for on a device: "grid" on "cpu", "funsr" on a GPU. */
   static std::string defaultPreset (const std::string &device);
   /** The network preset "auto" falls back to where its grid field cannot be built (a cloud that encloses no volume at
     * its spacing: a surface scan with holes, an open patch): "fast" when defaultPreset (device) is "grid", else "". */

@@ -59,7 +59,7 @@ public:
 };
 
 /** Learns a NeuralSdfField from a point cloud with the pull loss, SCC and the on-surface adversarial
-  * constraint (SPEC §2). LibTorch stays inside the implementation. */
+  * constraint. LibTorch stays inside the implementation. */
 class NeuralSdfTrainer
 {
 public:

@@ -20,7 +20,7 @@ struct QuerySamples
   std::size_t num_uniform = 0;
 };
 
-/** Query sampling of the reference code (SPEC §2), with FLANN kd-trees through PCL for σ and the targets.
+/** Query sampling of the reference code, with FLANN kd-trees through PCL for σ and the targets.
   * Works in normalised coordinates. Deterministic for a given seed. */
 class QuerySampler
 {

@@ -64,7 +64,7 @@ public:
     return fallback_reason_.empty () || !fallback_ ? options_ : *fallback_;
   }
 
-  // ---- one setter/getter per hyperparameter (SPEC §2) ------------------------------------------------------
+  // ---- one setter/getter per hyperparameter ---------------------------------------------------------------
 #define PCL_NEURAL_SDF_PARAM(Name, member, Type)                                                                   \
   void set##Name (Type v) { options_.member = v; }                                                                 \
   Type get##Name () const { return options_.member; }
