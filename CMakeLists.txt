@@ -36,6 +36,8 @@ add_library(pcl_neural_sdf SHARED
   src/mesh/weld.cpp
   src/mesh/components.cpp
   src/mesh/winding_number.cpp
+  src/mesh/point_spread.cpp
+  src/mesh/memory_limit.cpp
   src/mesh/vtk_poly_data.cpp
   src/mesh/vtk_messages.cpp
   src/mesh/marching_cubes.cpp

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The bad-input table of issue 17, re-tried case by case against the built tools.
+"""The bad-input table (docs/reliability.md), re-tried case by case against the built tools.
 
 Each case builds its malformed input (files from a simulated sweep, or written here), runs one tool, and records the
 exit status, the seconds, the number of lines on stderr that are not progress or warnings, and the error line. A case
@@ -126,7 +126,7 @@ def main():
     case("an unknown option", [rec, seq, "-config", cfg, out, "-bogus", "1"], "-bogus")
     # Clouds.
     case("cloud at +-1e9 mm", [tool("pcl_iso_surface"), write("far.xyz", "1e9 1e9 1e9\n-1e9 -1e9 -1e9\n0 0 0\n"), out],
-         "beyond the voxel grid")
+         "lie on one line")
     case("PCD claiming 1e9 points", [tool("pcl_neural_surface"), write("big.pcd", "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\n"
                                                                             "TYPE F F F\nCOUNT 1 1 1\nWIDTH 1000000000\nHEIGHT 1\n"
                                                                             "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 1000000000\nDATA binary\n"
@@ -219,6 +219,25 @@ def main():
     case("-save_volume is the input sequence (./ path)", [rec, seq_copy, "-config", cfg, out, "-method", "iso",
                                                            "-save_volume", os.path.join(W, ".", "copy.igs.mha")],
          "one of this run's inputs", guard=seq_copy)
+    # Clouds and sweeps no closed surface can be fitted to: refused before any grid, naming the input.
+    ball = ["%g %g %g" % (x, y, z) for x in range(-8, 9) for y in range(-8, 9) for z in range(-8, 9) if x*x + y*y + z*z < 64]
+    surf = tool("pcl_neural_surface")
+    case("a cloud with two points at +-1e30", [surf, write("far30.xyz", "\n".join(ball + ["1e30 1e30 1e30", "-1e30 -1e30 -1e30"]) + "\n"), out],
+         "lie far outside the others")
+    case("a flat cloud (all z = 0)", [rec, write("flat.xyz", "\n".join("%s 0" % p.rsplit(" ", 1)[0] for p in ball) + "\n"), out],
+         "lie in one plane")
+    case("a collinear cloud", [surf, write("line.xyz", "\n".join("%d 0 0" % i for i in range(100)) + "\n"), out], "lie on one line")
+    seq_bytes = open(seq, "rb").read()
+    head_end = seq_bytes.index(b"ElementDataFile = LOCAL\n")
+    poses = re.findall(rb"(Seq_Frame\d+_ProbeToTrackerTransform =)([^\n]*)", seq_bytes[:head_end])
+    still = re.sub(rb"(Seq_Frame\d+_ProbeToTrackerTransform =)[^\n]*", lambda mm: mm.group(1) + poses[len(poses) // 2][1],
+                   seq_bytes[:head_end]) + seq_bytes[head_end:]
+    still_seq = write("still.igs.mha", still)
+    for method in (["-method", "iso"], ["-preset", "fast"]):
+        case("every frame at one pose (%s)" % " ".join(method), [rec, still_seq, "-config", cfg, out] + method,
+             "1 distinct probe pose")
+    case("-max_memory_gb below the grid's estimate", [rec, seq, "-config", cfg, out, "-max_memory_gb", "0.001"],
+         "more than the memory limit")
     # Outputs.
     side = write("side.pcd", "keep me")
     case("failed run keeps -save_cloud", [rec, write("bad.xyz", "0 0 nan\n"), kept, "-save_cloud", side], ":", guard=side)

@@ -1,6 +1,7 @@
 #include <pcl_neural_sdf/cli/tool_common.h>
 
 #include <pcl_neural_sdf/io/atomic_file.h>
+#include <pcl_neural_sdf/mesh/memory_limit.h>
 
 #include <algorithm>
 #include <cmath>
@@ -18,11 +19,17 @@ namespace
 {
 std::atomic<bool> g_interrupted{false};
 
-void
+extern "C" void
+onSecondInterrupt (int signal)
+{
+  removeTemporariesAndExit (signal);
+}
+
+extern "C" void
 onInterrupt (int)
 {
   g_interrupted = true;
-  std::signal (SIGINT, SIG_DFL);  // a second Ctrl-C ends the process
+  std::signal (SIGINT, onSecondInterrupt);  // a second Ctrl-C ends the process, leaving no temporary behind
 }
 
 } // namespace
@@ -83,9 +90,21 @@ toolMain (int argc, char **argv, const char *name, const ToolHelp &help, int (*r
     print ();
     return 1;
   }
+  removeTemporariesOnSignals ();
   try
   {
-    return run (CommandLine (args, help.options));
+    OutputSet outputs;  // all of a run's files move into place together, only when it succeeds
+    const CommandLine command_line (args, help.options);
+    if (command_line.has ("-max_memory_gb"))
+    {
+      double gb = 0;
+      command_line.get ("-max_memory_gb", gb);
+      setMemoryLimit (gb * 1e9);
+    }
+    const int rc = run (command_line);
+    if (rc == 0)
+      outputs.commit ();
+    return rc;
   }
   catch (const std::exception &e)
   {
@@ -100,6 +119,8 @@ commonOptionDocs ()
   return {
       integerOption ("-progress", 100, "print progress every N iterations", 1, 1e9),
       {"-json", true, "", "write settings, timings and results as JSON"},
+      {"-max_memory_gb", true, "80% of RAM", "refuse (before allocating) a grid that would need more memory, in GB",
+       ValueType::number, 1e-3, 1e6, {}, true},
       {"-v", false, "off", "verbose PCL messages"},
       {"-h", false, "", "this help"},
   };

@@ -1,5 +1,7 @@
 #include <pcl_neural_sdf/filters/voxel_occupancy.h>
 #include <pcl_neural_sdf/io/volume_io.h>
+#include <pcl_neural_sdf/io/printable.h>
+#include <pcl_neural_sdf/mesh/memory_limit.h>
 
 #include <pcl/point_types.h>
 
@@ -47,7 +49,7 @@ OccupancyVolume::fromPoints (const std::vector<Eigen::Vector3f> &points, double 
       throw std::invalid_argument ("non-finite point coordinates");
     const Eigen::Vector3d q = (points[n].cast<double> () - grid_origin) / spacing;
     if (!(q.cwiseAbs ().maxCoeff () < double (1 << 29)))  // int voxel indices (and their differences) stay exact
-      throw std::invalid_argument ("a point lies " + std::to_string (q.cwiseAbs ().maxCoeff () * spacing) +
+      throw std::invalid_argument ("a point lies " + printableNumber (q.cwiseAbs ().maxCoeff () * spacing) +
                                    " mm from the grid origin, beyond the voxel grid's reach: a wrong transform or unit?");
     idx[n] = Eigen::Vector3i (int (std::floor (q.x ())), int (std::floor (q.y ())), int (std::floor (q.z ())));
     lo = lo.cwiseMin (idx[n]);
@@ -63,6 +65,9 @@ OccupancyVolume::fromPoints (const std::vector<Eigen::Vector3f> &points, double 
     throw std::invalid_argument ("the voxel grid would have " + std::to_string (v.dims.x ()) + " x " + std::to_string (v.dims.y ()) +
                                  " x " + std::to_string (v.dims.z ()) + " voxels of " + std::to_string (spacing) +
                                  " mm, more than 2^28: a wrong unit or transform, or use a larger voxel size");
+  checkMemory (4 * cells + 1.0 * cells, "the voxel grid of " + std::to_string (v.dims.x ()) + " x " +
+                   std::to_string (v.dims.y ()) + " x " + std::to_string (v.dims.z ()) + " voxels",
+               "use a larger voxel size (-grid)");
   v.counts.assign (std::size_t (cells), 0);
   for (const auto &i : idx)
   {

@@ -1,4 +1,6 @@
 #include <pcl_neural_sdf/freehand/majority_occupancy.h>
+#include <pcl_neural_sdf/io/printable.h>
+#include <pcl_neural_sdf/mesh/memory_limit.h>
 
 #include <algorithm>
 #include <cmath>
@@ -31,8 +33,7 @@ majorityVoteOccupancy (const std::vector<Eigen::Matrix4d> &image_to_output, cons
       // Int voxel indices (and their differences) stay exact; every pixel lies inside its frame's corners.
       if (!(corner.cwiseAbs ().maxCoeff () / voxel < double (1 << 29)))
         throw std::invalid_argument ("majority-vote occupancy: frame " + std::to_string (f) + "'s image corner lies " +
-                                     std::to_string (corner.cwiseAbs ().maxCoeff ()) +
-                                     " mm from the origin, beyond the voxel grid's reach: a wrong transform or unit?");
+                                     printableNumber (corner.cwiseAbs ().maxCoeff ()) + " mm from the origin, beyond the voxel grid's reach: a wrong transform or unit?");
       const Eigen::Vector3i g = cell (corner);
       lo = lo.cwiseMin (g);
       hi = hi.cwiseMax (g);
@@ -49,6 +50,10 @@ majorityVoteOccupancy (const std::vector<Eigen::Matrix4d> &image_to_output, cons
                                  std::to_string (v.dims.y ()) + " x " + std::to_string (v.dims.z ()) + " voxels of " +
                                  std::to_string (voxel) + " mm, more than 2^28: tracking jumps, a wrong unit or transform, "
                                  "or use a larger voxel size");
+  // Two counts per voxel here, one byte more where small pieces are removed.
+  checkMemory (9.0 * v.dims.x () * v.dims.y () * v.dims.z (), "the majority-vote grid of " + std::to_string (v.dims.x ()) +
+                   " x " + std::to_string (v.dims.y ()) + " x " + std::to_string (v.dims.z ()) + " voxels",
+               "use a larger voxel size (-grid)");
   v.counts.assign (std::size_t (v.dims.x ()) * v.dims.y () * v.dims.z (), 0);
   std::vector<std::uint32_t> in (v.counts.size (), 0);
   auto bin = [&] (const Eigen::Vector3d &pt) {

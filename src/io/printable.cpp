@@ -1,5 +1,7 @@
 #include <pcl_neural_sdf/io/printable.h>
 
+#include <cstdio>
+
 #include <cctype>
 
 namespace pcl_neural_sdf
@@ -23,5 +25,12 @@ printableWord (const char *p, const char *end, std::size_t max)
   for (; p < end && token.size () < max && !std::isspace (static_cast<unsigned char> (*p)); ++p)
     token += std::isprint (static_cast<unsigned char> (*p)) ? *p : '?';
   return token;
+}
+std::string
+printableNumber (double v)
+{
+  char buf[32];
+  std::snprintf (buf, sizeof buf, "%.3g", v);
+  return buf;
 }
 } // namespace pcl_neural_sdf

@@ -2,6 +2,8 @@
 
 #include <pcl_neural_sdf/freehand/majority_occupancy.h>
 #include <pcl_neural_sdf/io/atomic_file.h>
+#include <pcl_neural_sdf/io/printable.h>
+#include <pcl_neural_sdf/mesh/point_spread.h>
 #include <pcl_neural_sdf/io/cloud_io.h>
 #include <pcl_neural_sdf/meshing/iso_surface.h>
 
@@ -308,6 +310,7 @@ FreehandReconstruction::computeVoxelCloud ()
                                 ": tracking jumps (see the warning) or a wrong unit in the poses");
     }
   }
+  checkSpansAVolume ();
   report_.mask_points = mask_points_->size ();
   if (rule == OccupancyRule::majority)
     voxeliseByMajority ();
@@ -317,8 +320,39 @@ FreehandReconstruction::computeVoxelCloud ()
   if (voxel_cloud_->empty ())
   {
     const VoxelisationOptions &v = options_.voxels;
+    const PointSpread spread = measurePointSpread (reinterpret_cast<const float *> (mask_points_->points.data ()),
+                                                   mask_points_->size (), 4);
     throw std::runtime_error (input_name_ + ": no voxel reaches -min_count " + std::to_string (v.min_count) +
-                              (v.min_component > 1 ? " in a piece of -min_component " + std::to_string (v.min_component) + " voxels" : ""));
+                              (v.min_component > 1 ? " in a piece of -min_component " + std::to_string (v.min_component) + " voxels" : "") +
+                              " (the points span " + printableNumber (spread.principal_extent[0]) + " mm, the voxels are " +
+                              printableNumber (v.voxel_size) + " mm)");
+  }
+}
+
+void
+FreehandReconstruction::checkSpansAVolume () const
+{
+  static_assert (sizeof (pcl::PointXYZ) == 4 * sizeof (float), "x y z and a pad");
+  const PointSpread spread = measurePointSpread (reinterpret_cast<const float *> (mask_points_->points.data ()),
+                                                 mask_points_->size (), 4);
+  try
+  {
+    checkPointsSpanAVolume (spread);
+  }
+  catch (const std::invalid_argument &e)
+  {
+    std::string why;
+    if (sequence_)  // the frames' planes coincide: the probe did not move (or one frame); smoothing leaves rounding
+    {
+      std::vector<const Eigen::Matrix4d *> poses;
+      for (const TrackedFrame &f : sequence_->sequence.frames)
+        if (const Eigen::Matrix4d *m = f.validTransform ("ProbeToTracker"))
+          if (std::none_of (poses.begin (), poses.end (), [&] (const Eigen::Matrix4d *q) { return q->isApprox (*m, 1e-9); }))
+            poses.push_back (m);
+      why = " (the sequence has " + std::to_string (poses.size ()) + " distinct probe pose" +
+            (poses.size () == 1 ? "" : "s") + ": a sweep must move the probe across the object)";
+    }
+    throw std::runtime_error (input_name_ + ": " + e.what () + why);
   }
 }
 
@@ -338,6 +372,10 @@ FreehandReconstruction::reconstruct (pcl::PolygonMesh &mesh)
     started ("meshing", "ISO-surface (closing " + std::to_string (o.hole_radius) + ", sigma " + std::to_string (o.sigma) + ")");
     naming (input_name_, [&] { iso.reconstruct (volume_, mesh); });
     finished ();
+    if (mesh.polygons.empty ())  // the input's problem, not the output file's
+      throw ReconstructionError (input_name_ + ": the ISO-surface is empty: no voxel stays above the iso-level " +
+                                 printableNumber (o.iso_level) + " after the closing and the blur (" +
+                                 std::to_string (report_.voxels) + " occupied voxels)");
     return;
   }
   NeuralSdfOptions neural = options_.neural;

@@ -1,3 +1,4 @@
+#include <pcl_neural_sdf/mesh/memory_limit.h>
 #include "sdf/grid_pull.h"
 #include "mesh/grid_flood.h"
 #include "mesh/marching_cubes.h"
@@ -496,6 +497,9 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
                                  " point spacings)");
   }
   const std::size_t n = g.nodes ();
+  // The field, its Adam moments and gradient, the warm start's distance transforms and blurs, the occupancy masks.
+  checkMemory (double (n) * 48, "the grid field of " + std::to_string (n) + " nodes",
+               "raise grid_cell (now " + std::to_string (o.grid_cell) + " point spacings)");
 
   // Occupied: within r of a point (0.9 spacing covers a lattice's nodes; 0.9 cell keeps a thin shell closed).
   // rb (boundary points: a node within rb that no point is near): 1.7 cells covers every offset of a voxelised

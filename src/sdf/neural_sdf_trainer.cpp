@@ -1,4 +1,5 @@
 #include <pcl_neural_sdf/sdf/neural_sdf_trainer.h>
+#include <pcl_neural_sdf/mesh/point_spread.h>
 #include <pcl_neural_sdf/sdf/query_sampling.h>
 
 #include "sdf/grid_pull.h"
@@ -191,6 +192,8 @@ NeuralSdfTrainer::train (const PointMatrix &points, const NeuralSdfField &start,
 
   // Validate and normalise before any LibTorch work, so bad input fails fast.
   const UnitBoxNormalisation norm = start.empty () ? UnitBoxNormalisation::fromPoints (points) : start.normalisation ();
+  if (start.empty ())  // a flat or far-flung cloud would size the grid and the samples from a box that is not the object
+    checkPointsSpanAVolume (measurePointSpread (points.data (), std::size_t (points.rows ()), 3));
   detail::requireMoreThanKnn (std::size_t (points.rows ()), "points", o);
   const torch::Device device = detail::parseDevice (o.device);
   detail::configureThreads (o.threads);

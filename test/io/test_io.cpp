@@ -24,7 +24,11 @@
 #include <iterator>
 #include <stdexcept>
 #include <string>
+#include <csignal>
+#include <dirent.h>
+#include <memory>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 using namespace pcl_neural_sdf;
@@ -506,4 +510,65 @@ TEST (MeshIo, ObjFacesMixingIndexFormsAreRefused)
   EXPECT_NE (errorOf ([&] { loadMesh (write ("mixed.obj", obj)); }).find ("faces mix the index forms v and v/t/n"),
              std::string::npos);
   EXPECT_EQ (loadMesh (write ("one_form.obj", kTetra + "vt 0 0\nvn 0 0 1\nf 1/1/1 2/1/1 3/1/1\nf 1/1/1 2/1/1 4/1/1\n")).polygons.size (), 2u);
+}
+
+TEST (AtomicFile, AnOutputSetMovesItsFilesTogetherOrNotAtAll)
+{
+  const std::string a = scratch ("set_a.txt"), b = scratch ("set_b.txt");
+  writeFileAtomically (a, "old a");
+  writeFileAtomically (b, "old b");
+  struct stat st;
+  {
+    OutputSet set;
+    writeFileAtomically (a, "new a");
+    EXPECT_EQ (slurp (a), "old a") << "moved into place before the set was committed";
+    EXPECT_NE (errorOf ([&] { writeFileAtomically (a, "again"); }).find ("named twice as an output"), std::string::npos);
+    writeFileAtomically (b, "new b");
+    // Not committed (the run failed after writing both): both keep their old contents, no temporary is left.
+  }
+  EXPECT_EQ (slurp (a), "old a");
+  EXPECT_EQ (slurp (b), "old b");
+  EXPECT_NE (::stat (temporaryName (a).c_str (), &st), 0);
+  EXPECT_NE (::stat (temporaryName (b).c_str (), &st), 0);
+  {
+    OutputSet set;
+    writeFileAtomically (a, "new a");
+    writeFileAtomically (b, "new b");
+    set.commit ();
+  }
+  EXPECT_EQ (slurp (a), "new a");
+  EXPECT_EQ (slurp (b), "new b");
+}
+
+TEST (AtomicFile, ATerminatedRunLeavesNoTemporaryAndEveryOldOutput)
+{
+  const std::string a = scratch ("term_a.txt"), b = scratch ("term_b.txt");
+  writeFileAtomically (a, "old a");
+  writeFileAtomically (b, "old b");
+  const pid_t child = ::fork ();
+  ASSERT_GE (child, 0);
+  if (child == 0)
+  {
+    removeTemporariesOnSignals ();
+    OutputSet set;
+    writeFileAtomically (a, "new a");  // finished, waiting for the set
+    writeAtomically (b, [] (const std::string &tmp) -> bool {  // half-written when the signal comes
+      std::ofstream (tmp) << "half";
+      ::raise (SIGTERM);
+      return true;
+    });
+    ::_exit (0);
+  }
+  int status = 0;
+  ASSERT_EQ (::waitpid (child, &status, 0), child);
+  EXPECT_TRUE (WIFSIGNALED (status) && WTERMSIG (status) == SIGTERM);
+  EXPECT_EQ (slurp (a), "old a");
+  EXPECT_EQ (slurp (b), "old b");
+  // The child's temporaries carry its pid: none of them is left in the folder.
+  const std::string folder = ::testing::TempDir ();
+  const std::string mark = ".partial." + std::to_string (child);
+  std::unique_ptr<DIR, int (*) (DIR *)> dir (::opendir (folder.c_str ()), ::closedir);
+  ASSERT_TRUE (dir);
+  for (dirent *e = ::readdir (dir.get ()); e; e = ::readdir (dir.get ()))
+    EXPECT_EQ (std::string (e->d_name).find (mark), std::string::npos) << e->d_name << " was left behind";
 }

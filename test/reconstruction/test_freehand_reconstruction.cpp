@@ -294,3 +294,37 @@ TEST (FreehandReconstruction, FramesMetresApartAreWarnedAndRefusedBeforeTheGrid)
   }
   EXPECT_FALSE (r.getReport ().seconds ("voxelising") > 0) << "no grid was made";
 }
+
+TEST (FreehandReconstruction, ASweepThatDoesNotMoveIsAnInputErrorForEveryMethod)
+{
+  // Every frame at the first frame's pose (or a single frame): the masks' points lie in one plane. The ISO-surface
+  // used to end in "out.ply: not written: the mesh is empty", a network preset in a mesh of nothing real.
+  TrackedSequence seq = sphereSweep ().sequence;
+  const std::size_t middle = seq.frames.size () / 2;  // a frame through the sphere, so its mask is not empty
+  for (auto &f : seq.frames)
+  {
+    f.transforms["ImageToProbe"] = sphereSweep ().image_to_probe_reported;
+    f.transform_ok["ImageToProbe"] = true;
+    f.transforms["ProbeToTracker"] = seq.frames[middle].transforms["ProbeToTracker"];
+    f.pixels = seq.frames[middle].pixels;
+  }
+  for (const char *preset : {"iso", "grid", "fast"})
+  {
+    FreehandReconstruction r;
+    r.setOptions (FreehandReconstructionOptions::preset (preset));
+    r.setInputSequence (makeMaskSequence (seq, "still", MaskSequenceOptions ()));
+    try
+    {
+      pcl::PolygonMesh mesh;
+      r.reconstruct (mesh);
+      FAIL () << preset << ": a sweep without motion was meshed";
+    }
+    catch (const std::runtime_error &e)
+    {
+      const std::string what = e.what ();
+      EXPECT_EQ (what.find ("still: the points lie in one plane"), 0u) << preset << ": " << what;
+      EXPECT_NE (what.find ("1 distinct probe pose"), std::string::npos) << preset << ": " << what;
+    }
+    EXPECT_FALSE (r.getReport ().seconds ("voxelising") > 0) << "no grid was made";
+  }
+}

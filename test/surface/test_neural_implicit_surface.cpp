@@ -2,6 +2,7 @@
 #include "test_shapes.h"
 #include "test_support.h"
 
+#include <pcl_neural_sdf/mesh/memory_limit.h>
 #include <pcl_neural_sdf/evaluation/mesh_topology.h>
 #include <pcl_neural_sdf/evaluation/surface_distance.h>
 #include <pcl_neural_sdf/sdf/neural_sdf_trainer.h>
@@ -191,8 +192,21 @@ TEST (Reconstruction, BadInputIsAClearError)
   expectError (nan, "non-finite");
   pcl::PointCloud<pcl::PointXYZ>::Ptr few (new pcl::PointCloud<pcl::PointXYZ>);
   for (int i = 0; i < 5; ++i)
-    few->push_back (pcl::PointXYZ (i, i * i, 1));
+    few->push_back (pcl::PointXYZ (i, i * i, i * i * i));
   expectError (few, "knn_k");
+  // Clouds no closed surface can be fitted to are refused before a grid is sized from their box.
+  auto flat = test_shapes::solidTorus (6, 2.5, 0.8, Eigen::Vector3d (0, 0, 0));
+  for (auto &p : *flat)
+    p.z = 3;
+  expectError (flat, "lie in one plane");
+  auto line = test_shapes::solidTorus (6, 2.5, 0.8, Eigen::Vector3d (0, 0, 0));
+  for (auto &p : *line)
+    p.y = p.z = 0;
+  expectError (line, "lie on one line");
+  auto far = test_shapes::solidTorus (6, 2.5, 0.8, Eigen::Vector3d (0, 0, 0));
+  far->push_back (pcl::PointXYZ (1e30f, 1e30f, 1e30f));
+  far->push_back (pcl::PointXYZ (-1e30f, -1e30f, -1e30f));
+  expectError (far, "2 of " + std::to_string (far->size ()) + " points lie far outside the others");
   nis.setDevice ("tpu");
   expectError (test_shapes::solidTorus (6, 2.5, 0.8, Eigen::Vector3d (0, 0, 0)), "unknown device");
 }
@@ -237,4 +251,61 @@ TEST (Reconstruction, AutoIsTheGridAndFallsBackToANetworkWhereTheCloudEnclosesNo
   {
     EXPECT_NE (std::string (e.what ()).find ("encloses no volume"), std::string::npos) << e.what ();
   }
+}
+
+TEST (Reconstruction, TheDefaultIsTheSameAtAnyScale)
+{
+  // The grid learner works in the cloud's own units through the normalisation: a cloud in metres or in nanometres is
+  // the same surface, scaled (a cloud scaled by 1e-30 once gave a mesh of zeros).
+  const auto meshAt = [] (float scale) {
+    auto cloud = test_shapes::solidTorus (6, 2.5, 0.8, Eigen::Vector3d (0, 0, 0));
+    for (auto &p : *cloud)
+      p.getVector3fMap () *= scale;
+    pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
+    nis.setInputCloud (cloud);
+    pcl::PolygonMesh mesh;
+    nis.reconstruct (mesh);
+    return mesh;
+  };
+  const auto extent = [] (const pcl::PolygonMesh &m) {
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant (1e300), hi = -lo;
+    for (const auto &p : test_shapes::meshVertices (m))
+    {
+      lo = lo.cwiseMin (p.getVector3fMap ().cast<double> ());
+      hi = hi.cwiseMax (p.getVector3fMap ().cast<double> ());
+    }
+    return Eigen::Vector3d (hi - lo);
+  };
+  const pcl::PolygonMesh unit = meshAt (1.f);
+  ASSERT_GT (unit.polygons.size (), 100u);
+  for (float scale : {1e-30f, 1e-3f, 1e4f})
+  {
+    const pcl::PolygonMesh m = meshAt (scale);
+    EXPECT_NEAR (double (m.polygons.size ()), double (unit.polygons.size ()), 0.01 * unit.polygons.size ()) << scale;
+    const Eigen::Vector3d e = extent (m) / double (scale), e1 = extent (unit);
+    EXPECT_LT ((e - e1).cwiseAbs ().maxCoeff (), 0.01 * e1.maxCoeff ()) << scale << ": " << e.transpose ();
+  }
+}
+
+TEST (Reconstruction, AGridAboveTheMemoryLimitIsRefusedWithItsEstimate)
+{
+  const double limit = memoryLimit ();
+  EXPECT_GT (limit, 1e8) << "the default is most of the machine's memory";
+  setMemoryLimit (1e5);
+  pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
+  nis.setInputCloud (test_shapes::solidTorus (6, 2.5, 0.8, Eigen::Vector3d (0, 0, 0)));
+  pcl::PolygonMesh mesh;
+  try
+  {
+    nis.reconstruct (mesh);
+    ADD_FAILURE () << "a grid over 100 kB was allocated";
+  }
+  catch (const ReconstructionError &e)
+  {
+    EXPECT_NE (std::string (e.what ()).find ("GB, more than the memory limit of 0.0001 GB"), std::string::npos) << e.what ();
+  }
+  setMemoryLimit (limit);
+  EXPECT_THROW (setMemoryLimit (0), std::invalid_argument);
+  nis.reconstruct (mesh);
+  EXPECT_GT (mesh.polygons.size (), 0u);
 }

@@ -80,7 +80,9 @@ CommandLine::get<std::string> (const std::string &flag, std::string &value) cons
 /** The shape of every tool's main(): -h/--help (or no argument) prints the help (exit 0, or 1 without arguments);
   * --xml prints the Slicer description (tools that have one); "--name" is taken as "-name" for every documented
   * option (how Slicer passes flags); the arguments are read into a CommandLine against `help.options`; then `run`
-  * runs and any exception becomes "<name>: error: <what>" on one line, exit 1. */
+  * runs inside an OutputSet (its files move into place together when it returns 0; a failure, an exception or a
+  * SIGTERM/SIGINT leaves every earlier output as it was and no temporary behind) and any exception becomes
+  * "<name>: error: <what>" on one line, exit 1. */
 int toolMain (int argc, char **argv, const char *name, const ToolHelp &help, int (*run) (const CommandLine &));
 
 
@@ -93,7 +95,7 @@ void saveJson (const std::string &path, const Json &json);
 /** Prints "Mesh: V vertices, F triangles, components, genus, watertight" and returns the topology. */
 MeshTopology reportMesh (const pcl::PolygonMesh &mesh);
 
-/** Ctrl-C sets the flag (a second Ctrl-C terminates as usual). */
+/** Ctrl-C sets the flag (a second Ctrl-C removes the temporary outputs and terminates). */
 void installInterruptHandler ();
 bool interrupted ();
 

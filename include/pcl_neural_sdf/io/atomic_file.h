@@ -19,6 +19,31 @@ std::string temporaryName (const std::string &path);
   * std::runtime_error "<path>: cannot write" / "<path>: cannot move the written file into place". */
 void writeAtomically (const std::string &path, const std::function<bool (const std::string &temporary)> &write);
 
+/** The outputs of one run written as a set: while an OutputSet exists, writeAtomically leaves each finished file under
+  * its temporary name and commit() moves them all into place at the end, so a run that fails (or is stopped) part way
+  * leaves every earlier output as it was, never a mix of new and old. Destroyed without commit(), it removes the
+  * temporaries. The same output named twice in one set is refused. One set at a time (the tools open it in main). */
+class OutputSet
+{
+public:
+  OutputSet ();
+  ~OutputSet ();
+  OutputSet (const OutputSet &) = delete;
+  OutputSet &operator= (const OutputSet &) = delete;
+  /** Renames every finished temporary into place, in the order they were written. Throws std::runtime_error naming
+    * the file that cannot be moved. */
+  void commit ();
+};
+
+/** SIGTERM, SIGHUP and a second SIGINT remove every temporary output of this process (of writeAtomically, finished
+  * or not) before the process ends with the signal. SIGKILL cannot be caught: it may leave a hidden
+  * ".<name>.partial.<pid>" file, never a half-written output under its own name. Call once, early in main. */
+void removeTemporariesOnSignals ();
+
+/** For an interrupt handler of its own (the first Ctrl-C stops training): removes the temporaries, then ends the
+  * process with `signal`. Async-signal-safe. */
+[[noreturn]] void removeTemporariesAndExit (int signal);
+
 /** `bytes` to `path` through writeAtomically. */
 void writeFileAtomically (const std::string &path, const std::string &bytes);
 

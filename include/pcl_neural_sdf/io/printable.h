@@ -1,4 +1,4 @@
-// File bytes quoted in error messages.
+// File bytes and numbers quoted in error messages.
 #pragma once
 
 #include <cstddef>
@@ -12,4 +12,7 @@ std::string printable (const std::string &bytes, std::size_t max = 24);
 
 /** The word at `p` (leading blanks skipped, up to `max` characters, ending at a blank or `end`) as printable(). */
 std::string printableWord (const char *p, const char *end, std::size_t max = 12);
+
+/** A number of any size for a message, 3 significant digits ("1e+30", "36.9"): never an overflowed integer. */
+std::string printableNumber (double v);
 } // namespace pcl_neural_sdf

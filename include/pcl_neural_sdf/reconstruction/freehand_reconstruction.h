@@ -147,7 +147,9 @@ public:
   void setInputSequence (MaskSequence sequence);
   void setInputCloud (const pcl::PointCloud<pcl::PointXYZ>::ConstPtr &cloud);
 
-  /** Eq. 1 and the voxel grid, per the options; reconstruct () calls it when it has not run. */
+  /** Eq. 1 and the voxel grid, per the options; reconstruct () calls it when it has not run. Throws
+    * std::runtime_error naming the input where its points span no volume (one frame, a probe that did not move, a
+    * flat or linear cloud) or a few lie far from the rest (checkPointsSpanAVolume), before any grid is built. */
   void computeVoxelCloud ();
   /** Voxelises if needed, then meshes by the chosen method. The mesh is welded and closed where the method closes it. */
   void reconstruct (pcl::PolygonMesh &mesh);
@@ -162,6 +164,7 @@ public:
   const FreehandReport &getReport () const { return report_; }
 
 private:
+  void checkSpansAVolume () const;
   void started (const std::string &key, const std::string &what);
   void finished (const std::string &detail = "");
   void voxeliseByMajority ();

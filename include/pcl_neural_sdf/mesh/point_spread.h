@@ -1,0 +1,38 @@
+// How a set of points fills space, and the clouds no closed surface can be fitted to (flat, on a line, a few points
+// far away from the rest): refused before any grid is sized from their bounding box.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstddef>
+
+namespace pcl_neural_sdf
+{
+/** Bounding box, the box of the central 99 % of the points (0.5 and 99.5 percentiles per axis) and the extents along
+  * the principal axes, in the points' units. */
+struct PointSpread
+{
+  std::size_t points = 0;
+  Eigen::Vector3d box_min = Eigen::Vector3d::Zero (), box_max = Eigen::Vector3d::Zero ();
+  Eigen::Vector3d core_min = Eigen::Vector3d::Zero (), core_max = Eigen::Vector3d::Zero ();
+  /** Extent (max − min of the projections) along each principal axis, largest first. */
+  Eigen::Vector3d principal_extent = Eigen::Vector3d::Zero ();
+  /** What float rounding of these coordinates can move a point: a thinner extent is no extent. */
+  double rounding = 0;
+  /** Points more than 100 core spans outside the core box. */
+  std::size_t far_points = 0;
+  /** Points with a NaN or infinite coordinate (left out of everything above). */
+  std::size_t non_finite = 0;
+};
+
+/** `count` points, x y z at xyz[i * stride], xyz[i * stride + 1], xyz[i * stride + 2] (stride in floats: 3 for a
+  * PointMatrix, 4 for pcl::PointXYZ). Two passes; the percentiles and the principal
+  * axes from at most 10⁶ evenly spaced points. */
+PointSpread measurePointSpread (const float *xyz, std::size_t count, std::size_t stride);
+
+/** Throws std::invalid_argument when no closed surface can be fitted to the points: all in one plane ("lie in one
+  * plane: thickness 0 over a span of 40"), on one line, or a few far outside the rest (more than 1000 times the
+  * span of the central 99 %: a sensor's no-return value or mixed units) — each with the numbers — or when any
+  * coordinate is NaN or infinite. */
+void checkPointsSpanAVolume (const PointSpread &spread);
+} // namespace pcl_neural_sdf
