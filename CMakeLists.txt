@@ -68,6 +68,7 @@ add_library(pcl_neural_sdf SHARED
   src/sdf/neural_sdf_field.cpp
   src/sdf/neural_sdf_trainer.cpp
   src/sdf/grid_pull.cpp
+  src/sdf/grid_warm_start.cpp
   src/sdf/grid_sdf.cpp
   src/meshing/sdf_mesher.cpp
   src/evaluation/mesh_topology.cpp

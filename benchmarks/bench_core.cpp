@@ -4,7 +4,7 @@
 //   BM_NearestTargets:        nearest-target precomputation alone (kd-tree), 430 000 queries into 20 000 points
 //   BM_Meshing256:            coarse-to-fine marching cubes of the funsr network at 256 cells
 //   BM_SurfaceDistance1M:     Chamfer/Hausdorff/AAD between 10⁶ and 10⁶ sampled points
-//   freehandVertebra/<preset>: the README sweep → voxels → mesh by iso, grid or fast (counter surface_s: issue 18)
+//   freehandVertebra/<preset>: the README sweep → voxels → mesh by iso, grid or fast (counter surface_s: the meshing phase alone)
 #include "test_shapes.h"
 
 #include <pcl_neural_sdf/evaluation/surface_distance.h>
@@ -127,7 +127,7 @@ BM_SurfaceDistance1M (benchmark::State &state)
 } // namespace
 
 /** The README's vertebra sweep through the library (FreehandReconstruction) → Eq. 1 → majority-vote voxels at 0.5 mm →
-  * a mesh by the preset: "iso" (the ISO-surface), "grid" (the grid learner, the CPU default), "fast" (the network). Issue 18's
+  * a mesh by the preset: "iso" (the ISO-surface), "grid" (the grid learner, the CPU default), "fast" (the network). The grid learner's
   * target is the neural presets' reconstruction phase (sampling + training + meshing): ≤ 8 s on 2 cores. */
 void
 freehandVertebra (benchmark::State &state, const std::string &preset)

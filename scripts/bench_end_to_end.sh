@@ -6,7 +6,7 @@
 #   ITERS=600 NET="-hidden_layers 4 -hidden_width 128" bash scripts/bench_end_to_end.sh   # a quick look
 #   METHODS="grid fast iso" bash scripts/bench_end_to_end.sh      # the CPU presets side by side (~8 min on 2 cores)
 #
-# Environment: PHANTOMS (default "vertebra torus carotid atlas sacrum scapula": issue 15 added the genus-3 atlas with
+# Environment: PHANTOMS (default "vertebra torus carotid atlas sacrum scapula": the genus-3 atlas with
 # 3 mm arches, the 127 mm sacrum and the 133 mm scapula with its 2 mm blade), METHODS (default "grid fast funsr neural_pull iso";
 # scc_only gives funsr's mesh bit for bit at 72 % of its cost, see docs/benchmarks.md), ITERS (15000),
 # NET (extra network flags, default none = the preset's 8x256), OUT (out/bench), SEED (1).

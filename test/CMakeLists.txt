@@ -75,13 +75,13 @@ if(TARGET freehand_to_mesh AND TARGET pcl_us_simulate)
     ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
 endif()
 
-# Issue 17's bad-input list, case by case against the tools (exit 1, one error line, nothing clobbered).
+# The bad-input table, case by case against the tools (exit 1, one error line, nothing clobbered).
 find_package(Python3 COMPONENTS Interpreter QUIET)
 if(Python3_Interpreter_FOUND)
   add_test(NAME BadInput.IssueTableCaseByCase
     COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/bad_input_table.py ${PROJECT_BINARY_DIR})
   set_tests_properties(BadInput.IssueTableCaseByCase PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
-  # The experiment workflow (issue 14): plans of the default matrix and the Slurm profile, a tiny matrix run for real.
+  # The experiment workflow: plans of the default matrix and the Slurm profile, a tiny matrix run for real.
   add_test(NAME Workflow.PlansRunsReportsFailedCellsAndResumes
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/workflow/test_workflow.py ${PROJECT_BINARY_DIR})
   set_tests_properties(Workflow.PlansRunsReportsFailedCellsAndResumes PROPERTIES SKIP_RETURN_CODE 77

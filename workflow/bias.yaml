@@ -1,4 +1,4 @@
-# Issue 15 item 4, the outward bias: which setting of the fast preset moves the volume error (fast: +9 … +27 % at
+# The outward bias: which setting of the fast preset moves the volume error (fast: +9 … +27 % at
 # 1 mm tracking noise). One knob at a time, the three phantoms at 1 mm, 2 learner seeds:
 #   snakemake -s workflow/Snakefile -j 2 --configfile workflow/bias.yaml --profile workflow/profiles/local
 # Keys not given here are config.yaml's; it shares out/inputs with inputs.yaml (the same datasets and fast cells).

@@ -1,4 +1,4 @@
-# The experiment matrix (issue 14): datasets × methods × learner seeds → one JSON per cell → results.csv / results.md.
+# The experiment matrix: datasets × methods × learner seeds → one JSON per cell → results.csv / results.md.
 # Run from the repository root:  snakemake -s workflow/Snakefile -j 2 --profile workflow/profiles/local
 # Edit a copy and pass it with --configfile to run another matrix; finished cells are kept (delete `out` to redo).
 build: build                # where the pcl_* tools are (scripts/build.sh)
@@ -26,8 +26,8 @@ methods:
   - "iso=-method iso"
 learner_seeds: [2024, 1, 2, 3]
 
-# The ablation (the paper's Table III, on the fast schedule) and the on-surface constraint's formulations (issue 14
-# item 4, docs/method.md), run on the simulated datasets at ablation_noise_mm only (and on the real ones). A label
+# The ablation (the paper's Table III, on the fast schedule) and the on-surface constraint's formulations
+# (docs/method.md), run on the simulated datasets at ablation_noise_mm only (and on the real ones). A label
 # also in `methods` (fast = pull + SCC) is not run twice. Not here because they give the same meshes as a row above:
 # the reference discriminator (-disc_init reference; saturated, its gradient ~1e-22) with or without SCC is fast /
 # neural_pull bit for bit. Other axes as method lines, e.g. "fast_spc=-preset fast -spc" (boundary-only input),

@@ -1,4 +1,4 @@
-# Issue 15 items 2-4: SCC's weight in point spacings (-lambda_scc_spacing c: lambda_scc = c x the training points'
+# SCC's weight in point spacings (-lambda_scc_spacing c: lambda_scc = c x the training points'
 # median spacing / the extent, docs/method.md "SCC's weight and the object's size") against the fast preset's fixed
 # weight, on all six phantoms at 1 mm tracking noise; "_all" trains on every voxel (no downsampling to 20 000):
 #   snakemake -s workflow/Snakefile -j 2 --configfile workflow/scc_spacing.yaml --profile workflow/profiles/local

@@ -1,10 +1,10 @@
-# Issue 15: the network's warm start (-warm_start N: N steps fitting it to the occupancy's signed distance before the
+# The network's warm start (-warm_start N: N steps fitting it to the occupancy's signed distance before the
 # pull loss, docs/method.md) against the fast preset's sphere start, on the three tuning phantoms and the three added
-# in issue 15, at 1 mm tracking noise, 4 learner seeds (add "fast_warm_scc0.0025=-preset fast -warm_start 400
+# at 1 mm tracking noise, 4 learner seeds (add "fast_warm_scc0.0025=-preset fast -warm_start 400
 # -lambda_scc 0.0025" for the combination with half SCC, docs/benchmarks.md):
 #   snakemake -s workflow/Snakefile -j 2 --configfile workflow/warm_start.yaml --profile workflow/profiles/local
-# Keys not given here are config.yaml's; it shares out/issue15 (datasets, fast cells) with phantoms.yaml.
-out: out/issue15
+# Keys not given here are config.yaml's; it shares out/phantoms (datasets, fast cells) with phantoms.yaml.
+out: out/phantoms
 phantoms: [vertebra, torus, carotid, atlas, sacrum, scapula]
 tracking_noise_mm: [1.0]
 methods:

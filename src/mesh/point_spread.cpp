@@ -87,7 +87,8 @@ measurePointSpread (const float *xyz, std::size_t count, std::size_t stride)
   const Eigen::Matrix3d axes = eig.eigenvectors ();  // ascending eigenvalues: column 2 is the longest axis
   // Every point: the box, the far ones, the extents along the axes.
   const double core_span = (s.core_max - s.core_min).maxCoeff ();
-  const Eigen::Vector3d far_lo = s.core_min.array () - 100 * core_span, far_hi = s.core_max.array () + 100 * core_span;
+  const Eigen::Vector3d far_lo = s.core_min.array () - kFarFactor * core_span,
+                        far_hi = s.core_max.array () + kFarFactor * core_span;
   s.box_min = Eigen::Vector3d::Constant (std::numeric_limits<double>::max ());
   s.box_max = -s.box_min;
   Eigen::Vector3d proj_min = s.box_min, proj_max = s.box_max;
@@ -127,8 +128,8 @@ checkPointsSpanAVolume (const PointSpread &s)
     throw std::invalid_argument ("the point cloud contains non-finite (NaN or Inf) coordinates (" +
                                  std::to_string (s.non_finite) + " of " + std::to_string (s.points) + " points)");
   const double core_span = (s.core_max - s.core_min).maxCoeff ();
-  const double box_span = (s.box_max - s.box_min).maxCoeff ();
-  if (s.far_points > 0 && box_span > kFarFactor * core_span)
+  const double box_span = (s.box_max - s.box_min).maxCoeff ();  // of every finite point, the far ones included
+  if (s.far_points > 0)
     throw std::invalid_argument (std::to_string (s.far_points) + " of " + std::to_string (s.points) +
                                  " points lie far outside the others (the box spans " + number (box_span) +
                                  ", its central 99 % " + number (core_span) +

@@ -41,7 +41,7 @@ NeuralSdfOptions::preset (const std::string &name)
   }
   if (name == "fast")
   {
-    // The CPU fast path (issue 6, docs/method.md): the same pull loss and SCC on a network of 1/8 the reference's
+    // The CPU fast path (docs/method.md): the same pull loss and SCC on a network of 1/8 the reference's
     // cost, a short whole schedule, random downsampling, a coarser mesh.
     // OSC-ADL is off: the reference's discriminator is saturated (inert, ~28 % of a step), and an active one
     // (-disc_init default, at the queries or the pulled queries) made every measured phantom worse.
@@ -68,7 +68,7 @@ NeuralSdfOptions::preset (const std::string &name)
   }
   if (name == "grid")
   {
-    // The grid learner (issue 18, docs/method.md): the same pull loss and SCC on trilinear SDF values at the nodes of a
+    // The grid learner (docs/method.md): the same pull loss and SCC on trilinear SDF values at the nodes of a
     // grid of the cloud's spacing, warm-started from the cloud's occupancy; no network, no LibTorch in training.
     o.field = FieldType::Grid;
     o.use_adl = false;

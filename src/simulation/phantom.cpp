@@ -666,7 +666,7 @@ Phantom::builtIn (const std::string &name)
     return std::make_shared<AnalyticPhantom> (
         name,
         [] (const V &p) {
-          // A large bone (127 mm, issue 15 item 2): a tapered wedge (22 mm thick at the base, 8 at the tip), curved
+          // A large bone (127 mm): a tapered wedge (22 mm thick at the base, 8 at the tip), curved
           // along the spine, with four pairs of foramina through it (radius 5 down to 3.5 mm): genus 8. The bend and
           // the taper shear space by up to 0.48 near the box (largest stretch 1.27): divided by it, the distance
           // stays a conservative bound.
@@ -686,7 +686,7 @@ Phantom::builtIn (const std::string &name)
     return std::make_shared<AnalyticPhantom> (
         name,
         [] (const V &p) {
-          // A large thin bone (133 mm, issue 15 item 2): a triangular blade 2 mm thick, bent across (its edges 8 mm
+          // A large thin bone (133 mm): a triangular blade 2 mm thick, bent across (its edges 8 mm
           // below its middle), with a spine (a wall rising from the blade to 10 mm above it at the acromion) and a
           // glenoid (a 12 x 10 x 18 mm block at the lateral angle), both placed on the bent blade. The bend shears
           // space by up to 0.42 near the box (largest stretch 1.23, the spine's slope on top): divided by 1.25, the

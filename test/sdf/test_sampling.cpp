@@ -155,9 +155,13 @@ TEST (Sampling, BoundaryPointsOfASolidAndOfASurface)
   {
     const Eigen::Vector3f p = cube.row (b[j]).transpose (), d = cb.outward.row (j).transpose ();
     if (p == Eigen::Vector3f (0, 7, 8))
+    {
       EXPECT_GT (d.dot (Eigen::Vector3f (-1, 0, 0)), 0.99f);
+    }
     if (p == Eigen::Vector3f (15, 15, 15))
+    {
       EXPECT_GT (d.dot (Eigen::Vector3f (1, 1, 1).normalized ()), 0.99f);
+    }
   }
   // A sphere's surface sampled densely: every point is on the boundary (flat neighbourhoods).
   PointMatrix sphere (2000, 3);

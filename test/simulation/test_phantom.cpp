@@ -300,7 +300,7 @@ TEST (Phantom, EveryBuiltInLiesInItsBoxAsOneClosedPieceOfItsGenus)
 
 TEST (Phantom, TheLargeAndThinOnesAreLargeAndThin)
 {
-  // Issue 15 item 2: >= 120 mm, and a curved plate <= 2 mm thick; item 5: a genus-3 shape with 3 mm arches.
+  // Large bones: >= 120 mm, and a curved plate <= 2 mm thick; a genus-3 shape with 3 mm arches.
   for (const std::string name : {"sacrum", "scapula"})
   {
     const auto ph = Phantom::builtIn (name);

@@ -39,7 +39,7 @@ check(rc == 0, "dry run with the Slurm profile: " + text[-500:])
 rc, text = snakemake("-n", "--configfile", os.path.join(root, "workflow", "reference.yaml"), "--profile",
                      os.path.join(root, "workflow", "profiles", "slurm"))
 check(rc == 0 and re.search(r"\ncell\s+36\s", text), "dry run of workflow/reference.yaml on Slurm: " + text[-800:])
-# Issue 15's matrices, whatever is already computed here (-F): the new phantoms (3 × 3 methods × 4 seeds) and the
+# The phantom matrices, whatever is already computed here (-F): the new phantoms (3 × 3 methods × 4 seeds) and the
 # outward-bias knobs (3 phantoms × 6 settings × 2 seeds), the warm start (6 phantoms × 2 methods × 4 seeds), SCC's
 # weight in spacings (6 phantoms × 5 methods × 2 seeds), the warm start with it (6 phantoms × 2 methods × 4 seeds).
 for name, cells, sims in (("phantoms.yaml", 36, 3), ("bias.yaml", 36, 3), ("warm_start.yaml", 48, 6),
@@ -95,7 +95,7 @@ for picture in ("cd_vs_noise.png", "accuracy_vs_time.png", "meshes_sphere_s1_t0.
     check(os.path.exists(path) and open(path, "rb").read(8) == b"\x89PNG\r\n\x1a\n", picture + " is a PNG")
 rc, text = snakemake("--configfile", tiny, "-j", "2")
 check(rc == 0 and "Nothing to be done" in text, "a second run redoes nothing: " + text[-500:])
-# One cell's result deleted (with the tables, as README says): only that cell is computed again.
+# One cell's result deleted (with the tables, as docs/experiments.md says): only that cell is computed again.
 os.remove(os.path.join(work, "out", "sphere_s1_t1.0", "iso_raw", "seed1.json"))
 for table in ("results.csv", "results.md"):
     os.remove(os.path.join(work, "out", table))

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Pictures of results.csv (issue 14): CD-L1 against tracking noise per phantom and method (mean, error bar = sd over
+"""Pictures of results.csv: CD-L1 against tracking noise per phantom and method (mean, error bar = sd over
 seeds), and accuracy against reconstruction time (every cell). Failed cells are left out (they are in results.md).
   plots.py results.csv cd_vs_noise.png accuracy_vs_time.png [main,methods]
 The noise picture shows the main methods only (default: every method); the time picture every method."""

@@ -2,7 +2,7 @@
 """One cell of the experiment matrix: pcl_us_reconstruct with a method's flags at a learner seed, then the mesh against
 the truth (pcl_mesh_distance, pcl_mesh_topology for area and volume, optionally pcl_contour_overlap). Writes one JSON.
 A failing step is recorded in that JSON ("failed": the step and the tool's last line) and the script still exits 0,
-so the tables show the failure in its cell and the other cells go on (issue 14)."""
+so the tables show the failure in its cell and the other cells go on."""
 import argparse, json, os, re, shlex, subprocess, sys, time
 
 ap = argparse.ArgumentParser()

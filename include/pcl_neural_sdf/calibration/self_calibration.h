@@ -72,7 +72,7 @@ struct SelfCalibrationResult
   pcl::PolygonMesh surface;  ///< the ISO-surface of the sweep with the refined calibration (output frame, mm)
 };
 
-/** Self-consistency refinement of ImageToProbe (issue #5): the mask-boundary points of the whole sweep should lie on
+/** Self-consistency refinement of ImageToProbe: the mask-boundary points of the whole sweep should lie on
   * one surface. Alternates (1) the ISO-surface of all mask points (Eq. 1 with the current calibration, voxel grid,
   * closing, smoothing, marching cubes) with (2) a Ceres point-to-plane fit of the calibration — rotation,
   * translation (and optionally the pixel scales; the shear stays) — that moves the boundary points onto that

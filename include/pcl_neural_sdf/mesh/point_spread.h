@@ -19,7 +19,7 @@ struct PointSpread
   Eigen::Vector3d principal_extent = Eigen::Vector3d::Zero ();
   /** What float rounding of these coordinates can move a point: a thinner extent is no extent. */
   double rounding = 0;
-  /** Points more than 100 core spans outside the core box. */
+  /** Points more than 1000 core spans outside the core box (left out of the principal extents). */
   std::size_t far_points = 0;
   /** Points with a NaN or infinite coordinate (left out of everything above). */
   std::size_t non_finite = 0;

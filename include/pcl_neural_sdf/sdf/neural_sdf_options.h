@@ -24,7 +24,7 @@ enum class AdversarialSamples
   Queries,   ///< the reference code: s at the batch's queries, off the surface as well as on it
   Projected, ///< s at the pulled queries q′ = q − s·∇s/‖∇s‖, which the pull loss places on the surface
   /** s at the cloud's boundary points (boundaryPoints in query_sampling.h): in a volumetric cloud only these are on
-    * the surface, so the prior s = 0 is true where it is judged (issue 14 item 4, docs/method.md). */
+    * the surface, so the prior s = 0 is true where it is judged (docs/method.md). */
   Boundary
 };
 
@@ -120,7 +120,7 @@ struct NeuralSdfOptions
   // ---- query sampling ---------------------------------------------------------------------------------
   /** Train on the cloud's boundary points only (boundaryPoints in query_sampling.h: a volumetric cloud's outer layer;
     * every point of a surface cloud), as the freehand tools' -spc does with voxels. On a clean dense solid the
-    * interior points, as pull targets, draw the zero level inward (issue 15 item 6: the clean torus −0.14 mm, docs/
+    * interior points, as pull targets, draw the zero level inward (docs/
     * benchmarks.md); on the sweeps the interior holds the sign (-spc: crumbs). Network only. */
   bool boundary_only = false;
   int knn_k = 50;                ///< σ of a point = distance to its k-th neighbour (self excluded)

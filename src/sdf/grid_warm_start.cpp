@@ -1,0 +1,502 @@
+#include "sdf/grid_warm_start.h"
+#include "mesh/grid_flood.h"
+#include "mesh/marching_cubes.h"
+
+#include <pcl_neural_sdf/mesh/components.h>
+
+#include <pcl_neural_sdf/mesh/memory_limit.h>
+#include <pcl_neural_sdf/mesh/triangle_mesh.h>
+#include <pcl_neural_sdf/sdf/query_sampling.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <omp.h>
+#include <stdexcept>
+#include <string>
+
+namespace pcl_neural_sdf
+{
+namespace detail
+{
+namespace
+{
+constexpr std::size_t kMaxNodes = std::size_t (1) << 27;
+
+/** Calls fn (start, stride) for the first node of every line of nodes along axis a (x fastest). */
+template <typename Fn>
+void
+forEachLine (const std::array<int, 3> &dims, int a, Fn &&fn)
+{
+  const std::size_t strides[3] = {1, std::size_t (dims[0]), std::size_t (dims[0]) * dims[1]};
+  const int b = (a + 1) % 3, c = (a + 2) % 3;
+  for (int j = 0; j < dims[c]; ++j)
+    for (int i = 0; i < dims[b]; ++i)
+      fn (i * strides[b] + j * strides[c], strides[a]);
+}
+
+/** One line of the 1-D transform: d[q] = min_p (q − p)² + f[p] (lower envelope of parabolas). */
+void
+distanceTransform1d (const double *f, int n, double *d, std::vector<int> &v, std::vector<double> &z)
+{
+  v.resize (n);
+  z.resize (n + 1);
+  int k = 0;
+  v[0] = 0;
+  z[0] = -std::numeric_limits<double>::infinity ();
+  z[1] = std::numeric_limits<double>::infinity ();
+  for (int q = 1; q < n; ++q)
+  {
+    auto meet = [&] (int p) { return ((f[q] + double (q) * q) - (f[p] + double (p) * p)) / (2.0 * (q - p)); };
+    double s = meet (v[k]);
+    while (s <= z[k])  // z[0] = −∞ ends it
+      s = meet (v[--k]);
+    ++k;
+    v[k] = q;
+    z[k] = s;
+    z[k + 1] = std::numeric_limits<double>::infinity ();
+  }
+  k = 0;
+  for (int q = 0; q < n; ++q)
+  {
+    while (z[k + 1] < q)
+      ++k;
+    d[q] = double (q - v[k]) * (q - v[k]) + f[v[k]];
+  }
+}
+
+/** A normalised Gaussian of σ cells sampled at −⌈3σ⌉ … ⌈3σ⌉ cells. */
+std::vector<float>
+gaussianWeights (double sigma)
+{
+  const int r = int (std::ceil (3 * sigma));
+  std::vector<float> w (2 * r + 1);
+  float sum = 0;
+  for (int i = -r; i <= r; ++i)
+    sum += w[i + r] = float (std::exp (-0.5 * i * i / (sigma * sigma)));
+  for (auto &x : w)
+    x /= sum;
+  return w;
+}
+} // namespace
+
+/** Separable Gaussian blur (σ in cells, edges clamped), in place. */
+void
+blurValues (SdfGrid &g, double sigma)
+{
+  if (sigma <= 0)
+    return;
+  const std::vector<float> w = gaussianWeights (sigma);
+  const int r = int (w.size () / 2);
+  std::vector<float> line, out;
+  for (int a = 0; a < 3; ++a)
+  {
+    const int n = g.dims[a];
+    line.resize (n);
+    out.resize (n);
+    forEachLine (g.dims, a, [&] (std::size_t start, std::size_t stride) {
+      for (int i = 0; i < n; ++i)
+        line[i] = g.values[start + i * stride];
+      for (int i = 0; i < n; ++i)
+      {
+        float acc = 0;
+        for (int o = -r; o <= r; ++o)
+          acc += w[o + r] * line[std::clamp (i + o, 0, n - 1)];
+        out[i] = acc;
+      }
+      for (int i = 0; i < n; ++i)
+        g.values[start + i * stride] = out[i];
+    });
+  }
+}
+
+/** The warm start's smoothing, in place: near the surface the signed distance of the blurred occupancy,
+  * (½ − G_σ * [g < 0])·σ·√(2π) (slope 1 across a flat face; it levels off at ±1.25σ), beyond 3σ the unblurred
+  * distance g, blended between 2σ and 3σ (σ in cells). Blurring the distance itself raises it wherever two faces are
+  * within a few σ (a plate's mid-plane by σ·√(2/π)), so thin parts thin (a 4-voxel plate's faces 0.36 voxel inward
+  * each at σ = 2); the blurred occupancy moves them 0.14 (docs/benchmarks.md, "Blurring the occupancy"). The blend
+  * keeps the field a distance far from the surface (the target band, the uniform queries). */
+void
+blurThroughOccupancy (SdfGrid &g, double sigma)
+{
+  if (sigma <= 0)
+    return;
+  SdfGrid occ;
+  occ.dims = g.dims;
+  occ.values.resize (g.values.size ());
+  for (std::size_t i = 0; i < g.values.size (); ++i)
+    occ.values[i] = g.values[i] < 0 ? 1.f : 0.f;
+  blurValues (occ, sigma);
+  const double kPi = 3.14159265358979323846;
+  const double slope = sigma * g.cell * std::sqrt (2 * kPi), from = 2 * sigma * g.cell, to = 3 * sigma * g.cell;
+  for (std::size_t i = 0; i < g.values.size (); ++i)
+  {
+    const double s = (0.5 - occ.values[i]) * slope, d = g.values[i];
+    const double w = std::clamp ((std::fabs (d) - from) / (to - from), 0.0, 1.0);
+    // Where the two disagree in sign (a blob the blur dissolved, a gap it filled), the blurred occupancy decides.
+    g.values[i] = float ((s < 0) == (d < 0) ? s + w * (d - s) : s);
+  }
+}
+
+/** A Gaussian of σ cells along the part of d (unit) tangent to the level sets, in place: a node within (⌈3σ⌉ + 3)
+  * cells of the zero level takes the weighted mean of the trilinear values at node + k·cell·t, k = −⌈3σ⌉ … ⌈3σ⌉,
+  * t = d − (d·n)n with n the field's normal there (central differences). Tangent only, because a blur across a
+  * face moves it where the face is part of something thin (a 3 mm lamina across the sweep thins), and jitter that
+  * moves frames within their planes does not move a face whose normal is the sweep's (atlas, vertebra: CD-L1 +0.02 mm
+  * with d itself, +0.004 / +0.011 tangent; docs/benchmarks.md). A farther node keeps its value (a mean over
+  * ±⌈3σ⌉ cells cannot change its sign there; targets and queries are within 3 cells of the zero level). */
+void
+blurAlongTangent (SdfGrid &g, const Eigen::Vector3d &d, double sigma, int threads)
+{
+  if (sigma <= 0)
+    return;
+  const std::vector<float> w = gaussianWeights (sigma);
+  const int r = int (w.size () / 2);
+  const SdfGrid src = g;
+  const float reach = float ((r + 3) * g.cell);
+  const Eigen::Vector3d step = d.normalized () * g.cell;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads > 0 ? threads : omp_get_num_procs ())
+  for (int k = 0; k < g.dims[2]; ++k)
+    for (int j = 0; j < g.dims[1]; ++j)
+      for (int i = 0; i < g.dims[0]; ++i)
+      {
+        const std::size_t node = g.index (i, j, k);
+        if (std::fabs (src.values[node]) > reach)
+          continue;
+        const Eigen::Vector3d p = g.origin + g.cell * Eigen::Vector3d (i, j, k);
+        const int ijk[3] = {i, j, k};
+        Eigen::Vector3d n;
+        for (int a = 0; a < 3; ++a)
+        {
+          int lo[3] = {i, j, k}, hi[3] = {i, j, k};
+          lo[a] = std::max (0, ijk[a] - 1);
+          hi[a] = std::min (g.dims[a] - 1, ijk[a] + 1);
+          n[a] = src.values[g.index (hi[0], hi[1], hi[2])] - src.values[g.index (lo[0], lo[1], lo[2])];
+        }
+        if (n.norm () > 0)
+          n.normalize ();
+        const Eigen::Vector3d st = step - step.dot (n) * n;  // n = 0 (a flat spot): along d itself
+        float acc = 0;
+        for (int o = -r; o <= r; ++o)
+        {
+          const Eigen::Vector3f q = (p + double (o) * st).cast<float> ();
+          acc += w[o + r] * src.sample (q.data ());
+        }
+        g.values[node] = acc;
+      }
+}
+
+std::vector<float>
+squaredDistanceTransform (const std::vector<unsigned char> &feature, const std::array<int, 3> &dims)
+{
+  const std::size_t n = std::size_t (dims[0]) * dims[1] * dims[2];
+  const double far = 1e20;
+  std::vector<double> f (n);
+  for (std::size_t i = 0; i < n; ++i)
+    f[i] = feature[i] ? 0.0 : far;
+  std::vector<double> line, out;
+  std::vector<int> v;
+  std::vector<double> z;
+  for (int a = 0; a < 3; ++a)
+  {
+    const int len = dims[a];
+    line.resize (len);
+    out.resize (len);
+    forEachLine (dims, a, [&] (std::size_t start, std::size_t stride) {
+      for (int i = 0; i < len; ++i)
+        line[i] = f[start + i * stride];
+      distanceTransform1d (line.data (), len, out.data (), v, z);
+      for (int i = 0; i < len; ++i)
+        f[start + i * stride] = std::min (out[i], far);
+    });
+  }
+  return std::vector<float> (f.begin (), f.end ());
+}
+
+SurfaceTopology
+zeroLevelTopology (const SdfGrid &g)
+{
+  std::vector<float> values = g.values;
+  const int dims[3] = {g.dims[0], g.dims[1], g.dims[2]};
+  pcl::PolygonMesh mesh;
+  marchingCubes (values, dims, g.origin, g.cell, 0.0, 1.0, Eigen::Vector3d::Zero (), mesh);
+  SurfaceTopology t;
+  const TriangleMesh tm = TriangleMesh::fromPolygonMesh (mesh, true);
+  if (tm.faces.empty ())
+    return t;
+  componentLabels (tm, t.pieces);
+  t.euler = long (tm.vertices.size ()) - long (tm.faces.size ()) / 2;
+  return t;
+}
+
+void
+chooseSmallerBlur (SdfGrid &g, const SurfaceTopology &chosen, const std::function<SdfGrid (double)> &start_at,
+                   double close_min, double close, double blur_min, TrainingReport *report)
+{
+  SdfGrid small, big;
+  try
+  {
+    small = start_at (close_min);
+    big = start_at (close);
+  }
+  catch (const EnclosesNoVolume &)
+  {
+    return;
+  }
+  const SurfaceTopology t = zeroLevelTopology (small);
+  if (!(t == zeroLevelTopology (big)) || t == chosen)
+    return;
+  g = std::move (small);
+  if (!report)
+    return;
+  char buf[200];
+  std::snprintf (buf, sizeof buf, "; blur %g: both closings give %zu piece(s), genus %ld, where the larger blur gives %zu, genus %ld",
+                 blur_min, t.pieces, t.genus (), chosen.pieces, chosen.genus ());
+  report->grid_close_used = close_min;
+  report->grid_blur_used = blur_min;
+  report->grid_close_choice += buf;
+}
+
+GridWarmStart::GridWarmStart (const PointMatrix &points, const NeuralSdfOptions &options) : points_ (points), options_ (options)
+{
+  const NeuralSdfOptions &o = options_;
+  if (points.rows () < 2)
+    throw std::invalid_argument ("the grid field needs at least 2 points");
+  float median_nn = 0;
+  kthNeighbourDistance (points, 1, o.threads, &median_nn);
+  if (median_nn <= 0)
+    throw std::invalid_argument ("the point cloud's points all coincide");
+  spacing_ = median_nn;
+
+  SdfGrid &g = lattice_;
+  g.cell = o.grid_cell * spacing_;
+  const Eigen::Vector3f lo = points.colwise ().minCoeff (), hi = points.colwise ().maxCoeff ();
+  // A whole number of cells, so that on a voxelised cloud (a lattice of the point spacing) the nodes are the voxel
+  // centres: then the occupied nodes are the voxels and the start's interface their faces. At an arbitrary offset u
+  // of the nodes against the centres (per axis, the same on all three) the 0.9-spacing occupancy below put the
+  // interface up to 0.7 spacing outside the faces (u = 0.7) and 0.1 inside (u = 0.9), a per-cloud outward bias
+  // (docs/benchmarks.md, "The grid's lattice").
+  const double margin = std::ceil (o.padding * double ((hi - lo).maxCoeff ()) / g.cell + 3) * g.cell;
+  double count = 1;
+  for (int a = 0; a < 3; ++a)
+  {
+    g.origin[a] = lo[a] - margin;
+    const double cells = std::ceil ((hi[a] - lo[a] + 2 * margin) / g.cell);
+    count *= cells + 1;
+    g.dims[a] = count <= double (kMaxNodes) ? int (cells) + 1 : 0;
+  }
+  if (count > double (kMaxNodes))
+  {
+    char nodes[32];  // llround of 1e30 nodes printed -9223372036854775808
+    std::snprintf (nodes, sizeof nodes, "%.3g", count);
+    throw std::invalid_argument (std::string ("the grid field would have ") + nodes +
+                                 " nodes (more than 2^27): raise grid_cell (now " + std::to_string (o.grid_cell) +
+                                 " point spacings)");
+  }
+  // The field, its Adam moments and gradient, the warm start's distance transforms and blurs, the occupancy masks.
+  checkMemory (double (g.nodes ()) * 48, "the grid field of " + std::to_string (g.nodes ()) + " nodes",
+               "raise grid_cell (now " + std::to_string (o.grid_cell) + " point spacings)");
+  // Occupied: within r0 of a point (0.9 spacing covers a lattice's nodes; 0.9 cell keeps a thin shell closed).
+  // rb (boundary points: a node within rb that no point is near): 1.7 cells covers every offset of a voxelised
+  // cloud's lattice against the grid's nodes (half a cell on each axis needs 1.66; at 1.65 a held-out vertebra had
+  // no boundary point at all).
+  r0_ = 0.9 * std::max (spacing_, g.cell);
+  rb_ = r0_ + 0.8 * g.cell;
+}
+
+template <typename Fn>
+bool
+GridWarmStart::forNodesNear (const float *p, double radius, Fn &&fn) const
+{
+  const SdfGrid &g = lattice_;
+  int from[3], to[3];
+  for (int a = 0; a < 3; ++a)
+  {
+    from[a] = std::max (0, int (std::ceil ((p[a] - radius - g.origin[a]) / g.cell)));
+    to[a] = std::min (g.dims[a] - 1, int (std::floor ((p[a] + radius - g.origin[a]) / g.cell)));
+  }
+  for (int k = from[2]; k <= to[2]; ++k)
+    for (int j = from[1]; j <= to[1]; ++j)
+      for (int i = from[0]; i <= to[0]; ++i)
+      {
+        const double dx = g.origin[0] + i * g.cell - p[0], dy = g.origin[1] + j * g.cell - p[1],
+                     dz = g.origin[2] + k * g.cell - p[2];
+        if (dx * dx + dy * dy + dz * dz <= radius * radius && fn (g.index (i, j, k)))
+          return true;
+      }
+  return false;
+}
+
+std::vector<unsigned char>
+GridWarmStart::occupancy (double radius) const
+{
+  std::vector<unsigned char> occupied (lattice_.nodes (), 0);
+  for (Eigen::Index p = 0; p < points_.rows (); ++p)
+    forNodesNear (points_.row (p).data (), radius, [&] (std::size_t node) {
+      occupied[node] = 1;
+      return false;
+    });
+  return occupied;
+}
+
+std::vector<unsigned char>
+GridWarmStart::enclosed (const std::vector<unsigned char> &occupied) const
+{
+  const std::array<int, 3> &d = lattice_.dims;
+  const std::vector<unsigned char> outside =
+      floodFromBorder ({d[0], d[1], d[2]}, [&] (std::int64_t node) { return !occupied[node]; });
+  const std::size_t n = lattice_.nodes ();
+  std::vector<unsigned char> inside (n);
+  std::size_t inside_count = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    inside_count += inside[i] = !outside[i];
+  if (inside_count == 0 || inside_count == n)
+    throw EnclosesNoVolume ("the point cloud encloses no volume at the grid's spacing (a surface cloud with holes?): "
+                            "use a network preset (fast, funsr) or a larger grid_cell");
+  return inside;
+}
+
+SdfGrid
+GridWarmStart::signedDistance (const std::vector<unsigned char> &inside, double offset) const
+{
+  const std::size_t n = lattice_.nodes ();
+  std::vector<unsigned char> outside (n);
+  for (std::size_t i = 0; i < n; ++i)
+    outside[i] = !inside[i];
+  const std::vector<float> to_inside = squaredDistanceTransform (inside, lattice_.dims);
+  const std::vector<float> to_outside = squaredDistanceTransform (outside, lattice_.dims);
+  SdfGrid s = lattice_;
+  s.values.resize (n);
+  const double cell = lattice_.cell;
+  for (std::size_t i = 0; i < n; ++i)
+    s.values[i] = float (cell * (inside[i] ? -(std::sqrt (to_outside[i]) - 0.5) : std::sqrt (to_inside[i]) - 0.5) + offset);
+  return s;
+}
+
+void
+GridWarmStart::blurStart (SdfGrid &s, double blur_cells) const
+{
+  const NeuralSdfOptions &o = options_;
+  if (o.grid_blur_occupancy)
+    blurThroughOccupancy (s, blur_cells);
+  else
+    blurValues (s, blur_cells);
+  // More blur along the sweep, the same Gaussian in all: along it the variances add (σ² + σ_extra² = (fσ)²).
+  const Eigen::Vector3d along (o.sweep_direction[0], o.sweep_direction[1], o.sweep_direction[2]);
+  if (o.grid_sweep_blur > 1 && along.norm () > 0)
+    blurAlongTangent (s, along, blur_cells * std::sqrt (o.grid_sweep_blur * o.grid_sweep_blur - 1), o.threads);
+}
+
+SdfGrid
+GridWarmStart::start (double close_spacings, double blur_cells) const
+{
+  // A closing of radius R: occupy within r0 + R, then move the signed distance of that set inward by R.
+  const double close = close_spacings * spacing_;
+  SdfGrid s = signedDistance (enclosed (occupancy (r0_ + close)), close);
+  blurStart (s, blur_cells);
+  return s;
+}
+
+SdfGrid
+GridWarmStart::chosenStart (TrainingReport *report) const
+{
+  const NeuralSdfOptions &o = options_;
+  SdfGrid g = start (o.grid_close, o.grid_init_blur);
+  if (report)
+  {
+    report->grid_close_used = o.grid_close;
+    report->grid_blur_used = o.grid_init_blur;
+  }
+  if (!(o.grid_close_min >= 0 && o.grid_close_min < o.grid_close))
+    return g;
+  // The smaller closing where it gives the same surface topology: the larger one is there for the gaps and thin
+  // plates the smaller leaves open, and elsewhere only fills the ripple's valleys and concavities.
+  SdfGrid small;
+  std::string why;
+  try
+  {
+    small = start (o.grid_close_min, o.grid_init_blur);
+  }
+  catch (const EnclosesNoVolume &)
+  {
+    why = "encloses nothing";
+  }
+  const SurfaceTopology big_t = zeroLevelTopology (g);
+  auto describe = [] (const SurfaceTopology &t) {
+    return std::to_string (t.pieces) + (t.pieces == 1 ? " piece" : " pieces") + ", genus " + std::to_string (t.genus ());
+  };
+  char small_c[32], big_c[32];
+  std::snprintf (small_c, sizeof small_c, "%g", o.grid_close_min);
+  std::snprintf (big_c, sizeof big_c, "%g", o.grid_close);
+  if (why.empty ())
+  {
+    const SurfaceTopology small_t = zeroLevelTopology (small);
+    if (small_t == big_t)
+    {
+      g = std::move (small);
+      if (report)
+      {
+        report->grid_close_used = o.grid_close_min;
+        report->grid_close_choice = std::string ("the same topology as closing ") + big_c + ": " + describe (big_t);
+      }
+    }
+    else
+      why = describe (small_t);
+  }
+  if (!why.empty () && report)
+    report->grid_close_choice = std::string ("closing ") + small_c + " " + why + ", closing " + big_c + " " + describe (big_t);
+  if (o.grid_blur_min >= 0 && o.grid_blur_min < o.grid_init_blur)
+    // g has the larger closing's topology either way (the smaller closing is taken only where they agree).
+    chooseSmallerBlur (g, big_t, [&] (double close) { return start (close, o.grid_blur_min); }, o.grid_close_min,
+                       o.grid_close, o.grid_blur_min, report);
+  return g;
+}
+
+void
+GridWarmStart::requirePointsInside (const SdfGrid &g) const
+{
+  // A volumetric cloud lies inside its start (a 4-voxel plate: ~40 % of its points, the blur thins it; a solid: most),
+  // a closed shell's points on or in it; a surface with holes (an open scan) encloses nothing: its occupied shell is
+  // the only inside, the blur dissolves it and leaves the points outside (an open hemisphere: 0 %).
+  std::size_t points_inside = 0;
+  for (Eigen::Index p = 0; p < points_.rows (); ++p)
+    points_inside += g.sample (points_.row (p).data ()) < 0;
+  if (10 * points_inside < std::size_t (points_.rows ()))
+    throw EnclosesNoVolume ("the point cloud encloses no volume at the grid's spacing (" +
+                            std::to_string (int (100.0 * double (points_inside) / double (points_.rows ()))) +
+                            " % of its points inside the warm start: a surface cloud with holes?): use a network preset "
+                            "(fast, funsr) or a larger grid_cell");
+}
+
+PointMatrix
+GridWarmStart::pullTargets (const SdfGrid &g) const
+{
+  // The boundary: points with a node within rb that no point is near: the cloud's own surface, also where the
+  // closing covered it (a concavity's floor, a gap's faces), so the pull loss can move the closed start back to it.
+  // Only those near the start's zero level are targets: a blob the start's blur and closing dissolved (speckle
+  // that outlived the speckle filter) would otherwise be pulled back into a crumb.
+  const std::vector<unsigned char> near = occupancy (r0_);
+  const double band = options_.grid_target_band * lattice_.cell;
+  std::vector<Eigen::Index> keep;
+  for (Eigen::Index p = 0; p < points_.rows (); ++p)
+    if ((band <= 0 || std::fabs (g.sample (points_.row (p).data ())) <= band) &&
+        forNodesNear (points_.row (p).data (), rb_, [&] (std::size_t node) { return near[node] == 0; }))
+      keep.push_back (p);
+  PointMatrix targets (Eigen::Index (keep.size ()), 3);
+  for (std::size_t i = 0; i < keep.size (); ++i)
+    targets.row (Eigen::Index (i)) = points_.row (keep[i]);
+  return targets;
+}
+
+SdfGrid
+GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, TrainingReport *report) const
+{
+  const GridWarmStart warm (points, options_);
+  SdfGrid g = warm.chosenStart (report);
+  warm.requirePointsInside (g);
+  if (boundary)
+    *boundary = warm.pullTargets (g);
+  return g;
+}
+} // namespace detail
+} // namespace pcl_neural_sdf

@@ -1,0 +1,86 @@
+// Internal: the grid learner's warm start, in named steps — the lattice over the cloud, the occupancy, its closing,
+// the inside (what the box border does not reach), the signed distance, the blurs, the choice of closing and blur by
+// the start's topology, the check that the cloud encloses a volume, and the boundary points the pull loss aims at.
+#pragma once
+
+#include "sdf/grid_pull.h"
+
+#include <pcl_neural_sdf/mesh/point_matrix.h>
+#include <pcl_neural_sdf/sdf/neural_sdf_options.h>
+#include <pcl_neural_sdf/sdf/neural_sdf_trainer.h>
+
+#include <Eigen/Core>
+
+#include <array>
+#include <cstddef>
+#include <functional>
+#include <vector>
+
+namespace pcl_neural_sdf
+{
+namespace detail
+{
+/** Separable Gaussian blur of a grid's values (σ in cells, edges clamped), in place. */
+void blurValues (SdfGrid &g, double sigma);
+
+/** The warm start's smoothing of a signed distance through its blurred occupancy (see docs/benchmarks.md, "Blurring
+  * the occupancy"), in place. */
+void blurThroughOccupancy (SdfGrid &g, double sigma);
+
+/** A Gaussian of σ cells along the part of direction d tangent to the level sets, near the zero level, in place. */
+void blurAlongTangent (SdfGrid &g, const Eigen::Vector3d &d, double sigma, int threads);
+
+/** The warm start of one cloud (normalised coordinates) under one set of options. */
+class GridWarmStart
+{
+public:
+  /** Measures the point spacing and lays the lattice: a whole number of cells of grid_cell spacings, the padding
+    * around the cloud. Throws std::invalid_argument (fewer than 2 points, all coinciding, more than 2^27 nodes)
+    * and std::runtime_error (above the memory limit) before allocating. */
+  GridWarmStart (const PointMatrix &points, const NeuralSdfOptions &options);
+
+  /** Nodes within `radius` (normalised units) of a point. */
+  std::vector<unsigned char> occupancy (double radius) const;
+  /** The nodes the box border does not reach through unoccupied nodes (6-connected). Throws EnclosesNoVolume when
+    * there are none (or all are). */
+  std::vector<unsigned char> enclosed (const std::vector<unsigned char> &occupied) const;
+  /** The signed distance (negative inside) to the interface half a cell outside the inside nodes, plus `offset`. */
+  SdfGrid signedDistance (const std::vector<unsigned char> &inside, double offset) const;
+  /** Blurs a start by `blur_cells` as the options say (the distance or the occupancy; more along the sweep). */
+  void blurStart (SdfGrid &s, double blur_cells) const;
+  /** The start closed by `close_spacings` point spacings and blurred by `blur_cells`: occupancy within r0 + close,
+    * inside, signed distance moved inward by the closing, blurs. */
+  SdfGrid start (double close_spacings, double blur_cells) const;
+  /** The start at grid_close and grid_init_blur, or at the smaller closing (grid_close_min) where that gives the same
+    * surface topology, or at the smaller blur (grid_blur_min) where both closings agree on a topology the larger
+    * blur changed. What was chosen and why goes into `report`. */
+  SdfGrid chosenStart (TrainingReport *report) const;
+  /** Throws EnclosesNoVolume when fewer than 10 % of the points lie inside the start (a surface with holes). */
+  void requirePointsInside (const SdfGrid &start) const;
+  /** The points next to the outside (a node within rb that no point is near) and within grid_target_band cells of
+    * the start's zero level: the surface the pull loss aims at. */
+  PointMatrix pullTargets (const SdfGrid &start) const;
+
+  double spacing () const { return spacing_; }
+  const SdfGrid &lattice () const { return lattice_; }
+
+private:
+  /** Calls fn (node) for the nodes within `radius` of p until it returns true; returns whether it did. */
+  template <typename Fn>
+  bool forNodesNear (const float *p, double radius, Fn &&fn) const;
+
+  const PointMatrix &points_;
+  const NeuralSdfOptions &options_;
+  double spacing_ = 0;
+  SdfGrid lattice_;  ///< dims, origin, cell; no values
+  double r0_ = 0, rb_ = 0;
+};
+
+/** Replaces the chosen start `g` (of topology `chosen`) by the start at a smaller blur where that blur's starts at
+  * both closings (`start_at (close_min)`, `start_at (close)`) have the same pieces and genus and those differ: the data
+  * show the feature at either closing, and only the larger blur took it (a thin arch cut; a noise tunnel is filled by
+  * the larger closing, so the two disagree and `g` stays). The smaller closing's start is taken. */
+void chooseSmallerBlur (SdfGrid &g, const SurfaceTopology &chosen, const std::function<SdfGrid (double)> &start_at,
+                        double close_min, double close, double blur_min, TrainingReport *report);
+} // namespace detail
+} // namespace pcl_neural_sdf
