@@ -129,13 +129,17 @@ pns_companion_library(pcl_neural_sdf_calibration
 target_link_libraries(pcl_neural_sdf_calibration PRIVATE Ceres::ceres)
 
 # The command-line kit (option docs and tables of the library's settings, CommandLine, help, Slicer XML, JSON outputs,
-# phase timing): every pcl_* tool is a main() over it, and other front-ends can be too.
-pns_companion_library(pcl_neural_sdf_cli
+# phase timing): every pcl_* tool is a main() over it. Internal (src/cli/, not installed): the library's API is what a
+# C++ user needs; the kit is how our tools read options.
+add_library(pcl_neural_sdf_cli STATIC
   src/cli/option_doc.cpp
   src/cli/tool_common.cpp
   src/cli/neural_options.cpp
   src/cli/freehand_input.cpp
   src/cli/evaluation_options.cpp)
+target_include_directories(pcl_neural_sdf_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_options(pcl_neural_sdf_cli PRIVATE ${PNS_WARNINGS})
+target_link_libraries(pcl_neural_sdf_cli PUBLIC pcl_neural_sdf)
 
 # ---- tools -----------------------------------------------------------------------------------
 set(PNS_TOOLS pcl_neural_surface pcl_us_simulate pcl_us_reconstruct pcl_iso_surface pcl_mesh_distance pcl_mesh_topology
@@ -178,7 +182,7 @@ endif()
 
 # ---- install and package config --------------------------------------------------------------
 include(CMakePackageConfigHelpers)
-install(TARGETS pcl_neural_sdf pcl_neural_sdf_calibration pcl_neural_sdf_cli EXPORT pcl_neural_sdfTargets
+install(TARGETS pcl_neural_sdf pcl_neural_sdf_calibration EXPORT pcl_neural_sdfTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

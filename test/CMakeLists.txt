@@ -46,6 +46,30 @@ target_compile_definitions(test_tools PRIVATE PCL_NEURAL_SURFACE_TOOL="$<TARGET_
 add_dependencies(test_tools pcl_neural_surface pcl_us_simulate pcl_us_reconstruct pcl_iso_surface pcl_mesh_distance
   pcl_mesh_topology pcl_mesh_curvature pcl_contour_overlap pcl_mesh_render pcl_us_calibrate)
 
+# The layers: no file includes a layer above its own (docs/architecture.md).
+find_package(Python3 COMPONENTS Interpreter QUIET)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME Repository.NoUpwardInclude COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/layering_check.py
+           ${PROJECT_SOURCE_DIR})
+endif()
+
+# Every public header compiles alone, twice in a row (include guards), against the library's public usage
+# requirements only: a public header that needs LibTorch, VTK or Ceres, or forgets an include, fails. One generated
+# source per header, built by the test (not by the default build).
+file(GLOB_RECURSE PNS_PUBLIC_HEADERS RELATIVE ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/include/pcl_neural_sdf/*.h)
+set(PNS_HEADER_SOURCES)
+foreach(header ${PNS_PUBLIC_HEADERS})
+  string(MAKE_C_IDENTIFIER ${header} id)
+  set(source ${CMAKE_CURRENT_BINARY_DIR}/header_check/${id}.cpp)
+  file(CONFIGURE OUTPUT ${source} CONTENT "#include <${header}>\n#include <${header}>\n")
+  list(APPEND PNS_HEADER_SOURCES ${source})
+endforeach()
+add_library(pns_header_check OBJECT EXCLUDE_FROM_ALL ${PNS_HEADER_SOURCES})
+target_link_libraries(pns_header_check PRIVATE pcl_neural_sdf)
+target_compile_options(pns_header_check PRIVATE ${PNS_WARNINGS})
+add_test(NAME Headers.EachPublicHeaderCompilesAlone
+  COMMAND ${CMAKE_COMMAND} --build ${PROJECT_BINARY_DIR} --target pns_header_check --parallel 2)
+
 # Tracked files speak of the product, not of its history.
 add_test(NAME Repository.NoSessionOrSpecSectionWords
   COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/history_words_check.cmake)
@@ -76,7 +100,6 @@ if(TARGET freehand_to_mesh AND TARGET pcl_us_simulate)
 endif()
 
 # The bad-input table, case by case against the tools (exit 1, one error line, nothing clobbered).
-find_package(Python3 COMPONENTS Interpreter QUIET)
 if(Python3_Interpreter_FOUND)
   add_test(NAME BadInput.IssueTableCaseByCase
     COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/bad_input_table.py ${PROJECT_BINARY_DIR})

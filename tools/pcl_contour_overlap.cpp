@@ -1,5 +1,5 @@
 // pcl_contour_overlap: IoU / Dice of a mesh's cross-sections against the masks of a tracked sequence.
-#include <pcl_neural_sdf/cli/freehand_input.h>
+#include "cli/freehand_input.h"
 
 #include <pcl_neural_sdf/evaluation/contour_overlap.h>
 

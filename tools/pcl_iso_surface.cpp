@@ -1,5 +1,5 @@
 // pcl_iso_surface: the ISO-surface baseline — voxel occupancy → closing → Gaussian → marching cubes (mm).
-#include <pcl_neural_sdf/cli/freehand_input.h>
+#include "cli/freehand_input.h"
 
 #include <cstdio>
 

@@ -1,5 +1,5 @@
 // pcl_mesh_curvature: Gaussian curvature per vertex and across radii (the paper's curvature statistics), as CSV.
-#include <pcl_neural_sdf/cli/neural_options.h>
+#include "cli/neural_options.h"
 
 #include <pcl_neural_sdf/evaluation/curvature_report.h>
 

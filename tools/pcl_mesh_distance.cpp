@@ -1,6 +1,6 @@
 // pcl_mesh_distance: surface distances between a reconstruction and a reference (CAD / ground truth) mesh.
-#include <pcl_neural_sdf/cli/evaluation_options.h>
-#include <pcl_neural_sdf/cli/neural_options.h>
+#include "cli/evaluation_options.h"
+#include "cli/neural_options.h"
 
 #include <pcl_neural_sdf/evaluation/distance_colour.h>
 #include <pcl_neural_sdf/evaluation/mesh_alignment.h>

@@ -1,6 +1,6 @@
 // pcl_mesh_render: a PNG of a mesh coloured by its distance to a reference (with a scalar bar), or a plot of the
 // curvature densities written by pcl_mesh_curvature -kde. Headless machines: re-runs itself under xvfb-run.
-#include <pcl_neural_sdf/cli/neural_options.h>
+#include "cli/neural_options.h"
 
 #include <pcl_neural_sdf/evaluation/curvature_report.h>
 #include <pcl_neural_sdf/evaluation/render.h>

@@ -1,5 +1,5 @@
 // pcl_mesh_topology: components, Euler characteristic, genus, boundary loops, manifoldness, area and volume.
-#include <pcl_neural_sdf/cli/neural_options.h>
+#include "cli/neural_options.h"
 
 #include <algorithm>
 #include <cstdio>

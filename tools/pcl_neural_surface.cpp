@@ -1,5 +1,5 @@
 // pcl_neural_surface: point cloud → learned SDF → watertight mesh in the input's frame.
-#include <pcl_neural_sdf/cli/neural_options.h>
+#include "cli/neural_options.h"
 
 #include <pcl_neural_sdf/evaluation/mesh_topology.h>
 #include <pcl_neural_sdf/surface/neural_implicit_surface.h>

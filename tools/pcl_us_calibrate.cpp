@@ -1,9 +1,9 @@
 // pcl_us_calibrate: refine the ultrasound image-to-probe calibration with Ceres (N-wire phantom, PLUS fCal data; point
 // target; single wall; self-consistency of a tracked mask sweep).
-#include <pcl_neural_sdf/cli/freehand_input.h>
-#include <pcl_neural_sdf/cli/neural_options.h>
+#include "cli/freehand_input.h"
+#include "cli/neural_options.h"
 
-#include <pcl_neural_sdf/cli/option_table.h>
+#include "cli/option_table.h"
 
 #include <pcl_neural_sdf/calibration/calibration_report.h>
 #include <pcl_neural_sdf/io/tracked_sequence.h>

@@ -1,5 +1,5 @@
 // pcl_us_reconstruct: tracked mask sequence → volumetric point cloud (Eq. 1 + voxel grid) → mesh in mm.
-#include <pcl_neural_sdf/cli/freehand_input.h>
+#include "cli/freehand_input.h"
 
 #include <pcl/console/print.h>
 

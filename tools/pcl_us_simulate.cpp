@@ -1,6 +1,6 @@
 // pcl_us_simulate: a freehand sweep over a phantom → PLUS sequence of masks + config (ImageToProbe) + true mesh.
-#include <pcl_neural_sdf/cli/neural_options.h>
-#include <pcl_neural_sdf/cli/option_table.h>
+#include "cli/neural_options.h"
+#include "cli/option_table.h"
 
 #include <pcl_neural_sdf/io/plus_config.h>
 #include <pcl_neural_sdf/simulation/sweep_simulator.h>

@@ -1,5 +1,5 @@
-#include <pcl_neural_sdf/cli/evaluation_options.h>
-#include <pcl_neural_sdf/cli/option_table.h>
+#include "cli/evaluation_options.h"
+#include "cli/option_table.h"
 
 namespace pcl_neural_sdf
 {

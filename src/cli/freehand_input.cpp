@@ -1,5 +1,5 @@
-#include <pcl_neural_sdf/cli/freehand_input.h>
-#include <pcl_neural_sdf/cli/option_table.h>
+#include "cli/freehand_input.h"
+#include "cli/option_table.h"
 
 #include <cmath>
 #include <cstdio>

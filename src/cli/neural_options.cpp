@@ -1,5 +1,5 @@
-#include <pcl_neural_sdf/cli/neural_options.h>
-#include <pcl_neural_sdf/cli/option_table.h>
+#include "cli/neural_options.h"
+#include "cli/option_table.h"
 
 #include <algorithm>
 #include <cstdio>

@@ -1,6 +1,6 @@
 // What an option and a tool are (option_doc.h): the typed value checks, the builders of typed docs, and the 3D Slicer
 // CLI-module description (--xml) generated from the same docs as -h.
-#include <pcl_neural_sdf/cli/option_doc.h>
+#include "cli/option_doc.h"
 
 #include <cctype>
 #include <cerrno>

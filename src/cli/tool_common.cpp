@@ -1,4 +1,4 @@
-#include <pcl_neural_sdf/cli/tool_common.h>
+#include "cli/tool_common.h"
 
 #include <pcl_neural_sdf/io/atomic_file.h>
 #include <pcl_neural_sdf/mesh/memory_limit.h>

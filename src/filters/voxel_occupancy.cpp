@@ -1,6 +1,6 @@
 #include <pcl_neural_sdf/filters/voxel_occupancy.h>
 #include <pcl_neural_sdf/io/volume_io.h>
-#include <pcl_neural_sdf/io/printable.h>
+#include "io/printable.h"
 #include <pcl_neural_sdf/mesh/memory_limit.h>
 
 #include <pcl/point_types.h>

@@ -1,5 +1,5 @@
 #include <pcl_neural_sdf/freehand/majority_occupancy.h>
-#include <pcl_neural_sdf/io/printable.h>
+#include "io/printable.h"
 #include <pcl_neural_sdf/mesh/memory_limit.h>
 
 #include <algorithm>

@@ -3,8 +3,8 @@
 #include <pcl_neural_sdf/io/ply_file.h>
 #include <pcl_neural_sdf/io/file_read.h>
 #include <pcl_neural_sdf/io/mesh_file_check.h>
-#include <pcl_neural_sdf/io/printable.h>
-#include <pcl_neural_sdf/mesh/vtk_messages.h>
+#include "io/printable.h"
+#include "mesh/vtk_messages.h"
 
 #include <pcl/io/pcd_io.h>
 

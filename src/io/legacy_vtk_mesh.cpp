@@ -3,7 +3,7 @@
 // Every count is checked against the bytes present before anything is reserved for it.
 #include <pcl_neural_sdf/io/file_read.h>
 #include <pcl_neural_sdf/io/mesh_io.h>
-#include <pcl_neural_sdf/io/printable.h>
+#include "io/printable.h"
 
 #include <pcl/conversions.h>
 #include <pcl/point_cloud.h>

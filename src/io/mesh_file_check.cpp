@@ -4,7 +4,7 @@
 #include <pcl_neural_sdf/io/mesh_file_check.h>
 #include <pcl_neural_sdf/io/atomic_file.h>
 #include <pcl_neural_sdf/io/ply_file.h>
-#include <pcl_neural_sdf/io/printable.h>
+#include "io/printable.h"
 
 #include <pcl_neural_sdf/io/file_read.h>
 

@@ -1,7 +1,7 @@
 // MetaImage (.mha, .igs.mha, .seq.mha): PLUS's sequence file.
 #include "io/sequence_format.h"
 
-#include <pcl_neural_sdf/io/printable.h>
+#include "io/printable.h"
 
 #include <algorithm>
 #include <cctype>

@@ -1,7 +1,7 @@
 // NRRD (.nrrd, .igs.nrrd, .seq.nrrd): 3D Slicer's sequence file.
 #include "io/sequence_format.h"
 
-#include <pcl_neural_sdf/io/printable.h>
+#include "io/printable.h"
 
 #include <algorithm>
 #include <cctype>

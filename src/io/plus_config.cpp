@@ -1,6 +1,6 @@
 // PLUS device-set configuration files: the transforms of <CoordinateDefinitions>.
 #include <pcl_neural_sdf/io/plus_config.h>
-#include <pcl_neural_sdf/io/printable.h>
+#include "io/printable.h"
 #include <pcl_neural_sdf/io/atomic_file.h>
 #include <pcl_neural_sdf/io/tracked_sequence.h>
 

@@ -1,6 +1,6 @@
 #include <pcl_neural_sdf/io/ply_file.h>
 #include <pcl_neural_sdf/io/file_read.h>
-#include <pcl_neural_sdf/io/printable.h>
+#include "io/printable.h"
 
 #include <cctype>
 #include <cerrno>

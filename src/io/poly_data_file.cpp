@@ -6,7 +6,7 @@
 #include <pcl_neural_sdf/io/mesh_file_check.h>
 #include <pcl_neural_sdf/io/mesh_io.h>
 #include <pcl_neural_sdf/io/ply_file.h>
-#include <pcl_neural_sdf/mesh/vtk_messages.h>
+#include "mesh/vtk_messages.h"
 
 #include <vtkAlgorithm.h>
 #include <vtkOBJReader.h>

@@ -1,4 +1,4 @@
-#include <pcl_neural_sdf/io/printable.h>
+#include "io/printable.h"
 
 #include <cstdio>
 

@@ -1,5 +1,5 @@
 #include <pcl_neural_sdf/io/tracked_sequence.h>
-#include <pcl_neural_sdf/io/printable.h>
+#include "io/printable.h"
 #include <pcl_neural_sdf/io/atomic_file.h>
 #include <pcl_neural_sdf/io/file_read.h>
 

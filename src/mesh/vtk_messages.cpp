@@ -1,4 +1,4 @@
-#include <pcl_neural_sdf/mesh/vtk_messages.h>
+#include "mesh/vtk_messages.h"
 
 #include <vtkLogger.h>
 #include <vtkObject.h>

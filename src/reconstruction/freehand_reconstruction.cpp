@@ -2,7 +2,7 @@
 
 #include <pcl_neural_sdf/freehand/majority_occupancy.h>
 #include <pcl_neural_sdf/io/atomic_file.h>
-#include <pcl_neural_sdf/io/printable.h>
+#include "io/printable.h"
 #include <pcl_neural_sdf/mesh/point_spread.h>
 #include <pcl_neural_sdf/io/cloud_io.h>
 #include <pcl_neural_sdf/meshing/iso_surface.h>

@@ -2,7 +2,7 @@
 #include "sdf/losses.h"
 #include <pcl_neural_sdf/io/atomic_file.h>
 #include <pcl_neural_sdf/io/file_read.h>
-#include <pcl_neural_sdf/io/printable.h>
+#include "io/printable.h"
 
 #include <algorithm>
 #include <cctype>
@@ -20,7 +20,7 @@ namespace
 constexpr std::int64_t kChunk = 1 << 16;  // points per forward pass when evaluating
 
 void
-requireField (const NeuralSdfField::Impl *impl)
+requireField (const void *impl)
 {
   if (!impl)
     throw std::logic_error ("NeuralSdfField is empty: train or load a field first");

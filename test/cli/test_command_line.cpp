@@ -1,5 +1,5 @@
 // The command-line kit: arguments read once against the option docs, tables bound to options structs.
-#include <pcl_neural_sdf/cli/option_table.h>
+#include "cli/option_table.h"
 
 #include <gtest/gtest.h>
 

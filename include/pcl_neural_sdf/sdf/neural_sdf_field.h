@@ -27,10 +27,7 @@ namespace pcl_neural_sdf
 class NeuralSdfField
 {
 public:
-  struct Impl;
-
   NeuralSdfField ();
-  explicit NeuralSdfField (std::shared_ptr<Impl> impl);
   ~NeuralSdfField ();
   NeuralSdfField (const NeuralSdfField &) = default;
   NeuralSdfField &operator= (const NeuralSdfField &) = default;
@@ -55,9 +52,12 @@ public:
   /** Throws std::runtime_error naming the file and the problem. */
   static NeuralSdfField load (const std::string &path, const std::string &device = "cpu");
 
-  Impl *impl () const { return impl_.get (); }
-
 private:
+  // The LibTorch module behind it (src/sdf/neural_sdf_field_impl.h): made and read by the trainer only.
+  friend class NeuralSdfTrainer;
+  struct Impl;
+  explicit NeuralSdfField (std::shared_ptr<Impl> impl);
+  Impl *impl () const { return impl_.get (); }
   std::shared_ptr<Impl> impl_;
 };
 

@@ -1,7 +1,7 @@
 // The evaluation's settings as command-line options (pcl_mesh_distance; any tool that compares surfaces).
 #pragma once
 
-#include <pcl_neural_sdf/cli/tool_common.h>
+#include "cli/tool_common.h"
 #include <pcl_neural_sdf/evaluation/surface_distance.h>
 
 #include <vector>

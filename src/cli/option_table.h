@@ -2,7 +2,7 @@
 // one table the -h text (with the struct's defaults), the 3D Slicer description, the parsing and the -json settings.
 #pragma once
 
-#include <pcl_neural_sdf/cli/tool_common.h>
+#include "cli/tool_common.h"
 
 #include <cmath>
 #include <functional>

@@ -3,7 +3,7 @@
 // pcl_us_calibrate -mode self).
 #pragma once
 
-#include <pcl_neural_sdf/cli/neural_options.h>
+#include "cli/neural_options.h"
 
 #include <pcl_neural_sdf/reconstruction/freehand_reconstruction.h>
 

@@ -2,7 +2,7 @@
 // the shape of main() (toolMain: help, --xml, one-line errors), JSON and text outputs, phase timing, Ctrl-C.
 #pragma once
 
-#include <pcl_neural_sdf/cli/option_doc.h>
+#include "cli/option_doc.h"
 #include <pcl_neural_sdf/evaluation/mesh_topology.h>
 #include <pcl_neural_sdf/io/atomic_file.h>
 #include <pcl_neural_sdf/io/cloud_io.h>

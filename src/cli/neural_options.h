@@ -1,7 +1,7 @@
 // Options shared by the tools that run the neural reconstruction (pcl_neural_surface, pcl_us_reconstruct).
 #pragma once
 
-#include <pcl_neural_sdf/cli/tool_common.h>
+#include "cli/tool_common.h"
 
 #include <pcl_neural_sdf/sdf/neural_sdf_options.h>
 #include <pcl_neural_sdf/sdf/neural_sdf_trainer.h>
