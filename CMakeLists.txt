@@ -44,7 +44,9 @@ add_library(pcl_neural_sdf SHARED
   src/io/atomic_file.cpp
   src/io/file_read.cpp
   src/io/printable.cpp
-  src/io/mesh_file_check.cpp
+  src/io/stl_file.cpp
+  src/io/obj_file.cpp
+  src/io/pcd_file.cpp
   src/io/ply_file.cpp
   src/io/mesh_io.cpp
   src/io/legacy_vtk_mesh.cpp

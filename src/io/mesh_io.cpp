@@ -1,5 +1,4 @@
 #include <pcl_neural_sdf/io/atomic_file.h>
-#include <pcl_neural_sdf/io/mesh_file_check.h>
 #include <pcl_neural_sdf/io/mesh_io.h>
 #include "io/poly_data_file.h"
 #include "mesh/vtk_poly_data.h"

@@ -3,16 +3,13 @@
 
 #include <pcl_neural_sdf/io/atomic_file.h>
 #include <pcl_neural_sdf/io/file_read.h>
-#include <pcl_neural_sdf/io/mesh_file_check.h>
 #include <pcl_neural_sdf/io/mesh_io.h>
 #include <pcl_neural_sdf/io/ply_file.h>
-#include "mesh/vtk_messages.h"
+#include "io/obj_file.h"
+#include "io/stl_file.h"
 
-#include <vtkAlgorithm.h>
-#include <vtkOBJReader.h>
 #include <vtkCellArray.h>
 #include <vtkPoints.h>
-#include <vtkSTLReader.h>
 
 #include <fstream>
 #include <stdexcept>
@@ -53,35 +50,17 @@ readPolyDataFile (const std::string &path)
 {
   regularFileSize (path);
   const std::string ext = lowerExtension (path);
-  vtkSmartPointer<vtkAlgorithm> reader;
   vtkSmartPointer<vtkPolyData> poly;
   if (ext == ".ply")
     poly = plyPolyData (path);
   else if (ext == ".stl")
-  {
-    auto r = vtkSmartPointer<vtkSTLReader>::New ();
-    r->SetFileName (path.c_str ());
-    reader = r;
-  }
+    poly = readStlFile (path);
   else if (ext == ".obj")
-  {
-    auto r = vtkSmartPointer<vtkOBJReader>::New ();
-    r->SetFileName (path.c_str ());
-    reader = r;
-  }
+    poly = readObjFile (path);
   else if (ext == ".vtk")
     return toVtkPolyData (readLegacyVtkMesh (path));  // VTK's legacy reader crashes on malformed sections
   else
     throw std::runtime_error (path + ": unsupported mesh format '" + ext + "' (use .ply, .stl, .obj or .vtk)");
-  if (reader)  // VTK's STL and OBJ readers, behind our checks
-  {
-    checkMeshFile (path);
-    {
-      QuietReaders quiet;
-      reader->Update ();
-    }
-    poly = vtkPolyData::SafeDownCast (reader->GetOutputDataObject (0));
-  }
   if (!poly || poly->GetNumberOfPolys () == 0)
     throw std::runtime_error (path + ": cannot parse as a mesh (corrupt, or no faces)");
   return poly;

@@ -10,7 +10,7 @@ namespace pcl_neural_sdf
 {
 namespace detail
 {
-/** .ply by our reader (readPlyFile); .stl or .obj through VTK's reader after checkMeshFile; .vtk by readLegacyVtkMesh. Throws
+/** .ply by our reader (readPlyFile); .stl or .obj through VTK's reader after our checks (stl_file.h, obj_file.h); .vtk by readLegacyVtkMesh. Throws
   * std::runtime_error "<path>: <problem>" on a missing, unsupported or malformed file. VTK's own messages are
   * suppressed. */
 vtkSmartPointer<vtkPolyData> readPolyDataFile (const std::string &path);

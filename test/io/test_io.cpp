@@ -7,10 +7,11 @@
 #include <pcl_neural_sdf/io/cloud_io.h>
 #include <pcl_neural_sdf/io/file_read.h>
 #include <pcl_neural_sdf/io/json_writer.h>
-#include <pcl_neural_sdf/io/mesh_file_check.h>
 #include <pcl_neural_sdf/io/mesh_io.h>
 #include <pcl_neural_sdf/io/ply_file.h>
 #include <pcl_neural_sdf/io/volume_io.h>
+
+#include "io/obj_file.h"
 
 #include <pcl/io/vtk_lib_io.h>
 
@@ -103,11 +104,11 @@ TEST (MeshIo, ObjFaceIndicesOfEveryKindAreCheckedAgainstTheirElements)
   // Relative and absolute indices, a tab; one index form for every face (VTK drops faces of files that mix them).
   const std::string good = write ("good.obj", kTetra + "vt 0 0\nvn 0 0 1\nf 1/1/1 3/1/1 2/-1/-1\nf 1/1/1 2/1/1 4/1/1\n"
                                               "f 2/1/1 3/1/1 4/1/1\nf\t-4/1/1 -1/1/1 -2/1/1\n");
-  EXPECT_EQ (errorOf ([&] { checkObjFile (good); }), "");
+  EXPECT_EQ (errorOf ([&] { pcl_neural_sdf::detail::checkObjFile (good); }), "");
   EXPECT_EQ (errorOf ([&] { loadMesh (good); }), "");
   EXPECT_EQ (loadMesh (good).polygons.size (), 4u);
   for (const std::string &mixed : {std::string ("f 1//1 2//1 4//1\nf 2/1 3/1 4/1\n"), std::string ("f 1 2 3\nf 1/1/1 2/1/1 4/1/1\n")})
-    EXPECT_NE (errorOf ([&] { checkObjFile (write ("mixed2.obj", kTetra + "vt 0 0\nvn 0 0 1\n" + mixed)); }).find ("faces mix"),
+    EXPECT_NE (errorOf ([&] { pcl_neural_sdf::detail::checkObjFile (write ("mixed2.obj", kTetra + "vt 0 0\nvn 0 0 1\n" + mixed)); }).find ("faces mix"),
                std::string::npos);
 }
 

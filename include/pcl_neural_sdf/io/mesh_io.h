@@ -12,7 +12,7 @@
 namespace pcl_neural_sdf
 {
 /** .ply, .stl, .obj or .vtk (in the file's own units and frame, unchanged) → a triangle mesh. The file is checked
-  * first (checkMeshFile: no third-party reader sees a malformed file), then read by PCL/VTK, then checkTriangleMesh.
+  * first (the per-format checks: no third-party reader sees a malformed file), then read by PCL/VTK, then checkTriangleMesh.
   * Throws std::runtime_error "<path>: <problem>" when it is missing, unsupported, malformed, empty, has non-triangle
   * faces or non-finite vertices. Readers' own console output is suppressed (QuietReaders). */
 pcl::PolygonMesh loadMesh (const std::string &path);

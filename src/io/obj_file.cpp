@@ -1,12 +1,9 @@
-// Structure checks of OBJ and STL files before VTK reads them: VTK's readers allocate what a header claims and misread
-// malformed files. Each check walks the file (no allocation beyond the file itself) and throws std::runtime_error
-// naming the file and the problem. PLY has its own reader (ply_file.cpp).
-#include <pcl_neural_sdf/io/mesh_file_check.h>
-#include <pcl_neural_sdf/io/atomic_file.h>
-#include <pcl_neural_sdf/io/ply_file.h>
-#include "io/printable.h"
-
+#include "io/obj_file.h"
 #include <pcl_neural_sdf/io/file_read.h>
+#include "io/printable.h"
+#include "mesh/vtk_messages.h"
+
+#include <vtkOBJReader.h>
 
 #include <algorithm>
 #include <cctype>
@@ -16,27 +13,18 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
-#include <iterator>
 #include <sstream>
 #include <stdexcept>
 #include <vector>
 
 namespace pcl_neural_sdf
 {
-namespace
+namespace detail
 {
-std::uint64_t
-fileSize (const std::string &path)
-{
-  return regularFileSize (path);
-}
-
-} // namespace
-
 void
 checkObjFile (const std::string &path)
 {
-  fileSize (path);
+  regularFileSize (path);
   // VTK's OBJ reader (behind PCL's) crashes on a face whose texture or normal index has no vt / vn line, and on an
   // empty index ("f 1/ 2/ 3/"); PCL's and VTK's readers take "nan" and words as numbers or zeros. First the element
   // counts (and finite vertices), then every index of every face, line and point against them.
@@ -130,46 +118,18 @@ checkObjFile (const std::string &path)
   }
 }
 
-void
-checkStlFile (const std::string &path)
+
+vtkSmartPointer<vtkPolyData>
+readObjFile (const std::string &path)
 {
-  const std::uint64_t size = fileSize (path);
-  std::ifstream f (path, std::ios::binary);
-  char head[256] = {0};
-  f.read (head, sizeof head);
-  const std::size_t got = std::size_t (f.gcount ());
-  // ASCII or binary as VTK's reader decides it (vtksys::SystemTools::DetectFileType: 5 % or more of the first 256
-  // bytes outside printable ASCII, tab, CR and LF is binary), whatever the file starts with: a "solid" header with
-  // binary bytes after it is read as binary, with the triangle count of bytes 80-83.
-  std::size_t text = 0;
-  for (std::size_t i = 0; i < got; ++i)
+  checkObjFile (path);
+  auto reader = vtkSmartPointer<vtkOBJReader>::New ();
+  reader->SetFileName (path.c_str ());
   {
-    const unsigned char c = static_cast<unsigned char> (head[i]);
-    text += c == '\n' || c == '\r' || c == '\t' || (c >= 0x20 && c <= 0x7f);
+    QuietReaders quiet;
+    reader->Update ();
   }
-  if (got == 0)
-    failReading (path, "empty STL file");
-  if (double (got - text) / double (got) < 0.05)
-    return;  // ASCII: VTK's reader parses words and stops at the end
-  if (size < 84)
-    failReading (path, "truncated STL (" + std::to_string (size) + " bytes, a binary STL has at least 84)");
-  std::uint32_t n = 0;
-  std::memcpy (&n, head + 80, 4);
-  if (84 + 50 * std::uint64_t (n) != size)
-    failReading (path, "binary STL claims " + std::to_string (n) + " triangles, the file holds " + std::to_string ((size - 84) / 50) +
-                    (((size - 84) % 50) ? " and a partial one" : ""));
+  return vtkPolyData::SafeDownCast (reader->GetOutputDataObject (0));
 }
-
-void
-checkMeshFile (const std::string &path)
-{
-  const std::string ext = lowerExtension (path);
-  if (ext == ".ply")
-    readPlyFile (path);
-  else if (ext == ".stl")
-    checkStlFile (path);
-  else if (ext == ".obj")
-    checkObjFile (path);
-}
-
+} // namespace detail
 } // namespace pcl_neural_sdf
