@@ -38,6 +38,8 @@ neuralTable ()
         .number ("-grid_close", &O::grid_close, "grid field: closing radius of the warm start's occupancy, point spacings (0 = off)", 0, 50, "grid_close", P)
         .number ("-grid_close_min", &O::grid_close_min, "grid field: a smaller closing, used when its warm start has the same pieces and genus as -grid_close's (negative = off)", -1, 50, "grid_close_min", P)
         .number ("-grid_blur_min", &O::grid_blur_min, "grid field: a smaller warm-start blur, cells, used when at it both closings agree on pieces and genus that differ from the chosen start's (a thin arch the larger blur cut; negative = off)", -1, 10, "grid_blur_min", P)
+        .choice ("-cloud_kind", &O::cloud_kind, "grid field: the cloud is auto (decided from the data) | volumetric (points filling a solid: voxels) | surface (points on a closed surface: a scan)",
+                 {{"auto", CloudKind::Automatic}, {"volumetric", CloudKind::Volumetric}, {"surface", CloudKind::Surface}}, "cloud_kind", P)
         .number ("-grid_band", &O::grid_target_band, "grid field: boundary points within this many cells of the warm start's surface are targets (0 = all)", 0, 1e6, "grid_target_band", P)
         .number<int> ("-hidden_layers", &O::hidden_layers, "SDF network hidden layers", 1, 64, "hidden_layers", P,
                       [] (O &o, int n) { o.setHiddenLayers (n); })
@@ -45,7 +47,7 @@ neuralTable ()
         .number ("-skip_layer", &O::skip_layer, "layer taking the input again (negative: none; middle if -hidden_layers is below it)", -1, 64, "skip_layer", P)
         .number ("-disc_width", &O::disc_width, "discriminator width", 1, 4096, "disc_width", P)
         .number ("-disc_layers", &O::disc_hidden_layers, "discriminator hidden layers", 0, 64, "disc_hidden_layers", P)
-        .choice ("-disc_init", &O::disc_init, "reference (SPEC 2; saturated, see docs/method.md) | default (LibTorch's)",
+        .choice ("-disc_init", &O::disc_init, "reference (the reference code's; saturated, see docs/method.md) | default (LibTorch's)",
                  {{"reference", DiscriminatorInit::Reference}, {"default", DiscriminatorInit::Default}}, "disc_init", P)
         .choice ("-adl_samples", &O::adversarial_samples, "queries (reference: s at every query) | projected (s at the pulled queries) | boundary (s at the cloud's boundary points)",
                  {{"queries", AdversarialSamples::Queries}, {"projected", AdversarialSamples::Projected},
@@ -238,6 +240,9 @@ reportReconstruction (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, cons
                     tr.warm_start_s, tr.warm_start_steps, tr.warm_start_loss);
     if (!tr.warm_start_skipped.empty ())
       std::fprintf (stderr, "  warning: warm start skipped: %s\n", tr.warm_start_skipped.c_str ());
+    if (tr.cloud_kind == "surface")
+      std::fprintf (stderr, "  grid warm start: a surface cloud (the mid-surface of a shell of %g point spacings around the points)\n",
+                    tr.shell_radius);
     if (!tr.grid_close_choice.empty ())
       std::fprintf (stderr, "  grid closing: %g point spacings, blur %g cells (%s)\n", tr.grid_close_used, tr.grid_blur_used,
                     tr.grid_close_choice.c_str ());
@@ -295,6 +300,10 @@ addReconstructionJson (Json &j, const pcl::NeuralImplicitSurface<pcl::PointXYZ> 
     counts.set ("grid_close_used", tr.grid_close_used);
   if (tr.grid_blur_used >= 0)
     counts.set ("grid_blur_used", tr.grid_blur_used);
+  if (!tr.cloud_kind.empty ())
+    counts.set ("cloud_kind", tr.cloud_kind);
+  if (tr.shell_radius > 0)
+    counts.set ("shell_radius", tr.shell_radius);
   addTopologyJson (counts, topo);
   if (!nis.getFallbackReason ().empty ())
     j.set ("fallback_reason", nis.getFallbackReason ());

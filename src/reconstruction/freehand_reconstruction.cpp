@@ -379,6 +379,8 @@ FreehandReconstruction::reconstruct (pcl::PolygonMesh &mesh)
     return;
   }
   NeuralSdfOptions neural = options_.neural;
+  if (sequence_ && neural.cloud_kind == CloudKind::Automatic)
+    neural.cloud_kind = CloudKind::Volumetric;  // a sweep's voxels fill the object: no question to ask the data
   if (sequence_)
   {
     report_.sweep = sweepDirection (sequence_->sequence, sequence_->mapper);

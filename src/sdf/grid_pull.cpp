@@ -251,8 +251,8 @@ GridPull::train (const PointMatrix &points, TrainingReport &rep, const ProgressC
   {
     const double lr = schedule.rate (it);
     batches.next (idx);
-    // In grid order: the 8 corners and their Laplacian neighbours of consecutive queries then share cache lines (the
-    // sacrum's 8 M-node grid: 12.9 → 10.4 ms a step). Only the order in which gradients are summed changes.
+    // In grid order: the 8 corners and their Laplacian neighbours of consecutive queries then share cache lines (a
+    // large grid's step about a fifth faster). Only the order in which gradients are summed changes.
     std::sort (idx.begin (), idx.end (),
                [&] (std::int64_t a, std::int64_t b) { return cq.cell_base[a] < cq.cell_base[b]; });
     touched.clear ();

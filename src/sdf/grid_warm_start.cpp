@@ -142,8 +142,8 @@ blurThroughOccupancy (SdfGrid &g, double sigma)
   * cells of the zero level takes the weighted mean of the trilinear values at node + k·cell·t, k = −⌈3σ⌉ … ⌈3σ⌉,
   * t = d − (d·n)n with n the field's normal there (central differences). Tangent only, because a blur across a
   * face moves it where the face is part of something thin (a 3 mm lamina across the sweep thins), and jitter that
-  * moves frames within their planes does not move a face whose normal is the sweep's (atlas, vertebra: CD-L1 +0.02 mm
-  * with d itself, +0.004 / +0.011 tangent; docs/benchmarks.md). A farther node keeps its value (a mean over
+  * moves frames within their planes does not move a face whose normal is the sweep's (docs/benchmarks.md, "Blurring
+  * along the sweep"). A farther node keeps its value (a mean over
   * ±⌈3σ⌉ cells cannot change its sign there; targets and queries are within 3 cells of the zero level). */
 void
 blurAlongTangent (SdfGrid &g, const Eigen::Vector3d &d, double sigma, int threads)
@@ -468,19 +468,101 @@ GridWarmStart::requirePointsInside (const SdfGrid &g) const
                             "(fast, funsr) or a larger grid_cell");
 }
 
+double
+GridWarmStart::cavityFraction () const
+{
+  const std::vector<unsigned char> occupied = occupancy (r0_ + options_.grid_close * spacing_);
+  std::vector<unsigned char> inside;
+  try
+  {
+    inside = enclosed (occupied);
+  }
+  catch (const EnclosesNoVolume &)
+  {
+    return 0;
+  }
+  std::size_t cavity = 0, shell = 0;
+  for (std::size_t i = 0; i < inside.size (); ++i)
+    if (inside[i])
+      ++(occupied[i] ? shell : cavity);
+  return double (cavity) / double (cavity + shell);
+}
+
+SdfGrid
+GridWarmStart::surfaceStart (TrainingReport *report) const
+{
+  const std::size_t n = lattice_.nodes ();
+  for (const double radius : {r0_ + options_.grid_close * spacing_, 4 * spacing_, 6 * spacing_, 9 * spacing_})
+  {
+    if (radius < r0_ + options_.grid_close * spacing_)
+      continue;
+    const std::vector<unsigned char> occupied = occupancy (radius);
+    std::vector<unsigned char> enclosed_nodes;
+    try
+    {
+      enclosed_nodes = enclosed (occupied);
+    }
+    catch (const EnclosesNoVolume &)
+    {
+      continue;
+    }
+    // The cavity: enclosed and empty. The shell's nodes nearer the cavity than the outside are inside too, so the
+    // interface is the shell's mid-surface, where the points are.
+    std::vector<unsigned char> cavity (n), outside (n);
+    std::size_t cavity_count = 0;
+    for (std::size_t i = 0; i < n; ++i)
+    {
+      cavity[i] = enclosed_nodes[i] && !occupied[i];
+      outside[i] = !enclosed_nodes[i];
+      cavity_count += cavity[i];
+    }
+    if (cavity_count == 0)
+      continue;
+    const std::vector<float> to_cavity = squaredDistanceTransform (cavity, lattice_.dims);
+    const std::vector<float> to_outside = squaredDistanceTransform (outside, lattice_.dims);
+    std::vector<unsigned char> inside (n);
+    for (std::size_t i = 0; i < n; ++i)
+      inside[i] = cavity[i] || (enclosed_nodes[i] && to_cavity[i] < to_outside[i]);
+    SdfGrid s = signedDistance (inside, 0.0);
+    // Within the shell, half the difference of the exact distances to the cavity and to the outside: zero on the
+    // mid-surface to a fraction of a cell (the inside nodes alone place it to half a cell), slope 1 across it.
+    for (std::size_t i = 0; i < n; ++i)
+      if (enclosed_nodes[i] && occupied[i])
+        s.values[i] = float (0.5 * lattice_.cell * (std::sqrt (double (to_cavity[i])) - std::sqrt (double (to_outside[i]))));
+    blurStart (s, options_.grid_init_blur);
+    std::size_t points_inside = 0;  // on the mid-surface: about half; a spurious pocket between gaps holds none
+    for (Eigen::Index p = 0; p < points_.rows (); ++p)
+      points_inside += s.sample (points_.row (p).data ()) < 0;
+    const double share = double (points_inside) / double (points_.rows ());
+    if (share < 0.2 || share > 0.8)
+      continue;
+    if (report)
+    {
+      report->cloud_kind = "surface";
+      report->shell_radius = radius / spacing_;
+      report->grid_close_used = -1;
+      report->grid_blur_used = options_.grid_init_blur;
+      report->grid_close_choice.clear ();
+    }
+    return s;
+  }
+  throw EnclosesNoVolume ("the point cloud encloses no volume: no shell up to 9 point spacings around its points closes "
+                          "(an open surface scan?): use a network preset (fast, funsr)");
+}
+
 PointMatrix
-GridWarmStart::pullTargets (const SdfGrid &g) const
+GridWarmStart::pullTargets (const SdfGrid &g, bool every_point) const
 {
   // The boundary: points with a node within rb that no point is near: the cloud's own surface, also where the
   // closing covered it (a concavity's floor, a gap's faces), so the pull loss can move the closed start back to it.
   // Only those near the start's zero level are targets: a blob the start's blur and closing dissolved (speckle
   // that outlived the speckle filter) would otherwise be pulled back into a crumb.
-  const std::vector<unsigned char> near = occupancy (r0_);
+  const std::vector<unsigned char> near = every_point ? std::vector<unsigned char> () : occupancy (r0_);
   const double band = options_.grid_target_band * lattice_.cell;
   std::vector<Eigen::Index> keep;
   for (Eigen::Index p = 0; p < points_.rows (); ++p)
     if ((band <= 0 || std::fabs (g.sample (points_.row (p).data ())) <= band) &&
-        forNodesNear (points_.row (p).data (), rb_, [&] (std::size_t node) { return near[node] == 0; }))
+        (every_point || forNodesNear (points_.row (p).data (), rb_, [&] (std::size_t node) { return near[node] == 0; })))
       keep.push_back (p);
   PointMatrix targets (Eigen::Index (keep.size ()), 3);
   for (std::size_t i = 0; i < keep.size (); ++i)
@@ -492,10 +574,28 @@ SdfGrid
 GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, TrainingReport *report) const
 {
   const GridWarmStart warm (points, options_);
-  SdfGrid g = warm.chosenStart (report);
-  warm.requirePointsInside (g);
+  const CloudKind kind = options_.cloud_kind;
+  // A tenth of the enclosed space empty: points around a cavity, not filling a solid (whose closing leaves none).
+  bool surface = kind == CloudKind::Surface || (kind == CloudKind::Automatic && warm.cavityFraction () > 0.1);
+  SdfGrid g;
+  if (!surface)
+    try
+    {
+      g = warm.chosenStart (report);
+      warm.requirePointsInside (g);
+    }
+    catch (const EnclosesNoVolume &)
+    {
+      if (kind != CloudKind::Automatic)
+        throw;
+      surface = true;  // no solid: points on a surface with gaps wider than the closing, perhaps
+    }
+  if (surface)
+    g = warm.surfaceStart (report);
+  else if (report)
+    report->cloud_kind = "volumetric";
   if (boundary)
-    *boundary = warm.pullTargets (g);
+    *boundary = warm.pullTargets (g, surface);
   return g;
 }
 } // namespace detail

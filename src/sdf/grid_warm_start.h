@@ -55,11 +55,20 @@ public:
     * surface topology, or at the smaller blur (grid_blur_min) where both closings agree on a topology the larger
     * blur changed. What was chosen and why goes into `report`. */
   SdfGrid chosenStart (TrainingReport *report) const;
+  /** The share of the nodes the volumetric start's occupancy (closed by grid_close) encloses that are empty: about 0
+    * for points filling a solid (the closing fills its small holes), large for points on a closed surface. */
+  double cavityFraction () const;
+  /** A surface cloud's start: for the smallest shell radius tried (r0 + grid_close, then 4, 6, 9 point spacings)
+    * whose occupancy encloses an empty cavity, the signed distance to the shell's mid-surface (the nodes nearer the
+    * cavity than the outside are inside), blurred by grid_init_blur, with between 20 and 80 % of the points inside
+    * it (they lie on its zero level). Throws EnclosesNoVolume when no radius gives one (an open scan). */
+  SdfGrid surfaceStart (TrainingReport *report) const;
   /** Throws EnclosesNoVolume when fewer than 10 % of the points lie inside the start (a surface with holes). */
   void requirePointsInside (const SdfGrid &start) const;
   /** The points next to the outside (a node within rb that no point is near) and within grid_target_band cells of
-    * the start's zero level: the surface the pull loss aims at. */
-  PointMatrix pullTargets (const SdfGrid &start) const;
+    * the start's zero level: the surface the pull loss aims at. With `every_point` (a surface cloud: all its points
+    * are on the surface) the band alone decides. */
+  PointMatrix pullTargets (const SdfGrid &start, bool every_point = false) const;
 
   double spacing () const { return spacing_; }
   const SdfGrid &lattice () const { return lattice_; }

@@ -43,8 +43,9 @@ NeuralSdfOptions::preset (const std::string &name)
   {
     // The CPU fast path (docs/method.md): the same pull loss and SCC on a network of 1/8 the reference's
     // cost, a short whole schedule, random downsampling, a coarser mesh.
-    // OSC-ADL is off: the reference's discriminator is saturated (inert, ~28 % of a step), and an active one
-    // (-disc_init default, at the queries or the pulled queries) made every measured phantom worse.
+    // OSC-ADL is off: the reference's discriminator is saturated (inert, yet a large share of a step), and an
+    // active one (-disc_init default, at the queries or the pulled queries) made every measured phantom worse
+    // (docs/method.md, "The on-surface constraint reformulated").
     o.hidden_layers = 4;
     o.hidden_width = 128;
     o.skip_layer = 2;
@@ -53,10 +54,9 @@ NeuralSdfOptions::preset (const std::string &name)
     o.disc_width = 64;
     o.disc_init = DiscriminatorInit::Default;
     o.adversarial_samples = AdversarialSamples::Projected;
-    // A whole warm-up + cosine schedule over 800 steps. Measured on the majority-vote input of the simulated vertebra /
-    // torus / carotid over 4 learner seeds (docs/benchmarks.md): the right components and genus in 12 of 12 runs
-    // (400 steps: 9 of 12, the vertebra's foramen closing or a crumb apart; 600: 10 of 12) for CD-L1 +0 / +4 / +3 %.
-    // Longer with the rate still high is worse (2000 capped by convergence detection: the carotid a blob, docs/method.md).
+    // A whole warm-up + cosine schedule over 800 steps: the fewest that kept the right components and genus over the
+    // learner seeds (shorter ones close the vertebra's foramen or leave a crumb); longer with the rate still high is
+    // worse (docs/benchmarks.md, "Like for like on the majority-vote input"; docs/method.md).
     o.iterations = 800;
     o.warmup_iterations = 80;
     o.learning_rate = 2e-3;  // convergence detection (plateau_window) stays off, as in the reference
@@ -75,31 +75,25 @@ NeuralSdfOptions::preset (const std::string &name)
     // The grid settings' own defaults (closing 1 spacing, blur 3 cells, target band 3 cells) were chosen on the three
     // simulated phantoms and checked on held-out sweeps and phantoms (docs/method.md, docs/benchmarks.md): the warm
     // start carries most of the accuracy; the closing bridges the sweeps' small gaps, the blur their tracking ripples
-    // (2: torus +15 % CD-L1; 4: the vertebra's foramen shut). The rate is in SDF units per step (1e-3 = 1/8 cell a
-    // step made crumbs).
-    // Blur 2, not the field's 3: on sweeps whose poses are smoothed (the tools' default) the ripples
-    // are smaller, and 3 cells dissolved the scapula's 2 mm blade (3 … 6 pieces); 2 gives the truth's components and
-    // genus on eleven of the twelve test sweeps in every seed (the scapula's blade has holes: docs/benchmarks.md, "The
-    // grid's lattice"), at +5 … +21 % CD-L1 on the smooth convex ones.
+    // (less blur leaves the ripple, more shuts small holes such as the vertebra's foramen). The rate is in SDF units
+    // per step (a larger one made crumbs).
+    // Blur 2, not the field's 3: on sweeps whose poses are smoothed (the tools' default) the ripples are smaller, and 3
+    // cells dissolved the scapula's thin blade (docs/benchmarks.md, "The grid's lattice").
     o.grid_init_blur = 2.0;
-    // Closing 2 spacings, not the field's 1: where the majority vote thins the scapula's 2 mm blade, 1
-    // left one or two holes in it in every seed; 2 keeps it whole in every seed, and the truth's topology on all 12
-    // test sweeps and the 18 noise-level sweeps, at +0.5 … +1.3 points of volume (the scapula +5.2 %) and CD-L1
-    // +0 … +0.015 mm (docs/benchmarks.md, "Crumbs and the closing").
+    // Closing 2 spacings, not the field's 1: where the majority vote thins the scapula's blade, 1 left holes in it;
+    // 2 keeps it whole, at a small cost in volume and CD-L1 (docs/benchmarks.md, "Crumbs and the closing").
     o.grid_close = 2.0;
-    // ... but closing 1 where it gives the warm start the same pieces and genus: closing 2 also fills the
-    // sweep's ripple valleys and concavities (outward, +2 … +5 % volume), and is needed only where 1 leaves a thin
-    // plate with pinholes (the scapula's blade on 3 of its 3 sweeps) or a cloud's gaps open. With the blur 1.25× as
-    // long along the sweep (tracking jitter moves whole frames): CD-L1 and HD95 below fast's, mean and worst seed, on
-    // the 12 test sweeps and the held-out carotid sweeps 3–5 (docs/benchmarks.md, "The smaller closing where it
-    // keeps the topology").
+    // ... but closing 1 where it gives the warm start the same pieces and genus: closing 2 also fills the sweep's
+    // ripple valleys and concavities (outward), and is needed only where 1 leaves a thin plate with pinholes or a
+    // cloud's gaps open; the blur longer along the sweep, where tracking jitter moves whole frames
+    // (docs/benchmarks.md, "The smaller closing where it keeps the topology").
     o.grid_close_min = 1.0;
     o.grid_sweep_blur = 1.25;
-    // ... and blur 1 where both closings at blur 1 agree on a topology that blur 2 does not have: a thin arch
-    // (1.6-2 mm, atlas_thin) that blur 2 cuts (docs/benchmarks.md, "Thin arches and the blur").
+    // ... and blur 1 where both closings at blur 1 agree on a topology that blur 2 does not have: a thin arch that
+    // blur 2 cuts (docs/benchmarks.md, "Thin arches and the blur").
     o.grid_blur_min = 1.0;
-    // Pieces smaller than one voxel go: the scapula's crumb (a node the pull loss turned inside at an
-    // edge of its blade, 1.7 mm from the main surface); no other piece on the 30 sweeps measured was that small.
+    // Pieces smaller than one voxel go: no piece of the object can be smaller than the data's own cell (a node the
+    // pull loss turned inside at the edge of a thin blade; docs/benchmarks.md, "Crumbs and the closing").
     o.min_piece_volume = 1.0;
     o.iterations = 400;
     o.warmup_iterations = 0;

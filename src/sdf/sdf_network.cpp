@@ -249,7 +249,7 @@ configureThreads (int threads)
   const int cores = std::max (1u, std::thread::hardware_concurrency ());
   const int n = threads > 0 ? threads : cores;
   // Every training step allocates and frees the same few-MB activations; glibc would hand them back to the
-  // kernel each time and page-fault them in again (16 % of a step measured). Keep them in the heap.
+  // kernel each time and page-fault them in again (a measurable share of a step). Keep them in the heap.
   static const bool heap_tuned = [] {
     mallopt (M_MMAP_THRESHOLD, 32 << 20);
     mallopt (M_TRIM_THRESHOLD, 1 << 30);
@@ -257,8 +257,8 @@ configureThreads (int threads)
   }();
   (void) heap_tuned;
   // The GEMMs are where the time goes, and OpenBLAS threads them. LibTorch's own OpenMP pool spins after each
-  // elementwise op and starves OpenBLAS's threads: measured on 2 cores (funsr step, batch 5000) LibTorch 1 ×
-  // BLAS 2 = 361 ms, 1 × 1 = 490 ms, 2 × 1 = 497 ms, 2 × 2 = 792 ms. So BLAS gets the threads, LibTorch one.
+  // elementwise op and starves OpenBLAS's threads: LibTorch 1 × BLAS all was the fastest split measured, both
+  // threaded the slowest (docs/benchmarks.md, "The CPU fast path"). So BLAS gets the threads, LibTorch one.
   // PCL_NEURAL_SDF_TORCH_THREADS / PCL_NEURAL_SDF_BLAS_THREADS override this for experiments.
   int torch_threads = 1, blas_threads = n;
   if (const char *e = std::getenv ("PCL_NEURAL_SDF_TORCH_THREADS"))

@@ -38,7 +38,7 @@ struct VoxelisationOptions
   Eigen::Vector3d grid_origin = Eigen::Vector3d::Zero ();  ///< union only (the majority vote's grid is anchored at 0)
   std::uint32_t min_count = 1;     ///< union only: voxels with fewer points are dropped
   /** Occupied 26-connected pieces of fewer voxels are dropped (speckle blobs; 0 = keep all). The simulator's speckle
-    * (0.6 mm blobs in one frame) is a few voxels at 0.5 mm; 20 and 50 measured the same (docs/method.md). */
+    * (blobs in one frame) is a few voxels; larger thresholds measured the same (docs/method.md). */
   std::size_t min_component = 20;
   bool boundary_only = false;  ///< keep the boundary voxels only (a surface point cloud, the paper's "SPC")
 

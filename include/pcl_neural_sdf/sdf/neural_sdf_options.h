@@ -45,6 +45,14 @@ enum class DiscriminatorInit
   Default     ///< LibTorch's Linear init (Kaiming-uniform): D starts near 0.5 and the adversarial term acts
 };
 
+/** What the grid field's warm start takes the cloud for. */
+enum class CloudKind
+{
+  Automatic,   ///< decided from the data: a surface where the occupancy is a shell around an empty cavity
+  Volumetric,  ///< points filling a solid (voxels of a segmentation): the occupancy is the object
+  Surface      ///< points on a closed surface (a scan, a CAD part's samples): the surface runs through their middle
+};
+
 /** What the field is. */
 enum class FieldType
 {
@@ -79,11 +87,9 @@ struct NeuralSdfOptions
     * in cells (0 = off): small tunnels and pits of the input close, as a network's smoothness closes them. */
   double grid_init_blur = 3.0;
   /** Blur the warm start's occupancy (1 inside, 0 outside) instead of its signed distance, and take the signed
-    * distance of the blurred occupancy near the surface: thin parts thin less (a 4-voxel plate's faces move 0.14
-    * voxel inward at σ = 2 cells, 0.36 with the distance blurred). Off in every preset: on the simulated sweeps it
-    * lowers CD-L1 on 8 of 12, but it shrinks convex shapes by the full σ²·H (the held-out capsule cloud 0.050 →
-    * 0.074 mm) and opened a hole in the scapula's blade in 1 of 4 seeds (docs/benchmarks.md, "Blurring the
-    * occupancy"). */
+    * distance of the blurred occupancy near the surface: thin parts thin less than with the distance blurred. Off in
+    * every preset: it lowers CD-L1 on most simulated sweeps, but it shrinks convex shapes by the full σ²·H and opened
+    * a hole in a thin blade (docs/benchmarks.md, "Blurring the occupancy"). */
   bool grid_blur_occupancy = false;
   /** The warm start's blur along sweep_direction (its part tangent to the surface), as a multiple of grid_init_blur
     * (1 = the same as across it, every preset; nothing without a direction). Tracking jitter moves whole frames
@@ -110,6 +116,13 @@ struct NeuralSdfOptions
   double grid_blur_min = -1.0;
   /** Boundary points farther than this from the warm start's zero level, in cells, are not targets (0 = all are). */
   double grid_target_band = 3.0;
+  /** The grid field's reading of the cloud. A volumetric cloud's start is its closed occupancy. A surface cloud's is
+    * the mid-surface of a shell around the points — the smallest radius of those tried (the volumetric closing's,
+    * then 4, 6 and 9 point spacings) whose shell encloses an empty cavity — so the zero level runs through the
+    * middle of noisy points, not along their outer side; every point near it is a target. Automatic: surface where
+    * more than a tenth of what the volumetric start's occupancy encloses is empty, or where the volumetric start
+    * encloses nothing and a wider shell does (docs/method.md, "Surface clouds"). */
+  CloudKind cloud_kind = CloudKind::Automatic;
 
   // ---- discriminator (OSC-ADL): 1 → disc_hidden_layers × disc_width (LeakyReLU) → 1, sigmoid ---------------
   int disc_hidden_layers = 3;

@@ -48,6 +48,8 @@ struct TrainingReport
   double grid_close_used = -1;       ///< the grid field's closing, point spacings (grid_close or grid_close_min); -1 = none
   std::string grid_close_choice;     ///< why that closing (grid_close_min on): both starts' pieces and genus, or ""
   double grid_blur_used = -1;        ///< the grid field's warm-start blur, cells (grid_init_blur or grid_blur_min); -1 = none
+  std::string cloud_kind;            ///< the grid field's reading of the cloud: "volumetric" or "surface" ("" = no grid)
+  double shell_radius = 0;           ///< surface: the shell's radius around the points, point spacings
 };
 
 /** Thrown (by a grid field's training) when the cloud encloses no volume at the grid's spacing: the warm start has
