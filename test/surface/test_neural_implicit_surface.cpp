@@ -11,6 +11,8 @@
 
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include <cstdio>
 #include <fstream>
 #include <set>
@@ -308,4 +310,72 @@ TEST (Reconstruction, AGridAboveTheMemoryLimitIsRefusedWithItsEstimate)
   EXPECT_THROW (setMemoryLimit (0), std::invalid_argument);
   nis.reconstruct (mesh);
   EXPECT_GT (mesh.polygons.size (), 0u);
+}
+
+TEST (Reconstruction, ASurfaceCloudIsMeshedThroughTheMiddleOfItsPoints)
+{
+  // Points on closed surfaces with noise (a scan, not voxels): the default reads them as a surface — the warm start
+  // is the mid-surface of a shell around the points — so the mesh runs through their middle, in one piece of the
+  // right genus, without falling back to a network. Read as a solid it sits on the noisy points' outer side.
+  std::mt19937 rng (7);
+  std::normal_distribution<float> noise (0.f, 0.2f);
+  std::uniform_real_distribution<float> unit (0.f, 1.f);
+  pcl::PointCloud<pcl::PointXYZ>::Ptr sphere (new pcl::PointCloud<pcl::PointXYZ>), torus (new pcl::PointCloud<pcl::PointXYZ>);
+  const float kPi = 3.14159265f, R = 10.f, r = 3.5f;
+  while (sphere->size () < 20000)
+  {
+    const float z = 2 * unit (rng) - 1, phi = 2 * kPi * unit (rng), s = std::sqrt (1 - z * z);
+    sphere->push_back (pcl::PointXYZ (12 * s * std::cos (phi) + noise (rng), 12 * s * std::sin (phi) + noise (rng),
+                                      12 * z + noise (rng)));
+  }
+  while (torus->size () < 20000)
+  {
+    const float u = 2 * kPi * unit (rng), v = 2 * kPi * unit (rng);
+    if (unit (rng) > (R + r * std::cos (v)) / (R + r))  // area-uniform
+      continue;
+    torus->push_back (pcl::PointXYZ ((R + r * std::cos (v)) * std::cos (u) + noise (rng),
+                                     (R + r * std::cos (v)) * std::sin (u) + noise (rng), r * std::sin (v) + noise (rng)));
+  }
+  const auto sphereError = [] (const pcl::PolygonMesh &m) {  // mean signed distance of the vertices to the sphere
+    double sum = 0;
+    const auto v = test_shapes::meshVertices (m);
+    for (const auto &p : v)
+      sum += double (p.getVector3fMap ().norm ()) - 12.0;
+    return sum / double (v.size ());
+  };
+  const auto torusError = [&] (const pcl::PolygonMesh &m) {
+    double sum = 0;
+    const auto v = test_shapes::meshVertices (m);
+    for (const auto &p : v)
+      sum += std::fabs (std::hypot (std::hypot (double (p.x), double (p.y)) - R, double (p.z)) - r);
+    return sum / double (v.size ());
+  };
+  pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
+  pcl::PolygonMesh mesh;
+  nis.setInputCloud (sphere);
+  nis.reconstruct (mesh);
+  EXPECT_TRUE (nis.getFallbackReason ().empty ()) << nis.getFallbackReason ();
+  EXPECT_EQ (nis.getTrainingReport ().cloud_kind, "surface");
+  const MeshTopology ts = computeMeshTopology (mesh);
+  EXPECT_EQ (ts.components, 1u);
+  EXPECT_EQ (ts.genus, 0);
+  const double surface_bias = sphereError (mesh);
+  EXPECT_LT (std::fabs (surface_bias), 0.05) << "mean signed error " << surface_bias << " mm";
+
+  nis.setInputCloud (torus);
+  nis.reconstruct (mesh);
+  EXPECT_EQ (nis.getTrainingReport ().cloud_kind, "surface");
+  const MeshTopology tt = computeMeshTopology (mesh);
+  EXPECT_EQ (tt.components, 1u);
+  EXPECT_EQ (tt.genus, 1);
+  EXPECT_LT (torusError (mesh), 0.1) << "mean |error|";
+
+  // Told it is a solid, the shell of noisy points is the object: its surface lies outside the points.
+  NeuralSdfOptions o = nis.getOptions ();
+  o.cloud_kind = CloudKind::Volumetric;
+  nis.setOptions (o);
+  nis.setInputCloud (sphere);
+  nis.reconstruct (mesh);
+  EXPECT_EQ (nis.getTrainingReport ().cloud_kind, "volumetric");
+  EXPECT_GT (sphereError (mesh), surface_bias + 0.1) << "read as a solid, the surface should sit outside";
 }
