@@ -1,7 +1,7 @@
 #include "io/obj_file.h"
+#include "io/poly_data_file.h"
 #include <pcl_neural_sdf/io/file_read.h>
 #include "io/printable.h"
-#include "mesh/vtk_messages.h"
 
 #include <vtkOBJReader.h>
 
@@ -118,18 +118,11 @@ checkObjFile (const std::string &path)
   }
 }
 
-
 vtkSmartPointer<vtkPolyData>
 readObjFile (const std::string &path)
 {
   checkObjFile (path);
-  auto reader = vtkSmartPointer<vtkOBJReader>::New ();
-  reader->SetFileName (path.c_str ());
-  {
-    QuietReaders quiet;
-    reader->Update ();
-  }
-  return vtkPolyData::SafeDownCast (reader->GetOutputDataObject (0));
+  return readWithVtk<vtkOBJReader> (path);
 }
 } // namespace detail
 } // namespace pcl_neural_sdf

@@ -1,6 +1,8 @@
 // Internal (VTK types): mesh files as VTK poly data (our PLY and legacy-VTK readers, VTK's for STL and OBJ).
 #pragma once
 
+#include "mesh/vtk_messages.h"
+
 #include <vtkPolyData.h>
 #include <vtkSmartPointer.h>
 
@@ -14,5 +16,19 @@ namespace detail
   * std::runtime_error "<path>: <problem>" on a missing, unsupported or malformed file. VTK's own messages are
   * suppressed. */
 vtkSmartPointer<vtkPolyData> readPolyDataFile (const std::string &path);
+
+/** A VTK poly-data reader (vtkSTLReader, vtkOBJReader) run on a file already checked, its messages suppressed. */
+template <typename Reader>
+vtkSmartPointer<vtkPolyData>
+readWithVtk (const std::string &path)
+{
+  auto reader = vtkSmartPointer<Reader>::New ();
+  reader->SetFileName (path.c_str ());
+  {
+    QuietReaders quiet;
+    reader->Update ();
+  }
+  return vtkPolyData::SafeDownCast (reader->GetOutputDataObject (0));
+}
 } // namespace detail
 } // namespace pcl_neural_sdf

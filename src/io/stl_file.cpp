@@ -1,7 +1,7 @@
 #include "io/stl_file.h"
+#include "io/poly_data_file.h"
 #include <pcl_neural_sdf/io/file_read.h>
 #include "io/printable.h"
-#include "mesh/vtk_messages.h"
 
 #include <vtkSTLReader.h>
 
@@ -51,18 +51,11 @@ checkStlFile (const std::string &path)
                     (((size - 84) % 50) ? " and a partial one" : ""));
 }
 
-
 vtkSmartPointer<vtkPolyData>
 readStlFile (const std::string &path)
 {
   checkStlFile (path);
-  auto reader = vtkSmartPointer<vtkSTLReader>::New ();
-  reader->SetFileName (path.c_str ());
-  {
-    QuietReaders quiet;
-    reader->Update ();
-  }
-  return vtkPolyData::SafeDownCast (reader->GetOutputDataObject (0));
+  return readWithVtk<vtkSTLReader> (path);
 }
 } // namespace detail
 } // namespace pcl_neural_sdf

@@ -530,11 +530,13 @@ GridWarmStart::surfaceStart (TrainingReport *report) const
       if (enclosed_nodes[i] && occupied[i])
         s.values[i] = float (0.5 * lattice_.cell * (std::sqrt (double (to_cavity[i])) - std::sqrt (double (to_outside[i]))));
     blurStart (s, options_.grid_init_blur);
-    std::size_t points_inside = 0;  // on the mid-surface: about half; a spurious pocket between gaps holds none
+    // The points lie about its zero level (a noise-free cloud on it, a noisy one spread around it by less than the
+    // shell's radius that closed around them); a spurious pocket between gaps of too small a shell leaves them far.
+    std::vector<float> off (std::size_t (points_.rows ()));
     for (Eigen::Index p = 0; p < points_.rows (); ++p)
-      points_inside += s.sample (points_.row (p).data ()) < 0;
-    const double share = double (points_inside) / double (points_.rows ());
-    if (share < 0.2 || share > 0.8)
+      off[std::size_t (p)] = std::fabs (s.sample (points_.row (p).data ()));
+    std::nth_element (off.begin (), off.begin () + std::ptrdiff_t (off.size () / 2), off.end ());
+    if (!(off[off.size () / 2] <= 0.5 * radius))
       continue;
     if (report)
     {
@@ -591,8 +593,19 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
       surface = true;  // no solid: points on a surface with gaps wider than the closing, perhaps
     }
   if (surface)
-    g = warm.surfaceStart (report);
-  else if (report)
+    try
+    {
+      g = warm.surfaceStart (report);
+    }
+    catch (const EnclosesNoVolume &)
+    {
+      if (kind != CloudKind::Automatic)
+        throw;
+      surface = false;  // empty space enclosed, yet no shell's mid-surface meets the points: read it as a solid
+      g = warm.chosenStart (report);
+      warm.requirePointsInside (g);
+    }
+  if (!surface && report)
     report->cloud_kind = "volumetric";
   if (boundary)
     *boundary = warm.pullTargets (g, surface);

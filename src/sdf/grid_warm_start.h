@@ -60,8 +60,8 @@ public:
   double cavityFraction () const;
   /** A surface cloud's start: for the smallest shell radius tried (r0 + grid_close, then 4, 6, 9 point spacings)
     * whose occupancy encloses an empty cavity, the signed distance to the shell's mid-surface (the nodes nearer the
-    * cavity than the outside are inside), blurred by grid_init_blur, with between 20 and 80 % of the points inside
-    * it (they lie on its zero level). Throws EnclosesNoVolume when no radius gives one (an open scan). */
+    * cavity than the outside are inside), blurred by grid_init_blur, the points' median distance to its zero
+    * level at most half the shell's radius. Throws EnclosesNoVolume when no radius gives one (an open scan). */
   SdfGrid surfaceStart (TrainingReport *report) const;
   /** Throws EnclosesNoVolume when fewer than 10 % of the points lie inside the start (a surface with holes). */
   void requirePointsInside (const SdfGrid &start) const;
