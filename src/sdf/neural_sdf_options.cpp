@@ -122,8 +122,8 @@ NeuralSdfOptions::presetNames ()
 std::string
 NeuralSdfOptions::defaultPreset (const std::string &device)
 {
-  // The grid on a CPU: CD-L1 and HD95 below fast's on every test sweep, mean and worst seed, the
-  // truth's topology in every run, 20-40x faster (docs/benchmarks.md, "The smaller closing where it keeps the topology").
+  // The grid on a CPU: more accurate than fast on the test sweeps, with the truth's topology, and many times faster
+  // (docs/benchmarks.md, "The smaller closing where it keeps the topology").
   return device.rfind ("cuda", 0) == 0 ? "funsr" : "grid";
 }
 
