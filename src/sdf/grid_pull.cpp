@@ -213,6 +213,111 @@ queryLossGradient (const float c[8], const float u[3], float h, const float q[3]
   return true;
 }
 
+namespace
+{
+/** One step's gradient of the pull loss, SCC and smoothness with respect to the nodes, summed into `grad` over the
+  * batch's queries; `touched` lists the nodes that got a share (what sparse Adam updates). */
+class GridGradient
+{
+public:
+  GridGradient (const SdfGrid &g, const CellQueries &cq, const NeuralSdfOptions &o, double lambda_scc)
+    : grad (g.nodes (), 0.f), g_ (g), cq_ (cq), o_ (o), lambda_scc_ (lambda_scc), off_ (cornerOffsets (g)),
+      step_{1, g.dims[0], std::ptrdiff_t (g.dims[0]) * g.dims[1]}, h_ (float (g.cell)), stamp_ (g.nodes (), -1)
+  {
+  }
+
+  /** Clears the step's touched list; iteration `it` stamps the nodes it touches. */
+  void begin (int it, float scale)
+  {
+    it_ = it;
+    scale_ = scale;
+    touched.clear ();
+    pull_sum = scc_sum = smooth_sum = 0;
+    used = 0;
+  }
+
+  /** Query b's share (nothing where the field's gradient vanishes in its cell). */
+  void addQuery (std::int64_t b)
+  {
+    const std::size_t base = cq_.cell_base[b];
+    float c[8], dc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    for (int k = 0; k < 8; ++k)
+      c[k] = g_.values[base + off_[k]];
+    const float *u = &cq_.local[3 * b], *q = &cq_.qt[6 * b], *t = q + 3;
+    double pull, scc;
+    if (!queryLossGradient (c, u, h_, q, t, o_.squared_pull, lambda_scc_, scale_, dc, pull, scc))
+      return;
+    ++used;
+    pull_sum += pull;
+    scc_sum += scc;
+    const int ijk0[3] = {int (base % g_.dims[0]), int ((base / g_.dims[0]) % g_.dims[1]), int (base / step_[2])};
+    float weight[8];
+    if (o_.lambda_smooth > 0)
+      cornerWeights (u, h_, weight);
+    for (int k = 0; k < 8; ++k)
+    {
+      const std::size_t node = base + off_[k];
+      touch (node);
+      grad[node] += dc[k];
+      if (o_.lambda_smooth > 0)
+        addSmoothness (node, {ijk0[0] + (k & 1), ijk0[1] + ((k >> 1) & 1), ijk0[2] + (k >> 2)}, weight[k]);
+    }
+  }
+
+  std::vector<float> grad;
+  std::vector<std::size_t> touched;
+  double pull_sum = 0, scc_sum = 0, smooth_sum = 0;
+  std::size_t used = 0;
+
+private:
+  void touch (std::size_t node)
+  {
+    if (stamp_[node] != it_)
+    {
+      stamp_[node] = it_;
+      touched.push_back (node);
+    }
+  }
+
+  /** Smoothness at a query's corner, weighted by its trilinear weight w: (∇²s · cell)², the 6-neighbour Laplacian
+    * with the border mirrored; its gradient reaches the corner and its neighbours. */
+  void addSmoothness (std::size_t node, const std::array<int, 3> &ijk, float w)
+  {
+    std::size_t nb[6];
+    int m = 0;
+    for (int a = 0; a < 3; ++a)
+      for (int sgn = -1; sgn <= 1; sgn += 2)
+      {
+        const int x = ijk[a] + sgn;
+        nb[m++] = (x < 0 || x >= g_.dims[a]) ? node - sgn * step_[a] : node + sgn * step_[a];
+      }
+    float lap = -6.f * g_.values[node];
+    for (int i = 0; i < 6; ++i)
+      lap += g_.values[nb[i]];
+    lap /= h_;
+    smooth_sum += w * lap * lap;
+    const float coef = float (o_.lambda_smooth) * scale_ * w * 2.f * lap / h_;
+    grad[node] -= 6.f * coef;
+    for (int i = 0; i < 6; ++i)
+    {
+      touch (nb[i]);
+      grad[nb[i]] += coef;
+    }
+  }
+
+  const SdfGrid &g_;
+  const CellQueries &cq_;
+  const NeuralSdfOptions &o_;
+  double lambda_scc_;
+  std::array<std::ptrdiff_t, 8> off_;
+  std::ptrdiff_t step_[3];
+  float h_;
+  std::vector<int> stamp_;
+  int it_ = -1;
+  float scale_ = 1;
+};
+} // namespace
+
 SdfGrid
 GridPull::train (const PointMatrix &points, TrainingReport &rep, const ProgressCallback &callback,
                  int callback_interval) const
@@ -234,12 +339,7 @@ GridPull::train (const PointMatrix &points, TrainingReport &rep, const ProgressC
   rep.lambda_scc = o.use_scc ? o.sccWeight (samples.spacing) : 0.0;
   rep.sampling_s = secondsSince (t_sampling);
 
-  const auto off = cornerOffsets (g);
-  const std::ptrdiff_t step[3] = {1, g.dims[0], std::ptrdiff_t (g.dims[0]) * g.dims[1]};
-  const float h = float (g.cell);
-  std::vector<float> grad (g.nodes (), 0.f);
-  std::vector<int> stamp (g.nodes (), -1);
-  std::vector<std::size_t> touched;
+  GridGradient gradient (g, cq, o, rep.lambda_scc);
   SparseAdam adam (g.nodes (), o.adam_beta1, o.adam_beta2);
   BatchSelector batches (std::int64_t (nq), o, o.seed + 1);
   LearningRateSchedule schedule (o);
@@ -255,75 +355,17 @@ GridPull::train (const PointMatrix &points, TrainingReport &rep, const ProgressC
     // large grid's step about a fifth faster). Only the order in which gradients are summed changes.
     std::sort (idx.begin (), idx.end (),
                [&] (std::int64_t a, std::int64_t b) { return cq.cell_base[a] < cq.cell_base[b]; });
-    touched.clear ();
-    auto touch = [&] (std::size_t node) {
-      if (stamp[node] != it)
-      {
-        stamp[node] = it;
-        touched.push_back (node);
-      }
-    };
-    const float scale = 1.f / float (idx.size ());
-    double pull_sum = 0, scc_sum = 0, smooth_sum = 0;
-    std::size_t used = 0;
+    gradient.begin (it, 1.f / float (idx.size ()));
     for (const std::int64_t b : idx)
-    {
-      const std::size_t base = cq.cell_base[b];
-      float c[8], dc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-      for (int k = 0; k < 8; ++k)
-        c[k] = g.values[base + off[k]];
-      const float *u = &cq.local[3 * b], *q = &cq.qt[6 * b], *t = q + 3;
-      double pull, scc;
-      if (!queryLossGradient (c, u, h, q, t, o.squared_pull, rep.lambda_scc, scale, dc, pull, scc))
-        continue;
-      ++used;
-      pull_sum += pull;
-      scc_sum += scc;
-      const int ijk0[3] = {int (base % g.dims[0]), int ((base / g.dims[0]) % g.dims[1]), int (base / step[2])};
-      float weight[8];
-      if (o.lambda_smooth > 0)
-        cornerWeights (u, h, weight);
-      for (int k = 0; k < 8; ++k)
-      {
-        const std::size_t node = base + off[k];
-        touch (node);
-        grad[node] += dc[k];
-        if (o.lambda_smooth <= 0)
-          continue;
-        // Smoothness at this corner, weighted by its trilinear weight: (∇²s · cell)², the 6-neighbour Laplacian
-        // with the border mirrored; its gradient reaches the corner and its neighbours.
-        const int ijk[3] = {ijk0[0] + (k & 1), ijk0[1] + ((k >> 1) & 1), ijk0[2] + (k >> 2)};
-        std::size_t nb[6];
-        int m = 0;
-        for (int a = 0; a < 3; ++a)
-          for (int sgn = -1; sgn <= 1; sgn += 2)
-          {
-            const int x = ijk[a] + sgn;
-            nb[m++] = (x < 0 || x >= g.dims[a]) ? node - sgn * step[a] : node + sgn * step[a];
-          }
-        float lap = -6.f * g.values[node];
-        for (int i = 0; i < 6; ++i)
-          lap += g.values[nb[i]];
-        lap /= h;
-        const float w = weight[k];
-        smooth_sum += w * lap * lap;
-        const float coef = float (o.lambda_smooth) * scale * w * 2.f * lap / h;
-        grad[node] -= 6.f * coef;
-        for (int i = 0; i < 6; ++i)
-        {
-          touch (nb[i]);
-          grad[nb[i]] += coef;
-        }
-      }
-    }
-    adam.step (g.values, grad, touched, lr, it + 1);
+      gradient.addQuery (b);
+    adam.step (g.values, gradient.grad, gradient.touched, lr, it + 1);
 
-    const double inv = used ? 1.0 / double (used) : 0.0;
-    prog.loss_pull = pull_sum * inv;
-    prog.loss_scc = o.use_scc ? scc_sum * inv : 0.0;
+    const double inv = gradient.used ? 1.0 / double (gradient.used) : 0.0;
+    prog.loss_pull = gradient.pull_sum * inv;
+    prog.loss_scc = o.use_scc ? gradient.scc_sum * inv : 0.0;
     prog.loss_adv = prog.loss_disc = 0;
     prog.loss_total = prog.loss_pull + rep.lambda_scc * prog.loss_scc +
-                      o.lambda_smooth * smooth_sum / double (idx.size ());
+                      o.lambda_smooth * gradient.smooth_sum / double (idx.size ());
     prog.learning_rate = lr;
     if (!finishStep (it, schedule, prog, rep, callback, callback_interval, t_train))
       break;
