@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <fstream>
 #include <map>
 #include <set>
@@ -159,6 +160,7 @@ TEST (Tool, DefaultIsTheGridANetworkOptionOrAnOpenCloudTrainsFast)
   ASSERT_EQ (r.rc, 0) << r.err;
   EXPECT_NE (slurp (json).find ("\"preset\": \"grid\""), std::string::npos) << slurp (json);
   EXPECT_NE (r.err.find ("grid closing:"), std::string::npos) << r.err;
+  EXPECT_NE (slurp (json).find ("\"cloud_kind\": \"volumetric\""), std::string::npos) << slurp (json);
   // Named: the same, and its fallback is fast with these flags (which -grid_close_min 1.5 does not break).
   r = runTool (torusFile () + " " + dir () + "auto2.ply -preset auto -grid_close_min 1.5 -resolution 24 -threads 1");
   ASSERT_EQ (r.rc, 0) << r.err;
@@ -185,6 +187,33 @@ TEST (Tool, DefaultIsTheGridANetworkOptionOrAnOpenCloudTrainsFast)
   EXPECT_NE (js.find ("\"iterations\": 20"), std::string::npos) << js;
   expectCleanFailure (runTool (dome + " " + dir () + "dome_grid.ply -preset grid -resolution 24"), "encloses no volume",
                       dir () + "dome_grid.ply");
+}
+
+TEST (Tool, ASurfaceCloudIsSaidToBeOneInTheReportAndTheJson)
+{
+  // Points on a closed sphere (no inside points): the grid reads them as a surface, says so, and no network is used;
+  // -cloud_kind volumetric forces the solid reading.
+  const std::string cloud = dir () + "sphere_surface.xyz", json = dir () + "surface.json";
+  {
+    std::ofstream f (cloud);
+    const double kPi = 3.14159265358979;
+    for (int i = 0; i < 6000; ++i)  // a Fibonacci sphere: even, deterministic
+    {
+      const double z = 1 - (2 * i + 1) / 6000.0, r = std::sqrt (1 - z * z), phi = i * kPi * (3 - std::sqrt (5.0));
+      f << 10 * r * std::cos (phi) << " " << 10 * r * std::sin (phi) << " " << 10 * z << "\n";
+    }
+  }
+  auto r = runTool (cloud + " " + dir () + "surface.ply -resolution 32 -threads 1 -json " + json);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  EXPECT_NE (r.err.find ("grid warm start: a surface cloud"), std::string::npos) << r.err;
+  EXPECT_EQ (r.err.find ("note: preset auto trained fast"), std::string::npos) << r.err;
+  const std::string js = slurp (json);
+  EXPECT_NE (js.find ("\"cloud_kind\": \"surface\""), std::string::npos) << js;
+  EXPECT_NE (js.find ("\"shell_radius\""), std::string::npos) << js;
+  r = runTool (cloud + " " + dir () + "solid.ply -cloud_kind volumetric -resolution 32 -threads 1 -json " + json);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  EXPECT_NE (slurp (json).find ("\"cloud_kind\": \"volumetric\""), std::string::npos) << slurp (json);
+  expectCleanFailure (runTool (cloud + " " + dir () + "bad.ply -cloud_kind hollow"), "-cloud_kind", dir () + "bad.ply");
 }
 
 TEST (Tool, UnreadableMissingOrCorruptInput)
