@@ -42,6 +42,57 @@ MeshTopology::summary () const
   return s.str ();
 }
 
+namespace
+{
+/** Vertices whose faces form more than one fan (faces joined through shared edges). */
+std::size_t
+nonManifoldVertices (const std::vector<std::array<std::uint32_t, 3>> &tris, std::size_t n)
+{
+  std::size_t count = 0;
+  std::vector<std::vector<std::uint32_t>> vf (n);
+  for (std::uint32_t fi = 0; fi < tris.size (); ++fi)
+    for (auto v : tris[fi])
+      vf[v].push_back (fi);
+  for (std::size_t v = 0; v < n; ++v)
+  {
+    const auto &fs = vf[v];
+    if (fs.size () < 2)
+      continue;
+    // Each incident face contributes the two other vertices; faces sharing one are in the same fan.
+    UnionFind fan (fs.size ());
+    std::unordered_map<std::uint32_t, std::size_t> first_face_of;
+    for (std::size_t a = 0; a < fs.size (); ++a)
+      for (auto w : tris[fs[a]])
+      {
+        if (w == v)
+          continue;
+        auto it = first_face_of.emplace (w, a);
+        if (!it.second)
+          fan.unite (a, it.first->second);
+      }
+    std::size_t roots = 0;
+    for (std::size_t a = 0; a < fs.size (); ++a)
+      roots += (fan.find (a) == a);
+    if (roots > 1)
+      ++count;
+  }
+  return count;
+}
+
+/** A triangle's area, and its signed volume against the origin (the divergence theorem), added to the sums. */
+void
+addAreaAndVolume (const pcl::PointCloud<pcl::PointXYZ> &cloud, const std::array<std::uint32_t, 3> &f, double &area,
+                  double &volume)
+{
+  const Eigen::Vector3d a = cloud[f[0]].getVector3fMap ().cast<double> ();
+  const Eigen::Vector3d b = cloud[f[1]].getVector3fMap ().cast<double> ();
+  const Eigen::Vector3d c = cloud[f[2]].getVector3fMap ().cast<double> ();
+  area += 0.5 * (b - a).cross (c - a).norm ();
+  volume += a.dot (b.cross (c)) / 6.0;
+}
+
+} // namespace
+
 MeshTopology
 computeMeshTopology (const pcl::PolygonMesh &input, double weld_tolerance)
 {
@@ -123,45 +174,9 @@ computeMeshTopology (const pcl::PolygonMesh &input, double weld_tolerance)
     t.genus += t.component_genus[c];
   }
 
-  // Non-manifold vertices: the faces around a vertex form more than one fan (joined through shared edges).
-  {
-    std::vector<std::vector<std::uint32_t>> vf (n);
-    for (std::uint32_t fi = 0; fi < tris.size (); ++fi)
-      for (auto v : tris[fi])
-        vf[v].push_back (fi);
-    for (std::size_t v = 0; v < n; ++v)
-    {
-      const auto &fs = vf[v];
-      if (fs.size () < 2)
-        continue;
-      // Each incident face contributes the two other vertices; faces sharing one are in the same fan.
-      UnionFind fan (fs.size ());
-      std::unordered_map<std::uint32_t, std::size_t> first_face_of;
-      for (std::size_t a = 0; a < fs.size (); ++a)
-        for (auto w : tris[fs[a]])
-        {
-          if (w == v)
-            continue;
-          auto it = first_face_of.emplace (w, a);
-          if (!it.second)
-            fan.unite (a, it.first->second);
-        }
-      std::size_t roots = 0;
-      for (std::size_t a = 0; a < fs.size (); ++a)
-        roots += (fan.find (a) == a);
-      if (roots > 1)
-        ++t.non_manifold_vertices;
-    }
-  }
-
+  t.non_manifold_vertices = nonManifoldVertices (tris, n);
   for (const auto &f : tris)
-  {
-    const Eigen::Vector3d a = cloud[f[0]].getVector3fMap ().cast<double> ();
-    const Eigen::Vector3d b = cloud[f[1]].getVector3fMap ().cast<double> ();
-    const Eigen::Vector3d c = cloud[f[2]].getVector3fMap ().cast<double> ();
-    t.area += 0.5 * (b - a).cross (c - a).norm ();
-    t.volume += a.dot (b.cross (c)) / 6.0;
-  }
+    addAreaAndVolume (cloud, f, t.area, t.volume);
   t.watertight = t.faces > 0 && t.boundary_edges == 0 && t.non_manifold_edges == 0;
   return t;
 }
