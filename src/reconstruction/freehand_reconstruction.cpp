@@ -292,15 +292,15 @@ FreehandReconstruction::computeVoxelCloud ()
               std::to_string (st.frames_invalid) + " skipped (INVALID transform or image)");
     if (mask_points_->empty ())
       throw std::runtime_error (input_name_ + ": the masks select no pixel (empty masks, or -labels/-clip exclude everything)");
+  }
+  static_assert (sizeof (pcl::PointXYZ) == 4 * sizeof (float), "x y z and a pad");
+  const PointSpread spread = measurePointSpread (reinterpret_cast<const float *> (mask_points_->points.data ()),
+                                                 mask_points_->size (), 4);
+  if (sequence_)
+  {
     // No ultrasound sweep spans metres: frames that do are tracking glitches or wrong units, and a grid over them is
     // minutes of work on empty space for a mesh that cannot be right (odd frames moved 10 m: 70+ s before).
-    Eigen::Vector3f lo = Eigen::Vector3f::Constant (std::numeric_limits<float>::max ()), hi = -lo;
-    for (const auto &p : *mask_points_)
-    {
-      lo = lo.cwiseMin (p.getVector3fMap ());
-      hi = hi.cwiseMax (p.getVector3fMap ());
-    }
-    const Eigen::Vector3f span = hi - lo;
+    const Eigen::Vector3d span = spread.box_max - spread.box_min;
     if (span.maxCoeff () > kMaxSweepSpanMm)
     {
       char buf[200];  // as doubles: an int cast of a span of 1e12 mm printed -2147483648
@@ -310,7 +310,7 @@ FreehandReconstruction::computeVoxelCloud ()
                                 ": tracking jumps (see the warning) or a wrong unit in the poses");
     }
   }
-  checkSpansAVolume ();
+  checkSpansAVolume (spread);
   report_.mask_points = mask_points_->size ();
   if (rule == OccupancyRule::majority)
     voxeliseByMajority ();
@@ -320,8 +320,6 @@ FreehandReconstruction::computeVoxelCloud ()
   if (voxel_cloud_->empty ())
   {
     const VoxelisationOptions &v = options_.voxels;
-    const PointSpread spread = measurePointSpread (reinterpret_cast<const float *> (mask_points_->points.data ()),
-                                                   mask_points_->size (), 4);
     throw std::runtime_error (input_name_ + ": no voxel reaches -min_count " + std::to_string (v.min_count) +
                               (v.min_component > 1 ? " in a piece of -min_component " + std::to_string (v.min_component) + " voxels" : "") +
                               " (the points span " + printableNumber (spread.principal_extent[0]) + " mm, the voxels are " +
@@ -330,11 +328,8 @@ FreehandReconstruction::computeVoxelCloud ()
 }
 
 void
-FreehandReconstruction::checkSpansAVolume () const
+FreehandReconstruction::checkSpansAVolume (const PointSpread &spread) const
 {
-  static_assert (sizeof (pcl::PointXYZ) == 4 * sizeof (float), "x y z and a pad");
-  const PointSpread spread = measurePointSpread (reinterpret_cast<const float *> (mask_points_->points.data ()),
-                                                 mask_points_->size (), 4);
   try
   {
     checkPointsSpanAVolume (spread);

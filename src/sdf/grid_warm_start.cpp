@@ -339,21 +339,26 @@ GridWarmStart::occupancy (double radius) const
   return occupied;
 }
 
-std::vector<unsigned char>
-GridWarmStart::enclosed (const std::vector<unsigned char> &occupied) const
+const GridWarmStart::Enclosure &
+GridWarmStart::enclosureAt (double radius) const
 {
+  if (enclosure_.radius == radius)
+    return enclosure_;
+  Enclosure &e = enclosure_;
+  e.radius = -1;  // until complete
+  e.occupied = occupancy (radius);
   const std::array<int, 3> &d = lattice_.dims;
   const std::vector<unsigned char> outside =
-      floodFromBorder ({d[0], d[1], d[2]}, [&] (std::int64_t node) { return !occupied[node]; });
+      floodFromBorder ({d[0], d[1], d[2]}, [&] (std::int64_t node) { return !e.occupied[node]; });
   const std::size_t n = lattice_.nodes ();
-  std::vector<unsigned char> inside (n);
+  e.inside.assign (n, 0);
   std::size_t inside_count = 0;
   for (std::size_t i = 0; i < n; ++i)
-    inside_count += inside[i] = !outside[i];
+    inside_count += e.inside[i] = !outside[i];
   if (inside_count == 0 || inside_count == n)
-    throw EnclosesNoVolume ("the point cloud encloses no volume at the grid's spacing (a surface cloud with holes?): "
-                            "use a network preset (fast, funsr) or a larger grid_cell");
-  return inside;
+    e.inside.clear ();
+  e.radius = radius;
+  return e;
 }
 
 SdfGrid
@@ -392,7 +397,11 @@ GridWarmStart::start (double close_spacings, double blur_cells) const
 {
   // A closing of radius R: occupy within r0 + R, then move the signed distance of that set inward by R.
   const double close = close_spacings * spacing_;
-  SdfGrid s = signedDistance (enclosed (occupancy (r0_ + close)), close);
+  const Enclosure &e = enclosureAt (r0_ + close);
+  if (e.inside.empty ())
+    throw EnclosesNoVolume ("the point cloud encloses no volume at the grid's spacing (a surface cloud with holes?): "
+                            "use a network preset (fast, funsr) or a larger grid_cell");
+  SdfGrid s = signedDistance (e.inside, close);
   blurStart (s, blur_cells);
   return s;
 }
@@ -471,21 +480,12 @@ GridWarmStart::requirePointsInside (const SdfGrid &g) const
 double
 GridWarmStart::cavityFraction () const
 {
-  const std::vector<unsigned char> occupied = occupancy (r0_ + options_.grid_close * spacing_);
-  std::vector<unsigned char> inside;
-  try
-  {
-    inside = enclosed (occupied);
-  }
-  catch (const EnclosesNoVolume &)
-  {
-    return 0;
-  }
+  const Enclosure &e = enclosureAt (r0_ + options_.grid_close * spacing_);
   std::size_t cavity = 0, shell = 0;
-  for (std::size_t i = 0; i < inside.size (); ++i)
-    if (inside[i])
-      ++(occupied[i] ? shell : cavity);
-  return double (cavity) / double (cavity + shell);
+  for (std::size_t i = 0; i < e.inside.size (); ++i)
+    if (e.inside[i])
+      ++(e.occupied[i] ? shell : cavity);
+  return cavity + shell ? double (cavity) / double (cavity + shell) : 0.0;
 }
 
 SdfGrid
@@ -496,16 +496,10 @@ GridWarmStart::surfaceStart (TrainingReport *report) const
   {
     if (radius < r0_ + options_.grid_close * spacing_)
       continue;
-    const std::vector<unsigned char> occupied = occupancy (radius);
-    std::vector<unsigned char> enclosed_nodes;
-    try
-    {
-      enclosed_nodes = enclosed (occupied);
-    }
-    catch (const EnclosesNoVolume &)
-    {
+    const Enclosure &e = enclosureAt (radius);
+    if (e.inside.empty ())
       continue;
-    }
+    const std::vector<unsigned char> &occupied = e.occupied, &enclosed_nodes = e.inside;
     // The cavity: enclosed and empty. The shell's nodes nearer the cavity than the outside are inside too, so the
     // interface is the shell's mid-surface, where the points are.
     std::vector<unsigned char> cavity (n), outside (n);
@@ -579,19 +573,12 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
   const CloudKind kind = options_.cloud_kind;
   // A tenth of the enclosed space empty: points around a cavity, not filling a solid (whose closing leaves none).
   bool surface = kind == CloudKind::Surface || (kind == CloudKind::Automatic && warm.cavityFraction () > 0.1);
+  const auto solid = [&] {
+    SdfGrid s = warm.chosenStart (report);
+    warm.requirePointsInside (s);
+    return s;
+  };
   SdfGrid g;
-  if (!surface)
-    try
-    {
-      g = warm.chosenStart (report);
-      warm.requirePointsInside (g);
-    }
-    catch (const EnclosesNoVolume &)
-    {
-      if (kind != CloudKind::Automatic)
-        throw;
-      surface = true;  // no solid: points on a surface with gaps wider than the closing, perhaps
-    }
   if (surface)
     try
     {
@@ -602,8 +589,26 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
       if (kind != CloudKind::Automatic)
         throw;
       surface = false;  // empty space enclosed, yet no shell's mid-surface meets the points: read it as a solid
-      g = warm.chosenStart (report);
-      warm.requirePointsInside (g);
+      g = solid ();
+    }
+  else
+    try
+    {
+      g = solid ();
+    }
+    catch (const EnclosesNoVolume &no_solid)
+    {
+      if (kind != CloudKind::Automatic)
+        throw;
+      try  // no solid: points on a surface with gaps wider than the closing, perhaps
+      {
+        g = warm.surfaceStart (report);
+        surface = true;
+      }
+      catch (const EnclosesNoVolume &)
+      {
+        throw no_solid;  // neither reading: the solid's reason
+      }
     }
   if (!surface && report)
     report->cloud_kind = "volumetric";

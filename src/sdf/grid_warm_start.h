@@ -41,9 +41,16 @@ public:
 
   /** Nodes within `radius` (normalised units) of a point. */
   std::vector<unsigned char> occupancy (double radius) const;
-  /** The nodes the box border does not reach through unoccupied nodes (6-connected). Throws EnclosesNoVolume when
-    * there are none (or all are). */
-  std::vector<unsigned char> enclosed (const std::vector<unsigned char> &occupied) const;
+  /** The occupancy within `radius` and the nodes the box border does not reach through unoccupied nodes
+    * (6-connected); `inside` is empty when there are none (or all are). */
+  struct Enclosure
+  {
+    double radius = -1;
+    std::vector<unsigned char> occupied, inside;
+  };
+  /** The enclosure at `radius`, computed once for the last radius asked (the solid start, the cavity test and the
+    * surface start all begin at the closing's radius). */
+  const Enclosure &enclosureAt (double radius) const;
   /** The signed distance (negative inside) to the interface half a cell outside the inside nodes, plus `offset`. */
   SdfGrid signedDistance (const std::vector<unsigned char> &inside, double offset) const;
   /** Blurs a start by `blur_cells` as the options say (the distance or the occupancy; more along the sweep). */
@@ -83,6 +90,7 @@ private:
   double spacing_ = 0;
   SdfGrid lattice_;  ///< dims, origin, cell; no values
   double r0_ = 0, rb_ = 0;
+  mutable Enclosure enclosure_;  ///< the last one computed
 };
 
 /** Replaces the chosen start `g` (of topology `chosen`) by the start at a smaller blur where that blur's starts at

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <pcl_neural_sdf/mesh/point_spread.h>
 #include <pcl_neural_sdf/filters/voxel_occupancy.h>
 #include <pcl_neural_sdf/freehand/mask_sequence.h>
 #include <pcl_neural_sdf/freehand/sweep_direction.h>
@@ -164,7 +165,7 @@ public:
   const FreehandReport &getReport () const { return report_; }
 
 private:
-  void checkSpansAVolume () const;
+  void checkSpansAVolume (const PointSpread &spread) const;
   void started (const std::string &key, const std::string &what);
   void finished (const std::string &detail = "");
   void voxeliseByMajority ();
