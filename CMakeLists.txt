@@ -62,13 +62,16 @@ add_library(pcl_neural_sdf SHARED
   src/io/plus_config.cpp
   src/io/fcal_results.cpp
   src/io/tracked_points_csv.cpp
-  src/sdf/neural_sdf_options.cpp
+  src/sdf/sdf_options.cpp
+  src/sdf/sdf_presets.cpp
   src/sdf/query_sampling.cpp
   src/sdf/normalisation.cpp
   src/sdf/sdf_network.cpp
   src/sdf/losses.cpp
-  src/sdf/neural_sdf_field.cpp
-  src/sdf/neural_sdf_trainer.cpp
+  src/sdf/sdf_field.cpp
+  src/sdf/sdf_trainer.cpp
+  src/sdf/network_field_trainer.cpp
+  src/sdf/grid_field_trainer.cpp
   src/sdf/grid_pull.cpp
   src/sdf/grid_warm_start.cpp
   src/sdf/grid_sdf.cpp
@@ -113,7 +116,7 @@ set_target_properties(pcl_neural_sdf PROPERTIES VERSION ${PROJECT_VERSION} SOVER
 vtk_module_autoinit(TARGETS pcl_neural_sdf MODULES ${VTK_LIBRARIES})
 
 # Calibration is its own library: Debian's Ceres pulls in ATLAS's libf77blas, whose sgemm_ then wins over OpenBLAS
-# for LibTorch in the same process (measured: the fast preset's step 3× slower). Only pcl_us_calibrate links it.
+# for LibTorch in the same process (measured: the small_network preset's step 3× slower). Only pcl_us_calibrate links it.
 # A library beside the core one: shared, versioned, linked to the core, exported as pcl_neural_sdf::<name>.
 function(pns_companion_library name)
   add_library(${name} SHARED ${ARGN})

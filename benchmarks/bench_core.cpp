@@ -4,13 +4,14 @@
 //   BM_NearestTargets:        nearest-target precomputation alone (kd-tree), 430 000 queries into 20 000 points
 //   BM_Meshing256:            coarse-to-fine marching cubes of the funsr network at 256 cells
 //   BM_SurfaceDistance1M:     Chamfer/Hausdorff/AAD between 10⁶ and 10⁶ sampled points
-//   freehandVertebra/<preset>: the README sweep → voxels → mesh by iso, grid or fast (counter surface_s: the meshing phase alone)
+//   freehandVertebra/<preset>: the README sweep → voxels → mesh by iso, grid or small_network (counter surface_s: the meshing phase alone)
 #include "test_shapes.h"
 
 #include <pcl_neural_sdf/evaluation/surface_distance.h>
 #include <pcl_neural_sdf/reconstruction/freehand_reconstruction.h>
 #include <pcl_neural_sdf/simulation/sweep_simulator.h>
-#include <pcl_neural_sdf/sdf/neural_sdf_trainer.h>
+#include <pcl_neural_sdf/sdf/sdf_presets.h>
+#include <pcl_neural_sdf/sdf/sdf_trainer.h>
 #include <pcl_neural_sdf/sdf/query_sampling.h>
 #include <pcl_neural_sdf/surface/neural_implicit_surface.h>
 
@@ -33,16 +34,16 @@ torusCloud ()
 void
 trainingStep (benchmark::State &state, const std::string &preset)
 {
-  NeuralSdfOptions o = NeuralSdfOptions::preset (preset);
+  SdfOptions o = SdfPresets::get (preset);
   const int steps = 6;
-  o.iterations = steps;
+  o.schedule.iterations = steps;
   // 10 000 points: no downsampling, so the sampling stays short; the step cost does not depend on it.
   const PointMatrix cloud = torusCloud ().topRows (10000);
   for (auto _ : state)
   {
     using Clock = std::chrono::steady_clock;
     Clock::time_point first, last;
-    NeuralSdfTrainer trainer (o);
+    SdfTrainer trainer (o);
     trainer.setProgressCallback (
         [&] (const TrainingProgress &p) {
           (p.iteration == 1 ? first : last) = Clock::now ();
@@ -58,7 +59,7 @@ trainingStep (benchmark::State &state, const std::string &preset)
 void
 BM_QuerySampling (benchmark::State &state)
 {
-  NeuralSdfOptions o;
+  const SdfOptions o = SdfPresets::get ("funsr");  // the reference's sampling
   const PointMatrix cloud = UnitBoxNormalisation::fromPoints (torusCloud ()).toNormalised (torusCloud ());
   for (auto _ : state)
     benchmark::DoNotOptimize (QuerySampler (o).sample (cloud, 1));
@@ -68,7 +69,7 @@ BM_QuerySampling (benchmark::State &state)
 void
 BM_NearestTargets (benchmark::State &state)
 {
-  NeuralSdfOptions o;
+  const SdfOptions o = SdfPresets::get ("funsr");
   const PointMatrix cloud = UnitBoxNormalisation::fromPoints (torusCloud ()).toNormalised (torusCloud ());
   const PointMatrix centres = QuerySampler (o).downsample (cloud, 1);
   const QuerySamples s = QuerySampler (o).sample (cloud, 1);
@@ -81,10 +82,10 @@ void
 BM_Meshing256 (benchmark::State &state)
 {
   // The funsr network (8×256) after 300 steps on the torus, meshed at 256 cells along the largest side.
-  NeuralSdfOptions o;
-  o.iterations = 300;
-  o.warmup_iterations = 30;
-  static const NeuralSdfField field = NeuralSdfTrainer (o).train (torusCloud ().topRows (20000));
+  SdfOptions o = SdfPresets::get ("funsr");
+  o.schedule.iterations = 300;
+  o.schedule.warmup_iterations = 30;
+  static const SdfField field = SdfTrainer (o).train (torusCloud ().topRows (20000));
   for (auto _ : state)
   {
     pcl::PolygonMesh mesh;
@@ -127,7 +128,7 @@ BM_SurfaceDistance1M (benchmark::State &state)
 } // namespace
 
 /** The README's vertebra sweep through the library (FreehandReconstruction) → Eq. 1 → majority-vote voxels at 0.5 mm →
-  * a mesh by the preset: "iso" (the ISO-surface), "grid" (the grid learner, the CPU default), "fast" (the network). The grid learner's
+  * a mesh by the preset: "iso" (the ISO-surface), "grid" (the grid learner, the CPU default), "small_network" (the network). The grid learner's
   * target is the neural presets' reconstruction phase (sampling + training + meshing): ≤ 8 s on 2 cores. */
 void
 freehandVertebra (benchmark::State &state, const std::string &preset)
@@ -157,14 +158,14 @@ freehandVertebra (benchmark::State &state, const std::string &preset)
 
 BENCHMARK_CAPTURE (freehandVertebra, iso, std::string ("iso"))->Unit (benchmark::kMillisecond)->Iterations (2);
 BENCHMARK_CAPTURE (freehandVertebra, grid, std::string ("grid"))->Unit (benchmark::kMillisecond)->Iterations (2);
-BENCHMARK_CAPTURE (freehandVertebra, fast, std::string ("fast"))->Unit (benchmark::kMillisecond)->Iterations (1);
+BENCHMARK_CAPTURE (freehandVertebra, small_network, std::string ("small_network"))->Unit (benchmark::kMillisecond)->Iterations (1);
 BENCHMARK (BM_SurfaceDistance1M)->Unit (benchmark::kMillisecond)->Iterations (1);
 BENCHMARK_CAPTURE (trainingStep, funsr, std::string ("funsr"))->UseManualTime ()->Unit (benchmark::kMillisecond)->Iterations (3);
 BENCHMARK_CAPTURE (trainingStep, neural_pull, std::string ("neural_pull"))->UseManualTime ()->Unit (benchmark::kMillisecond)->Iterations (3);
 BENCHMARK_CAPTURE (trainingStep, paper, std::string ("paper"))->UseManualTime ()->Unit (benchmark::kMillisecond)->Iterations (3);
 BENCHMARK_CAPTURE (trainingStep, scc_only, std::string ("scc_only"))->UseManualTime ()->Unit (benchmark::kMillisecond)->Iterations (3);
 BENCHMARK_CAPTURE (trainingStep, adl_only, std::string ("adl_only"))->UseManualTime ()->Unit (benchmark::kMillisecond)->Iterations (3);
-BENCHMARK_CAPTURE (trainingStep, fast, std::string ("fast"))->UseManualTime ()->Unit (benchmark::kMillisecond)->Iterations (3);
+BENCHMARK_CAPTURE (trainingStep, small_network, std::string ("small_network"))->UseManualTime ()->Unit (benchmark::kMillisecond)->Iterations (3);
 BENCHMARK (BM_QuerySampling)->Unit (benchmark::kMillisecond)->Iterations (2);
 BENCHMARK (BM_NearestTargets)->Unit (benchmark::kMillisecond)->Iterations (3);
 BENCHMARK (BM_Meshing256)->Unit (benchmark::kMillisecond)->Iterations (1);

@@ -1,5 +1,5 @@
 // A C++ user's freehand path: tracked sequence of masks + calibration → mesh in mm → distance to a CAD model.
-//   freehand_to_mesh SEQUENCE.igs.mha CONFIG.xml CAD.ply [OUT.ply] [PRESET: fast | funsr | neural_pull | iso | …]
+//   freehand_to_mesh SEQUENCE.igs.mha CONFIG.xml CAD.ply [OUT.ply] [PRESET: auto | small_network | funsr | neural_pull | iso | …]
 #include <pcl_neural_sdf/evaluation/mesh_topology.h>
 #include <pcl_neural_sdf/evaluation/surface_distance.h>
 #include <pcl_neural_sdf/io/mesh_io.h>

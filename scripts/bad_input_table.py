@@ -134,7 +134,7 @@ def main():
     # Fields.
     # A small field to corrupt: a few training steps on the sphere's truth vertices.
     model = os.path.join(W, "field.nsdf")
-    subprocess.run([tool("pcl_neural_surface"), truth, os.path.join(W, "f.ply"), "-preset", "fast", "-iterations", "5",
+    subprocess.run([tool("pcl_neural_surface"), truth, os.path.join(W, "f.ply"), "-preset", "small_network", "-iterations", "5",
                     "-resolution", "16", "-save_model", model], check=True, capture_output=True)
     field = open(model, "rb").read()
     if field:
@@ -233,7 +233,7 @@ def main():
     still = re.sub(rb"(Seq_Frame\d+_ProbeToTrackerTransform =)[^\n]*", lambda mm: mm.group(1) + poses[len(poses) // 2][1],
                    seq_bytes[:head_end]) + seq_bytes[head_end:]
     still_seq = write("still.igs.mha", still)
-    for method in (["-method", "iso"], ["-preset", "fast"]):
+    for method in (["-method", "iso"], ["-preset", "small_network"]):
         case("every frame at one pose (%s)" % " ".join(method), [rec, still_seq, "-config", cfg, out] + method,
              "1 distinct probe pose")
     case("-max_memory_gb below the grid's estimate", [rec, seq, "-config", cfg, out, "-max_memory_gb", "0.001"],

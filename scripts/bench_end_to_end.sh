@@ -4,18 +4,18 @@
 #
 #   bash scripts/bench_end_to_end.sh                      # full: funsr and neural_pull at 15000 steps (hours on a CPU)
 #   ITERS=600 NET="-hidden_layers 4 -hidden_width 128" bash scripts/bench_end_to_end.sh   # a quick look
-#   METHODS="grid fast iso" bash scripts/bench_end_to_end.sh      # the CPU presets side by side (~8 min on 2 cores)
+#   METHODS="grid small_network iso" bash scripts/bench_end_to_end.sh      # the CPU presets side by side (~8 min on 2 cores)
 #
 # Environment: PHANTOMS (default "vertebra torus carotid atlas sacrum scapula": the genus-3 atlas with
-# 3 mm arches, the 127 mm sacrum and the 133 mm scapula with its 2 mm blade), METHODS (default "grid fast funsr neural_pull iso";
-# scc_only gives funsr's mesh bit for bit at 72 % of its cost, see docs/benchmarks.md), ITERS (15000),
+# 3 mm arches, the 127 mm sacrum and the 133 mm scapula with its 2 mm blade), METHODS (default "grid small_network funsr neural_pull iso";
+# scc_only gives funsr's mesh bit for bit at 72 % of its cost, see docs/changelog.md), ITERS (15000),
 # NET (extra network flags, default none = the preset's 8x256), OUT (out/bench), SEED (1).
 # Writes $OUT/results.md (a markdown table) and every mesh / JSON it made.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 [ -x build/pcl_us_reconstruct ] || bash scripts/build.sh
 PHANTOMS=${PHANTOMS:-"vertebra torus carotid atlas sacrum scapula"}
-METHODS=${METHODS:-"grid fast funsr neural_pull iso"}
+METHODS=${METHODS:-"grid small_network funsr neural_pull iso"}
 ITERS=${ITERS:-15000}
 NET=${NET:-}
 OUT=${OUT:-out/bench}
@@ -39,7 +39,7 @@ for ph in $PHANTOMS; do
     case $m in
       iso) args=(-method iso) ;;
       funsr) args=(-method neural -preset funsr -iterations "$ITERS" $NET) ;;
-      fast) args=(-method neural -preset fast) ;;  # its own schedule, whatever ITERS says
+      small_network) args=(-method neural -preset small_network) ;;  # its own schedule, whatever ITERS says
       grid) args=(-method neural -preset grid) ;;  # likewise
       neural_pull) args=(-method neural_pull -iterations "$ITERS" $NET) ;;
       *) args=(-method neural -preset "$m" -iterations "$ITERS" $NET) ;;

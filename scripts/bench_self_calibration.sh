@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Self-consistency calibration on a simulated multi-view sweep (never part of the tests): the written ImageToProbe has
-# a known error; pcl_us_calibrate -mode self refines it; the mesh (fast preset) is then compared with the truth for
+# a known error; pcl_us_calibrate -mode self refines it; the mesh (small_network preset) is then compared with the truth for
 # the reported, the refined and the true calibration.
 #
 #   bash scripts/bench_self_calibration.sh        # PHANTOM (vertebra), VIEWS, ERR (mm and deg, 1.5), CORRUPTION (default)
@@ -30,7 +30,7 @@ for c in wrong refined true; do
     true) cfg="$OUT/true/${PHANTOM}_config.xml" ;;
   esac
   # -min_component: rolled views see far more of the image than the object; their speckle, left in, spans the
-  # reconstruction box and the fast preset makes spurious sheets there (measured: CD-L1 7.9 mm instead of 1.0).
+  # reconstruction box and the small_network preset makes spurious sheets there (measured: CD-L1 7.9 mm instead of 1.0).
   $B/pcl_us_reconstruct "$seq" -config "$cfg" "$OUT/$c.ply" -min_component 50 -json "$OUT/$c.json" > "$OUT/$c.log" 2>&1
   $B/pcl_mesh_distance "$OUT/$c.ply" "$OUT/true/${PHANTOM}_truth.ply" -samples 100000 -repeats 1 > "$OUT/${c}_distance.txt" 2>/dev/null
   corner=$(python3 - "$cfg" "$OUT/true/${PHANTOM}_config.xml" "$seq" <<'PY'

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""A clean dense cloud and its error against the analytic surface (docs/benchmarks.md).
+"""A clean dense cloud and its error against the analytic surface (docs/changelog.md, "Clean dense clouds").
 
   clean_torus.py make OUT.pcd [SEED]   a solid torus (R 15, r 5 mm) filled on a 0.5 mm lattice, 0.1 mm Gaussian jitter
   clean_torus.py corrupt OUT.pcd [SEED]  the same, corrupted as a sweep is: two missing 1.5 mm slabs (lost frames),

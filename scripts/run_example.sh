@@ -5,7 +5,7 @@
 #   → evaluation against the exact phantom surface (pcl_mesh_distance, pcl_mesh_topology).
 #
 # The neural method runs the CPU default, preset "grid" (the pull loss and SCC on a grid field, a few seconds on 2 cores;
-# `-preset fast`, a 4×128 network, under a minute; docs/benchmarks.md). The reference configuration (-preset funsr:
+# `-preset small_network`, a 4×128 network, under a minute; docs/benchmarks.md). The reference configuration (-preset funsr:
 # 8×256, 15000 steps) takes over an hour on 2 cores.
 set -euo pipefail
 cd "$(dirname "$0")/.."

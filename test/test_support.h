@@ -1,8 +1,9 @@
 // Helpers shared by the test programs: scratch files, a tiny learner configuration, meshes of analytic shapes.
 #pragma once
 
+#include <pcl_neural_sdf/sdf/sdf_presets.h>
 #include <pcl_neural_sdf/meshing/sdf_mesher.h>
-#include <pcl_neural_sdf/sdf/neural_sdf_options.h>
+#include <pcl_neural_sdf/sdf/sdf_options.h>
 
 #include <gtest/gtest.h>
 
@@ -37,24 +38,25 @@ exists (const std::string &p)
   return ::stat (p.c_str (), &st) == 0;
 }
 
-/** A tiny, fast configuration: enough to exercise every code path, not to be accurate. */
-inline pcl_neural_sdf::NeuralSdfOptions
+/** A tiny, fast network (the reference's settings, scaled down): enough to exercise every code path, not to be
+  * accurate. */
+inline pcl_neural_sdf::SdfOptions
 tinyOptions ()
 {
-  pcl_neural_sdf::NeuralSdfOptions o;
-  o.hidden_layers = 2;
-  o.hidden_width = 32;
-  o.skip_layer = 1;
-  o.disc_width = 16;
-  o.knn_k = 10;
-  o.queries_per_point = 5;
-  o.uniform_queries = 500;
-  o.inner_lattice = 10;
-  o.outer_lattice = 8;
-  o.iterations = 20;
-  o.warmup_iterations = 5;
-  o.batch_size = 256;
-  o.resolution = 24;
+  pcl_neural_sdf::SdfOptions o = pcl_neural_sdf::SdfPresets::get ("funsr");
+  o.network.hidden_layers = 2;
+  o.network.hidden_width = 32;
+  o.network.skip_layer = 1;
+  o.discriminator.width = 16;
+  o.sampling.knn_k = 10;
+  o.sampling.queries_per_point = 5;
+  o.sampling.uniform_queries = 500;
+  o.sampling.inner_lattice = 10;
+  o.sampling.outer_lattice = 8;
+  o.schedule.iterations = 20;
+  o.schedule.warmup_iterations = 5;
+  o.schedule.batch_size = 256;
+  o.meshing.resolution = 24;
   o.threads = 1;
   return o;
 }

@@ -31,8 +31,8 @@ run (const CommandLine &args)
     pcl::console::setVerbosityLevel (pcl::console::L_DEBUG);
 
   std::string preset, save_model, load_model, json_path;
-  std::optional<NeuralSdfOptions> fallback;
-  const NeuralSdfOptions options = parseNeuralOptions (args, "auto", &preset, &fallback);
+  std::optional<SdfOptions> fallback;
+  const SdfOptions options = parseNeuralOptions (args, "auto", &preset, &fallback);
   int progress_every = 100;
   args.get ("-save_model", save_model);
   args.get ("-load_model", load_model);
@@ -75,7 +75,7 @@ run (const CommandLine &args)
     timer.start ("loading_field", "Loading field " + load_model);
     try
     {
-      nis.setField (NeuralSdfField::load (load_model, options.device));
+      nis.setField (SdfField::load (load_model, options.device));
     }
     catch (const std::exception &e)
     {
@@ -132,7 +132,8 @@ run (const CommandLine &args)
 int
 main (int argc, char **argv)
 {
-  const ToolHelp help{"Neural implicit surface reconstruction (pull loss + SCC + on-surface adversarial constraint).",
+  const ToolHelp help{"Implicit surface reconstruction of a point cloud by a learned SDF: on a CPU a grid field (pull loss + SCC),\n"
+                      "on CUDA the reference network (pull loss + SCC + on-surface adversarial constraint); -preset.",
                       {"input.{pcd,ply,xyz} output.{ply,stl,obj,vtk} [options]",
                        "-load_model field.nsdf output.{ply,stl,obj,vtk} [-resolution N] [-iso F]"},
                       "The mesh is written in the input cloud's frame and units. Ctrl-C stops training and still writes\n"

@@ -46,7 +46,7 @@ run (const CommandLine &args)
     throw ToolError ("option -method: use neural, neural_pull or iso, not '" + method + "'");
   std::string preset;
   options.method = method == "iso" ? SurfaceMethod::iso : SurfaceMethod::neural;
-  options.neural = parseNeuralOptions (args, method == "neural_pull" ? "neural_pull" : "auto", &preset, &options.neural_fallback);
+  options.learner = parseNeuralOptions (args, method == "neural_pull" ? "neural_pull" : "auto", &preset, &options.learner_fallback);
   options.input = parseMaskSequenceOptions (args);
   options.voxels = parseVoxelisationOptions (args);
 

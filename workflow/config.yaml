@@ -21,26 +21,26 @@ real: {}
 # Methods: "label=pcl_us_reconstruct flags" (anything it takes: a preset, -spc for boundary-only input, -grid). A list,
 # so a --configfile replaces it whole.
 methods:
-  - "fast=-preset fast"
+  - "small_network=-preset small_network"
   - "grid=-preset grid"
   - "iso=-method iso"
 learner_seeds: [2024, 1, 2, 3]
 
-# The ablation (the paper's Table III, on the fast schedule) and the on-surface constraint's formulations
+# The ablation (the paper's Table III, on the small_network schedule) and the on-surface constraint's formulations
 # (docs/method.md), run on the simulated datasets at ablation_noise_mm only (and on the real ones). A label
-# also in `methods` (fast = pull + SCC) is not run twice. Not here because they give the same meshes as a row above:
-# the reference discriminator (-disc_init reference; saturated, its gradient ~1e-22) with or without SCC is fast /
-# neural_pull bit for bit. Other axes as method lines, e.g. "fast_spc=-preset fast -spc" (boundary-only input),
-# "fast_g0.3=-preset fast -grid 0.3" (Table V's grid sizes), "funsr=-preset funsr" (the 15000-step reference: over
+# also in `methods` (small_network = pull + SCC) is not run twice. Not here because they give the same meshes as a row above:
+# the reference discriminator (-disc_init reference; saturated, its gradient ~1e-22) with or without SCC is small_network /
+# neural_pull bit for bit. Other axes as method lines, e.g. "small_network_spc=-preset small_network -spc" (boundary-only input),
+# "small_network_g0.3=-preset small_network -grid 0.3" (Table V's grid sizes), "funsr=-preset funsr" (the 15000-step reference: over
 # an hour a cell on 2 cores; run it with --profile workflow/profiles/slurm).
 ablation_noise_mm: [1.0]
 ablation_methods:
-  - "neural_pull=-preset fast -no_scc"
-  - "fast=-preset fast"
-  - "adl_projected=-preset fast -adl -disc_init default -adl_samples projected"
-  - "adl_boundary=-preset fast -adl -disc_init default -adl_samples boundary"
-  - "adl_hinge=-preset fast -adl -adl_samples boundary -adl_loss hinge"
-  - "adl_boundary_alone=-preset fast -no_scc -adl -disc_init default -adl_samples boundary"
+  - "neural_pull=-preset small_network -no_scc"
+  - "small_network=-preset small_network"
+  - "adl_projected=-preset small_network -adl -disc_init default -adl_samples projected"
+  - "adl_boundary=-preset small_network -adl -disc_init default -adl_samples boundary"
+  - "adl_hinge=-preset small_network -adl -adl_samples boundary -adl_loss hinge"
+  - "adl_boundary_alone=-preset small_network -no_scc -adl -disc_init default -adl_samples boundary"
 
 # Evaluation of each mesh against the truth (pcl_mesh_distance) and, with contour_overlap, the Dice of its resliced
 # contours against the masks (pcl_contour_overlap; sequences only).

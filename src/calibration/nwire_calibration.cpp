@@ -464,6 +464,74 @@ mm (double v)
   return s.str ();
 }
 
+/** One setting's held-out error: fitted on each fold's training frames, its errors on the fold's held-out ones
+  * (their 95 % trimmed mean over all folds, and per fold); a fit that fails is recorded as the failure. */
+NWireCandidate
+crossValidated (const NWireData &data, const FrameSet &set, const NWireModel &m,
+                const std::vector<std::vector<std::size_t>> &train, const std::vector<std::vector<std::size_t>> &held,
+                const NWireCalibrationOptions &o)
+{
+  NWireCandidate c;
+  c.model = m;
+  std::vector<double> errors;
+  try
+  {
+    for (int k = 0; k < o.folds; ++k)
+    {
+      if (train[k].size () < o.min_frames)
+        throw std::invalid_argument (std::to_string (train[k].size ()) + " training frames in a fold, at least " +
+                                     std::to_string (o.min_frames) + " are needed");
+      const auto fit = fitNWire (data, set, train[k], m, o);
+      const CalibrationErrors e = errorsOn (data, set, held[k], fit->parameters ().matrix (), fit->dt);
+      errors.insert (errors.end (), e.errors_mm.begin (), e.errors_mm.end ());
+      c.fold_cv_mm.push_back (e.trimmed_mean_mm);
+    }
+    c.cv_mm = trimmedMean (errors, 0.95);
+    c.cv_mean_mm = std::accumulate (errors.begin (), errors.end (), 0.0) / std::max<std::size_t> (1, errors.size ());
+  }
+  catch (const std::exception &e)
+  {
+    c.failure = e.what ();
+  }
+  return c;
+}
+
+/** The one-standard-error rule: a candidate is as good as the best unless it is worse by more than the standard
+  * error of the paired per-fold differences (or the tolerance); then the simplest such candidate — and never one
+  * worse than least squares by more than 1 %. Sets each candidate's standard_error_mm. */
+std::size_t
+oneStandardErrorChoice (std::vector<NWireCandidate> &candidates, std::size_t best, const NWireCalibrationOptions &o)
+{
+  double least_squares = std::numeric_limits<double>::infinity ();
+  for (const auto &c : candidates)
+    if (c.model.robust_scale_mm == 0 && std::isfinite (c.cv_mm))
+      least_squares = std::min (least_squares, c.cv_mm);
+  const NWireCandidate &b = candidates[best];
+  for (auto &c : candidates)
+  {
+    if (!std::isfinite (c.cv_mm))
+      continue;
+    double mean = 0, var = 0;
+    const std::size_t k = c.fold_cv_mm.size ();
+    for (std::size_t f = 0; f < k; ++f)
+      mean += (c.fold_cv_mm[f] - b.fold_cv_mm[f]) / k;
+    for (std::size_t f = 0; f < k; ++f)
+      var += std::pow (c.fold_cv_mm[f] - b.fold_cv_mm[f] - mean, 2) / std::max<std::size_t> (1, k - 1);
+    c.standard_error_mm = std::sqrt (var / k);
+  }
+  auto acceptable = [&] (const NWireCandidate &c) {
+    return std::isfinite (c.cv_mm) &&
+           c.cv_mm <= b.cv_mm + std::max (std::max (0.0, o.selection_tolerance) * b.cv_mm, c.standard_error_mm) &&
+           c.cv_mm <= 1.01 * least_squares;
+  };
+  std::size_t chosen = best;
+  for (std::size_t i = 0; i < candidates.size (); ++i)
+    if (acceptable (candidates[i]) && (!acceptable (candidates[chosen]) ||
+                                           simplicity (candidates[i].model) < simplicity (candidates[chosen].model)))
+      chosen = i;
+  return chosen;
+}
+
 NWireModelSelection
 selectModel (const NWireData &data, const FrameSet &set, const NWireCalibrationOptions &o)
 {
@@ -487,67 +555,14 @@ selectModel (const NWireData &data, const FrameSet &set, const NWireCalibrationO
     for (int k = 0; k < o.folds; ++k)
       (sel.frame_fold[i] == k ? held[k] : train[k]).push_back (i);
   for (const auto &m : models)
-  {
-    NWireCandidate c;
-    c.model = m;
-    std::vector<double> errors;
-    try
-    {
-      for (int k = 0; k < o.folds; ++k)
-      {
-        if (train[k].size () < o.min_frames)
-          throw std::invalid_argument (std::to_string (train[k].size ()) + " training frames in a fold, at least " +
-                                       std::to_string (o.min_frames) + " are needed");
-        const auto fit = fitNWire (data, set, train[k], m, o);
-        const CalibrationErrors e = errorsOn (data, set, held[k], fit->parameters ().matrix (), fit->dt);
-        errors.insert (errors.end (), e.errors_mm.begin (), e.errors_mm.end ());
-        c.fold_cv_mm.push_back (e.trimmed_mean_mm);
-      }
-      c.cv_mm = trimmedMean (errors, 0.95);
-      c.cv_mean_mm = std::accumulate (errors.begin (), errors.end (), 0.0) / std::max<std::size_t> (1, errors.size ());
-    }
-    catch (const std::exception &e)
-    {
-      c.failure = e.what ();
-    }
-    sel.candidates.push_back (c);
-  }
+    sel.candidates.push_back (crossValidated (data, set, m, train, held, o));
   std::size_t best = sel.candidates.size ();
   for (std::size_t i = 0; i < sel.candidates.size (); ++i)
     if (std::isfinite (sel.candidates[i].cv_mm) && (best == sel.candidates.size () || sel.candidates[i].cv_mm < sel.candidates[best].cv_mm))
       best = i;
   if (best == sel.candidates.size ())
     throw std::invalid_argument ("N-wire calibration: every cross-validation fit failed: " + sel.candidates[0].failure);
-  // The one-standard-error rule: a candidate is as good as the best unless it is worse by more than the standard
-  // error of the paired per-fold differences (or the tolerance); then the simplest such candidate — and never one
-  // worse than least squares by more than 1 %.
-  double least_squares = std::numeric_limits<double>::infinity ();
-  for (const auto &c : sel.candidates)
-    if (c.model.robust_scale_mm == 0 && std::isfinite (c.cv_mm))
-      least_squares = std::min (least_squares, c.cv_mm);
-  const NWireCandidate &b = sel.candidates[best];
-  for (auto &c : sel.candidates)
-  {
-    if (!std::isfinite (c.cv_mm))
-      continue;
-    double mean = 0, var = 0;
-    const std::size_t k = c.fold_cv_mm.size ();
-    for (std::size_t f = 0; f < k; ++f)
-      mean += (c.fold_cv_mm[f] - b.fold_cv_mm[f]) / k;
-    for (std::size_t f = 0; f < k; ++f)
-      var += std::pow (c.fold_cv_mm[f] - b.fold_cv_mm[f] - mean, 2) / std::max<std::size_t> (1, k - 1);
-    c.standard_error_mm = std::sqrt (var / k);
-  }
-  auto acceptable = [&] (const NWireCandidate &c) {
-    return std::isfinite (c.cv_mm) &&
-           c.cv_mm <= b.cv_mm + std::max (std::max (0.0, o.selection_tolerance) * b.cv_mm, c.standard_error_mm) &&
-           c.cv_mm <= 1.01 * least_squares;
-  };
-  sel.chosen = best;
-  for (std::size_t i = 0; i < sel.candidates.size (); ++i)
-    if (acceptable (sel.candidates[i]) && (!acceptable (sel.candidates[sel.chosen]) ||
-                                           simplicity (sel.candidates[i].model) < simplicity (sel.candidates[sel.chosen].model)))
-      sel.chosen = i;
+  sel.chosen = oneStandardErrorChoice (sel.candidates, best, o);
   const NWireCandidate &ch = sel.candidates[sel.chosen], &bc = sel.candidates[best];
   std::ostringstream r;
   r << o.folds << "-fold cross-validation (contiguous in time) over " << set.size () << " calibration frames";

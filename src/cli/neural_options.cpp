@@ -12,73 +12,138 @@ namespace cli
 {
 namespace
 {
-/** Every learner and mesher setting: flag, member, help, range, JSON key. Preset-dependent settings are
-  * left unset in the Slicer description (P): Slicer then passes nothing and the preset decides. */
-const OptionTable<NeuralSdfOptions> &
+/** Every learner and mesher setting, one table per concern (SdfOptions's parts): flag, member, help, range, JSON key.
+  * Preset-dependent settings are left unset in the Slicer description (P): Slicer then passes nothing and the preset
+  * decides. */
+constexpr bool P = true;
+
+OptionTable<GridOptions>
+gridTable ()
+{
+  using O = GridOptions;
+  OptionTable<O> t;
+  t.number ("-grid_cell", &O::cell, "grid field: node spacing, in point spacings", 0.25, 100, "grid_cell", P)
+      .number ("-lambda_smooth", &O::lambda_smooth, "grid field: weight of the smoothness term (cell * Laplacian)^2", 0, 1e6, "lambda_smooth", P)
+      .number ("-grid_blur", &O::init_blur, "grid field: Gaussian blur of the warm start, cells (0 = off)", 0, 10, "grid_init_blur", P)
+      .flag ("-grid_blur_occupancy", &O::blur_occupancy, true, "grid field: blur the warm start's occupancy, not its signed distance (thin parts thin less, convex ones shrink more)", "grid_blur_occupancy")
+      .number ("-grid_sweep_blur", &O::sweep_blur, "grid field: the warm start's blur along a sequence's sweep (its frames' common normal), times -grid_blur (1 = the same as across)", 1, 10, "grid_sweep_blur", P)
+      .number ("-grid_close", &O::close, "grid field: closing radius of the warm start's occupancy, point spacings (0 = off)", 0, 50, "grid_close", P)
+      .number ("-grid_close_min", &O::close_min, "grid field: a smaller closing, used when its warm start has the same pieces and genus as -grid_close's (negative = off)", -1, 50, "grid_close_min", P)
+      .number ("-grid_blur_min", &O::blur_min, "grid field: a smaller warm-start blur, cells, used when at it both closings agree on pieces and genus that differ from the chosen start's (a thin arch the larger blur cut; negative = off)", -1, 10, "grid_blur_min", P)
+      .choice ("-cloud_kind", &O::cloud_kind, "grid field: the cloud is auto (decided from the data) | volumetric (points filling a solid: voxels) | surface (points on a closed surface: a scan)",
+               {{"auto", CloudKind::Automatic}, {"volumetric", CloudKind::Volumetric}, {"surface", CloudKind::Surface}}, "cloud_kind", P)
+      .number ("-grid_band", &O::target_band, "grid field: boundary points within this many cells of the warm start's surface are targets (0 = all)", 0, 1e6, "grid_target_band", P);
+  return t;
+}
+
+OptionTable<NetworkOptions>
+networkTable ()
+{
+  using O = NetworkOptions;
+  OptionTable<O> t;
+  t.number<int> ("-hidden_layers", &O::hidden_layers, "SDF network hidden layers", 1, 64, "hidden_layers", P,
+                 [] (O &o, int n) { o.setHiddenLayers (n); })
+      .number ("-hidden_width", &O::hidden_width, "SDF network width", 1, 4096, "hidden_width", P)
+      .number ("-skip_layer", &O::skip_layer, "layer taking the input again (negative: none; middle if -hidden_layers is below it)", -1, 64, "skip_layer", P)
+      .number ("-warm_start", &O::warm_start_steps, "network: steps fitting it to the occupancy's signed distance before the pull loss (0 = off)", 0, 1e9, "warm_start_steps", P)
+      .number ("-warm_start_blur", &O::warm_start_blur, "network: Gaussian blur of that signed distance, cells", 0, 10, "warm_start_blur", P);
+  return t;
+}
+
+OptionTable<DiscriminatorOptions>
+discriminatorTable ()
+{
+  using O = DiscriminatorOptions;
+  OptionTable<O> t;
+  t.number ("-disc_width", &O::width, "discriminator width", 1, 4096, "disc_width", P)
+      .number ("-disc_layers", &O::hidden_layers, "discriminator hidden layers", 0, 64, "disc_hidden_layers", P)
+      .choice ("-disc_init", &O::init, "reference (the reference code's; saturated, see docs/method.md) | default (LibTorch's)",
+               {{"reference", DiscriminatorInit::Reference}, {"default", DiscriminatorInit::Default}}, "disc_init", P)
+      .number ("-disc_lr", &O::learning_rate, "discriminator learning rate", 0, 1, "disc_learning_rate", P);
+  return t;
+}
+
+OptionTable<LossOptions>
+lossTable ()
+{
+  using O = LossOptions;
+  OptionTable<O> t;
+  t.number ("-lambda_scc", &O::lambda_scc, "weight of the sign consistency constraint", 0, 1000, "lambda_scc", P)
+      .number ("-lambda_scc_spacing", &O::lambda_scc_spacing, "SCC's weight in point spacings, replacing -lambda_scc (0 = off): the same outward push on any object size (docs/method.md)", 0, 1000, "lambda_scc_spacing", P)
+      .number ("-lambda_adv", &O::lambda_adv, "weight of the adversarial on-surface constraint", 0, 1000, "lambda_adv", P)
+      .flag ("-no_scc", &O::use_scc, false, "disable the sign consistency constraint", "use_scc")
+      .flag ("-no_adl", &O::use_adl, false, "disable the adversarial on-surface constraint", "use_adl")
+      .flag ("-adl", &O::use_adl, true, "enable the adversarial on-surface constraint")
+      .choice ("-adl_samples", &O::adversarial_samples, "queries (reference: s at every query) | projected (s at the pulled queries) | boundary (s at the cloud's boundary points)",
+               {{"queries", AdversarialSamples::Queries}, {"projected", AdversarialSamples::Projected},
+                {"boundary", AdversarialSamples::Boundary}}, "adl_samples", P)
+      .choice ("-adl_loss", &O::adversarial_loss, "lsgan (reference: sigmoid discriminator, least squares) | hinge (spectrally normalised critic, hinge loss)",
+               {{"lsgan", AdversarialLoss::LeastSquares}, {"hinge", AdversarialLoss::Hinge}}, "adl_loss", P)
+      .flag ("-squared_pull", &O::squared_pull, true, "squared pull loss (paper Eq. 4) instead of the distance", "squared_pull")
+      .reported ("half_adversarial", &O::half_adversarial);
+  return t;
+}
+
+OptionTable<SamplingOptions>
+samplingTable ()
+{
+  using O = SamplingOptions;
+  OptionTable<O> t;
+  t.flag ("-boundary_only", &O::boundary_only, true, "network: train on the cloud's boundary points only (a solid's outer layer), not its interior", "boundary_only")
+      .number ("-knn", &O::knn_k, "sigma = distance to the k-th neighbour", 1, 10000, "knn_k", P)
+      .number ("-sigma_scale", &O::sigma_scale, "queries ~ p + sigma_scale*sigma*N(0,I)", 0, 100, "sigma_scale", P)
+      .number ("-queries_per_point", &O::queries_per_point, "queries drawn around each point", 1, 10000, "queries_per_point", P)
+      .number ("-uniform_queries", &O::uniform_queries, "queries drawn from the uniform lattices", 0, 1e8, "uniform_queries", P)
+      .number ("-downsample_limit", &O::downsample_limit, "clouds larger than this are downsampled", 1, 1e9, "downsample_limit", P)
+      .choice ("-downsample", &O::downsample_method, "fps (farthest point, 5000+15000) | random",
+               {{"fps", DownsampleMethod::FarthestPoint}, {"random", DownsampleMethod::Random}}, "downsample", P);
+  return t;
+}
+
+OptionTable<ScheduleOptions>
+scheduleTable ()
+{
+  using O = ScheduleOptions;
+  OptionTable<O> t;
+  t.number ("-iterations", &O::iterations, "training iterations", 1, 1e9, "iterations", P)
+      .number ("-batch", &O::batch_size, "queries per iteration", 1, 1e7, "batch_size", P)
+      .number ("-lr", &O::learning_rate, "SDF learning rate (warm-up, then cosine to 0)", 1e-9, 1, "learning_rate", P)
+      .number ("-warmup", &O::warmup_iterations, "warm-up iterations", 0, 1e9, "warmup_iterations", P)
+      .number ("-plateau", &O::plateau_window, "convergence detection window, steps (0 = off; then a final decay over one window)", 0, 1e9, "plateau_window", P)
+      .number ("-plateau_tol", &O::plateau_tolerance, "relative pull-loss improvement per window below which training ends", 0, 1, "plateau_tolerance", P);
+  return t;
+}
+
+OptionTable<MeshingOptions>
+meshingTable ()
+{
+  using O = MeshingOptions;
+  OptionTable<O> t;
+  t.number ("-resolution", &O::resolution, "marching-cubes cells along the padded box's largest side", 8, 2048, "resolution", P)
+      .number ("-padding", &O::padding, "box padding per side, fraction of the largest extent", 0, 1, "padding", P)
+      .number ("-iso", &O::iso_level, "iso-level of the surface, input units (mm)", -1e6, 1e6, "iso_level", P)
+      .number ("-band", &O::band_factor, "coarse-to-fine band, in cell diagonals", 0.01, 100, "band_factor", P)
+      .flag ("-keep_cavities", &O::fill_cavities, false, "mesh the field's cavities too (inner shells where f > iso does not reach the box border)", "fill_cavities")
+      .flag ("-fill_cavities", &O::fill_cavities, true, "turn the field's cavities inside before meshing (the grid's and small_network's setting)")
+      .number ("-min_piece", &O::min_piece_volume, "remove mesh pieces enclosing less than this many cubes of the point spacing (0 = keep all)", 0, 1e9, "min_piece_volume", P);
+  return t;
+}
+
+const OptionTable<SdfOptions> &
 neuralTable ()
 {
-  using O = NeuralSdfOptions;
-  const bool P = true;
-  static const OptionTable<O> t = [P] {
+  using O = SdfOptions;
+  static const OptionTable<O> t = [] {
     OptionTable<O> t;
-    t.number ("-iterations", &O::iterations, "training iterations", 1, 1e9, "iterations", P)
-        .number ("-batch", &O::batch_size, "queries per iteration", 1, 1e7, "batch_size", P)
-        .number ("-lr", &O::learning_rate, "SDF learning rate (warm-up, then cosine to 0)", 1e-9, 1, "learning_rate", P)
-        .number ("-warmup", &O::warmup_iterations, "warm-up iterations", 0, 1e9, "warmup_iterations", P)
-        .number ("-disc_lr", &O::disc_learning_rate, "discriminator learning rate", 0, 1, "disc_learning_rate", P)
-        .choice ("-field", &O::field, "mlp (a network, the paper) | grid (SDF values on a grid, seconds on a CPU; docs/method.md)",
-                 {{"mlp", FieldType::Mlp}, {"grid", FieldType::Grid}}, "field", P)
-        .number ("-warm_start", &O::warm_start_steps, "network: steps fitting it to the occupancy's signed distance before the pull loss (0 = off)", 0, 1e9, "warm_start_steps", P)
-        .number ("-warm_start_blur", &O::warm_start_blur, "network: Gaussian blur of that signed distance, cells", 0, 10, "warm_start_blur", P)
-        .number ("-grid_cell", &O::grid_cell, "grid field: node spacing, in point spacings", 0.25, 100, "grid_cell", P)
-        .number ("-lambda_smooth", &O::lambda_smooth, "grid field: weight of the smoothness term (cell * Laplacian)^2", 0, 1e6, "lambda_smooth", P)
-        .number ("-grid_blur", &O::grid_init_blur, "grid field: Gaussian blur of the warm start, cells (0 = off)", 0, 10, "grid_init_blur", P)
-        .flag ("-grid_blur_occupancy", &O::grid_blur_occupancy, true, "grid field: blur the warm start's occupancy, not its signed distance (thin parts thin less, convex ones shrink more)", "grid_blur_occupancy")
-        .number ("-grid_sweep_blur", &O::grid_sweep_blur, "grid field: the warm start's blur along a sequence's sweep (its frames' common normal), times -grid_blur (1 = the same as across)", 1, 10, "grid_sweep_blur", P)
-        .number ("-grid_close", &O::grid_close, "grid field: closing radius of the warm start's occupancy, point spacings (0 = off)", 0, 50, "grid_close", P)
-        .number ("-grid_close_min", &O::grid_close_min, "grid field: a smaller closing, used when its warm start has the same pieces and genus as -grid_close's (negative = off)", -1, 50, "grid_close_min", P)
-        .number ("-grid_blur_min", &O::grid_blur_min, "grid field: a smaller warm-start blur, cells, used when at it both closings agree on pieces and genus that differ from the chosen start's (a thin arch the larger blur cut; negative = off)", -1, 10, "grid_blur_min", P)
-        .choice ("-cloud_kind", &O::cloud_kind, "grid field: the cloud is auto (decided from the data) | volumetric (points filling a solid: voxels) | surface (points on a closed surface: a scan)",
-                 {{"auto", CloudKind::Automatic}, {"volumetric", CloudKind::Volumetric}, {"surface", CloudKind::Surface}}, "cloud_kind", P)
-        .number ("-grid_band", &O::grid_target_band, "grid field: boundary points within this many cells of the warm start's surface are targets (0 = all)", 0, 1e6, "grid_target_band", P)
-        .number<int> ("-hidden_layers", &O::hidden_layers, "SDF network hidden layers", 1, 64, "hidden_layers", P,
-                      [] (O &o, int n) { o.setHiddenLayers (n); })
-        .number ("-hidden_width", &O::hidden_width, "SDF network width", 1, 4096, "hidden_width", P)
-        .number ("-skip_layer", &O::skip_layer, "layer taking the input again (negative: none; middle if -hidden_layers is below it)", -1, 64, "skip_layer", P)
-        .number ("-disc_width", &O::disc_width, "discriminator width", 1, 4096, "disc_width", P)
-        .number ("-disc_layers", &O::disc_hidden_layers, "discriminator hidden layers", 0, 64, "disc_hidden_layers", P)
-        .choice ("-disc_init", &O::disc_init, "reference (the reference code's; saturated, see docs/method.md) | default (LibTorch's)",
-                 {{"reference", DiscriminatorInit::Reference}, {"default", DiscriminatorInit::Default}}, "disc_init", P)
-        .choice ("-adl_samples", &O::adversarial_samples, "queries (reference: s at every query) | projected (s at the pulled queries) | boundary (s at the cloud's boundary points)",
-                 {{"queries", AdversarialSamples::Queries}, {"projected", AdversarialSamples::Projected},
-                  {"boundary", AdversarialSamples::Boundary}}, "adl_samples", P)
-        .choice ("-adl_loss", &O::adversarial_loss, "lsgan (reference: sigmoid discriminator, least squares) | hinge (spectrally normalised critic, hinge loss)",
-                 {{"lsgan", AdversarialLoss::LeastSquares}, {"hinge", AdversarialLoss::Hinge}}, "adl_loss", P)
-        .number ("-plateau", &O::plateau_window, "convergence detection window, steps (0 = off; then a final decay over one window)", 0, 1e9, "plateau_window", P)
-        .number ("-plateau_tol", &O::plateau_tolerance, "relative pull-loss improvement per window below which training ends", 0, 1, "plateau_tolerance", P)
-        .flag ("-boundary_only", &O::boundary_only, true, "network: train on the cloud's boundary points only (a solid's outer layer), not its interior", "boundary_only")
-        .number ("-knn", &O::knn_k, "sigma = distance to the k-th neighbour", 1, 10000, "knn_k", P)
-        .number ("-sigma_scale", &O::sigma_scale, "queries ~ p + sigma_scale*sigma*N(0,I)", 0, 100, "sigma_scale", P)
-        .number ("-queries_per_point", &O::queries_per_point, "queries drawn around each point", 1, 10000, "queries_per_point", P)
-        .number ("-uniform_queries", &O::uniform_queries, "queries drawn from the uniform lattices", 0, 1e8, "uniform_queries", P)
-        .number ("-downsample_limit", &O::downsample_limit, "clouds larger than this are downsampled", 1, 1e9, "downsample_limit", P)
-        .choice ("-downsample", &O::downsample_method, "fps (farthest point, 5000+15000) | random",
-                 {{"fps", DownsampleMethod::FarthestPoint}, {"random", DownsampleMethod::Random}}, "downsample", P)
-        .number ("-lambda_scc", &O::lambda_scc, "weight of the sign consistency constraint", 0, 1000, "lambda_scc", P)
-        .number ("-lambda_scc_spacing", &O::lambda_scc_spacing, "SCC's weight in point spacings, replacing -lambda_scc (0 = off): the same outward push on any object size (docs/method.md)", 0, 1000, "lambda_scc_spacing", P)
-        .number ("-lambda_adv", &O::lambda_adv, "weight of the adversarial on-surface constraint", 0, 1000, "lambda_adv", P)
-        .flag ("-no_scc", &O::use_scc, false, "disable the sign consistency constraint", "use_scc")
-        .flag ("-no_adl", &O::use_adl, false, "disable the adversarial on-surface constraint", "use_adl")
-        .flag ("-adl", &O::use_adl, true, "enable the adversarial on-surface constraint")
-        .flag ("-squared_pull", &O::squared_pull, true, "squared pull loss (paper Eq. 4) instead of the distance", "squared_pull")
-        .reported ("half_adversarial", &O::half_adversarial)
-        .number ("-resolution", &O::resolution, "marching-cubes cells along the padded box's largest side", 8, 2048, "resolution", P)
-        .number ("-padding", &O::padding, "box padding per side, fraction of the largest extent", 0, 1, "padding", P)
-        .number ("-iso", &O::iso_level, "iso-level of the surface, input units (mm)", -1e6, 1e6, "iso_level", P)
-        .number ("-band", &O::band_factor, "coarse-to-fine band, in cell diagonals", 0.01, 100, "band_factor", P)
-        .flag ("-keep_cavities", &O::fill_cavities, false, "mesh the field's cavities too (inner shells where f > iso does not reach the box border)", "fill_cavities")
-        .flag ("-fill_cavities", &O::fill_cavities, true, "turn the field's cavities inside before meshing (the fast and grid presets' setting)")
-        .number ("-min_piece", &O::min_piece_volume, "remove mesh pieces enclosing less than this many cubes of the point spacing (0 = keep all)", 0, 1e9, "min_piece_volume", P)
+    t.choice ("-field", &O::field, "mlp (a network, the paper) | grid (SDF values on a grid, seconds on a CPU; docs/method.md)",
+              {{"mlp", FieldType::Mlp}, {"grid", FieldType::Grid}}, "field", P)
+        .nested (&O::schedule, scheduleTable ())
+        .nested (&O::grid, gridTable ())
+        .nested (&O::network, networkTable ())
+        .nested (&O::discriminator, discriminatorTable ())
+        .nested (&O::losses, lossTable ())
+        .nested (&O::sampling, samplingTable ())
+        .nested (&O::meshing, meshingTable ())
         .number ("-seed", &O::seed, "random seed (same seed => same mesh on CPU)", 0, 9e15, "seed")
         .text ("-device", &O::device, "cpu | cuda | cuda:N", "device")
         .number ("-threads", &O::threads, "threads (0 = all cores)", 0, 1024, "threads");
@@ -86,7 +151,8 @@ neuralTable ()
   }();
   return t;
 }
-/** Options only a network uses: given with -preset auto on a CPU they ask for one (preset fast), not the grid. */
+/** Options only a network uses: given with -preset auto on a CPU they ask for one (auto's fallback, SdfPresets), not
+  * the grid. */
 const std::vector<std::string> &
 networkOnlyFlags ()
 {
@@ -101,13 +167,18 @@ networkOnlyFlags ()
 std::vector<OptionDoc>
 neuralOptionDocs ()
 {
-  // The defaults shown are those a plain run gets on a CPU (auto = grid; the network's options: fast's).
-  std::vector<OptionDoc> d{choiceOption ("-preset", "auto", "auto (grid on cpu: fast instead where the cloud encloses no volume, or a network option below is given; funsr on cuda) | grid | fast | funsr | paper | neural_pull | scc_only | adl_only; applied first, flags below override; [defaults] below are grid's, the network options' fast's",
-                                         {"auto", "fast", "grid", "funsr", "paper", "neural_pull", "scc_only", "adl_only"})};
-  // The network's options show fast's values: under auto they select it.
-  const auto net = neuralTable ().docs (NeuralSdfOptions::preset ("fast"));
+  // The defaults shown are those a plain run gets on a CPU: auto's (the grid), and for a network's options those of
+  // auto's fallback, which they select.
+  const std::string net_preset = SdfPresets::fallback ("auto");
+  std::string help = "applied first, flags below override; [defaults] below are auto's on a CPU (grid), a network's "
+                     "options " + net_preset + "'s:";
+  for (const auto &e : SdfPresets::entries ())
+    help += " " + e.name + " = " + e.summary + ";";
+  help.pop_back ();
+  std::vector<OptionDoc> d{choiceOption ("-preset", "auto", help, SdfPresets::names ())};
+  const auto net = neuralTable ().docs (SdfPresets::get (net_preset));
   const auto &only = networkOnlyFlags ();
-  for (auto &o : neuralTable ().docs (NeuralSdfOptions::preset ("auto")))
+  for (auto &o : neuralTable ().docs (SdfPresets::get ("auto")))
   {
     if (std::find (only.begin (), only.end (), o.name) != only.end ())
       for (const auto &n : net)
@@ -119,13 +190,13 @@ neuralOptionDocs ()
 }
 
 /** A preset, then every flag of the table over it; checked. */
-static NeuralSdfOptions
+static SdfOptions
 presetWithFlags (const CommandLine &args, const std::string &preset)
 {
-  NeuralSdfOptions o;
+  SdfOptions o;
   try
   {
-    o = NeuralSdfOptions::preset (preset);
+    o = SdfPresets::get (preset);
   }
   catch (const std::invalid_argument &e)
   {
@@ -149,19 +220,19 @@ presetWithFlags (const CommandLine &args, const std::string &preset)
   return o;
 }
 
-NeuralSdfOptions
+SdfOptions
 parseNeuralOptions (const CommandLine &args, const std::string &default_preset, std::string *resolved_preset,
-                    std::optional<NeuralSdfOptions> *fallback)
+                    std::optional<SdfOptions> *fallback)
 {
-  std::string preset = default_preset, device = NeuralSdfOptions ().device;
+  std::string preset = default_preset, device = SdfOptions ().device;
   args.get ("-preset", preset);
   args.get ("-device", device);
   if (fallback)
     fallback->reset ();
   if (preset == "auto")
   {
-    preset = NeuralSdfOptions::defaultPreset (device);
-    const std::string net = NeuralSdfOptions::fallbackPreset (device);
+    preset = SdfPresets::resolve ("auto", device);
+    const std::string net = SdfPresets::fallback ("auto", device);
     if (!net.empty ())
     {
       std::string field;
@@ -181,7 +252,7 @@ parseNeuralOptions (const CommandLine &args, const std::string &default_preset, 
 }
 
 Json
-settingsJson (const NeuralSdfOptions &o, const std::string &preset)
+settingsJson (const SdfOptions &o, const std::string &preset)
 {
   Json j;
   j.set ("preset", preset);
@@ -192,8 +263,8 @@ settingsJson (const NeuralSdfOptions &o, const std::string &preset)
 Json
 usedSettingsJson (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, const std::string &preset)
 {
-  const NeuralSdfOptions &used = nis.getOptionsUsed ();
-  return settingsJson (used, nis.getFallbackReason ().empty () ? preset : NeuralSdfOptions::fallbackPreset (used.device));
+  const SdfOptions &used = nis.getOptionsUsed ();
+  return settingsJson (used, nis.getFallbackReason ().empty () ? preset : SdfPresets::fallback ("auto", used.device));
 }
 
 ProgressCallback
@@ -247,14 +318,14 @@ reportReconstruction (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, cons
       std::fprintf (stderr, "  grid closing: %g point spacings, blur %g cells (%s)\n", tr.grid_close_used, tr.grid_blur_used,
                     tr.grid_close_choice.c_str ());
     const auto &o = nis.getOptions ();
-    if (sweep_blur_given && o.field == pcl_neural_sdf::FieldType::Grid && o.grid_sweep_blur > 1 &&
-        o.sweep_direction == std::array<double, 3>{{0, 0, 0}})
+    if (sweep_blur_given && o.field == pcl_neural_sdf::FieldType::Grid && o.grid.sweep_blur > 1 &&
+        o.grid.sweep_direction == std::array<double, 3>{{0, 0, 0}})
       std::fprintf (stderr, "  warning: -grid_sweep_blur did nothing: the input has no sweep direction (a point cloud, "
                             "or a sequence whose frames are not near parallel)\n");
   }
   if (!nis.getFallbackReason ().empty ())
     std::fprintf (stderr, "  note: preset auto trained %s instead of the grid field: %s\n",
-                  NeuralSdfOptions::fallbackPreset (nis.getOptionsUsed ().device).c_str (), nis.getFallbackReason ().c_str ());
+                  SdfPresets::fallback ("auto", nis.getOptionsUsed ().device).c_str (), nis.getFallbackReason ().c_str ());
   std::string extra;
   if (mr.cavities_filled)
     extra += ", " + std::to_string (mr.cavities_filled) + (mr.cavities_filled == 1 ? " cavity" : " cavities") + " filled";

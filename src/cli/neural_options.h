@@ -3,8 +3,8 @@
 
 #include "cli/tool_common.h"
 
-#include <pcl_neural_sdf/sdf/neural_sdf_options.h>
-#include <pcl_neural_sdf/sdf/neural_sdf_trainer.h>
+#include <pcl_neural_sdf/sdf/sdf_options.h>
+#include <pcl_neural_sdf/sdf/sdf_trainer.h>
 #include <pcl_neural_sdf/evaluation/mesh_topology.h>
 #include <pcl_neural_sdf/surface/neural_implicit_surface.h>
 
@@ -19,13 +19,13 @@ namespace cli
 /** The learner's and mesher's options with their defaults. */
 std::vector<OptionDoc> neuralOptionDocs ();
 /** The preset named by -preset (default `default_preset`; "auto" resolved for -device, the name written to
-  * `resolved_preset`), then every flag of neuralOptionDocs(). On a CPU "auto" is the grid — or fast when a network's
+  * `resolved_preset`), then every flag of neuralOptionDocs(). On a CPU "auto" is the grid — or small_network when a network's
   * option (-hidden_layers, -adl, -boundary_only, ... or -field mlp) is given; with the grid, `fallback` gets the same
-  * flags on fast, for a cloud that encloses no volume (NeuralImplicitSurface::setFallbackOptions). */
-NeuralSdfOptions parseNeuralOptions (const CommandLine &args, const std::string &default_preset = "auto",
+  * flags on small_network, for a cloud that encloses no volume (NeuralImplicitSurface::setFallbackOptions). */
+SdfOptions parseNeuralOptions (const CommandLine &args, const std::string &default_preset = "auto",
                                      std::string *resolved_preset = nullptr,
-                                     std::optional<NeuralSdfOptions> *fallback = nullptr);
-Json settingsJson (const NeuralSdfOptions &o, const std::string &preset);
+                                     std::optional<SdfOptions> *fallback = nullptr);
+Json settingsJson (const SdfOptions &o, const std::string &preset);
 /** settingsJson of what the last reconstruction used: `preset` (as parsed), or the fallback's when it ran. */
 Json usedSettingsJson (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, const std::string &preset);
 /** A progress line (iteration, losses, lr, ETA) on stderr; returns false once Ctrl-C was pressed. */

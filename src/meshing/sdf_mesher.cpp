@@ -86,6 +86,102 @@ fillCavities (const Grid &g, float iso, std::vector<float> &values, std::size_t 
     }
   return pockets;
 }
+/** The sampling grid over the box: cells of the largest extent / resolution, node counts rounded up to multiples of
+  * the coarsest stride s0 (plus one), centred on the box. */
+Grid
+meshingGrid (const Eigen::Vector3d &box_min, const Eigen::Vector3d &extent, int resolution, std::int64_t s0)
+{
+  Grid g;
+  g.h = extent.maxCoeff () / resolution;
+  for (int a = 0; a < 3; ++a)
+  {
+    const std::int64_t cells = std::max<std::int64_t> (1, std::int64_t (std::ceil (extent[a] / g.h - 1e-9)));
+    g.n[a] = ((cells + s0 - 1) / s0) * s0 + 1;
+    // Centre the (slightly larger) grid on the box.
+    g.origin[a] = box_min[a] - 0.5 * ((g.n[a] - 1) * g.h - extent[a]);
+  }
+  return g;
+}
+
+/** Marks the half-stride nodes of every stride-s cell that may hold the surface: a sign change at its corners, or a
+  * corner within `band` of the iso-level. */
+void
+markCellsNearSurface (const Grid &g, const std::vector<float> &values, std::int64_t s, float iso, float band,
+                      std::vector<std::uint8_t> &refine)
+{
+  const std::int64_t hs = s / 2;
+  refine.assign (g.size (), 0);
+  for (std::int64_t k = 0; k + s < g.n[2]; k += s)
+    for (std::int64_t j = 0; j + s < g.n[1]; j += s)
+      for (std::int64_t i = 0; i + s < g.n[0]; i += s)
+      {
+        bool pos = false, neg = false, near = false;
+        for (int c = 0; c < 8; ++c)
+        {
+          const float v = values[g.index (i + (c & 1) * s, j + ((c >> 1) & 1) * s, k + ((c >> 2) & 1) * s)] - iso;
+          pos |= v > 0;
+          neg |= v <= 0;
+          near |= std::fabs (v) < band;
+        }
+        if (!(near || (pos && neg)))
+          continue;
+        for (std::int64_t dk = 0; dk <= s; dk += hs)
+          for (std::int64_t dj = 0; dj <= s; dj += hs)
+            for (std::int64_t di = 0; di <= s; di += hs)
+              refine[g.index (i + di, j + dj, k + dk)] = 1;
+      }
+}
+
+/** The half-stride nodes new at stride s: the marked ones go to `nodes` (to be evaluated), the others are
+  * interpolated from their stride-s cell (trilinear, weights 0, ½, 1). */
+void
+interpolateUnmarked (const Grid &g, std::int64_t s, const std::vector<std::uint8_t> &refine, std::vector<float> &values,
+                     std::vector<std::int64_t> &nodes)
+{
+  const std::int64_t hs = s / 2;
+  nodes.clear ();
+  for (std::int64_t k = 0; k < g.n[2]; k += hs)
+    for (std::int64_t j = 0; j < g.n[1]; j += hs)
+      for (std::int64_t i = 0; i < g.n[0]; i += hs)
+      {
+        if (i % s == 0 && j % s == 0 && k % s == 0)
+          continue;
+        const std::int64_t id = g.index (i, j, k);
+        if (refine[id])
+        {
+          nodes.push_back (id);
+          continue;
+        }
+        const std::int64_t i0 = i - i % s, j0 = j - j % s, k0 = k - k % s;
+        const std::int64_t i1 = (i % s) ? i0 + s : i0, j1 = (j % s) ? j0 + s : j0, k1 = (k % s) ? k0 + s : k0;
+        values[id] = 0.125f * (values[g.index (i0, j0, k0)] + values[g.index (i1, j0, k0)] +
+                               values[g.index (i0, j1, k0)] + values[g.index (i1, j1, k0)] +
+                               values[g.index (i0, j0, k1)] + values[g.index (i1, j0, k1)] +
+                               values[g.index (i0, j1, k1)] + values[g.index (i1, j1, k1)]);
+      }
+}
+
+/** Values exactly at the iso-level make marching cubes emit coincident vertices and pinched (non-manifold)
+  * triangles: they are nudged outward. With `close_at_boundary` the border is outside, so every surface closes. */
+void
+prepareForMarchingCubes (const Grid &g, float iso, bool close_at_boundary, std::vector<float> &values)
+{
+  const float nudge = std::max (1e-7f, std::fabs (iso) * 1e-6f);
+  for (auto &v : values)
+    if (v == iso)
+      v = iso + nudge;
+  if (!close_at_boundary)
+    return;
+  const float outside = iso + static_cast<float> (0.5 * g.h);
+  for (std::int64_t k = 0; k < g.n[2]; ++k)
+    for (std::int64_t j = 0; j < g.n[1]; ++j)
+      for (std::int64_t i = 0; i < g.n[0]; ++i)
+        if (i == 0 || j == 0 || k == 0 || i == g.n[0] - 1 || j == g.n[1] - 1 || k == g.n[2] - 1)
+        {
+          float &v = values[g.index (i, j, k)];
+          v = std::max (v, outside);
+        }
+}
 } // namespace
 
 void
@@ -105,15 +201,7 @@ SdfMesher::extract (const BatchEvaluator &field, const Eigen::Vector3d &box_min,
     ++levels;
   const std::int64_t s0 = std::int64_t (1) << levels;
 
-  Grid g;
-  g.h = extent.maxCoeff () / resolution_;
-  for (int a = 0; a < 3; ++a)
-  {
-    const std::int64_t cells = std::max<std::int64_t> (1, std::int64_t (std::ceil (extent[a] / g.h - 1e-9)));
-    g.n[a] = ((cells + s0 - 1) / s0) * s0 + 1;
-    // Centre the (slightly larger) grid on the box.
-    g.origin[a] = box_min[a] - 0.5 * ((g.n[a] - 1) * g.h - extent[a]);
-  }
+  const Grid g = meshingGrid (box_min, extent, resolution_, s0);
   for (int a = 0; a < 3; ++a)
     rep.dims[a] = static_cast<int> (g.n[a]);
   rep.voxel_size = g.h;
@@ -133,74 +221,16 @@ SdfMesher::extract (const BatchEvaluator &field, const Eigen::Vector3d &box_min,
   std::vector<std::uint8_t> refine;
   for (std::int64_t s = s0; s >= 2; s /= 2)
   {
-    const std::int64_t hs = s / 2;
     const float band = static_cast<float> (band_factor_ * std::sqrt (3.0) * s * g.h);
-    refine.assign (g.size (), 0);
-    // Mark the half-stride nodes of every cell that may hold the surface.
-    for (std::int64_t k = 0; k + s < g.n[2]; k += s)
-      for (std::int64_t j = 0; j + s < g.n[1]; j += s)
-        for (std::int64_t i = 0; i + s < g.n[0]; i += s)
-        {
-          bool pos = false, neg = false, near = false;
-          for (int c = 0; c < 8; ++c)
-          {
-            const float v = values[g.index (i + (c & 1) * s, j + ((c >> 1) & 1) * s, k + ((c >> 2) & 1) * s)] - iso;
-            pos |= v > 0;
-            neg |= v <= 0;
-            near |= std::fabs (v) < band;
-          }
-          if (!(near || (pos && neg)))
-            continue;
-          for (std::int64_t dk = 0; dk <= s; dk += hs)
-            for (std::int64_t dj = 0; dj <= s; dj += hs)
-              for (std::int64_t di = 0; di <= s; di += hs)
-                refine[g.index (i + di, j + dj, k + dk)] = 1;
-        }
-    // New nodes: evaluate where marked, interpolate (trilinear, weights 0, ½, 1) elsewhere.
-    nodes.clear ();
-    for (std::int64_t k = 0; k < g.n[2]; k += hs)
-      for (std::int64_t j = 0; j < g.n[1]; j += hs)
-        for (std::int64_t i = 0; i < g.n[0]; i += hs)
-        {
-          if (i % s == 0 && j % s == 0 && k % s == 0)
-            continue;
-          const std::int64_t id = g.index (i, j, k);
-          if (refine[id])
-          {
-            nodes.push_back (id);
-            continue;
-          }
-          const std::int64_t i0 = i - i % s, j0 = j - j % s, k0 = k - k % s;
-          const std::int64_t i1 = (i % s) ? i0 + s : i0, j1 = (j % s) ? j0 + s : j0, k1 = (k % s) ? k0 + s : k0;
-          values[id] = 0.125f * (values[g.index (i0, j0, k0)] + values[g.index (i1, j0, k0)] +
-                                 values[g.index (i0, j1, k0)] + values[g.index (i1, j1, k0)] +
-                                 values[g.index (i0, j0, k1)] + values[g.index (i1, j0, k1)] +
-                                 values[g.index (i0, j1, k1)] + values[g.index (i1, j1, k1)]);
-        }
+    markCellsNearSurface (g, values, s, iso, band, refine);
+    interpolateUnmarked (g, s, refine, values, nodes);
     evaluateNodes (field, g, nodes, values);
     rep.evaluations_per_level.push_back (nodes.size ());
   }
   for (auto c : rep.evaluations_per_level)
     rep.evaluations += c;
 
-  // Values exactly at the iso-level make marching cubes emit coincident vertices and pinched (non-manifold)
-  // triangles; nudge them outward. The border is outside when asked, so every surface closes.
-  const float nudge = std::max (1e-7f, std::fabs (iso) * 1e-6f);
-  for (auto &v : values)
-    if (v == iso)
-      v = iso + nudge;
-  if (close_at_boundary_)
-  {
-    const float outside = iso + static_cast<float> (0.5 * g.h);
-    for (std::int64_t k = 0; k < g.n[2]; ++k)
-      for (std::int64_t j = 0; j < g.n[1]; ++j)
-        for (std::int64_t i = 0; i < g.n[0]; ++i)
-          if (i == 0 || j == 0 || k == 0 || i == g.n[0] - 1 || j == g.n[1] - 1 || k == g.n[2] - 1)
-          {
-            float &v = values[g.index (i, j, k)];
-            v = std::max (v, outside);
-          }
-  }
+  prepareForMarchingCubes (g, iso, close_at_boundary_, values);
   if (fill_cavities_)
     rep.cavities_filled = fillCavities (g, iso, values, rep.cavity_nodes);
   rep.evaluation_s = std::chrono::duration<double> (Clock::now () - t_eval).count ();

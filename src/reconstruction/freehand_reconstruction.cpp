@@ -115,20 +115,10 @@ FreehandReconstructionOptions::preset (const std::string &name)
     o.method = SurfaceMethod::iso;
   else
   {
-    o.neural = NeuralSdfOptions::preset (name);
-    if (name != "auto")
-      o.neural_fallback.reset ();
+    o.learner = SdfPresets::get (name);
+    o.learner_fallback = SdfPresets::fallbackOptions (name);
   }
   return o;
-}
-
-std::optional<NeuralSdfOptions>
-FreehandReconstructionOptions::autoFallback ()
-{
-  const std::string net = NeuralSdfOptions::fallbackPreset (NeuralSdfOptions ().device);
-  if (net.empty ())
-    return std::nullopt;
-  return NeuralSdfOptions::preset (net);
 }
 
 void
@@ -137,7 +127,7 @@ FreehandReconstructionOptions::validate () const
   input.validate ();
   voxels.validate ();
   if (method == SurfaceMethod::neural)
-    neural.validate ();
+    learner.validate ();
   else
     iso.validate ();
 }
@@ -373,31 +363,31 @@ FreehandReconstruction::reconstruct (pcl::PolygonMesh &mesh)
                                  std::to_string (report_.voxels) + " occupied voxels)");
     return;
   }
-  NeuralSdfOptions neural = options_.neural;
-  if (sequence_ && neural.cloud_kind == CloudKind::Automatic)
-    neural.cloud_kind = CloudKind::Volumetric;  // a sweep's voxels fill the object: no question to ask the data
+  SdfOptions learner = options_.learner;
+  if (sequence_ && learner.grid.cloud_kind == CloudKind::Automatic)
+    learner.grid.cloud_kind = CloudKind::Volumetric;  // a sweep's voxels fill the object: no question to ask the data
   if (sequence_)
   {
     report_.sweep = sweepDirection (sequence_->sequence, sequence_->mapper);
-    if (neural.sweep_direction == std::array<double, 3>{{0, 0, 0}})
+    if (learner.grid.sweep_direction == std::array<double, 3>{{0, 0, 0}})
       for (int a = 0; a < 3; ++a)
-        neural.sweep_direction[a] = report_.sweep.direction[a];
+        learner.grid.sweep_direction[a] = report_.sweep.direction[a];
   }
   neural_ = std::make_shared<pcl::NeuralImplicitSurface<pcl::PointXYZ>> ();
-  neural_->setOptions (neural);
-  if (options_.neural_fallback)  // used only where the grid finds no enclosed volume
-    neural_->setFallbackOptions (*options_.neural_fallback);
+  neural_->setOptions (learner);
+  if (options_.learner_fallback)  // used only where the grid finds no enclosed volume
+    neural_->setFallbackOptions (*options_.learner_fallback);
   if (progress_)
     neural_->setProgressCallback (progress_, progress_interval_);
   neural_->setInputCloud (voxel_cloud_);
   std::string along;
-  if (neural.field == FieldType::Grid && neural.grid_sweep_blur > 1)
+  if (learner.field == FieldType::Grid && learner.grid.sweep_blur > 1)
   {
-    const Eigen::Vector3d d (neural.sweep_direction[0], neural.sweep_direction[1], neural.sweep_direction[2]);
+    const Eigen::Vector3d d (learner.grid.sweep_direction[0], learner.grid.sweep_direction[1], learner.grid.sweep_direction[2]);
     std::ostringstream m;
     m << std::fixed << std::setprecision (2);
     if (d.norm () > 0)
-      m << "; warm start blurred " << neural.grid_sweep_blur << "x along the sweep (" << d.x () << ", " << d.y () << ", "
+      m << "; warm start blurred " << learner.grid.sweep_blur << "x along the sweep (" << d.x () << ", " << d.y () << ", "
         << d.z () << ")";
     else if (sequence_)
       m << "; no sweep direction (the frames' normals' coherence " << report_.sweep.coherence << " < 0.90): the blur the same in all";

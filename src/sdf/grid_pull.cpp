@@ -14,14 +14,6 @@ namespace detail
 {
 namespace
 {
-using Clock = std::chrono::steady_clock;
-
-double
-secondsSince (Clock::time_point t0)
-{
-  return std::chrono::duration<double> (Clock::now () - t0).count ();
-}
-
 /** The cell of p: its lowest corner and local coordinates, for p inside the grid's box. */
 void
 locate (const SdfGrid &g, const float *p, int ijk[3], float u[3])
@@ -220,7 +212,7 @@ namespace
 class GridGradient
 {
 public:
-  GridGradient (const SdfGrid &g, const CellQueries &cq, const NeuralSdfOptions &o, double lambda_scc)
+  GridGradient (const SdfGrid &g, const CellQueries &cq, const SdfOptions &o, double lambda_scc)
     : grad (g.nodes (), 0.f), g_ (g), cq_ (cq), o_ (o), lambda_scc_ (lambda_scc), off_ (cornerOffsets (g)),
       step_{1, g.dims[0], std::ptrdiff_t (g.dims[0]) * g.dims[1]}, h_ (float (g.cell)), stamp_ (g.nodes (), -1)
   {
@@ -245,21 +237,21 @@ public:
       c[k] = g_.values[base + off_[k]];
     const float *u = &cq_.local[3 * b], *q = &cq_.qt[6 * b], *t = q + 3;
     double pull, scc;
-    if (!queryLossGradient (c, u, h_, q, t, o_.squared_pull, lambda_scc_, scale_, dc, pull, scc))
+    if (!queryLossGradient (c, u, h_, q, t, o_.losses.squared_pull, lambda_scc_, scale_, dc, pull, scc))
       return;
     ++used;
     pull_sum += pull;
     scc_sum += scc;
     const int ijk0[3] = {int (base % g_.dims[0]), int ((base / g_.dims[0]) % g_.dims[1]), int (base / step_[2])};
     float weight[8];
-    if (o_.lambda_smooth > 0)
+    if (o_.grid.lambda_smooth > 0)
       cornerWeights (u, h_, weight);
     for (int k = 0; k < 8; ++k)
     {
       const std::size_t node = base + off_[k];
       touch (node);
       grad[node] += dc[k];
-      if (o_.lambda_smooth > 0)
+      if (o_.grid.lambda_smooth > 0)
         addSmoothness (node, {ijk0[0] + (k & 1), ijk0[1] + ((k >> 1) & 1), ijk0[2] + (k >> 2)}, weight[k]);
     }
   }
@@ -296,7 +288,7 @@ private:
       lap += g_.values[nb[i]];
     lap /= h_;
     smooth_sum += w * lap * lap;
-    const float coef = float (o_.lambda_smooth) * scale_ * w * 2.f * lap / h_;
+    const float coef = float (o_.grid.lambda_smooth) * scale_ * w * 2.f * lap / h_;
     grad[node] -= 6.f * coef;
     for (int i = 0; i < 6; ++i)
     {
@@ -307,7 +299,7 @@ private:
 
   const SdfGrid &g_;
   const CellQueries &cq_;
-  const NeuralSdfOptions &o_;
+  const SdfOptions &o_;
   double lambda_scc_;
   std::array<std::ptrdiff_t, 8> off_;
   std::ptrdiff_t step_[3];
@@ -322,7 +314,7 @@ SdfGrid
 GridPull::train (const PointMatrix &points, TrainingReport &rep, const ProgressCallback &callback,
                  int callback_interval) const
 {
-  const NeuralSdfOptions &o = options_;
+  const SdfOptions &o = options_;
   const auto t_sampling = Clock::now ();
   PointMatrix boundary;
   SdfGrid g = initialGrid (points, &boundary, &rep);
@@ -336,16 +328,16 @@ GridPull::train (const PointMatrix &points, TrainingReport &rep, const ProgressC
   rep.num_queries = nq;
   rep.num_uniform_queries = cq.uniform;
   rep.point_spacing = samples.spacing;
-  rep.lambda_scc = o.use_scc ? o.sccWeight (samples.spacing) : 0.0;
+  rep.lambda_scc = o.losses.use_scc ? o.losses.sccWeight (samples.spacing) : 0.0;
   rep.sampling_s = secondsSince (t_sampling);
 
   GridGradient gradient (g, cq, o, rep.lambda_scc);
-  SparseAdam adam (g.nodes (), o.adam_beta1, o.adam_beta2);
+  SparseAdam adam (g.nodes (), o.schedule.adam_beta1, o.schedule.adam_beta2);
   BatchSelector batches (std::int64_t (nq), o, o.seed + 1);
   LearningRateSchedule schedule (o);
   std::vector<std::int64_t> idx;
   TrainingProgress prog;
-  prog.iterations = o.iterations;
+  prog.iterations = o.schedule.iterations;
   const auto t_train = Clock::now ();
   for (int it = 0; it < schedule.end (); ++it)
   {
@@ -362,10 +354,10 @@ GridPull::train (const PointMatrix &points, TrainingReport &rep, const ProgressC
 
     const double inv = gradient.used ? 1.0 / double (gradient.used) : 0.0;
     prog.loss_pull = gradient.pull_sum * inv;
-    prog.loss_scc = o.use_scc ? gradient.scc_sum * inv : 0.0;
+    prog.loss_scc = o.losses.use_scc ? gradient.scc_sum * inv : 0.0;
     prog.loss_adv = prog.loss_disc = 0;
     prog.loss_total = prog.loss_pull + rep.lambda_scc * prog.loss_scc +
-                      o.lambda_smooth * gradient.smooth_sum / double (idx.size ());
+                      o.grid.lambda_smooth * gradient.smooth_sum / double (idx.size ());
     prog.learning_rate = lr;
     if (!finishStep (it, schedule, prog, rep, callback, callback_interval, t_train))
       break;

@@ -3,8 +3,8 @@
 #pragma once
 
 #include <pcl_neural_sdf/mesh/point_matrix.h>
-#include <pcl_neural_sdf/sdf/neural_sdf_options.h>
-#include <pcl_neural_sdf/sdf/neural_sdf_trainer.h>
+#include <pcl_neural_sdf/sdf/sdf_options.h>
+#include <pcl_neural_sdf/sdf/sdf_trainer.h>
 
 #include <Eigen/Core>
 
@@ -42,7 +42,7 @@ bool queryLossGradient (const float c[8], const float u[3], float h, const float
 class GridPull
 {
 public:
-  explicit GridPull (const NeuralSdfOptions &options) : options_ (options) {}
+  explicit GridPull (const SdfOptions &options) : options_ (options) {}
 
   /** The warm start: nodes within 0.9 point spacing (or cell) of a point are occupied; what the box border reaches
     * through unoccupied nodes is outside, the rest inside (a volumetric cloud's solid, a surface cloud's enclosed
@@ -52,12 +52,12 @@ public:
     * std::invalid_argument when the grid would exceed 2^27 nodes. */
   SdfGrid initialGrid (const PointMatrix &points, PointMatrix *boundary = nullptr, TrainingReport *report = nullptr) const;
 
-  /** Warm start, query sampling around the boundary points, then the schedule of options.iterations steps. */
+  /** Warm start, query sampling around the boundary points, then the schedule of options.schedule.iterations steps. */
   SdfGrid train (const PointMatrix &points, TrainingReport &report, const ProgressCallback &callback,
                  int callback_interval) const;
 
 private:
-  NeuralSdfOptions options_;
+  SdfOptions options_;
 };
 
 /** Pieces and Euler characteristic (V − F/2 of the closed, welded marching-cubes surface) of a grid's zero level at its

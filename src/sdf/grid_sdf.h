@@ -1,5 +1,5 @@
 // Internal: the grid field as a LibTorch module, so a trained grid is evaluated, differentiated, saved, loaded and
-// meshed as the MLP is (NeuralSdfField). Training does not go through it (sdf/grid_pull.h).
+// meshed as the MLP is (SdfField). Training does not go through it (sdf/grid_pull.h).
 #pragma once
 
 #include "sdf/sdf_network.h"

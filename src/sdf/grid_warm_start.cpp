@@ -114,7 +114,7 @@ blurValues (SdfGrid &g, double sigma)
   * (½ − G_σ * [g < 0])·σ·√(2π) (slope 1 across a flat face; it levels off at ±1.25σ), beyond 3σ the unblurred
   * distance g, blended between 2σ and 3σ (σ in cells). Blurring the distance itself raises it wherever two faces are
   * within a few σ (a plate's mid-plane by σ·√(2/π)), so thin parts thin (a 4-voxel plate's faces 0.36 voxel inward
-  * each at σ = 2); the blurred occupancy moves them 0.14 (docs/benchmarks.md, "Blurring the occupancy"). The blend
+  * each at σ = 2); the blurred occupancy moves them 0.14 (docs/changelog.md, "Blurring the occupancy"). The blend
   * keeps the field a distance far from the surface (the target band, the uniform queries). */
 void
 blurThroughOccupancy (SdfGrid &g, double sigma)
@@ -142,7 +142,7 @@ blurThroughOccupancy (SdfGrid &g, double sigma)
   * cells of the zero level takes the weighted mean of the trilinear values at node + k·cell·t, k = −⌈3σ⌉ … ⌈3σ⌉,
   * t = d − (d·n)n with n the field's normal there (central differences). Tangent only, because a blur across a
   * face moves it where the face is part of something thin (a 3 mm lamina across the sweep thins), and jitter that
-  * moves frames within their planes does not move a face whose normal is the sweep's (docs/benchmarks.md, "Blurring
+  * moves frames within their planes does not move a face whose normal is the sweep's (docs/changelog.md, "Blurring
   * along the sweep"). A farther node keeps its value (a mean over
   * ±⌈3σ⌉ cells cannot change its sign there; targets and queries are within 3 cells of the zero level). */
 void
@@ -257,9 +257,9 @@ chooseSmallerBlur (SdfGrid &g, const SurfaceTopology &chosen, const std::functio
   report->grid_close_choice += buf;
 }
 
-GridWarmStart::GridWarmStart (const PointMatrix &points, const NeuralSdfOptions &options) : points_ (points), options_ (options)
+GridWarmStart::GridWarmStart (const PointMatrix &points, const SdfOptions &options) : points_ (points), options_ (options)
 {
-  const NeuralSdfOptions &o = options_;
+  const SdfOptions &o = options_;
   if (points.rows () < 2)
     throw std::invalid_argument ("the grid field needs at least 2 points");
   float median_nn = 0;
@@ -269,14 +269,14 @@ GridWarmStart::GridWarmStart (const PointMatrix &points, const NeuralSdfOptions 
   spacing_ = median_nn;
 
   SdfGrid &g = lattice_;
-  g.cell = o.grid_cell * spacing_;
+  g.cell = o.grid.cell * spacing_;
   const Eigen::Vector3f lo = points.colwise ().minCoeff (), hi = points.colwise ().maxCoeff ();
   // A whole number of cells, so that on a voxelised cloud (a lattice of the point spacing) the nodes are the voxel
   // centres: then the occupied nodes are the voxels and the start's interface their faces. At an arbitrary offset u
   // of the nodes against the centres (per axis, the same on all three) the 0.9-spacing occupancy below put the
   // interface up to 0.7 spacing outside the faces (u = 0.7) and 0.1 inside (u = 0.9), a per-cloud outward bias
-  // (docs/benchmarks.md, "The grid's lattice").
-  const double margin = std::ceil (o.padding * double ((hi - lo).maxCoeff ()) / g.cell + 3) * g.cell;
+  // (docs/changelog.md, "The grid's lattice").
+  const double margin = std::ceil (o.meshing.padding * double ((hi - lo).maxCoeff ()) / g.cell + 3) * g.cell;
   double count = 1;
   for (int a = 0; a < 3; ++a)
   {
@@ -290,12 +290,12 @@ GridWarmStart::GridWarmStart (const PointMatrix &points, const NeuralSdfOptions 
     char nodes[32];  // llround of 1e30 nodes printed -9223372036854775808
     std::snprintf (nodes, sizeof nodes, "%.3g", count);
     throw std::invalid_argument (std::string ("the grid field would have ") + nodes +
-                                 " nodes (more than 2^27): raise grid_cell (now " + std::to_string (o.grid_cell) +
+                                 " nodes (more than 2^27): raise grid_cell (now " + std::to_string (o.grid.cell) +
                                  " point spacings)");
   }
   // The field, its Adam moments and gradient, the warm start's distance transforms and blurs, the occupancy masks.
   checkMemory (double (g.nodes ()) * 48, "the grid field of " + std::to_string (g.nodes ()) + " nodes",
-               "raise grid_cell (now " + std::to_string (o.grid_cell) + " point spacings)");
+               "raise grid_cell (now " + std::to_string (o.grid.cell) + " point spacings)");
   // Occupied: within r0 of a point (0.9 spacing covers a lattice's nodes; 0.9 cell keeps a thin shell closed).
   // rb (boundary points: a node within rb that no point is near): 1.7 cells covers every offset of a voxelised
   // cloud's lattice against the grid's nodes (half a cell on each axis needs 1.66; at 1.65 a held-out vertebra had
@@ -381,15 +381,15 @@ GridWarmStart::signedDistance (const std::vector<unsigned char> &inside, double 
 void
 GridWarmStart::blurStart (SdfGrid &s, double blur_cells) const
 {
-  const NeuralSdfOptions &o = options_;
-  if (o.grid_blur_occupancy)
+  const SdfOptions &o = options_;
+  if (o.grid.blur_occupancy)
     blurThroughOccupancy (s, blur_cells);
   else
     blurValues (s, blur_cells);
   // More blur along the sweep, the same Gaussian in all: along it the variances add (σ² + σ_extra² = (fσ)²).
-  const Eigen::Vector3d along (o.sweep_direction[0], o.sweep_direction[1], o.sweep_direction[2]);
-  if (o.grid_sweep_blur > 1 && along.norm () > 0)
-    blurAlongTangent (s, along, blur_cells * std::sqrt (o.grid_sweep_blur * o.grid_sweep_blur - 1), o.threads);
+  const Eigen::Vector3d along (o.grid.sweep_direction[0], o.grid.sweep_direction[1], o.grid.sweep_direction[2]);
+  if (o.grid.sweep_blur > 1 && along.norm () > 0)
+    blurAlongTangent (s, along, blur_cells * std::sqrt (o.grid.sweep_blur * o.grid.sweep_blur - 1), o.threads);
 }
 
 SdfGrid
@@ -400,7 +400,7 @@ GridWarmStart::start (double close_spacings, double blur_cells) const
   const Enclosure &e = enclosureAt (r0_ + close);
   if (e.inside.empty ())
     throw EnclosesNoVolume ("the point cloud encloses no volume at the grid's spacing (a surface cloud with holes?): "
-                            "use a network preset (fast, funsr) or a larger grid_cell");
+                            "use a network preset (small_network, funsr) or a larger grid_cell");
   SdfGrid s = signedDistance (e.inside, close);
   blurStart (s, blur_cells);
   return s;
@@ -409,14 +409,14 @@ GridWarmStart::start (double close_spacings, double blur_cells) const
 SdfGrid
 GridWarmStart::chosenStart (TrainingReport *report) const
 {
-  const NeuralSdfOptions &o = options_;
-  SdfGrid g = start (o.grid_close, o.grid_init_blur);
+  const SdfOptions &o = options_;
+  SdfGrid g = start (o.grid.close, o.grid.init_blur);
   if (report)
   {
-    report->grid_close_used = o.grid_close;
-    report->grid_blur_used = o.grid_init_blur;
+    report->grid_close_used = o.grid.close;
+    report->grid_blur_used = o.grid.init_blur;
   }
-  if (!(o.grid_close_min >= 0 && o.grid_close_min < o.grid_close))
+  if (!(o.grid.close_min >= 0 && o.grid.close_min < o.grid.close))
     return g;
   // The smaller closing where it gives the same surface topology: the larger one is there for the gaps and thin
   // plates the smaller leaves open, and elsewhere only fills the ripple's valleys and concavities.
@@ -424,7 +424,7 @@ GridWarmStart::chosenStart (TrainingReport *report) const
   std::string why;
   try
   {
-    small = start (o.grid_close_min, o.grid_init_blur);
+    small = start (o.grid.close_min, o.grid.init_blur);
   }
   catch (const EnclosesNoVolume &)
   {
@@ -435,8 +435,8 @@ GridWarmStart::chosenStart (TrainingReport *report) const
     return std::to_string (t.pieces) + (t.pieces == 1 ? " piece" : " pieces") + ", genus " + std::to_string (t.genus ());
   };
   char small_c[32], big_c[32];
-  std::snprintf (small_c, sizeof small_c, "%g", o.grid_close_min);
-  std::snprintf (big_c, sizeof big_c, "%g", o.grid_close);
+  std::snprintf (small_c, sizeof small_c, "%g", o.grid.close_min);
+  std::snprintf (big_c, sizeof big_c, "%g", o.grid.close);
   if (why.empty ())
   {
     const SurfaceTopology small_t = zeroLevelTopology (small);
@@ -445,7 +445,7 @@ GridWarmStart::chosenStart (TrainingReport *report) const
       g = std::move (small);
       if (report)
       {
-        report->grid_close_used = o.grid_close_min;
+        report->grid_close_used = o.grid.close_min;
         report->grid_close_choice = std::string ("the same topology as closing ") + big_c + ": " + describe (big_t);
       }
     }
@@ -454,10 +454,10 @@ GridWarmStart::chosenStart (TrainingReport *report) const
   }
   if (!why.empty () && report)
     report->grid_close_choice = std::string ("closing ") + small_c + " " + why + ", closing " + big_c + " " + describe (big_t);
-  if (o.grid_blur_min >= 0 && o.grid_blur_min < o.grid_init_blur)
+  if (o.grid.blur_min >= 0 && o.grid.blur_min < o.grid.init_blur)
     // g has the larger closing's topology either way (the smaller closing is taken only where they agree).
-    chooseSmallerBlur (g, big_t, [&] (double close) { return start (close, o.grid_blur_min); }, o.grid_close_min,
-                       o.grid_close, o.grid_blur_min, report);
+    chooseSmallerBlur (g, big_t, [&] (double close) { return start (close, o.grid.blur_min); }, o.grid.close_min,
+                       o.grid.close, o.grid.blur_min, report);
   return g;
 }
 
@@ -474,13 +474,13 @@ GridWarmStart::requirePointsInside (const SdfGrid &g) const
     throw EnclosesNoVolume ("the point cloud encloses no volume at the grid's spacing (" +
                             std::to_string (int (100.0 * double (points_inside) / double (points_.rows ()))) +
                             " % of its points inside the warm start: a surface cloud with holes?): use a network preset "
-                            "(fast, funsr) or a larger grid_cell");
+                            "(small_network, funsr) or a larger grid_cell");
 }
 
 double
 GridWarmStart::cavityFraction () const
 {
-  const Enclosure &e = enclosureAt (r0_ + options_.grid_close * spacing_);
+  const Enclosure &e = enclosureAt (r0_ + options_.grid.close * spacing_);
   std::size_t cavity = 0, shell = 0;
   for (std::size_t i = 0; i < e.inside.size (); ++i)
     if (e.inside[i])
@@ -492,9 +492,9 @@ SdfGrid
 GridWarmStart::surfaceStart (TrainingReport *report) const
 {
   const std::size_t n = lattice_.nodes ();
-  for (const double radius : {r0_ + options_.grid_close * spacing_, 4 * spacing_, 6 * spacing_, 9 * spacing_})
+  for (const double radius : {r0_ + options_.grid.close * spacing_, 4 * spacing_, 6 * spacing_, 9 * spacing_})
   {
-    if (radius < r0_ + options_.grid_close * spacing_)
+    if (radius < r0_ + options_.grid.close * spacing_)
       continue;
     const Enclosure &e = enclosureAt (radius);
     if (e.inside.empty ())
@@ -523,7 +523,7 @@ GridWarmStart::surfaceStart (TrainingReport *report) const
     for (std::size_t i = 0; i < n; ++i)
       if (enclosed_nodes[i] && occupied[i])
         s.values[i] = float (0.5 * lattice_.cell * (std::sqrt (double (to_cavity[i])) - std::sqrt (double (to_outside[i]))));
-    blurStart (s, options_.grid_init_blur);
+    blurStart (s, options_.grid.init_blur);
     // The points lie about its zero level (a noise-free cloud on it, a noisy one spread around it by less than the
     // shell's radius that closed around them); a spurious pocket between gaps of too small a shell leaves them far.
     std::vector<float> off (std::size_t (points_.rows ()));
@@ -537,13 +537,13 @@ GridWarmStart::surfaceStart (TrainingReport *report) const
       report->cloud_kind = "surface";
       report->shell_radius = radius / spacing_;
       report->grid_close_used = -1;
-      report->grid_blur_used = options_.grid_init_blur;
+      report->grid_blur_used = options_.grid.init_blur;
       report->grid_close_choice.clear ();
     }
     return s;
   }
   throw EnclosesNoVolume ("the point cloud encloses no volume: no shell up to 9 point spacings around its points closes "
-                          "(an open surface scan?): use a network preset (fast, funsr)");
+                          "(an open surface scan?): use a network preset (small_network, funsr)");
 }
 
 PointMatrix
@@ -554,7 +554,7 @@ GridWarmStart::pullTargets (const SdfGrid &g, bool every_point) const
   // Only those near the start's zero level are targets: a blob the start's blur and closing dissolved (speckle
   // that outlived the speckle filter) would otherwise be pulled back into a crumb.
   const std::vector<unsigned char> near = every_point ? std::vector<unsigned char> () : occupancy (r0_);
-  const double band = options_.grid_target_band * lattice_.cell;
+  const double band = options_.grid.target_band * lattice_.cell;
   std::vector<Eigen::Index> keep;
   for (Eigen::Index p = 0; p < points_.rows (); ++p)
     if ((band <= 0 || std::fabs (g.sample (points_.row (p).data ())) <= band) &&
@@ -570,7 +570,7 @@ SdfGrid
 GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, TrainingReport *report) const
 {
   const GridWarmStart warm (points, options_);
-  const CloudKind kind = options_.cloud_kind;
+  const CloudKind kind = options_.grid.cloud_kind;
   // A tenth of the enclosed space empty: points around a cavity, not filling a solid (whose closing leaves none).
   bool surface = kind == CloudKind::Surface || (kind == CloudKind::Automatic && warm.cavityFraction () > 0.1);
   const auto solid = [&] {

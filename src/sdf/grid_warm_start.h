@@ -6,8 +6,8 @@
 #include "sdf/grid_pull.h"
 
 #include <pcl_neural_sdf/mesh/point_matrix.h>
-#include <pcl_neural_sdf/sdf/neural_sdf_options.h>
-#include <pcl_neural_sdf/sdf/neural_sdf_trainer.h>
+#include <pcl_neural_sdf/sdf/sdf_options.h>
+#include <pcl_neural_sdf/sdf/sdf_trainer.h>
 
 #include <Eigen/Core>
 
@@ -23,7 +23,7 @@ namespace detail
 /** Separable Gaussian blur of a grid's values (σ in cells, edges clamped), in place. */
 void blurValues (SdfGrid &g, double sigma);
 
-/** The warm start's smoothing of a signed distance through its blurred occupancy (see docs/benchmarks.md, "Blurring
+/** The warm start's smoothing of a signed distance through its blurred occupancy (see docs/changelog.md, "Blurring
   * the occupancy"), in place. */
 void blurThroughOccupancy (SdfGrid &g, double sigma);
 
@@ -37,7 +37,7 @@ public:
   /** Measures the point spacing and lays the lattice: a whole number of cells of grid_cell spacings, the padding
     * around the cloud. Throws std::invalid_argument (fewer than 2 points, all coinciding, more than 2^27 nodes)
     * and std::runtime_error (above the memory limit) before allocating. */
-  GridWarmStart (const PointMatrix &points, const NeuralSdfOptions &options);
+  GridWarmStart (const PointMatrix &points, const SdfOptions &options);
 
   /** Nodes within `radius` (normalised units) of a point. */
   std::vector<unsigned char> occupancy (double radius) const;
@@ -86,7 +86,7 @@ private:
   bool forNodesNear (const float *p, double radius, Fn &&fn) const;
 
   const PointMatrix &points_;
-  const NeuralSdfOptions &options_;
+  const SdfOptions &options_;
   double spacing_ = 0;
   SdfGrid lattice_;  ///< dims, origin, cell; no values
   double r0_ = 0, rb_ = 0;

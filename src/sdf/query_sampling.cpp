@@ -164,7 +164,7 @@ boundaryPoints (const PointMatrix &cloud, int k, int threads)
 PointMatrix
 QuerySampler::lattice () const
 {
-  const int a = options_.inner_lattice, b = options_.outer_lattice;
+  const int a = options_.sampling.inner_lattice, b = options_.sampling.outer_lattice;
   const std::size_t na = a >= 2 ? std::size_t (a) * a * a : 0, nb = b >= 2 ? std::size_t (b) * b * b : 0;
   PointMatrix out (na + nb, 3);
   std::size_t r = 0;
@@ -185,22 +185,22 @@ QuerySampler::lattice () const
 PointMatrix
 QuerySampler::downsample (const PointMatrix &points, std::uint64_t seed) const
 {
-  if (static_cast<std::size_t> (points.rows ()) <= options_.downsample_limit)
+  if (static_cast<std::size_t> (points.rows ()) <= options_.sampling.downsample_limit)
     return points;
   std::vector<int> idx;
-  if (options_.downsample_method == DownsampleMethod::FarthestPoint)
+  if (options_.sampling.downsample_method == DownsampleMethod::FarthestPoint)
   {
     // The reference concatenates independent farthest-point samples of several sizes (5000 and 15000).
-    for (std::size_t s = 0; s < options_.fps_sizes.size (); ++s)
+    for (std::size_t s = 0; s < options_.sampling.fps_sizes.size (); ++s)
     {
-      const auto part = farthestPointSampling (points, options_.fps_sizes[s], seed + 7919 * (s + 1), options_.threads);
+      const auto part = farthestPointSampling (points, options_.sampling.fps_sizes[s], seed + 7919 * (s + 1), options_.threads);
       idx.insert (idx.end (), part.begin (), part.end ());
     }
   }
   else
   {
     const std::size_t m = std::min<std::size_t> (
-        std::accumulate (options_.fps_sizes.begin (), options_.fps_sizes.end (), std::size_t (0)), points.rows ());
+        std::accumulate (options_.sampling.fps_sizes.begin (), options_.sampling.fps_sizes.end (), std::size_t (0)), points.rows ());
     std::vector<int> all (points.rows ());
     std::iota (all.begin (), all.end (), 0);
     std::mt19937_64 rng (seed);
@@ -215,17 +215,17 @@ QuerySampler::sample (const PointMatrix &normalised_points, std::uint64_t seed) 
 {
   QuerySamples s;
   s.centres = downsample (normalised_points, seed);
-  s.sigma = kthNeighbourDistance (s.centres, options_.knn_k, options_.threads, &s.spacing);
+  s.sigma = kthNeighbourDistance (s.centres, options_.sampling.knn_k, options_.threads, &s.spacing);
 
-  const std::size_t n = s.centres.rows (), qpp = options_.queries_per_point;
+  const std::size_t n = s.centres.rows (), qpp = options_.sampling.queries_per_point;
   s.num_near = n * qpp;
-  const PointMatrix grid = options_.uniform_queries > 0 ? lattice () : PointMatrix (0, 3);
-  s.num_uniform = std::min<std::size_t> (options_.uniform_queries, grid.rows ());
+  const PointMatrix grid = options_.sampling.uniform_queries > 0 ? lattice () : PointMatrix (0, 3);
+  s.num_uniform = std::min<std::size_t> (options_.sampling.uniform_queries, grid.rows ());
   s.queries.resize (s.num_near + s.num_uniform, 3);
 
   std::mt19937_64 rng (seed ^ 0x9E3779B97F4A7C15ull);
   std::normal_distribution<float> gauss (0.f, 1.f);
-  const float scale = static_cast<float> (options_.sigma_scale);
+  const float scale = static_cast<float> (options_.sampling.sigma_scale);
   for (std::size_t i = 0; i < n; ++i)
     for (std::size_t j = 0; j < qpp; ++j)
     {

@@ -197,9 +197,9 @@ Discriminator::forward (const torch::Tensor &s)
 // ---- factories and runtime ------------------------------------------------------------------------
 
 std::shared_ptr<SdfModel>
-makeSdfModel (const NeuralSdfOptions &o)
+makeSdfModel (const SdfOptions &o)
 {
-  return std::make_shared<MlpSdf> (o.hidden_layers, o.hidden_width, o.skip_layer, o.weight_norm, o.init_radius);
+  return std::make_shared<MlpSdf> (o.network.hidden_layers, o.network.hidden_width, o.network.skip_layer, o.network.weight_norm, o.network.init_radius);
 }
 
 std::shared_ptr<SdfModel>
@@ -258,7 +258,7 @@ configureThreads (int threads)
   (void) heap_tuned;
   // The GEMMs are where the time goes, and OpenBLAS threads them. LibTorch's own OpenMP pool spins after each
   // elementwise op and starves OpenBLAS's threads: LibTorch 1 × BLAS all was the fastest split measured, both
-  // threaded the slowest (docs/benchmarks.md, "The CPU fast path"). So BLAS gets the threads, LibTorch one.
+  // threaded the slowest (docs/changelog.md, "The CPU fast path"). So BLAS gets the threads, LibTorch one.
   // PCL_NEURAL_SDF_TORCH_THREADS / PCL_NEURAL_SDF_BLAS_THREADS override this for experiments.
   int torch_threads = 1, blas_threads = n;
   if (const char *e = std::getenv ("PCL_NEURAL_SDF_TORCH_THREADS"))

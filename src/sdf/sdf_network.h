@@ -1,7 +1,7 @@
 // Internal: the LibTorch modules of the learner. Never included by public headers.
 #pragma once
 
-#include <pcl_neural_sdf/sdf/neural_sdf_options.h>
+#include <pcl_neural_sdf/sdf/sdf_options.h>
 
 #include <torch/torch.h>
 
@@ -23,7 +23,7 @@ public:
   virtual std::map<std::string, std::string> architecture () const = 0;
 };
 
-/** Linear layer with optional weight normalisation w = g·v/‖v‖ (row-wise), as torch.nn.utils.weight_norm. */
+/** Linear layer with optional weight normalisation w = g·v/‖v‖ (row-wise), as torch.nn.utils.network.weight_norm. */
 class WeightNormLinearImpl : public torch::nn::Module
 {
 public:
@@ -74,7 +74,7 @@ private:
 };
 
 /** Builds an SDF model from options (training) or from a saved architecture map (loading). */
-std::shared_ptr<SdfModel> makeSdfModel (const NeuralSdfOptions &options);
+std::shared_ptr<SdfModel> makeSdfModel (const SdfOptions &options);
 std::shared_ptr<SdfModel> makeSdfModel (const std::map<std::string, std::string> &architecture);
 
 /** Parses "cpu", "cuda", "cuda:N"; throws std::runtime_error when CUDA is asked for but not available. */

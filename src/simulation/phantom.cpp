@@ -589,6 +589,92 @@ Phantom::groundTruthMesh (double voxel) const
   return mesh;
 }
 
+namespace
+{
+// The built-in phantoms' signed distances, mm; x is the long axis (the sweep direction).
+double
+ellipsoidSdf (const V &p)
+{
+  const V r (20, 12, 9);
+  const double k0 = p.cwiseQuotient (r).norm (), k1 = p.cwiseQuotient (r.cwiseProduct (r)).norm ();
+  return k1 > 0 ? k0 * (k0 - 1.0) / k1 : -r.minCoeff ();
+}
+
+double
+vertebraSdf (const V &p)
+{
+  // Body (a cylinder along the spine, deep), the neural arch (a ring around the canal: the foramen),
+  // the spinous process (towards the probe) and two transverse processes.
+  const double body = cylinderX (p - V (0, 0, -11), 12.0, 8.0);
+  const double arch = std::max (torus (p - V (0, 0, 3), 9.0, 3.0, 0), std::fabs (p.x ()) - 6.0);
+  const double spinous = roundedBox (p - V (0, 0, 16), V (3.5, 2.5, 5.0), 1.5);
+  const double transverse = roundedBox (V (p.x (), std::fabs (p.y ()), p.z ()) - V (0, 14.5, 5), V (3.0, 6.0, 2.2), 1.5);
+  double d = smoothUnion (body, arch, 2.0);
+  d = smoothUnion (d, spinous, 2.0);
+  return smoothUnion (d, transverse, 2.0);
+}
+
+double
+carotidSdf (const V &p)
+{
+  // A Y: common carotid into internal and external branches (lumen filled, as a segmentation mask).
+  const double cca = capsule (p, V (-26, 0, 0), V (0, 0, 0), 4.0);
+  const double ica = capsule (p, V (0, 0, 0), V (26, 7, 1.5), 3.2);
+  const double eca = capsule (p, V (0, 0, 0), V (26, -7, -1.5), 2.6);
+  return smoothUnion (smoothUnion (cca, ica, 2.0), eca, 2.0);
+}
+
+double
+hipSdf (const V &p)
+{
+  // A curved plate with a hole (the obturator foramen): genus 1.
+  V q = p;
+  q.z () -= 0.012 * (p.x () * p.x () + p.y () * p.y ());
+  const double plate = roundedBox (q, V (22, 15, 3.0), 2.0);
+  const double hole = std::hypot (p.x () - 5.0, p.y () / 0.8) - 6.0;
+  return std::max (plate, -hole);
+}
+
+double
+sacrumSdf (const V &p)
+{
+  // A large bone (127 mm): a tapered wedge (22 mm thick at the base, 8 at the tip), curved
+  // along the spine, with four pairs of foramina through it (radius 5 down to 3.5 mm): genus 8. The bend and
+  // the taper shear space by up to 0.48 near the box (largest stretch 1.27): divided by it, the distance
+  // stays a conservative bound.
+  const double bend = -0.003 * (p.x () - 5.0) * (p.x () - 5.0);
+  const double half = 11.0 - 0.06 * (p.x () + 55.0);
+  const double outline = triangle2d (p.head<2> (), {-55, -52}, {62, 0}, {-55, 52}) - 5.0;
+  double d = extrude (outline, p.z () - bend, half) / 1.28;
+  for (int k = 0; k < 4; ++k)
+  {
+    const double xc = -35.0 + 20.0 * k, yc = 20.0 - 0.12 * (xc + 35.0), r = 5.0 - 0.5 * k;
+    d = std::max (d, r - std::hypot (p.x () - xc, std::fabs (p.y ()) - yc));
+  }
+  return d;
+}
+
+double
+scapulaSdf (const V &p)
+{
+  // A large thin bone (133 mm): a triangular blade 2 mm thick, bent across (its edges 8 mm
+  // below its middle), with a spine (a wall rising from the blade to 10 mm above it at the acromion) and a
+  // glenoid (a 12 x 10 x 18 mm block at the lateral angle), both placed on the bent blade. The bend shears
+  // space by up to 0.42 near the box (largest stretch 1.23, the spine's slope on top): divided by 1.25, the
+  // distance stays a conservative bound.
+  const V q (p.x (), p.y (), p.z () + 0.004 * p.y () * p.y ());
+  const double outline = triangle2d (q.head<2> (), {-60, -35}, {65, -35}, {-50, 40}) - 4.0;
+  const double blade = extrude (outline, q.z (), 1.0);
+  // The spine: a 4 mm wall along a line across the blade, its top rising from 3 to 10 mm above the mid-surface.
+  const Eigen::Vector2d a (-25, -33), ab = Eigen::Vector2d (-54, 40) - a;
+  const double t = std::clamp ((q.head<2> () - a).dot (ab) / ab.squaredNorm (), 0.0, 1.0);
+  const double half_height = 0.5 * (3.0 + 7.0 * t);
+  const double spine = std::max ((q.head<2> () - a - t * ab).norm () - 2.0, std::fabs (q.z () - half_height) - half_height);
+  const double glenoid = roundedBox (q - V (-52, 42, 0), V (6, 5, 9), 3.0);
+  return smoothUnion (smoothUnion (blade, spine, 2.0), glenoid, 2.0) / 1.25;
+}
+} // namespace
+
 std::vector<std::string>
 Phantom::builtInNames ()
 {
@@ -603,55 +689,16 @@ Phantom::builtIn (const std::string &name)
     return std::make_shared<AnalyticPhantom> (
         name, [] (const V &p) { return p.norm () - 12.0; }, V::Constant (-12), V::Constant (12), 0);
   if (name == "ellipsoid")
-    return std::make_shared<AnalyticPhantom> (
-        name,
-        [] (const V &p) {
-          const V r (20, 12, 9);
-          const double k0 = p.cwiseQuotient (r).norm (), k1 = p.cwiseQuotient (r.cwiseProduct (r)).norm ();
-          return k1 > 0 ? k0 * (k0 - 1.0) / k1 : -r.minCoeff ();
-        },
-        V (-20, -12, -9), V (20, 12, 9), 0);
+    return std::make_shared<AnalyticPhantom> (name, ellipsoidSdf, V (-20, -12, -9), V (20, 12, 9), 0);
   if (name == "torus")
     return std::make_shared<AnalyticPhantom> (
         name, [] (const V &p) { return torus (p, 14.0, 5.0, 2); }, V (-19, -19, -5), V (19, 19, 5), 1);
   if (name == "vertebra")
-    return std::make_shared<AnalyticPhantom> (
-        name,
-        [] (const V &p) {
-          // Body (a cylinder along the spine, deep), the neural arch (a ring around the canal: the foramen),
-          // the spinous process (towards the probe) and two transverse processes.
-          const double body = cylinderX (p - V (0, 0, -11), 12.0, 8.0);
-          const double arch = std::max (torus (p - V (0, 0, 3), 9.0, 3.0, 0), std::fabs (p.x ()) - 6.0);
-          const double spinous = roundedBox (p - V (0, 0, 16), V (3.5, 2.5, 5.0), 1.5);
-          const double transverse = roundedBox (V (p.x (), std::fabs (p.y ()), p.z ()) - V (0, 14.5, 5), V (3.0, 6.0, 2.2), 1.5);
-          double d = smoothUnion (body, arch, 2.0);
-          d = smoothUnion (d, spinous, 2.0);
-          return smoothUnion (d, transverse, 2.0);
-        },
-        V (-8, -21.5, -23), V (8, 21.5, 21), 1);
+    return std::make_shared<AnalyticPhantom> (name, vertebraSdf, V (-8, -21.5, -23), V (8, 21.5, 21), 1);
   if (name == "carotid")
-    return std::make_shared<AnalyticPhantom> (
-        name,
-        [] (const V &p) {
-          // A Y: common carotid into internal and external branches (lumen filled, as a segmentation mask).
-          const double cca = capsule (p, V (-26, 0, 0), V (0, 0, 0), 4.0);
-          const double ica = capsule (p, V (0, 0, 0), V (26, 7, 1.5), 3.2);
-          const double eca = capsule (p, V (0, 0, 0), V (26, -7, -1.5), 2.6);
-          return smoothUnion (smoothUnion (cca, ica, 2.0), eca, 2.0);
-        },
-        V (-30, -11, -6), V (29.2, 11, 6), 0);
+    return std::make_shared<AnalyticPhantom> (name, carotidSdf, V (-30, -11, -6), V (29.2, 11, 6), 0);
   if (name == "hip")
-    return std::make_shared<AnalyticPhantom> (
-        name,
-        [] (const V &p) {
-          // A curved plate with a hole (the obturator foramen): genus 1.
-          V q = p;
-          q.z () -= 0.012 * (p.x () * p.x () + p.y () * p.y ());
-          const double plate = roundedBox (q, V (22, 15, 3.0), 2.0);
-          const double hole = std::hypot (p.x () - 5.0, p.y () / 0.8) - 6.0;
-          return std::max (plate, -hole);
-        },
-        V (-22, -15, -3), V (22, 15, 3 + 0.012 * (22 * 22 + 15 * 15)), 1);
+    return std::make_shared<AnalyticPhantom> (name, hipSdf, V (-22, -15, -3), V (22, 15, 3 + 0.012 * (22 * 22 + 15 * 15)), 1);
   if (name == "atlas")
     // The first cervical vertebra, genus 3 with 3 mm arches: the ring around the canal 3 mm thick radially,
     // the transverse rings 4 mm thick around their 7 mm foramina.
@@ -663,46 +710,9 @@ Phantom::builtIn (const std::string &name)
     return std::make_shared<AnalyticPhantom> (
         name, [] (const V &p) { return atlas (p, 0.8, 0.4, 26.0, 4.5, 1.0); }, V (-8, -31.5, -15.8), V (8, 31.5, 19), 3);
   if (name == "sacrum")
-    return std::make_shared<AnalyticPhantom> (
-        name,
-        [] (const V &p) {
-          // A large bone (127 mm): a tapered wedge (22 mm thick at the base, 8 at the tip), curved
-          // along the spine, with four pairs of foramina through it (radius 5 down to 3.5 mm): genus 8. The bend and
-          // the taper shear space by up to 0.48 near the box (largest stretch 1.27): divided by it, the distance
-          // stays a conservative bound.
-          const double bend = -0.003 * (p.x () - 5.0) * (p.x () - 5.0);
-          const double half = 11.0 - 0.06 * (p.x () + 55.0);
-          const double outline = triangle2d (p.head<2> (), {-55, -52}, {62, 0}, {-55, 52}) - 5.0;
-          double d = extrude (outline, p.z () - bend, half) / 1.28;
-          for (int k = 0; k < 4; ++k)
-          {
-            const double xc = -35.0 + 20.0 * k, yc = 20.0 - 0.12 * (xc + 35.0), r = 5.0 - 0.5 * k;
-            d = std::max (d, r - std::hypot (p.x () - xc, std::fabs (p.y ()) - yc));
-          }
-          return d;
-        },
-        V (-60, -57, -24.5), V (67, 57, 8), 8);
+    return std::make_shared<AnalyticPhantom> (name, sacrumSdf, V (-60, -57, -24.5), V (67, 57, 8), 8);
   if (name == "scapula")
-    return std::make_shared<AnalyticPhantom> (
-        name,
-        [] (const V &p) {
-          // A large thin bone (133 mm): a triangular blade 2 mm thick, bent across (its edges 8 mm
-          // below its middle), with a spine (a wall rising from the blade to 10 mm above it at the acromion) and a
-          // glenoid (a 12 x 10 x 18 mm block at the lateral angle), both placed on the bent blade. The bend shears
-          // space by up to 0.42 near the box (largest stretch 1.23, the spine's slope on top): divided by 1.25, the
-          // distance stays a conservative bound.
-          const V q (p.x (), p.y (), p.z () + 0.004 * p.y () * p.y ());
-          const double outline = triangle2d (q.head<2> (), {-60, -35}, {65, -35}, {-50, 40}) - 4.0;
-          const double blade = extrude (outline, q.z (), 1.0);
-          // The spine: a 4 mm wall along a line across the blade, its top rising from 3 to 10 mm above the mid-surface.
-          const Eigen::Vector2d a (-25, -33), ab = Eigen::Vector2d (-54, 40) - a;
-          const double t = std::clamp ((q.head<2> () - a).dot (ab) / ab.squaredNorm (), 0.0, 1.0);
-          const double half_height = 0.5 * (3.0 + 7.0 * t);
-          const double spine = std::max ((q.head<2> () - a - t * ab).norm () - 2.0, std::fabs (q.z () - half_height) - half_height);
-          const double glenoid = roundedBox (q - V (-52, 42, 0), V (6, 5, 9), 3.0);
-          return smoothUnion (smoothUnion (blade, spine, 2.0), glenoid, 2.0) / 1.25;
-        },
-        V (-64, -39, -17.5), V (69, 47, 7.5), 0);
+    return std::make_shared<AnalyticPhantom> (name, scapulaSdf, V (-64, -39, -17.5), V (69, 47, 7.5), 0);
   throw std::invalid_argument ("unknown phantom '" + name +
                                "' (built-in: sphere, ellipsoid, torus, vertebra, carotid, hip, atlas, atlas_thin, sacrum, scapula; or a mesh file)");
 }

@@ -6,24 +6,24 @@
 namespace pcl_neural_sdf
 {
 void
-meshField (const NeuralSdfField &field, const NeuralSdfOptions &options, pcl::PolygonMesh &mesh,
+meshField (const SdfField &field, const SdfOptions &options, pcl::PolygonMesh &mesh,
            SdfMesher::Report *report)
 {
   if (field.empty ())
     throw ReconstructionError ("cannot mesh an empty field");
   const UnitBoxNormalisation &n = field.normalisation ();
-  const double pad = options.padding * (n.box_max - n.box_min).maxCoeff ();
+  const double pad = options.meshing.padding * (n.box_max - n.box_min).maxCoeff ();
   const Eigen::Vector3d lo = n.pointToNormalised (n.box_min - Eigen::Vector3d::Constant (pad));
   const Eigen::Vector3d hi = n.pointToNormalised (n.box_max + Eigen::Vector3d::Constant (pad));
   SdfMesher mesher;
-  mesher.setResolution (options.resolution);
-  mesher.setIsoLevel (options.iso_level / n.scale);
-  mesher.setBandFactor (options.band_factor);
-  mesher.setCloseAtBoundary (options.close_at_boundary);
-  mesher.setFillCavities (options.fill_cavities);
+  mesher.setResolution (options.meshing.resolution);
+  mesher.setIsoLevel (options.meshing.iso_level / n.scale);
+  mesher.setBandFactor (options.meshing.band_factor);
+  mesher.setCloseAtBoundary (options.meshing.close_at_boundary);
+  mesher.setFillCavities (options.meshing.fill_cavities);
   const double spacing_out = field.pointSpacing () * n.scale;  // the mesh comes out in input units
-  if (options.min_piece_volume > 0 && spacing_out > 0)
-    mesher.setMinPieceVolume (options.min_piece_volume * spacing_out * spacing_out * spacing_out);
+  if (options.meshing.min_piece_volume > 0 && spacing_out > 0)
+    mesher.setMinPieceVolume (options.meshing.min_piece_volume * spacing_out * spacing_out * spacing_out);
   mesher.setOutputTransform (n.scale, n.centre);
   SdfMesher::Report rep;
   mesher.extract ([&field] (const float *xyz, std::size_t m, float *out) { field.evaluateNormalised (xyz, m, out); },
@@ -32,9 +32,9 @@ meshField (const NeuralSdfField &field, const NeuralSdfOptions &options, pcl::Po
     *report = rep;
   if (mesh.polygons.empty () && rep.pieces_removed > 0)
     throw ReconstructionError ("every piece of the surface encloses less than min_piece_volume (" +
-                               std::to_string (options.min_piece_volume) + " point-spacing cubes)");
+                               std::to_string (options.meshing.min_piece_volume) + " point-spacing cubes)");
   if (mesh.polygons.empty ())
-    throw ReconstructionError ("no surface at iso-level " + std::to_string (options.iso_level) +
+    throw ReconstructionError ("no surface at iso-level " + std::to_string (options.meshing.iso_level) +
                                ": the field does not cross it inside the padded bounding box");
 }
 } // namespace pcl_neural_sdf

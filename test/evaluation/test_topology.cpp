@@ -7,7 +7,7 @@
 #include <pcl_neural_sdf/evaluation/mesh_topology.h>
 #include <pcl_neural_sdf/evaluation/surface_distance.h>
 #include <pcl_neural_sdf/meshing/sdf_mesher.h>
-#include <pcl_neural_sdf/sdf/neural_sdf_trainer.h>
+#include <pcl_neural_sdf/sdf/sdf_trainer.h>
 #include <pcl_neural_sdf/sdf/query_sampling.h>
 #include <pcl_neural_sdf/surface/neural_implicit_surface.h>
 

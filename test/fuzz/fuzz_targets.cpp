@@ -8,7 +8,7 @@
 #include <pcl_neural_sdf/io/plus_config.h>
 #include <pcl_neural_sdf/io/cloud_io.h>
 #include <pcl_neural_sdf/io/mesh_io.h>
-#include <pcl_neural_sdf/sdf/neural_sdf_field.h>
+#include <pcl_neural_sdf/sdf/sdf_field.h>
 
 #include <cstdio>
 #include <stdexcept>
@@ -115,7 +115,7 @@ PNS_FUZZ_TARGET (cloud_xyz)
 PNS_FUZZ_TARGET (nsdf)
 {
   return expectCleanError ([&] {
-    const NeuralSdfField field = NeuralSdfField::load (scratchFile (data, size, ".nsdf"));
+    const SdfField field = SdfField::load (scratchFile (data, size, ".nsdf"));
     float xyz[3] = {0, 0, 0}, sdf = 0;
     field.evaluateNormalised (xyz, 1, &sdf);
   });

@@ -3,10 +3,11 @@
 #include "test_shapes.h"
 #include "test_support.h"
 
+#include <pcl_neural_sdf/sdf/sdf_presets.h>
 #include <pcl_neural_sdf/evaluation/mesh_topology.h>
 #include <pcl_neural_sdf/mesh/components.h>
 #include <pcl_neural_sdf/meshing/sdf_mesher.h>
-#include <pcl_neural_sdf/sdf/neural_sdf_options.h>
+#include <pcl_neural_sdf/sdf/sdf_options.h>
 
 #include <gtest/gtest.h>
 
@@ -73,12 +74,12 @@ TEST (SdfMesher, FillCavitiesKeepsHolesThatReachTheBorderAndSeparatePieces)
   EXPECT_EQ (t.genus, 1);
 }
 
-TEST (SdfMesher, FillCavitiesIsOnInTheFastAndGridPresetsAndOffInTheReference)
+TEST (SdfMesher, FillCavitiesIsOnInTheSmallNetworkAndGridPresetsAndOffInTheReference)
 {
-  EXPECT_TRUE (NeuralSdfOptions::preset ("fast").fill_cavities);
-  EXPECT_TRUE (NeuralSdfOptions::preset ("grid").fill_cavities);
+  EXPECT_TRUE (SdfPresets::get ("small_network").meshing.fill_cavities);
+  EXPECT_TRUE (SdfPresets::get ("grid").meshing.fill_cavities);
   for (const char *p : {"funsr", "paper", "neural_pull", "scc_only", "adl_only"})
-    EXPECT_FALSE (NeuralSdfOptions::preset (p).fill_cavities) << p;
+    EXPECT_FALSE (SdfPresets::get (p).meshing.fill_cavities) << p;
   EXPECT_FALSE (SdfMesher ().getFillCavities ());
 }
 
@@ -136,8 +137,8 @@ TEST (MeshComponents, RemoveSmallComponentsMeasuresVolumeFarFromTheOrigin)
 
 TEST (SdfMesher, MinPieceIsOnInTheGridPresetAndOffInTheReference)
 {
-  EXPECT_EQ (NeuralSdfOptions::preset ("grid").min_piece_volume, 1.0);
+  EXPECT_EQ (SdfPresets::get ("grid").meshing.min_piece_volume, 1.0);
   for (const char *p : {"funsr", "paper", "neural_pull", "scc_only", "adl_only"})
-    EXPECT_EQ (NeuralSdfOptions::preset (p).min_piece_volume, 0.0) << p;
+    EXPECT_EQ (SdfPresets::get (p).meshing.min_piece_volume, 0.0) << p;
   EXPECT_EQ (SdfMesher ().getMinPieceVolume (), 0.0);
 }

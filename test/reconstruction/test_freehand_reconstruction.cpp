@@ -143,10 +143,10 @@ TEST (FreehandReconstruction, NeuralMethodOnACloudTrainsStopsOnRequestAndMeshesI
     r.computeVoxelCloud ();
     *cloud = *r.getVoxelCloud ();
   }
-  FreehandReconstructionOptions o = FreehandReconstructionOptions::preset ("fast");
-  o.neural.iterations = 60;
-  o.neural.resolution = 48;
-  o.neural.threads = 1;
+  FreehandReconstructionOptions o = FreehandReconstructionOptions::preset ("small_network");
+  o.learner.schedule.iterations = 60;
+  o.learner.meshing.resolution = 48;
+  o.learner.threads = 1;
   o.voxels.voxel_size = 1.0;
   FreehandReconstruction r;
   r.setOptions (o);
@@ -308,7 +308,7 @@ TEST (FreehandReconstruction, ASweepThatDoesNotMoveIsAnInputErrorForEveryMethod)
     f.transforms["ProbeToTracker"] = seq.frames[middle].transforms["ProbeToTracker"];
     f.pixels = seq.frames[middle].pixels;
   }
-  for (const char *preset : {"iso", "grid", "fast"})
+  for (const char *preset : {"iso", "grid", "small_network"})
   {
     FreehandReconstruction r;
     r.setOptions (FreehandReconstructionOptions::preset (preset));

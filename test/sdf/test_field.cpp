@@ -4,7 +4,7 @@
 
 #include <pcl_neural_sdf/evaluation/mesh_topology.h>
 #include <pcl_neural_sdf/evaluation/surface_distance.h>
-#include <pcl_neural_sdf/sdf/neural_sdf_trainer.h>
+#include <pcl_neural_sdf/sdf/sdf_trainer.h>
 #include <pcl_neural_sdf/sdf/query_sampling.h>
 #include <pcl_neural_sdf/surface/neural_implicit_surface.h>
 
@@ -20,12 +20,12 @@ using namespace test_support;
 
 TEST (Field, GradientMatchesFiniteDifferences)
 {
-  NeuralSdfOptions o = tinyOptions ();
-  o.hidden_layers = 3;
-  o.skip_layer = 2;
-  o.iterations = 30;
+  SdfOptions o = tinyOptions ();
+  o.network.hidden_layers = 3;
+  o.network.skip_layer = 2;
+  o.schedule.iterations = 30;
   const PointMatrix cloud = test_shapes::randomPoints (400, 9, 10.f, 30.f);  // input frame, scale 20
-  const NeuralSdfField f = NeuralSdfTrainer (o).train (cloud);
+  const SdfField f = SdfTrainer (o).train (cloud);
   const PointMatrix x = test_shapes::randomPoints (50, 4, 12.f, 28.f);
   Eigen::VectorXf s;
   PointMatrix g;
@@ -47,11 +47,11 @@ TEST (Field, GradientMatchesFiniteDifferences)
 }
 
 /** Saves f at path, loads it back and expects the same architecture and values at random points in [lo, hi]³. */
-static NeuralSdfField
-expectSavedFieldLoadsTheSame (const NeuralSdfField &f, const std::string &path, float lo, float hi)
+static SdfField
+expectSavedFieldLoadsTheSame (const SdfField &f, const std::string &path, float lo, float hi)
 {
   f.save (path);
-  const NeuralSdfField g = NeuralSdfField::load (path);
+  const SdfField g = SdfField::load (path);
   const PointMatrix x = test_shapes::randomPoints (200, 4, lo, hi);
   EXPECT_LT ((f.evaluate (x) - g.evaluate (x)).cwiseAbs ().maxCoeff (), 1e-6f);
   EXPECT_EQ (f.architecture (), g.architecture ());
@@ -69,9 +69,9 @@ TEST (Field, GridFieldSavesLoadsAndRefusesBadClouds)
       for (int k = -8; k <= 8; ++k)
         if (i * i + j * j + k * k <= 64)
           ball.push_back (pcl::PointXYZ (float (i) + 20.f, float (j), float (k)));
-  NeuralSdfOptions o = NeuralSdfOptions::preset ("grid");
-  o.iterations = 100;
-  const NeuralSdfField f = NeuralSdfTrainer (o).train (test_shapes::toMatrix (ball));
+  SdfOptions o = SdfPresets::get ("grid");
+  o.schedule.iterations = 100;
+  const SdfField f = SdfTrainer (o).train (test_shapes::toMatrix (ball));
   EXPECT_EQ (f.architecture ().at ("type"), "grid");
   EXPECT_NEAR (f.pointSpacing () * f.normalisation ().scale, 1.0, 1e-6);  // the lattice's 1 mm, in input units
   PointMatrix probe (3, 3);
@@ -93,7 +93,7 @@ TEST (Field, GridFieldSavesLoadsAndRefusesBadClouds)
   }
   try
   {
-    NeuralSdfField::load (path + ".big");
+    SdfField::load (path + ".big");
     FAIL () << "an oversized grid header loaded";
   }
   catch (const std::runtime_error &e)
@@ -101,12 +101,12 @@ TEST (Field, GridFieldSavesLoadsAndRefusesBadClouds)
     EXPECT_NE (std::string (e.what ()).find ("grid.nsdf.big"), std::string::npos) << e.what ();
   }
   // Continuing a grid field, and a grid of more than 2^27 nodes (two points 1 m apart at 0.01 mm): clear errors.
-  EXPECT_THROW (NeuralSdfTrainer (o).train (test_shapes::toMatrix (ball), f, nullptr), std::invalid_argument);
+  EXPECT_THROW (SdfTrainer (o).train (test_shapes::toMatrix (ball), f, nullptr), std::invalid_argument);
   PointMatrix far (60, 3);
   for (int i = 0; i < 60; ++i)
     far.row (i) << float (i % 30) * 0.01f + (i < 30 ? 0.f : 1000.f), 0.f, 0.f;
-  o.knn_k = 5;
-  EXPECT_THROW (NeuralSdfTrainer (o).train (far), std::invalid_argument);
+  o.sampling.knn_k = 5;
+  EXPECT_THROW (SdfTrainer (o).train (far), std::invalid_argument);
   std::remove (path.c_str ());
   std::remove ((path + ".big").c_str ());
 }
@@ -114,9 +114,9 @@ TEST (Field, GridFieldSavesLoadsAndRefusesBadClouds)
 TEST (Field, SaveLoadRoundTripAndCorruptFiles)
 {
   const PointMatrix cloud = test_shapes::randomPoints (300, 2, -5.f, 5.f);
-  const NeuralSdfField f = NeuralSdfTrainer (tinyOptions ()).train (cloud);
+  const SdfField f = SdfTrainer (tinyOptions ()).train (cloud);
   const std::string path = tempPath ("field.nsdf");
-  const NeuralSdfField g = expectSavedFieldLoadsTheSame (f, path, -6.f, 6.f);
+  const SdfField g = expectSavedFieldLoadsTheSame (f, path, -6.f, 6.f);
   EXPECT_NEAR (g.normalisation ().scale, f.normalisation ().scale, 1e-12);
   EXPECT_LT ((g.normalisation ().box_max - f.normalisation ().box_max).norm (), 1e-12);
   // Truncated file: a clear error naming the file.
@@ -128,15 +128,15 @@ TEST (Field, SaveLoadRoundTripAndCorruptFiles)
   }
   try
   {
-    NeuralSdfField::load (path + ".cut");
+    SdfField::load (path + ".cut");
     FAIL () << "a truncated field loaded";
   }
   catch (const std::runtime_error &e)
   {
     EXPECT_NE (std::string (e.what ()).find (path + ".cut"), std::string::npos) << e.what ();
   }
-  EXPECT_THROW (NeuralSdfField::load (path + ".missing"), std::runtime_error);
-  EXPECT_THROW (NeuralSdfField::load (path, "cuda:7"), std::runtime_error);  // no such device here
+  EXPECT_THROW (SdfField::load (path + ".missing"), std::runtime_error);
+  EXPECT_THROW (SdfField::load (path, "cuda:7"), std::runtime_error);  // no such device here
   std::remove (path.c_str ());
   std::remove ((path + ".cut").c_str ());
 }
@@ -147,20 +147,20 @@ TEST (Field, OnSurfaceConstraintAtBoundaryPointsPullsThemOntoTheZeroLevel)
   // weight (0.1: mean |s| there −33 %) the learned s there is closer to 0 than without it. Same seed, same result.
   const auto solid = test_shapes::solidTorus (6, 2.5, 0.5, Eigen::Vector3d (1, 2, 3));
   const PointMatrix cloud = test_shapes::toMatrix (*solid);
-  NeuralSdfOptions o = tinyOptions ();
-  o.hidden_width = 64;
-  o.iterations = 150;
-  o.warmup_iterations = 10;
-  o.use_scc = false;
-  o.use_adl = false;
-  const NeuralSdfField plain = NeuralSdfTrainer (o).train (cloud);
-  o.use_adl = true;
-  o.adversarial_samples = AdversarialSamples::Boundary;
-  o.adversarial_loss = AdversarialLoss::Hinge;
-  o.disc_init = DiscriminatorInit::Default;
-  o.lambda_adv = 0.1;  // 0.5 and more: the game oscillates and |s| grows (measured on this cloud)
+  SdfOptions o = tinyOptions ();
+  o.network.hidden_width = 64;
+  o.schedule.iterations = 150;
+  o.schedule.warmup_iterations = 10;
+  o.losses.use_scc = false;
+  o.losses.use_adl = false;
+  const SdfField plain = SdfTrainer (o).train (cloud);
+  o.losses.use_adl = true;
+  o.losses.adversarial_samples = AdversarialSamples::Boundary;
+  o.losses.adversarial_loss = AdversarialLoss::Hinge;
+  o.discriminator.init = DiscriminatorInit::Default;
+  o.losses.lambda_adv = 0.1;  // 0.5 and more: the game oscillates and |s| grows (measured on this cloud)
   TrainingReport rep;
-  const NeuralSdfField judged = NeuralSdfTrainer (o).train (cloud, &rep);
+  const SdfField judged = SdfTrainer (o).train (cloud, &rep);
   EXPECT_GT (rep.boundary_points, 0u);
   EXPECT_LT (rep.boundary_points, rep.training_points);
   EXPECT_TRUE (std::isfinite (rep.last.loss_adv) && std::isfinite (rep.last.loss_disc));
@@ -172,7 +172,7 @@ TEST (Field, OnSurfaceConstraintAtBoundaryPointsPullsThemOntoTheZeroLevel)
   const float plain_abs = plain.evaluate (on).cwiseAbs ().mean (), judged_abs = judged.evaluate (on).cwiseAbs ().mean ();
   std::printf ("mean |s| at the boundary points: %g without, %g with\n", plain_abs, judged_abs);
   EXPECT_LT (judged_abs, 0.8f * plain_abs);
-  const NeuralSdfField again = NeuralSdfTrainer (o).train (cloud);
+  const SdfField again = SdfTrainer (o).train (cloud);
   EXPECT_EQ ((again.evaluate (on) - judged.evaluate (on)).cwiseAbs ().maxCoeff (), 0.f);
 }
 
@@ -193,13 +193,13 @@ TEST (Field, OnSurfaceConstraintSkipsTheWallsOfSmallCavities)
       }
   const CloudBoundary cb = boundaryPoints (cube, 26, 1);
   EXPECT_GT (cb.index.size (), std::size_t (outer));  // the cavity's walls are found
-  NeuralSdfOptions o = tinyOptions ();
-  o.iterations = 2;
-  o.use_adl = true;
-  o.adversarial_samples = AdversarialSamples::Boundary;
-  o.disc_init = DiscriminatorInit::Default;
+  SdfOptions o = tinyOptions ();
+  o.schedule.iterations = 2;
+  o.losses.use_adl = true;
+  o.losses.adversarial_samples = AdversarialSamples::Boundary;
+  o.discriminator.init = DiscriminatorInit::Default;
   TrainingReport rep;
-  NeuralSdfTrainer (o).train (cube, &rep);
+  SdfTrainer (o).train (cube, &rep);
   EXPECT_EQ (rep.boundary_points, std::size_t (outer));
 }
 
@@ -215,22 +215,22 @@ TEST (Field, WarmStartTakesTheSignFromTheOccupancy)
         if (std::hypot (y, z) >= 7 && std::hypot (y, z) <= 9)
           ring.push_back (pcl::PointXYZ (x, y, z));
   const PointMatrix cloud = test_shapes::toMatrix (ring);
-  NeuralSdfOptions o = tinyOptions ();
-  o.hidden_layers = 3;
-  o.skip_layer = -1;
-  o.hidden_width = 64;
-  o.learning_rate = 2e-3;  // the fast preset's
-  o.iterations = 150;
-  o.warmup_iterations = 10;
-  o.use_adl = false;
+  SdfOptions o = tinyOptions ();
+  o.network.hidden_layers = 3;
+  o.network.skip_layer = -1;
+  o.network.hidden_width = 64;
+  o.schedule.learning_rate = 2e-3;  // small_network's
+  o.schedule.iterations = 150;
+  o.schedule.warmup_iterations = 10;
+  o.losses.use_adl = false;
   PointMatrix probe (3, 3);
   probe << 0, 0, 0,  // the canal's centre
       0, 8, 0,       // in the wall
       0, 0, 12;      // outside
-  const Eigen::VectorXf plain = NeuralSdfTrainer (o).train (cloud).evaluate (probe);
-  o.warm_start_steps = 300;  // 100 moved the canal's s from -3 to -0.5 only
+  const Eigen::VectorXf plain = SdfTrainer (o).train (cloud).evaluate (probe);
+  o.network.warm_start_steps = 300;  // 100 moved the canal's s from -3 to -0.5 only
   TrainingReport rep;
-  const Eigen::VectorXf warm = NeuralSdfTrainer (o).train (cloud, &rep).evaluate (probe);
+  const Eigen::VectorXf warm = SdfTrainer (o).train (cloud, &rep).evaluate (probe);
   std::printf ("canal / wall / outside: %g %g %g from the sphere, %g %g %g warm (%d steps, |error| %g)\n", plain[0],
                plain[1], plain[2], warm[0], warm[1], warm[2], rep.warm_start_steps, rep.warm_start_loss);
   EXPECT_LT (plain[0], 0);  // the failure the warm start is for
@@ -240,7 +240,7 @@ TEST (Field, WarmStartTakesTheSignFromTheOccupancy)
   EXPECT_EQ (rep.warm_start_steps, 300);
   EXPECT_TRUE (rep.warm_start_skipped.empty ());
   EXPECT_GT (rep.warm_start_s, 0);
-  EXPECT_EQ ((NeuralSdfTrainer (o).train (cloud).evaluate (probe) - warm).cwiseAbs ().maxCoeff (), 0.f);
+  EXPECT_EQ ((SdfTrainer (o).train (cloud).evaluate (probe) - warm).cwiseAbs ().maxCoeff (), 0.f);
   // A cloud whose grid would be too fine (a dense cluster sets the spacing, one far point the extent): the warm start
   // is skipped with the reason, and training runs as without it.
   pcl::PointCloud<pcl::PointXYZ> odd;
@@ -248,10 +248,10 @@ TEST (Field, WarmStartTakesTheSignFromTheOccupancy)
     odd.push_back (pcl::PointXYZ (0.001f * i, 0.0005f * (i % 7), 0));
   odd.push_back (pcl::PointXYZ (50, 50, 50));
   TrainingReport skipped;
-  NeuralSdfTrainer (o).train (test_shapes::toMatrix (odd), &skipped);
+  SdfTrainer (o).train (test_shapes::toMatrix (odd), &skipped);
   EXPECT_EQ (skipped.warm_start_steps, 0);
   EXPECT_NE (skipped.warm_start_skipped.find ("more than 2^27"), std::string::npos) << skipped.warm_start_skipped;
-  EXPECT_EQ (skipped.iterations_run, o.iterations);
+  EXPECT_EQ (skipped.iterations_run, o.schedule.iterations);
 }
 
 TEST (Field, SccWeightInPointSpacingsIsTheSpacingTimesTheSetting)
@@ -267,35 +267,35 @@ TEST (Field, SccWeightInPointSpacingsIsTheSpacingTimesTheSetting)
             c.push_back (pcl::PointXYZ (x, y, z));
     return test_shapes::toMatrix (c);
   };
-  NeuralSdfOptions o = tinyOptions ();
-  o.iterations = 20;
-  o.use_adl = false;
-  o.lambda_scc_spacing = 0.4;
+  SdfOptions o = tinyOptions ();
+  o.schedule.iterations = 20;
+  o.losses.use_adl = false;
+  o.losses.lambda_scc_spacing = 0.4;
   const PointMatrix small = ball (4), large = ball (8);
   TrainingReport rs, rl;
-  const Eigen::VectorXf by_spacing = NeuralSdfTrainer (o).train (small, &rs).evaluate (small.topRows (50));
-  NeuralSdfTrainer (o).train (large, &rl);
+  const Eigen::VectorXf by_spacing = SdfTrainer (o).train (small, &rs).evaluate (small.topRows (50));
+  SdfTrainer (o).train (large, &rl);
   const double extent_small = (small.colwise ().maxCoeff () - small.colwise ().minCoeff ()).maxCoeff ();
   const double extent_large = (large.colwise ().maxCoeff () - large.colwise ().minCoeff ()).maxCoeff ();
   EXPECT_NEAR (rs.point_spacing, 0.5 / extent_small, 1e-6);
   EXPECT_NEAR (rs.lambda_scc, 0.4 * 0.5 / extent_small, 1e-7);
   EXPECT_NEAR (rl.lambda_scc, 0.4 * 0.5 / extent_large, 1e-7);
   EXPECT_NEAR (rs.lambda_scc / rl.lambda_scc, extent_large / extent_small, 1e-5);
-  NeuralSdfOptions fixed = o;
-  fixed.lambda_scc_spacing = 0;
-  fixed.lambda_scc = rs.lambda_scc;
+  SdfOptions fixed = o;
+  fixed.losses.lambda_scc_spacing = 0;
+  fixed.losses.lambda_scc = rs.lambda_scc;
   TrainingReport rf;
-  const Eigen::VectorXf by_value = NeuralSdfTrainer (fixed).train (small, &rf).evaluate (small.topRows (50));
+  const Eigen::VectorXf by_value = SdfTrainer (fixed).train (small, &rf).evaluate (small.topRows (50));
   EXPECT_EQ (rf.lambda_scc, rs.lambda_scc);
   EXPECT_EQ ((by_value - by_spacing).cwiseAbs ().maxCoeff (), 0.f);
   // Off by default (every preset): the weight is lambda_scc; without SCC it is 0.
   TrainingReport rd;
-  NeuralSdfTrainer (tinyOptions ()).train (small, &rd);
-  EXPECT_EQ (rd.lambda_scc, tinyOptions ().lambda_scc);
-  fixed.use_scc = false;
-  NeuralSdfTrainer (fixed).train (small, &rd);
+  SdfTrainer (tinyOptions ()).train (small, &rd);
+  EXPECT_EQ (rd.lambda_scc, tinyOptions ().losses.lambda_scc);
+  fixed.losses.use_scc = false;
+  SdfTrainer (fixed).train (small, &rd);
   EXPECT_EQ (rd.lambda_scc, 0.0);
-  o.lambda_scc_spacing = -1;
+  o.losses.lambda_scc_spacing = -1;
   EXPECT_THROW (o.validate (), std::invalid_argument);
 }
 
@@ -315,19 +315,19 @@ TEST (Field, BoundaryOnlyTrainsOnTheSolidsOuterLayerAndOnAllOfASurface)
     shell.push_back (pcl::PointXYZ (float (4 * std::sin (t) * std::cos (p)), float (4 * std::sin (t) * std::sin (p)),
                                     float (4 * std::cos (t))));
   }
-  NeuralSdfOptions o = tinyOptions ();
-  o.use_adl = false;
-  o.boundary_only = true;
+  SdfOptions o = tinyOptions ();
+  o.losses.use_adl = false;
+  o.sampling.boundary_only = true;
   const PointMatrix solid = test_shapes::toMatrix (ball), surface = test_shapes::toMatrix (shell);
   const UnitBoxNormalisation norm = UnitBoxNormalisation::fromPoints (solid);
   const std::size_t outer = boundaryPoints (norm.toNormalised (solid), 26).index.size ();
   TrainingReport rep;
-  NeuralSdfTrainer (o).train (solid, &rep);
+  SdfTrainer (o).train (solid, &rep);
   EXPECT_EQ (rep.input_points, std::size_t (solid.rows ()));
   EXPECT_EQ (rep.training_points, outer);
   EXPECT_LT (outer, std::size_t (solid.rows ()) / 2);
   EXPECT_GT (outer, std::size_t (4 * M_PI * 16 / 0.25 / 2));  // at least half the sphere's area in lattice cells
-  NeuralSdfTrainer (o).train (surface, &rep);
+  SdfTrainer (o).train (surface, &rep);
   EXPECT_EQ (rep.training_points, std::size_t (surface.rows ()));
   o.field = FieldType::Grid;
   EXPECT_THROW (o.validate (), std::invalid_argument);

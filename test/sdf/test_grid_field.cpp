@@ -3,6 +3,8 @@
 #include "sdf/grid_pull.h"
 #include "sdf/grid_sdf.h"
 
+#include <pcl_neural_sdf/sdf/sdf_presets.h>
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -175,10 +177,10 @@ TEST (GridField, WarmStartOfAVoxelisedBoxLiesOnTheVoxelFaces)
   const PointMatrix pts = voxelBox (n, s, lo);
   for (const double padding : {0.1, 0.117, 0.135, 0.152})
   {
-    NeuralSdfOptions o = NeuralSdfOptions::preset ("grid");
-    o.padding = padding;
-    o.grid_init_blur = 0;
-    o.grid_close = 0;
+    SdfOptions o = SdfPresets::get ("grid");
+    o.meshing.padding = padding;
+    o.grid.init_blur = 0;
+    o.grid.close = 0;
     o.threads = 1;
     const SdfGrid g = GridPull (o).initialGrid (pts);
     // Along each axis through the box's middle: the zero crossing at the first and last centre ∓ half a spacing.
@@ -207,12 +209,12 @@ plateWarmStart (bool blur_occupancy, float s, const Eigen::Vector3f &lo, double 
 {
   const int n[3] = {30, 30, 4};
   const PointMatrix pts = voxelBox (n, s, lo);
-  NeuralSdfOptions o = NeuralSdfOptions::preset ("grid");
+  SdfOptions o = SdfPresets::get ("grid");
   o.threads = 1;
-  o.grid_blur_occupancy = blur_occupancy;
-  o.grid_sweep_blur = sweep_blur;
+  o.grid.blur_occupancy = blur_occupancy;
+  o.grid.sweep_blur = sweep_blur;
   for (int a = 0; a < 3; ++a)
-    o.sweep_direction[a] = sweep[a];
+    o.grid.sweep_direction[a] = sweep[a];
   return GridPull (o).initialGrid (pts);
 }
 } // namespace
@@ -225,7 +227,7 @@ TEST (GridField, BlurredOccupancyThinsAThinPlateLess)
   // the plate both are the unblurred distance.
   const float s = 0.02f;
   const Eigen::Vector3f lo (-0.3013f, -0.2871f, 0.0207f);
-  ASSERT_GT (NeuralSdfOptions::preset ("grid").grid_init_blur, 0);
+  ASSERT_GT (SdfPresets::get ("grid").grid.init_blur, 0);
   const SdfGrid occupancy = plateWarmStart (true, s, lo), distance = plateWarmStart (false, s, lo);
   Eigen::Vector3f p = lo + 0.5f * s * Eigen::Vector3f (29.f, 29.f, 0.f);
   const float bottom = lo.z () - 0.5f * s, top = lo.z () + 3.5f * s;
@@ -258,12 +260,12 @@ cylinderWarmStart (const Eigen::Vector3d &direction, float s, const Eigen::Vecto
   PointMatrix pts (Eigen::Index (centres.size ()), 3);
   for (std::size_t r = 0; r < centres.size (); ++r)
     pts.row (Eigen::Index (r)) = centres[r];
-  NeuralSdfOptions o = NeuralSdfOptions::preset ("grid");
+  SdfOptions o = SdfPresets::get ("grid");
   o.threads = 2;
-  o.padding = 0.5;  // room for nodes beyond the line blur's reach
-  o.grid_sweep_blur = 1.5;
+  o.meshing.padding = 0.5;  // room for nodes beyond the line blur's reach
+  o.grid.sweep_blur = 1.5;
   for (int a = 0; a < 3; ++a)
-    o.sweep_direction[a] = direction[a];
+    o.grid.sweep_direction[a] = direction[a];
   return GridPull (o).initialGrid (pts);
 }
 } // namespace
@@ -335,31 +337,31 @@ TEST (GridField, SmallerBlurWhereBothClosingsKeepAThinRingTheLargerBlurCuts)
   // The grid preset's blur (σ = 2 cells) cuts a ring 3 voxels thick; at σ = 1 both closings keep it (genus 1), so the
   // start takes blur 1. A ring 8 voxels thick survives blur 2: the start keeps it, as without grid_blur_min.
   const float s = 0.02f;
-  NeuralSdfOptions o = NeuralSdfOptions::preset ("grid");
+  SdfOptions o = SdfPresets::get ("grid");
   o.threads = 1;
-  ASSERT_GT (o.grid_init_blur, o.grid_blur_min);
-  ASSERT_GE (o.grid_blur_min, 0);
+  ASSERT_GT (o.grid.init_blur, o.grid.blur_min);
+  ASSERT_GE (o.grid.blur_min, 0);
   for (const double tube : {1.5, 4.0})
   {
     SCOPED_TRACE ("tube radius " + std::to_string (tube) + " voxels");
     const PointMatrix pts = blockWithRing (tube, s);
     TrainingReport with, without;
     const SdfGrid g = GridPull (o).initialGrid (pts, nullptr, &with);
-    NeuralSdfOptions off = o;
-    off.grid_blur_min = -1;
+    SdfOptions off = o;
+    off.grid.blur_min = -1;
     const SdfGrid h = GridPull (off).initialGrid (pts, nullptr, &without);
     EXPECT_EQ (zeroLevelTopology (g).pieces, 1u);
     EXPECT_EQ (zeroLevelTopology (g).genus (), 1);
-    EXPECT_EQ (without.grid_blur_used, o.grid_init_blur);
+    EXPECT_EQ (without.grid_blur_used, o.grid.init_blur);
     if (tube < 2)
     {
       EXPECT_EQ (zeroLevelTopology (h).genus (), 0) << "blur 2 no longer cuts the thin ring: the test proves nothing";
-      EXPECT_EQ (with.grid_blur_used, o.grid_blur_min) << with.grid_close_choice;
+      EXPECT_EQ (with.grid_blur_used, o.grid.blur_min) << with.grid_close_choice;
       EXPECT_NE (with.grid_close_choice.find ("blur 1"), std::string::npos) << with.grid_close_choice;
     }
     else
     {
-      EXPECT_EQ (with.grid_blur_used, o.grid_init_blur) << with.grid_close_choice;
+      EXPECT_EQ (with.grid_blur_used, o.grid.init_blur) << with.grid_close_choice;
       EXPECT_EQ (g.values, h.values);
     }
   }
@@ -373,7 +375,7 @@ TEST (GridField, AGridTooLargeIsRefusedWithItsSizeNotAnOverflow)
     pts.row (i) = Eigen::Vector3f (float (i % 3), float (i % 4), float (i % 5)) * 1e-3f;
   pts.row (0) = Eigen::Vector3f::Constant (-1e15f);
   pts.row (1) = Eigen::Vector3f::Constant (1e15f);
-  NeuralSdfOptions o = NeuralSdfOptions::preset ("grid");
+  SdfOptions o = SdfPresets::get ("grid");
   o.threads = 1;
   try
   {

@@ -3,7 +3,7 @@
 
 #include <pcl_neural_sdf/evaluation/mesh_topology.h>
 #include <pcl_neural_sdf/evaluation/surface_distance.h>
-#include <pcl_neural_sdf/sdf/neural_sdf_trainer.h>
+#include <pcl_neural_sdf/sdf/sdf_trainer.h>
 #include <pcl_neural_sdf/sdf/query_sampling.h>
 #include <pcl_neural_sdf/surface/neural_implicit_surface.h>
 
@@ -83,7 +83,7 @@ TEST (Sampling, SigmaIsTheKthNeighbourDistance)
 
 TEST (Sampling, CountsLatticeShareAndTargets)
 {
-  NeuralSdfOptions o;  // the reference's sampling settings
+  SdfOptions o = SdfPresets::get ("funsr");  // the reference's sampling settings
   const PointMatrix cloud = test_shapes::randomPoints (2000, 11, -0.5f, 0.5f);
   const QuerySamples s = QuerySampler (o).sample (cloud, 42);
   ASSERT_EQ (s.centres.rows (), 2000);
@@ -176,15 +176,15 @@ TEST (Sampling, BoundaryPointsOfASolidAndOfASurface)
 
 TEST (Sampling, DownsamplingAboveTheLimit)
 {
-  NeuralSdfOptions o;
-  o.downsample_limit = 1000;
-  o.fps_sizes = {50, 150};
+  SdfOptions o = SdfPresets::get ("funsr");  // farthest-point downsampling
+  o.sampling.downsample_limit = 1000;
+  o.sampling.fps_sizes = {50, 150};
   const PointMatrix cloud = test_shapes::randomPoints (3000, 5);
   const PointMatrix fps = QuerySampler (o).downsample (cloud, 1);
   EXPECT_EQ (fps.rows (), 200);
-  o.downsample_method = DownsampleMethod::Random;
+  o.sampling.downsample_method = DownsampleMethod::Random;
   EXPECT_EQ (QuerySampler (o).downsample (cloud, 1).rows (), 200);
-  o.downsample_limit = 5000;
+  o.sampling.downsample_limit = 5000;
   EXPECT_EQ (QuerySampler (o).downsample (cloud, 1).rows (), 3000);
   // Farthest-point samples spread out: their closest pair is farther apart than a random subset's.
   auto closestPair = [] (const PointMatrix &m) {

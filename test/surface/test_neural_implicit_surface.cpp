@@ -5,7 +5,7 @@
 #include <pcl_neural_sdf/mesh/memory_limit.h>
 #include <pcl_neural_sdf/evaluation/mesh_topology.h>
 #include <pcl_neural_sdf/evaluation/surface_distance.h>
-#include <pcl_neural_sdf/sdf/neural_sdf_trainer.h>
+#include <pcl_neural_sdf/sdf/sdf_trainer.h>
 #include <pcl_neural_sdf/sdf/query_sampling.h>
 #include <pcl_neural_sdf/surface/neural_implicit_surface.h>
 
@@ -25,7 +25,7 @@ TEST (Reconstruction, SameSeedSameMeshOtherSeedOtherMesh)
   auto cloud = test_shapes::solidTorus (6, 2.5, 0.8, Eigen::Vector3d (3, 4, 5));
   auto run = [&] (std::uint64_t seed) {
     pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
-    NeuralSdfOptions o = tinyOptions ();
+    SdfOptions o = tinyOptions ();
     o.seed = seed;
     nis.setOptions (o);
     nis.setInputCloud (cloud);
@@ -46,8 +46,8 @@ TEST (Reconstruction, ProgressCallbackStopsEarlyAndStillMeshes)
 {
   auto cloud = test_shapes::solidTorus (6, 2.5, 0.8, Eigen::Vector3d (0, 0, 0));
   pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
-  NeuralSdfOptions o = tinyOptions ();
-  o.iterations = 1000;
+  SdfOptions o = tinyOptions ();
+  o.schedule.iterations = 1000;
   nis.setOptions (o);
   std::vector<TrainingProgress> seen;
   nis.setProgressCallback (
@@ -77,9 +77,9 @@ TEST (Reconstruction, TrainingRunsOnOpenBlasNotAtlas)
   // sgemm_ can bind to ATLAS, 3x slower. The library must not load them (calibration is a separate
   // library for this reason), and scripts/install_deps.sh points libblas.so.3 at OpenBLAS.
   auto cloud = test_shapes::solidTorus (6, 2.5, 0.8, Eigen::Vector3d (0, 0, 0));
-  NeuralSdfOptions o = tinyOptions ();
-  o.iterations = 2;
-  NeuralSdfTrainer (o).train (test_shapes::toMatrix (*cloud));
+  SdfOptions o = tinyOptions ();
+  o.schedule.iterations = 2;
+  SdfTrainer (o).train (test_shapes::toMatrix (*cloud));
   std::ifstream maps ("/proc/self/maps");
   std::string line;
   while (std::getline (maps, line))
@@ -95,12 +95,12 @@ TEST (Reconstruction, ConvergenceDetectionEndsWithALinearDecay)
   // linear decay to 0 and the end. Off (window 0), the whole schedule runs.
   auto cloud = test_shapes::solidTorus (6, 2.5, 0.8, Eigen::Vector3d (0, 0, 0));
   const PointMatrix m = test_shapes::toMatrix (*cloud);
-  NeuralSdfOptions o = tinyOptions ();
-  o.iterations = 400;
-  o.warmup_iterations = 10;
-  o.plateau_window = 20;
-  o.plateau_tolerance = 10.0;
-  NeuralSdfTrainer trainer (o);
+  SdfOptions o = tinyOptions ();
+  o.schedule.iterations = 400;
+  o.schedule.warmup_iterations = 10;
+  o.schedule.plateau_window = 20;
+  o.schedule.plateau_tolerance = 10.0;
+  SdfTrainer trainer (o);
   std::vector<TrainingProgress> seen;
   trainer.setProgressCallback (
       [&] (const TrainingProgress &p) {
@@ -119,7 +119,7 @@ TEST (Reconstruction, ConvergenceDetectionEndsWithALinearDecay)
   for (int i = rep.converged_at; i + 1 < rep.iterations_run; ++i)
     EXPECT_GT (seen[i].learning_rate, seen[i + 1].learning_rate);
 
-  o.plateau_window = 0;
+  o.schedule.plateau_window = 0;
   trainer.setOptions (o);
   trainer.setProgressCallback (nullptr);
   trainer.train (m, &rep);
@@ -216,11 +216,11 @@ TEST (Reconstruction, BadInputIsAClearError)
 TEST (Reconstruction, AutoIsTheGridAndFallsBackToANetworkWhereTheCloudEnclosesNothing)
 {
   // On a CPU the default (preset auto) is the grid field; a cloud without an inside (an open dome) has no warm start
-  // for it, so the fallback options (preset fast; here a tiny network) learn it, and the reason is kept. Asked for
+  // for it, so the fallback options (preset small_network; here a tiny network) learn it, and the reason is kept. Asked for
   // by name, the grid is an error instead.
-  ASSERT_EQ (NeuralSdfOptions::defaultPreset ("cpu"), "grid");
-  EXPECT_EQ (NeuralSdfOptions::fallbackPreset ("cpu"), "fast");
-  EXPECT_EQ (NeuralSdfOptions::fallbackPreset ("cuda"), "");
+  ASSERT_EQ (SdfPresets::resolve ("auto", "cpu"), "grid");
+  EXPECT_EQ (SdfPresets::fallback ("auto", "cpu"), "small_network");
+  EXPECT_EQ (SdfPresets::fallback ("auto", "cuda"), "");
   pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
   EXPECT_EQ (nis.getOptions ().field, FieldType::Grid);
   ASSERT_TRUE (nis.hasFallbackOptions ());
@@ -231,7 +231,7 @@ TEST (Reconstruction, AutoIsTheGridAndFallsBackToANetworkWhereTheCloudEnclosesNo
   EXPECT_FALSE (mesh.polygons.empty ());
   EXPECT_NE (nis.getFallbackReason ().find ("encloses no volume"), std::string::npos) << nis.getFallbackReason ();
   EXPECT_EQ (nis.getOptionsUsed ().field, FieldType::Mlp);
-  EXPECT_EQ (nis.getOptionsUsed ().hidden_width, tinyOptions ().hidden_width);
+  EXPECT_EQ (nis.getOptionsUsed ().network.hidden_width, tinyOptions ().network.hidden_width);
 
   // A solid: the grid itself, no fallback.
   nis.setInputCloud (test_shapes::solidTorus (6.0, 2.5, 0.5, Eigen::Vector3d::Zero ()));
@@ -371,8 +371,8 @@ TEST (Reconstruction, ASurfaceCloudIsMeshedThroughTheMiddleOfItsPoints)
   EXPECT_LT (torusError (mesh), 0.1) << "mean |error|";
 
   // Told it is a solid, the shell of noisy points is the object: its surface lies outside the points.
-  NeuralSdfOptions o = nis.getOptions ();
-  o.cloud_kind = CloudKind::Volumetric;
+  SdfOptions o = nis.getOptions ();
+  o.grid.cloud_kind = CloudKind::Volumetric;
   nis.setOptions (o);
   nis.setInputCloud (sphere);
   nis.reconstruct (mesh);

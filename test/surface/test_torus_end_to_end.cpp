@@ -14,18 +14,18 @@ constexpr double kR = 10.0, kr = 4.0, kSpacing = 0.7;  // mm
 const Eigen::Vector3d kCentre (30.0, -20.0, 5.0);
 
 /** A small configuration of the method that runs in well under a minute on 2 cores. */
-NeuralSdfOptions
+SdfOptions
 smallOptions (const std::string &preset)
 {
-  NeuralSdfOptions o = NeuralSdfOptions::preset (preset);
-  o.hidden_layers = 4;
-  o.hidden_width = 128;
-  o.skip_layer = 2;
-  o.disc_width = 64;
-  o.batch_size = 2000;
-  o.iterations = 600;
-  o.warmup_iterations = 60;
-  o.resolution = 96;
+  SdfOptions o = SdfPresets::get (preset);
+  o.network.hidden_layers = 4;
+  o.network.hidden_width = 128;
+  o.network.skip_layer = 2;
+  o.discriminator.width = 64;
+  o.schedule.batch_size = 2000;
+  o.schedule.iterations = 600;
+  o.schedule.warmup_iterations = 60;
+  o.meshing.resolution = 96;
   o.seed = 2024;
   return o;
 }
@@ -38,7 +38,7 @@ struct Result
 };
 
 Result
-reconstruct (const NeuralSdfOptions &options, TrainingReport *report = nullptr)
+reconstruct (const SdfOptions &options, TrainingReport *report = nullptr)
 {
   const auto cloud = test_shapes::solidTorus (kR, kr, kSpacing, kCentre);
   pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
@@ -114,7 +114,7 @@ static TrainingReport
 expectPresetRecoversTorus (const std::string &preset)
 {
   TrainingReport rep;
-  const Result r = reconstruct (NeuralSdfOptions::preset (preset), &rep);
+  const Result r = reconstruct (SdfPresets::get (preset), &rep);
   std::cout << preset << ": " << r.topo.summary () << "\n  mean error " << r.mean_error << " mm, max " << r.max_error
             << " mm, " << rep.iterations_run << " iterations, " << rep.training_points << " training points\n";
   EXPECT_EQ (r.topo.components, 1u);
@@ -123,13 +123,13 @@ expectPresetRecoversTorus (const std::string &preset)
   EXPECT_GT (r.topo.volume, 0.0);
   EXPECT_LT (r.mean_error, kSpacing);
   EXPECT_LT (r.max_error, 3 * kSpacing);
-  EXPECT_EQ (rep.iterations_run, NeuralSdfOptions::preset (preset).iterations);
+  EXPECT_EQ (rep.iterations_run, SdfPresets::get (preset).schedule.iterations);
   return rep;
 }
 
-TEST (TorusEndToEnd, FastPresetAsIsRecoversTopologyAndSurface)
+TEST (TorusEndToEnd, SmallNetworkPresetAsIsRecoversTopologyAndSurface)
 {
-  expectPresetRecoversTorus ("fast");  // the network on a CPU (the default's fallback)
+  expectPresetRecoversTorus ("small_network");  // the network on a CPU (the default's fallback)
 }
 
 TEST (TorusEndToEnd, GridPresetRecoversTopologyAndSurface)
@@ -140,13 +140,13 @@ TEST (TorusEndToEnd, GridPresetRecoversTopologyAndSurface)
   EXPECT_LT (rep.training_points, rep.input_points);
 }
 
-TEST (TorusEndToEnd, FastPresetWithoutSccIsWorse)
+TEST (TorusEndToEnd, SmallNetworkWithoutSccIsWorse)
 {
   // The ablation switches act on the fast path too: without SCC its topology or accuracy breaks down.
-  NeuralSdfOptions o = NeuralSdfOptions::preset ("fast");
-  o.use_scc = false;
+  SdfOptions o = SdfPresets::get ("small_network");
+  o.losses.use_scc = false;
   const Result r = reconstruct (o);
-  std::cout << "fast without SCC: " << r.topo.summary () << "\n  mean error " << r.mean_error << " mm\n";
+  std::cout << "small_network without SCC: " << r.topo.summary () << "\n  mean error " << r.mean_error << " mm\n";
   EXPECT_TRUE (r.topo.components != 1 || r.topo.genus != 1 || r.mean_error > kSpacing);
 }
 
@@ -178,8 +178,8 @@ holedPlate (int small)
 MeshTopology
 gridPlate (int small, double close)
 {
-  NeuralSdfOptions o = NeuralSdfOptions::preset ("grid");
-  o.grid_close = close;
+  SdfOptions o = SdfPresets::get ("grid");
+  o.grid.close = close;
   pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
   nis.setOptions (o);
   nis.setInputCloud (holedPlate (small));
@@ -196,7 +196,7 @@ TEST (GridPreset, ClosingBridgesAThinPlatesSmallHolesAndKeepsItsRealOnes)
   // The grid preset's closing of 2 spacings bridges 4-voxel holes in a 4-voxel plate (the scapula's blade where the
   // majority vote thins it; closing 1 leaves them open) and keeps holes of 6 voxels (3 mm) and 14: measured, closing 1
   // bridges up to 2 voxels, closing 2 up to 4.
-  const double preset_close = NeuralSdfOptions::preset ("grid").grid_close;
+  const double preset_close = SdfPresets::get ("grid").grid.close;
   const MeshTopology t = gridPlate (4, preset_close);
   EXPECT_EQ (t.components, 1u);
   EXPECT_EQ (t.genus, 1);  // the 14-voxel hole alone
@@ -209,8 +209,8 @@ TEST (GridPreset, UsesTheSmallerClosingWhereItKeepsTheTopology)
 {
   // grid_close_min: the warm start closes by 1 spacing where that gives the same pieces and genus as closing 2, and
   // by 2 where 1 would leave the plate's 4-voxel holes open. Either way the 14-voxel hole stays.
-  const NeuralSdfOptions o = NeuralSdfOptions::preset ("grid");
-  ASSERT_LT (o.grid_close_min, o.grid_close);
+  const SdfOptions o = SdfPresets::get ("grid");
+  ASSERT_LT (o.grid.close_min, o.grid.close);
   auto run = [&o] (int small, double &close_used, std::string &choice) {
     pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
     nis.setOptions (o);
@@ -224,12 +224,12 @@ TEST (GridPreset, UsesTheSmallerClosingWhereItKeepsTheTopology)
   double used = 0;
   std::string choice;
   MeshTopology t = run (4, used, choice);
-  EXPECT_EQ (used, o.grid_close) << choice;
+  EXPECT_EQ (used, o.grid.close) << choice;
   EXPECT_NE (choice.find ("genus 5"), std::string::npos) << choice;  // what closing 1 would have left
   EXPECT_EQ (t.components, 1u);
   EXPECT_EQ (t.genus, 1);
   t = run (0, used, choice);  // no small holes: both closings agree
-  EXPECT_EQ (used, o.grid_close_min) << choice;
+  EXPECT_EQ (used, o.grid.close_min) << choice;
   EXPECT_NE (choice.find ("the same topology"), std::string::npos) << choice;
   EXPECT_EQ (t.components, 1u);
   EXPECT_EQ (t.genus, 1);

@@ -2,7 +2,8 @@
 // partial file (and never destroys an existing one); Ctrl-C stops training and still writes the mesh.
 #include "test_shapes.h"
 
-#include <pcl_neural_sdf/sdf/neural_sdf_options.h>
+#include <pcl_neural_sdf/sdf/sdf_presets.h>
+#include <pcl_neural_sdf/sdf/sdf_options.h>
 
 #include <gtest/gtest.h>
 
@@ -21,7 +22,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-using pcl_neural_sdf::NeuralSdfOptions;
+using pcl_neural_sdf::SdfOptions;
+using pcl_neural_sdf::SdfPresets;
 
 namespace
 {
@@ -117,15 +119,15 @@ TEST (Tool, HelpListsEveryOptionWithDefault)
                         "-warm_start", "-warm_start_blur",
                         "-save_model", "-load_model", "-json"})
     EXPECT_NE (r.err.find (o), std::string::npos) << o;
-  // The defaults shown are those a plain run on a CPU gets: preset auto = grid, and fast's for a network's options.
-  const NeuralSdfOptions grid = NeuralSdfOptions::preset ("grid"), fast = NeuralSdfOptions::preset ("fast");
+  // The defaults shown are those a plain run on a CPU gets: preset auto = grid, and small_network's for a network's options.
+  const SdfOptions grid = SdfPresets::get ("grid"), net = SdfPresets::get ("small_network");
   auto shown = [&r] (const std::string &flag) {
     const auto at = r.err.find ("  " + flag + " ");
     return at == std::string::npos ? std::string () : r.err.substr (at, r.err.find ('\n', at) - at);
   };
-  EXPECT_NE (shown ("-iterations").find ("[" + std::to_string (grid.iterations) + "]"), std::string::npos) << shown ("-iterations");
-  EXPECT_NE (shown ("-resolution").find ("[" + std::to_string (grid.resolution) + "]"), std::string::npos);
-  EXPECT_NE (shown ("-hidden_width").find ("[" + std::to_string (fast.hidden_width) + "]"), std::string::npos) << shown ("-hidden_width");
+  EXPECT_NE (shown ("-iterations").find ("[" + std::to_string (grid.schedule.iterations) + "]"), std::string::npos) << shown ("-iterations");
+  EXPECT_NE (shown ("-resolution").find ("[" + std::to_string (grid.meshing.resolution) + "]"), std::string::npos);
+  EXPECT_NE (shown ("-hidden_width").find ("[" + std::to_string (net.network.hidden_width) + "]"), std::string::npos) << shown ("-hidden_width");
   EXPECT_NE (shown ("-grid_close_min").find ("[1]"), std::string::npos) << shown ("-grid_close_min");
   EXPECT_NE (r.err.find ("[auto]"), std::string::npos);
 }
@@ -151,9 +153,9 @@ TEST (Tool, ReconstructsWritesJsonAndRemeshesASavedField)
   EXPECT_TRUE (exists (out2));
 }
 
-TEST (Tool, DefaultIsTheGridANetworkOptionOrAnOpenCloudTrainsFast)
+TEST (Tool, DefaultIsTheGridANetworkOptionOrAnOpenCloudTrainsTheSmallNetwork)
 {
-  // Preset auto on a CPU: the grid on a solid; fast when a network's option is given, and where the cloud encloses
+  // Preset auto on a CPU: the grid on a solid; small_network when a network's option is given, and where the cloud encloses
   // nothing (an open dome), with a note and the reason in the JSON; -preset grid on the dome is a one-line error.
   const std::string json = dir () + "auto.json";
   auto r = runTool (torusFile () + " " + dir () + "auto.ply -resolution 24 -threads 1 -json " + json);
@@ -161,13 +163,13 @@ TEST (Tool, DefaultIsTheGridANetworkOptionOrAnOpenCloudTrainsFast)
   EXPECT_NE (slurp (json).find ("\"preset\": \"grid\""), std::string::npos) << slurp (json);
   EXPECT_NE (r.err.find ("grid closing:"), std::string::npos) << r.err;
   EXPECT_NE (slurp (json).find ("\"cloud_kind\": \"volumetric\""), std::string::npos) << slurp (json);
-  // Named: the same, and its fallback is fast with these flags (which -grid_close_min 1.5 does not break).
+  // Named: the same, and its fallback is small_network with these flags (which -grid_close_min 1.5 does not break).
   r = runTool (torusFile () + " " + dir () + "auto2.ply -preset auto -grid_close_min 1.5 -resolution 24 -threads 1");
   ASSERT_EQ (r.rc, 0) << r.err;
   EXPECT_NE (r.err.find ("grid closing: 1.5 point spacings"), std::string::npos) << r.err;
   r = runTool (torusFile () + " " + dir () + "auto_net.ply" + kSmall + " -json " + json);
   ASSERT_EQ (r.rc, 0) << r.err;
-  EXPECT_NE (slurp (json).find ("\"preset\": \"fast\""), std::string::npos) << slurp (json);
+  EXPECT_NE (slurp (json).find ("\"preset\": \"small_network\""), std::string::npos) << slurp (json);
   EXPECT_NE (slurp (json).find ("\"hidden_width\": 32"), std::string::npos);
 
   const std::string dome = dir () + "dome.xyz";
@@ -180,9 +182,9 @@ TEST (Tool, DefaultIsTheGridANetworkOptionOrAnOpenCloudTrainsFast)
   r = runTool (dome + " " + dir () + "dome.ply -iterations 20 -batch 256 -knn 10 -queries_per_point 5 -uniform_queries 200 "
                       "-resolution 24 -threads 1 -json " + json);
   ASSERT_EQ (r.rc, 0) << r.err;
-  EXPECT_NE (r.err.find ("note: preset auto trained fast instead of the grid field"), std::string::npos) << r.err;
+  EXPECT_NE (r.err.find ("note: preset auto trained small_network instead of the grid field"), std::string::npos) << r.err;
   const std::string js = slurp (json);
-  EXPECT_NE (js.find ("\"preset\": \"fast\""), std::string::npos) << js;
+  EXPECT_NE (js.find ("\"preset\": \"small_network\""), std::string::npos) << js;
   EXPECT_NE (js.find ("\"fallback_reason\""), std::string::npos) << js;
   EXPECT_NE (js.find ("\"iterations\": 20"), std::string::npos) << js;
   expectCleanFailure (runTool (dome + " " + dir () + "dome_grid.ply -preset grid -resolution 24"), "encloses no volume",
@@ -206,7 +208,7 @@ TEST (Tool, ASurfaceCloudIsSaidToBeOneInTheReportAndTheJson)
   auto r = runTool (cloud + " " + dir () + "surface.ply -resolution 32 -threads 1 -json " + json);
   ASSERT_EQ (r.rc, 0) << r.err;
   EXPECT_NE (r.err.find ("grid warm start: a surface cloud"), std::string::npos) << r.err;
-  EXPECT_EQ (r.err.find ("note: preset auto trained fast"), std::string::npos) << r.err;
+  EXPECT_EQ (r.err.find ("note: preset auto trained small_network"), std::string::npos) << r.err;
   const std::string js = slurp (json);
   EXPECT_NE (js.find ("\"cloud_kind\": \"surface\""), std::string::npos) << js;
   EXPECT_NE (js.find ("\"shell_radius\""), std::string::npos) << js;

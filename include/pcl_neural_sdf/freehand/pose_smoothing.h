@@ -42,7 +42,7 @@ struct PoseSmoothingWindows
   * position, of the rotation angle). The jitter a tracker adds is unpredictable from the neighbours, the motion is
   * not, so a noisy track gets a wide window and a clean one 1 (no change). Apart because the two jitters are
   * independent: an EM tracker's 0.5° on a 0.3 mm position jitter wants a wide window for the rotation and would
-  * flatten the hand's tremor if the position took it too (docs/benchmarks.md, "Pose smoothing's window"). A wider
+  * flatten the hand's tremor if the position took it too (docs/changelog.md, "Pose smoothing's window"). A wider
   * window has to predict better by 0.1 % (and by 1 µm², 1 µrad² a pose: the rounding of exact fits is no gain). The
   * cap, 30 frames each side, is not reached on the test sweeps. */
 constexpr int kPoseSmoothingMaxHalfWindow = 30;

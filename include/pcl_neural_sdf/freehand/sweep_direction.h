@@ -22,7 +22,7 @@ struct SweepDirection
 /** The principal axis of the image normals (M·[0 0 1]ᵀ, M = MaskToPointCloud::frameMatrix) of the frames Eq. 1 uses.
   * Tracking jitter moves whole frames, so its ripple on the surface varies from frame to frame, along this direction,
   * and not within a frame: the grid learner's warm start can smooth along it more than across
-  * (NeuralSdfOptions::grid_sweep_blur). `direction` stays zero when fewer than 2 frames are usable or the coherence is
+  * (SdfOptions::grid_sweep_blur). `direction` stays zero when fewer than 2 frames are usable or the coherence is
   * below `min_coherence` (several views, a fan sweep: no one direction). */
 SweepDirection sweepDirection (const TrackedSequence &sequence, const MaskToPointCloud &mapper,
                                double min_coherence = 0.9);

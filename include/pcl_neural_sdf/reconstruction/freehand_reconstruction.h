@@ -4,7 +4,8 @@
 #include <pcl_neural_sdf/filters/voxel_occupancy.h>
 #include <pcl_neural_sdf/freehand/mask_sequence.h>
 #include <pcl_neural_sdf/freehand/sweep_direction.h>
-#include <pcl_neural_sdf/sdf/neural_sdf_options.h>
+#include <pcl_neural_sdf/sdf/sdf_options.h>
+#include <pcl_neural_sdf/sdf/sdf_presets.h>
 #include <pcl_neural_sdf/surface/neural_implicit_surface.h>
 
 #include <pcl/PolygonMesh.h>
@@ -68,18 +69,16 @@ struct FreehandReconstructionOptions
   MaskSequenceOptions input;  ///< sequences only
   VoxelisationOptions voxels;
   SurfaceMethod method = SurfaceMethod::neural;
-  NeuralSdfOptions neural = NeuralSdfOptions::preset ("auto");
-  /** The learner used instead of `neural` where its grid field finds no enclosed volume (a -spc shell with holes);
-    * preset auto on a CPU (the grid) falls back to fast, every other preset to none (an error). */
-  std::optional<NeuralSdfOptions> neural_fallback = autoFallback ();
+  SdfOptions learner = SdfPresets::get ("auto");  ///< the learned field's settings (method neural)
+  /** The learner used instead of `learner` where its grid field finds no enclosed volume (a -spc shell with holes):
+    * SdfPresets::fallback (small_network for auto on a CPU; none, an error, for every other preset). */
+  std::optional<SdfOptions> learner_fallback = SdfPresets::fallbackOptions ("auto");
   IsoSurfaceOptions iso;
 
-  /** "iso" (the ISO-surface), or a learner preset (NeuralSdfOptions::presetNames (): auto, fast, funsr, paper,
-    * neural_pull, scc_only, adl_only) with the neural method; the other settings keep their defaults. Throws
-    * std::invalid_argument on an unknown name. */
+  /** "iso" (the ISO-surface), or a learner preset of SdfPresets (auto, grid, small_network, funsr, paper,
+    * neural_pull, scc_only, adl_only) with the neural method and that preset's fallback; the other settings keep
+    * their defaults. Throws std::invalid_argument on an unknown name. */
   static FreehandReconstructionOptions preset (const std::string &name);
-  /** Preset auto's fallback on a CPU (NeuralSdfOptions::fallbackPreset), or none. */
-  static std::optional<NeuralSdfOptions> autoFallback ();
 
   /** Every part's validate (), and the rules between them. Throws std::invalid_argument naming the setting. */
   void validate () const;
@@ -96,7 +95,7 @@ struct FreehandReport
   std::size_t voxels = 0;                              ///< points of the voxelised cloud
   std::vector<std::string> warnings;                   ///< e.g. tracking jumps, with the file and frame numbers
   std::vector<std::pair<std::string, PoseSmoothingStats>> pose_smoothing;  ///< MaskSequence::pose_smoothing
-  SweepDirection sweep;  ///< sequences: the frames' common normal (NeuralSdfOptions::sweep_direction, when not set)
+  SweepDirection sweep;  ///< sequences: the frames' common normal (SdfOptions::sweep_direction, when not set)
   double seconds (const std::string &phase) const;     ///< 0 when the phase did not run
 };
 
@@ -105,7 +104,7 @@ struct FreehandReport
   * learned SDF (any preset: the method, Neural-Pull, each constraint alone) or the ISO-surface baseline. The mesh is
   * in the sequence's tracker (or reference) frame, in mm; in the cloud's own frame and units for a cloud.
   *
-  *   auto options = pcl_neural_sdf::FreehandReconstructionOptions::preset ("fast");
+  *   auto options = pcl_neural_sdf::FreehandReconstructionOptions::preset ("small_network");
   *   options.input.config_file = "config.xml";  // Image→Probe (else the sequence's ImageToProbe field)
   *   pcl_neural_sdf::FreehandReconstruction r;
   *   r.setOptions (options);                     // before the input: the sequence's mapper is made from them

@@ -1,6 +1,6 @@
 #pragma once
 
-#include <pcl_neural_sdf/sdf/neural_sdf_options.h>
+#include <pcl_neural_sdf/sdf/sdf_options.h>
 #include <pcl_neural_sdf/sdf/normalisation.h>
 
 #include <cstdint>
@@ -25,10 +25,10 @@ struct QuerySamples
 class QuerySampler
 {
 public:
-  explicit QuerySampler (const NeuralSdfOptions &options = NeuralSdfOptions ()) : options_ (options) {}
+  explicit QuerySampler (const SdfOptions &options = SdfOptions ()) : options_ (options) {}
 
-  void setOptions (const NeuralSdfOptions &options) { options_ = options; }
-  const NeuralSdfOptions &getOptions () const { return options_; }
+  void setOptions (const SdfOptions &options) { options_ = options; }
+  const SdfOptions &getOptions () const { return options_; }
 
   /** Throws std::invalid_argument when the cloud has no more than knn_k points. */
   QuerySamples sample (const PointMatrix &normalised_points, std::uint64_t seed) const;
@@ -40,7 +40,7 @@ public:
   PointMatrix lattice () const;
 
 private:
-  NeuralSdfOptions options_;
+  SdfOptions options_;
 };
 
 /** Indices of m farthest-point samples of `points` (first index drawn from the seed). O(N·m).

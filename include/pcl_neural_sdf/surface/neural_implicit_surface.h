@@ -1,9 +1,10 @@
 #pragma once
 
 #include <pcl_neural_sdf/meshing/sdf_mesher.h>
-#include <pcl_neural_sdf/sdf/neural_sdf_field.h>
-#include <pcl_neural_sdf/sdf/neural_sdf_options.h>
-#include <pcl_neural_sdf/sdf/neural_sdf_trainer.h>
+#include <pcl_neural_sdf/sdf/sdf_field.h>
+#include <pcl_neural_sdf/sdf/sdf_options.h>
+#include <pcl_neural_sdf/sdf/sdf_presets.h>
+#include <pcl_neural_sdf/sdf/sdf_trainer.h>
 
 #include <pcl/surface/reconstruction.h>
 #include <pcl/pcl_exports.h>
@@ -14,10 +15,17 @@
 
 namespace pcl
 {
-/** \brief Neural implicit surface reconstruction of a (volumetric) point cloud: learns a signed distance
-  * field with the pull loss, the sign consistency constraint and the on-surface adversarial constraint
-  * (Chen et al., "Neural Implicit Surface Reconstruction for Freehand 3D Ultrasound Volumetric Point Clouds
-  * with Geometric Constraints"), then extracts its zero level set with marching cubes.
+/** \brief Implicit surface reconstruction of a point cloud by a learned signed distance field, after Chen et al.,
+  * "Neural Implicit Surface Reconstruction for Freehand 3D Ultrasound Volumetric Point Clouds with Geometric
+  * Constraints" (FUNSR): the field is fitted with the pull loss and the sign consistency constraint (SCC), then its
+  * zero level set is meshed with marching cubes.
+  *
+  * By default (preset "auto", pcl_neural_sdf::SdfPresets) on a CPU the field is a grid of SDF values, warm-started
+  * from the cloud's occupancy (or, for a cloud of surface points, from the middle of a shell around them) and trained
+  * with the pull loss and SCC in seconds, with no network; where the cloud encloses no volume a small network
+  * (4×128, 800 steps) learns it instead. On CUDA (setPreset ("auto") after setDevice ("cuda")) it is the paper's
+  * reference: an 8×256 network with the pull loss, SCC and the on-surface adversarial constraint (OSC-ADL). OSC-ADL
+  * is off on the CPU path, and with the reference's discriminator it has no gradient (docs/method.md).
   *
   * The mesh comes out welded, closed and outward oriented, in the input cloud's own frame and units.
   * The learned field stays available (getField()) for evaluation, saving, and re-meshing without retraining
@@ -41,76 +49,87 @@ public:
 
   // ---- all settings at once, and the named presets ------------------------------------------------------
   /** Replaces every setting and drops the fallback (setFallbackOptions): the learner asked for is the one used. */
-  void setOptions (const pcl_neural_sdf::NeuralSdfOptions &o)
+  void setOptions (const pcl_neural_sdf::SdfOptions &o)
   {
     options_ = o;
     fallback_.reset ();
   }
-  const pcl_neural_sdf::NeuralSdfOptions &getOptions () const { return options_; }
-  /** auto (the default: grid on a CPU, falling back to fast where the cloud encloses no volume), grid, fast, funsr
-    * (the reference code), paper, neural_pull, scc_only, adl_only. Replaces every setting; set the device after it
-    * (auto resolves for the default device, the CPU). */
+  const pcl_neural_sdf::SdfOptions &getOptions () const { return options_; }
+  /** A named preset of pcl_neural_sdf::SdfPresets (auto, grid, small_network, funsr, paper, neural_pull, scc_only,
+    * adl_only) for the device set now, with its fallback; replaces every setting but the device. */
   void setPreset (const std::string &name);
   /** Options used instead when the grid field cannot be built because the cloud encloses no volume at its spacing
     * (a surface scan with holes, an open patch): a network learns it. Set by the default constructor and
-    * setPreset ("auto") on a CPU (preset fast); setOptions drops it. */
-  void setFallbackOptions (const pcl_neural_sdf::NeuralSdfOptions &o) { fallback_ = std::make_shared<pcl_neural_sdf::NeuralSdfOptions> (o); }
+    * setPreset ("auto") on a CPU (SdfPresets::fallback: small_network); setOptions drops it. */
+  void setFallbackOptions (const pcl_neural_sdf::SdfOptions &o) { fallback_ = std::make_shared<pcl_neural_sdf::SdfOptions> (o); }
   bool hasFallbackOptions () const { return fallback_ != nullptr; }
   /** Why the last reconstruction used the fallback options (the grid's error), or "" when it did not. */
   const std::string &getFallbackReason () const { return fallback_reason_; }
   /** The options the last reconstruction trained and meshed with: getOptions (), or the fallback's. */
-  const pcl_neural_sdf::NeuralSdfOptions &getOptionsUsed () const
+  const pcl_neural_sdf::SdfOptions &getOptionsUsed () const
   {
     return fallback_reason_.empty () || !fallback_ ? options_ : *fallback_;
   }
 
-  // ---- one setter/getter per hyperparameter ---------------------------------------------------------------
+  // ---- each concern's settings, and one setter/getter per hyperparameter ----------------------------------
+#define PCL_NEURAL_SDF_PART(Name, member, Type)                                                                    \
+  void set##Name (const pcl_neural_sdf::Type &v) { options_.member = v; }                                          \
+  const pcl_neural_sdf::Type &get##Name () const { return options_.member; }
+  PCL_NEURAL_SDF_PART (SamplingOptions, sampling, SamplingOptions)
+  PCL_NEURAL_SDF_PART (LossOptions, losses, LossOptions)
+  PCL_NEURAL_SDF_PART (NetworkOptions, network, NetworkOptions)
+  PCL_NEURAL_SDF_PART (DiscriminatorOptions, discriminator, DiscriminatorOptions)
+  PCL_NEURAL_SDF_PART (GridOptions, grid, GridOptions)
+  PCL_NEURAL_SDF_PART (ScheduleOptions, schedule, ScheduleOptions)
+  PCL_NEURAL_SDF_PART (MeshingOptions, meshing, MeshingOptions)
+#undef PCL_NEURAL_SDF_PART
 #define PCL_NEURAL_SDF_PARAM(Name, member, Type)                                                                   \
   void set##Name (Type v) { options_.member = v; }                                                                 \
   Type get##Name () const { return options_.member; }
-  PCL_NEURAL_SDF_PARAM (HiddenLayers, hidden_layers, int)
-  PCL_NEURAL_SDF_PARAM (HiddenWidth, hidden_width, int)
-  PCL_NEURAL_SDF_PARAM (SkipLayer, skip_layer, int)
-  PCL_NEURAL_SDF_PARAM (WeightNorm, weight_norm, bool)
-  PCL_NEURAL_SDF_PARAM (InitRadius, init_radius, double)
-  PCL_NEURAL_SDF_PARAM (DiscriminatorHiddenLayers, disc_hidden_layers, int)
-  PCL_NEURAL_SDF_PARAM (DiscriminatorWidth, disc_width, int)
-  PCL_NEURAL_SDF_PARAM (DiscriminatorLeakySlope, disc_leaky_slope, double)
-  PCL_NEURAL_SDF_PARAM (BoundaryOnly, boundary_only, bool)
-  PCL_NEURAL_SDF_PARAM (KNearest, knn_k, int)
-  PCL_NEURAL_SDF_PARAM (SigmaScale, sigma_scale, double)
-  PCL_NEURAL_SDF_PARAM (QueriesPerPoint, queries_per_point, int)
-  PCL_NEURAL_SDF_PARAM (UniformQueries, uniform_queries, int)
-  PCL_NEURAL_SDF_PARAM (InnerLattice, inner_lattice, int)
-  PCL_NEURAL_SDF_PARAM (OuterLattice, outer_lattice, int)
-  PCL_NEURAL_SDF_PARAM (DownsampleLimit, downsample_limit, std::size_t)
-  PCL_NEURAL_SDF_PARAM (DownsampleSizes, fps_sizes, const std::vector<int> &)
-  PCL_NEURAL_SDF_PARAM (DownsampleMethod, downsample_method, pcl_neural_sdf::DownsampleMethod)
-  PCL_NEURAL_SDF_PARAM (SquaredPullLoss, squared_pull, bool)
-  PCL_NEURAL_SDF_PARAM (UseSignConsistency, use_scc, bool)
-  PCL_NEURAL_SDF_PARAM (UseAdversarial, use_adl, bool)
-  PCL_NEURAL_SDF_PARAM (LambdaSignConsistency, lambda_scc, double)
-  PCL_NEURAL_SDF_PARAM (LambdaSignConsistencySpacing, lambda_scc_spacing, double)
-  PCL_NEURAL_SDF_PARAM (LambdaAdversarial, lambda_adv, double)
-  PCL_NEURAL_SDF_PARAM (HalfAdversarial, half_adversarial, bool)
-  PCL_NEURAL_SDF_PARAM (Iterations, iterations, int)
-  PCL_NEURAL_SDF_PARAM (BatchSize, batch_size, int)
-  PCL_NEURAL_SDF_PARAM (BatchResidueClasses, batch_residue_classes, int)
-  PCL_NEURAL_SDF_PARAM (LearningRate, learning_rate, double)
-  PCL_NEURAL_SDF_PARAM (WarmupIterations, warmup_iterations, int)
-  PCL_NEURAL_SDF_PARAM (DiscriminatorLearningRate, disc_learning_rate, double)
-  PCL_NEURAL_SDF_PARAM (AdamBeta1, adam_beta1, double)
-  PCL_NEURAL_SDF_PARAM (AdamBeta2, adam_beta2, double)
+  PCL_NEURAL_SDF_PARAM (FieldType, field, pcl_neural_sdf::FieldType)
+  PCL_NEURAL_SDF_PARAM (HiddenLayers, network.hidden_layers, int)
+  PCL_NEURAL_SDF_PARAM (HiddenWidth, network.hidden_width, int)
+  PCL_NEURAL_SDF_PARAM (SkipLayer, network.skip_layer, int)
+  PCL_NEURAL_SDF_PARAM (WeightNorm, network.weight_norm, bool)
+  PCL_NEURAL_SDF_PARAM (InitRadius, network.init_radius, double)
+  PCL_NEURAL_SDF_PARAM (DiscriminatorHiddenLayers, discriminator.hidden_layers, int)
+  PCL_NEURAL_SDF_PARAM (DiscriminatorWidth, discriminator.width, int)
+  PCL_NEURAL_SDF_PARAM (DiscriminatorLeakySlope, discriminator.leaky_slope, double)
+  PCL_NEURAL_SDF_PARAM (BoundaryOnly, sampling.boundary_only, bool)
+  PCL_NEURAL_SDF_PARAM (KNearest, sampling.knn_k, int)
+  PCL_NEURAL_SDF_PARAM (SigmaScale, sampling.sigma_scale, double)
+  PCL_NEURAL_SDF_PARAM (QueriesPerPoint, sampling.queries_per_point, int)
+  PCL_NEURAL_SDF_PARAM (UniformQueries, sampling.uniform_queries, int)
+  PCL_NEURAL_SDF_PARAM (InnerLattice, sampling.inner_lattice, int)
+  PCL_NEURAL_SDF_PARAM (OuterLattice, sampling.outer_lattice, int)
+  PCL_NEURAL_SDF_PARAM (DownsampleLimit, sampling.downsample_limit, std::size_t)
+  PCL_NEURAL_SDF_PARAM (DownsampleSizes, sampling.fps_sizes, const std::vector<int> &)
+  PCL_NEURAL_SDF_PARAM (DownsampleMethod, sampling.downsample_method, pcl_neural_sdf::DownsampleMethod)
+  PCL_NEURAL_SDF_PARAM (SquaredPullLoss, losses.squared_pull, bool)
+  PCL_NEURAL_SDF_PARAM (UseSignConsistency, losses.use_scc, bool)
+  PCL_NEURAL_SDF_PARAM (UseAdversarial, losses.use_adl, bool)
+  PCL_NEURAL_SDF_PARAM (LambdaSignConsistency, losses.lambda_scc, double)
+  PCL_NEURAL_SDF_PARAM (LambdaSignConsistencySpacing, losses.lambda_scc_spacing, double)
+  PCL_NEURAL_SDF_PARAM (LambdaAdversarial, losses.lambda_adv, double)
+  PCL_NEURAL_SDF_PARAM (HalfAdversarial, losses.half_adversarial, bool)
+  PCL_NEURAL_SDF_PARAM (Iterations, schedule.iterations, int)
+  PCL_NEURAL_SDF_PARAM (BatchSize, schedule.batch_size, int)
+  PCL_NEURAL_SDF_PARAM (BatchResidueClasses, schedule.batch_residue_classes, int)
+  PCL_NEURAL_SDF_PARAM (LearningRate, schedule.learning_rate, double)
+  PCL_NEURAL_SDF_PARAM (WarmupIterations, schedule.warmup_iterations, int)
+  PCL_NEURAL_SDF_PARAM (DiscriminatorLearningRate, discriminator.learning_rate, double)
+  PCL_NEURAL_SDF_PARAM (AdamBeta1, schedule.adam_beta1, double)
+  PCL_NEURAL_SDF_PARAM (AdamBeta2, schedule.adam_beta2, double)
   PCL_NEURAL_SDF_PARAM (Seed, seed, std::uint64_t)
   PCL_NEURAL_SDF_PARAM (Device, device, const std::string &)
   PCL_NEURAL_SDF_PARAM (Threads, threads, int)
-  PCL_NEURAL_SDF_PARAM (Resolution, resolution, int)
-  PCL_NEURAL_SDF_PARAM (Padding, padding, double)
-  PCL_NEURAL_SDF_PARAM (IsoLevel, iso_level, double)
-  PCL_NEURAL_SDF_PARAM (BandFactor, band_factor, double)
-  PCL_NEURAL_SDF_PARAM (CloseAtBoundary, close_at_boundary, bool)
-  PCL_NEURAL_SDF_PARAM (FillCavities, fill_cavities, bool)
-  PCL_NEURAL_SDF_PARAM (MinPieceVolume, min_piece_volume, double)
+  PCL_NEURAL_SDF_PARAM (Resolution, meshing.resolution, int)
+  PCL_NEURAL_SDF_PARAM (Padding, meshing.padding, double)
+  PCL_NEURAL_SDF_PARAM (IsoLevel, meshing.iso_level, double)
+  PCL_NEURAL_SDF_PARAM (BandFactor, meshing.band_factor, double)
+  PCL_NEURAL_SDF_PARAM (CloseAtBoundary, meshing.close_at_boundary, bool)
+  PCL_NEURAL_SDF_PARAM (FillCavities, meshing.fill_cavities, bool)
+  PCL_NEURAL_SDF_PARAM (MinPieceVolume, meshing.min_piece_volume, double)
 #undef PCL_NEURAL_SDF_PARAM
 
   // ---- training control and results --------------------------------------------------------------------------
@@ -123,8 +142,8 @@ public:
   /** When false, reconstruct() meshes the field set with setField() without training. */
   void setTrainingEnabled (bool on) { train_ = on; }
   bool getTrainingEnabled () const { return train_; }
-  void setField (const pcl_neural_sdf::NeuralSdfField &f) { field_ = f; }
-  const pcl_neural_sdf::NeuralSdfField &getField () const { return field_; }
+  void setField (const pcl_neural_sdf::SdfField &f) { field_ = f; }
+  const pcl_neural_sdf::SdfField &getField () const { return field_; }
   const pcl_neural_sdf::TrainingReport &getTrainingReport () const { return training_report_; }
   const pcl_neural_sdf::SdfMesher::Report &getMeshingReport () const { return meshing_report_; }
   double getMeshingSeconds () const { return meshing_s_; }
@@ -137,13 +156,13 @@ private:
   /** The input (with indices) as an N×3 matrix; throws on NaN/Inf. */
   pcl_neural_sdf::PointMatrix inputMatrix () const;
 
-  pcl_neural_sdf::NeuralSdfOptions options_;
-  std::shared_ptr<const pcl_neural_sdf::NeuralSdfOptions> fallback_;
+  pcl_neural_sdf::SdfOptions options_;
+  std::shared_ptr<const pcl_neural_sdf::SdfOptions> fallback_;
   std::string fallback_reason_;
   pcl_neural_sdf::ProgressCallback callback_;
   int callback_interval_ = 10;
   bool train_ = true;
-  pcl_neural_sdf::NeuralSdfField field_;
+  pcl_neural_sdf::SdfField field_;
   pcl_neural_sdf::TrainingReport training_report_;
   pcl_neural_sdf::SdfMesher::Report meshing_report_;
   double meshing_s_ = 0;
@@ -159,11 +178,11 @@ public:
   using std::runtime_error::runtime_error;
 };
 
-/** Meshes a learned field over the bounding box of its training cloud grown by options.padding × its largest
+/** Meshes a learned field over the bounding box of its training cloud grown by options.meshing.padding × its largest
   * extent on each side, with the mesher settings of `options` (resolution, iso_level in input units, band_factor,
   * close_at_boundary); vertices in the input frame. What NeuralImplicitSurface calls; use it to re-mesh a loaded
   * field. Throws ReconstructionError. */
-void meshField (const NeuralSdfField &field, const NeuralSdfOptions &options, pcl::PolygonMesh &mesh,
+void meshField (const SdfField &field, const SdfOptions &options, pcl::PolygonMesh &mesh,
                 SdfMesher::Report *report = nullptr);
 } // namespace pcl_neural_sdf
 

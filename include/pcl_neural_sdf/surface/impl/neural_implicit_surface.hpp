@@ -10,7 +10,7 @@
 template <typename PointInT>
 pcl::NeuralImplicitSurface<PointInT>::NeuralImplicitSurface ()
 {
-  setPreset ("auto");  // the grid on a CPU, fast where the cloud encloses nothing; setPreset ("funsr") for the reference
+  setPreset ("auto");  // SdfPresets: the grid on a CPU, small_network where the cloud encloses nothing
   // The learner builds its own kd-trees on the normalised cloud; no search method is needed from the base.
   this->check_tree_ = false;
 }
@@ -18,11 +18,11 @@ pcl::NeuralImplicitSurface<PointInT>::NeuralImplicitSurface ()
 template <typename PointInT> void
 pcl::NeuralImplicitSurface<PointInT>::setPreset (const std::string &name)
 {
-  options_ = pcl_neural_sdf::NeuralSdfOptions::preset (name);
+  const std::string device = options_.device;
+  options_ = pcl_neural_sdf::SdfPresets::get (name, device);
   fallback_.reset ();
-  const std::string fallback = pcl_neural_sdf::NeuralSdfOptions::fallbackPreset (options_.device);
-  if (name == "auto" && !fallback.empty ())
-    setFallbackOptions (pcl_neural_sdf::NeuralSdfOptions::preset (fallback));
+  if (const auto f = pcl_neural_sdf::SdfPresets::fallbackOptions (name, device))
+    setFallbackOptions (*f);
 }
 
 template <typename PointInT> pcl_neural_sdf::PointMatrix
@@ -53,7 +53,7 @@ pcl::NeuralImplicitSurface<PointInT>::performReconstruction (PolygonMesh &output
     if (train_)
     {
       const pcl_neural_sdf::PointMatrix pts = inputMatrix ();
-      pcl_neural_sdf::NeuralSdfTrainer trainer (options_);
+      pcl_neural_sdf::SdfTrainer trainer (options_);
       trainer.setProgressCallback (callback_, callback_interval_);
       try
       {

@@ -1,13 +1,13 @@
-// Internal: what a NeuralSdfField holds.
+// Internal: what a SdfField holds.
 #pragma once
 
-#include <pcl_neural_sdf/sdf/neural_sdf_field.h>
+#include <pcl_neural_sdf/sdf/sdf_field.h>
 
 #include "sdf/sdf_network.h"
 
 namespace pcl_neural_sdf
 {
-struct NeuralSdfField::Impl
+struct SdfField::Impl
 {
   std::shared_ptr<detail::SdfModel> model;
   UnitBoxNormalisation norm;

@@ -1,7 +1,7 @@
 #pragma once
 
-#include <pcl_neural_sdf/sdf/neural_sdf_field.h>
-#include <pcl_neural_sdf/sdf/neural_sdf_options.h>
+#include <pcl_neural_sdf/sdf/sdf_field.h>
+#include <pcl_neural_sdf/sdf/sdf_options.h>
 
 #include <functional>
 #include <string>
@@ -34,14 +34,14 @@ struct TrainingReport
   std::size_t num_uniform_queries = 0;
   std::size_t boundary_points = 0;   ///< training points the discriminator judges (adversarial samples "boundary")
   double point_spacing = 0;          ///< the training points' median nearest-neighbour distance (normalised units)
-  double lambda_scc = 0;             ///< SCC's weight used (options.sccWeight (point_spacing)); 0 when SCC is off
+  double lambda_scc = 0;             ///< SCC's weight used (options.losses.sccWeight (point_spacing)); 0 when SCC is off
   int iterations_run = 0;
   bool stopped_early = false;        ///< stopped by the progress callback
   int converged_at = 0;              ///< iteration at which convergence detection began the final decay; 0 = never
   TrainingProgress last;             ///< losses of the last iteration run
   double sampling_s = 0;
   double training_s = 0;
-  int warm_start_steps = 0;          ///< occupancy-fitting steps run before the pull loss (options.warm_start_steps)
+  int warm_start_steps = 0;          ///< occupancy-fitting steps run before the pull loss (options.network.warm_start_steps)
   double warm_start_s = 0;           ///< their time (part of training_s)
   double warm_start_loss = 0;        ///< their last mean |s - occupancy distance| (normalised units)
   std::string warm_start_skipped;    ///< why a requested warm start did not run (its grid could not be built), or ""
@@ -52,7 +52,7 @@ struct TrainingReport
   double shell_radius = 0;           ///< surface: the shell's radius around the points, point spacings
 };
 
-/** Thrown (by a grid field's training) when the cloud encloses no volume at the grid's spacing: the warm start has
+/** Thrown (by the grid field's trainer) when the cloud encloses no volume at the grid's spacing: the warm start has
   * no inside. A network preset learns such a cloud (NeuralImplicitSurface's fallback options). */
 class EnclosesNoVolume : public std::invalid_argument
 {
@@ -60,15 +60,17 @@ public:
   using std::invalid_argument::invalid_argument;
 };
 
-/** Learns a NeuralSdfField from a point cloud with the pull loss, SCC and the on-surface adversarial
-  * constraint. LibTorch stays inside the implementation. */
-class NeuralSdfTrainer
+/** Learns an SdfField from a point cloud: checks and normalises the cloud, then trains the kind of field
+  * options.field names — the grid (the pull loss and SCC on SDF values at grid nodes, from the occupancy's warm
+  * start) or the network (the pull loss, SCC and OSC-ADL on an MLP, LibTorch on any device). LibTorch stays inside
+  * the implementation. */
+class SdfTrainer
 {
 public:
-  explicit NeuralSdfTrainer (const NeuralSdfOptions &options = NeuralSdfOptions ()) : options_ (options) {}
+  explicit SdfTrainer (const SdfOptions &options = SdfOptions ()) : options_ (options) {}
 
-  void setOptions (const NeuralSdfOptions &options) { options_ = options; }
-  const NeuralSdfOptions &getOptions () const { return options_; }
+  void setOptions (const SdfOptions &options) { options_ = options; }
+  const SdfOptions &getOptions () const { return options_; }
   /** Called every `interval` iterations and after the last one. */
   void setProgressCallback (ProgressCallback cb, int interval = 10)
   {
@@ -78,13 +80,13 @@ public:
 
   /** Points in the input frame. Throws std::invalid_argument on bad input (empty, non-finite, too few points)
     * and std::runtime_error on a bad device. */
-  NeuralSdfField train (const PointMatrix &points, TrainingReport *report = nullptr) const;
+  SdfField train (const PointMatrix &points, TrainingReport *report = nullptr) const;
 
-  /** Continues training an existing field (same normalisation) for options.iterations more steps. */
-  NeuralSdfField train (const PointMatrix &points, const NeuralSdfField &start, TrainingReport *report) const;
+  /** Continues training an existing field (same normalisation) for options.schedule.iterations more steps. */
+  SdfField train (const PointMatrix &points, const SdfField &start, TrainingReport *report) const;
 
 private:
-  NeuralSdfOptions options_;
+  SdfOptions options_;
   ProgressCallback callback_;
   int callback_interval_ = 10;
 };
