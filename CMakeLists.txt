@@ -76,6 +76,7 @@ add_library(pcl_neural_sdf SHARED
   src/sdf/grid_warm_start.cpp
   src/sdf/grid_sdf.cpp
   src/meshing/sdf_mesher.cpp
+  src/meshing/mesh_trimming.cpp
   src/evaluation/mesh_topology.cpp
   src/evaluation/surface_distance.cpp
   src/evaluation/gaussian_curvature.cpp

@@ -30,8 +30,9 @@ gridTable ()
       .number ("-grid_close", &O::close, "grid field: closing radius of the warm start's occupancy, point spacings (0 = off)", 0, 50, "grid_close", P)
       .number ("-grid_close_min", &O::close_min, "grid field: a smaller closing, used when its warm start has the same pieces and genus as -grid_close's (negative = off)", -1, 50, "grid_close_min", P)
       .number ("-grid_blur_min", &O::blur_min, "grid field: a smaller warm-start blur, cells, used when at it both closings agree on pieces and genus that differ from the chosen start's (a thin arch the larger blur cut; negative = off)", -1, 10, "grid_blur_min", P)
-      .choice ("-cloud_kind", &O::cloud_kind, "grid field: the cloud is auto (decided from the data) | volumetric (points filling a solid: voxels) | surface (points on a closed surface: a scan)",
-               {{"auto", CloudKind::Automatic}, {"volumetric", CloudKind::Volumetric}, {"surface", CloudKind::Surface}}, "cloud_kind", P)
+      .choice ("-cloud_kind", &O::cloud_kind, "grid field: the cloud is auto (decided from the data) | volumetric (points filling a solid: voxels) | surface (points on a closed surface: a scan) | oriented (points with normals)",
+               {{"auto", CloudKind::Automatic}, {"volumetric", CloudKind::Volumetric}, {"surface", CloudKind::Surface},
+                {"oriented", CloudKind::Oriented}}, "cloud_kind", P)
       .number ("-grid_band", &O::target_band, "grid field: boundary points within this many cells of the warm start's surface are targets (0 = all)", 0, 1e6, "grid_target_band", P);
   return t;
 }
@@ -125,7 +126,10 @@ meshingTable ()
       .number ("-band", &O::band_factor, "coarse-to-fine band, in cell diagonals", 0.01, 100, "band_factor", P)
       .flag ("-keep_cavities", &O::fill_cavities, false, "mesh the field's cavities too (inner shells where f > iso does not reach the box border)", "fill_cavities")
       .flag ("-fill_cavities", &O::fill_cavities, true, "turn the field's cavities inside before meshing (the grid's and small_network's setting)")
-      .number ("-min_piece", &O::min_piece_volume, "remove mesh pieces enclosing less than this many cubes of the point spacing (0 = keep all)", 0, 1e9, "min_piece_volume", P);
+      .number ("-min_piece", &O::min_piece_volume, "remove mesh pieces enclosing less than this many cubes of the point spacing (0 = keep all)", 0, 1e9, "min_piece_volume", P)
+      .choice ("-trim", &O::trim, "cut the mesh back to the data: auto (where over a tenth of the faces lie beyond -trim_distance: an open scan) | on | off",
+               {{"auto", TrimMode::Automatic}, {"on", TrimMode::On}, {"off", TrimMode::Off}}, "trim", P)
+      .number ("-trim_distance", &O::trim_distance, "faces farther than this many point spacings from every input point are trimmed", 1e-3, 1e6, "trim_distance", P);
   return t;
 }
 
@@ -311,6 +315,8 @@ reportReconstruction (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, cons
                     tr.warm_start_s, tr.warm_start_steps, tr.warm_start_loss);
     if (!tr.warm_start_skipped.empty ())
       std::fprintf (stderr, "  warning: warm start skipped: %s\n", tr.warm_start_skipped.c_str ());
+    if (tr.cloud_kind == "oriented")
+      std::fprintf (stderr, "  grid warm start: the cloud's normals (the tangent plane of the nearest point)\n");
     if (tr.cloud_kind == "surface")
       std::fprintf (stderr, "  grid warm start: a surface cloud (the mid-surface of a shell of %g point spacings around the points)\n",
                     tr.shell_radius);
@@ -326,6 +332,11 @@ reportReconstruction (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, cons
   if (!nis.getFallbackReason ().empty ())
     std::fprintf (stderr, "  note: preset auto trained %s instead of the grid field: %s\n",
                   SdfPresets::fallback ("auto", nis.getOptionsUsed ().device).c_str (), nis.getFallbackReason ().c_str ());
+  const auto &trim = nis.getTrimReport ();
+  if (trim.faces_removed)
+    std::fprintf (stderr, "  trimmed to the data: %zu of %zu faces farther than %.4g from every point removed (an open scan: "
+                          "the mesh is open; -trim off keeps it closed)\n",
+                  trim.faces_removed, trim.faces_removed + trim.faces_kept, trim.max_distance);
   std::string extra;
   if (mr.cavities_filled)
     extra += ", " + std::to_string (mr.cavities_filled) + (mr.cavities_filled == 1 ? " cavity" : " cavities") + " filled";
@@ -366,7 +377,8 @@ addReconstructionJson (Json &j, const pcl::NeuralImplicitSurface<pcl::PointXYZ> 
       .set ("converged_at", tr.converged_at)
       .set ("field_evaluations", mr.evaluations)
       .set ("cavities_filled", mr.cavities_filled)
-      .set ("pieces_removed", mr.pieces_removed);
+      .set ("pieces_removed", mr.pieces_removed)
+      .set ("faces_trimmed", nis.getTrimReport ().faces_removed);
   if (tr.grid_close_used >= 0)
     counts.set ("grid_close_used", tr.grid_close_used);
   if (tr.grid_blur_used >= 0)

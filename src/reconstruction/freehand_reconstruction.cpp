@@ -366,6 +366,8 @@ FreehandReconstruction::reconstruct (pcl::PolygonMesh &mesh)
   SdfOptions learner = options_.learner;
   if (sequence_ && learner.grid.cloud_kind == CloudKind::Automatic)
     learner.grid.cloud_kind = CloudKind::Volumetric;  // a sweep's voxels fill the object: no question to ask the data
+  if (sequence_ && learner.meshing.trim == TrimMode::Automatic)
+    learner.meshing.trim = TrimMode::Off;  // nor whether it is an open scan: the object is closed
   if (sequence_)
   {
     report_.sweep = sweepDirection (sequence_->sequence, sequence_->mapper);

@@ -22,6 +22,7 @@ struct TrainingSetup
   torch::Device device;
   const ProgressCallback &callback;
   int callback_interval;
+  const PointMatrix *normals = nullptr;  ///< unit, one per point, outward; used by the grid's start (nullptr = none)
 };
 
 class FieldTrainer

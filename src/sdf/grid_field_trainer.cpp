@@ -13,7 +13,8 @@ GridFieldTrainer::train (const PointMatrix &normalised, const SdfModel *start, T
 {
   if (start)
     throw std::invalid_argument ("a grid field trains from its own warm start; continuing a saved field needs a network");
-  const SdfGrid grid = GridPull (setup_.options).train (normalised, rep, setup_.callback, setup_.callback_interval);
+  const SdfGrid grid = GridPull (setup_.options).train (normalised, rep, setup_.callback, setup_.callback_interval,
+                                                      setup_.normals);
   auto model = std::make_shared<GridSdf> (grid.dims, grid.origin, grid.cell);
   model->setValues (grid.values);
   model->to (setup_.device);

@@ -312,12 +312,12 @@ private:
 
 SdfGrid
 GridPull::train (const PointMatrix &points, TrainingReport &rep, const ProgressCallback &callback,
-                 int callback_interval) const
+                 int callback_interval, const PointMatrix *normals) const
 {
   const SdfOptions &o = options_;
   const auto t_sampling = Clock::now ();
   PointMatrix boundary;
-  SdfGrid g = initialGrid (points, &boundary, &rep);
+  SdfGrid g = initialGrid (points, &boundary, &rep, normals);
   requireMoreThanKnn (std::size_t (boundary.rows ()), "boundary points", o);
   const QuerySamples samples = QuerySampler (o).sample (boundary, o.seed);
   const CellQueries cq = CellQueries::inside (g, samples);

@@ -50,11 +50,13 @@ public:
     * given, gets the points next to the outside: the surface the pull loss aims at (a volumetric cloud's interior
     * tells a grid nothing about the surface; the network's warm start needs only the grid and passes none). Throws
     * std::invalid_argument when the grid would exceed 2^27 nodes. */
-  SdfGrid initialGrid (const PointMatrix &points, PointMatrix *boundary = nullptr, TrainingReport *report = nullptr) const;
+  SdfGrid initialGrid (const PointMatrix &points, PointMatrix *boundary = nullptr, TrainingReport *report = nullptr,
+                       const PointMatrix *normals = nullptr) const;
 
-  /** Warm start, query sampling around the boundary points, then the schedule of options.schedule.iterations steps. */
+  /** Warm start (from `normals`' tangent planes where given, unless the cloud is read as volumetric), query sampling
+    * around the boundary points, then the schedule of options.schedule.iterations steps. */
   SdfGrid train (const PointMatrix &points, TrainingReport &report, const ProgressCallback &callback,
-                 int callback_interval) const;
+                 int callback_interval, const PointMatrix *normals = nullptr) const;
 
 private:
   SdfOptions options_;

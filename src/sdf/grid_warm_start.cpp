@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstdio>
 #include <omp.h>
 #include <stdexcept>
@@ -567,10 +568,83 @@ GridWarmStart::pullTargets (const SdfGrid &g, bool every_point) const
 }
 
 SdfGrid
-GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, TrainingReport *report) const
+GridWarmStart::orientedStart (const PointMatrix &normals, TrainingReport *report) const
 {
-  const GridWarmStart warm (points, options_);
+  SdfGrid s = lattice_;
+  const std::size_t n = s.nodes ();
+  checkMemory (double (n) * 14.0, "the oriented start of " + std::to_string (n) + " nodes", "raise -grid_cell");
+  // Near the points (3 cells): the points' tangent planes, weighted by a Gaussian of their distance (IMLS: one
+  // point's plane alone flips where the nearest point is across a thin part or off by its noise). A kd-tree's exact
+  // search for every node of the box is slow where nodes are far from all points; there only the sign matters.
+  const double band = 3.0 * s.cell, h2 = std::pow (2.5 * spacing_, 2);
+  std::vector<float> weight (n, 0.f);
+  std::vector<int> nearest (n, -1);
+  s.values.assign (n, 0.f);
+  for (Eigen::Index p = 0; p < points_.rows (); ++p)
+    forNodesNear (points_.row (p).data (), band, [&] (std::size_t node) {
+      const std::size_t i = node % std::size_t (s.dims[0]), j = (node / std::size_t (s.dims[0])) % std::size_t (s.dims[1]),
+                        k = node / (std::size_t (s.dims[0]) * std::size_t (s.dims[1]));
+      const Eigen::Vector3f x = (s.origin + s.cell * Eigen::Vector3d (double (i), double (j), double (k))).cast<float> ();
+      const Eigen::RowVector3f d = x.transpose () - points_.row (p);
+      const float w = float (std::exp (-double (d.squaredNorm ()) / h2)) + 1e-30f;
+      s.values[node] += w * d.dot (normals.row (p));
+      weight[node] += w;
+      nearest[node] = int (p);
+      return false;
+    });
+  for (std::size_t i = 0; i < n; ++i)
+    if (nearest[i] >= 0)
+      s.values[i] /= weight[i];
+  // Farther: the side whose band nodes are nearer, at half the difference of the distances to either side's.
+  std::vector<unsigned char> outside (n, 0), inside (n, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    if (nearest[i] >= 0)
+      (s.values[i] > 0 ? outside : inside)[i] = 1;
+  const std::vector<float> to_outside = squaredDistanceTransform (outside, s.dims);
+  const std::vector<float> to_inside = squaredDistanceTransform (inside, s.dims);
+  for (std::size_t i = 0; i < n; ++i)
+    if (nearest[i] < 0)
+      s.values[i] = float (0.5 * s.cell * (std::sqrt (double (to_inside[i])) - std::sqrt (double (to_outside[i]))));
+  blurStart (s, options_.grid.init_blur);
+  if (report)
+  {
+    report->cloud_kind = "oriented";
+    report->shell_radius = 0;
+    report->grid_close_used = -1;
+    report->grid_blur_used = options_.grid.init_blur;
+    report->grid_close_choice.clear ();
+  }
+  return s;
+}
+
+SdfGrid
+GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, TrainingReport *report,
+                       const PointMatrix *normals) const
+{
   const CloudKind kind = options_.grid.cloud_kind;
+  if (kind == CloudKind::Oriented && !normals)
+    throw std::invalid_argument ("cloud_kind oriented needs a normal per point (a PointNormal cloud)");
+  // The sign from the normals needs no inside (every point is a target): asked for, or where the cloud encloses
+  // nothing. Not first on a closed scan: its start from the points alone was as good or better on the closed test
+  // scans (docs/benchmarks.md, "Surface clouds").
+  const GridWarmStart warm (points, options_);
+  // A cloud that encloses nothing even within the widest shell the surface reading tries (9 point spacings) is an
+  // open scan; anything else is first read as without normals.
+  if (normals && kind == CloudKind::Automatic && !warm.enclosureAt (9.0 * warm.spacing ()).inside.empty ())
+    try
+    {
+      return initialGrid (points, boundary, report, nullptr);
+    }
+    catch (const EnclosesNoVolume &)
+    {
+    }
+  if (normals && kind != CloudKind::Volumetric && kind != CloudKind::Surface)
+  {
+    SdfGrid g = warm.orientedStart (*normals, report);
+    if (boundary)
+      *boundary = warm.pullTargets (g, true);
+    return g;
+  }
   // A tenth of the enclosed space empty: points around a cavity, not filling a solid (whose closing leaves none).
   bool surface = kind == CloudKind::Surface || (kind == CloudKind::Automatic && warm.cavityFraction () > 0.1);
   const auto solid = [&] {

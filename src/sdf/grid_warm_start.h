@@ -70,6 +70,10 @@ public:
     * cavity than the outside are inside), blurred by grid_init_blur, the points' median distance to its zero
     * level at most half the shell's radius. Throws EnclosesNoVolume when no radius gives one (an open scan). */
   SdfGrid surfaceStart (TrainingReport *report) const;
+  /** An oriented cloud's start: at every node the signed distance to the tangent plane of its nearest point,
+    * n·(x − p), blurred by grid_init_blur. The sign comes from the normals (unit, one per point, pointing out of the
+    * object), so it needs no inside: an open scan (one view, a wall) gets one as a closed one does. */
+  SdfGrid orientedStart (const PointMatrix &normals, TrainingReport *report) const;
   /** Throws EnclosesNoVolume when fewer than 10 % of the points lie inside the start (a surface with holes). */
   void requirePointsInside (const SdfGrid &start) const;
   /** The points next to the outside (a node within rb that no point is near) and within grid_target_band cells of

@@ -102,6 +102,7 @@ MeshingOptions::validate () const
   require (padding >= 0, "padding must be >= 0");
   require (band_factor > 0, "band_factor must be > 0");
   require (min_piece_volume >= 0 && min_piece_volume <= 1e9, "min_piece_volume must be in [0, 1e9] point-spacing cubes");
+  require (trim_distance > 0 && trim_distance <= 1e6, "trim_distance must be in (0, 1e6] point spacings");
 }
 
 void

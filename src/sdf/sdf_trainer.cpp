@@ -5,16 +5,59 @@
 #include "sdf/sdf_field_impl.h"
 #include "sdf/training_schedule.h"
 
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
 namespace pcl_neural_sdf
 {
+namespace
+{
+/** The normals scaled to unit length; throws on a count that is not the points' or a zero / non-finite one. */
+PointMatrix
+unitNormals (const PointMatrix &normals, Eigen::Index points)
+{
+  if (normals.rows () != points)
+    throw std::invalid_argument (std::to_string (normals.rows ()) + " normals for " + std::to_string (points) +
+                                 " points");
+  PointMatrix unit (normals.rows (), 3);
+  std::size_t bad = 0;
+  for (Eigen::Index i = 0; i < normals.rows (); ++i)
+  {
+    const float n = normals.row (i).norm ();
+    const bool ok = n > 1e-20f && std::isfinite (n);
+    bad += !ok;
+    unit.row (i) = ok ? Eigen::RowVector3f (normals.row (i) / n) : Eigen::RowVector3f::Zero ();
+  }
+  if (bad > 0)
+    throw std::invalid_argument (std::to_string (bad) + " of " + std::to_string (normals.rows ()) +
+                                 " normals are of zero length or not finite");
+  return unit;
+}
+} // namespace
+
 SdfField
 SdfTrainer::train (const PointMatrix &points, TrainingReport *report) const
 {
-  return train (points, SdfField (), report);
+  return trainWith (points, nullptr, SdfField (), report);
+}
+
+SdfField
+SdfTrainer::train (const PointMatrix &points, const PointMatrix &normals, TrainingReport *report) const
+{
+  const PointMatrix unit = unitNormals (normals, points.rows ());
+  return trainWith (points, &unit, SdfField (), report);
 }
 
 SdfField
 SdfTrainer::train (const PointMatrix &points, const SdfField &start, TrainingReport *report) const
+{
+  return trainWith (points, nullptr, start, report);
+}
+
+SdfField
+SdfTrainer::trainWith (const PointMatrix &points, const PointMatrix *normals, const SdfField &start,
+                       TrainingReport *report) const
 {
   const SdfOptions &o = options_;
   o.validate ();
@@ -31,7 +74,7 @@ SdfTrainer::train (const PointMatrix &points, const SdfField &start, TrainingRep
   const torch::Device device = detail::parseDevice (o.device);
   detail::configureThreads (o.threads);
 
-  const detail::TrainingSetup setup{o, device, callback_, callback_interval_};
+  const detail::TrainingSetup setup{o, device, callback_, callback_interval_, normals};
   auto impl = std::make_shared<SdfField::Impl> ();
   impl->norm = norm;
   impl->device = device;

@@ -37,8 +37,27 @@ meshField (const SdfField &field, const SdfOptions &options, pcl::PolygonMesh &m
     throw ReconstructionError ("no surface at iso-level " + std::to_string (options.meshing.iso_level) +
                                ": the field does not cross it inside the padded bounding box");
 }
+
+MeshTrimReport
+trimToData (const SdfField &field, const MeshingOptions &options, const PointMatrix &points, pcl::PolygonMesh &mesh)
+{
+  const double spacing = field.pointSpacing () * field.normalisation ().scale;
+  if (options.trim == TrimMode::Off || !(spacing > 0) || mesh.polygons.empty ())
+    return MeshTrimReport ();
+  pcl::PolygonMesh trimmed = mesh;
+  const MeshTrimReport rep = trimMeshToPoints (trimmed, points, options.trim_distance * spacing);
+  const std::size_t faces = rep.faces_removed + rep.faces_kept;
+  if (options.trim == TrimMode::Automatic && rep.faces_removed * 10 <= faces)
+    return MeshTrimReport ();  // a closed scan's mesh: what little lies beyond the data bridges its gaps
+  if (rep.faces_kept == 0)
+    throw ReconstructionError ("no face of the surface lies within trim_distance (" +
+                               std::to_string (options.trim_distance) + " point spacings) of the points");
+  mesh = std::move (trimmed);
+  return rep;
+}
 } // namespace pcl_neural_sdf
 
 PCL_INSTANTIATE_NeuralImplicitSurface (pcl::PointXYZ)
 PCL_INSTANTIATE_NeuralImplicitSurface (pcl::PointXYZI)
 PCL_INSTANTIATE_NeuralImplicitSurface (pcl::PointNormal)
+PCL_INSTANTIATE_NeuralImplicitSurface (pcl::PointXYZRGBNormal)

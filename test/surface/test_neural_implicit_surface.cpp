@@ -232,6 +232,10 @@ TEST (Reconstruction, AutoIsTheGridAndFallsBackToANetworkWhereTheCloudEnclosesNo
   EXPECT_NE (nis.getFallbackReason ().find ("encloses no volume"), std::string::npos) << nis.getFallbackReason ();
   EXPECT_EQ (nis.getOptionsUsed ().field, FieldType::Mlp);
   EXPECT_EQ (nis.getOptionsUsed ().network.hidden_width, tinyOptions ().network.hidden_width);
+  // An open scan's closed blob is cut back to the data: an open mesh over the dome, nothing far from its points.
+  EXPECT_GT (nis.getTrimReport ().faces_removed, 0u);
+  EXPECT_GT (nis.getTrimReport ().faces_kept, 0u);
+  EXPECT_GT (computeMeshTopology (mesh).boundary_edges, 0u);
 
   // A solid: the grid itself, no fallback.
   nis.setInputCloud (test_shapes::solidTorus (6.0, 2.5, 0.5, Eigen::Vector3d::Zero ()));
@@ -378,4 +382,129 @@ TEST (Reconstruction, ASurfaceCloudIsMeshedThroughTheMiddleOfItsPoints)
   nis.reconstruct (mesh);
   EXPECT_EQ (nis.getTrainingReport ().cloud_kind, "volumetric");
   EXPECT_GT (sphereError (mesh), surface_bias + 0.1) << "read as a solid, the surface should sit outside";
+}
+
+namespace
+{
+/** Points on the torus (ring R, tube r, axis z) with their outward normals, deterministic. */
+pcl::PointCloud<pcl::PointNormal>::Ptr
+orientedTorus (double R, double r, int n_ring, int n_tube)
+{
+  pcl::PointCloud<pcl::PointNormal>::Ptr cloud (new pcl::PointCloud<pcl::PointNormal>);
+  for (int i = 0; i < n_ring; ++i)
+    for (int j = 0; j < n_tube; ++j)
+    {
+      const double u = 2 * M_PI * (i + 0.5 * (j % 2)) / n_ring, v = 2 * M_PI * j / n_tube;
+      pcl::PointNormal p;
+      p.normal_x = float (std::cos (v) * std::cos (u));
+      p.normal_y = float (std::cos (v) * std::sin (u));
+      p.normal_z = float (std::sin (v));
+      p.x = float ((R + r * std::cos (v)) * std::cos (u));
+      p.y = float ((R + r * std::cos (v)) * std::sin (u));
+      p.z = float (r * std::sin (v));
+      cloud->push_back (p);
+    }
+  return cloud;
+}
+} // namespace
+
+TEST (Reconstruction, NormalsGiveTheGridItsSignSoAnOpenScanIsLearnedWithoutTheNetwork)
+{
+  // The dome that the grid cannot read without normals (it falls back to the network above): with them its start is
+  // the tangent planes of the nearest points, no fallback is needed, and the mesh is trimmed to an open dome on the
+  // sphere.
+  const auto xyz = test_shapes::openHemisphere (10.0, 6000);
+  pcl::PointCloud<pcl::PointNormal>::Ptr dome (new pcl::PointCloud<pcl::PointNormal>);
+  for (const auto &q : *xyz)
+  {
+    pcl::PointNormal p;
+    p.x = q.x, p.y = q.y, p.z = q.z;
+    p.normal_x = 2 * q.x, p.normal_y = 2 * q.y, p.normal_z = 2 * q.z;  // any length but zero
+    dome->push_back (p);
+  }
+  pcl::NeuralImplicitSurface<pcl::PointNormal> nis;
+  nis.setThreads (1);
+  nis.setInputCloud (dome);
+  pcl::PolygonMesh mesh;
+  nis.reconstruct (mesh);
+  EXPECT_TRUE (nis.getFallbackReason ().empty ()) << nis.getFallbackReason ();
+  EXPECT_EQ (nis.getTrainingReport ().cloud_kind, "oriented");
+  EXPECT_EQ (nis.getOptionsUsed ().field, FieldType::Grid);
+  EXPECT_GT (nis.getTrimReport ().faces_removed, 0u);
+  const MeshTopology topo = computeMeshTopology (mesh);
+  EXPECT_EQ (topo.components, 1u);
+  EXPECT_GT (topo.boundary_edges, 0u);
+  double worst = 0, mean = 0;
+  const auto v = test_shapes::meshVertices (mesh);
+  for (const auto &p : v)
+  {
+    const double e = std::fabs (p.getVector3fMap ().cast<double> ().norm () - 10.0);
+    worst = std::max (worst, e);
+    mean += e / double (v.size ());
+  }
+  std::printf ("dome with normals: %zu faces, %zu trimmed, |r - 10| mean %.3f max %.3f\n", mesh.polygons.size (),
+               nis.getTrimReport ().faces_removed, mean, worst);
+  EXPECT_LT (mean, 0.1);
+  EXPECT_LT (worst, 0.8);
+
+  // Ignored when asked: the dome is then the grid's no-volume case again.
+  nis.setUseNormals (false);
+  nis.setOptions (nis.getOptions ());  // the grid alone, without auto's fallback
+  try
+  {
+    nis.reconstruct (mesh);
+    ADD_FAILURE () << "a dome without normals and without the network fallback";
+  }
+  catch (const ReconstructionError &e)
+  {
+    EXPECT_NE (std::string (e.what ()).find ("encloses no volume"), std::string::npos) << e.what ();
+  }
+}
+
+TEST (Reconstruction, AClosedOrientedScanStaysWatertightWithItsGenus)
+{
+  // A closed scan is read from its points as without normals; asked to, from the normals; both closed, genus 1.
+  pcl::NeuralImplicitSurface<pcl::PointNormal> nis;
+  nis.setThreads (1);
+  nis.setInputCloud (orientedTorus (12.0, 4.0, 180, 60));
+  pcl::PolygonMesh mesh;
+  nis.reconstruct (mesh);
+  EXPECT_EQ (nis.getTrainingReport ().cloud_kind, "surface");
+  EXPECT_TRUE (computeMeshTopology (mesh).watertight);
+  GridOptions g = nis.getGridOptions ();
+  g.cloud_kind = CloudKind::Oriented;
+  nis.setGridOptions (g);
+  nis.reconstruct (mesh);
+  EXPECT_EQ (nis.getTrainingReport ().cloud_kind, "oriented");
+  EXPECT_EQ (nis.getTrimReport ().faces_removed, 0u);
+  const MeshTopology topo = computeMeshTopology (mesh);
+  EXPECT_TRUE (topo.watertight);
+  EXPECT_EQ (topo.components, 1u);
+  EXPECT_EQ (topo.genus, 1);
+  double mean = 0;
+  const auto v = test_shapes::meshVertices (mesh);
+  for (const auto &p : v)
+    mean += test_shapes::torusDistance (p.getVector3fMap ().cast<double> (), 12.0, 4.0, Eigen::Vector3d::Zero ()) /
+            double (v.size ());
+  EXPECT_LT (mean, 0.1);
+}
+
+TEST (Reconstruction, AZeroNormalIsRefusedWithTheCount)
+{
+  auto cloud = orientedTorus (12.0, 4.0, 60, 20);
+  (*cloud)[3].normal_x = (*cloud)[3].normal_y = (*cloud)[3].normal_z = 0;
+  (*cloud)[7].normal_x = std::nanf ("");
+  pcl::NeuralImplicitSurface<pcl::PointNormal> nis;
+  nis.setInputCloud (cloud);
+  pcl::PolygonMesh mesh;
+  try
+  {
+    nis.reconstruct (mesh);
+    ADD_FAILURE () << "no error";
+  }
+  catch (const ReconstructionError &e)
+  {
+    EXPECT_NE (std::string (e.what ()).find ("2 of 1200 normals are of zero length or not finite"), std::string::npos)
+        << e.what ();
+  }
 }

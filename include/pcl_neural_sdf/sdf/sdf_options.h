@@ -52,12 +52,23 @@ enum class DiscriminatorInit
   Default     ///< LibTorch's Linear init (Kaiming-uniform): D starts near 0.5 and the adversarial term acts
 };
 
+/** Whether NeuralImplicitSurface cuts its mesh back to the data (MeshingOptions::trim). */
+enum class TrimMode
+{
+  Automatic,  ///< where more than a tenth of the faces lie farther than trim_distance from the points (an open scan)
+  On,
+  Off
+};
+
 /** What the grid field's warm start takes the cloud for. */
 enum class CloudKind
 {
   Automatic,   ///< decided from the data: a surface where the occupancy is a shell around an empty cavity
   Volumetric,  ///< points filling a solid (voxels of a segmentation): the occupancy is the object
-  Surface      ///< points on a closed surface (a scan, a CAD part's samples): the surface runs through their middle
+  Surface,     ///< points on a closed surface (a scan, a CAD part's samples): the surface runs through their middle
+  /** points with normals (SdfTrainer's normals): the sign from the points' tangent planes, so no inside is needed
+    * (Automatic takes it where the cloud encloses no volume: an open scan) */
+  Oriented
 };
 
 // Each struct below holds the settings of one concern, with validate () naming the first one out of range. Lengths
@@ -187,7 +198,8 @@ struct GridOptions
     * then 4, 6 and 9 point spacings) whose shell encloses an empty cavity — so the zero level runs through the
     * middle of noisy points, not along their outer side; every point near it is a target. Automatic: surface where
     * more than a tenth of what the volumetric start's occupancy encloses is empty, or where the volumetric start
-    * encloses nothing and a wider shell does (docs/method.md, "Surface clouds"). */
+    * encloses nothing and a wider shell does (docs/method.md, "Surface clouds"); oriented (by the points' normals,
+    * where given) where neither encloses anything. */
   CloudKind cloud_kind = CloudKind::Automatic;
 
   void validate () const;
@@ -230,6 +242,12 @@ struct MeshingOptions
     * crumb is one grid node the pull loss turned inside near an edge. Off in the reference presets, and for a field
     * file that does not record its spacing. */
   double min_piece_volume = 1.0;
+  /** Cut the mesh back to the data (trimMeshToPoints in meshing/mesh_trimming.h): faces farther than trim_distance
+    * point spacings from every input point are removed, leaving an open mesh over what was scanned. A learned field
+    * closes an open scan (one view of an object, a wall, terrain) into a blob; a closed scan's mesh follows its
+    * points everywhere and loses nothing. Automatic: where more than a tenth of the faces are that far. */
+  TrimMode trim = TrimMode::Automatic;
+  double trim_distance = 3.0;     ///< point spacings (SdfField::pointSpacing)
 
   void validate () const;
 };

@@ -48,7 +48,7 @@ struct TrainingReport
   double grid_close_used = -1;       ///< the grid field's closing, point spacings (grid_close or grid_close_min); -1 = none
   std::string grid_close_choice;     ///< why that closing (grid_close_min on): both starts' pieces and genus, or ""
   double grid_blur_used = -1;        ///< the grid field's warm-start blur, cells (grid_init_blur or grid_blur_min); -1 = none
-  std::string cloud_kind;            ///< the grid field's reading of the cloud: "volumetric" or "surface" ("" = no grid)
+  std::string cloud_kind;            ///< the grid field's reading of the cloud: "volumetric", "surface" or "oriented" (its normals; "" = no grid)
   double shell_radius = 0;           ///< surface: the shell's radius around the points, point spacings
 };
 
@@ -82,10 +82,18 @@ public:
     * and std::runtime_error on a bad device. */
   SdfField train (const PointMatrix &points, TrainingReport *report = nullptr) const;
 
+  /** With a normal per point (input frame, pointing out of the object, any non-zero length): the grid field's warm
+    * start takes its sign from them (the tangent plane of the nearest point), so an open scan trains as a closed
+    * one does; GridOptions::cloud_kind Volumetric ignores them, and so does a network. Throws
+    * std::invalid_argument when their count differs from the points' or one is zero or not finite. */
+  SdfField train (const PointMatrix &points, const PointMatrix &normals, TrainingReport *report) const;
+
   /** Continues training an existing field (same normalisation) for options.schedule.iterations more steps. */
   SdfField train (const PointMatrix &points, const SdfField &start, TrainingReport *report) const;
 
 private:
+  SdfField trainWith (const PointMatrix &points, const PointMatrix *normals, const SdfField &start,
+                      TrainingReport *report) const;
   SdfOptions options_;
   ProgressCallback callback_;
   int callback_interval_ = 10;

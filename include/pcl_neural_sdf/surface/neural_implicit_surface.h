@@ -1,5 +1,6 @@
 #pragma once
 
+#include <pcl_neural_sdf/meshing/mesh_trimming.h>
 #include <pcl_neural_sdf/meshing/sdf_mesher.h>
 #include <pcl_neural_sdf/sdf/sdf_field.h>
 #include <pcl_neural_sdf/sdf/sdf_options.h>
@@ -31,8 +32,15 @@ namespace pcl
   * The learned field stays available (getField()) for evaluation, saving, and re-meshing without retraining
   * (setField() + reconstruct() with setTrainingEnabled(false)).
   *
-  * Errors (empty or non-finite input, too few points, a bad device) throw pcl_neural_sdf::ReconstructionError.
-  * Normals of PointNormal input are ignored. */
+  * The mesh is closed unless the cloud is an open scan: where more than a tenth of its faces lie beyond 3 point
+  * spacings of the points, it is cut back to the data (MeshingOptions::trim, getTrimReport()).
+  *
+  * A cloud with normals (PointNormal, PointXYZRGBNormal; pointing out of the object) gives the grid its sign from
+  * them — the tangent plane of the nearest point — so an open scan is learned in seconds as a closed one is, not by
+  * the network fallback (setUseNormals (false) ignores them; a volumetric reading and a network do too).
+  *
+  * Errors (empty or non-finite input, too few points, a normal of zero length, a bad device) throw
+  * pcl_neural_sdf::ReconstructionError. */
 template <typename PointInT>
 class NeuralImplicitSurface : public SurfaceReconstruction<PointInT>
 {
@@ -139,6 +147,9 @@ public:
     callback_ = std::move (cb);
     callback_interval_ = interval;
   }
+  /** Whether the input's normals (a point type that has them) orient the grid's warm start; default on. */
+  void setUseNormals (bool on) { use_normals_ = on; }
+  bool getUseNormals () const { return use_normals_; }
   /** When false, reconstruct() meshes the field set with setField() without training. */
   void setTrainingEnabled (bool on) { train_ = on; }
   bool getTrainingEnabled () const { return train_; }
@@ -146,6 +157,8 @@ public:
   const pcl_neural_sdf::SdfField &getField () const { return field_; }
   const pcl_neural_sdf::TrainingReport &getTrainingReport () const { return training_report_; }
   const pcl_neural_sdf::SdfMesher::Report &getMeshingReport () const { return meshing_report_; }
+  /** What the last reconstruction trimmed (MeshingOptions::trim); faces_removed = 0 when it kept the mesh whole. */
+  const pcl_neural_sdf::MeshTrimReport &getTrimReport () const { return trim_report_; }
   double getMeshingSeconds () const { return meshing_s_; }
 
 protected:
@@ -155,6 +168,8 @@ protected:
 private:
   /** The input (with indices) as an N×3 matrix; throws on NaN/Inf. */
   pcl_neural_sdf::PointMatrix inputMatrix () const;
+  /** The input's normals (with indices) as an N×3 matrix, or none: a type without normals, or setUseNormals (false). */
+  pcl_neural_sdf::PointMatrix inputNormals () const;
 
   pcl_neural_sdf::SdfOptions options_;
   std::shared_ptr<const pcl_neural_sdf::SdfOptions> fallback_;
@@ -162,9 +177,11 @@ private:
   pcl_neural_sdf::ProgressCallback callback_;
   int callback_interval_ = 10;
   bool train_ = true;
+  bool use_normals_ = true;
   pcl_neural_sdf::SdfField field_;
   pcl_neural_sdf::TrainingReport training_report_;
   pcl_neural_sdf::SdfMesher::Report meshing_report_;
+  pcl_neural_sdf::MeshTrimReport trim_report_;
   double meshing_s_ = 0;
 };
 } // namespace pcl
@@ -184,6 +201,13 @@ public:
   * field. Throws ReconstructionError. */
 void meshField (const SdfField &field, const SdfOptions &options, pcl::PolygonMesh &mesh,
                 SdfMesher::Report *report = nullptr);
+
+/** MeshingOptions::trim applied to a mesh of `field` learned from `points` (input frame): faces farther than
+  * options.trim_distance × the field's point spacing from every point are removed — always (On), never (Off), or
+  * where they are more than a tenth of the faces (Automatic). The report's faces_removed is 0 where the mesh is kept
+  * whole. Throws ReconstructionError where trimming would leave nothing. */
+MeshTrimReport trimToData (const SdfField &field, const MeshingOptions &options, const PointMatrix &points,
+                           pcl::PolygonMesh &mesh);
 } // namespace pcl_neural_sdf
 
 #ifdef PCL_NO_PRECOMPILE

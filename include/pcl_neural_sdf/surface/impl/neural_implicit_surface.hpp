@@ -3,6 +3,7 @@
 #include <pcl_neural_sdf/surface/neural_implicit_surface.h>
 
 #include <pcl/conversions.h>
+#include <pcl/point_types.h>
 
 #include <chrono>
 #include <cmath>
@@ -43,21 +44,42 @@ pcl::NeuralImplicitSurface<PointInT>::inputMatrix () const
   return m;
 }
 
+template <typename PointInT> pcl_neural_sdf::PointMatrix
+pcl::NeuralImplicitSurface<PointInT>::inputNormals () const
+{
+  pcl_neural_sdf::PointMatrix m;
+  if constexpr (pcl::traits::has_normal_v<PointInT>)
+    if (use_normals_)
+    {
+      const auto &idx = *indices_;
+      m.resize (Eigen::Index (idx.size ()), 3);
+      for (std::size_t i = 0; i < idx.size (); ++i)
+      {
+        const PointInT &p = (*input_)[idx[i]];
+        m.row (Eigen::Index (i)) << p.normal_x, p.normal_y, p.normal_z;
+      }
+    }
+  return m;
+}
+
 template <typename PointInT> void
 pcl::NeuralImplicitSurface<PointInT>::performReconstruction (PolygonMesh &output)
 {
   fallback_reason_.clear ();
+  trim_report_ = pcl_neural_sdf::MeshTrimReport ();
   try
   {
     options_.validate ();
+    pcl_neural_sdf::PointMatrix pts;
     if (train_)
     {
-      const pcl_neural_sdf::PointMatrix pts = inputMatrix ();
+      pts = inputMatrix ();
+      const pcl_neural_sdf::PointMatrix normals = inputNormals ();
       pcl_neural_sdf::SdfTrainer trainer (options_);
       trainer.setProgressCallback (callback_, callback_interval_);
       try
       {
-        field_ = trainer.train (pts, &training_report_);
+        field_ = normals.rows () ? trainer.train (pts, normals, &training_report_) : trainer.train (pts, &training_report_);
       }
       catch (const pcl_neural_sdf::EnclosesNoVolume &e)
       {
@@ -74,6 +96,8 @@ pcl::NeuralImplicitSurface<PointInT>::performReconstruction (PolygonMesh &output
       throw pcl_neural_sdf::ReconstructionError ("training is disabled but no field was set (setField)");
     const auto t0 = std::chrono::steady_clock::now ();
     pcl_neural_sdf::meshField (field_, getOptionsUsed (), output, &meshing_report_);
+    if (train_)  // the points a loaded field was learned from are not known
+      trim_report_ = pcl_neural_sdf::trimToData (field_, getOptionsUsed ().meshing, pts, output);
     meshing_s_ = std::chrono::duration<double> (std::chrono::steady_clock::now () - t0).count ();
   }
   catch (const pcl_neural_sdf::ReconstructionError &)
