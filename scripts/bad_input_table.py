@@ -131,6 +131,11 @@ def main():
                                                                             "TYPE F F F\nCOUNT 1 1 1\nWIDTH 1000000000\nHEIGHT 1\n"
                                                                             "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 1000000000\nDATA binary\n"
                                                                             + "\0" * 24), out], "more than the file holds")
+    normals = "".join("%g %g %g %g %g %g\n" % (x, y, z, x, y, z) for x in range(-3, 4) for y in range(-3, 4) for z in (0, 1))
+    case("a normal of zero length", [tool("pcl_neural_surface"), write("zero_normal.xyz", "0 0 0 0 0 0\n" + normals), out],
+         "normals are of zero length")
+    case("xyz whose later line lacks its normal", [tool("pcl_neural_surface"), write("short_normal.xyz", normals + "1 2 3\n"), out],
+         "is not 'x y z nx ny nz'")
     # Fields.
     # A small field to corrupt: a few training steps on the sphere's truth vertices.
     model = os.path.join(W, "field.nsdf")

@@ -19,6 +19,7 @@ optionDocs ()
   auto d = neuralOptionDocs ();
   d.push_back ({"-save_model", true, "", "save the learned field (.nsdf) for re-meshing"});
   d.push_back ({"-load_model", true, "", "load a field instead of training (input cloud optional)"});
+  d.push_back ({"-ignore_normals", false, "off", "do not use the input's normals (PCD normal_x.., PLY nx.., xyz with 6 columns)"});
   for (const auto &c : commonOptionDocs ())
     d.push_back (c);
   return d;
@@ -58,16 +59,19 @@ run (const CommandLine &args)
     checkWritable (json_path, {".json"});
 
   PhaseTimer timer;
-  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);
+  pcl::PointCloud<pcl::PointNormal>::Ptr cloud (new pcl::PointCloud<pcl::PointNormal>);
+  bool has_normals = false;
   if (!input.empty ())
   {
     timer.start ("loading", "Loading " + input);
-    cloud = loadPointCloud (input);
-    timer.stop (std::to_string (cloud->size ()) + " points");
+    cloud = loadPointCloudWithNormals (input, has_normals);
+    timer.stop (std::to_string (cloud->size ()) + " points" + (has_normals ? " with normals" : ""));
   }
 
-  pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
+  // The file's normals, where it has them, give the grid its sign on an open scan (NeuralImplicitSurface).
+  pcl::NeuralImplicitSurface<pcl::PointNormal> nis;
   nis.setOptions (options);
+  nis.setUseNormals (has_normals && !args.has ("-ignore_normals"));
   if (fallback)
     nis.setFallbackOptions (*fallback);
   if (!load_model.empty ())

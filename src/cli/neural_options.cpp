@@ -264,8 +264,9 @@ settingsJson (const SdfOptions &o, const std::string &preset)
   return j;
 }
 
+template <typename PointT>
 Json
-usedSettingsJson (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, const std::string &preset)
+usedSettingsJson (const pcl::NeuralImplicitSurface<PointT> &nis, const std::string &preset)
 {
   const SdfOptions &used = nis.getOptionsUsed ();
   return settingsJson (used, nis.getFallbackReason ().empty () ? preset : SdfPresets::fallback ("auto", used.device));
@@ -294,8 +295,9 @@ meshExtensions ()
   return {".ply", ".stl", ".obj", ".vtk"};
 }
 
+template <typename PointT>
 MeshTopology
-reportReconstruction (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, const pcl::PolygonMesh &mesh,
+reportReconstruction (const pcl::NeuralImplicitSurface<PointT> &nis, const pcl::PolygonMesh &mesh,
                       bool sweep_blur_given)
 {
   const auto &tr = nis.getTrainingReport ();
@@ -316,7 +318,7 @@ reportReconstruction (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, cons
     if (!tr.warm_start_skipped.empty ())
       std::fprintf (stderr, "  warning: warm start skipped: %s\n", tr.warm_start_skipped.c_str ());
     if (tr.cloud_kind == "oriented")
-      std::fprintf (stderr, "  grid warm start: the cloud's normals (the tangent plane of the nearest point)\n");
+      std::fprintf (stderr, "  grid warm start: the cloud's normals (the points' tangent planes)\n");
     if (tr.cloud_kind == "surface")
       std::fprintf (stderr, "  grid warm start: a surface cloud (the mid-surface of a shell of %g point spacings around the points)\n",
                     tr.shell_radius);
@@ -348,8 +350,9 @@ reportReconstruction (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, cons
   return reportMesh (mesh);
 }
 
+template <typename PointT>
 void
-addReconstructionJson (Json &j, const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, const MeshTopology &topo,
+addReconstructionJson (Json &j, const pcl::NeuralImplicitSurface<PointT> &nis, const MeshTopology &topo,
                        const PhaseTimer &timer)
 {
   const auto &tr = nis.getTrainingReport ();
@@ -392,6 +395,16 @@ addReconstructionJson (Json &j, const pcl::NeuralImplicitSurface<pcl::PointXYZ> 
     j.set ("fallback_reason", nis.getFallbackReason ());
   j.set ("timings", timings).set ("final_losses", losses).set ("counts", counts);
 }
+
+#define PNS_INSTANTIATE_REPORTS(T)                                                                                 \
+  template Json usedSettingsJson<T> (const pcl::NeuralImplicitSurface<T> &, const std::string &);                  \
+  template MeshTopology reportReconstruction<T> (const pcl::NeuralImplicitSurface<T> &, const pcl::PolygonMesh &,   \
+                                                 bool);                                                             \
+  template void addReconstructionJson<T> (Json &, const pcl::NeuralImplicitSurface<T> &, const MeshTopology &,     \
+                                          const PhaseTimer &);
+PNS_INSTANTIATE_REPORTS (pcl::PointXYZ)
+PNS_INSTANTIATE_REPORTS (pcl::PointNormal)
+#undef PNS_INSTANTIATE_REPORTS
 
 } // namespace cli
 } // namespace pcl_neural_sdf

@@ -27,19 +27,24 @@ SdfOptions parseNeuralOptions (const CommandLine &args, const std::string &defau
                                      std::optional<SdfOptions> *fallback = nullptr);
 Json settingsJson (const SdfOptions &o, const std::string &preset);
 /** settingsJson of what the last reconstruction used: `preset` (as parsed), or the fallback's when it ran. */
-Json usedSettingsJson (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, const std::string &preset);
+template <typename PointT>
+Json usedSettingsJson (const pcl::NeuralImplicitSurface<PointT> &nis, const std::string &preset);
 /** A progress line (iteration, losses, lr, ETA) on stderr; returns false once Ctrl-C was pressed. */
 ProgressCallback progressPrinter ();
 
 /** ".ply", ".stl", ".obj", ".vtk". */
 std::vector<std::string> meshExtensions ();
 
+// The three below are instantiated for pcl::PointXYZ and pcl::PointNormal (a cloud read with its normals).
+
 /** Prints the sampling / training / meshing timings and the mesh's topology; returns the topology. With
   * `sweep_blur_given` (the user set -grid_sweep_blur) it warns when the input has no sweep direction to blur along. */
-MeshTopology reportReconstruction (const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, const pcl::PolygonMesh &mesh,
+template <typename PointT>
+MeshTopology reportReconstruction (const pcl::NeuralImplicitSurface<PointT> &nis, const pcl::PolygonMesh &mesh,
                                    bool sweep_blur_given = false);
 /** Adds "timings", "final_losses" and "counts" of a reconstruction to `j`. */
-void addReconstructionJson (Json &j, const pcl::NeuralImplicitSurface<pcl::PointXYZ> &nis, const MeshTopology &topo,
+template <typename PointT>
+void addReconstructionJson (Json &j, const pcl::NeuralImplicitSurface<PointT> &nis, const MeshTopology &topo,
                             const PhaseTimer &timer);
 
 } // namespace cli

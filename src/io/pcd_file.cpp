@@ -4,6 +4,7 @@
 
 #include <pcl_neural_sdf/io/file_read.h>
 
+#include <pcl/conversions.h>
 #include <pcl/io/pcd_io.h>
 
 #include <algorithm>
@@ -206,6 +207,21 @@ readPcdFile (const std::string &path, pcl::PointCloud<pcl::PointXYZ> &cloud)
   QuietReaders quiet;
   if (pcl::io::loadPCDFile (path, cloud) < 0)
     throw std::runtime_error (path + ": cannot parse as pcd (corrupt or not a point cloud)");
+}
+
+bool
+readPcdFile (const std::string &path, pcl::PointCloud<pcl::PointNormal> &cloud)
+{
+  checkPcdFile (path);
+  QuietReaders quiet;
+  pcl::PCLPointCloud2 blob;
+  if (pcl::io::loadPCDFile (path, blob) < 0)
+    throw std::runtime_error (path + ": cannot parse as pcd (corrupt or not a point cloud)");
+  int normal_fields = 0;
+  for (const auto &f : blob.fields)
+    normal_fields += f.name == "normal_x" || f.name == "normal_y" || f.name == "normal_z";
+  pcl::fromPCLPointCloud2 (blob, cloud);  // fields the file lacks stay 0
+  return normal_fields == 3;
 }
 } // namespace detail
 } // namespace pcl_neural_sdf

@@ -17,5 +17,7 @@ namespace detail
 void checkPcdFile (const std::string &path);
 /** checkPcdFile, then PCL's reader (its messages suppressed); x y z of every point. */
 void readPcdFile (const std::string &path, pcl::PointCloud<pcl::PointXYZ> &cloud);
+/** The same with normal_x, normal_y, normal_z where the file has all three (returns whether it had); zero otherwise. */
+bool readPcdFile (const std::string &path, pcl::PointCloud<pcl::PointNormal> &cloud);
 } // namespace detail
 } // namespace pcl_neural_sdf

@@ -292,6 +292,14 @@ readPlyBody (const std::string &path, const std::string &data, std::size_t pos, 
   };
   // Counts were checked against the bytes present (checkPlyBodySize): reserving them is bounded by the file.
   out.vertices.reserve (std::size_t (vertices));
+  int normal_properties = 0;
+  for (const auto &e : h.elements)
+    if (e.name == "vertex")
+      for (const auto &prop : e.properties)
+        normal_properties += !prop.list && (prop.name == "nx" || prop.name == "ny" || prop.name == "nz");
+  const bool with_normals = normal_properties == 3;
+  if (with_normals)
+    out.normals.reserve (std::size_t (vertices));
   for (const auto &e : h.elements)
   {
     const bool is_vertex = e.name == "vertex", is_face = e.name == "face";
@@ -299,7 +307,7 @@ readPlyBody (const std::string &path, const std::string &data, std::size_t pos, 
       out.faces.reserve (std::size_t (e.count));
     for (std::uint64_t i = 0; i < e.count; ++i)
     {
-      std::array<float, 3> xyz{0.f, 0.f, 0.f};
+      std::array<float, 3> xyz{0.f, 0.f, 0.f}, nxyz{0.f, 0.f, 0.f};
       if (ascii)  // one line per element: VTK's reader takes a blank line for an element of no words and parses
       {           // words that are not there (strtod on garbage; fuzzing)
         while (p < end && blank (*p))
@@ -315,6 +323,8 @@ readPlyBody (const std::string &path, const std::string &data, std::size_t pos, 
           const double v = value (prop.type, what);
           if (is_vertex && (prop.name == "x" || prop.name == "y" || prop.name == "z"))
             xyz[std::size_t (prop.name[0] - 'x')] = float (v);
+          else if (is_vertex && (prop.name == "nx" || prop.name == "ny" || prop.name == "nz"))
+            nxyz[std::size_t (prop.name[1] - 'x')] = float (v);
           continue;
         }
         const double n = value (prop.count_type, what + " count");
@@ -341,6 +351,8 @@ readPlyBody (const std::string &path, const std::string &data, std::size_t pos, 
       }
       if (is_vertex)
         out.vertices.push_back (xyz);
+      if (is_vertex && with_normals)
+        out.normals.push_back (nxyz);
       if (!ascii)
         continue;
       while (p < end && blank (*p))

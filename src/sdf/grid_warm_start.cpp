@@ -624,13 +624,11 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
   const CloudKind kind = options_.grid.cloud_kind;
   if (kind == CloudKind::Oriented && !normals)
     throw std::invalid_argument ("cloud_kind oriented needs a normal per point (a PointNormal cloud)");
-  // The sign from the normals needs no inside (every point is a target): asked for, or where the cloud encloses
-  // nothing. Not first on a closed scan: its start from the points alone was as good or better on the closed test
-  // scans (docs/benchmarks.md, "Surface clouds").
-  const GridWarmStart warm (points, options_);
-  // A cloud that encloses nothing even within the widest shell the surface reading tries (9 point spacings) is an
-  // open scan; anything else is first read as without normals.
-  if (normals && kind == CloudKind::Automatic && !warm.enclosureAt (9.0 * warm.spacing ()).inside.empty ())
+  // The sign from the normals needs no inside (every point is a target): asked for, or for an open scan. Not first on
+  // a closed scan: its start from the points alone was as good or better on the closed test scans (docs/benchmarks.md,
+  // "Surface clouds"). Over a closed surface the normals integrate to zero, over an open scan to the area of what is
+  // missing (the mean of a half sphere's is 0.5 long): a closed-looking cloud is first read as without normals.
+  if (normals && kind == CloudKind::Automatic && normals->colwise ().mean ().norm () < 0.2f)
     try
     {
       return initialGrid (points, boundary, report, nullptr);
@@ -638,6 +636,7 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
     catch (const EnclosesNoVolume &)
     {
     }
+  const GridWarmStart warm (points, options_);
   if (normals && kind != CloudKind::Volumetric && kind != CloudKind::Surface)
   {
     SdfGrid g = warm.orientedStart (*normals, report);

@@ -332,6 +332,49 @@ TEST (CloudIo, XyzAndPcdAreReadOrRefusedWithTheLine)
   EXPECT_EQ (loadPointCloud (out)->size (), 1u);
 }
 
+TEST (CloudIo, NormalsAreReadWhereTheFileHasThem)
+{
+  bool has = true;
+  // x y z only: no normals, zeros.
+  auto c = loadPointCloudWithNormals (write ("n3.xyz", "1 2 3\n4 5 6\n"), has);
+  EXPECT_FALSE (has);
+  ASSERT_EQ (c->size (), 2u);
+  EXPECT_EQ ((*c)[1].normal_z, 0.f);
+  // Six numbers on the first point's line: normals, and every line must have them.
+  c = loadPointCloudWithNormals (write ("n6.xyz", "# x y z nx ny nz\n1 2 3 0 0 1\n4,5,6,1,0,0\n"), has);
+  EXPECT_TRUE (has);
+  ASSERT_EQ (c->size (), 2u);
+  EXPECT_EQ ((*c)[0].normal_z, 1.f);
+  EXPECT_EQ ((*c)[1].normal_x, 1.f);
+  EXPECT_EQ ((*c)[1].x, 4.f);
+  const std::string short_line = write ("n6bad.xyz", "1 2 3 0 0 1\n4 5 6\n");
+  EXPECT_NE (errorOf ([&] { loadPointCloudWithNormals (short_line, has); }).find (short_line + ": line 2 is not 'x y z nx ny nz'"),
+             std::string::npos);
+  EXPECT_EQ (loadPointCloud (short_line)->size (), 2u);  // x y z alone reads what it needs of each line
+  // PLY vertex nx ny nz.
+  c = loadPointCloudWithNormals (write ("n.ply", "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+                                                 "property float z\nproperty float nx\nproperty float ny\nproperty float nz\n"
+                                                 "end_header\n0 0 0 0 1 0\n1 1 1 0 0 -1\n"), has);
+  EXPECT_TRUE (has);
+  ASSERT_EQ (c->size (), 2u);
+  EXPECT_EQ ((*c)[0].normal_y, 1.f);
+  EXPECT_EQ ((*c)[1].normal_z, -1.f);
+  c = loadPointCloudWithNormals (write ("p.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
+                                                 "property float z\nend_header\n0 0 0\n"), has);
+  EXPECT_FALSE (has);
+  // PCD normal_x normal_y normal_z.
+  c = loadPointCloudWithNormals (write ("n.pcd", "VERSION .7\nFIELDS x y z normal_x normal_y normal_z\nSIZE 4 4 4 4 4 4\n"
+                                                 "TYPE F F F F F F\nCOUNT 1 1 1 1 1 1\nWIDTH 1\nHEIGHT 1\nPOINTS 1\n"
+                                                 "DATA ascii\n1 2 3 0 0 1\n"), has);
+  EXPECT_TRUE (has);
+  ASSERT_EQ (c->size (), 1u);
+  EXPECT_EQ ((*c)[0].normal_z, 1.f);
+  EXPECT_EQ ((*c)[0].y, 2.f);
+  c = loadPointCloudWithNormals (write ("p.pcd", "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\n"
+                                                 "HEIGHT 1\nPOINTS 1\nDATA ascii\n1 2 3\n"), has);
+  EXPECT_FALSE (has);
+}
+
 TEST (PlusXml, NestingHiddenInAttributeValuesIsStillCounted)
 {
   // A value holding "/>" made the old depth scan see a self-closing tag while the parser opened an element.

@@ -218,6 +218,29 @@ TEST (Tool, ASurfaceCloudIsSaidToBeOneInTheReportAndTheJson)
   expectCleanFailure (runTool (cloud + " " + dir () + "bad.ply -cloud_kind hollow"), "-cloud_kind", dir () + "bad.ply");
 }
 
+TEST (Tool, AnOpenScanWithNormalsIsLearnedByTheGridAndTrimmed)
+{
+  // The dome of the test above, its outward normals in the file: the grid takes its sign from them (no network), the
+  // mesh is cut back to the data; -ignore_normals gives the network fallback again.
+  const std::string dome = dir () + "dome_normals.xyz", json = dir () + "dome_normals.json";
+  {
+    std::ofstream f (dome);
+    for (const auto &p : *test_shapes::openHemisphere (10.0, 3000))
+      f << p.x << " " << p.y << " " << p.z << " " << p.x / 10 << " " << p.y / 10 << " " << p.z / 10 << "\n";
+  }
+  auto r = runTool (dome + " " + dir () + "dome_normals.ply -resolution 32 -threads 1 -json " + json);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  EXPECT_NE (r.err.find ("points with normals"), std::string::npos) << r.err;
+  EXPECT_NE (r.err.find ("grid warm start: the cloud's normals"), std::string::npos) << r.err;
+  EXPECT_NE (r.err.find ("trimmed to the data"), std::string::npos) << r.err;
+  EXPECT_EQ (r.err.find ("note: preset auto trained small_network"), std::string::npos) << r.err;
+  const std::string js = slurp (json);
+  EXPECT_NE (js.find ("\"cloud_kind\": \"oriented\""), std::string::npos) << js;
+  EXPECT_EQ (js.find ("\"faces_trimmed\": 0,"), std::string::npos) << js;
+  expectCleanFailure (runTool (dome + " " + dir () + "dome_ignored.ply -ignore_normals -preset grid -resolution 24"),
+                      "encloses no volume", dir () + "dome_ignored.ply");
+}
+
 TEST (Tool, UnreadableMissingOrCorruptInput)
 {
   const std::string out = dir () + "never.ply";

@@ -16,6 +16,8 @@ struct PlyData
 {
   std::vector<std::array<float, 3>> vertices;
   std::vector<std::vector<std::uint32_t>> faces;  ///< each at least 3 indices, every one below vertices.size ()
+  /** The vertex element's nx, ny, nz, one per vertex, where it has all three; empty otherwise. */
+  std::vector<std::array<float, 3>> normals;
 };
 
 /** Reads a PLY file: ASCII, binary little or big endian; a vertex element with x, y and z; an optional face element

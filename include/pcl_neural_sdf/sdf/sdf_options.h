@@ -67,7 +67,7 @@ enum class CloudKind
   Volumetric,  ///< points filling a solid (voxels of a segmentation): the occupancy is the object
   Surface,     ///< points on a closed surface (a scan, a CAD part's samples): the surface runs through their middle
   /** points with normals (SdfTrainer's normals): the sign from the points' tangent planes, so no inside is needed
-    * (Automatic takes it where the cloud encloses no volume: an open scan) */
+    * (Automatic takes it for an open scan: where the normals' mean is 0.2 long or more, or nothing is enclosed) */
   Oriented
 };
 
