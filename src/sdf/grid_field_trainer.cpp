@@ -22,13 +22,5 @@ GridFieldTrainer::train (const PointMatrix &normalised, const SdfModel *start, T
   return model;
 }
 
-std::unique_ptr<FieldTrainer>
-FieldTrainer::make (const TrainingSetup &setup)
-{
-  if (setup.options.field == FieldType::Grid)
-    return std::make_unique<GridFieldTrainer> (setup);
-  return std::make_unique<NetworkFieldTrainer> (setup);
-}
-
 } // namespace detail
 } // namespace pcl_neural_sdf

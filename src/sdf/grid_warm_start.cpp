@@ -533,14 +533,7 @@ GridWarmStart::surfaceStart (TrainingReport *report) const
     std::nth_element (off.begin (), off.begin () + std::ptrdiff_t (off.size () / 2), off.end ());
     if (!(off[off.size () / 2] <= 0.5 * radius))
       continue;
-    if (report)
-    {
-      report->cloud_kind = "surface";
-      report->shell_radius = radius / spacing_;
-      report->grid_close_used = -1;
-      report->grid_blur_used = options_.grid.init_blur;
-      report->grid_close_choice.clear ();
-    }
+    reportReading (report, "surface", radius / spacing_);
     return s;
   }
   throw EnclosesNoVolume ("the point cloud encloses no volume: no shell up to 9 point spacings around its points closes "
@@ -567,18 +560,29 @@ GridWarmStart::pullTargets (const SdfGrid &g, bool every_point) const
   return targets;
 }
 
+void
+GridWarmStart::reportReading (TrainingReport *report, const char *kind, double shell_radius) const
+{
+  if (!report)
+    return;
+  report->cloud_kind = kind;
+  report->shell_radius = shell_radius;
+  report->grid_close_used = -1;  // a surface reading closes nothing
+  report->grid_blur_used = options_.grid.init_blur;
+  report->grid_close_choice.clear ();
+}
+
 SdfGrid
 GridWarmStart::orientedStart (const PointMatrix &normals, TrainingReport *report) const
 {
   SdfGrid s = lattice_;
   const std::size_t n = s.nodes ();
-  checkMemory (double (n) * 14.0, "the oriented start of " + std::to_string (n) + " nodes", "raise -grid_cell");
+  checkMemory (double (n) * 18.0, "the oriented start of " + std::to_string (n) + " nodes", "raise -grid_cell");
   // Near the points (3 cells): the points' tangent planes, weighted by a Gaussian of their distance (IMLS: one
   // point's plane alone flips where the nearest point is across a thin part or off by its noise). A kd-tree's exact
   // search for every node of the box is slow where nodes are far from all points; there only the sign matters.
   const double band = 3.0 * s.cell, h2 = std::pow (2.5 * spacing_, 2);
-  std::vector<float> weight (n, 0.f);
-  std::vector<int> nearest (n, -1);
+  std::vector<float> weight (n, 0.f);  // > 0: a node within the band of a point
   s.values.assign (n, 0.f);
   for (Eigen::Index p = 0; p < points_.rows (); ++p)
     forNodesNear (points_.row (p).data (), band, [&] (std::size_t node) {
@@ -589,61 +593,33 @@ GridWarmStart::orientedStart (const PointMatrix &normals, TrainingReport *report
       const float w = float (std::exp (-double (d.squaredNorm ()) / h2)) + 1e-30f;
       s.values[node] += w * d.dot (normals.row (p));
       weight[node] += w;
-      nearest[node] = int (p);
       return false;
     });
-  for (std::size_t i = 0; i < n; ++i)
-    if (nearest[i] >= 0)
-      s.values[i] /= weight[i];
   // Farther: the side whose band nodes are nearer, at half the difference of the distances to either side's.
   std::vector<unsigned char> outside (n, 0), inside (n, 0);
   for (std::size_t i = 0; i < n; ++i)
-    if (nearest[i] >= 0)
+    if (weight[i] > 0)
+    {
+      s.values[i] /= weight[i];
       (s.values[i] > 0 ? outside : inside)[i] = 1;
+    }
   const std::vector<float> to_outside = squaredDistanceTransform (outside, s.dims);
   const std::vector<float> to_inside = squaredDistanceTransform (inside, s.dims);
   for (std::size_t i = 0; i < n; ++i)
-    if (nearest[i] < 0)
+    if (weight[i] == 0)
       s.values[i] = float (0.5 * s.cell * (std::sqrt (double (to_inside[i])) - std::sqrt (double (to_outside[i]))));
   blurStart (s, options_.grid.init_blur);
-  if (report)
-  {
-    report->cloud_kind = "oriented";
-    report->shell_radius = 0;
-    report->grid_close_used = -1;
-    report->grid_blur_used = options_.grid.init_blur;
-    report->grid_close_choice.clear ();
-  }
+  reportReading (report, "oriented", 0);
   return s;
 }
 
-SdfGrid
-GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, TrainingReport *report,
-                       const PointMatrix *normals) const
+namespace
 {
-  const CloudKind kind = options_.grid.cloud_kind;
-  if (kind == CloudKind::Oriented && !normals)
-    throw std::invalid_argument ("cloud_kind oriented needs a normal per point (a PointNormal cloud)");
-  // The sign from the normals needs no inside (every point is a target): asked for, or for an open scan. Not first on
-  // a closed scan: its start from the points alone was as good or better on the closed test scans (docs/benchmarks.md,
-  // "Surface clouds"). Over a closed surface the normals integrate to zero, over an open scan to the area of what is
-  // missing (the mean of a half sphere's is 0.5 long): a closed-looking cloud is first read as without normals.
-  if (normals && kind == CloudKind::Automatic && normals->colwise ().mean ().norm () < 0.2f)
-    try
-    {
-      return initialGrid (points, boundary, report, nullptr);
-    }
-    catch (const EnclosesNoVolume &)
-    {
-    }
-  const GridWarmStart warm (points, options_);
-  if (normals && kind != CloudKind::Volumetric && kind != CloudKind::Surface)
-  {
-    SdfGrid g = warm.orientedStart (*normals, report);
-    if (boundary)
-      *boundary = warm.pullTargets (g, true);
-    return g;
-  }
+/** The warm start from the points alone: a solid's occupancy, or a surface's mid-shell, as `kind` says or (Automatic)
+  * as the data say; `boundary` gets the pull targets. Throws EnclosesNoVolume where neither reading has an inside. */
+SdfGrid
+readFromPoints (const GridWarmStart &warm, CloudKind kind, PointMatrix *boundary, TrainingReport *report)
+{
   // A tenth of the enclosed space empty: points around a cavity, not filling a solid (whose closing leaves none).
   bool surface = kind == CloudKind::Surface || (kind == CloudKind::Automatic && warm.cavityFraction () > 0.1);
   const auto solid = [&] {
@@ -688,6 +664,43 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
   if (boundary)
     *boundary = warm.pullTargets (g, surface);
   return g;
+}
+} // namespace
+
+SdfGrid
+GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, TrainingReport *report,
+                       const PointMatrix *normals) const
+{
+  const CloudKind kind = options_.grid.cloud_kind;
+  if (kind == CloudKind::Oriented && !normals)
+    throw std::invalid_argument ("cloud_kind oriented needs a normal per point (a PointNormal cloud)");
+  const GridWarmStart warm (points, options_);
+  const auto oriented = [&] {
+    SdfGrid g = warm.orientedStart (*normals, report);
+    if (boundary)
+      *boundary = warm.pullTargets (g, true);
+    return g;
+  };
+  // The sign from the normals needs no inside (every point is a target): asked for, or for an open scan. Not first on
+  // a closed scan: its start from the points alone was as good or better on the closed test scans (docs/benchmarks.md,
+  // "Surface clouds"). Over a closed surface the normals integrate to zero, over an open scan to the area of what is
+  // missing (the mean of a half sphere's is 0.5 long): a closed-looking cloud is first read as without normals.
+  if (normals && kind == CloudKind::Oriented)
+    return oriented ();
+  if (normals && kind == CloudKind::Automatic)
+  {
+    if (normals->colwise ().mean ().norm () >= 0.2f)
+      return oriented ();
+    try
+    {
+      return readFromPoints (warm, kind, boundary, report);
+    }
+    catch (const EnclosesNoVolume &)
+    {
+      return oriented ();
+    }
+  }
+  return readFromPoints (warm, kind, boundary, report);
 }
 } // namespace detail
 } // namespace pcl_neural_sdf

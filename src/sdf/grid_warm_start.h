@@ -85,6 +85,8 @@ public:
   const SdfGrid &lattice () const { return lattice_; }
 
 private:
+  /** A surface reading's report: its kind, the shell's radius (point spacings; 0 = none), no closing, the blur. */
+  void reportReading (TrainingReport *report, const char *kind, double shell_radius) const;
   /** Calls fn (node) for the nodes within `radius` of p until it returns true; returns whether it did. */
   template <typename Fn>
   bool forNodesNear (const float *p, double radius, Fn &&fn) const;

@@ -11,6 +11,14 @@
 
 namespace pcl_neural_sdf
 {
+std::unique_ptr<detail::FieldTrainer>
+detail::FieldTrainer::make (const TrainingSetup &setup)
+{
+  if (setup.options.field == FieldType::Grid)
+    return std::make_unique<GridFieldTrainer> (setup);
+  return std::make_unique<NetworkFieldTrainer> (setup);
+}
+
 namespace
 {
 /** The normals scaled to unit length; throws on a count that is not the points' or a zero / non-finite one. */
