@@ -93,6 +93,7 @@ add_library(pcl_neural_sdf SHARED
   src/freehand/majority_occupancy.cpp
   src/freehand/mask_sequence.cpp
   src/filters/voxel_occupancy.cpp
+  src/filters/oriented_normals.cpp
   src/simulation/phantom.cpp
   src/simulation/sweep_simulator.cpp
   src/surface/neural_implicit_surface.cpp

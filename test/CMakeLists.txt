@@ -14,7 +14,7 @@ endfunction()
 
 pns_test(test_io io/test_io.cpp io/test_sequence_io.cpp)
 target_include_directories(test_io PRIVATE ${PROJECT_SOURCE_DIR}/src)  # the per-format checks are internal
-pns_test(test_filters filters/test_voxel_occupancy.cpp)
+pns_test(test_filters filters/test_voxel_occupancy.cpp filters/test_oriented_normals.cpp)
 pns_test(test_freehand freehand/test_eq1.cpp freehand/test_majority_occupancy.cpp freehand/test_pose_smoothing.cpp
   freehand/test_sweep_direction.cpp freehand/test_mask_sequence.cpp)
 pns_test(test_sdf sdf/test_sampling.cpp sdf/test_field.cpp sdf/test_presets.cpp)

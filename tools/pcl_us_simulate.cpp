@@ -52,7 +52,7 @@ optionTable ()
         .number ("-tilt", &S::tilt_deg, "probe tilt amplitude, degrees", 0, 90, "")
         .number ("-frame_rate", &S::frame_rate_hz, "frames per second (timestamps)", 1e-3, 1e6, "");
     OptionTable<O> t;
-    t.text ("-phantom", &O::phantom, "sphere | ellipsoid | torus | vertebra | carotid | hip | atlas | atlas_thin | sacrum | scapula | a closed mesh file (.stl/.ply/.obj/.vtk): closed and consistently oriented, checked on load", "")
+    t.text ("-phantom", &O::phantom, "sphere | ellipsoid | torus | vertebra | carotid | hip | atlas | atlas_thin | sacrum | scapula | bracket | plate | a closed mesh file (.stl/.ply/.obj/.vtk): closed and consistently oriented, checked on load", "")
         .custom ({"-name", true, "<phantom>", "file name stem of the outputs"}, [] (const CommandLine &a, O &o) { a.get ("-name", o.name); })
         .choice ("-format", &O::format, "mha | nrrd", {{"mha", "mha"}, {"nrrd", "nrrd"}}, "")
         .flag ("-uncompressed", &O::uncompressed, true, "write the image data uncompressed")

@@ -33,6 +33,7 @@ gridTable ()
       .choice ("-cloud_kind", &O::cloud_kind, "grid field: the cloud is auto (decided from the data) | volumetric (points filling a solid: voxels) | surface (points on a closed surface: a scan) | oriented (points with normals)",
                {{"auto", CloudKind::Automatic}, {"volumetric", CloudKind::Volumetric}, {"surface", CloudKind::Surface},
                 {"oriented", CloudKind::Oriented}}, "cloud_kind", P)
+      .number ("-grid_normal_k", &O::normal_neighbours, "grid field: neighbours per point of the normals estimated for a cloud without them that encloses nothing (an open scan)", 3, 200, "grid_normal_neighbours", P)
       .number ("-grid_band", &O::target_band, "grid field: boundary points within this many cells of the warm start's surface are targets (0 = all)", 0, 1e6, "grid_target_band", P);
   return t;
 }
@@ -318,7 +319,8 @@ reportReconstruction (const pcl::NeuralImplicitSurface<PointT> &nis, const pcl::
     if (!tr.warm_start_skipped.empty ())
       std::fprintf (stderr, "  warning: warm start skipped: %s\n", tr.warm_start_skipped.c_str ());
     if (tr.cloud_kind == "oriented")
-      std::fprintf (stderr, "  grid warm start: the cloud's normals (the points' tangent planes)\n");
+      std::fprintf (stderr, "  grid warm start: the points' tangent planes, by %s\n",
+                    tr.normals_estimated ? "normals estimated from the points (an open scan without normals)" : "the cloud's normals");
     if (tr.cloud_kind == "surface")
       std::fprintf (stderr, "  grid warm start: a surface cloud (the mid-surface of a shell of %g point spacings around the points)\n",
                     tr.shell_radius);
@@ -388,6 +390,8 @@ addReconstructionJson (Json &j, const pcl::NeuralImplicitSurface<PointT> &nis, c
     counts.set ("grid_blur_used", tr.grid_blur_used);
   if (!tr.cloud_kind.empty ())
     counts.set ("cloud_kind", tr.cloud_kind);
+  if (tr.cloud_kind == "oriented")
+    counts.set ("normals", tr.normals_estimated ? "estimated" : "given");
   if (tr.shell_radius > 0)
     counts.set ("shell_radius", tr.shell_radius);
   addTopologyJson (counts, topo);

@@ -1,7 +1,9 @@
 #include "sdf/grid_warm_start.h"
+
 #include "mesh/grid_flood.h"
 #include "mesh/marching_cubes.h"
 
+#include <pcl_neural_sdf/filters/oriented_normals.h>
 #include <pcl_neural_sdf/mesh/components.h>
 
 #include <pcl_neural_sdf/mesh/memory_limit.h>
@@ -672,11 +674,14 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
                        const PointMatrix *normals) const
 {
   const CloudKind kind = options_.grid.cloud_kind;
-  if (kind == CloudKind::Oriented && !normals)
-    throw std::invalid_argument ("cloud_kind oriented needs a normal per point (a PointNormal cloud)");
   const GridWarmStart warm (points, options_);
   const auto oriented = [&] {
-    SdfGrid g = warm.orientedStart (*normals, report);
+    PointMatrix estimated;
+    if (!normals)
+      estimated = estimateOrientedNormals (points, options_.grid.normal_neighbours, options_.threads);
+    SdfGrid g = warm.orientedStart (normals ? *normals : estimated, report);
+    if (report)
+      report->normals_estimated = !normals;
     if (boundary)
       *boundary = warm.pullTargets (g, true);
     return g;
@@ -684,12 +689,14 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
   // The sign from the normals needs no inside (every point is a target): asked for, or for an open scan. Not first on
   // a closed scan: its start from the points alone was as good or better on the closed test scans (docs/benchmarks.md,
   // "Surface clouds"). Over a closed surface the normals integrate to zero, over an open scan to the area of what is
-  // missing (the mean of a half sphere's is 0.5 long): a closed-looking cloud is first read as without normals.
-  if (normals && kind == CloudKind::Oriented)
+  // missing (the mean of a half sphere's is 0.5 long): a closed-looking cloud is first read from its points alone.
+  // Without normals (none to integrate) every cloud is: estimated normals are only for one that encloses nothing, as
+  // PCA normals of points filling a solid mean nothing (their mean was 0.5 long on a solid torus's lattice).
+  if (kind == CloudKind::Oriented)
     return oriented ();
-  if (normals && kind == CloudKind::Automatic)
+  if (kind == CloudKind::Automatic)
   {
-    if (normals->colwise ().mean ().norm () >= 0.2f)
+    if (normals && normals->colwise ().mean ().norm () >= 0.2f)
       return oriented ();
     try
     {
@@ -697,7 +704,7 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
     }
     catch (const EnclosesNoVolume &)
     {
-      return oriented ();
+      return oriented ();  // nothing enclosed: an open scan after all
     }
   }
   return readFromPoints (warm, kind, boundary, report);

@@ -80,6 +80,7 @@ GridOptions::validate () const
   require (blur_min <= 10, "grid_blur_min must be at most 10 cells (negative = off)");
   require (close_min <= 50, "grid_close_min must be at most 50 point spacings (negative = off)");
   require (target_band >= 0, "grid_target_band must be >= 0 (0 = every boundary point is a target)");
+  require (normal_neighbours >= 3 && normal_neighbours <= 200, "grid_normal_neighbours must be in [3, 200]");
 }
 
 void

@@ -673,12 +673,24 @@ scapulaSdf (const V &p)
   const double glenoid = roundedBox (q - V (-52, 42, 0), V (6, 5, 9), 3.0);
   return smoothUnion (smoothUnion (blade, spine, 2.0), glenoid, 2.0) / 1.25;
 }
+double
+bracketSdf (const V &p)
+{
+  // A machined L-bracket (a CAD part: flat faces, sharp edges, no rounding): a 40 x 24 x 5 mm base and a 5 mm upright
+  // 21 mm high at one end, each with an 8 mm through-hole — genus 2. The boxes are exact; the union and the holes
+  // keep the distance a conservative bound inside and exact outside.
+  const double base = roundedBox (p, V (20, 12, 2.5), 0);
+  const double upright = roundedBox (p - V (-17.5, 0, 12), V (2.5, 12, 10.5), 0);
+  double d = std::min (base, upright);
+  d = std::max (d, 4.0 - std::hypot (p.x () - 5.0, p.y ()));   // the base's hole, along z
+  return std::max (d, 4.0 - std::hypot (p.y (), p.z () - 13.0));  // the upright's, along x
+}
 } // namespace
 
 std::vector<std::string>
 Phantom::builtInNames ()
 {
-  return {"sphere", "ellipsoid", "torus", "vertebra", "carotid", "hip", "atlas", "atlas_thin", "sacrum", "scapula"};
+  return {"sphere", "ellipsoid", "torus", "vertebra", "carotid", "hip", "atlas", "atlas_thin", "sacrum", "scapula", "bracket", "plate"};
 }
 
 std::shared_ptr<Phantom>
@@ -713,8 +725,14 @@ Phantom::builtIn (const std::string &name)
     return std::make_shared<AnalyticPhantom> (name, sacrumSdf, V (-60, -57, -24.5), V (67, 57, 8), 8);
   if (name == "scapula")
     return std::make_shared<AnalyticPhantom> (name, scapulaSdf, V (-64, -39, -17.5), V (69, 47, 7.5), 0);
+  if (name == "bracket")
+    return std::make_shared<AnalyticPhantom> (name, bracketSdf, V (-20, -12, -2.5), V (20, 12, 22.5), 2);
+  if (name == "plate")
+    // A thin flat plate with sharp edges, 50 x 35 x 1.5 mm: at 0.5 mm of noise its two faces' points overlap.
+    return std::make_shared<AnalyticPhantom> (
+        name, [] (const V &p) { return roundedBox (p, V (25, 17.5, 0.75), 0); }, V (-25, -17.5, -0.75), V (25, 17.5, 0.75), 0);
   throw std::invalid_argument ("unknown phantom '" + name +
-                               "' (built-in: sphere, ellipsoid, torus, vertebra, carotid, hip, atlas, atlas_thin, sacrum, scapula; or a mesh file)");
+                               "' (built-in: sphere, ellipsoid, torus, vertebra, carotid, hip, atlas, atlas_thin, sacrum, scapula, bracket, plate; or a mesh file)");
 }
 
 std::shared_ptr<Phantom>

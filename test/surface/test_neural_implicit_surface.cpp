@@ -213,18 +213,48 @@ TEST (Reconstruction, BadInputIsAClearError)
   expectError (test_shapes::solidTorus (6, 2.5, 0.8, Eigen::Vector3d (0, 0, 0)), "unknown device");
 }
 
-TEST (Reconstruction, AutoIsTheGridAndFallsBackToANetworkWhereTheCloudEnclosesNothing)
+TEST (Reconstruction, AnOpenScanWithoutNormalsIsLearnedByTheGridFromEstimatedNormalsAndTrimmed)
 {
-  // On a CPU the default (preset auto) is the grid field; a cloud without an inside (an open dome) has no warm start
-  // for it, so the fallback options (preset small_network; here a tiny network) learn it, and the reason is kept. Asked for
-  // by name, the grid is an error instead.
+  // On a CPU the default (preset auto) is the grid field. A cloud without an inside and without normals (a scan of a
+  // dome) gets normals estimated from its points, consistently signed, and the grid's start from their tangent planes;
+  // the closed blob around it is cut back to the data: an open mesh over the dome, on the sphere.
   ASSERT_EQ (SdfPresets::resolve ("auto", "cpu"), "grid");
+  pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
+  EXPECT_EQ (nis.getOptions ().field, FieldType::Grid);
+  nis.setInputCloud (test_shapes::openHemisphere (10.0, 4000));
+  pcl::PolygonMesh mesh;
+  nis.reconstruct (mesh);
+  EXPECT_TRUE (nis.getFallbackReason ().empty ()) << nis.getFallbackReason ();
+  EXPECT_EQ (nis.getOptionsUsed ().field, FieldType::Grid);
+  EXPECT_EQ (nis.getTrainingReport ().cloud_kind, "oriented");
+  EXPECT_TRUE (nis.getTrainingReport ().normals_estimated);
+  EXPECT_GT (nis.getTrimReport ().faces_removed, 0u);
+  const MeshTopology t = computeMeshTopology (mesh);
+  EXPECT_GT (t.boundary_edges, 0u);
+  EXPECT_EQ (t.components, 1u);
+  double worst = 0, lowest = 1e9;
+  for (const auto &v : test_shapes::meshVertices (mesh))
+  {
+    worst = std::max (worst, std::fabs (double (v.getVector3fMap ().norm ()) - 10.0));
+    lowest = std::min (lowest, double (v.z));
+  }
+  EXPECT_LT (worst, 0.3);     // on the sphere (point spacing ~0.28)
+  EXPECT_GT (lowest, -1.5);   // no lower half invented (the rim runs on by less than the trim distance, 3 spacings)
+}
+
+TEST (Reconstruction, AutoFallsBackToANetworkWhereTheGridsReadingEnclosesNothing)
+{
+  // Asked to read a cloud as a closed surface (or a solid), the grid has no start for an open dome; auto's fallback
+  // options (preset small_network; here a tiny network) learn it, and the reason is kept. Asked for by name, the grid
+  // is an error instead.
   EXPECT_EQ (SdfPresets::fallback ("auto", "cpu"), "small_network");
   EXPECT_EQ (SdfPresets::fallback ("auto", "cuda"), "");
   pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
-  EXPECT_EQ (nis.getOptions ().field, FieldType::Grid);
   ASSERT_TRUE (nis.hasFallbackOptions ());
   nis.setFallbackOptions (tinyOptions ());
+  GridOptions grid = nis.getGridOptions ();
+  grid.cloud_kind = CloudKind::Surface;
+  nis.setGridOptions (grid);
   nis.setInputCloud (test_shapes::openHemisphere (10.0, 4000));
   pcl::PolygonMesh mesh;
   nis.reconstruct (mesh);
@@ -239,14 +269,19 @@ TEST (Reconstruction, AutoIsTheGridAndFallsBackToANetworkWhereTheCloudEnclosesNo
 
   // A solid: the grid itself, no fallback.
   nis.setInputCloud (test_shapes::solidTorus (6.0, 2.5, 0.5, Eigen::Vector3d::Zero ()));
+  grid.cloud_kind = CloudKind::Automatic;
+  nis.setGridOptions (grid);
   nis.reconstruct (mesh);
   EXPECT_TRUE (nis.getFallbackReason ().empty ());
   EXPECT_EQ (nis.getOptionsUsed ().field, FieldType::Grid);
   EXPECT_EQ (computeMeshTopology (mesh).genus, 1);
 
-  // The grid by name (setPreset / setOptions drop the fallback): the open dome is a clear error.
+  // The grid by name (setPreset / setOptions drop the fallback): the open dome read as a surface is a clear error.
   nis.setPreset ("grid");
   EXPECT_FALSE (nis.hasFallbackOptions ());
+  grid = nis.getGridOptions ();
+  grid.cloud_kind = CloudKind::Surface;
+  nis.setGridOptions (grid);
   nis.setInputCloud (test_shapes::openHemisphere (10.0, 4000));
   try
   {
@@ -410,9 +445,8 @@ orientedTorus (double R, double r, int n_ring, int n_tube)
 
 TEST (Reconstruction, NormalsGiveTheGridItsSignSoAnOpenScanIsLearnedWithoutTheNetwork)
 {
-  // The dome that the grid cannot read without normals (it falls back to the network above): with them its start is
-  // the tangent planes of the nearest points, no fallback is needed, and the mesh is trimmed to an open dome on the
-  // sphere.
+  // The dome of the tests above, with its normals: the start is the tangent planes of the nearest points (the given
+  // normals, not estimated ones), no fallback is needed, and the mesh is trimmed to an open dome on the sphere.
   const auto xyz = test_shapes::openHemisphere (10.0, 6000);
   pcl::PointCloud<pcl::PointNormal>::Ptr dome (new pcl::PointCloud<pcl::PointNormal>);
   for (const auto &q : *xyz)
@@ -429,6 +463,7 @@ TEST (Reconstruction, NormalsGiveTheGridItsSignSoAnOpenScanIsLearnedWithoutTheNe
   nis.reconstruct (mesh);
   EXPECT_TRUE (nis.getFallbackReason ().empty ()) << nis.getFallbackReason ();
   EXPECT_EQ (nis.getTrainingReport ().cloud_kind, "oriented");
+  EXPECT_FALSE (nis.getTrainingReport ().normals_estimated);
   EXPECT_EQ (nis.getOptionsUsed ().field, FieldType::Grid);
   EXPECT_GT (nis.getTrimReport ().faces_removed, 0u);
   const MeshTopology topo = computeMeshTopology (mesh);
@@ -447,18 +482,12 @@ TEST (Reconstruction, NormalsGiveTheGridItsSignSoAnOpenScanIsLearnedWithoutTheNe
   EXPECT_LT (mean, 0.1);
   EXPECT_LT (worst, 0.8);
 
-  // Ignored when asked: the dome is then the grid's no-volume case again.
+  // Ignored when asked: the grid estimates them from the points instead.
   nis.setUseNormals (false);
-  nis.setOptions (nis.getOptions ());  // the grid alone, without auto's fallback
-  try
-  {
-    nis.reconstruct (mesh);
-    ADD_FAILURE () << "a dome without normals and without the network fallback";
-  }
-  catch (const ReconstructionError &e)
-  {
-    EXPECT_NE (std::string (e.what ()).find ("encloses no volume"), std::string::npos) << e.what ();
-  }
+  nis.reconstruct (mesh);
+  EXPECT_EQ (nis.getTrainingReport ().cloud_kind, "oriented");
+  EXPECT_TRUE (nis.getTrainingReport ().normals_estimated);
+  EXPECT_GT (computeMeshTopology (mesh).boundary_edges, 0u);
 }
 
 TEST (Reconstruction, AClosedOrientedScanStaysWatertightWithItsGenus)

@@ -153,7 +153,7 @@ TEST (Tool, ReconstructsWritesJsonAndRemeshesASavedField)
   EXPECT_TRUE (exists (out2));
 }
 
-TEST (Tool, DefaultIsTheGridANetworkOptionOrAnOpenCloudTrainsTheSmallNetwork)
+TEST (Tool, DefaultIsTheGridANetworkOptionOrAReadingTheGridCannotMakeTrainsTheSmallNetwork)
 {
   // Preset auto on a CPU: the grid on a solid; small_network when a network's option is given, and where the cloud encloses
   // nothing (an open dome), with a note and the reason in the JSON; -preset grid on the dome is a one-line error.
@@ -178,8 +178,9 @@ TEST (Tool, DefaultIsTheGridANetworkOptionOrAnOpenCloudTrainsTheSmallNetwork)
     for (const auto &p : *test_shapes::openHemisphere (10.0, 3000))
       f << p.x << " " << p.y << " " << p.z << "\n";
   }
-  // The fallback gets the same flags: -iterations and -resolution apply to the network as well.
-  r = runTool (dome + " " + dir () + "dome.ply -iterations 20 -batch 256 -knn 10 -queries_per_point 5 -uniform_queries 200 "
+  // A reading the grid cannot make (the open dome asked to be read as a closed surface) falls back to the network,
+  // which gets the same flags: -iterations and -resolution apply to it as well.
+  r = runTool (dome + " " + dir () + "dome.ply -cloud_kind surface -iterations 20 -batch 256 -knn 10 -queries_per_point 5 -uniform_queries 200 "
                       "-resolution 24 -threads 1 -json " + json);
   ASSERT_EQ (r.rc, 0) << r.err;
   EXPECT_NE (r.err.find ("note: preset auto trained small_network instead of the grid field"), std::string::npos) << r.err;
@@ -187,7 +188,7 @@ TEST (Tool, DefaultIsTheGridANetworkOptionOrAnOpenCloudTrainsTheSmallNetwork)
   EXPECT_NE (js.find ("\"preset\": \"small_network\""), std::string::npos) << js;
   EXPECT_NE (js.find ("\"fallback_reason\""), std::string::npos) << js;
   EXPECT_NE (js.find ("\"iterations\": 20"), std::string::npos) << js;
-  expectCleanFailure (runTool (dome + " " + dir () + "dome_grid.ply -preset grid -resolution 24"), "encloses no volume",
+  expectCleanFailure (runTool (dome + " " + dir () + "dome_grid.ply -preset grid -cloud_kind surface -resolution 24"), "encloses no volume",
                       dir () + "dome_grid.ply");
 }
 
@@ -221,7 +222,7 @@ TEST (Tool, ASurfaceCloudIsSaidToBeOneInTheReportAndTheJson)
 TEST (Tool, AnOpenScanWithNormalsIsLearnedByTheGridAndTrimmed)
 {
   // The dome of the test above, its outward normals in the file: the grid takes its sign from them (no network), the
-  // mesh is cut back to the data; -ignore_normals gives the network fallback again.
+  // mesh is cut back to the data; with -ignore_normals the grid estimates normals from the points instead.
   const std::string dome = dir () + "dome_normals.xyz", json = dir () + "dome_normals.json";
   {
     std::ofstream f (dome);
@@ -231,14 +232,18 @@ TEST (Tool, AnOpenScanWithNormalsIsLearnedByTheGridAndTrimmed)
   auto r = runTool (dome + " " + dir () + "dome_normals.ply -resolution 32 -threads 1 -json " + json);
   ASSERT_EQ (r.rc, 0) << r.err;
   EXPECT_NE (r.err.find ("points with normals"), std::string::npos) << r.err;
-  EXPECT_NE (r.err.find ("grid warm start: the cloud's normals"), std::string::npos) << r.err;
+  EXPECT_NE (r.err.find ("grid warm start: the points' tangent planes, by the cloud's normals"), std::string::npos) << r.err;
   EXPECT_NE (r.err.find ("trimmed to the data"), std::string::npos) << r.err;
   EXPECT_EQ (r.err.find ("note: preset auto trained small_network"), std::string::npos) << r.err;
   const std::string js = slurp (json);
   EXPECT_NE (js.find ("\"cloud_kind\": \"oriented\""), std::string::npos) << js;
   EXPECT_EQ (js.find ("\"faces_trimmed\": 0,"), std::string::npos) << js;
-  expectCleanFailure (runTool (dome + " " + dir () + "dome_ignored.ply -ignore_normals -preset grid -resolution 24"),
-                      "encloses no volume", dir () + "dome_ignored.ply");
+  EXPECT_NE (js.find ("\"normals\": \"given\""), std::string::npos) << js;
+  r = runTool (dome + " " + dir () + "dome_ignored.ply -ignore_normals -preset grid -resolution 32 -threads 1 -json " + json);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  EXPECT_NE (r.err.find ("by normals estimated from the points"), std::string::npos) << r.err;
+  EXPECT_NE (r.err.find ("trimmed to the data"), std::string::npos) << r.err;
+  EXPECT_NE (slurp (json).find ("\"normals\": \"estimated\""), std::string::npos) << slurp (json);
 }
 
 TEST (Tool, UnreadableMissingOrCorruptInput)

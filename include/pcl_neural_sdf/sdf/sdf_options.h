@@ -199,8 +199,11 @@ struct GridOptions
     * middle of noisy points, not along their outer side; every point near it is a target. Automatic: surface where
     * more than a tenth of what the volumetric start's occupancy encloses is empty, or where the volumetric start
     * encloses nothing and a wider shell does (docs/method.md, "Surface clouds"); oriented (by the points' normals,
-    * where given) where neither encloses anything. */
+    * where given, else estimated: estimateOrientedNormals) where neither encloses anything. */
   CloudKind cloud_kind = CloudKind::Automatic;
+  /** Neighbours per point of the normals estimated for a cloud that has none and encloses nothing (an open scan
+    * without normals; CloudKind::Oriented without normals): PCA of that many points, signs agreed along a spanning tree. */
+  int normal_neighbours = 20;
 
   void validate () const;
 };

@@ -50,6 +50,7 @@ struct TrainingReport
   double grid_blur_used = -1;        ///< the grid field's warm-start blur, cells (grid_init_blur or grid_blur_min); -1 = none
   std::string cloud_kind;            ///< the grid field's reading of the cloud: "volumetric", "surface" or "oriented" (its normals; "" = no grid)
   double shell_radius = 0;           ///< surface: the shell's radius around the points, point spacings
+  bool normals_estimated = false;    ///< oriented: the normals were estimated from the points (none were given)
 };
 
 /** Thrown (by the grid field's trainer) when the cloud encloses no volume at the grid's spacing: the warm start has

@@ -29,7 +29,8 @@ public:
   virtual pcl::PolygonMesh groundTruthMesh (double voxel = 0.25) const;
 
   /** Built-ins: sphere, ellipsoid, torus, vertebra, carotid, hip, atlas (genus 3, 3 mm arches), atlas_thin (the same with 1.6–2 mm arches), sacrum (127 mm,
-    * genus 8), scapula (133 mm, a 2 mm blade). Throws std::invalid_argument on another name. */
+    * genus 8), scapula (133 mm, a 2 mm blade), bracket (a 40 mm L-shaped CAD part, sharp edges, two holes: genus 2),
+    * plate (50 x 35 x 1.5 mm, sharp edges). Throws std::invalid_argument on another name. */
   static std::shared_ptr<Phantom> builtIn (const std::string &name);
   static std::vector<std::string> builtInNames ();
   /** A closed triangle mesh file (.stl, .ply, .obj, .vtk) as a phantom, exactly: distance to the nearest triangle,

@@ -66,8 +66,9 @@ public:
   /** A named preset of pcl_neural_sdf::SdfPresets (auto, grid, small_network, funsr, paper, neural_pull, scc_only,
     * adl_only) for the device set now, with its fallback; replaces every setting but the device. */
   void setPreset (const std::string &name);
-  /** Options used instead when the grid field cannot be built because the cloud encloses no volume at its spacing
-    * (a surface scan with holes, an open patch): a network learns it. Set by the default constructor and
+  /** Options used instead when the grid field cannot be built because its reading of the cloud encloses no volume
+    * at its spacing (GridOptions::cloud_kind volumetric or surface asked of an open patch; auto reads an open scan by
+    * its normals, given or estimated): a network learns it. Set by the default constructor and
     * setPreset ("auto") on a CPU (SdfPresets::fallback: small_network); setOptions drops it. */
   void setFallbackOptions (const pcl_neural_sdf::SdfOptions &o) { fallback_ = std::make_shared<pcl_neural_sdf::SdfOptions> (o); }
   bool hasFallbackOptions () const { return fallback_ != nullptr; }

@@ -1,0 +1,110 @@
+#include <pcl_neural_sdf/filters/oriented_normals.h>
+
+#include "mesh/point_index.h"
+
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+#include <queue>
+#include <stdexcept>
+#include <string>
+#include <tuple>
+#include <vector>
+
+namespace pcl_neural_sdf
+{
+namespace
+{
+/** The PCA normal of every point from its k neighbours (rows of `idx`). */
+PointMatrix
+pcaNormals (const PointMatrix &points, const std::vector<int> &idx, int k)
+{
+  const Eigen::Index n = points.rows ();
+  PointMatrix normals (n, 3);
+  for (Eigen::Index i = 0; i < n; ++i)
+  {
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero ();
+    for (int j = 0; j < k; ++j)
+      mean += points.row (idx[std::size_t (i) * k + j]).transpose ().cast<double> ();
+    mean /= k;
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero ();
+    for (int j = 0; j < k; ++j)
+    {
+      const Eigen::Vector3d d = points.row (idx[std::size_t (i) * k + j]).transpose ().cast<double> () - mean;
+      cov += d * d.transpose ();
+    }
+    // Eigenvalues ascending: the first eigenvector is the direction of least spread.
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig (cov);
+    normals.row (i) = eig.eigenvectors ().col (0).cast<float> ().transpose ();
+  }
+  return normals;
+}
+} // namespace
+
+PointMatrix
+estimateOrientedNormals (const PointMatrix &points, int k, int threads)
+{
+  const Eigen::Index n = points.rows ();
+  if (k < 3)
+    throw std::invalid_argument ("normal estimation needs at least 3 neighbours per point (k = " + std::to_string (k) + ")");
+  if (n < k)
+    throw std::invalid_argument ("normal estimation with " + std::to_string (k) + " neighbours needs at least as many points (" +
+                                 std::to_string (n) + " given)");
+  std::vector<int> idx;
+  std::vector<float> dist;
+  detail::PointIndex (points).knn (points, k, idx, dist, threads);
+  PointMatrix normals = pcaNormals (points, idx, k);
+
+  // Prim's minimum spanning tree over the k-neighbour graph (made symmetric: an edge is usable from either end), one
+  // piece of the graph at a time, each started at its outermost point; a normal is flipped to agree with the one it
+  // is reached from.
+  std::vector<std::vector<int>> reverse (static_cast<std::size_t> (n));
+  for (Eigen::Index i = 0; i < n; ++i)
+    for (int j = 0; j < k; ++j)
+      if (idx[std::size_t (i) * k + j] != int (i))
+        reverse[std::size_t (idx[std::size_t (i) * k + j])].push_back (int (i));
+  const Eigen::RowVector3f centroid = points.colwise ().mean ();
+  std::vector<int> order (static_cast<std::size_t> (n));
+  for (Eigen::Index i = 0; i < n; ++i)
+    order[std::size_t (i)] = int (i);
+  const Eigen::VectorXf radius = (points.rowwise () - centroid).rowwise ().norm ();
+  std::sort (order.begin (), order.end (), [&] (int a, int b) { return radius[a] > radius[b] || (radius[a] == radius[b] && a < b); });
+
+  std::vector<char> done (static_cast<std::size_t> (n), 0);
+  using Edge = std::tuple<float, int, int>;  // weight, from, to
+  std::priority_queue<Edge, std::vector<Edge>, std::greater<Edge>> queue;
+  const auto push_edges = [&] (int i) {
+    const auto push = [&] (int j) {
+      if (!done[std::size_t (j)])
+        queue.emplace (1.0f - std::fabs (normals.row (i).dot (normals.row (j))), i, j);
+    };
+    for (int j = 0; j < k; ++j)
+      push (idx[std::size_t (i) * k + j]);
+    for (int j : reverse[std::size_t (i)])
+      push (j);
+  };
+  for (int seed : order)
+  {
+    if (done[std::size_t (seed)])
+      continue;
+    if (normals.row (seed).dot (points.row (seed) - centroid) < 0)
+      normals.row (seed) *= -1.0f;
+    done[std::size_t (seed)] = 1;
+    push_edges (seed);
+    while (!queue.empty ())
+    {
+      const auto [w, from, to] = queue.top ();
+      queue.pop ();
+      if (done[std::size_t (to)])
+        continue;
+      if (normals.row (from).dot (normals.row (to)) < 0)
+        normals.row (to) *= -1.0f;
+      done[std::size_t (to)] = 1;
+      push_edges (to);
+    }
+  }
+  return normals;
+}
+} // namespace pcl_neural_sdf
