@@ -170,7 +170,7 @@ endif()
 
 # The readers' fuzz targets (test/fuzz/fuzz_targets.cpp): replayed by the tests, fuzzed by scripts/fuzz.sh.
 set(PNS_FUZZ_TARGETS mha nrrd plus_config fcal_results point_csv mesh_ply mesh_stl mesh_obj mesh_vtk cloud_pcd cloud_ply
-  cloud_xyz nsdf)
+  cloud_xyz cloud_normals_pcd cloud_normals_ply cloud_normals_xyz nsdf)
 
 # ---- tests and benchmarks --------------------------------------------------------------------
 if(PCL_NEURAL_SDF_BUILD_TESTS)

@@ -338,9 +338,10 @@ reportReconstruction (const pcl::NeuralImplicitSurface<PointT> &nis, const pcl::
                   SdfPresets::fallback ("auto", nis.getOptionsUsed ().device).c_str (), nis.getFallbackReason ().c_str ());
   const auto &trim = nis.getTrimReport ();
   if (trim.faces_removed)
-    std::fprintf (stderr, "  trimmed to the data: %zu of %zu faces farther than %.4g from every point removed (an open scan: "
-                          "the mesh is open; -trim off keeps it closed)\n",
-                  trim.faces_removed, trim.faces_removed + trim.faces_kept, trim.max_distance);
+    std::fprintf (stderr, "  trimmed to the data: %zu of %zu faces removed, farther than %.4g from every point (%zu more at "
+                          "vertices the cut left non-manifold; an open scan: the mesh is open; -trim off keeps it closed)\n",
+                  trim.faces_removed - trim.non_manifold_faces_removed, trim.faces_removed + trim.faces_kept,
+                  trim.max_distance, trim.non_manifold_faces_removed);
   std::string extra;
   if (mr.cavities_filled)
     extra += ", " + std::to_string (mr.cavities_filled) + (mr.cavities_filled == 1 ? " cavity" : " cavities") + " filled";

@@ -111,6 +111,25 @@ PNS_FUZZ_TARGET (cloud_xyz)
   return expectCleanError ([&] { loadPointCloud (scratchFile (data, size, ".xyz")); });
 }
 
+/** The same files read with their normals (pcl_neural_surface): PCD normal_x/y/z, PLY nx/ny/nz, six-column .xyz. */
+PNS_FUZZ_TARGET (cloud_normals_pcd)
+{
+  bool has_normals = false;
+  return expectCleanError ([&] { loadPointCloudWithNormals (scratchFile (data, size, ".pcd"), has_normals); });
+}
+
+PNS_FUZZ_TARGET (cloud_normals_ply)
+{
+  bool has_normals = false;
+  return expectCleanError ([&] { loadPointCloudWithNormals (scratchFile (data, size, ".ply"), has_normals); });
+}
+
+PNS_FUZZ_TARGET (cloud_normals_xyz)
+{
+  bool has_normals = false;
+  return expectCleanError ([&] { loadPointCloudWithNormals (scratchFile (data, size, ".xyz"), has_normals); });
+}
+
 /** A learned field (pcl_neural_surface -save_field), then one evaluation of it. */
 PNS_FUZZ_TARGET (nsdf)
 {

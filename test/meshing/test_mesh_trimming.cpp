@@ -74,3 +74,36 @@ TEST (MeshTrimming, AnOpenScansBlobIsCutBackToTheDataAndAClosedOneIsKeptWhole)
   EXPECT_THROW (trimMeshToPoints (cap, spherePoints (0.8, 0.0, 10), 0.0), std::invalid_argument);
   EXPECT_THROW (trimMeshToPoints (cap, spherePoints (0.8, 0.0, 10), std::nan ("")), std::invalid_argument);
 }
+
+TEST (MeshTrimming, AVertexTheCutLeavesNonManifoldKeepsOnlyItsLargestFan)
+{
+  // Two fans touching at the origin only (a bowtie: what a cut next to a vertex leaves) and a face far from the data:
+  // the far face goes, then the smaller fan, and the mesh is a manifold with boundary.
+  TriangleMesh m;
+  for (const auto &v : {Eigen::Vector3f (0, 0, 0), Eigen::Vector3f (1, 0, 0), Eigen::Vector3f (1, 1, 0), Eigen::Vector3f (0, 1, 0),
+                        Eigen::Vector3f (-1, 0, 0), Eigen::Vector3f (-1, -1, 0), Eigen::Vector3f (0, 0, 10),
+                        Eigen::Vector3f (1, 0, 10), Eigen::Vector3f (0, 1, 10)})
+    m.vertices.push_back (pcl::PointXYZ (v.x (), v.y (), v.z ()));
+  m.faces = {{0, 1, 2}, {0, 2, 3}, {0, 4, 5}, {6, 7, 8}};
+  pcl::PolygonMesh mesh = m.toPolygonMesh ();
+  ASSERT_EQ (computeMeshTopology (mesh).non_manifold_vertices, 1u);
+  PointMatrix points (0, 3);
+  for (const auto &f : {m.faces[0], m.faces[1], m.faces[2]})  // points on the three faces near the origin
+    for (int a = 0; a <= 4; ++a)
+      for (int b = 0; a + b <= 4; ++b)
+      {
+        const Eigen::Vector3f p = m.vertices[f[0]].getVector3fMap () +
+                                  0.25f * (a * (m.vertices[f[1]].getVector3fMap () - m.vertices[f[0]].getVector3fMap ()) +
+                                           b * (m.vertices[f[2]].getVector3fMap () - m.vertices[f[0]].getVector3fMap ()));
+        points.conservativeResize (points.rows () + 1, 3);
+        points.row (points.rows () - 1) = p.transpose ();
+      }
+  const MeshTrimReport rep = trimMeshToPoints (mesh, points, 0.5);
+  EXPECT_EQ (rep.faces_removed, 2u);
+  EXPECT_EQ (rep.non_manifold_faces_removed, 1u);
+  EXPECT_EQ (rep.faces_kept, 2u);
+  const MeshTopology t = computeMeshTopology (mesh);
+  EXPECT_EQ (t.non_manifold_vertices, 0u);
+  EXPECT_EQ (t.components, 1u);
+  EXPECT_EQ (mesh.polygons.size (), 2u);
+}

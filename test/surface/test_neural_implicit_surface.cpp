@@ -232,6 +232,7 @@ TEST (Reconstruction, AnOpenScanWithoutNormalsIsLearnedByTheGridFromEstimatedNor
   const MeshTopology t = computeMeshTopology (mesh);
   EXPECT_GT (t.boundary_edges, 0u);
   EXPECT_EQ (t.components, 1u);
+  EXPECT_EQ (t.non_manifold_vertices, 0u);  // the cut leaves a manifold with boundary
   double worst = 0, lowest = 1e9;
   for (const auto &v : test_shapes::meshVertices (mesh))
   {

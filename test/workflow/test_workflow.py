@@ -103,5 +103,40 @@ rc, text = snakemake("--configfile", tiny, "-j", "2")
 check(rc == 0 and re.search(r"\ncell\s+1\s", text) and not re.search(r"\nsimulate\s", text),
       "after deleting one cell only it is recomputed: " + text[-800:])
 check(os.path.exists(os.path.join(work, "out", "sphere_s1_t1.0", "iso_raw", "seed1.json")), "and it is back")
+
+# The surface-scan matrix (workflow/surface_scans.smk): its default plan, and a tiny one run for real.
+surface = os.path.join(root, "workflow", "surface_scans.smk")
+
+
+def surface_snakemake(*args, config=()):
+    r = subprocess.run(["snakemake", "-s", surface, "-d", work, *args, "--config", f"build={build}", f"out={work}/surface",
+                        *config], capture_output=True, text=True)
+    return r.returncode, r.stdout + r.stderr
+
+
+# 6 shapes × 3 noise levels × 4 seeds × (3 densities + a one-sided scan) = 288 clouds × 4 methods, and small_network on
+# the first seed's 30 000-point and one-sided clouds (36): 1188 cells, 6 truths, 288 samplings.
+rc, text = surface_snakemake("-n", "-j", "2", "--nolock")
+check(rc == 0 and re.search(r"\ncell\s+1188\s", text) and re.search(r"\ntruth\s+6\s", text) and
+      re.search(r"\nsample\s+288\s", text), "dry run of the surface-scan matrix: 1188 cells\n" + text[-800:])
+rc, text = surface_snakemake("-n", "--profile", os.path.join(root, "workflow", "profiles", "slurm"))
+check(rc == 0, "the surface-scan matrix on the Slurm profile: " + text[-500:])
+rc, text = surface_snakemake("-j", "2", config=("shapes=[sphere]", "points=[3000]", "noise_mm=[0.1]", "sample_seeds=[1]",
+                                                "view_points=3000", "single_seed_methods=[]", "distance_samples=5000",
+                                                'methods=["default=neural","poisson_true=poisson_true","broken=neural -preset nosuch"]'))
+check(rc == 0, "the tiny surface-scan matrix runs: " + text[-1500:])
+md_path = os.path.join(work, "surface", "surface_results.md")
+md = open(md_path).read() if os.path.exists(md_path) else ""
+print(md)
+closed = [l for l in md.splitlines() if l.startswith("| sphere | 0.1 |")]
+cell_path = os.path.join(work, "surface", "sphere_p3000_n0.1_s1", "default.json")
+cell = json.load(open(cell_path)) if os.path.exists(cell_path) else {}
+check(len(closed) == 2 and f"| {cell.get('cd_l1', -1):.3f} ± 0.000" in closed[0] and " / 1/1 (pieces 1) / " in closed[0]
+      and "failed: reconstruct: pcl_neural_surface: error: option -preset" in closed[0],
+      "the closed sphere's row: the default's CD-L1, the broken method's reason: " + str(closed))
+view = os.path.join(work, "surface", "sphere_view_n0.1_s1", "default.json")
+vc = json.load(open(view)) if os.path.exists(view) else {}
+check(vc.get("watertight") is False and 0 < vc.get("cd_l1_seen", -1) < 0.3 and vc.get("normals") == "estimated",
+      "the one-sided sphere: open, scored on the part seen, from estimated normals: " + str(vc))
 shutil.rmtree(work, ignore_errors=True)
 sys.exit(1 if failures else 0)

@@ -37,7 +37,7 @@ for r in rows:
 def cell_text(rs, view):
     ok = [r for r in rs if "failed" not in r]
     if not ok:
-        return "failed: " + rs[0].get("failed", "?")
+        return "failed: " + rs[0].get("failed", "?").replace("|", "\\|")  # a tool's message may hold a table's bar
     cd = [r["cd_l1_seen" if view else "cd_l1"] for r in ok]
     sd = statistics.stdev(cd) if len(cd) > 1 else 0.0
     if view:  # open, the part seen
