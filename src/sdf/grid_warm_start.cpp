@@ -266,10 +266,11 @@ GridWarmStart::GridWarmStart (const PointMatrix &points, const SdfOptions &optio
   if (points.rows () < 2)
     throw std::invalid_argument ("the grid field needs at least 2 points");
   float median_nn = 0;
-  kthNeighbourDistance (points, 1, o.threads, &median_nn);
+  const Eigen::VectorXf nn = kthNeighbourDistance (points, 1, o.threads, &median_nn);
   if (median_nn <= 0)
     throw std::invalid_argument ("the point cloud's points all coincide");
   spacing_ = median_nn;
+  on_lattice_ = 2 * ((nn.array () - median_nn).abs () <= 0.01f * median_nn).count () >= nn.size ();
 
   SdfGrid &g = lattice_;
   g.cell = o.grid.cell * spacing_;
@@ -480,6 +481,13 @@ GridWarmStart::requirePointsInside (const SdfGrid &g) const
                             "(small_network, funsr) or a larger grid_cell");
 }
 
+void
+GridWarmStart::requirePointsInsideWidestStart () const
+{
+  const GridOptions &g = options_.grid;
+  requirePointsInside (start (g.close, g.blur_min >= 0 ? std::min (g.blur_min, g.init_blur) : g.init_blur));
+}
+
 double
 GridWarmStart::cavityFraction () const
 {
@@ -620,11 +628,14 @@ namespace
 /** The warm start from the points alone: a solid's occupancy, or a surface's mid-shell, as `kind` says or (Automatic)
   * as the data say; `boundary` gets the pull targets. Throws EnclosesNoVolume where neither reading has an inside. */
 SdfGrid
-readFromPoints (const GridWarmStart &warm, CloudKind kind, PointMatrix *boundary, TrainingReport *report)
+readFromPoints (const GridWarmStart &warm, CloudKind kind, PointMatrix *boundary, TrainingReport *report,
+                bool *read_as_solid = nullptr)
 {
   // A tenth of the enclosed space empty: points around a cavity, not filling a solid (whose closing leaves none).
   bool surface = kind == CloudKind::Surface || (kind == CloudKind::Automatic && warm.cavityFraction () > 0.1);
   const auto solid = [&] {
+    if (kind == CloudKind::Automatic)  // a clean scan's shell leaks through its sampling gaps: refused at once
+      warm.requirePointsInsideWidestStart ();
     SdfGrid s = warm.chosenStart (report);
     warm.requirePointsInside (s);
     return s;
@@ -663,6 +674,8 @@ readFromPoints (const GridWarmStart &warm, CloudKind kind, PointMatrix *boundary
     }
   if (!surface && report)
     report->cloud_kind = "volumetric";
+  if (read_as_solid)
+    *read_as_solid = !surface;
   if (boundary)
     *boundary = warm.pullTargets (g, surface);
   return g;
@@ -675,11 +688,11 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
 {
   const CloudKind kind = options_.grid.cloud_kind;
   const GridWarmStart warm (points, options_);
-  const auto oriented = [&] {
+  const auto oriented = [&] (const PointMatrix *already_estimated = nullptr) {
     PointMatrix estimated;
-    if (!normals)
+    if (!normals && !already_estimated)
       estimated = estimateOrientedNormals (points, options_.grid.normal_neighbours, options_.threads);
-    SdfGrid g = warm.orientedStart (normals ? *normals : estimated, report);
+    SdfGrid g = warm.orientedStart (normals ? *normals : already_estimated ? *already_estimated : estimated, report);
     if (report)
       report->normals_estimated = !normals;
     if (boundary)
@@ -698,14 +711,26 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
   {
     if (normals && normals->colwise ().mean ().norm () >= 0.2f)
       return oriented ();
+    bool solid = false;
+    SdfGrid g;
     try
     {
-      return readFromPoints (warm, kind, boundary, report);
+      g = readFromPoints (warm, kind, boundary, report, &solid);
     }
     catch (const EnclosesNoVolume &)
     {
       return oriented ();  // nothing enclosed: an open scan after all
     }
+    // A noisy open scan closes into a slab that holds its points, as a solid's voxels do; but its points are samples,
+    // not a lattice of voxel centres, and their normals, estimated, agree on one side (a solid's lattice gives PCA
+    // normals that mean nothing, hence the lattice test first).
+    if (solid && !normals && !warm.onLattice ())
+    {
+      PointMatrix estimated = estimateOrientedNormals (points, options_.grid.normal_neighbours, options_.threads);
+      if (estimated.colwise ().mean ().norm () >= 0.2f)
+        return oriented (&estimated);
+    }
+    return g;
   }
   return readFromPoints (warm, kind, boundary, report);
 }

@@ -76,6 +76,13 @@ public:
   SdfGrid orientedStart (const PointMatrix &normals, TrainingReport *report) const;
   /** Throws EnclosesNoVolume when fewer than 10 % of the points lie inside the start (a surface with holes). */
   void requirePointsInside (const SdfGrid &start) const;
+  /** requirePointsInside of the start that holds the most points of all chosenStart may take (the larger closing, the
+    * smaller blur): where even it leaves the points outside, every other does — an open or leaky shell is refused
+    * here, before the choice builds and compares its starts. */
+  void requirePointsInsideWidestStart () const;
+  /** Whether the points lie on a lattice (at least half their nearest-neighbour distances within 1 % of the median):
+    * the centres of voxels, a volumetric cloud, not samples of a surface. */
+  bool onLattice () const { return on_lattice_; }
   /** The points next to the outside (a node within rb that no point is near) and within grid_target_band cells of
     * the start's zero level: the surface the pull loss aims at. With `every_point` (a surface cloud: all its points
     * are on the surface) the band alone decides. */
@@ -96,6 +103,7 @@ private:
   double spacing_ = 0;
   SdfGrid lattice_;  ///< dims, origin, cell; no values
   double r0_ = 0, rb_ = 0;
+  bool on_lattice_ = false;
   mutable Enclosure enclosure_;  ///< the last one computed
 };
 

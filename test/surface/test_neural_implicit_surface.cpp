@@ -243,6 +243,38 @@ TEST (Reconstruction, AnOpenScanWithoutNormalsIsLearnedByTheGridFromEstimatedNor
   EXPECT_GT (lowest, -1.5);   // no lower half invented (the rim runs on by less than the trim distance, 3 spacings)
 }
 
+TEST (Reconstruction, ANoisyOpenScanIsNotTakenForASolidSlab)
+{
+  // The dome with noise near its point spacing: closed, its points make a slab that holds them, as a solid's voxels
+  // do (it was read so: 47 closed pieces around the slab). They are samples, not a lattice, and their estimated normals
+  // agree on one side: an open scan, learned from its tangent planes and trimmed — one open piece on the sphere.
+  auto dome = test_shapes::openHemisphere (10.0, 6000);
+  std::mt19937 rng (3);
+  std::normal_distribution<float> noise (0.0f, 0.25f);
+  for (auto &p : *dome)
+    p.getVector3fMap () += Eigen::Vector3f (noise (rng), noise (rng), noise (rng));
+  pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
+  nis.setThreads (1);
+  nis.setInputCloud (dome);
+  pcl::PolygonMesh mesh;
+  nis.reconstruct (mesh);
+  EXPECT_EQ (nis.getTrainingReport ().cloud_kind, "oriented");
+  EXPECT_TRUE (nis.getTrainingReport ().normals_estimated);
+  const MeshTopology t = computeMeshTopology (mesh);
+  EXPECT_EQ (t.components, 1u);
+  EXPECT_GT (t.boundary_edges, 0u);
+  double mean = 0;
+  const auto v = test_shapes::meshVertices (mesh);
+  for (const auto &p : v)
+    mean += std::fabs (double (p.getVector3fMap ().norm ()) - 10.0) / double (v.size ());
+  EXPECT_LT (mean, 0.15);
+  // A solid's voxels (a lattice) stay a solid.
+  nis.setInputCloud (test_shapes::solidTorus (6.0, 2.5, 0.5, Eigen::Vector3d::Zero ()));
+  nis.reconstruct (mesh);
+  EXPECT_EQ (nis.getTrainingReport ().cloud_kind, "volumetric");
+  EXPECT_TRUE (computeMeshTopology (mesh).watertight);
+}
+
 TEST (Reconstruction, AutoFallsBackToANetworkWhereTheGridsReadingEnclosesNothing)
 {
   // Asked to read a cloud as a closed surface (or a solid), the grid has no start for an open dome; auto's fallback
