@@ -83,19 +83,21 @@ run (const CommandLine &args)
   }
   timer.stop ();
 
-  std::printf ("%-14s %14s %16s %12s\n", "metric (mm)", "mean", "std", "all samples");
+  std::printf ("%-16s %12s %16s %12s\n", "metric (mm)", "mean", "std", "all samples");
   const std::pair<const char *, double SurfaceDistanceMetrics::*> rows[] = {
       {"CD-L1", &SurfaceDistanceMetrics::cd_l1},       {"CD-L2 (mm^2)", &SurfaceDistanceMetrics::cd_l2},
       {"sqrt CD-L2", &SurfaceDistanceMetrics::cd_l2_root}, {"HD", &SurfaceDistanceMetrics::hausdorff},
       {"HD95", &SurfaceDistanceMetrics::hd95},          {"AAD", &SurfaceDistanceMetrics::aad},
-      {"accuracy", &SurfaceDistanceMetrics::accuracy},  {"completeness", &SurfaceDistanceMetrics::completeness}};
+      {"accuracy", &SurfaceDistanceMetrics::accuracy},  {"completeness", &SurfaceDistanceMetrics::completeness},
+      {"accuracy AAD", &SurfaceDistanceMetrics::accuracy_exact},
+      {"completeness AAD", &SurfaceDistanceMetrics::completeness_exact}};
   Json mean, sd, all;
   std::ostringstream csv;
   csv << "metric,mean,std,all_samples\n";
   for (const auto &row : rows)
   {
     csv << row.first << "," << r.mean.*(row.second) << "," << r.stddev.*(row.second) << "," << r.full.*(row.second) << "\n";
-    std::printf ("%-14s %14.4f %16.4f %12.4f\n", row.first, r.mean.*(row.second), r.stddev.*(row.second), r.full.*(row.second));
+    std::printf ("%-16s %12.4f %16.4f %12.4f\n", row.first, r.mean.*(row.second), r.stddev.*(row.second), r.full.*(row.second));
     mean.set (row.first, r.mean.*(row.second));
     sd.set (row.first, r.stddev.*(row.second));
     all.set (row.first, r.full.*(row.second));

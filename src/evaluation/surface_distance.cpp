@@ -422,7 +422,9 @@ metricsFromDistances (const Eigen::VectorXd &p2g, const Eigen::VectorXd &g2p, co
   m.cd_l2_root = std::sqrt (m.cd_l2);
   m.hausdorff = std::max (p2g.maxCoeff (), g2p.maxCoeff ());
   m.hd95 = std::max (percentile (p2g, 0.95), percentile (g2p, 0.95));
-  m.aad = 0.5 * (p2g_s.mean () + g2p_s.mean ());
+  m.accuracy_exact = p2g_s.mean ();
+  m.completeness_exact = g2p_s.mean ();
+  m.aad = 0.5 * (m.accuracy_exact + m.completeness_exact);
   return m;
 }
 
@@ -466,7 +468,8 @@ compareSurfaces (const pcl::PolygonMesh &pred, const pcl::PolygonMesh &gt, const
   };
   for (auto f : {&SurfaceDistanceMetrics::cd_l1, &SurfaceDistanceMetrics::cd_l2, &SurfaceDistanceMetrics::cd_l2_root,
                  &SurfaceDistanceMetrics::hausdorff, &SurfaceDistanceMetrics::hd95, &SurfaceDistanceMetrics::aad,
-                 &SurfaceDistanceMetrics::accuracy, &SurfaceDistanceMetrics::completeness})
+                 &SurfaceDistanceMetrics::accuracy, &SurfaceDistanceMetrics::completeness,
+                 &SurfaceDistanceMetrics::accuracy_exact, &SurfaceDistanceMetrics::completeness_exact})
     stat (f, r.mean.*f, r.stddev.*f);
 
   const auto &v = pred_mesh.vertices;

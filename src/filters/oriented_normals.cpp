@@ -17,6 +17,10 @@ namespace pcl_neural_sdf
 {
 namespace
 {
+/** |cos| of the angle between a neighbour's direction and a point's normal above which the neighbour is taken to lie
+  * on another sheet (55°). */
+constexpr float kOffPlane = 0.57f;
+
 /** The PCA normal of every point from its k neighbours (rows of `idx`). */
 PointMatrix
 pcaNormals (const PointMatrix &points, const std::vector<int> &idx, int k)
@@ -77,21 +81,33 @@ estimateOrientedNormals (const PointMatrix &points, int k, int threads)
   std::priority_queue<Edge, std::vector<Edge>, std::greater<Edge>> queue;
   const auto push_edges = [&] (int i) {
     const auto push = [&] (int j) {
-      if (!done[std::size_t (j)])
-        queue.emplace (1.0f - std::fabs (normals.row (i).dot (normals.row (j))), i, j);
+      if (done[std::size_t (j)])
+        return;
+      // A neighbour far off either point's tangent plane is on another sheet (the far face of a thin plate, across
+      // its edge): no sign passes that way; each sheet then gets its own start.
+      const Eigen::RowVector3f chord = (points.row (j) - points.row (i)).normalized ();
+      if (std::fabs (chord.dot (normals.row (i))) > kOffPlane || std::fabs (chord.dot (normals.row (j))) > kOffPlane)
+        return;
+      queue.emplace (1.0f - std::fabs (normals.row (i).dot (normals.row (j))), i, j);
     };
     for (int j = 0; j < k; ++j)
       push (idx[std::size_t (i) * k + j]);
     for (int j : reverse[std::size_t (i)])
       push (j);
   };
+  std::vector<int> piece (static_cast<std::size_t> (n), -1);
+  std::vector<std::size_t> piece_size;
   for (int seed : order)
   {
     if (done[std::size_t (seed)])
       continue;
+    const int id = int (piece_size.size ());
+    piece_size.push_back (0);
     if (normals.row (seed).dot (points.row (seed) - centroid) < 0)
       normals.row (seed) *= -1.0f;
     done[std::size_t (seed)] = 1;
+    piece[std::size_t (seed)] = id;
+    ++piece_size.back ();
     push_edges (seed);
     while (!queue.empty ())
     {
@@ -102,9 +118,25 @@ estimateOrientedNormals (const PointMatrix &points, int k, int threads)
       if (normals.row (from).dot (normals.row (to)) < 0)
         normals.row (to) *= -1.0f;
       done[std::size_t (to)] = 1;
+      piece[std::size_t (to)] = id;
+      ++piece_size.back ();
       push_edges (to);
     }
   }
+  // A piece smaller than a neighbourhood is not a sheet but a noisy point or two cut off by the off-plane rule: it
+  // takes the sign its neighbours in larger pieces vote for.
+  std::vector<double> vote (piece_size.size (), 0.0);
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (piece_size[std::size_t (piece[std::size_t (i)])] < std::size_t (k))
+      for (int j = 0; j < k; ++j)
+      {
+        const int o = idx[std::size_t (i) * k + j];
+        if (piece_size[std::size_t (piece[std::size_t (o)])] >= std::size_t (k))
+          vote[std::size_t (piece[std::size_t (i)])] += normals.row (i).dot (normals.row (o));
+      }
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (vote[std::size_t (piece[std::size_t (i)])] < 0)
+      normals.row (i) *= -1.0f;
   return normals;
 }
 } // namespace pcl_neural_sdf

@@ -131,12 +131,12 @@ print(md)
 closed = [l for l in md.splitlines() if l.startswith("| sphere | 0.1 |")]
 cell_path = os.path.join(work, "surface", "sphere_p3000_n0.1_s1", "default.json")
 cell = json.load(open(cell_path)) if os.path.exists(cell_path) else {}
-check(len(closed) == 2 and f"| {cell.get('cd_l1', -1):.3f} ± 0.000" in closed[0] and " / 1/1 (pieces 1) / " in closed[0]
+check(len(closed) == 2 and f"| {cell.get('aad', -1):.3f} ± 0.000" in closed[0] and " / 1/1 (pieces 1) / " in closed[0]
       and "failed: reconstruct: pcl_neural_surface: error: option -preset" in closed[0],
       "the closed sphere's row: the default's CD-L1, the broken method's reason: " + str(closed))
 view = os.path.join(work, "surface", "sphere_view_n0.1_s1", "default.json")
 vc = json.load(open(view)) if os.path.exists(view) else {}
-check(vc.get("watertight") is False and 0 < vc.get("cd_l1_seen", -1) < 0.3 and vc.get("normals") == "estimated",
+check(vc.get("watertight") is False and 0 < vc.get("aad_seen", -1) < 0.3 and vc.get("normals") == "estimated",
       "the one-sided sphere: open, scored on the part seen, from estimated normals: " + str(vc))
 shutil.rmtree(work, ignore_errors=True)
 sys.exit(1 if failures else 0)

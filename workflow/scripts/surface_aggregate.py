@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """The surface-scan cells → one CSV row per cell and a Markdown table per density: for each shape, noise and method
-the CD-L1 mean ± sd over the sampling seeds (worst seed), HD95, the runs with the truth's pieces and genus (closed
+the exact CD-L1 (AAD: point-to-triangle distances both ways) mean ± sd over the sampling seeds (worst seed), HD95, the runs with the truth's pieces and genus (closed
 scans; open for one-sided ones), wall seconds and peak MiB; the default's CD-L1 over Poisson-with-true-normals'.
 
   surface_aggregate.py OUT.csv OUT.md --methods a,b,... -- CELL.json ...
@@ -20,8 +20,8 @@ for path in a.cells:
     c.update(shape=m.group(1), points=m.group(3) or "view", noise=float(m.group(4)), sample_seed=int(m.group(5)),
              label=os.path.basename(path)[:-5])
     rows.append(c)
-keys = ["shape", "points", "noise", "sample_seed", "label", "cd_l1", "hd95", "accuracy", "completeness",
-        "completeness_seen", "cd_l1_seen", "hd95_seen", "components", "genus", "watertight", "truth_components", "truth_genus",
+keys = ["shape", "points", "noise", "sample_seed", "label", "aad", "cd_l1", "hd95", "accuracy_exact",
+        "completeness_exact", "accuracy", "completeness", "completeness_seen", "aad_seen", "hd95_seen", "components", "genus", "watertight", "truth_components", "truth_genus",
         "wall_s", "peak_mib", "cloud_kind", "normals", "faces_trimmed", "failed"]
 with open(a.csv + ".partial", "w", newline="") as f:
     w = csv.DictWriter(f, keys, extrasaction="ignore")
@@ -38,7 +38,7 @@ def cell_text(rs, view):
     ok = [r for r in rs if "failed" not in r]
     if not ok:
         return "failed: " + rs[0].get("failed", "?").replace("|", "\\|")  # a tool's message may hold a table's bar
-    cd = [r["cd_l1_seen" if view else "cd_l1"] for r in ok]
+    cd = [r["aad_seen" if view else "aad"] for r in ok]
     sd = statistics.stdev(cd) if len(cd) > 1 else 0.0
     if view:  # open, the part seen
         topo = "%d/%d open" % (sum(not r["watertight"] for r in ok), len(ok))
@@ -54,12 +54,13 @@ def cell_text(rs, view):
 
 
 def mean_cd(rs, view):
-    ok = [r["cd_l1_seen" if view else "cd_l1"] for r in rs if "failed" not in r]
+    ok = [r["aad_seen" if view else "aad"] for r in rs if "failed" not in r]
     return statistics.mean(ok) if ok else math.nan
 
 
-lines = ["# Surface scans: CD-L1 mm mean ± sd over sampling seeds (worst) / HD95 mm / runs with the truth's pieces and "
-         "genus, closed (one-sided scans: runs open; CD-L1 and HD95 against the part seen) / wall / peak memory", ""]
+lines = ["# Surface scans: CD-L1 mm, exact (point to triangle, both directions), mean ± sd over sampling seeds (worst) / "
+         "HD95 mm (of samples) / runs with the truth's pieces and genus, closed (one-sided scans: runs open; completeness "
+         "and HD95 against the part seen) / wall / peak memory", ""]
 for points in sorted({r["points"] for r in rows}, key=lambda p: (p == "view", int(p) if p != "view" else 0)):
     present = [m for m in methods if any(k[0] == points and k[3] == m for k in groups)]
     lines += ["## %s" % ("one-sided scans" if points == "view" else "%s points" % points), "",

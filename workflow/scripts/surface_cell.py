@@ -50,7 +50,7 @@ def finish():
     sys.exit(0)
 
 
-mesh = stem + ".ply"
+mesh = stem + ".ply"  # kept (unless large), so that a cell can be scored again
 points = stem + "_points.xyz"
 if kind in ("neural", "poisson_estimated"):  # the points alone
     with open(a.cloud) as src, open(points, "w") as dst:
@@ -63,12 +63,20 @@ elif kind in ("poisson_true", "poisson_estimated"):
 else:
     cell["failed"] = f"unknown method kind '{kind}'"
     finish()
-ok, wall, peak = step("reconstruct", cmd)
-cell.update(wall_s=wall, peak_mib=peak)
+run = stem + "_run.json"  # the reconstruction's wall time and memory, kept so that a cell can be scored again
+if os.path.exists(run) and os.path.exists(mesh):
+    cell.update(json.load(open(run)))
+else:
+    ok, wall, peak = step("reconstruct", cmd)
+    if os.path.exists(points):
+        os.remove(points)
+    if not ok:
+        finish()
+    cell.update(wall_s=wall, peak_mib=peak)
+    with open(run, "w") as f:
+        json.dump({"wall_s": wall, "peak_mib": peak}, f)
 if os.path.exists(points):
     os.remove(points)
-if not ok:
-    finish()
 if kind.startswith("neural"):
     counts = json.load(open(stem + "_reconstruct.json")).get("counts", {})
     cell.update(cloud_kind=counts.get("cloud_kind", ""), normals=counts.get("normals", ""),
@@ -79,15 +87,17 @@ ok, _, _ = step("distance", [os.path.join(B, "pcl_mesh_distance"), mesh, a.truth
 if not ok:
     finish()
 d = json.load(open(stem + "_distance.json"))["all_samples"]
-cell.update(cd_l1=d["CD-L1"], hd95=d["HD95"], accuracy=d["accuracy"], completeness=d["completeness"])
+# CD-L1 from samples to samples (as the sweeps' tables) and exact (point to triangle: AAD; free of the samples' spacing)
+cell.update(cd_l1=d["CD-L1"], hd95=d["HD95"], accuracy=d["accuracy"], completeness=d["completeness"], aad=d["AAD"],
+            accuracy_exact=d["accuracy AAD"], completeness_exact=d["completeness AAD"])
 if a.seen:  # a one-sided scan: completeness against what was seen; its CD-L1 = mean of accuracy and that
     ok, _, _ = step("seen", [os.path.join(B, "pcl_mesh_distance"), mesh, a.seen, "-samples", a.samples,
                              "-repeats", "1", "-json", stem + "_seen.json"])
     if not ok:
         finish()
     s = json.load(open(stem + "_seen.json"))["all_samples"]
-    cell.update(completeness_seen=s["completeness"], cd_l1_seen=0.5 * (d["accuracy"] + s["completeness"]),
-                hd95_seen=s["HD95"])
+    cell.update(completeness_seen=s["completeness AAD"],
+                aad_seen=0.5 * (d["accuracy AAD"] + s["completeness AAD"]), hd95_seen=s["HD95"])
 
 ok, _, _ = step("topology", [os.path.join(B, "pcl_mesh_topology"), mesh, a.truth, "-json", stem + "_topology.json"])
 if not ok:
@@ -96,6 +106,4 @@ t = json.load(open(stem + "_topology.json"))
 m, tt = t[mesh], t[a.truth]
 cell.update(components=m["components"], genus=m["genus"], watertight=m["watertight"],
             truth_components=tt["components"], truth_genus=tt["genus"])
-if os.path.exists(mesh) and os.path.getsize(mesh) > 20e6:
-    os.remove(mesh)  # keep the workflow's folder small; the JSON has the numbers
 finish()

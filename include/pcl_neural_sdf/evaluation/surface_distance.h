@@ -52,6 +52,10 @@ struct SurfaceDistanceMetrics
   double aad = 0;          ///< mean over both directions of point-to-surface (triangle) distance
   double accuracy = 0;     ///< mean d(pred → gt)
   double completeness = 0; ///< mean d(gt → pred)
+  /** The two directions of aad: exact point-to-triangle means, free of the samples' own spacing (d(a, B) over samples
+    * of B is biased up by about their spacing: on a 3000 mm² surface, 0.08 mm at 10^5 samples, 0.13 at 5·10^4). */
+  double accuracy_exact = 0;     ///< mean exact distance pred → gt surface
+  double completeness_exact = 0; ///< mean exact distance gt → pred surface
 };
 
 struct SurfaceDistanceOptions

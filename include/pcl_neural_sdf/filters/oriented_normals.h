@@ -9,8 +9,10 @@ namespace pcl_neural_sdf
   * Each point's normal is the direction of least spread of its k nearest neighbours (itself included: PCA of their
   * covariance). Their signs are then made consistent by walking a minimum spanning tree of the k-neighbour graph,
   * edges weighted 1 − |n_i·n_j| (Hoppe et al., SIGGRAPH 1992), so a sign is passed on across flat parts first and
-  * never decided at a crease; each connected piece of the graph starts at its point farthest from the cloud's
-  * centroid, whose normal is turned away from the centroid. On a closed surface the result points out of the object
+  * never decided at a crease. No sign passes to a neighbour far off either point's tangent plane (more than 55°: the
+  * far face of a thin plate, across its edge), so each sheet of such a part is a piece of its own; each piece starts at
+  * its point farthest from the cloud's centroid, whose normal is turned away from the centroid, and a piece smaller
+  * than k points (a noisy point cut off) takes the sign its neighbours vote for. On a closed surface the result points out of the object
   * wherever the neighbourhoods do not reach across a part thinner than their size; on an open scan the two sides
   * are a convention (the normals point away from the centroid at its outermost point).
   *
