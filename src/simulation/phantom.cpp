@@ -125,11 +125,12 @@ atlas (const V &p, double ring_half, double round, double tr_y, double tr_radius
 class AnalyticPhantom : public Phantom
 {
 public:
-  AnalyticPhantom (std::string name, std::function<double (const V &)> f, V lo, V hi, int genus)
-    : name_ (std::move (name)), f_ (std::move (f)), lo_ (lo), hi_ (hi), genus_ (genus)
+  AnalyticPhantom (std::string name, std::function<double (const V &)> f, V lo, V hi, int genus, bool lipschitz = true)
+    : name_ (std::move (name)), f_ (std::move (f)), lo_ (lo), hi_ (hi), genus_ (genus), lipschitz_ (lipschitz)
   {
   }
   double sdf (const V &p) const override { return f_ (p); }
+  double sdfTolerance () const override { return lipschitz_ ? 0.0 : std::numeric_limits<double>::infinity (); }
   V boxMin () const override { return lo_; }
   V boxMax () const override { return hi_; }
   std::string name () const override { return name_; }
@@ -140,6 +141,7 @@ private:
   std::function<double (const V &)> f_;
   V lo_, hi_;
   int genus_;
+  bool lipschitz_;
 };
 
 /** Where on a triangle the closest point to p lies: a vertex (0, 1, 2), an edge (3 + k: from vertex k to k + 1) or
@@ -263,6 +265,9 @@ public:
   V boxMax () const override { return hi_; }
   std::string name () const override { return name_; }
   int expectedGenus () const override { return genus_; }
+  /** Trilinear values of a 1-Lipschitz distance are within √3 lattice steps of it (a corner is that far); the
+    * exact distance within 2 steps of the surface. */
+  double sdfTolerance () const override { return std::sqrt (3.0) * h_; }
   /** The input mesh itself (triangles, welded as read; turned outward if it was inside out), not a re-meshing. */
   pcl::PolygonMesh groundTruthMesh (double) const override { return mesh_.toPolygonMesh (); }
 
@@ -701,7 +706,7 @@ Phantom::builtIn (const std::string &name)
     return std::make_shared<AnalyticPhantom> (
         name, [] (const V &p) { return p.norm () - 12.0; }, V::Constant (-12), V::Constant (12), 0);
   if (name == "ellipsoid")
-    return std::make_shared<AnalyticPhantom> (name, ellipsoidSdf, V (-20, -12, -9), V (20, 12, 9), 0);
+    return std::make_shared<AnalyticPhantom> (name, ellipsoidSdf, V (-20, -12, -9), V (20, 12, 9), 0, false);
   if (name == "torus")
     return std::make_shared<AnalyticPhantom> (
         name, [] (const V &p) { return torus (p, 14.0, 5.0, 2); }, V (-19, -19, -5), V (19, 19, 5), 1);

@@ -66,6 +66,8 @@ struct SmoothNoise
       s += std::sin (k[i].dot (p) + phase[i]);
     return amplitude * s / std::sqrt (0.5 * k.size ());  // unit variance before scaling
   }
+  /** The largest |value| it can take: every wave at its crest. */
+  double bound () const { return amplitude * double (k.size ()) / std::sqrt (0.5 * k.size ()); }
 };
 
 /** The view transform (sweep frame → tracker, a rotation about the phantom box's centre) and the phantom's box in
@@ -121,20 +123,54 @@ disc (std::vector<std::uint8_t> &px, int w, int h, int cx, int cy, double r, std
 }
 
 /** The phantom (moved by `offset`) cut by the image plane: 1 where its SDF plus the boundary jitter is negative.
-  * Pixels mapping outside the phantom's box (`lo`, `hi`, moved) plus 2 mm are skipped. */
+  * Pixels mapping outside the phantom's box (`lo`, `hi`, moved) plus 2 mm are skipped. A block of `block` × `block`
+  * pixels whose centre's SDF exceeds the block's radius, the jitter's bound and twice the phantom's sdfTolerance is
+  * decided by that one value — the same pixels as evaluating each (the SDF is within the tolerance of a 1-Lipschitz
+  * function), at a fraction of the cost where the object is large (most of its pixels deep inside or far outside). */
 std::vector<std::uint8_t>
 phantomMask (const Phantom &phantom, const Eigen::Matrix4d &image_to_tracker, int W, int H, const V &lo, const V &hi,
-             const V &offset, const SmoothNoise &jitter)
+             const V &offset, const SmoothNoise &jitter, int block)
 {
   std::vector<std::uint8_t> pixels (std::size_t (W) * H, 0);
-  for (int y = 0; y < H; ++y)
-    for (int x = 0; x < W; ++x)
+  const auto in_box = [&] (const V &p) { return !(p.array () < lo.array () - 2.0).any () && !(p.array () > hi.array () + 2.0).any (); };
+  const auto pixel = [&] (int x, int y) {
+    const V p = imageToFrame (image_to_tracker, Eigen::Vector2d (x, y));
+    if (in_box (p) && phantom.sdf (p - offset) + jitter (p) < 0)
+      pixels[std::size_t (y) * W + x] = 1;
+  };
+  const double tolerance = phantom.sdfTolerance ();
+  if (block <= 1 || !std::isfinite (tolerance))
+  {
+    for (int y = 0; y < H; ++y)
+      for (int x = 0; x < W; ++x)
+        pixel (x, y);
+    return pixels;
+  }
+  const double margin = jitter.bound () + 2 * tolerance;
+  for (int y0 = 0; y0 < H; y0 += block)
+    for (int x0 = 0; x0 < W; x0 += block)
     {
-      const V p = imageToFrame (image_to_tracker, Eigen::Vector2d (x, y));
-      if ((p.array () < lo.array () - 2.0).any () || (p.array () > hi.array () + 2.0).any ())
+      const int x1 = std::min (W, x0 + block) - 1, y1 = std::min (H, y0 + block) - 1;
+      const V c = imageToFrame (image_to_tracker, Eigen::Vector2d (0.5 * (x0 + x1), 0.5 * (y0 + y1)));
+      double radius = 0;  // the image maps affinely: every pixel lies within the farthest corner's distance
+      for (const auto &corner : {Eigen::Vector2d (x0, y0), Eigen::Vector2d (x1, y0), Eigen::Vector2d (x0, y1), Eigen::Vector2d (x1, y1)})
+        radius = std::max (radius, (imageToFrame (image_to_tracker, corner) - c).norm ());
+      // A block wholly outside the box plus 2 mm has no pixel to set.
+      const V reach = V::Constant (radius + 2.0);
+      if ((c.array () < lo.array () - reach.array ()).any () || (c.array () > hi.array () + reach.array ()).any ())
         continue;
-      if (phantom.sdf (p - offset) + jitter (p) < 0)
-        pixels[std::size_t (y) * W + x] = 1;
+      const double d = phantom.sdf (c - offset);
+      if (std::fabs (d) > radius + margin + 1e-9)
+      {
+        if (d < 0)  // wholly inside: every pixel of the block in the box is 1
+          for (int y = y0; y <= y1; ++y)
+            for (int x = x0; x <= x1; ++x)
+              pixels[std::size_t (y) * W + x] = in_box (imageToFrame (image_to_tracker, Eigen::Vector2d (x, y)));
+        continue;
+      }
+      for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x)
+          pixel (x, y);
     }
   return pixels;
 }
@@ -298,7 +334,7 @@ simulateSweep (const Phantom &phantom, const SweepSettings &s)
     const Eigen::Matrix4d noise = randomPerturbation (rng, c.tracking_noise_mm, c.tracking_noise_deg);
 
     TrackedFrame fr;
-    fr.pixels = phantomMask (phantom, p2t * mc, W, H, lo, hi, s.phantom_offset_mm, jitter);
+    fr.pixels = phantomMask (phantom, p2t * mc, W, H, lo, hi, s.phantom_offset_mm, jitter, s.mask_block);
     if (c.shadow_depth_mm > 0)
       castShadow (fr.pixels, W, H, sp, c.shadow_depth_mm);
     const int nh = holes (rng), ns = specks (rng);

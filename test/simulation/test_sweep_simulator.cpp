@@ -87,3 +87,40 @@ TEST (Simulator, MaskPointsLieInsideThePhantomUpToTheNoise)
   std::remove (stl.c_str ());
   EXPECT_THROW (Phantom::fromMeshFile ("/nonexistent.stl"), std::runtime_error);
 }
+
+TEST (Simulator, MasksCutInBlocksAreThoseOfEveryPixel)
+{
+  // Blocks far from the surface are decided by one SDF value (where the phantom's SDF is 1-Lipschitz): the same
+  // masks as evaluating every pixel, on every built-in (the ellipsoid's approximate SDF takes the per-pixel path) and
+  // on a mesh phantom, with the boundary jitter and a tilted view.
+  const auto torus = Phantom::builtIn ("torus");
+  const std::string stl = tempPath ("torus_blocks.stl");
+  ASSERT_EQ (pcl::io::savePolygonFileSTL (stl, torus->groundTruthMesh (0.5), true), true);
+  std::vector<std::shared_ptr<Phantom>> phantoms;
+  for (const std::string &name : Phantom::builtInNames ())
+    phantoms.push_back (Phantom::builtIn (name));
+  phantoms.push_back (Phantom::fromMeshFile (stl));
+  std::size_t decided_inside = 0;
+  for (const auto &ph : phantoms)
+  {
+    SweepSettings s;
+    s.frame_spacing_mm = 2.0;
+    s.pixel_spacing_mm = 0.3;
+    s.roll_deg = 20;
+    s.corruption = SweepCorruption::preset ("none");
+    s.corruption.boundary_jitter_mm = 0.3;
+    s.mask_block = 1;
+    const auto every = simulateSweep (*ph, s);
+    s.mask_block = 8;
+    const auto blocks = simulateSweep (*ph, s);
+    ASSERT_EQ (every.sequence.frames.size (), blocks.sequence.frames.size ()) << ph->name ();
+    for (std::size_t i = 0; i < every.sequence.frames.size (); ++i)
+    {
+      ASSERT_EQ (every.sequence.frames[i].pixels, blocks.sequence.frames[i].pixels) << ph->name () << " frame " << i;
+      for (auto v : every.sequence.frames[i].pixels)
+        decided_inside += v;
+    }
+  }
+  EXPECT_GT (decided_inside, 100000u);  // the sweeps do cut the phantoms
+  std::remove (stl.c_str ());
+}

@@ -3,7 +3,10 @@
 the truth (pcl_mesh_distance, pcl_mesh_topology for area and volume, optionally pcl_contour_overlap). Writes one JSON.
 A failing step is recorded in that JSON ("failed": the step and the tool's last line) and the script still exits 0,
 so the tables show the failure in its cell and the other cells go on."""
-import argparse, json, os, re, shlex, subprocess, sys, time
+import argparse, json, os, shlex, sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import cell_steps  # noqa: E402
 
 ap = argparse.ArgumentParser()
 ap.add_argument("--build", required=True)
@@ -26,27 +29,11 @@ cell = {"label": a.label, "seed": int(a.seed), "flags": a.flags, "sequence": a.s
 
 
 def step(name, cmd):
-    """Runs a tool (its output in <stem>_<name>.log); returns (ok, wall s, peak MiB)."""
-    log = f"{stem}_{name}.log"
-    t0 = time.time()
-    with open(log, "w") as f:
-        r = subprocess.run(["/usr/bin/time", "-f", "PEAK_KIB %M"] + cmd, stdout=f, stderr=subprocess.STDOUT)
-    wall = time.time() - t0
-    text = open(log, errors="replace").read()
-    peak = re.findall(r"PEAK_KIB (\d+)", text)
-    if r.returncode != 0:
-        lines = [l for l in text.splitlines() if l.strip() and not l.startswith(("PEAK_KIB", "Command exited"))
-                 and "WARNING ** io" not in l]
-        cell["failed"] = f"{name}: " + (lines[-1] if lines else f"exit {r.returncode}")
-    return r.returncode == 0, wall, int(peak[-1]) / 1024 if peak else float("nan")
+    return cell_steps.step(cell, stem, name, cmd)
 
 
 def finish():
-    tmp = a.out + ".partial"
-    with open(tmp, "w") as f:
-        json.dump(cell, f, indent=1)
-    os.replace(tmp, a.out)
-    sys.exit(0)
+    cell_steps.finish(cell, a.out)
 
 
 if a.dataset_failed and os.path.exists(a.dataset_failed):

@@ -7,7 +7,10 @@ against the part seen) and its topology (pcl_mesh_topology). Methods:
   poisson_true            pcl::Poisson depth 8 given the true normals (build/benchmarks/poisson_reference)
   poisson_estimated       pcl::Poisson with normals from pcl::NormalEstimation (20 neighbours, away from the centroid)
 Writes one JSON; a failing step is recorded in it ("failed") and the script exits 0, so the table shows the failure."""
-import argparse, json, os, re, shlex, subprocess, sys, time
+import argparse, json, os, shlex, sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import cell_steps  # noqa: E402
 
 ap = argparse.ArgumentParser()
 ap.add_argument("--build", required=True)
@@ -28,29 +31,14 @@ cell = {"label": a.label, "method": a.method, "cloud": a.cloud, "seed": int(a.se
 
 
 def step(name, cmd):
-    """Runs a tool (its output in <stem>_<name>.log); returns (ok, wall s, peak MiB)."""
-    log = f"{stem}_{name}.log"
-    t0 = time.time()
-    with open(log, "w") as f:
-        r = subprocess.run(["/usr/bin/time", "-f", "PEAK_KIB %M"] + cmd, stdout=f, stderr=subprocess.STDOUT)
-    wall = time.time() - t0
-    text = open(log, errors="replace").read()
-    peak = re.findall(r"PEAK_KIB (\d+)", text)
-    if r.returncode != 0:
-        lines = [l for l in text.splitlines() if l.strip() and not l.startswith(("PEAK_KIB", "Command exited"))
-                 and "WARNING ** io" not in l]
-        cell["failed"] = f"{name}: " + (lines[-1] if lines else f"exit {r.returncode}")
-    return r.returncode == 0, wall, int(peak[-1]) / 1024 if peak else float("nan")
+    return cell_steps.step(cell, stem, name, cmd)
 
 
 def finish():
-    with open(a.out + ".partial", "w") as f:
-        json.dump(cell, f, indent=1)
-    os.replace(a.out + ".partial", a.out)
-    sys.exit(0)
+    cell_steps.finish(cell, a.out)
 
 
-mesh = stem + ".ply"  # kept (unless large), so that a cell can be scored again
+mesh = stem + ".ply"  # kept, so that a cell can be scored again
 points = stem + "_points.xyz"
 if kind in ("neural", "poisson_estimated"):  # the points alone
     with open(a.cloud) as src, open(points, "w") as dst:

@@ -18,6 +18,12 @@ public:
   /** Signed distance at a point of the phantom's frame: exact, or a conservative bound (the ellipsoid's is Quilez's
     * approximation, right in sign only). */
   virtual double sdf (const Eigen::Vector3d &p) const = 0;
+  /** How far sdf () may be from a 1-Lipschitz function of the same sign (|f (p) − f (q)| ≤ |p − q|), mm: 0 for an
+    * exact distance or a bound built from exact ones by min, max, smooth unions and shears divided by their stretch;
+    * a mesh phantom's interpolated far field, √3 of its lattice step; infinity where nothing is known (the ellipsoid's
+    * approximation). The simulator decides a block of pixels farther from the surface than its radius plus twice
+    * this from one value. */
+  virtual double sdfTolerance () const { return 0.0; }
   virtual Eigen::Vector3d boxMin () const = 0;
   virtual Eigen::Vector3d boxMax () const = 0;
   virtual std::string name () const = 0;
