@@ -688,23 +688,22 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
 {
   const CloudKind kind = options_.grid.cloud_kind;
   const GridWarmStart warm (points, options_);
-  const auto oriented = [&] (const PointMatrix *already_estimated = nullptr) {
-    PointMatrix estimated;
-    if (!normals && !already_estimated)
-      estimated = estimateOrientedNormals (points, options_.grid.normal_neighbours, options_.threads);
-    SdfGrid g = warm.orientedStart (normals ? *normals : already_estimated ? *already_estimated : estimated, report);
+  const auto estimate = [&] { return estimateOrientedNormals (points, options_.grid.normal_neighbours, options_.threads); };
+  const auto oriented_by = [&] (const PointMatrix &n) {
+    SdfGrid g = warm.orientedStart (n, report);
     if (report)
       report->normals_estimated = !normals;
     if (boundary)
       *boundary = warm.pullTargets (g, true);
     return g;
   };
+  const auto oriented = [&] { return normals ? oriented_by (*normals) : oriented_by (estimate ()); };
   // The sign from the normals needs no inside (every point is a target): asked for, or for an open scan. Not first on
   // a closed scan: its start from the points alone was as good or better on the closed test scans (docs/benchmarks.md,
   // "Surface clouds"). Over a closed surface the normals integrate to zero, over an open scan to the area of what is
   // missing (the mean of a half sphere's is 0.5 long): a closed-looking cloud is first read from its points alone.
-  // Without normals (none to integrate) every cloud is: estimated normals are only for one that encloses nothing, as
-  // PCA normals of points filling a solid mean nothing (their mean was 0.5 long on a solid torus's lattice).
+  // Without normals every cloud is, since PCA normals of points filling a solid mean nothing (their mean was 0.5 long
+  // on a solid torus's lattice): estimated ones are for a cloud that encloses nothing, or for the slab below.
   if (kind == CloudKind::Oriented)
     return oriented ();
   if (kind == CloudKind::Automatic)
@@ -726,9 +725,9 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
     // normals that mean nothing, hence the lattice test first).
     if (solid && !normals && !warm.onLattice ())
     {
-      PointMatrix estimated = estimateOrientedNormals (points, options_.grid.normal_neighbours, options_.threads);
+      const PointMatrix estimated = estimate ();
       if (estimated.colwise ().mean ().norm () >= 0.2f)
-        return oriented (&estimated);
+        return oriented_by (estimated);
     }
     return g;
   }

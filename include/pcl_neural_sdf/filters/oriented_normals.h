@@ -12,9 +12,8 @@ namespace pcl_neural_sdf
   * never decided at a crease. No sign passes to a neighbour far off either point's tangent plane (more than 55°: the
   * far face of a thin plate, across its edge), so each sheet of such a part is a piece of its own; each piece starts at
   * its point farthest from the cloud's centroid, whose normal is turned away from the centroid, and a piece smaller
-  * than k points (a noisy point cut off) takes the sign its neighbours vote for. On a closed surface the result points out of the object
-  * wherever the neighbourhoods do not reach across a part thinner than their size; on an open scan the two sides
-  * are a convention (the normals point away from the centroid at its outermost point).
+  * than k points (a noisy point cut off) takes the sign its neighbours vote for. On a closed surface the result points
+  * out of the object; on an open scan the two sides are a convention (away from the centroid at its outermost point).
   *
   * What pcl::NormalEstimation gives, plus the orientation it lacks (it turns every normal towards one viewpoint,
   * which flips them on any surface that is not seen whole from that point); the neighbours come from one batched

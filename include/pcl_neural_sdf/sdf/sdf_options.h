@@ -199,10 +199,12 @@ struct GridOptions
     * middle of noisy points, not along their outer side; every point near it is a target. Automatic: surface where
     * more than a tenth of what the volumetric start's occupancy encloses is empty, or where the volumetric start
     * encloses nothing and a wider shell does (docs/method.md, "Surface clouds"); oriented (by the points' normals,
-    * where given, else estimated: estimateOrientedNormals) where neither encloses anything. */
+    * where given, else estimated: estimateOrientedNormals) where neither encloses anything, or where a cloud without
+    * normals reads as a solid but is no voxel lattice and its estimated normals agree on one side (a noisy open scan). */
   CloudKind cloud_kind = CloudKind::Automatic;
-  /** Neighbours per point of the normals estimated for a cloud that has none and encloses nothing (an open scan
-    * without normals; CloudKind::Oriented without normals): PCA of that many points, signs agreed along a spanning tree. */
+  /** Neighbours per point of the normals estimated for a cloud that has none (CloudKind::Oriented, or Automatic where
+    * the points enclose nothing or close into a slab that is no voxel lattice: an open scan): PCA of that many points,
+    * signs agreed along a spanning tree (estimateOrientedNormals). */
   int normal_neighbours = 20;
 
   void validate () const;
