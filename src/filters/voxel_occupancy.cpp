@@ -1,6 +1,7 @@
 #include <pcl_neural_sdf/filters/voxel_occupancy.h>
 #include <pcl_neural_sdf/io/volume_io.h>
 #include "io/printable.h"
+#include "mesh/distance_transform.h"
 #include <pcl_neural_sdf/mesh/memory_limit.h>
 
 #include <pcl/point_types.h>
@@ -20,6 +21,28 @@ OccupancyVolume::occupiedCentres (std::uint32_t min_count, bool boundary_only) c
     for (int j = 0; j < dims.y (); ++j)
       for (int i = 0; i < dims.x (); ++i)
         if (counts[index (i, j, k)] >= min_count && (!boundary_only || isBoundary (i, j, k, min_count)))
+          out.push_back (centre (i, j, k));
+  return out;
+}
+
+std::vector<Eigen::Vector3d>
+OccupancyVolume::occupiedShell (std::uint32_t min_count, int depth) const
+{
+  if (depth < 1)
+    return occupiedCentres (min_count, false);
+  // The squared distance of every voxel centre to the nearest empty voxel's (exact; the volume's margin is empty).
+  std::vector<unsigned char> empty (counts.size ());
+  for (std::size_t v = 0; v < counts.size (); ++v)
+    empty[v] = counts[v] < min_count;
+  const std::vector<float> d2 = detail::squaredDistanceTransform (empty, {{dims.x (), dims.y (), dims.z ()}});
+  std::vector<unsigned char> near (counts.size ());
+  for (std::size_t v = 0; v < counts.size (); ++v)
+    near[v] = d2[v] <= float (depth) * float (depth);
+  std::vector<Eigen::Vector3d> out;
+  for (int k = 0; k < dims.z (); ++k)
+    for (int j = 0; j < dims.y (); ++j)
+      for (int i = 0; i < dims.x (); ++i)
+        if (counts[index (i, j, k)] >= min_count && near[index (i, j, k)])
           out.push_back (centre (i, j, k));
   return out;
 }

@@ -86,14 +86,33 @@ MaskToPointCloud::selectedPixels (const TrackedFrame &f, int width, int height) 
   return s;
 }
 
-pcl::PointCloud<pcl::PointXYZ>::Ptr
-MaskToPointCloud::compute (const TrackedSequence &seq, Stats *stats) const
+std::vector<MaskToPointCloud::PixelRun>
+MaskToPointCloud::selectedRuns (const TrackedFrame &f, int width, int height) const
+{
+  std::vector<PixelRun> runs;
+  for (int y = 0; y < height; ++y)
+  {
+    const std::uint8_t *row = f.pixels.data () + std::size_t (y) * width;
+    for (int x = 0; x < width; ++x)
+      if (selected (x, y, row[x]))
+      {
+        const int x0 = x;
+        while (x + 1 < width && selected (x + 1, y, row[x + 1]))
+          ++x;
+        runs.push_back ({y, x0, x});
+      }
+  }
+  return runs;
+}
+
+MaskToPointCloud::SequenceRuns
+MaskToPointCloud::runs (const TrackedSequence &seq) const
 {
   if (!isRigid (image_to_probe_, true))
     throw std::runtime_error ("ImageToProbe is degenerate or not a rigid transform with pixel scales");
-  Stats st;
+  SequenceRuns out;
+  Stats &st = out.stats;
   st.frames_total = seq.frames.size ();
-  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);
   for (std::size_t i = 0; i < seq.frames.size (); ++i)
   {
     if (i % interval_ != 0)
@@ -102,30 +121,42 @@ MaskToPointCloud::compute (const TrackedSequence &seq, Stats *stats) const
       continue;
     }
     const TrackedFrame &f = seq.frames[i];
-    Eigen::Matrix4d m;
-    if (!frameMatrix (f, m))
+    FrameRuns fr;
+    if (!frameMatrix (f, fr.image_to_output))
     {
       ++st.frames_invalid;
       continue;
     }
     ++st.frames_used;
-    const std::size_t before = cloud->size ();
-    const auto sel = selectedPixels (f, seq.width, seq.height);
-    for (int y = 0; y < seq.height; ++y)
-      for (int x = 0; x < seq.width; ++x)
-        if (sel[std::size_t (y) * seq.width + x])
-        {
-          const Eigen::Vector3d v = imageToFrame (m, Eigen::Vector2d (x, y));
-          cloud->push_back (pcl::PointXYZ (float (v.x ()), float (v.y ()), float (v.z ())));
-        }
-    st.frames_empty += (cloud->size () == before);
+    fr.frame = i;
+    fr.runs = selectedRuns (f, seq.width, seq.height);
+    for (const PixelRun &r : fr.runs)
+      fr.pixels += std::size_t (r.x1 - r.x0 + 1);
+    st.frames_empty += (fr.pixels == 0);
+    st.points += fr.pixels;
+    out.frames.push_back (std::move (fr));
   }
+  return out;
+}
+
+pcl::PointCloud<pcl::PointXYZ>::Ptr
+MaskToPointCloud::toCloud (const SequenceRuns &runs)
+{
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);
+  cloud->reserve (runs.stats.points);
+  runs.forEachPoint ([&] (const float *p) { cloud->push_back (pcl::PointXYZ (p[0], p[1], p[2])); });
   cloud->width = static_cast<std::uint32_t> (cloud->size ());
   cloud->height = 1;
-  st.points = cloud->size ();
-  if (stats)
-    *stats = st;
   return cloud;
+}
+
+pcl::PointCloud<pcl::PointXYZ>::Ptr
+MaskToPointCloud::compute (const TrackedSequence &seq, Stats *stats) const
+{
+  const SequenceRuns r = runs (seq);
+  if (stats)
+    *stats = r.stats;
+  return toCloud (r);
 }
 
 } // namespace pcl_neural_sdf

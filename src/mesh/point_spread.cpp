@@ -17,13 +17,6 @@ namespace
 constexpr std::size_t kMaxSamples = 1000000;
 constexpr double kFarFactor = 1000;  // a bounding box this many core spans wide is not one object
 
-Eigen::Vector3d
-pointAt (const float *xyz, std::size_t i, std::size_t stride)
-{
-  const float *p = xyz + i * stride;
-  return {p[0], p[1], p[2]};
-}
-
 std::string
 number (double v)
 {
@@ -36,28 +29,43 @@ number (double v)
 PointSpread
 measurePointSpread (const float *xyz, std::size_t count, std::size_t stride)
 {
+  return measurePointSpread (count, [&] (const std::function<void (const float *)> &fn) {
+    for (std::size_t i = 0; i < count; ++i)
+      fn (xyz + i * stride);
+  });
+}
+
+PointSpread
+measurePointSpread (std::size_t count, const PointVisitor &visit)
+{
   PointSpread s;
   s.points = count;
   if (count == 0)
     return s;
   const std::size_t step = std::max<std::size_t> (1, count / kMaxSamples);
-  std::vector<std::size_t> samples;
-  for (std::size_t i = 0; i < count; i += step)
-    if (pointAt (xyz, i, stride).allFinite ())
-      samples.push_back (i);
+  std::vector<Eigen::Vector3d> samples;
+  std::size_t i = 0;
+  visit ([&] (const float *p) {
+    if (i++ % step == 0)
+    {
+      const Eigen::Vector3d q (p[0], p[1], p[2]);
+      if (q.allFinite ())
+        samples.push_back (q);
+    }
+  });
   if (samples.empty ())
   {
     s.non_finite = count;
     return s;
   }
   // Percentiles per axis.
-  std::vector<float> axis (samples.size ());
+  std::vector<double> axis (samples.size ());
   const std::size_t lo_rank = std::size_t (0.005 * double (samples.size () - 1));
   const std::size_t hi_rank = std::size_t (std::ceil (0.995 * double (samples.size () - 1)));
   for (int a = 0; a < 3; ++a)
   {
     for (std::size_t k = 0; k < samples.size (); ++k)
-      axis[k] = xyz[samples[k] * stride + std::size_t (a)];
+      axis[k] = samples[k][a];
     std::nth_element (axis.begin (), axis.begin () + std::ptrdiff_t (lo_rank), axis.end ());
     s.core_min[a] = axis[lo_rank];
     std::nth_element (axis.begin (), axis.begin () + std::ptrdiff_t (hi_rank), axis.end ());
@@ -69,20 +77,17 @@ measurePointSpread (const float *xyz, std::size_t count, std::size_t stride)
   const auto inCore = [&] (const Eigen::Vector3d &p) {
     return (p.array () >= s.core_min.array ()).all () && (p.array () <= s.core_max.array ()).all ();
   };
-  for (std::size_t i : samples)
-    if (inCore (pointAt (xyz, i, stride)))
+  for (const Eigen::Vector3d &p : samples)
+    if (inCore (p))
     {
-      mean += pointAt (xyz, i, stride);
+      mean += p;
       ++core;
     }
   mean /= double (std::max<std::size_t> (core, 1));
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero ();
-  for (std::size_t i : samples)
-  {
-    const Eigen::Vector3d p = pointAt (xyz, i, stride);
+  for (const Eigen::Vector3d &p : samples)
     if (inCore (p))
       cov += (p - mean) * (p - mean).transpose ();
-  }
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig (cov);
   const Eigen::Matrix3d axes = eig.eigenvectors ();  // ascending eigenvalues: column 2 is the longest axis
   // Every point: the box, the far ones, the extents along the axes.
@@ -93,13 +98,12 @@ measurePointSpread (const float *xyz, std::size_t count, std::size_t stride)
   s.box_max = -s.box_min;
   Eigen::Vector3d proj_min = s.box_min, proj_max = s.box_max;
   double largest = 0;
-  for (std::size_t i = 0; i < count; ++i)
-  {
-    const Eigen::Vector3d p = pointAt (xyz, i, stride);
+  visit ([&] (const float *xyz) {
+    const Eigen::Vector3d p (xyz[0], xyz[1], xyz[2]);
     if (!p.allFinite ())
     {
       ++s.non_finite;
-      continue;
+      return;
     }
     s.box_min = s.box_min.cwiseMin (p);
     s.box_max = s.box_max.cwiseMax (p);
@@ -107,12 +111,12 @@ measurePointSpread (const float *xyz, std::size_t count, std::size_t stride)
     if ((p.array () < far_lo.array ()).any () || (p.array () > far_hi.array ()).any ())
     {
       ++s.far_points;
-      continue;
+      return;
     }
     const Eigen::Vector3d q = axes.transpose () * (p - mean);
     proj_min = proj_min.cwiseMin (q);
     proj_max = proj_max.cwiseMax (q);
-  }
+  });
   const Eigen::Vector3d extent = proj_max - proj_min;
   s.principal_extent = Eigen::Vector3d (extent[2], extent[1], extent[0]);
   s.rounding = 8 * double (std::numeric_limits<float>::epsilon ()) * largest;

@@ -207,6 +207,7 @@ FreehandReconstruction::setInputSequence (MaskSequence sequence)
   report_.warnings = sequence_->warnings;
   report_.pose_smoothing = sequence_->pose_smoothing;
   mask_points_.reset ();
+  runs_.reset ();
   voxel_cloud_.reset ();
 }
 
@@ -218,8 +219,17 @@ FreehandReconstruction::setInputCloud (const pcl::PointCloud<pcl::PointXYZ>::Con
   report_ = FreehandReport ();
   input_name_ = "input cloud";
   sequence_.reset ();
+  runs_.reset ();
   mask_points_ = cloud;
   voxel_cloud_.reset ();
+}
+
+pcl::PointCloud<pcl::PointXYZ>::ConstPtr
+FreehandReconstruction::getMaskPoints () const
+{
+  if (!mask_points_ && runs_)
+    mask_points_ = MaskToPointCloud::toCloud (*runs_);
+  return mask_points_;
 }
 
 void
@@ -227,7 +237,10 @@ FreehandReconstruction::voxeliseByMajority ()
 {
   const VoxelisationOptions &v = options_.voxels;
   started ("voxelising", "Majority-vote voxel grid " + std::to_string (v.voxel_size) + " mm" + (v.boundary_only ? " (boundary voxels)" : ""));
-  naming (input_name_, [&] { volume_ = majorityVoteOccupancy (sequence_->sequence, sequence_->mapper, v.voxel_size); });
+  naming (input_name_, [&] {
+    volume_ = majorityVoteOccupancy (*runs_, sequence_->sequence.width, sequence_->sequence.height,
+                                     sequence_->mapper.getImageToProbe (), v.voxel_size);
+  });
   if (v.min_component > 1)
     volume_.removeSmallComponents (1, v.min_component);
   voxel_cloud_.reset (new pcl::PointCloud<pcl::PointXYZ>);
@@ -273,19 +286,22 @@ FreehandReconstruction::computeVoxelCloud ()
   report_.occupancy = rule;
   if (sequence_)
   {
+    // The selected pixels as runs along the rows; the points themselves only where the rule counts points (union).
     started ("eq1", "Mapping mask pixels to 3D (Eq. 1)");
-    MaskToPointCloud::Stats &st = report_.mask_stats;
-    pcl::PointCloud<pcl::PointXYZ>::Ptr points;
-    naming (input_name_, [&] { points = sequence_->mapper.compute (sequence_->sequence, &st); });
-    mask_points_ = points;
+    mask_points_.reset ();
+    naming (input_name_, [&] { runs_ = std::make_shared<const MaskToPointCloud::SequenceRuns> (sequence_->mapper.runs (sequence_->sequence)); });
+    const MaskToPointCloud::Stats &st = report_.mask_stats = runs_->stats;
+    if (rule == OccupancyRule::union_)
+      mask_points_ = MaskToPointCloud::toCloud (*runs_);
     finished (std::to_string (st.points) + " points from " + std::to_string (st.frames_used) + " frames, " +
               std::to_string (st.frames_invalid) + " skipped (INVALID transform or image)");
-    if (mask_points_->empty ())
+    if (st.points == 0)
       throw std::runtime_error (input_name_ + ": the masks select no pixel (empty masks, or -labels/-clip exclude everything)");
   }
   static_assert (sizeof (pcl::PointXYZ) == 4 * sizeof (float), "x y z and a pad");
-  const PointSpread spread = measurePointSpread (reinterpret_cast<const float *> (mask_points_->points.data ()),
-                                                 mask_points_->size (), 4);
+  const PointSpread spread =
+      mask_points_ ? measurePointSpread (reinterpret_cast<const float *> (mask_points_->points.data ()), mask_points_->size (), 4)
+                   : measurePointSpread (runs_->stats.points, [&] (const std::function<void (const float *)> &fn) { runs_->forEachPoint (fn); });
   if (sequence_)
   {
     // No ultrasound sweep spans metres: frames that do are tracking glitches or wrong units, and a grid over them is
@@ -301,7 +317,7 @@ FreehandReconstruction::computeVoxelCloud ()
     }
   }
   checkSpansAVolume (spread);
-  report_.mask_points = mask_points_->size ();
+  report_.mask_points = spread.points;
   if (rule == OccupancyRule::majority)
     voxeliseByMajority ();
   else
@@ -315,6 +331,27 @@ FreehandReconstruction::computeVoxelCloud ()
                               " (the points span " + printableNumber (spread.principal_extent[0]) + " mm, the voxels are " +
                               printableNumber (v.voxel_size) + " mm)");
   }
+}
+
+pcl::PointCloud<pcl::PointXYZ>::ConstPtr
+FreehandReconstruction::learnerCloud (const SdfOptions &learner) const
+{
+  // The grid learner reads a sweep's solid by its outside (a flood fill from the box) and pulls towards the voxels
+  // within target_band cells of its start's surface next to an empty node (within 1.7 cells): the voxels deeper than
+  // twice that band from every empty voxel change neither (the mesh is the same, bit for bit), and a large bone's
+  // interior is most of its voxels (16 of 17 million at 240 mm).
+  if (!sequence_ || report_.occupancy != OccupancyRule::majority || options_.voxels.boundary_only ||
+      learner.field != FieldType::Grid || learner.grid.cloud_kind != CloudKind::Volumetric)
+    return voxel_cloud_;
+  const int depth = int (std::ceil ((2 * learner.grid.target_band + 4) * std::max (1.0, learner.grid.cell)));
+  const std::vector<Eigen::Vector3d> shell = volume_.occupiedShell (1, depth);
+  if (shell.size () == voxel_cloud_->size ())
+    return voxel_cloud_;
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);
+  cloud->reserve (shell.size ());
+  for (const auto &c : shell)
+    cloud->push_back (pcl::PointXYZ (float (c.x ()), float (c.y ()), float (c.z ())));
+  return cloud;
 }
 
 void
@@ -381,7 +418,7 @@ FreehandReconstruction::reconstruct (pcl::PolygonMesh &mesh)
     neural_->setFallbackOptions (*options_.learner_fallback);
   if (progress_)
     neural_->setProgressCallback (progress_, progress_interval_);
-  neural_->setInputCloud (voxel_cloud_);
+  neural_->setInputCloud (learnerCloud (learner));
   std::string along;
   if (learner.field == FieldType::Grid && learner.grid.sweep_blur > 1)
   {

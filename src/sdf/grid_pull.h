@@ -2,6 +2,8 @@
 // The pull loss and SCC with hand-written derivatives on trilinear SDF values, sparse Adam on the nodes a batch touches.
 #pragma once
 
+#include "mesh/distance_transform.h"
+
 #include <pcl_neural_sdf/mesh/point_matrix.h>
 #include <pcl_neural_sdf/sdf/sdf_options.h>
 #include <pcl_neural_sdf/sdf/sdf_trainer.h>
@@ -72,10 +74,6 @@ struct SurfaceTopology
   bool operator== (const SurfaceTopology &o) const { return pieces == o.pieces && euler == o.euler; }
 };
 SurfaceTopology zeroLevelTopology (const SdfGrid &g);
-
-/** Exact squared Euclidean distance transform (Felzenszwalb & Huttenlocher, linear time) of a binary grid, in cells²:
-  * for every node, the squared distance to the nearest node with `feature` set (a large value where there is none). */
-std::vector<float> squaredDistanceTransform (const std::vector<unsigned char> &feature, const std::array<int, 3> &dims);
 
 } // namespace detail
 } // namespace pcl_neural_sdf

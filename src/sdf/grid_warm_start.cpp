@@ -1,5 +1,6 @@
 #include "sdf/grid_warm_start.h"
 
+#include "mesh/distance_transform.h"
 #include "mesh/grid_flood.h"
 #include "mesh/marching_cubes.h"
 
@@ -25,48 +26,6 @@ namespace detail
 namespace
 {
 constexpr std::size_t kMaxNodes = std::size_t (1) << 27;
-
-/** Calls fn (start, stride) for the first node of every line of nodes along axis a (x fastest). */
-template <typename Fn>
-void
-forEachLine (const std::array<int, 3> &dims, int a, Fn &&fn)
-{
-  const std::size_t strides[3] = {1, std::size_t (dims[0]), std::size_t (dims[0]) * dims[1]};
-  const int b = (a + 1) % 3, c = (a + 2) % 3;
-  for (int j = 0; j < dims[c]; ++j)
-    for (int i = 0; i < dims[b]; ++i)
-      fn (i * strides[b] + j * strides[c], strides[a]);
-}
-
-/** One line of the 1-D transform: d[q] = min_p (q − p)² + f[p] (lower envelope of parabolas). */
-void
-distanceTransform1d (const double *f, int n, double *d, std::vector<int> &v, std::vector<double> &z)
-{
-  v.resize (n);
-  z.resize (n + 1);
-  int k = 0;
-  v[0] = 0;
-  z[0] = -std::numeric_limits<double>::infinity ();
-  z[1] = std::numeric_limits<double>::infinity ();
-  for (int q = 1; q < n; ++q)
-  {
-    auto meet = [&] (int p) { return ((f[q] + double (q) * q) - (f[p] + double (p) * p)) / (2.0 * (q - p)); };
-    double s = meet (v[k]);
-    while (s <= z[k])  // z[0] = −∞ ends it
-      s = meet (v[--k]);
-    ++k;
-    v[k] = q;
-    z[k] = s;
-    z[k + 1] = std::numeric_limits<double>::infinity ();
-  }
-  k = 0;
-  for (int q = 0; q < n; ++q)
-  {
-    while (z[k + 1] < q)
-      ++k;
-    d[q] = double (q - v[k]) * (q - v[k]) + f[v[k]];
-  }
-}
 
 /** A normalised Gaussian of σ cells sampled at −⌈3σ⌉ … ⌈3σ⌉ cells. */
 std::vector<float>
@@ -187,33 +146,6 @@ blurAlongTangent (SdfGrid &g, const Eigen::Vector3d &d, double sigma, int thread
         }
         g.values[node] = acc;
       }
-}
-
-std::vector<float>
-squaredDistanceTransform (const std::vector<unsigned char> &feature, const std::array<int, 3> &dims)
-{
-  const std::size_t n = std::size_t (dims[0]) * dims[1] * dims[2];
-  const double far = 1e20;
-  std::vector<double> f (n);
-  for (std::size_t i = 0; i < n; ++i)
-    f[i] = feature[i] ? 0.0 : far;
-  std::vector<double> line, out;
-  std::vector<int> v;
-  std::vector<double> z;
-  for (int a = 0; a < 3; ++a)
-  {
-    const int len = dims[a];
-    line.resize (len);
-    out.resize (len);
-    forEachLine (dims, a, [&] (std::size_t start, std::size_t stride) {
-      for (int i = 0; i < len; ++i)
-        line[i] = f[start + i * stride];
-      distanceTransform1d (line.data (), len, out.data (), v, z);
-      for (int i = 0; i < len; ++i)
-        f[start + i * stride] = std::min (out[i], far);
-    });
-  }
-  return std::vector<float> (f.begin (), f.end ());
 }
 
 SurfaceTopology

@@ -4,6 +4,7 @@
 #include <pcl_neural_sdf/mesh/winding_number.h>
 
 #include "io/poly_data_file.h"
+#include "mesh/distance_transform.h"
 #include "mesh/union_find.h"
 
 #include <vtkCleanPolyData.h>
@@ -240,11 +241,7 @@ public:
     origin_ = lo_ - V::Constant (3 * h_);
     for (int a = 0; a < 3; ++a)
       n_[a] = int (std::ceil ((hi_[a] - lo_[a]) / h_)) + 7;
-    grid_.resize (std::size_t (n_[0]) * n_[1] * n_[2]);
-    for (int k = 0; k < n_[2]; ++k)
-      for (int j = 0; j < n_[1]; ++j)
-        for (int i = 0; i < n_[0]; ++i)
-          grid_[idx (i, j, k)] = float (exactSdf (origin_ + V (i, j, k) * h_));
+    buildFarField ();
     selfTest ();
   }
   double sdf (const V &p) const override
@@ -265,9 +262,11 @@ public:
   V boxMax () const override { return hi_; }
   std::string name () const override { return name_; }
   int expectedGenus () const override { return genus_; }
-  /** Trilinear values of a 1-Lipschitz distance are within √3 lattice steps of it (a corner is that far); the
-    * exact distance within 2 steps of the surface. */
-  double sdfTolerance () const override { return std::sqrt (3.0) * h_; }
+  /** Trilinear values of the distance are within √3 lattice steps of it (a corner is that far); with the far
+    * field's upper bounds (buildFarField) their magnitude is at most 2·√3 steps above and √3 below it, so a block
+    * whose centre's value exceeds its radius, the jitter and 3·√3 steps (twice this) has every pixel on that side;
+    * the exact distance within 2 steps of the surface. */
+  double sdfTolerance () const override { return 1.5 * std::sqrt (3.0) * h_; }
   /** The input mesh itself (triangles, welded as read; turned outward if it was inside out), not a re-meshing. */
   pcl::PolygonMesh groundTruthMesh (double) const override { return mesh_.toPolygonMesh (); }
 
@@ -496,6 +495,61 @@ private:
     * beyond them (what sdf() answers far away) against the generalised winding number: a disagreement is an error
     * naming the mesh, not a silently wrong sweep. Every feature of a mesh of a few thousand triangles; the sharpest
     * within ~5·10⁷ solid angles (about a second) of a large one. */
+  /** The lattice of the trilinear far field. Exact distances only at the nodes within kBand steps of a triangle's
+    * box (every node within kBand steps of the surface; O(surface), not the 10⁶ nodes of the box: a 62 000-vertex mesh
+    * loaded in 40 s before). Every other node n gets ±(|n − b| + kBand·h), b the nearest exact node of its side with
+    * |distance| ≤ kBand·h, the side that of the nearer such node: the nearest one lies on n's side (one across the
+    * surface is at least 2·kBand·h − √3·h farther), and the value is an upper bound of |distance (n)|, at most √3·h
+    * above it (the node nearest the point kBand·h out along n's closest direction). kBand = 3 keeps every corner of
+    * a point within 1.2 steps of the surface exact, so the masks near it do not depend on the bound. */
+  void buildFarField ()
+  {
+    constexpr int kBand = 3;
+    const std::array<int, 3> dims{{n_[0], n_[1], n_[2]}};
+    const std::size_t n = std::size_t (n_[0]) * n_[1] * n_[2];
+    std::vector<unsigned char> exact (n, 0);
+    for (const auto &t : triangles_)
+    {
+      V lo = points_[std::size_t (t[0])], hi = lo;
+      for (int k = 1; k < 3; ++k)
+      {
+        lo = lo.cwiseMin (points_[std::size_t (t[k])]);
+        hi = hi.cwiseMax (points_[std::size_t (t[k])]);
+      }
+      int from[3], to[3];
+      for (int a = 0; a < 3; ++a)
+      {
+        from[a] = std::max (0, int (std::ceil ((lo[a] - origin_[a]) / h_ - kBand)));
+        to[a] = std::min (n_[a] - 1, int (std::floor ((hi[a] - origin_[a]) / h_ + kBand)));
+      }
+      for (int k = from[2]; k <= to[2]; ++k)
+        for (int j = from[1]; j <= to[1]; ++j)
+          for (int i = from[0]; i <= to[0]; ++i)
+            exact[idx (i, j, k)] = 1;
+    }
+    grid_.assign (n, 0.f);
+    std::vector<unsigned char> band_out (n, 0), band_in (n, 0);
+    const double band = kBand * h_;
+    for (int k = 0; k < n_[2]; ++k)
+      for (int j = 0; j < n_[1]; ++j)
+        for (int i = 0; i < n_[0]; ++i)
+        {
+          const std::size_t node = idx (i, j, k);
+          if (!exact[node])
+            continue;
+          const double d = exactSdf (origin_ + V (i, j, k) * h_);
+          grid_[node] = float (d);
+          if (std::fabs (d) <= band)
+            (d < 0 ? band_in : band_out)[node] = 1;
+        }
+    const std::vector<float> to_out = detail::squaredDistanceTransform (band_out, dims),
+                             to_in = detail::squaredDistanceTransform (band_in, dims);
+    for (std::size_t node = 0; node < n; ++node)
+      if (!exact[node])
+        grid_[node] = to_out[node] <= to_in[node] ? float (std::sqrt (double (to_out[node])) * h_ + band)
+                                                  : -float (std::sqrt (double (to_in[node])) * h_ + band);
+  }
+
   void selfTest () const
   {
     // (sharpness, point, outward direction): 1 − cos of an edge's dihedral angle; for a vertex, 1 − |Σ αᵢnᵢ| / Σ αᵢ.

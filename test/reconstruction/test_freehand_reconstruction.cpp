@@ -7,6 +7,8 @@
 #include <pcl_neural_sdf/io/cloud_io.h>
 #include <pcl_neural_sdf/reconstruction/freehand_reconstruction.h>
 #include <pcl_neural_sdf/simulation/sweep_simulator.h>
+#include <pcl_neural_sdf/freehand/sweep_direction.h>
+#include <pcl_neural_sdf/sdf/sdf_presets.h>
 
 #include <gtest/gtest.h>
 
@@ -130,6 +132,60 @@ TEST (FreehandReconstruction, VoxelOptionsChangeTheCloudAsTheyShould)
   const double n = double (solid.size ()), c = double (voxels (coarse).size ());
   EXPECT_GT (c, n / 8) << "twice the voxel: an eighth of the voxels, plus the partly covered ones";
   EXPECT_LT (c, n / 4);
+}
+
+TEST (FreehandReconstruction, TheGridLearnerMeshesASolidFromItsOuterLayersAsFromEveryVoxel)
+{
+  // The sweep's grid learner is given the voxels within 10 of an empty one (OccupancyVolume::occupiedShell): its
+  // start is a flood fill from outside and its targets lie next to empty nodes near the start's surface, so the
+  // interior changes nothing. A ball of 40 voxels' radius, 0.5 mm voxels, blurred along a sweep direction.
+  OccupancyVolume ball;
+  ball.dims = Eigen::Vector3i (90, 90, 90);
+  ball.spacing = 0.5;
+  ball.counts.assign (90 * 90 * 90, 0);
+  for (int k = 0; k < 90; ++k)
+    for (int j = 0; j < 90; ++j)
+      for (int i = 0; i < 90; ++i)
+        ball.counts[ball.index (i, j, k)] = Eigen::Vector3d (i - 44.5, j - 45, k - 45.5).norm () < 40;
+  auto cloudOf = [] (const std::vector<Eigen::Vector3d> &centres) {
+    pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);
+    for (const auto &c : centres)
+      cloud->push_back (pcl::PointXYZ (float (c.x ()), float (c.y ()), float (c.z ())));
+    return cloud;
+  };
+  const auto all = cloudOf (ball.occupiedCentres (1, false)), outer = cloudOf (ball.occupiedShell (1, 10));
+  ASSERT_LT (outer->size (), all->size () * 2 / 3);  // 1 − (30/40)³ = 58 %
+  EXPECT_EQ (ball.occupiedShell (1, 0).size (), all->size ());
+  SdfOptions o = SdfPresets::get ("grid");
+  o.grid.cloud_kind = CloudKind::Volumetric;
+  o.grid.sweep_direction = {{0.0, 0.6, 0.8}};
+  o.grid.sweep_blur = 1.25;
+  o.meshing.trim = TrimMode::Off;
+  o.schedule.iterations = 120;
+  o.threads = 1;
+  auto mesh = [&] (const pcl::PointCloud<pcl::PointXYZ>::ConstPtr &cloud) {
+    pcl::NeuralImplicitSurface<pcl::PointXYZ> n;
+    n.setOptions (o);
+    n.setInputCloud (cloud);
+    pcl::PolygonMesh m;
+    n.reconstruct (m);
+    return m;
+  };
+  const pcl::PolygonMesh from_all = mesh (all), from_outer = mesh (outer);
+  ASSERT_GT (from_all.polygons.size (), 1000u);
+  ASSERT_EQ (from_all.polygons.size (), from_outer.polygons.size ());
+  EXPECT_EQ (from_all.cloud.data, from_outer.cloud.data) << "the vertices differ";
+  // The default path of a sweep gives its learner those voxels.
+  FreehandReconstructionOptions def;
+  def.learner.schedule.iterations = 60;
+  def.learner.threads = 1;
+  FreehandReconstruction d;
+  d.setOptions (def);
+  d.setInputSequence (sphereSequence ());
+  pcl::PolygonMesh piped;
+  d.reconstruct (piped);
+  EXPECT_EQ (d.getNeuralSurface ().getTrainingReport ().input_points, d.getOccupancy ().occupiedShell (1, 10).size ());
+  EXPECT_LT (d.getNeuralSurface ().getTrainingReport ().input_points, d.getVoxelCloud ()->size ());
 }
 
 TEST (FreehandReconstruction, NeuralMethodOnACloudTrainsStopsOnRequestAndMeshesInTheCloudsFrame)

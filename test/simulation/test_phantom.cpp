@@ -259,6 +259,35 @@ TEST (MeshPhantom, TheTruthIsTheInputMeshAndThinPlatesSurvive)
   std::remove (ply.c_str ());
 }
 
+TEST (MeshPhantom, FarFromTheSurfaceTheDistanceIsABoundOfTheRightSignWithinItsTolerance)
+{
+  // Only the nodes near the triangles get exact distances; the rest a bound from the distance transform. A box
+  // 60 x 40 x 24 mm (its distance is known in closed form), points all over the phantom's sampled box and beyond.
+  const Eigen::Vector3d half (30, 20, 12);
+  const std::string ply = tempPath ("far_box.ply");
+  ASSERT_EQ (pcl::io::savePolygonFilePLY (ply, boxMesh (half), true), true);
+  const auto box = Phantom::fromMeshFile (ply);
+  const double tol = box->sdfTolerance ();
+  const double step = 60.0 / 96;  // the lattice: the largest extent over 96
+  EXPECT_NEAR (tol, 1.5 * std::sqrt (3.0) * step, 1e-9);
+  std::mt19937 rng (5);
+  std::uniform_real_distribution<double> u (-1, 1);
+  std::size_t far = 0;
+  for (int i = 0; i < 20000; ++i)
+  {
+    const Eigen::Vector3d p (40 * u (rng), 30 * u (rng), 22 * u (rng));
+    const bool inside = ((p.cwiseAbs () - half).array () < 0).all ();
+    const double exact = (inside ? -1 : 1) * boxSurfaceDistance (p, half), d = box->sdf (p);
+    ASSERT_EQ (d < 0, exact < 0) << p.transpose () << ": " << d << " vs " << exact;
+    // Magnitude: at most 2·√3 steps above, √3 below (twice the tolerance decides a block of the simulator).
+    ASSERT_LE (std::fabs (d), std::fabs (exact) + 2 * std::sqrt (3.0) * step + 1e-6) << p.transpose ();
+    ASSERT_GE (std::fabs (d), std::fabs (exact) - std::sqrt (3.0) * step - 1e-6) << p.transpose ();
+    far += std::fabs (exact) > 3 * step;
+  }
+  EXPECT_GT (far, 10000u);  // most points are where only the bound is known
+  std::remove (ply.c_str ());
+}
+
 TEST (Phantom, EveryBuiltInLiesInItsBoxAsOneClosedPieceOfItsGenus)
 {
   for (const std::string &name : Phantom::builtInNames ())

@@ -31,4 +31,10 @@ Eigen::Vector4i voteRegion (const std::vector<Eigen::Vector2d> &mask_pixels, int
   * are left out. Throws std::invalid_argument when no frame has a mask pixel. */
 OccupancyVolume majorityVoteOccupancy (const TrackedSequence &sequence, const MaskToPointCloud &mapper, double voxel,
                                        double margin_mm = 3.0);
+
+/** The same from the sequence's selected pixels as runs (MaskToPointCloud::runs), for w × h images calibrated by
+  * `image_to_probe` (its pixel spacing sizes the margin): what FreehandReconstruction votes with, the Eq. 1 points
+  * never held. */
+OccupancyVolume majorityVoteOccupancy (const MaskToPointCloud::SequenceRuns &runs, int width, int height,
+                                       const Eigen::Matrix4d &image_to_probe, double voxel, double margin_mm = 3.0);
 } // namespace pcl_neural_sdf

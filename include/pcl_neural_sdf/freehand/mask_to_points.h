@@ -62,8 +62,49 @@ public:
   void setThreshold (int t) { threshold_ = t < 0 ? 0 : t; }
   int getThreshold () const { return threshold_; }
 
-  /** Throws std::runtime_error on a non-rigid ImageToProbe. */
+  /** A run of selected pixels along row y: x0 … x1 (inclusive). */
+  struct PixelRun
+  {
+    int y, x0, x1;
+  };
+  /** One used frame's selected pixels as row runs (rows ascending), with its image-to-output matrix. */
+  struct FrameRuns
+  {
+    std::size_t frame = 0;  ///< index in the sequence
+    Eigen::Matrix4d image_to_output = Eigen::Matrix4d::Identity ();
+    std::vector<PixelRun> runs;
+    std::size_t pixels = 0;
+  };
+  /** A sequence's selected pixels as runs: what Eq. 1 maps, in memory that grows with the masks' boundaries (a few
+    * runs a row), not with their pixels (10⁸ points for a 240 mm bone: 1.7 GB as a cloud). */
+  struct SequenceRuns
+  {
+    std::vector<FrameRuns> frames;  ///< the used frames, empty ones included
+    Stats stats;
+    /** fn (const float xyz[3]) for every Eq. 1 point, in compute ()'s order (frames, rows, columns). */
+    template <typename Fn>
+    void forEachPoint (Fn &&fn) const
+    {
+      for (const FrameRuns &f : frames)
+        for (const PixelRun &r : f.runs)
+          for (int x = r.x0; x <= r.x1; ++x)
+          {
+            const Eigen::Vector3d v = imageToFrame (f.image_to_output, Eigen::Vector2d (x, r.y));
+            const float p[3] = {float (v.x ()), float (v.y ()), float (v.z ())};
+            fn (p);
+          }
+    }
+  };
+
+  /** The selected pixels of every used frame as runs (frame interval, transforms and image status as compute ()).
+    * Throws std::runtime_error on a non-rigid ImageToProbe. */
+  SequenceRuns runs (const TrackedSequence &seq) const;
+  /** The Eq. 1 points of runs (), as a cloud. Throws std::runtime_error on a non-rigid ImageToProbe. */
   pcl::PointCloud<pcl::PointXYZ>::Ptr compute (const TrackedSequence &seq, Stats *stats = nullptr) const;
+  static pcl::PointCloud<pcl::PointXYZ>::Ptr toCloud (const SequenceRuns &runs);
+
+  /** The frame's selected pixels as runs along its rows. */
+  std::vector<PixelRun> selectedRuns (const TrackedFrame &f, int width, int height) const;
 
   /** The frame's selected pixels (labels, clip rectangle, fan) as a width × height row-major mask, 1 = selected. */
   std::vector<std::uint8_t> selectedPixels (const TrackedFrame &f, int width, int height) const;

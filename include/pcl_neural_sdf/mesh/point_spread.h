@@ -5,6 +5,7 @@
 #include <Eigen/Core>
 
 #include <cstddef>
+#include <functional>
 
 namespace pcl_neural_sdf
 {
@@ -29,6 +30,13 @@ struct PointSpread
   * PointMatrix, 4 for pcl::PointXYZ). Two passes; the percentiles and the principal
   * axes from at most 10⁶ evenly spaced points. */
 PointSpread measurePointSpread (const float *xyz, std::size_t count, std::size_t stride);
+
+/** Calls its argument with x y z of every point of a set, in the same order each time. */
+using PointVisitor = std::function<void (const std::function<void (const float *xyz)> &)>;
+
+/** The same for `count` points that `visit` produces (twice) instead of an array: points computed on the fly, e.g. a
+  * sweep's Eq. 1 points, which are never held all at once. */
+PointSpread measurePointSpread (std::size_t count, const PointVisitor &visit);
 
 /** Throws std::invalid_argument when no closed surface can be fitted to the points: all in one plane ("lie in one
   * plane: thickness 0 over a span of 40"), on one line, or a few far outside the rest (more than 1000 times the

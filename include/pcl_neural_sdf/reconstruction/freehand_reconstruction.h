@@ -154,8 +154,10 @@ public:
   /** Voxelises if needed, then meshes by the chosen method. The mesh is welded and closed where the method closes it. */
   void reconstruct (pcl::PolygonMesh &mesh);
 
-  /** The Eq. 1 points (or the input cloud), the voxelised cloud and its occupancy volume. */
-  pcl::PointCloud<pcl::PointXYZ>::ConstPtr getMaskPoints () const { return mask_points_; }
+  /** The Eq. 1 points (or the input cloud), the voxelised cloud and its occupancy volume. A sequence's majority vote
+    * never holds its Eq. 1 points (it counts its pixels from their runs along the rows): they are mapped on the first
+    * call here. */
+  pcl::PointCloud<pcl::PointXYZ>::ConstPtr getMaskPoints () const;
   pcl::PointCloud<pcl::PointXYZ>::ConstPtr getVoxelCloud () const { return voxel_cloud_; }
   const OccupancyVolume &getOccupancy () const { return volume_; }
   const MaskSequence *getSequence () const { return sequence_ ? sequence_.get () : nullptr; }
@@ -165,6 +167,8 @@ public:
 
 private:
   void checkSpansAVolume (const PointSpread &spread) const;
+  /** The voxels the learner is given: a sweep's outer layers for the grid learner (occupiedShell), else all. */
+  pcl::PointCloud<pcl::PointXYZ>::ConstPtr learnerCloud (const SdfOptions &learner) const;
   void started (const std::string &key, const std::string &what);
   void finished (const std::string &detail = "");
   void voxeliseByMajority ();
@@ -176,7 +180,8 @@ private:
   int progress_interval_ = 100;
   std::string input_name_ = "input";
   std::shared_ptr<MaskSequence> sequence_;
-  pcl::PointCloud<pcl::PointXYZ>::ConstPtr mask_points_;
+  mutable pcl::PointCloud<pcl::PointXYZ>::ConstPtr mask_points_;
+  std::shared_ptr<const MaskToPointCloud::SequenceRuns> runs_;  ///< a sequence's selected pixels, once computeVoxelCloud ran
   pcl::PointCloud<pcl::PointXYZ>::Ptr voxel_cloud_;
   OccupancyVolume volume_;
   std::shared_ptr<pcl::NeuralImplicitSurface<pcl::PointXYZ>> neural_;

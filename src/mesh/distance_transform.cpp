@@ -1,0 +1,72 @@
+#include "mesh/distance_transform.h"
+
+#include <algorithm>
+#include <limits>
+
+namespace pcl_neural_sdf
+{
+namespace detail
+{
+namespace
+{
+/** One line of the 1-D transform: d[q] = min_p (q − p)² + f[p] (lower envelope of parabolas). */
+void
+distanceTransform1d (const double *f, int n, double *d, std::vector<int> &v, std::vector<double> &z)
+{
+  v.resize (n);
+  z.resize (n + 1);
+  int k = 0;
+  v[0] = 0;
+  z[0] = -std::numeric_limits<double>::infinity ();
+  z[1] = std::numeric_limits<double>::infinity ();
+  for (int q = 1; q < n; ++q)
+  {
+    auto meet = [&] (int p) { return ((f[q] + double (q) * q) - (f[p] + double (p) * p)) / (2.0 * (q - p)); };
+    double s = meet (v[k]);
+    while (s <= z[k])  // z[0] = −∞ ends it
+      s = meet (v[--k]);
+    ++k;
+    v[k] = q;
+    z[k] = s;
+    z[k + 1] = std::numeric_limits<double>::infinity ();
+  }
+  k = 0;
+  for (int q = 0; q < n; ++q)
+  {
+    while (z[k + 1] < q)
+      ++k;
+    d[q] = double (q - v[k]) * (q - v[k]) + f[v[k]];
+  }
+}
+
+} // namespace
+
+std::vector<float>
+squaredDistanceTransform (const std::vector<unsigned char> &feature, const std::array<int, 3> &dims)
+{
+  const std::size_t n = std::size_t (dims[0]) * dims[1] * dims[2];
+  const double far = 1e20;
+  std::vector<double> f (n);
+  for (std::size_t i = 0; i < n; ++i)
+    f[i] = feature[i] ? 0.0 : far;
+  std::vector<double> line, out;
+  std::vector<int> v;
+  std::vector<double> z;
+  for (int a = 0; a < 3; ++a)
+  {
+    const int len = dims[a];
+    line.resize (len);
+    out.resize (len);
+    forEachLine (dims, a, [&] (std::size_t start, std::size_t stride) {
+      for (int i = 0; i < len; ++i)
+        line[i] = f[start + i * stride];
+      distanceTransform1d (line.data (), len, out.data (), v, z);
+      for (int i = 0; i < len; ++i)
+        f[start + i * stride] = std::min (out[i], far);
+    });
+  }
+  return std::vector<float> (f.begin (), f.end ());
+}
+
+} // namespace detail
+} // namespace pcl_neural_sdf

@@ -1,0 +1,29 @@
+// Internal: the exact Euclidean distance transform of a node grid (x fastest) and the line iteration it is built on,
+// shared by the grid learner's warm start (signed distances of its inside) and the mesh phantom's far field.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <vector>
+
+namespace pcl_neural_sdf
+{
+namespace detail
+{
+/** Calls fn (start, stride) for the first node of every line of nodes along axis a (x fastest). */
+template <typename Fn>
+void
+forEachLine (const std::array<int, 3> &dims, int a, Fn &&fn)
+{
+  const std::size_t strides[3] = {1, std::size_t (dims[0]), std::size_t (dims[0]) * dims[1]};
+  const int b = (a + 1) % 3, c = (a + 2) % 3;
+  for (int j = 0; j < dims[c]; ++j)
+    for (int i = 0; i < dims[b]; ++i)
+      fn (i * strides[b] + j * strides[c], strides[a]);
+}
+
+/** Exact squared Euclidean distance transform (Felzenszwalb & Huttenlocher, linear time) of a binary grid, in cells²:
+  * for every node, the squared distance to the nearest node with `feature` set (a large value where there is none). */
+std::vector<float> squaredDistanceTransform (const std::vector<unsigned char> &feature, const std::array<int, 3> &dims);
+} // namespace detail
+} // namespace pcl_neural_sdf
