@@ -44,11 +44,14 @@ distanceTransform1d (const double *f, int n, double *d, std::vector<int> &v, std
 std::vector<float>
 squaredDistanceTransform (const std::vector<unsigned char> &feature, const std::array<int, 3> &dims)
 {
+  // Squared distances in cells² are integers, exact in a float below 2^24 (4000 cells across): the volume is held in
+  // floats (half the memory and traffic of doubles on a 10⁷-node lattice), each line in doubles.
   const std::size_t n = std::size_t (dims[0]) * dims[1] * dims[2];
-  const double far = 1e20;
-  std::vector<double> f (n);
+  const float far_f = 1e20f;
+  const double far = far_f;
+  std::vector<float> f (n);
   for (std::size_t i = 0; i < n; ++i)
-    f[i] = feature[i] ? 0.0 : far;
+    f[i] = feature[i] ? 0.f : far_f;
   std::vector<double> line, out;
   std::vector<int> v;
   std::vector<double> z;
@@ -62,10 +65,10 @@ squaredDistanceTransform (const std::vector<unsigned char> &feature, const std::
         line[i] = f[start + i * stride];
       distanceTransform1d (line.data (), len, out.data (), v, z);
       for (int i = 0; i < len; ++i)
-        f[start + i * stride] = std::min (out[i], far);
+        f[start + i * stride] = float (std::min (out[i], far));
     });
   }
-  return std::vector<float> (f.begin (), f.end ());
+  return f;
 }
 
 } // namespace detail

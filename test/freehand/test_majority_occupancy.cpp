@@ -18,6 +18,7 @@
 #include <pcl/io/vtk_lib_io.h>
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <cctype>
 #include <cstdio>
 #include <fstream>
@@ -72,4 +73,48 @@ TEST (MajorityOccupancy, UndoesTheDilationOfTrackingNoise)
   for (auto &f : empty.frames)
     std::fill (f.pixels.begin (), f.pixels.end (), 0);
   EXPECT_THROW (majorityVoteOccupancy (empty, m2p, 0.5), std::invalid_argument);
+}
+
+TEST (MajorityOccupancy, RunsAlongTheRowsVoteAsEveryMaskPixelListed)
+{
+  // The pipeline votes from each frame's selected pixels as row runs (no Eq. 1 cloud held); the same counts as the
+  // frames' pixel lists, and the runs map to compute ()'s points in its order. A torus sweep, labels and a clip.
+  SweepSettings s;
+  s.frame_spacing_mm = 1.0;
+  const auto sw = simulateSweep (*Phantom::builtIn ("torus"), s);
+  MaskToPointCloud mapper;
+  mapper.setImageToProbe (sw.image_to_probe_reported);
+  mapper.setFrameInterval (2);
+  mapper.setClipRectangle (10, 0, sw.sequence.width - 30, sw.sequence.height);
+  const MaskToPointCloud::SequenceRuns runs = mapper.runs (sw.sequence);
+  const auto cloud = mapper.compute (sw.sequence);
+  ASSERT_EQ (runs.stats.points, cloud->size ());
+  ASSERT_GT (cloud->size (), 10000u);
+  std::size_t i = 0;
+  bool same = true;
+  runs.forEachPoint ([&] (const float *p) { same = same && p[0] == (*cloud)[i].x && p[1] == (*cloud)[i].y && p[2] == (*cloud)[i].z; ++i; });
+  EXPECT_TRUE (same);
+  std::vector<Eigen::Matrix4d> mats;
+  std::vector<std::vector<Eigen::Vector2d>> pixels;
+  std::vector<Eigen::Vector4i> regions;
+  for (const auto &f : runs.frames)
+  {
+    const auto sel = mapper.selectedPixels (sw.sequence.frames[f.frame], sw.sequence.width, sw.sequence.height);
+    std::vector<Eigen::Vector2d> px;
+    for (int y = 0; y < sw.sequence.height; ++y)
+      for (int x = 0; x < sw.sequence.width; ++x)
+        if (sel[std::size_t (y) * sw.sequence.width + x])
+          px.emplace_back (x, y);
+    if (px.empty ())
+      continue;
+    regions.push_back (voteRegion (px, sw.sequence.width, sw.sequence.height, sw.image_to_probe_reported, 3.0));
+    mats.push_back (f.image_to_output);
+    pixels.push_back (std::move (px));
+  }
+  const OccupancyVolume listed = majorityVoteOccupancy (mats, pixels, regions, 0.5),
+                        from_runs = majorityVoteOccupancy (sw.sequence, mapper, 0.5);
+  ASSERT_EQ (listed.dims, from_runs.dims);
+  EXPECT_EQ (listed.first_index, from_runs.first_index);
+  EXPECT_EQ (listed.counts, from_runs.counts);
+  EXPECT_GT (std::count (from_runs.counts.begin (), from_runs.counts.end (), 1u), 1000);
 }
