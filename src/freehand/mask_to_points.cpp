@@ -131,9 +131,8 @@ MaskToPointCloud::runs (const TrackedSequence &seq) const
     fr.frame = i;
     fr.runs = selectedRuns (f, seq.width, seq.height);
     for (const PixelRun &r : fr.runs)
-      fr.pixels += std::size_t (r.x1 - r.x0 + 1);
-    st.frames_empty += (fr.pixels == 0);
-    st.points += fr.pixels;
+      st.points += std::size_t (r.x1 - r.x0 + 1);
+    st.frames_empty += fr.runs.empty ();
     out.frames.push_back (std::move (fr));
   }
   return out;

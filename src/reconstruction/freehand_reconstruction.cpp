@@ -57,6 +57,16 @@ naming (const std::string &prefix, Fn &&fn)
     throw std::runtime_error (prefix + ": " + e.what ());
   }
 }
+/** Voxel centres as a cloud (floats, in their order). */
+pcl::PointCloud<pcl::PointXYZ>::Ptr
+cloudOf (const std::vector<Eigen::Vector3d> &centres)
+{
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);
+  cloud->reserve (centres.size ());
+  for (const auto &c : centres)
+    cloud->push_back (pcl::PointXYZ (float (c.x ()), float (c.y ()), float (c.z ())));
+  return cloud;
+}
 } // namespace
 
 std::string
@@ -243,9 +253,7 @@ FreehandReconstruction::voxeliseByMajority ()
   });
   if (v.min_component > 1)
     volume_.removeSmallComponents (1, v.min_component);
-  voxel_cloud_.reset (new pcl::PointCloud<pcl::PointXYZ>);
-  for (const auto &c : volume_.occupiedCentres (1, v.boundary_only))
-    voxel_cloud_->push_back (pcl::PointXYZ (float (c.x ()), float (c.y ()), float (c.z ())));
+  voxel_cloud_ = cloudOf (volume_.occupiedCentres (1, v.boundary_only));
   finished (std::to_string (voxel_cloud_->size ()) + " voxels");
 }
 
@@ -347,11 +355,7 @@ FreehandReconstruction::learnerCloud (const SdfOptions &learner) const
   const std::vector<Eigen::Vector3d> shell = volume_.occupiedShell (1, depth);
   if (shell.size () == voxel_cloud_->size ())
     return voxel_cloud_;
-  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);
-  cloud->reserve (shell.size ());
-  for (const auto &c : shell)
-    cloud->push_back (pcl::PointXYZ (float (c.x ()), float (c.y ()), float (c.z ())));
-  return cloud;
+  return cloudOf (shell);
 }
 
 void

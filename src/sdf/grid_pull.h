@@ -2,8 +2,6 @@
 // The pull loss and SCC with hand-written derivatives on trilinear SDF values, sparse Adam on the nodes a batch touches.
 #pragma once
 
-#include "mesh/distance_transform.h"
-
 #include <pcl_neural_sdf/mesh/point_matrix.h>
 #include <pcl_neural_sdf/sdf/sdf_options.h>
 #include <pcl_neural_sdf/sdf/sdf_trainer.h>

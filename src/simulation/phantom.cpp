@@ -491,14 +491,10 @@ private:
     genus_ = int ((2 * count - chi) / 2);
   }
 
-  /** The signs near the sharpest features (the points a wrong feature choice gets wrong) and a few grid cells
-    * beyond them (what sdf() answers far away) against the generalised winding number: a disagreement is an error
-    * naming the mesh, not a silently wrong sweep. Every feature of a mesh of a few thousand triangles; the sharpest
-    * within ~5·10⁷ solid angles (about a second) of a large one. */
   /** The lattice of the trilinear far field. Exact distances only at the nodes within kBand steps of a triangle's
-    * box (every node within kBand steps of the surface; O(surface), not the 10⁶ nodes of the box: a 62 000-vertex mesh
-    * loaded in 40 s before). Every other node n gets ±(|n − b| + kBand·h), b the nearest exact node of its side with
-    * |distance| ≤ kBand·h, the side that of the nearer such node: the nearest one lies on n's side (one across the
+    * box (every node within kBand steps of the surface: O(surface) exact queries, not one per node of the box).
+    * Every other node n gets ±(|n − b| + kBand·h), b the nearest exact node of its side with |distance| ≤ kBand·h,
+    * the side that of the nearer such node: the nearest one lies on n's side (one across the
     * surface is at least 2·kBand·h − √3·h farther), and the value is an upper bound of |distance (n)|, at most √3·h
     * above it (the node nearest the point kBand·h out along n's closest direction). kBand = 3 keeps every corner of
     * a point within 1.2 steps of the surface exact, so the masks near it do not depend on the bound. */
@@ -550,6 +546,10 @@ private:
                                                   : -float (std::sqrt (double (to_in[node])) * h_ + band);
   }
 
+  /** The signs near the sharpest features (the points a wrong feature choice gets wrong) and a few grid cells
+    * beyond them (what sdf() answers far away) against the generalised winding number: a disagreement is an error
+    * naming the mesh, not a silently wrong sweep. Every feature of a mesh of a few thousand triangles; the sharpest
+    * within ~5·10⁷ solid angles (about a second) of a large one. */
   void selfTest () const
   {
     // (sharpness, point, outward direction): 1 − cos of an edge's dihedral angle; for a vertex, 1 − |Σ αᵢnᵢ| / Σ αᵢ.

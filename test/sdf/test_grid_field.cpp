@@ -1,5 +1,6 @@
 // The grid field (FieldType::Grid): its hand-written loss derivatives, the distance transform of its warm start, and
 // its LibTorch module against the plain C++ interpolation. Internal headers, like test_losses.
+#include "mesh/distance_transform.h"
 #include "sdf/grid_pull.h"
 #include "sdf/grid_sdf.h"
 

@@ -73,7 +73,6 @@ public:
     std::size_t frame = 0;  ///< index in the sequence
     Eigen::Matrix4d image_to_output = Eigen::Matrix4d::Identity ();
     std::vector<PixelRun> runs;
-    std::size_t pixels = 0;
   };
   /** A sequence's selected pixels as runs: what Eq. 1 maps, in memory that grows with the masks' boundaries (a few
     * runs a row), not with their pixels (10⁸ points for a 240 mm bone: 1.7 GB as a cloud). */
