@@ -93,12 +93,14 @@ add_library(pcl_neural_sdf SHARED
   src/freehand/sweep_direction.cpp
   src/freehand/majority_occupancy.cpp
   src/freehand/mask_sequence.cpp
+  src/freehand/sweep_pixels.cpp
   src/filters/voxel_occupancy.cpp
   src/filters/oriented_normals.cpp
   src/simulation/phantom.cpp
   src/simulation/sweep_simulator.cpp
   src/surface/neural_implicit_surface.cpp
   src/reconstruction/freehand_reconstruction.cpp
+  src/reconstruction/pose_refinement.cpp
 )
 add_library(pcl_neural_sdf::pcl_neural_sdf ALIAS pcl_neural_sdf)
 target_include_directories(pcl_neural_sdf

@@ -27,7 +27,7 @@ pns_test(test_evaluation evaluation/test_topology.cpp evaluation/test_surface_di
 pns_test(test_meshing meshing/test_iso_surface.cpp meshing/test_sdf_mesher.cpp meshing/test_mesh_trimming.cpp)
 pns_test(test_surface surface/test_neural_implicit_surface.cpp surface/test_torus_end_to_end.cpp)
 pns_test(test_simulation simulation/test_sweep_simulator.cpp simulation/test_phantom.cpp)
-pns_test(test_reconstruction reconstruction/test_freehand_reconstruction.cpp)
+pns_test(test_reconstruction reconstruction/test_freehand_reconstruction.cpp reconstruction/test_pose_refinement.cpp)
 
 pns_test(test_calibration calibration/test_calibration.cpp)
 target_link_libraries(test_calibration PRIVATE pcl_neural_sdf_calibration)

@@ -8,6 +8,7 @@
 
 #include "calibration/calibration_solver.h"
 #include "calibration/pose_velocity.h"
+#include "freehand/sweep_pixels.h"
 
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
@@ -24,12 +25,8 @@ namespace pcl_neural_sdf
 {
 namespace
 {
-/** One mask-boundary pixel and the pose of its frame (probe → output frame). */
-struct BoundaryPoint
-{
-  Eigen::Vector2d pixel;
-  std::size_t frame;
-};
+using detail::BoundaryPoint;
+using detail::SweepPixels;
 
 /** The signed distance of the mapped pixel to the tangent plane (q, n) of its closest surface point. The pose is
   * taken dt later along the frame's velocity. */
@@ -83,75 +80,6 @@ change (const ImageToProbeParameters &a, const ImageToProbeParameters &b, int w,
   deg = Eigen::AngleAxisd (rotation (b) * rotation (a).transpose ()).angle () * 180.0 / M_PI;
 }
 
-/** The frames of a sweep as the fit uses them: the poses alone (probe → output frame), each frame's selected pixels
-  * and the dilated bounding box of them, and the boundary pixels (selected with an unselected 4-neighbour inside the
-  * image: the image border is not the object's). */
-struct SweepPixels
-{
-  std::vector<Eigen::Matrix4d> poses;
-  std::vector<double> times;
-  std::vector<std::vector<Eigen::Vector2d>> pixels;
-  std::vector<Eigen::Vector4i> regions;  ///< per frame: (x0, y0, x1, y1)
-  std::vector<BoundaryPoint> boundary;
-  std::size_t mask_points = 0;
-};
-
-SweepPixels
-sweepPixels (const TrackedSequence &seq, const MaskToPointCloud &mapper, const Eigen::Matrix4d &initial, double margin_mm)
-{
-  MaskToPointCloud pose_only = mapper;
-  pose_only.setImageToProbe (Eigen::Matrix4d::Identity ());
-  SweepPixels s;
-  const int w = seq.width, h = seq.height;
-  for (std::size_t i = 0; i < seq.frames.size (); i += std::size_t (mapper.getFrameInterval ()))
-  {
-    const TrackedFrame &f = seq.frames[i];
-    if (mapper.getCoordinateFrame () == MaskToPointCloud::Frame::Reference && f.validTransform ("ImageToReference"))
-      throw std::invalid_argument ("self-calibration: frame " + std::to_string (i) +
-                                   " has an ImageToReference: the calibration is not separable from its pose");
-    Eigen::Matrix4d pose;
-    if (!pose_only.frameMatrix (f, pose))
-      continue;
-    const auto sel = mapper.selectedPixels (f, w, h);
-    std::vector<Eigen::Vector2d> px;
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x)
-      {
-        if (!sel[std::size_t (y) * w + x])
-          continue;
-        px.emplace_back (x, y);
-        const bool edge = (x > 0 && !sel[std::size_t (y) * w + x - 1]) || (x + 1 < w && !sel[std::size_t (y) * w + x + 1]) ||
-                          (y > 0 && !sel[std::size_t (y - 1) * w + x]) || (y + 1 < h && !sel[std::size_t (y + 1) * w + x]);
-        if (edge)
-          s.boundary.push_back ({Eigen::Vector2d (x, y), s.poses.size ()});
-      }
-    s.mask_points += px.size ();
-    s.regions.push_back (voteRegion (px, w, h, initial, margin_mm));
-    s.poses.push_back (pose);
-    s.times.push_back (f.timestamp);
-    s.pixels.push_back (std::move (px));
-  }
-  return s;
-}
-
-/** A seeded random subset of at most `n` points, kept in frame order. */
-void
-keepSeededSubset (std::vector<BoundaryPoint> &points, std::size_t n, std::uint64_t seed)
-{
-  if (points.size () <= n)
-    return;
-  std::mt19937_64 rng (seed);
-  std::vector<std::size_t> idx (points.size ());
-  std::iota (idx.begin (), idx.end (), 0);
-  std::shuffle (idx.begin (), idx.end (), rng);
-  idx.resize (n);
-  std::sort (idx.begin (), idx.end ());
-  std::vector<BoundaryPoint> kept;
-  for (std::size_t i : idx)
-    kept.push_back (points[i]);
-  points.swap (kept);
-}
-
 /** The alternation's two halves for one sweep: the surface of a calibration, and the point-to-plane fit of the
   * calibration to a surface. With a temporal offset the poses move along their velocities (`setOffset`). */
 class SelfConsistency
@@ -196,15 +124,7 @@ public:
   {
     mapBoundary (p);
     dist.closestPoints (x_, q_, n_);
-    double sum = 0;
-    inliers = 0;
-    for (Eigen::Index i = 0; i < x_.rows (); ++i)
-    {
-      const double d = (x_.row (i) - q_.row (i)).norm ();
-      inliers += d <= o_.max_distance_mm;
-      sum += std::min (d, o_.max_distance_mm);
-    }
-    return sum / double (x_.rows ());
+    return detail::cappedMeanDistance (x_, q_, o_.max_distance_mm, inliers);
   }
 
   /** Point-to-plane ICP of the calibration (and the offset) on `dist`'s surface, closest points renewed each
@@ -292,7 +212,7 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
   if (!isRigid (res.initial, true))
     throw std::invalid_argument ("self-calibration: the initial ImageToProbe is degenerate");
 
-  SweepPixels sweep = sweepPixels (seq, mapper, res.initial, o.max_distance_mm);
+  SweepPixels sweep = detail::sweepPixels (seq, mapper, o.max_distance_mm, true);
   res.mask_points = sweep.mask_points;
   res.frames = sweep.poses.size ();
   res.boundary_points = sweep.boundary.size ();
@@ -309,7 +229,7 @@ refineCalibrationBySelfConsistency (const TrackedSequence &seq, const MaskToPoin
                             "): a calibration error along it moves every frame alike and cannot be seen from the scan; "
                             "sweep from several directions";
   }
-  keepSeededSubset (sweep.boundary, o.max_points, o.seed);
+  detail::keepSeededSubset (sweep.boundary, o.max_points, o.seed);
 
   SelfConsistency sc (sweep, o);
   res.initial_parameters = ImageToProbeParameters::fromMatrix (res.initial, true);

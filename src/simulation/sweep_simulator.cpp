@@ -300,6 +300,13 @@ simulateSweep (const Phantom &phantom, const SweepSettings &s)
   for (double &p : ph)
     p = 2 * M_PI * uni (rng);
   const SmoothNoise jitter (rng, c.boundary_jitter_mm, c.boundary_jitter_scale_mm);
+  // The drift field has its own stream, so a sweep without drift draws what it drew before it existed.
+  std::mt19937_64 drift_rng (c.tracking_drift_seed != 0 ? c.tracking_drift_seed : s.seed ^ 0x5eed0fd71f7ULL);
+  std::vector<SmoothNoise> drift;
+  if (c.tracking_drift_mm > 0 || c.tracking_drift_deg > 0)
+    for (int k = 0; k < 6; ++k)
+      drift.emplace_back (drift_rng, k < 3 ? c.tracking_drift_mm : c.tracking_drift_deg * M_PI / 180.0,
+                          c.tracking_drift_scale_mm);
   std::poisson_distribution<int> holes (std::max (0.0, c.dropout_holes_per_frame)),
       specks (std::max (0.0, c.speckle_per_frame));
 
@@ -344,8 +351,20 @@ simulateSweep (const Phantom &phantom, const SweepSettings &s)
       ++out.dropped_frames;
       continue;
     }
-    fr.transforms["ProbeToTracker"] = rigid (noise.topLeftCorner<3, 3> () * rw, t + noise.topRightCorner<3, 1> ());
+    Eigen::Matrix3d rd = Eigen::Matrix3d::Identity ();
+    V td = V::Zero ();
+    if (!drift.empty ())
+    {
+      const V at = p2t.topRightCorner<3, 1> ();
+      const V aa (drift[3](at), drift[4](at), drift[5](at));
+      td = V (drift[0](at), drift[1](at), drift[2](at));
+      if (aa.norm () > 0)
+        rd = Eigen::AngleAxisd (aa.norm (), aa.normalized ()).toRotationMatrix ();
+    }
+    fr.transforms["ProbeToTracker"] = rigid (rd * noise.topLeftCorner<3, 3> () * rw, t + noise.topRightCorner<3, 1> () + td);
     fr.transform_ok["ProbeToTracker"] = true;
+    fr.transforms["TrueProbeToTracker"] = p2t;
+    fr.transform_ok["TrueProbeToTracker"] = true;
     fr.transforms["ReferenceToTracker"] = Eigen::Matrix4d::Identity ();
     fr.transform_ok["ReferenceToTracker"] = true;
     fr.timestamp = f / s.frame_rate_hz;
@@ -377,6 +396,8 @@ simulateSweeps (const Phantom &phantom, const std::vector<SweepSettings> &sweeps
   SimulatedSweep out;
   for (std::size_t k = 0; k < ss.size (); ++k)
   {
+    if (ss[k].corruption.tracking_drift_seed == 0)  // one tracker, one field distortion for every view
+      ss[k].corruption.tracking_drift_seed = ss[0].seed ^ 0x5eed0fd71f7ULL;
     ss[k].image_width = size.x ();
     ss[k].image_height = size.y ();
     SimulatedSweep one = simulateSweep (phantom, ss[k]);

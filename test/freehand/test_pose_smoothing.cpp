@@ -198,3 +198,33 @@ TEST (PoseSmoothing, NeverSmoothsAcrossATrackingJump)
   EXPECT_LT (smoothTrackedPoses (seq, "ProbeToTracker", 5).max_translation_mm, 1e-9);
   EXPECT_LT (smoothTrackedPoses (seq, "ProbeToTracker", -1).max_translation_mm, 1e-9);
 }
+
+TEST (PoseSmoothing, NeverSmoothsAcrossAPauseBetweenTheSweepsOfAMultiViewSequence)
+{
+  // Two straight sweeps at constant speed, 30 mm apart and 1 s apart in time (the probe lifted and moved: no
+  // tracking jump). Each is kept exactly; a quadratic across the pause would bend both ends.
+  TrackedSequence seq = translationSequence (60, [] (double t) {
+    return t < 1.5 ? Eigen::Vector3d (10 * t, 0, 0) : Eigen::Vector3d (30, 10 * (t - 1.5), 0);
+  });
+  for (std::size_t i = 30; i < seq.frames.size (); ++i)
+    seq.frames[i].timestamp += 1.0;
+  const PoseSmoothingStats st = smoothTrackedPoses (seq, "ProbeToTracker", 10);
+  EXPECT_LT (st.max_translation_mm, 1e-9);
+  // Simulated: three views of the vertebra, each 1 s after the last; with the pause honoured the chosen windows are
+  // a sweep's (with it ignored the rotation window was 1 and the ends moved by up to 5 mm).
+  std::vector<SweepSettings> views (3);
+  views[1].azimuth_deg = 90;
+  views[2].azimuth_deg = 45;
+  views[2].roll_deg = 20;
+  for (std::size_t k = 0; k < views.size (); ++k)
+  {
+    views[k].pixel_spacing_mm = 0.5;
+    views[k].seed = 1 + k;
+  }
+  const auto sw = simulateSweeps (*Phantom::builtIn ("vertebra"), views);
+  TrackedSequence sim = sw.sequence;
+  const double before = rmsTranslationError (sim, sw.probe_to_tracker_true);
+  const PoseSmoothingStats s2 = smoothTrackedPoses (sim, "ProbeToTracker", -1);
+  EXPECT_GT (s2.rotation_half_window, 1);
+  EXPECT_LT (rmsTranslationError (sim, sw.probe_to_tracker_true), 0.6 * before);
+}

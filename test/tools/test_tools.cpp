@@ -2,6 +2,7 @@
 // partial file (and never destroys an existing one); Ctrl-C stops training and still writes the mesh.
 #include "test_shapes.h"
 
+#include <pcl_neural_sdf/io/tracked_sequence.h>
 #include <pcl_neural_sdf/sdf/sdf_presets.h>
 #include <pcl_neural_sdf/sdf/sdf_options.h>
 
@@ -386,6 +387,52 @@ TEST (FreehandTools, SimulateThenReconstructIsoAndNeural)
   r = runTool (seq + " " + d + "/iso2.stl -sigma 0.5", kIso);
   ASSERT_EQ (r.rc, 0) << r.err;
   EXPECT_TRUE (exists (d + "/iso2.stl"));
+}
+
+TEST (FreehandTools, RefinePosesWritesTheRefinedSequenceAndItsReport)
+{
+  // Two crossing views of the vertebra with 1 mm / 0.5 degree tracking noise: the refinement runs, reports and
+  // writes the sequence it reconstructed from (the simulator's true poses travel with it).
+  const std::string d = dir () + "refine";
+  auto r = runTool (d + " -phantom vertebra -views 0:0,90:0 -corruption mild -tracking_noise_mm 1 -tracking_noise_deg 0.5 "
+                        "-pixel_spacing 0.4 -frame_spacing 1",
+                    kSimulate);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  const std::string seq = d + "/vertebra.igs.mha -config " + d + "/vertebra_config.xml", json = d + "/refine.json",
+                    saved = d + "/refined.igs.mha";
+  r = runTool (seq + " " + d + "/refined.ply -method iso -grid 0.8 -save_sequence " + saved + " -json " + json,
+               kReconstruct);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  EXPECT_NE (r.err.find ("Refining the poses"), std::string::npos) << r.err;
+  EXPECT_NE (r.err.find ("pose error against TrueProbeToTracker"), std::string::npos) << r.err;
+  const std::string js = slurp (json);
+  for (const char *key : {"\"pose_refinement\"", "\"refined\": true", "\"pose_error_before\"", "\"pose_error_after\"",
+                          "\"rms_corner_change_mm\"", "\"refining_poses_s\""})
+    EXPECT_NE (js.find (key), std::string::npos) << key << " in " << js;
+  using pcl_neural_sdf::readTrackedSequence;
+  const pcl_neural_sdf::TrackedSequence in = readTrackedSequence (d + "/vertebra.igs.mha"), out = readTrackedSequence (saved);
+  ASSERT_EQ (in.frames.size (), out.frames.size ());
+  EXPECT_FALSE (out.frames[10].transforms.at ("ProbeToTracker").isApprox (in.frames[10].transforms.at ("ProbeToTracker")));
+  EXPECT_TRUE (out.frames[10].transforms.at ("TrueProbeToTracker").isApprox (in.frames[10].transforms.at ("TrueProbeToTracker")));
+
+  // A single sweep is left as tracked by default (it gains nothing), silently; asked to refine anyway, every fourth
+  // frame of the sphere's sweep is too short a sweep: a warning, the poses as they were, the mesh made.
+  const std::string s = simulatedSphere (), sphere = s + "/sphere.igs.mha -config " + s + "/sphere_config.xml ";
+  r = runTool (sphere + d + "/sphere.ply -method iso -hole_radius 2 -json " + json, kReconstruct);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  EXPECT_EQ (r.err.find ("warning: "), std::string::npos) << r.err;
+  EXPECT_NE (slurp (json).find ("\"refined\": false"), std::string::npos);
+  r = runTool (sphere + d + "/sphere.ply -method iso -hole_radius 2 -grid 2 -skip 4 -refine_poses on", kReconstruct);
+  ASSERT_EQ (r.rc, 0) << r.err;
+  EXPECT_NE (r.err.find ("warning: "), std::string::npos) << r.err;
+  EXPECT_NE (r.err.find ("too short to refine"), std::string::npos) << r.err;
+  EXPECT_TRUE (exists (d + "/sphere.ply"));
+
+  // A point cloud has no poses; a sequence written as a mesh is no sequence.
+  expectCleanFailure (runTool (torusFile () + " " + d + "/never.ply -refine_poses on", kReconstruct), "-refine_poses",
+                      d + "/never.ply");
+  expectCleanFailure (runTool (seq + " " + d + "/never.ply -method iso -save_sequence " + d + "/seq.ply", kReconstruct),
+                      "seq.ply", d + "/never.ply");
 }
 
 TEST (FreehandTools, GridSweepBlurNamesItsDirectionOrSaysItDidNothing)

@@ -23,7 +23,7 @@ for path in cells:
 
 keys = ["dataset", "method", "seed", "failed", "cd_l1", "cd_l1_sd", "cd_l2", "hd", "hd95", "aad", "components", "genus",
         "truth_genus", "watertight", "area_error_pct", "volume_error_pct", "dice", "iou", "reconstruction_s", "training_s",
-        "wall_s", "peak_mib", "flags"]
+        "wall_s", "peak_mib", "poses_refined", "pose_error_before_mm", "pose_error_after_mm", "refine_s", "flags"]
 with open(out_csv + ".partial", "w", newline="") as f:
     w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
     w.writeheader()
@@ -106,6 +106,20 @@ ablation = [m for m in args.ablation.split(",") if m and m != "none"]
 lines += pivot("Main methods: CD-L1 mm (mean ± sd over seeds) · seeds with the right components and genus", main,
                cd_and_topology)
 lines += pivot("Main methods: volume error % (mean over seeds)", main, volume_error)
+
+
+def pose_error(rs):
+    """The image corners' RMS error against the true poses (simulated sweeps), before → after the refinement."""
+    v = [(r["pose_error_before_mm"], r["pose_error_after_mm"]) for r in rs if r.get("pose_error_after_mm") is not None]
+    if not v:
+        return "–"
+    b, a = statistics.mean(x for x, _ in v), statistics.mean(y for _, y in v)
+    return f"{b:.3f} → {a:.3f}"
+
+
+if any(r.get("pose_error_after_mm") is not None for r in rows):
+    lines += pivot("Pose error mm (image corners, RMS against the true poses): before → after the refinement", main,
+                   pose_error)
 # The ablation's columns: where its own methods ran (a main method among its rows also ran elsewhere).
 own = [m for m in ablation if m not in main] or ablation
 lines += pivot("Ablation: CD-L1 mm (mean ± sd over seeds) · seeds with the right components and genus", ablation,

@@ -50,6 +50,12 @@ timings = rec.get("timings", {})
 cell.update(wall_s=wall, peak_mib=peak, reconstruction_s=timings.get("reconstruction_s", timings.get("meshing_s")),  # iso: its meshing
             training_s=timings.get("training_s"), components=rec["counts"]["components"], genus=rec["counts"]["genus"],
             watertight=rec["counts"]["watertight"])
+pr = rec.get("pose_refinement")
+if pr:  # the image corners' error against the simulator's true poses, before and after the refinement
+    cell.update(poses_refined=pr["refined"], refine_s=rec.get("timings", {}).get("refining_poses_s"))
+    if "pose_error_after" in pr:
+        cell.update(pose_error_before_mm=pr["pose_error_before"]["rms_corner_mm"],
+                    pose_error_after_mm=pr["pose_error_after"]["rms_corner_mm"])
 
 if a.truth:
     ok, _, _ = step("distance", [os.path.join(B, "pcl_mesh_distance"), mesh, a.truth, "-samples", a.samples,

@@ -44,4 +44,5 @@ std::string selfReportText (const SelfCalibrationResult &r, const SelfCalibratio
                             const std::string &calibration_source);
 /** The same as JSON; `sequence` is the path recorded under "sequence". */
 Json selfReportJson (const SelfCalibrationResult &r, const SelfCalibrationOptions &o, const std::string &sequence);
+
 } // namespace pcl_neural_sdf

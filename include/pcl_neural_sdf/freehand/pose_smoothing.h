@@ -25,7 +25,8 @@ struct PoseSmoothingStats
   * about √(9 / (8·half_window)) and a motion with constant acceleration is kept exactly. The abscissa is the frames'
   * timestamps when they increase strictly (dropped frames then leave a gap), else the frame index. Frames with a
   * missing or invalid pose are left as they are and are not neighbours, nor are two poses either side of a tracking
-  * jump (trackingJumps' rule: > 200 mm at > 2000 mm/s). half_window 0: nothing changes; 1: nothing
+  * jump (trackingJumps' rule: > 200 mm at > 2000 mm/s) or of a pause longer than 5 median frame intervals (the sweeps
+  * of a multi-view sequence: the probe lifted and turned in between). half_window 0: nothing changes; 1: nothing
   * either in the interior (a quadratic through 3 poses); -1: the windows choosePoseSmoothing picks, one for the
   * translation and one for the rotation. */
 PoseSmoothingStats smoothTrackedPoses (TrackedSequence &sequence, const std::string &name, int half_window);

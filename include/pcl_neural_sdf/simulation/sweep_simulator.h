@@ -23,6 +23,13 @@ struct SweepCorruption
   double tracking_noise_mm = 1.0;    ///< EM-like per-frame position noise (standard deviation per axis)
   double tracking_noise_deg = 0.5;   ///< per-frame rotation noise (standard deviation of the angle)
   double tracking_latency_s = 0.0;   ///< a frame's reported pose is the probe's pose this long before the image
+  /** An electromagnetic tracker's field distortion beside the per-frame noise: a smooth error of the reported pose
+    * that depends on where the probe is (a band-limited field of the probe's position, static in the tracker frame,
+    * so every view of a multi-view sweep meets the same field): position (standard deviation per axis, mm)… */
+  double tracking_drift_mm = 0.0;
+  double tracking_drift_deg = 0.0;           ///< …and rotation (standard deviation per axis, degrees)…
+  double tracking_drift_scale_mm = 60.0;     ///< …varying over this wavelength
+  std::uint64_t tracking_drift_seed = 0;     ///< the field's seed; 0: the sweep's (simulateSweeps gives all views the first's)
   double calibration_error_mm = 0.0; ///< error of the reported ImageToProbe: translation…
   double calibration_error_deg = 0.0;  ///< …and rotation (fixed for the whole sweep)
 
@@ -59,7 +66,9 @@ struct SimulatedSweep
   TrackedSequence sequence;            ///< reported (noisy) poses, masks with corruption
   Eigen::Matrix4d image_to_probe_true; ///< the calibration used to cut the masks
   Eigen::Matrix4d image_to_probe_reported;  ///< what the config holds (true × calibration error)
-  std::vector<Eigen::Matrix4d> probe_to_tracker_true;  ///< per frame of `sequence`
+  /** Per frame of `sequence`; each frame also carries it as its "TrueProbeToTracker" transform (written with the
+    * sequence, Seq_FrameNNNN_TrueProbeToTrackerTransform), so the poses' error can be measured from the files. */
+  std::vector<Eigen::Matrix4d> probe_to_tracker_true;
   pcl::PolygonMesh ground_truth;       ///< the phantom's surface in the tracker frame
   std::size_t dropped_frames = 0;
 };
