@@ -30,6 +30,7 @@ refinementTable ()
         .number ("-refine_closing", &P::hole_radius, "refine: morphological closing of the rounds' surfaces, voxels (-1: 0 for several views, 1 for one sweep)", -1, 100, "")
         .number ("-refine_sigma", &P::sigma, "refine: Gaussian smoothing of the rounds' surfaces, voxels", 0, 100, "")
         .number ("-refine_voxel", &P::voxel_mm, "refine: voxel size of the rounds' surfaces, mm", 0.01, 100, "")
+        .number ("-refine_icp", &P::icp_iterations, "refine: closest-point renewals per round", 1, 100, "")
         .number ("-refine_max_points", &P::max_points, "refine: mask-boundary points in the fit (a seeded random subset)", 10, 1e8, "");
     return r;
   }();
@@ -131,9 +132,9 @@ run (const CommandLine &args)
       applyPoseCorrections (ms, pr);
       const PoseError after = poseErrorAgainst (ms.sequence, i2p);
       timer.stop (poseRefinementSummary (pr));
-      if (after.frames > 0)
-        std::fprintf (stderr, "  pose error against TrueProbeToTracker (image corners, RMS): %.4g -> %.4g mm; "
-                              "after the best rigid motion of the sweep %.4g -> %.4g mm\n",
+      if (after.frames > 0 && (pr.refined || refine_mode == "on"))
+        std::fprintf (stderr, "  image corners off the true poses (TrueProbeToTracker, RMS): %.4g -> %.4g mm; "
+                              "after the best rigid motion of the sequence %.4g -> %.4g mm\n",
                       before.rms_corner_mm, after.rms_corner_mm, before.nonrigid_rms_corner_mm, after.nonrigid_rms_corner_mm);
       if (!pr.note.empty () && !(refine_mode == "auto" && pr.coherence >= 0.9))  // auto on one sweep: as asked
         printWarnings ({input + ": pose refinement: " + pr.note});

@@ -404,7 +404,7 @@ TEST (FreehandTools, RefinePosesWritesTheRefinedSequenceAndItsReport)
                kReconstruct);
   ASSERT_EQ (r.rc, 0) << r.err;
   EXPECT_NE (r.err.find ("Refining the poses"), std::string::npos) << r.err;
-  EXPECT_NE (r.err.find ("pose error against TrueProbeToTracker"), std::string::npos) << r.err;
+  EXPECT_NE (r.err.find ("image corners off the true poses"), std::string::npos) << r.err;
   const std::string js = slurp (json);
   for (const char *key : {"\"pose_refinement\"", "\"refined\": true", "\"pose_error_before\"", "\"pose_error_after\"",
                           "\"rms_corner_change_mm\"", "\"refining_poses_s\""})

@@ -29,7 +29,9 @@ struct PoseRefinementOptions
     * sweep (its vote has holes between the frames: with 0 its refined CD-L1 was 0.53 mm against 0.36 with 1). */
   int hole_radius = -1;
   double sigma = 1.0;              ///< their Gaussian smoothing, voxels
-  std::size_t max_points = 30000;  ///< mask-boundary points in the fit: a seeded random subset of all of them
+  /** Mask-boundary points in the fit: a seeded random subset of all of them (measured: 15 000 as good as 30 000 on
+    * three-view sweeps, CD-L1 within ±3 %, and 30 % faster). */
+  std::size_t max_points = 15000;
   double max_distance_mm = 2.0;    ///< boundary points farther than this from the round's surface are left out
   double boundary_sigma_mm = 0.5;  ///< the boundary points' noise (segmentation, voxels): the data term's scale
   double robust_scale_mm = 0.5;    ///< Huber loss scale on the point-to-plane residual
