@@ -31,7 +31,9 @@ for c in wrong refined true; do
   esac
   # -min_component: rolled views see far more of the image than the object; their speckle, left in, spans the
   # reconstruction box and the small_network preset makes spurious sheets there (measured: CD-L1 7.9 mm instead of 1.0).
-  $B/pcl_us_reconstruct "$seq" -config "$cfg" "$OUT/$c.ply" -min_component 50 -json "$OUT/$c.json" > "$OUT/$c.log" 2>&1
+  # -refine_poses off: the calibration alone (the pose refinement would take part of its error into the poses).
+  $B/pcl_us_reconstruct "$seq" -config "$cfg" "$OUT/$c.ply" -min_component 50 -refine_poses off -preset small_network \
+    -json "$OUT/$c.json" > "$OUT/$c.log" 2>&1
   $B/pcl_mesh_distance "$OUT/$c.ply" "$OUT/true/${PHANTOM}_truth.ply" -samples 100000 -repeats 1 > "$OUT/${c}_distance.txt" 2>/dev/null
   corner=$(python3 - "$cfg" "$OUT/true/${PHANTOM}_config.xml" "$seq" <<'PY'
 import re, sys
