@@ -13,7 +13,8 @@ namespace pcl_neural_sdf
 namespace detail
 {
 SweepPixels
-sweepPixels (const TrackedSequence &seq, const MaskToPointCloud &mapper, double margin_mm, bool pose_only)
+sweepPixels (const TrackedSequence &seq, const MaskToPointCloud &mapper, double margin_mm, bool pose_only,
+             bool keep_pixels)
 {
   MaskToPointCloud without_calibration = mapper;
   without_calibration.setImageToProbe (Eigen::Matrix4d::Identity ());
@@ -41,19 +42,23 @@ sweepPixels (const TrackedSequence &seq, const MaskToPointCloud &mapper, double 
       {
         if (!sel[std::size_t (y) * w + x])
           continue;
-        px.emplace_back (x, y);
+        ++s.mask_points;
+        if (keep_pixels)
+          px.emplace_back (x, y);
         const bool edge = (x > 0 && !sel[std::size_t (y) * w + x - 1]) || (x + 1 < w && !sel[std::size_t (y) * w + x + 1]) ||
                           (y > 0 && !sel[std::size_t (y - 1) * w + x]) || (y + 1 < h && !sel[std::size_t (y + 1) * w + x]);
         if (edge)
           s.boundary.push_back ({Eigen::Vector2d (x, y), s.poses.size ()});
       }
-    s.mask_points += px.size ();
-    s.regions.push_back (voteRegion (px, w, h, mapper.getImageToProbe (), margin_mm));
     s.sequence_index.push_back (i);
     s.poses.push_back (pose);
     s.image_to_output.push_back (image_to_output);
     s.times.push_back (f.timestamp);
-    s.pixels.push_back (std::move (px));
+    if (keep_pixels)
+    {
+      s.regions.push_back (voteRegion (px, w, h, mapper.getImageToProbe (), margin_mm));
+      s.pixels.push_back (std::move (px));
+    }
   }
   return s;
 }

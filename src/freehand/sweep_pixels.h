@@ -37,8 +37,10 @@ struct SweepPixels
 
 /** The sweep's frames through `mapper`; each region is the mask's bounding box grown by `margin_mm`. With
   * `pose_only`, a frame that carries an ImageToReference (its calibration not separable from its pose) is refused
-  * (std::invalid_argument naming the frame); else such frames are used through it. */
-SweepPixels sweepPixels (const TrackedSequence &sequence, const MaskToPointCloud &mapper, double margin_mm, bool pose_only);
+  * (std::invalid_argument naming the frame); else such frames are used through it. Without `keep_pixels`, `pixels`
+  * and `regions` stay empty (16 bytes a mask pixel: a caller that votes from MaskToPointCloud::runs needs neither). */
+SweepPixels sweepPixels (const TrackedSequence &sequence, const MaskToPointCloud &mapper, double margin_mm, bool pose_only,
+                         bool keep_pixels = true);
 
 /** The self-consistency measure J of the fits: the mean distance of the mapped boundary points `x` to their closest
   * surface points `q`, each capped at `cap` (a truncated loss: moving points out of reach cannot lower it); `inliers`:

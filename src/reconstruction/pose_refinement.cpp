@@ -48,16 +48,25 @@ class PoseFit
 {
 public:
   /** `coherence`: how parallel the frames are (sweepDirection), for the automatic closing. */
-  PoseFit (const SweepPixels &s, int w, int h, const PoseRefinementOptions &o, double coherence)
-    : s_ (s), o_ (o), w_ (w), h_ (h), omega_ (3 * s.poses.size (), 0.0), t_ (3 * s.poses.size (), 0.0)
+  PoseFit (const SweepPixels &s, const MaskSequence &ms, const PoseRefinementOptions &o, double coherence)
+    : s_ (s), o_ (o), w_ (ms.sequence.width), h_ (ms.sequence.height), image_to_probe_ (ms.mapper.getImageToProbe ()),
+      runs_ (ms.mapper.runs (ms.sequence)), omega_ (3 * s.poses.size (), 0.0), t_ (3 * s.poses.size (), 0.0)
   {
+    // The runs' frames are the sweep's (the same frame interval and transform checks); matched by sequence index.
+    for (const auto &fr : runs_.frames)
+    {
+      const auto it = std::lower_bound (s.sequence_index.begin (), s.sequence_index.end (), fr.frame);
+      if (it == s.sequence_index.end () || *it != fr.frame)
+        throw std::logic_error ("pose refinement: frame " + std::to_string (fr.frame) + " has runs but no pose");
+      run_frame_.push_back (std::size_t (it - s.sequence_index.begin ()));
+    }
     iso_.setHoleFillingRadius (o.hole_radius >= 0 ? o.hole_radius : coherence >= 0.9 ? 1 : 0);
     iso_.setGaussianSigma (o.sigma);
     x0_.resize (s.boundary.size (), 3);
     for (std::size_t i = 0; i < s.boundary.size (); ++i)
       x0_.row (i) = imageToFrame (s.image_to_output[s.boundary[i].frame], s.boundary[i].pixel).transpose ();
     for (const auto &m : s.image_to_output)
-      centre_.push_back (imageToFrame (m, Eigen::Vector2d (0.5 * w, 0.5 * h)));
+      centre_.push_back (imageToFrame (m, Eigen::Vector2d (0.5 * w_, 0.5 * h_)));
     // Consecutive frames are tied unless far apart in time (another sweep of a multi-view sequence).
     std::vector<double> dt;
     for (std::size_t f = 1; f < s.times.size (); ++f)
@@ -81,13 +90,13 @@ public:
 
   Eigen::Matrix4d correction (std::size_t f) const { return correctionMatrix (&omega_[3 * f], &t_[3 * f], centre_[f]); }
 
-  /** The majority vote of the corrected frames, and its ISO-surface. */
-  pcl::PolygonMesh surface () const
+  /** The majority vote of the corrected frames (from their runs of mask pixels along the rows), and its
+    * ISO-surface. */
+  pcl::PolygonMesh surface ()
   {
-    std::vector<Eigen::Matrix4d> a (frames ());
-    for (std::size_t f = 0; f < frames (); ++f)
-      a[f] = correction (f) * s_.image_to_output[f];
-    const OccupancyVolume v = majorityVoteOccupancy (a, s_.pixels, s_.regions, o_.voxel_mm);
+    for (std::size_t k = 0; k < runs_.frames.size (); ++k)
+      runs_.frames[k].image_to_output = correction (run_frame_[k]) * s_.image_to_output[run_frame_[k]];
+    const OccupancyVolume v = majorityVoteOccupancy (runs_, w_, h_, image_to_probe_, o_.voxel_mm, o_.max_distance_mm);
     pcl::PolygonMesh mesh;
     iso_.reconstruct (v, mesh);
     return mesh;
@@ -245,6 +254,9 @@ private:
   const SweepPixels &s_;
   const PoseRefinementOptions &o_;
   int w_, h_;
+  Eigen::Matrix4d image_to_probe_;
+  MaskToPointCloud::SequenceRuns runs_;  ///< the masks' pixels as runs: what the rounds vote with
+  std::vector<std::size_t> run_frame_;   ///< per frame of runs_: its index in s_
   std::vector<double> omega_, t_;  ///< per frame: angle-axis (rad) and translation (mm) of the correction
   std::vector<Eigen::Vector3d> centre_;
   std::vector<bool> tied_;         ///< tied_[f - 1]: frames f − 1 and f share the step prior
@@ -356,7 +368,7 @@ refineSweepPoses (const MaskSequence &ms, const PoseRefinementOptions &options, 
   const std::string jumps = trackingJumps (seq);
   if (!jumps.empty ())
     return done ("the sweep is not continuous: " + jumps);
-  SweepPixels sweep = detail::sweepPixels (seq, ms.mapper, o.max_distance_mm, false);
+  SweepPixels sweep = detail::sweepPixels (seq, ms.mapper, o.max_distance_mm, false, false);
   if (sweep.poses.empty ())
     throw std::invalid_argument ("pose refinement: no frame has usable transforms");
   if (sweep.boundary.empty ())
@@ -368,7 +380,7 @@ refineSweepPoses (const MaskSequence &ms, const PoseRefinementOptions &options, 
     return done ("the sweep has " + std::to_string (sweep.poses.size ()) + " usable frames: too short to refine (10 at least)");
   detail::keepSeededSubset (sweep.boundary, o.max_points, o.seed);
 
-  PoseFit fit (sweep, seq.width, seq.height, o, res.coherence);
+  PoseFit fit (sweep, ms, o, res.coherence);
   pcl::PolygonMesh mesh = fit.surface ();
   auto dist = std::make_unique<PointToSurfaceDistance> (mesh);
   std::size_t inliers = 0;
