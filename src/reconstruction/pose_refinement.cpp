@@ -220,8 +220,12 @@ public:
       info += j * j.transpose ();
     }
     const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> (info).eigenvalues ();
-    return ev[5] > 0 ? std::max (0.0, ev[0]) / ev[5] : 0.0;
+    spectrum.clear ();
+    for (int k = 0; k < 6; ++k)
+      spectrum.push_back (ev[5] > 0 ? std::max (0.0, ev[k]) / ev[5] : 0.0);
+    return spectrum[0];
   }
+  mutable std::vector<double> spectrum;  ///< of the last observability (): every eigenvalue over the largest
 
   /** Per frame the RMS move of the image corners between two sets of corrections. */
   std::vector<double> cornerChange (const std::vector<double> &omega_a, const std::vector<double> &t_a) const
@@ -313,9 +317,10 @@ PoseRefinementOptions::validate () const
     throw std::invalid_argument ("pose refinement: rounds, icp_iterations and max_solver_iterations must be >= 1, "
                                  "max_points >= 10");
   if (!(tolerance_mm >= 0) || !(min_improvement >= 0 && min_improvement < 1) ||
-      !(min_total_improvement >= 0 && min_total_improvement < 1) || !(min_observability >= 0))
+      !(min_total_improvement >= 0 && min_total_improvement < 1) || !(min_observability >= 0) ||
+      !(min_observability_third >= 0))
     throw std::invalid_argument ("pose refinement: tolerance_mm >= 0, min_improvement and min_total_improvement in "
-                                 "[0, 1), min_observability >= 0");
+                                 "[0, 1), min_observability and min_observability_third >= 0");
 }
 
 /** The options with the automatic priors resolved from what the pose smoothing moved (MaskSequence::pose_smoothing). */
@@ -387,12 +392,23 @@ refineSweepPoses (const MaskSequence &ms, const PoseRefinementOptions &options, 
   double j = fit.evaluate (*dist, inliers);
   res.residual_before_mm = res.residual_after_mm = j;
   res.observability = fit.observability ();
+  res.observability_spectrum = fit.spectrum;
   if (res.observability < o.min_observability)
   {
     std::ostringstream s;
     s << "the masks' boundaries constrain a rigid motion of the sweep only " << res.observability << " as well as the best "
       << "(limit " << o.min_observability << "): the surface is too featureless (a plane, a tube along the sweep) to "
       << "correct the poses against";
+    return done (s.str ());
+  }
+  if (res.observability_spectrum.size () == 6 && res.observability_spectrum[2] < o.min_observability_third)
+  {
+    std::ostringstream s;
+    s.precision (3);
+    s << "the masks' boundaries leave three rigid motions of the sweep nearly unseen (" << res.observability_spectrum[0]
+      << ", " << res.observability_spectrum[1] << ", " << res.observability_spectrum[2] << " as well as the best; limit "
+      << o.min_observability_third << " for the third): the surface is too featureless (a ball) to correct the poses "
+      << "against";
     return done (s.str ());
   }
   for (int round = 0; round < o.rounds; ++round)
@@ -538,6 +554,10 @@ poseRefinementJson (const PoseRefinementResult &r, const PoseError &before, cons
   Json j;
   j.set ("refined", r.refined).set ("note", r.note).set ("interrupted", r.interrupted).set ("frames", r.frames.size ());
   j.set ("boundary_points", r.boundary_points).set ("observability", r.observability).set ("coherence", r.coherence);
+  Json spectrum;
+  for (std::size_t k = 0; k < r.observability_spectrum.size (); ++k)
+    spectrum.set (std::to_string (k + 1), r.observability_spectrum[k]);
+  j.set ("observability_spectrum", spectrum);
   j.set ("residual_before_mm", r.residual_before_mm).set ("residual_after_mm", r.residual_after_mm);
   j.set ("rms_corner_change_mm", r.rms_corner_change_mm).set ("max_corner_change_mm", r.max_corner_change_mm);
   j.set ("seconds", r.seconds).set ("position_sigma_mm", r.position_sigma_mm).set ("rotation_sigma_deg", r.rotation_sigma_deg);

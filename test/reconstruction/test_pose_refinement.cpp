@@ -20,7 +20,7 @@ using namespace pcl_neural_sdf;
 /** Views of the vertebra at coarse pixels and frames (a quick test), tracking noise and drift as given. */
 SimulatedSweep
 trackedSweep (const std::vector<std::pair<double, double>> &views, double noise_mm, double noise_deg, double drift_mm = 0,
-              double drift_deg = 0, std::uint64_t seed = 3)
+              double drift_deg = 0, std::uint64_t seed = 3, const std::string &phantom = "vertebra")
 {
   std::vector<SweepSettings> ss;
   for (std::size_t k = 0; k < views.size (); ++k)
@@ -38,7 +38,7 @@ trackedSweep (const std::vector<std::pair<double, double>> &views, double noise_
     s.seed = seed + k;
     ss.push_back (s);
   }
-  return simulateSweeps (*Phantom::builtIn ("vertebra"), ss);
+  return simulateSweeps (*Phantom::builtIn (phantom), ss);
 }
 
 MaskSequence
@@ -247,4 +247,22 @@ TEST (PoseRefinement, StoppedBeforeTheFirstRoundItKeepsThePoses)
   EXPECT_TRUE (r.interrupted);
   EXPECT_FALSE (r.refined);
   EXPECT_TRUE (r.rounds.empty ());
+}
+
+TEST (PoseRefinement, ABallKeepsItsPosesWithANote)
+{
+  // Every turn about a ball's centre leaves its surface as it is: three rigid motions unseen. Refined anyway, the
+  // sphere's three views got 23 % worse (docs/method.md); they are left as tracked.
+  const SimulatedSweep sw = trackedSweep ({{0, 0}, {90, 0}, {45, 20}}, 1.0, 0.5, 0, 0, 3, "sphere");
+  const PoseRefinementResult r = refineSweepPoses (maskSequence (sw), coarseOptions ());
+  ASSERT_EQ (r.observability_spectrum.size (), 6u);
+  EXPECT_FALSE (r.refined);
+  EXPECT_LT (r.observability_spectrum[2], 0.06);  // at these coarse pixels even the smallest is below 0.02
+  EXPECT_NE (r.note.find ("featureless"), std::string::npos) << r.note << " spectrum " << r.observability_spectrum[0] << " "
+                                                       << r.observability_spectrum[1] << " " << r.observability_spectrum[2];
+  // The vertebra's three views see every rigid motion.
+  const PoseRefinementResult v = refineSweepPoses (maskSequence (trackedSweep ({{0, 0}, {90, 0}, {45, 20}}, 1.0, 0.5)),
+                                                   coarseOptions ());
+  ASSERT_EQ (v.observability_spectrum.size (), 6u);
+  EXPECT_GT (v.observability_spectrum[2], 0.1);
 }

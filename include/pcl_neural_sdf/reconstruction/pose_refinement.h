@@ -60,6 +60,11 @@ struct PoseRefinementOptions
     * features the vote region's ends), the carotid (a tube along the sweep, with its bifurcation) 0.034–0.040, the
     * vertebra 0.21. */
   double min_observability = 0.02;
+  /** The same bound on the third smallest eigenvalue: a surface that leaves three rigid motions nearly unseen (a ball:
+    * every turn about its centre) is left unchanged, with a note. Measured on three views: the sphere 0.037, 0.039,
+    * 0.046 (refined: CD-L1 +23 %), the plate 0.070, 0.073, 0.089 (−8 %); a body of revolution leaves one (the torus
+    * 0.041 then 0.345: −12 %; the carotid 0.034 then 0.136: −8 %), the vertebra none (0.24). */
+  double min_observability_third = 0.06;
   /** Leave a single sweep unchanged (with a note): one whose frames are nearly parallel (sweepDirection's coherence
     * >= 0.9). Measured on the simulator's phantoms: a single sweep gains nothing on average (CD-L1 −3 … +7 %) and a
     * perfectly tracked one loses up to 5 %, while views from several directions gain 13–37 % (docs/method.md, "Pose
@@ -92,6 +97,7 @@ struct PoseRefinementResult
   bool refined = false;      ///< false: the poses are left as they were (see note)
   bool interrupted = false;  ///< stopped by the callback: the best rounds so far are kept
   double observability = 0;  ///< see PoseRefinementOptions::min_observability
+  std::vector<double> observability_spectrum;  ///< all six eigenvalues over the largest, ascending
   double coherence = 0;      ///< how parallel the frames are (sweepDirection): 1 one sweep, 1/2 two orthogonal views
   /** The priors used (the options', or those the pose smoothing gave): per axis, mm and degrees. */
   double position_sigma_mm = 0, rotation_sigma_deg = 0, step_sigma_mm = 0, step_sigma_deg = 0;
