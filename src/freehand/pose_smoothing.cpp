@@ -112,20 +112,12 @@ trackOf (const TrackedSequence &seq, const std::string &name)
   // The jumps trackingJumps warns of (a tracker that lost the marker), and pauses in the recording longer than 5
   // median frame intervals (the probe lifted between the sweeps of a multi-view sequence: a quadratic across the
   // pause bent both sweeps' ends by up to 5 mm, and the views' turn made every rotation window 1).
-  std::vector<double> steps;
-  for (std::size_t k = 1; k < tr.size () && by_time; ++k)
-    steps.push_back (tr.t[k] - tr.t[k - 1]);
-  double median = 0;
-  if (!steps.empty ())
-  {
-    std::nth_element (steps.begin (), steps.begin () + steps.size () / 2, steps.end ());
-    median = steps[steps.size () / 2];
-  }
+  const double median = by_time ? medianFrameInterval (tr.t) : 0.0;
   tr.segment.assign (tr.size (), 0);
   for (std::size_t k = 1; k < tr.size (); ++k)
   {
     const double dt = seq.frames[tr.frame[k]].timestamp - seq.frames[tr.frame[k - 1]].timestamp;
-    const bool pause = by_time && median > 0 && tr.t[k] - tr.t[k - 1] > 5 * median;
+    const bool pause = isRecordingPause (tr.t[k] - tr.t[k - 1], median);
     tr.segment[k] = tr.segment[k - 1] + (pause || isTrackingJump ((tr.p[k] - tr.p[k - 1]).norm (), dt) ? 1 : 0);
   }
   return tr;
@@ -169,6 +161,18 @@ chooseWindows (const PoseTrack &tr, int max_half_window)
   return best;
 }
 } // namespace
+
+double
+medianFrameInterval (const std::vector<double> &times)
+{
+  if (times.size () < 2)
+    return 0;
+  std::vector<double> steps;
+  for (std::size_t k = 1; k < times.size (); ++k)
+    steps.push_back (times[k] - times[k - 1]);
+  std::nth_element (steps.begin (), steps.begin () + steps.size () / 2, steps.end ());
+  return steps[steps.size () / 2];
+}
 
 PoseSmoothingWindows
 choosePoseSmoothing (const TrackedSequence &seq, const std::string &name, int max_half_window)

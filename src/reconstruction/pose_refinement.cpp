@@ -3,6 +3,7 @@
 #include <pcl_neural_sdf/evaluation/surface_distance.h>
 #include <pcl_neural_sdf/filters/voxel_occupancy.h>
 #include <pcl_neural_sdf/freehand/majority_occupancy.h>
+#include <pcl_neural_sdf/freehand/pose_smoothing.h>
 #include <pcl_neural_sdf/freehand/sweep_direction.h>
 #include <pcl_neural_sdf/freehand/tracking_jumps.h>
 #include <pcl_neural_sdf/meshing/iso_surface.h>
@@ -67,19 +68,14 @@ public:
       x0_.row (i) = imageToFrame (s.image_to_output[s.boundary[i].frame], s.boundary[i].pixel).transpose ();
     for (const auto &m : s.image_to_output)
       centre_.push_back (imageToFrame (m, Eigen::Vector2d (0.5 * w_, 0.5 * h_)));
-    // Consecutive frames are tied unless far apart in time (another sweep of a multi-view sequence).
-    std::vector<double> dt;
+    // Consecutive frames are tied unless a pause (another sweep of a multi-view sequence) or a step back in time
+    // lies between them: where the pose smoothing starts a new run.
+    const double median = medianFrameInterval (s.times);
     for (std::size_t f = 1; f < s.times.size (); ++f)
-      dt.push_back (s.times[f] - s.times[f - 1]);
-    double median = 0;
-    if (!dt.empty ())
     {
-      std::vector<double> d = dt;
-      std::nth_element (d.begin (), d.begin () + d.size () / 2, d.end ());
-      median = d[d.size () / 2];
+      const double dt = s.times[f] - s.times[f - 1];
+      tied_.push_back (!(median > 0) || (dt > 0 && !isRecordingPause (dt, median)));
     }
-    for (std::size_t f = 1; f < s.times.size (); ++f)
-      tied_.push_back (!(median > 0) || (dt[f - 1] > 0 && dt[f - 1] <= 5 * median));
   }
 
   std::size_t frames () const { return s_.poses.size (); }
@@ -127,7 +123,7 @@ public:
       dist.closestPoints (x_, q_, n_);
       std::vector<std::size_t> used;
       for (std::size_t i = 0; i < s_.boundary.size (); ++i)
-        if ((x_.row (i) - q_.row (i)).norm () <= o_.max_distance_mm && n_.row (i).squaredNorm () > 0)
+        if (nearSurface (Eigen::Index (i)))
           used.push_back (i);
       for (int gn = 0; gn < o_.max_solver_iterations; ++gn)
       {
@@ -199,20 +195,22 @@ public:
     }
   }
 
-  /** How well the boundary constrains one rigid motion of the whole sweep: the smallest over the largest eigenvalue
-    * of Σ JᵀJ, J = [((x − x̄) × n)ᵀ / L, nᵀ], L the points' RMS distance from their centroid x̄. */
-  double observability () const
+  /** How well the boundary constrains each rigid motion of the whole sweep: the eigenvalues of Σ JᵀJ, J = [((x − x̄) ×
+    * n)ᵀ / L, nᵀ] (L the points' RMS distance from their centroid x̄), ascending, each over the largest; zeros where
+    * there is nothing to measure. */
+  std::vector<double> observabilitySpectrum () const
   {
+    std::vector<double> spectrum (6, 0.0);
     if (x_.rows () == 0)
-      return 0;
+      return spectrum;
     const Eigen::RowVector3d mean = x_.colwise ().mean ();
     const double l = std::sqrt ((x_.rowwise () - mean).rowwise ().squaredNorm ().mean ());
     if (!(l > 0))
-      return 0;
+      return spectrum;
     Eigen::Matrix<double, 6, 6> info = Eigen::Matrix<double, 6, 6>::Zero ();
     for (Eigen::Index i = 0; i < x_.rows (); ++i)
     {
-      if ((x_.row (i) - q_.row (i)).norm () > o_.max_distance_mm || n_.row (i).squaredNorm () == 0)
+      if (!nearSurface (i))
         continue;
       const Eigen::Vector3d n = n_.row (i).transpose (), d = (x_.row (i) - mean).transpose ();
       Eigen::Matrix<double, 6, 1> j;
@@ -220,12 +218,10 @@ public:
       info += j * j.transpose ();
     }
     const Eigen::VectorXd ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> (info).eigenvalues ();
-    spectrum.clear ();
-    for (int k = 0; k < 6; ++k)
-      spectrum.push_back (ev[5] > 0 ? std::max (0.0, ev[k]) / ev[5] : 0.0);
-    return spectrum[0];
+    for (int k = 0; k < 6 && ev[5] > 0; ++k)
+      spectrum[std::size_t (k)] = std::max (0.0, ev[k]) / ev[5];
+    return spectrum;
   }
-  mutable std::vector<double> spectrum;  ///< of the last observability (): every eigenvalue over the largest
 
   /** Per frame the RMS move of the image corners between two sets of corrections. */
   std::vector<double> cornerChange (const std::vector<double> &omega_a, const std::vector<double> &t_a) const
@@ -245,6 +241,12 @@ public:
   }
 
 private:
+  /** Boundary point i (as last mapped) is within max_distance of its closest surface point, with a normal there. */
+  bool nearSurface (Eigen::Index i) const
+  {
+    return (x_.row (i) - q_.row (i)).norm () <= o_.max_distance_mm && n_.row (i).squaredNorm () > 0;
+  }
+
   void mapBoundary ()
   {
     x_.resize (x0_.rows (), 3);
@@ -391,8 +393,8 @@ refineSweepPoses (const MaskSequence &ms, const PoseRefinementOptions &options, 
   std::size_t inliers = 0;
   double j = fit.evaluate (*dist, inliers);
   res.residual_before_mm = res.residual_after_mm = j;
-  res.observability = fit.observability ();
-  res.observability_spectrum = fit.spectrum;
+  res.observability_spectrum = fit.observabilitySpectrum ();
+  res.observability = res.observability_spectrum[0];
   if (res.observability < o.min_observability)
   {
     std::ostringstream s;
@@ -401,7 +403,7 @@ refineSweepPoses (const MaskSequence &ms, const PoseRefinementOptions &options, 
       << "correct the poses against";
     return done (s.str ());
   }
-  if (res.observability_spectrum.size () == 6 && res.observability_spectrum[2] < o.min_observability_third)
+  if (res.observability_spectrum[2] < o.min_observability_third)
   {
     std::ostringstream s;
     s.precision (3);

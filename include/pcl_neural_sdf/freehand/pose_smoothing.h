@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <string>
+#include <vector>
 
 namespace pcl_neural_sdf
 {
@@ -30,6 +31,17 @@ struct PoseSmoothingStats
   * either in the interior (a quadratic through 3 poses); -1: the windows choosePoseSmoothing picks, one for the
   * translation and one for the rotation. */
 PoseSmoothingStats smoothTrackedPoses (TrackedSequence &sequence, const std::string &name, int half_window);
+
+/** The median of the steps between consecutive `times` (0 for fewer than two). */
+double medianFrameInterval (const std::vector<double> &times);
+/** A pause in the recording: a step longer than 5 median frame intervals (the probe lifted and turned between the
+  * sweeps of a multi-view sequence). The pose smoothing does not fit across one; the pose refinement does not tie the
+  * frames either side. */
+inline bool
+isRecordingPause (double step, double median_interval)
+{
+  return median_interval > 0 && step > 5 * median_interval;
+}
 
 /** Half windows of the translation and the rotation. */
 struct PoseSmoothingWindows
