@@ -42,7 +42,7 @@ distanceTransform1d (const double *f, int n, double *d, std::vector<int> &v, std
 } // namespace
 
 std::vector<float>
-squaredDistanceTransform (const std::vector<unsigned char> &feature, const std::array<int, 3> &dims)
+squaredDistanceTransform (const std::vector<unsigned char> &feature, const std::array<int, 3> &dims, int threads)
 {
   // Squared distances in cells² are integers, exact in a float below 2^24 (4000 cells across): the volume is held in
   // floats (half the memory and traffic of doubles on a 10⁷-node lattice), each line in doubles.
@@ -50,22 +50,25 @@ squaredDistanceTransform (const std::vector<unsigned char> &feature, const std::
   const float far_f = 1e20f;
   const double far = far_f;
   std::vector<float> f (n);
-  for (std::size_t i = 0; i < n; ++i)
-    f[i] = feature[i] ? 0.f : far_f;
-  std::vector<double> line, out;
-  std::vector<int> v;
-  std::vector<double> z;
+#pragma omp parallel for schedule(static) num_threads(threads > 0 ? threads : omp_get_num_procs ())
+  for (std::ptrdiff_t i = 0; i < std::ptrdiff_t (n); ++i)
+    f[std::size_t (i)] = feature[std::size_t (i)] ? 0.f : far_f;
+  struct Lines
+  {
+    std::vector<double> line, out, z;
+    std::vector<int> v;
+  };
   for (int a = 0; a < 3; ++a)
   {
     const int len = dims[a];
-    line.resize (len);
-    out.resize (len);
-    forEachLine (dims, a, [&] (std::size_t start, std::size_t stride) {
+    forEachLineParallel<Lines> (dims, a, threads, [&] (Lines &s, std::size_t start, std::size_t stride) {
+      s.line.resize (len);
+      s.out.resize (len);
       for (int i = 0; i < len; ++i)
-        line[i] = f[start + i * stride];
-      distanceTransform1d (line.data (), len, out.data (), v, z);
+        s.line[i] = f[start + i * stride];
+      distanceTransform1d (s.line.data (), len, s.out.data (), s.v, s.z);
       for (int i = 0; i < len; ++i)
-        f[start + i * stride] = float (std::min (out[i], far));
+        f[start + i * stride] = float (std::min (s.out[i], far));
     });
   }
   return f;

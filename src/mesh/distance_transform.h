@@ -2,6 +2,10 @@
 // shared by the grid learner's warm start (signed distances of its inside) and the mesh phantom's far field.
 #pragma once
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 #include <array>
 #include <cstddef>
 #include <vector>
@@ -22,8 +26,35 @@ forEachLine (const std::array<int, 3> &dims, int a, Fn &&fn)
       fn (i * strides[b] + j * strides[c], strides[a]);
 }
 
+/** forEachLine on `threads` threads (0 = all cores): fn (scratch, start, stride) runs concurrently for different
+  * lines, each thread with its own default-constructed Scratch (the line buffers). The lines of one axis are
+  * independent, so the result is the serial one. */
+template <typename Scratch, typename Fn>
+void
+forEachLineParallel (const std::array<int, 3> &dims, int a, int threads, Fn &&fn)
+{
+  const std::size_t strides[3] = {1, std::size_t (dims[0]), std::size_t (dims[0]) * dims[1]};
+  const int b = (a + 1) % 3, c = (a + 2) % 3;
+  const long lines = long (dims[b]) * dims[c];
+#ifdef _OPENMP  // the library is built with OpenMP; a test that includes this header for forEachLine need not be
+#pragma omp parallel num_threads(threads > 0 ? threads : omp_get_num_procs ())
+#else
+  (void) threads;
+#endif
+  {
+    Scratch scratch;
+#ifdef _OPENMP
+#pragma omp for schedule(static)
+#endif
+    for (long l = 0; l < lines; ++l)
+      fn (scratch, std::size_t (l % dims[b]) * strides[b] + std::size_t (l / dims[b]) * strides[c], strides[a]);
+  }
+}
+
 /** Exact squared Euclidean distance transform (Felzenszwalb & Huttenlocher, linear time) of a binary grid, in cells²:
-  * for every node, the squared distance to the nearest node with `feature` set (a large value where there is none). */
-std::vector<float> squaredDistanceTransform (const std::vector<unsigned char> &feature, const std::array<int, 3> &dims);
+  * for every node, the squared distance to the nearest node with `feature` set (a large value where there is none).
+  * `threads` as forEachLineParallel. */
+std::vector<float> squaredDistanceTransform (const std::vector<unsigned char> &feature, const std::array<int, 3> &dims,
+                                             int threads = 0);
 } // namespace detail
 } // namespace pcl_neural_sdf

@@ -22,7 +22,7 @@
 namespace pcl_neural_sdf
 {
 void
-marchingCubes (std::vector<float> &values, const int dims[3], const Eigen::Vector3d &origin, double spacing,
+marchingCubes (const std::vector<float> &values, const int dims[3], const Eigen::Vector3d &origin, double spacing,
                double iso, double out_scale, const Eigen::Vector3d &out_offset, pcl::PolygonMesh &mesh)
 {
   auto image = vtkSmartPointer<vtkImageData>::New ();
@@ -31,7 +31,8 @@ marchingCubes (std::vector<float> &values, const int dims[3], const Eigen::Vecto
   image->SetOrigin (origin.x (), origin.y (), origin.z ());
   auto scalars = vtkSmartPointer<vtkFloatArray>::New ();
   scalars->SetNumberOfComponents (1);
-  scalars->SetArray (values.data (), static_cast<vtkIdType> (values.size ()), 1 /* do not free */);
+  // VTK wants a mutable pointer; the filters only read their input.
+  scalars->SetArray (const_cast<float *> (values.data ()), static_cast<vtkIdType> (values.size ()), 1 /* do not free */);
   scalars->SetName ("values");
   image->GetPointData ()->SetScalars (scalars);
 

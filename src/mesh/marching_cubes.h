@@ -11,6 +11,6 @@ namespace pcl_neural_sdf
 {
 /** values: dims[0]×dims[1]×dims[2], x fastest; node (i,j,k) at origin + (i,j,k)·spacing. Vertices are written as
   * v·out_scale + out_offset. Triangles are flipped when needed so the enclosed signed volume is positive. */
-void marchingCubes (std::vector<float> &values, const int dims[3], const Eigen::Vector3d &origin, double spacing,
+void marchingCubes (const std::vector<float> &values, const int dims[3], const Eigen::Vector3d &origin, double spacing,
                     double iso, double out_scale, const Eigen::Vector3d &out_offset, pcl::PolygonMesh &mesh);
 } // namespace pcl_neural_sdf

@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <stdexcept>
 
 namespace pcl_neural_sdf
@@ -95,26 +97,72 @@ struct CellQueries
   }
 };
 
+/** The nodes training can change, numbered: each query's 8 cell corners and (smoothness) their 6 neighbours, the
+  * border mirrored. The gradient, the Adam moments and the step stamps are held for these only (16 bytes a node of
+  * the box before: 1.1 GB on a 240 mm bone's 56 M-node lattice), with one slot number per node of the box. */
+struct TrainableNodes
+{
+  TrainableNodes (const SdfGrid &g, const CellQueries &cq) : slot (g.nodes (), -1)
+  {
+    const std::ptrdiff_t step[3] = {1, g.dims[0], std::ptrdiff_t (g.dims[0]) * g.dims[1]};
+    const auto off = cornerOffsets (g);
+    const auto add = [&] (std::size_t node) {
+      if (slot[node] < 0)
+      {
+        slot[node] = std::int32_t (node_of.size ());
+        node_of.push_back (node);
+      }
+    };
+    for (const std::size_t base : cq.cell_base)
+    {
+      const int ijk0[3] = {int (base % g.dims[0]), int ((base / g.dims[0]) % g.dims[1]), int (base / step[2])};
+      for (int k = 0; k < 8; ++k)
+      {
+        const std::size_t node = base + off[k];
+        add (node);
+        const int ijk[3] = {ijk0[0] + (k & 1), ijk0[1] + ((k >> 1) & 1), ijk0[2] + (k >> 2)};
+        for (int a = 0; a < 3; ++a)
+          for (int sgn = -1; sgn <= 1; sgn += 2)
+          {
+            const int x = ijk[a] + sgn;
+            add ((x < 0 || x >= g.dims[a]) ? node - sgn * step[a] : node + sgn * step[a]);
+          }
+      }
+    }
+    if (node_of.size () > std::size_t (std::numeric_limits<std::int32_t>::max ()))
+      throw std::invalid_argument ("the grid field's queries touch more than 2^31 nodes");
+  }
+  std::vector<std::int32_t> slot;     ///< per node of the box: its number, or −1
+  std::vector<std::size_t> node_of;  ///< per number: the node
+};
+
 /** Sparse Adam over the nodes a step touched (LibTorch's SparseAdam: moments of untouched nodes stay as they are). */
 struct SparseAdam
 {
-  SparseAdam (std::size_t n, double b1, double b2) : m (n, 0.f), v (n, 0.f), beta1 (b1), beta2 (b2) {}
-  void step (std::vector<float> &values, std::vector<float> &grad, const std::vector<std::size_t> &touched, double lr,
+  SparseAdam (const TrainableNodes &nodes, double b1, double b2)
+    : m (nodes.node_of.size (), 0.f), v (nodes.node_of.size (), 0.f), beta1 (b1), beta2 (b2), nodes_ (nodes)
+  {
+  }
+  /** grad and touched are per slot. */
+  void step (std::vector<float> &values, std::vector<float> &grad, const std::vector<std::int32_t> &touched, double lr,
              int t)
   {
     const double bc1 = 1 - std::pow (beta1, t), bc2 = 1 - std::pow (beta2, t);
     const float b1 = float (beta1), b2 = float (beta2), step_size = float (lr / bc1), inv_bc2 = float (1 / bc2);
-    for (std::size_t node : touched)
+    for (const std::int32_t slot : touched)
     {
-      const float gr = grad[node];
-      m[node] = b1 * m[node] + (1 - b1) * gr;
-      v[node] = b2 * v[node] + (1 - b2) * gr * gr;
-      values[node] -= step_size * m[node] / (std::sqrt (v[node] * inv_bc2) + 1e-8f);
-      grad[node] = 0;
+      const float gr = grad[slot];
+      m[slot] = b1 * m[slot] + (1 - b1) * gr;
+      v[slot] = b2 * v[slot] + (1 - b2) * gr * gr;
+      values[nodes_.node_of[slot]] -= step_size * m[slot] / (std::sqrt (v[slot] * inv_bc2) + 1e-8f);
+      grad[slot] = 0;
     }
   }
   std::vector<float> m, v;
   double beta1, beta2;
+
+private:
+  const TrainableNodes &nodes_;
 };
 } // namespace
 
@@ -212,9 +260,11 @@ namespace
 class GridGradient
 {
 public:
-  GridGradient (const SdfGrid &g, const CellQueries &cq, const SdfOptions &o, double lambda_scc)
-    : grad (g.nodes (), 0.f), g_ (g), cq_ (cq), o_ (o), lambda_scc_ (lambda_scc), off_ (cornerOffsets (g)),
-      step_{1, g.dims[0], std::ptrdiff_t (g.dims[0]) * g.dims[1]}, h_ (float (g.cell)), stamp_ (g.nodes (), -1)
+  GridGradient (const SdfGrid &g, const CellQueries &cq, const TrainableNodes &nodes, const SdfOptions &o,
+                double lambda_scc)
+    : grad (nodes.node_of.size (), 0.f), g_ (g), cq_ (cq), slot_ (nodes.slot), o_ (o), lambda_scc_ (lambda_scc),
+      off_ (cornerOffsets (g)), step_{1, g.dims[0], std::ptrdiff_t (g.dims[0]) * g.dims[1]}, h_ (float (g.cell)),
+      stamp_ (nodes.node_of.size (), -1)
   {
   }
 
@@ -249,26 +299,28 @@ public:
     for (int k = 0; k < 8; ++k)
     {
       const std::size_t node = base + off_[k];
-      touch (node);
-      grad[node] += dc[k];
+      grad[touch (node)] += dc[k];
       if (o_.grid.lambda_smooth > 0)
         addSmoothness (node, {ijk0[0] + (k & 1), ijk0[1] + ((k >> 1) & 1), ijk0[2] + (k >> 2)}, weight[k]);
     }
   }
 
-  std::vector<float> grad;
-  std::vector<std::size_t> touched;
+  std::vector<float> grad;            ///< per slot (TrainableNodes)
+  std::vector<std::int32_t> touched;  ///< slots
   double pull_sum = 0, scc_sum = 0, smooth_sum = 0;
   std::size_t used = 0;
 
 private:
-  void touch (std::size_t node)
+  /** The node's slot, listed in touched the first time a step reaches it. */
+  std::int32_t touch (std::size_t node)
   {
-    if (stamp_[node] != it_)
+    const std::int32_t slot = slot_[node];
+    if (stamp_[slot] != it_)
     {
-      stamp_[node] = it_;
-      touched.push_back (node);
+      stamp_[slot] = it_;
+      touched.push_back (slot);
     }
+    return slot;
   }
 
   /** Smoothness at a query's corner, weighted by its trilinear weight w: (∇²s · cell)², the 6-neighbour Laplacian
@@ -289,16 +341,14 @@ private:
     lap /= h_;
     smooth_sum += w * lap * lap;
     const float coef = float (o_.grid.lambda_smooth) * scale_ * w * 2.f * lap / h_;
-    grad[node] -= 6.f * coef;
+    grad[slot_[node]] -= 6.f * coef;
     for (int i = 0; i < 6; ++i)
-    {
-      touch (nb[i]);
-      grad[nb[i]] += coef;
-    }
+      grad[touch (nb[i])] += coef;
   }
 
   const SdfGrid &g_;
   const CellQueries &cq_;
+  const std::vector<std::int32_t> &slot_;
   const SdfOptions &o_;
   double lambda_scc_;
   std::array<std::ptrdiff_t, 8> off_;
@@ -331,8 +381,9 @@ GridPull::train (const PointMatrix &points, TrainingReport &rep, const ProgressC
   rep.lambda_scc = o.losses.use_scc ? o.losses.sccWeight (samples.spacing) : 0.0;
   rep.sampling_s = secondsSince (t_sampling);
 
-  GridGradient gradient (g, cq, o, rep.lambda_scc);
-  SparseAdam adam (g.nodes (), o.schedule.adam_beta1, o.schedule.adam_beta2);
+  const TrainableNodes nodes (g, cq);
+  GridGradient gradient (g, cq, nodes, o, rep.lambda_scc);
+  SparseAdam adam (nodes, o.schedule.adam_beta1, o.schedule.adam_beta2);
   BatchSelector batches (std::int64_t (nq), o, o.seed + 1);
   LearningRateSchedule schedule (o);
   std::vector<std::int64_t> idx;

@@ -3,6 +3,7 @@
 #include "mesh/distance_transform.h"
 #include "mesh/grid_flood.h"
 #include "mesh/marching_cubes.h"
+#include "mesh/point_index.h"
 
 #include <pcl_neural_sdf/filters/oriented_normals.h>
 #include <pcl_neural_sdf/mesh/components.h>
@@ -44,30 +45,33 @@ gaussianWeights (double sigma)
 
 /** Separable Gaussian blur (σ in cells, edges clamped), in place. */
 void
-blurValues (SdfGrid &g, double sigma)
+blurValues (SdfGrid &g, double sigma, int threads)
 {
   if (sigma <= 0)
     return;
   const std::vector<float> w = gaussianWeights (sigma);
   const int r = int (w.size () / 2);
-  std::vector<float> line, out;
+  struct Lines
+  {
+    std::vector<float> line, out;
+  };
   for (int a = 0; a < 3; ++a)
   {
     const int n = g.dims[a];
-    line.resize (n);
-    out.resize (n);
-    forEachLine (g.dims, a, [&] (std::size_t start, std::size_t stride) {
+    forEachLineParallel<Lines> (g.dims, a, threads, [&] (Lines &s, std::size_t start, std::size_t stride) {
+      s.line.resize (n);
+      s.out.resize (n);
       for (int i = 0; i < n; ++i)
-        line[i] = g.values[start + i * stride];
+        s.line[i] = g.values[start + i * stride];
       for (int i = 0; i < n; ++i)
       {
         float acc = 0;
         for (int o = -r; o <= r; ++o)
-          acc += w[o + r] * line[std::clamp (i + o, 0, n - 1)];
-        out[i] = acc;
+          acc += w[o + r] * s.line[std::clamp (i + o, 0, n - 1)];
+        s.out[i] = acc;
       }
       for (int i = 0; i < n; ++i)
-        g.values[start + i * stride] = out[i];
+        g.values[start + i * stride] = s.out[i];
     });
   }
 }
@@ -79,7 +83,7 @@ blurValues (SdfGrid &g, double sigma)
   * each at σ = 2); the blurred occupancy moves them 0.14 (docs/changelog.md, "Blurring the occupancy"). The blend
   * keeps the field a distance far from the surface (the target band, the uniform queries). */
 void
-blurThroughOccupancy (SdfGrid &g, double sigma)
+blurThroughOccupancy (SdfGrid &g, double sigma, int threads)
 {
   if (sigma <= 0)
     return;
@@ -88,7 +92,7 @@ blurThroughOccupancy (SdfGrid &g, double sigma)
   occ.values.resize (g.values.size ());
   for (std::size_t i = 0; i < g.values.size (); ++i)
     occ.values[i] = g.values[i] < 0 ? 1.f : 0.f;
-  blurValues (occ, sigma);
+  blurValues (occ, sigma, threads);
   const double kPi = 3.14159265358979323846;
   const double slope = sigma * g.cell * std::sqrt (2 * kPi), from = 2 * sigma * g.cell, to = 3 * sigma * g.cell;
   for (std::size_t i = 0; i < g.values.size (); ++i)
@@ -151,10 +155,9 @@ blurAlongTangent (SdfGrid &g, const Eigen::Vector3d &d, double sigma, int thread
 SurfaceTopology
 zeroLevelTopology (const SdfGrid &g)
 {
-  std::vector<float> values = g.values;
   const int dims[3] = {g.dims[0], g.dims[1], g.dims[2]};
   pcl::PolygonMesh mesh;
-  marchingCubes (values, dims, g.origin, g.cell, 0.0, 1.0, Eigen::Vector3d::Zero (), mesh);
+  marchingCubes (g.values, dims, g.origin, g.cell, 0.0, 1.0, Eigen::Vector3d::Zero (), mesh);
   SurfaceTopology t;
   const TriangleMesh tm = TriangleMesh::fromPolygonMesh (mesh, true);
   if (tm.faces.empty ())
@@ -164,41 +167,39 @@ zeroLevelTopology (const SdfGrid &g)
   return t;
 }
 
-void
-chooseSmallerBlur (SdfGrid &g, const SurfaceTopology &chosen, const std::function<SdfGrid (double)> &start_at,
-                   double close_min, double close, double blur_min, TrainingReport *report)
-{
-  SdfGrid small, big;
-  try
-  {
-    small = start_at (close_min);
-    big = start_at (close);
-  }
-  catch (const EnclosesNoVolume &)
-  {
-    return;
-  }
-  const SurfaceTopology t = zeroLevelTopology (small);
-  if (!(t == zeroLevelTopology (big)) || t == chosen)
-    return;
-  g = std::move (small);
-  if (!report)
-    return;
-  char buf[200];
-  std::snprintf (buf, sizeof buf, "; blur %g: both closings give %zu piece(s), genus %ld, where the larger blur gives %zu, genus %ld",
-                 blur_min, t.pieces, t.genus (), chosen.pieces, chosen.genus ());
-  report->grid_close_used = close_min;
-  report->grid_blur_used = blur_min;
-  report->grid_close_choice += buf;
-}
 
 GridWarmStart::GridWarmStart (const PointMatrix &points, const SdfOptions &options) : points_ (points), options_ (options)
 {
   const SdfOptions &o = options_;
   if (points.rows () < 2)
     throw std::invalid_argument ("the grid field needs at least 2 points");
+  // The spacing and the lattice test from every point's nearest neighbour, or (a large cloud: a 240 mm bone's voxels
+  // are 8 M points) from an evenly strided million of them — a median and a share, estimated to well under 0.1 %.
+  constexpr Eigen::Index kSpacingSample = Eigen::Index (1) << 20;
   float median_nn = 0;
-  const Eigen::VectorXf nn = kthNeighbourDistance (points, 1, o.threads, &median_nn);
+  Eigen::VectorXf nn;
+  if (points.rows () <= kSpacingSample)
+    nn = kthNeighbourDistance (points, 1, o.threads, &median_nn);
+  else
+  {
+    const Eigen::Index stride = (points.rows () + kSpacingSample - 1) / kSpacingSample;
+    PointMatrix sample ((points.rows () + stride - 1) / stride, 3);
+    for (Eigen::Index i = 0; i < sample.rows (); ++i)
+      sample.row (i) = points.row (i * stride);
+    std::vector<int> idx;
+    std::vector<float> dist;
+    PointIndex (points).knn (sample, 2, idx, dist, o.threads);
+    nn.resize (sample.rows ());
+    std::vector<float> positive;
+    for (Eigen::Index i = 0; i < sample.rows (); ++i)
+      if ((nn[i] = dist[std::size_t (2 * i + 1)]) > 0)
+        positive.push_back (nn[i]);
+    if (!positive.empty ())
+    {
+      std::nth_element (positive.begin (), positive.begin () + std::ptrdiff_t (positive.size () / 2), positive.end ());
+      median_nn = positive[positive.size () / 2];
+    }
+  }
   if (median_nn <= 0)
     throw std::invalid_argument ("the point cloud's points all coincide");
   spacing_ = median_nn;
@@ -267,8 +268,11 @@ std::vector<unsigned char>
 GridWarmStart::occupancy (double radius) const
 {
   std::vector<unsigned char> occupied (lattice_.nodes (), 0);
+  const int threads = options_.threads > 0 ? options_.threads : omp_get_num_procs ();
+#pragma omp parallel for schedule(static) num_threads(threads)
   for (Eigen::Index p = 0; p < points_.rows (); ++p)
     forNodesNear (points_.row (p).data (), radius, [&] (std::size_t node) {
+#pragma omp atomic write
       occupied[node] = 1;
       return false;
     });
@@ -300,16 +304,19 @@ GridWarmStart::enclosureAt (double radius) const
 SdfGrid
 GridWarmStart::signedDistance (const std::vector<unsigned char> &inside, double offset) const
 {
-  const std::size_t n = lattice_.nodes ();
-  std::vector<unsigned char> outside (n);
-  for (std::size_t i = 0; i < n; ++i)
+  const std::ptrdiff_t n = std::ptrdiff_t (lattice_.nodes ());
+  const int threads = options_.threads > 0 ? options_.threads : omp_get_num_procs ();
+  std::vector<unsigned char> outside ((std::size_t (n)));
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (std::ptrdiff_t i = 0; i < n; ++i)
     outside[i] = !inside[i];
-  const std::vector<float> to_inside = squaredDistanceTransform (inside, lattice_.dims);
-  const std::vector<float> to_outside = squaredDistanceTransform (outside, lattice_.dims);
+  const std::vector<float> to_inside = squaredDistanceTransform (inside, lattice_.dims, threads);
+  const std::vector<float> to_outside = squaredDistanceTransform (outside, lattice_.dims, threads);
   SdfGrid s = lattice_;
-  s.values.resize (n);
+  s.values.resize (std::size_t (n));
   const double cell = lattice_.cell;
-  for (std::size_t i = 0; i < n; ++i)
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (std::ptrdiff_t i = 0; i < n; ++i)
     s.values[i] = float (cell * (inside[i] ? -(std::sqrt (to_outside[i]) - 0.5) : std::sqrt (to_inside[i]) - 0.5) + offset);
   return s;
 }
@@ -319,9 +326,9 @@ GridWarmStart::blurStart (SdfGrid &s, double blur_cells) const
 {
   const SdfOptions &o = options_;
   if (o.grid.blur_occupancy)
-    blurThroughOccupancy (s, blur_cells);
+    blurThroughOccupancy (s, blur_cells, o.threads);
   else
-    blurValues (s, blur_cells);
+    blurValues (s, blur_cells, o.threads);
   // More blur along the sweep, the same Gaussian in all: along it the variances add (σ² + σ_extra² = (fσ)²).
   const Eigen::Vector3d along (o.grid.sweep_direction[0], o.grid.sweep_direction[1], o.grid.sweep_direction[2]);
   if (o.grid.sweep_blur > 1 && along.norm () > 0)
@@ -329,7 +336,7 @@ GridWarmStart::blurStart (SdfGrid &s, double blur_cells) const
 }
 
 SdfGrid
-GridWarmStart::start (double close_spacings, double blur_cells) const
+GridWarmStart::closedDistance (double close_spacings) const
 {
   // A closing of radius R: occupy within r0 + R, then move the signed distance of that set inward by R.
   const double close = close_spacings * spacing_;
@@ -337,30 +344,65 @@ GridWarmStart::start (double close_spacings, double blur_cells) const
   if (e.inside.empty ())
     throw EnclosesNoVolume ("the point cloud encloses no volume at the grid's spacing (a surface cloud with holes?): "
                             "use a network preset (small_network, funsr) or a larger grid_cell");
-  SdfGrid s = signedDistance (e.inside, close);
+  return signedDistance (e.inside, close);
+}
+
+SdfGrid
+GridWarmStart::start (double close_spacings, double blur_cells) const
+{
+  SdfGrid s = closedDistance (close_spacings);
   blurStart (s, blur_cells);
   return s;
 }
 
 SdfGrid
-GridWarmStart::chosenStart (TrainingReport *report) const
+GridWarmStart::chosenStart (TrainingReport *report, bool widest_holds_points) const
 {
-  const SdfOptions &o = options_;
-  SdfGrid g = start (o.grid.close, o.grid.init_blur);
+  const GridOptions &o = options_.grid;
+  const bool try_close_min = o.close_min >= 0 && o.close_min < o.close;
+  // The smaller blur is tried where both closings' starts at it agree on a topology the larger blur changed (a thin
+  // arch cut); a noise tunnel is filled by the larger closing, so the two disagree there and the chosen start stays.
+  const bool try_blur_min = try_close_min && o.blur_min >= 0 && o.blur_min < o.init_blur;
+  const bool widest_is_blur_min = o.blur_min >= 0 && o.blur_min < o.init_blur;
+  // Each closing's distance transforms once, each blur from a copy of it: the transforms are most of the cost.
+  SdfGrid g = closedDistance (o.close);
+  SurfaceTopology big_small_blur_t;
+  if (try_blur_min || (widest_holds_points && widest_is_blur_min))
+  {
+    SdfGrid s = g;
+    blurStart (s, o.blur_min);
+    // The start that holds the most points of all this may take (the larger closing, the smaller blur): where even
+    // it leaves the points outside, every other does — an open or leaky shell is refused before the rest is built.
+    if (widest_holds_points)
+      requirePointsInside (s);
+    if (try_blur_min)
+      big_small_blur_t = zeroLevelTopology (s);
+  }
+  blurStart (g, o.init_blur);
+  if (widest_holds_points && !widest_is_blur_min)
+    requirePointsInside (g);
   if (report)
   {
-    report->grid_close_used = o.grid.close;
-    report->grid_blur_used = o.grid.init_blur;
+    report->grid_close_used = o.close;
+    report->grid_blur_used = o.init_blur;
   }
-  if (!(o.grid.close_min >= 0 && o.grid.close_min < o.grid.close))
+  if (!try_close_min)
     return g;
   // The smaller closing where it gives the same surface topology: the larger one is there for the gaps and thin
   // plates the smaller leaves open, and elsewhere only fills the ripple's valleys and concavities.
-  SdfGrid small;
+  SdfGrid small, small_blur;
+  SurfaceTopology small_blur_t;
   std::string why;
   try
   {
-    small = start (o.grid.close_min, o.grid.init_blur);
+    small = closedDistance (o.close_min);
+    if (try_blur_min)
+    {
+      small_blur = small;
+      blurStart (small_blur, o.blur_min);
+      small_blur_t = zeroLevelTopology (small_blur);
+    }
+    blurStart (small, o.init_blur);
   }
   catch (const EnclosesNoVolume &)
   {
@@ -371,8 +413,8 @@ GridWarmStart::chosenStart (TrainingReport *report) const
     return std::to_string (t.pieces) + (t.pieces == 1 ? " piece" : " pieces") + ", genus " + std::to_string (t.genus ());
   };
   char small_c[32], big_c[32];
-  std::snprintf (small_c, sizeof small_c, "%g", o.grid.close_min);
-  std::snprintf (big_c, sizeof big_c, "%g", o.grid.close);
+  std::snprintf (small_c, sizeof small_c, "%g", o.close_min);
+  std::snprintf (big_c, sizeof big_c, "%g", o.close);
   if (why.empty ())
   {
     const SurfaceTopology small_t = zeroLevelTopology (small);
@@ -381,7 +423,7 @@ GridWarmStart::chosenStart (TrainingReport *report) const
       g = std::move (small);
       if (report)
       {
-        report->grid_close_used = o.grid.close_min;
+        report->grid_close_used = o.close_min;
         report->grid_close_choice = std::string ("the same topology as closing ") + big_c + ": " + describe (big_t);
       }
     }
@@ -390,10 +432,20 @@ GridWarmStart::chosenStart (TrainingReport *report) const
   }
   if (!why.empty () && report)
     report->grid_close_choice = std::string ("closing ") + small_c + " " + why + ", closing " + big_c + " " + describe (big_t);
-  if (o.grid.blur_min >= 0 && o.grid.blur_min < o.grid.init_blur)
-    // g has the larger closing's topology either way (the smaller closing is taken only where they agree).
-    chooseSmallerBlur (g, big_t, [&] (double close) { return start (close, o.grid.blur_min); }, o.grid.close_min,
-                       o.grid.close, o.grid.blur_min, report);
+  // g has the larger closing's topology either way (the smaller closing is taken only where they agree).
+  if (try_blur_min && why != "encloses nothing" && small_blur_t == big_small_blur_t && !(small_blur_t == big_t))
+  {
+    g = std::move (small_blur);
+    if (report)
+    {
+      char buf[200];
+      std::snprintf (buf, sizeof buf, "; blur %g: both closings give %zu piece(s), genus %ld, where the larger blur gives %zu, genus %ld",
+                     o.blur_min, small_blur_t.pieces, small_blur_t.genus (), big_t.pieces, big_t.genus ());
+      report->grid_close_used = o.close_min;
+      report->grid_blur_used = o.blur_min;
+      report->grid_close_choice += buf;
+    }
+  }
   return g;
 }
 
@@ -411,13 +463,6 @@ GridWarmStart::requirePointsInside (const SdfGrid &g) const
                             std::to_string (int (100.0 * double (points_inside) / double (points_.rows ()))) +
                             " % of its points inside the warm start: a surface cloud with holes?): use a network preset "
                             "(small_network, funsr) or a larger grid_cell");
-}
-
-void
-GridWarmStart::requirePointsInsideWidestStart () const
-{
-  const GridOptions &g = options_.grid;
-  requirePointsInside (start (g.close, g.blur_min >= 0 ? std::min (g.blur_min, g.init_blur) : g.init_blur));
 }
 
 double
@@ -455,8 +500,8 @@ GridWarmStart::surfaceStart (TrainingReport *report) const
     }
     if (cavity_count == 0)
       continue;
-    const std::vector<float> to_cavity = squaredDistanceTransform (cavity, lattice_.dims);
-    const std::vector<float> to_outside = squaredDistanceTransform (outside, lattice_.dims);
+    const std::vector<float> to_cavity = squaredDistanceTransform (cavity, lattice_.dims, options_.threads);
+    const std::vector<float> to_outside = squaredDistanceTransform (outside, lattice_.dims, options_.threads);
     std::vector<unsigned char> inside (n);
     for (std::size_t i = 0; i < n; ++i)
       inside[i] = cavity[i] || (enclosed_nodes[i] && to_cavity[i] < to_outside[i]);
@@ -545,8 +590,8 @@ GridWarmStart::orientedStart (const PointMatrix &normals, TrainingReport *report
       s.values[i] /= weight[i];
       (s.values[i] > 0 ? outside : inside)[i] = 1;
     }
-  const std::vector<float> to_outside = squaredDistanceTransform (outside, s.dims);
-  const std::vector<float> to_inside = squaredDistanceTransform (inside, s.dims);
+  const std::vector<float> to_outside = squaredDistanceTransform (outside, s.dims, options_.threads);
+  const std::vector<float> to_inside = squaredDistanceTransform (inside, s.dims, options_.threads);
   for (std::size_t i = 0; i < n; ++i)
     if (weight[i] == 0)
       s.values[i] = float (0.5 * s.cell * (std::sqrt (double (to_inside[i])) - std::sqrt (double (to_outside[i]))));
@@ -566,9 +611,8 @@ readFromPoints (const GridWarmStart &warm, CloudKind kind, PointMatrix *boundary
   // A tenth of the enclosed space empty: points around a cavity, not filling a solid (whose closing leaves none).
   bool surface = kind == CloudKind::Surface || (kind == CloudKind::Automatic && warm.cavityFraction () > 0.1);
   const auto solid = [&] {
-    if (kind == CloudKind::Automatic)  // a clean scan's shell leaks through its sampling gaps: refused at once
-      warm.requirePointsInsideWidestStart ();
-    SdfGrid s = warm.chosenStart (report);
+    // A clean scan's shell leaks through its sampling gaps: refused at once.
+    SdfGrid s = warm.chosenStart (report, kind == CloudKind::Automatic);
     warm.requirePointsInside (s);
     return s;
   };

@@ -13,19 +13,18 @@
 
 #include <array>
 #include <cstddef>
-#include <functional>
 #include <vector>
 
 namespace pcl_neural_sdf
 {
 namespace detail
 {
-/** Separable Gaussian blur of a grid's values (σ in cells, edges clamped), in place. */
-void blurValues (SdfGrid &g, double sigma);
+/** Separable Gaussian blur of a grid's values (σ in cells, edges clamped), in place, on `threads` (0 = all cores). */
+void blurValues (SdfGrid &g, double sigma, int threads = 0);
 
 /** The warm start's smoothing of a signed distance through its blurred occupancy (see docs/changelog.md, "Blurring
   * the occupancy"), in place. */
-void blurThroughOccupancy (SdfGrid &g, double sigma);
+void blurThroughOccupancy (SdfGrid &g, double sigma, int threads = 0);
 
 /** A Gaussian of σ cells along the part of direction d tangent to the level sets, near the zero level, in place. */
 void blurAlongTangent (SdfGrid &g, const Eigen::Vector3d &d, double sigma, int threads);
@@ -55,13 +54,17 @@ public:
   SdfGrid signedDistance (const std::vector<unsigned char> &inside, double offset) const;
   /** Blurs a start by `blur_cells` as the options say (the distance or the occupancy; more along the sweep). */
   void blurStart (SdfGrid &s, double blur_cells) const;
-  /** The start closed by `close_spacings` point spacings and blurred by `blur_cells`: occupancy within r0 + close,
-    * inside, signed distance moved inward by the closing, blurs. */
+  /** The signed distance closed by `close_spacings` point spacings: occupancy within r0 + close, inside, signed
+    * distance moved inward by the closing. Throws EnclosesNoVolume where nothing is enclosed. */
+  SdfGrid closedDistance (double close_spacings) const;
+  /** closedDistance blurred by `blur_cells`. */
   SdfGrid start (double close_spacings, double blur_cells) const;
   /** The start at grid_close and grid_init_blur, or at the smaller closing (grid_close_min) where that gives the same
     * surface topology, or at the smaller blur (grid_blur_min) where both closings agree on a topology the larger
-    * blur changed. What was chosen and why goes into `report`. */
-  SdfGrid chosenStart (TrainingReport *report) const;
+    * blur changed. What was chosen and why goes into `report`. With `widest_holds_points`, first
+    * requirePointsInside of the start that holds the most points of all it may take (the larger closing, the smaller
+    * blur). */
+  SdfGrid chosenStart (TrainingReport *report, bool widest_holds_points = false) const;
   /** The share of the nodes the volumetric start's occupancy (closed by grid_close) encloses that are empty: about 0
     * for points filling a solid (the closing fills its small holes), large for points on a closed surface. */
   double cavityFraction () const;
@@ -76,10 +79,6 @@ public:
   SdfGrid orientedStart (const PointMatrix &normals, TrainingReport *report) const;
   /** Throws EnclosesNoVolume when fewer than 10 % of the points lie inside the start (a surface with holes). */
   void requirePointsInside (const SdfGrid &start) const;
-  /** requirePointsInside of the start that holds the most points of all chosenStart may take (the larger closing, the
-    * smaller blur): where even it leaves the points outside, every other does — an open or leaky shell is refused
-    * here, before the choice builds and compares its starts. */
-  void requirePointsInsideWidestStart () const;
   /** Whether the points lie on a lattice (at least half their nearest-neighbour distances within 1 % of the median):
     * the centres of voxels, a volumetric cloud, not samples of a surface. */
   bool onLattice () const { return on_lattice_; }
@@ -107,11 +106,5 @@ private:
   mutable Enclosure enclosure_;  ///< the last one computed
 };
 
-/** Replaces the chosen start `g` (of topology `chosen`) by the start at a smaller blur where that blur's starts at
-  * both closings (`start_at (close_min)`, `start_at (close)`) have the same pieces and genus and those differ: the data
-  * show the feature at either closing, and only the larger blur took it (a thin arch cut; a noise tunnel is filled by
-  * the larger closing, so the two disagree and `g` stays). The smaller closing's start is taken. */
-void chooseSmallerBlur (SdfGrid &g, const SurfaceTopology &chosen, const std::function<SdfGrid (double)> &start_at,
-                        double close_min, double close, double blur_min, TrainingReport *report);
 } // namespace detail
 } // namespace pcl_neural_sdf

@@ -246,6 +246,12 @@ public:
   }
   double sdf (const V &p) const override
   {
+    double tolerance;
+    return sdfWithTolerance (p, tolerance);
+  }
+  double sdfWithTolerance (const V &p, double &tolerance) const override
+  {
+    tolerance = 0;
     const V q = (p - origin_) / h_;
     const V c = q.cwiseMax (0.0).cwiseMin ((Eigen::Vector3i (n_[0], n_[1], n_[2]) - Eigen::Vector3i::Constant (2)).cast<double> ());
     const int i = int (c.x ()), j = int (c.y ()), k = int (c.z ());
@@ -255,7 +261,10 @@ public:
                      fz * ((1 - fy) * ((1 - fx) * g (0, 0, 1) + fx * g (1, 0, 1)) + fy * ((1 - fx) * g (0, 1, 1) + fx * g (1, 1, 1)));
     // Outside the sampled box: add the distance to it, so far points stay outside.
     if ((q - c).norm () > 0 || std::fabs (v) > 2 * h_)
+    {
+      tolerance = sdfTolerance ();
       return v + (q - c).norm () * h_;
+    }
     return exactSdf (p);
   }
   V boxMin () const override { return lo_; }

@@ -8,6 +8,8 @@
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
 #include <stdexcept>
@@ -123,10 +125,12 @@ disc (std::vector<std::uint8_t> &px, int w, int h, int cx, int cy, double r, std
 }
 
 /** The phantom (moved by `offset`) cut by the image plane: 1 where its SDF plus the boundary jitter is negative.
-  * Pixels mapping outside the phantom's box (`lo`, `hi`, moved) plus 2 mm are skipped. A block of `block` × `block`
-  * pixels whose centre's SDF exceeds the block's radius, the jitter's bound and twice the phantom's sdfTolerance is
-  * decided by that one value — the same pixels as evaluating each (the SDF is within the tolerance of a 1-Lipschitz
-  * function), at a fraction of the cost where the object is large (most of its pixels deep inside or far outside). */
+  * Pixels mapping outside the phantom's box (`lo`, `hi`, moved) plus 2 mm are skipped. Blocks of `block` × `block`
+  * pixels, split in four until decided: a block whose centre's SDF exceeds the block's radius, the jitter's bound and
+  * twice the value's tolerance (Phantom::sdfWithTolerance) is decided by that one value — the same pixels as
+  * evaluating each (the SDF is within the tolerance of a 1-Lipschitz function), and only pixels within about the
+  * jitter's bound of the surface are evaluated one by one: a 240 mm mesh phantom's far field is 2.5 mm coarse, so a
+  * fixed block of 8 evaluated every pixel within ~13 mm of its surface, one exact mesh query each. */
 std::vector<std::uint8_t>
 phantomMask (const Phantom &phantom, const Eigen::Matrix4d &image_to_tracker, int W, int H, const V &lo, const V &hi,
              const V &offset, const SmoothNoise &jitter, int block)
@@ -138,40 +142,51 @@ phantomMask (const Phantom &phantom, const Eigen::Matrix4d &image_to_tracker, in
     if (in_box (p) && phantom.sdf (p - offset) + jitter (p) < 0)
       pixels[std::size_t (y) * W + x] = 1;
   };
-  const double tolerance = phantom.sdfTolerance ();
-  if (block <= 1 || !std::isfinite (tolerance))
+  if (block <= 1 || !std::isfinite (phantom.sdfTolerance ()))
   {
     for (int y = 0; y < H; ++y)
       for (int x = 0; x < W; ++x)
         pixel (x, y);
     return pixels;
   }
-  const double margin = jitter.bound () + 2 * tolerance;
+  const double jitter_bound = jitter.bound ();
+  std::vector<std::array<int, 4>> blocks;  // x0, y0, x1, y1 (inclusive)
   for (int y0 = 0; y0 < H; y0 += block)
     for (int x0 = 0; x0 < W; x0 += block)
+      blocks.push_back ({x0, y0, std::min (W, x0 + block) - 1, std::min (H, y0 + block) - 1});
+  while (!blocks.empty ())
+  {
+    const auto [x0, y0, x1, y1] = blocks.back ();
+    blocks.pop_back ();
+    if (x0 == x1 && y0 == y1)
     {
-      const int x1 = std::min (W, x0 + block) - 1, y1 = std::min (H, y0 + block) - 1;
-      const V c = imageToFrame (image_to_tracker, Eigen::Vector2d (0.5 * (x0 + x1), 0.5 * (y0 + y1)));
-      double radius = 0;  // the image maps affinely: every pixel lies within the farthest corner's distance
-      for (const auto &corner : {Eigen::Vector2d (x0, y0), Eigen::Vector2d (x1, y0), Eigen::Vector2d (x0, y1), Eigen::Vector2d (x1, y1)})
-        radius = std::max (radius, (imageToFrame (image_to_tracker, corner) - c).norm ());
-      // A block wholly outside the box plus 2 mm has no pixel to set.
-      const V reach = V::Constant (radius + 2.0);
-      if ((c.array () < lo.array () - reach.array ()).any () || (c.array () > hi.array () + reach.array ()).any ())
-        continue;
-      const double d = phantom.sdf (c - offset);
-      if (std::fabs (d) > radius + margin + 1e-9)
-      {
-        if (d < 0)  // wholly inside: every pixel of the block in the box is 1
-          for (int y = y0; y <= y1; ++y)
-            for (int x = x0; x <= x1; ++x)
-              pixels[std::size_t (y) * W + x] = in_box (imageToFrame (image_to_tracker, Eigen::Vector2d (x, y)));
-        continue;
-      }
-      for (int y = y0; y <= y1; ++y)
-        for (int x = x0; x <= x1; ++x)
-          pixel (x, y);
+      pixel (x0, y0);
+      continue;
     }
+    const V c = imageToFrame (image_to_tracker, Eigen::Vector2d (0.5 * (x0 + x1), 0.5 * (y0 + y1)));
+    double radius = 0;  // the image maps affinely: every pixel lies within the farthest corner's distance
+    for (const auto &corner : {Eigen::Vector2d (x0, y0), Eigen::Vector2d (x1, y0), Eigen::Vector2d (x0, y1), Eigen::Vector2d (x1, y1)})
+      radius = std::max (radius, (imageToFrame (image_to_tracker, corner) - c).norm ());
+    // A block wholly outside the box plus 2 mm has no pixel to set.
+    const V reach = V::Constant (radius + 2.0);
+    if ((c.array () < lo.array () - reach.array ()).any () || (c.array () > hi.array () + reach.array ()).any ())
+      continue;
+    double tolerance = 0;
+    const double d = phantom.sdfWithTolerance (c - offset, tolerance);
+    if (std::fabs (d) > radius + jitter_bound + 2 * tolerance + 1e-9)
+    {
+      if (d < 0)  // wholly inside: every pixel of the block in the box is 1
+        for (int y = y0; y <= y1; ++y)
+          for (int x = x0; x <= x1; ++x)
+            pixels[std::size_t (y) * W + x] = in_box (imageToFrame (image_to_tracker, Eigen::Vector2d (x, y)));
+      continue;
+    }
+    const int xm = (x0 + x1) / 2, ym = (y0 + y1) / 2;  // halves; a one-pixel-wide side stays whole
+    for (const auto &xs : {std::array<int, 2>{x0, xm}, std::array<int, 2>{xm + 1, x1}})
+      for (const auto &ys : {std::array<int, 2>{y0, ym}, std::array<int, 2>{ym + 1, y1}})
+        if (xs[0] <= xs[1] && ys[0] <= ys[1])
+          blocks.push_back ({xs[0], ys[0], xs[1], ys[1]});
+  }
   return pixels;
 }
 

@@ -272,7 +272,7 @@ TEST (MeshPhantom, FarFromTheSurfaceTheDistanceIsABoundOfTheRightSignWithinItsTo
   EXPECT_NEAR (tol, 1.5 * std::sqrt (3.0) * step, 1e-9);
   std::mt19937 rng (5);
   std::uniform_real_distribution<double> u (-1, 1);
-  std::size_t far = 0;
+  std::size_t far = 0, exact_values = 0;
   for (int i = 0; i < 20000; ++i)
   {
     const Eigen::Vector3d p (40 * u (rng), 30 * u (rng), 22 * u (rng));
@@ -283,8 +283,17 @@ TEST (MeshPhantom, FarFromTheSurfaceTheDistanceIsABoundOfTheRightSignWithinItsTo
     ASSERT_LE (std::fabs (d), std::fabs (exact) + 2 * std::sqrt (3.0) * step + 1e-6) << p.transpose ();
     ASSERT_GE (std::fabs (d), std::fabs (exact) - std::sqrt (3.0) * step - 1e-6) << p.transpose ();
     far += std::fabs (exact) > 3 * step;
+    // The tolerance at the point: 0 where the value is the exact distance (near the surface), the lattice's beyond.
+    double here = -1;
+    ASSERT_EQ (box->sdfWithTolerance (p, here), d);
+    if (here == 0)
+      ASSERT_NEAR (d, exact, 1e-9) << p.transpose ();
+    else
+      ASSERT_EQ (here, tol);
+    exact_values += here == 0;
   }
   EXPECT_GT (far, 10000u);  // most points are where only the bound is known
+  EXPECT_GT (exact_values, 1000u);
   std::remove (ply.c_str ());
 }
 

@@ -90,8 +90,8 @@ TEST (Simulator, MaskPointsLieInsideThePhantomUpToTheNoise)
 
 TEST (Simulator, MasksCutInBlocksAreThoseOfEveryPixel)
 {
-  // Blocks far from the surface are decided by one SDF value (where the phantom's SDF is 1-Lipschitz): the same
-  // masks as evaluating every pixel, on every built-in (the ellipsoid's approximate SDF takes the per-pixel path) and
+  // Blocks far from the surface are decided by one SDF value (where the phantom's SDF is 1-Lipschitz), the others
+  // split in four until they are: the same masks as evaluating every pixel, on every built-in (the ellipsoid's approximate SDF takes the per-pixel path) and
   // on a mesh phantom, with the boundary jitter and a tilted view.
   const auto torus = Phantom::builtIn ("torus");
   const std::string stl = tempPath ("torus_blocks.stl");
@@ -111,15 +111,18 @@ TEST (Simulator, MasksCutInBlocksAreThoseOfEveryPixel)
     s.corruption.boundary_jitter_mm = 0.3;
     s.mask_block = 1;
     const auto every = simulateSweep (*ph, s);
-    s.mask_block = 8;
-    const auto blocks = simulateSweep (*ph, s);
-    ASSERT_EQ (every.sequence.frames.size (), blocks.sequence.frames.size ()) << ph->name ();
-    for (std::size_t i = 0; i < every.sequence.frames.size (); ++i)
+    for (const int block : {8, 64})  // one level of blocks split to pixels; the default's five levels
     {
-      ASSERT_EQ (every.sequence.frames[i].pixels, blocks.sequence.frames[i].pixels) << ph->name () << " frame " << i;
-      for (auto v : every.sequence.frames[i].pixels)
-        decided_inside += v;
+      s.mask_block = block;
+      const auto blocks = simulateSweep (*ph, s);
+      ASSERT_EQ (every.sequence.frames.size (), blocks.sequence.frames.size ()) << ph->name ();
+      for (std::size_t i = 0; i < every.sequence.frames.size (); ++i)
+        ASSERT_EQ (every.sequence.frames[i].pixels, blocks.sequence.frames[i].pixels)
+            << ph->name () << " block " << block << " frame " << i;
     }
+    for (const auto &f : every.sequence.frames)
+      for (auto v : f.pixels)
+        decided_inside += v;
   }
   EXPECT_GT (decided_inside, 100000u);  // the sweeps do cut the phantoms
   std::remove (stl.c_str ());

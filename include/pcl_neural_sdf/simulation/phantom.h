@@ -24,6 +24,14 @@ public:
     * approximation). The simulator decides a block of pixels farther from the surface than its radius plus twice
     * this from one value. */
   virtual double sdfTolerance () const { return 0.0; }
+  /** sdf (p), and in `tolerance` how far that value may be from the 1-Lipschitz function at p: at most
+    * sdfTolerance (), 0 where it is exact (a mesh phantom near its surface). The simulator's blocks near the surface
+    * are decided on the exact values. */
+  virtual double sdfWithTolerance (const Eigen::Vector3d &p, double &tolerance) const
+  {
+    tolerance = sdfTolerance ();
+    return sdf (p);
+  }
   virtual Eigen::Vector3d boxMin () const = 0;
   virtual Eigen::Vector3d boxMax () const = 0;
   virtual std::string name () const = 0;

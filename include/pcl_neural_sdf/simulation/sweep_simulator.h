@@ -48,10 +48,11 @@ struct SweepSettings
   double tremor_mm = 0.5;                 ///< hand tremor: lateral and vertical wander of the path
   double tilt_deg = 3.0;                  ///< slow tilt about the probe's x and z axes along the sweep
   double frame_rate_hz = 20.0;
-  /** Masks are cut in blocks of this many pixels a side: a block far enough from the phantom's surface (beyond its
-    * radius, the jitter's bound and twice Phantom::sdfTolerance) is decided by the SDF at its centre, the others pixel
-    * by pixel; the masks are the same as with 1 (every pixel evaluated), which is only slower. */
-  int mask_block = 8;
+  /** Masks are cut in blocks of this many pixels a side, split in four until decided: a block far enough from the
+    * phantom's surface (beyond its radius, the jitter's bound and twice the SDF's tolerance there,
+    * Phantom::sdfWithTolerance) is decided by the SDF at its centre, single pixels one by one; the masks are the same
+    * as with 1 (every pixel evaluated), which is only slower. */
+  int mask_block = 64;
   /** The view: the whole sweep (path and probe) turned about the vertical axis through the phantom's centre by the
     * azimuth (0: along the tracker's x), then rolled about the sweep direction, so the probe looks down at `roll_deg`
     * from vertical. Sweeps from several views make the calibration observable from the scan (self-consistency). */
