@@ -20,6 +20,7 @@ struct SimulateOptions
 {
   std::string phantom = "vertebra", name, format = "mha", corruption = "default", image_size = "0,0", views = "0:0",
               offset = "40,-25,60", json;
+  double scale = 1;
   bool uncompressed = false;
   SweepSettings sweep;
 };
@@ -56,6 +57,7 @@ optionTable ()
         .number ("-frame_rate", &S::frame_rate_hz, "frames per second (timestamps)", 1e-3, 1e6, "");
     OptionTable<O> t;
     t.text ("-phantom", &O::phantom, "sphere | ellipsoid | torus | vertebra | carotid | hip | atlas | atlas_thin | sacrum | scapula | bracket | plate | a closed mesh file (.stl/.ply/.obj/.vtk): closed and consistently oriented, checked on load", "")
+        .number ("-scale", &O::scale, "the phantom scaled by this factor about its centre (its frame's origin)", 1e-3, 1e3, "")
         .custom ({"-name", true, "<phantom>", "file name stem of the outputs"}, [] (const CommandLine &a, O &o) { a.get ("-name", o.name); })
         .choice ("-format", &O::format, "mha | nrrd", {{"mha", "mha"}, {"nrrd", "nrrd"}}, "")
         .flag ("-uncompressed", &O::uncompressed, true, "write the image data uncompressed")
@@ -141,6 +143,8 @@ run (const CommandLine &args)
   const auto names = Phantom::builtInNames ();
   const bool built_in = std::find (names.begin (), names.end (), phantom_name) != names.end ();
   phantom = built_in ? Phantom::builtIn (phantom_name) : Phantom::fromMeshFile (phantom_name);
+  if (o.scale != 1)
+    phantom = Phantom::scaled (phantom, o.scale);
   timer.stop ();
   const std::string name = !o.name.empty () ? o.name : phantom_name.find_last_of ("/.") == std::string::npos ? phantom_name : "phantom";
   ::mkdir (dir.c_str (), 0755);

@@ -755,6 +755,57 @@ bracketSdf (const V &p)
 }
 } // namespace
 
+namespace
+{
+/** Phantom::scaled. A mesh phantom keeps its own triangles as the truth (scaled), an analytic one is meshed anew. */
+class ScaledPhantom : public Phantom
+{
+public:
+  ScaledPhantom (std::shared_ptr<const Phantom> inner, double factor) : inner_ (std::move (inner)), f_ (factor) {}
+  double sdf (const V &p) const override { return f_ * inner_->sdf (p / f_); }
+  double sdfTolerance () const override { return f_ * inner_->sdfTolerance (); }
+  double sdfWithTolerance (const V &p, double &tolerance) const override
+  {
+    const double d = f_ * inner_->sdfWithTolerance (p / f_, tolerance);
+    tolerance *= f_;
+    return d;
+  }
+  V boxMin () const override { return f_ * inner_->boxMin (); }
+  V boxMax () const override { return f_ * inner_->boxMax (); }
+  std::string name () const override
+  {
+    char buf[32];
+    std::snprintf (buf, sizeof buf, "_x%g", f_);
+    return inner_->name () + buf;
+  }
+  int expectedGenus () const override { return inner_->expectedGenus (); }
+  pcl::PolygonMesh groundTruthMesh (double voxel) const override
+  {
+    // The inner phantom's truth scaled: the same triangles at every scale (an analytic one's marching cubes at
+    // factor·voxel: 0.75 mm at ×3, whose chords are within ~0.02 mm of a smooth surface), a mesh phantom's own.
+    pcl::PolygonMesh mesh = inner_->groundTruthMesh (voxel);
+    pcl::PointCloud<pcl::PointXYZ> cloud;
+    pcl::fromPCLPointCloud2 (mesh.cloud, cloud);
+    for (auto &q : cloud)
+      q.getVector3fMap () *= float (f_);
+    pcl::toPCLPointCloud2 (cloud, mesh.cloud);
+    return mesh;
+  }
+
+private:
+  std::shared_ptr<const Phantom> inner_;
+  double f_;
+};
+} // namespace
+
+std::shared_ptr<Phantom>
+Phantom::scaled (std::shared_ptr<const Phantom> phantom, double factor)
+{
+  if (!(factor > 0) || !std::isfinite (factor))
+    throw std::invalid_argument ("a phantom's scale must be a positive number, not " + std::to_string (factor));
+  return std::make_shared<ScaledPhantom> (std::move (phantom), factor);
+}
+
 std::vector<std::string>
 Phantom::builtInNames ()
 {

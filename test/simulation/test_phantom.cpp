@@ -297,6 +297,37 @@ TEST (MeshPhantom, FarFromTheSurfaceTheDistanceIsABoundOfTheRightSignWithinItsTo
   std::remove (ply.c_str ());
 }
 
+TEST (Phantom, AScaledPhantomIsTheSameObjectLarger)
+{
+  // Distances, box, tolerance and the truth's vertices scale; the genus does not; a non-positive factor is refused.
+  const auto torus = Phantom::builtIn ("torus");
+  const auto big = Phantom::scaled (torus, 2.5);
+  for (const Eigen::Vector3d &p : {Eigen::Vector3d (14, 0, 0), Eigen::Vector3d (30, 5, 2), Eigen::Vector3d (0, 0, 0)})
+    EXPECT_NEAR (big->sdf (2.5 * p), 2.5 * torus->sdf (p), 1e-12) << p.transpose ();
+  EXPECT_NEAR (big->sdf (Eigen::Vector3d (35, 0, 0)), -12.5, 1e-9);  // the tube's centre line 14 → 35 mm, radius 5 → 12.5
+  EXPECT_NEAR (big->sdf (Eigen::Vector3d (47.5, 0, 0)), 0.0, 1e-9);
+  EXPECT_TRUE (big->boxMax ().isApprox (2.5 * torus->boxMax ()));
+  EXPECT_EQ (big->expectedGenus (), 1);
+  EXPECT_EQ (big->name (), "torus_x2.5");
+  const auto small_truth = test_shapes::meshVertices (torus->groundTruthMesh (0.5));
+  const auto big_truth = test_shapes::meshVertices (big->groundTruthMesh (0.5));
+  ASSERT_EQ (small_truth.size (), big_truth.size ());
+  for (std::size_t i = 0; i < small_truth.size (); i += 97)
+    EXPECT_LT ((big_truth[i].getVector3fMap () - 2.5f * small_truth[i].getVector3fMap ()).norm (), 1e-4f);
+  const std::string ply = tempPath ("scaled_box.ply");
+  ASSERT_EQ (pcl::io::savePolygonFilePLY (ply, boxMesh (Eigen::Vector3d (30, 20, 12)), true), true);
+  const auto box = Phantom::fromMeshFile (ply), box3 = Phantom::scaled (box, 3);
+  EXPECT_NEAR (box3->sdfTolerance (), 3 * box->sdfTolerance (), 1e-12);
+  double t1 = -1, t3 = -1;
+  EXPECT_NEAR (box3->sdfWithTolerance (Eigen::Vector3d (90.3, 0, 0), t3), 0.3, 1e-9);  // exact near the face
+  EXPECT_NEAR (box->sdfWithTolerance (Eigen::Vector3d (30.1, 0, 0), t1), 0.1, 1e-9);
+  EXPECT_EQ (t3, 0.0);
+  EXPECT_EQ (t1, 0.0);
+  std::remove (ply.c_str ());
+  for (const double bad : {0.0, -1.0, std::numeric_limits<double>::infinity (), std::numeric_limits<double>::quiet_NaN ()})
+    EXPECT_THROW (Phantom::scaled (torus, bad), std::invalid_argument) << bad;
+}
+
 TEST (Phantom, EveryBuiltInLiesInItsBoxAsOneClosedPieceOfItsGenus)
 {
   for (const std::string &name : Phantom::builtInNames ())

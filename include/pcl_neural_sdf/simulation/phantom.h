@@ -54,5 +54,9 @@ public:
     * winding number near the mesh's sharpest features. Throws std::runtime_error naming the file when it cannot be
     * read, is empty, open, non-manifold, inconsistently oriented, has a zero-area triangle, or fails that check. */
   static std::shared_ptr<Phantom> fromMeshFile (const std::string &path);
+  /** The phantom scaled by `factor` about its frame's origin: distance factor·sdf (p / factor), box and tolerance
+    * scaled, the same genus (how cost grows with an object's size). Throws std::invalid_argument unless
+    * 0 < factor < infinity. */
+  static std::shared_ptr<Phantom> scaled (std::shared_ptr<const Phantom> phantom, double factor);
 };
 } // namespace pcl_neural_sdf
