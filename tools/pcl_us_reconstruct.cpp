@@ -31,7 +31,10 @@ refinementTable ()
         .number ("-refine_sigma", &P::sigma, "refine: Gaussian smoothing of the rounds' surfaces, voxels", 0, 100, "")
         .number ("-refine_voxel", &P::voxel_mm, "refine: voxel size of the rounds' surfaces, mm", 0.01, 100, "")
         .number ("-refine_icp", &P::icp_iterations, "refine: closest-point renewals per round", 1, 100, "")
-        .number ("-refine_max_points", &P::max_points, "refine: mask-boundary points in the fit (a seeded random subset)", 10, 1e8, "");
+        .number ("-refine_max_points", &P::max_points, "refine: mask-boundary points in the fit (a seeded random subset)", 10, 1e8, "")
+        .flag ("-refine_calibration", &P::refine_calibration, true, "refine: also one correction of ImageToProbe common to all frames (observable from views in several directions), put into the poses")
+        .number ("-refine_calibration_mm", &P::calibration_sigma_mm, "refine: prior std of the ImageToProbe correction's translation, mm", 1e-4, 1e3, "")
+        .number ("-refine_calibration_deg", &P::calibration_sigma_deg, "refine: prior std of the ImageToProbe correction's rotation, degrees", 1e-4, 90, "");
     return r;
   }();
   return t;

@@ -15,6 +15,7 @@
 #include <Eigen/SparseCholesky>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -63,11 +64,19 @@ public:
     }
     iso_.setHoleFillingRadius (o.hole_radius >= 0 ? o.hole_radius : coherence >= 0.9 ? 1 : 0);
     iso_.setGaussianSigma (o.sigma);
-    x0_.resize (s.boundary.size (), 3);
-    for (std::size_t i = 0; i < s.boundary.size (); ++i)
-      x0_.row (i) = imageToFrame (s.image_to_output[s.boundary[i].frame], s.boundary[i].pixel).transpose ();
+    // The calibration's correction acts in the probe frame, about the image centre there: boundary points are kept
+    // in probe coordinates and mapped by each frame's probe → output matrix.
+    const Eigen::Matrix4d probe_to_image = image_to_probe_.inverse ();
     for (const auto &m : s.image_to_output)
+    {
+      probe_to_output_.push_back (m * probe_to_image);
       centre_.push_back (imageToFrame (m, Eigen::Vector2d (0.5 * w_, 0.5 * h_)));
+    }
+    probe_centre_ = imageToFrame (image_to_probe_, Eigen::Vector2d (0.5 * w_, 0.5 * h_));
+    xp_.resize (s.boundary.size (), 3);
+    for (std::size_t i = 0; i < s.boundary.size (); ++i)
+      xp_.row (i) = imageToFrame (image_to_probe_, s.boundary[i].pixel).transpose ();
+    mapCalibration ();
     // Consecutive frames are tied unless a pause (another sweep of a multi-view sequence) or a step back in time
     // lies between them: where the pose smoothing starts a new run.
     const double median = medianFrameInterval (s.times);
@@ -85,13 +94,29 @@ public:
   Eigen::Vector3d translation (std::size_t f) const { return Eigen::Vector3d (t_[3 * f], t_[3 * f + 1], t_[3 * f + 2]); }
 
   Eigen::Matrix4d correction (std::size_t f) const { return correctionMatrix (&omega_[3 * f], &t_[3 * f], centre_[f]); }
+  /** The calibration's correction D (probe frame): the refined ImageToProbe is D · ImageToProbe. */
+  Eigen::Matrix4d calibration () const { return correctionMatrix (wc_.data (), tc_.data (), probe_centre_); }
+  std::array<double, 3> &calibrationRotation () { return wc_; }
+  std::array<double, 3> &calibrationTranslation () { return tc_; }
+  /** After the calibration's parameters changed: the boundary points in the output frame, uncorrected per frame. */
+  void mapCalibration ()
+  {
+    const Eigen::Matrix4d d = calibration ();
+    x0_.resize (xp_.rows (), 3);
+    for (std::size_t i = 0; i < s_.boundary.size (); ++i)
+    {
+      const Eigen::Vector4d p = probe_to_output_[s_.boundary[i].frame] * (d * xp_.row (i).transpose ().homogeneous ());
+      x0_.row (i) = p.head<3> ().transpose ();
+    }
+  }
 
   /** The majority vote of the corrected frames (from their runs of mask pixels along the rows), and its
     * ISO-surface. */
   pcl::PolygonMesh surface ()
   {
     for (std::size_t k = 0; k < runs_.frames.size (); ++k)
-      runs_.frames[k].image_to_output = correction (run_frame_[k]) * s_.image_to_output[run_frame_[k]];
+      runs_.frames[k].image_to_output =
+          correction (run_frame_[k]) * probe_to_output_[run_frame_[k]] * calibration () * image_to_probe_;
     const OccupancyVolume v = majorityVoteOccupancy (runs_, w_, h_, image_to_probe_, o_.voxel_mm, o_.max_distance_mm);
     pcl::PolygonMesh mesh;
     iso_.reconstruct (v, mesh);
@@ -116,7 +141,9 @@ public:
     const double inv_b = 1.0 / o_.boundary_sigma_mm, deg = M_PI / 180.0, huber = o_.robust_scale_mm * inv_b;
     const double wr = 1.0 / std::pow (o_.rotation_sigma_deg * deg, 2), wt = 1.0 / std::pow (o_.position_sigma_mm, 2);
     const double sr = 1.0 / std::pow (o_.step_sigma_deg * deg, 2), st = 1.0 / std::pow (o_.step_sigma_mm, 2);
-    const Eigen::Index n6 = Eigen::Index (6 * frames ());
+    const double cr = 1.0 / std::pow (o_.calibration_sigma_deg * deg, 2), ct = 1.0 / std::pow (o_.calibration_sigma_mm, 2);
+    const bool joint = o_.refine_calibration;
+    const Eigen::Index n6 = Eigen::Index (6 * frames ()), n = n6 + (joint ? 6 : 0);  // the calibration's 6 last
     for (int it = 0; it < o_.icp_iterations; ++it)
     {
       mapBoundary ();
@@ -127,8 +154,11 @@ public:
           used.push_back (i);
       for (int gn = 0; gn < o_.max_solver_iterations; ++gn)
       {
-        std::vector<Eigen::Matrix<double, 6, 6>> block (frames (), Eigen::Matrix<double, 6, 6>::Zero ());
-        Eigen::VectorXd g = Eigen::VectorXd::Zero (n6);
+        std::vector<Eigen::Matrix<double, 6, 6>> block (frames (), Eigen::Matrix<double, 6, 6>::Zero ()),
+            coupling (joint ? frames () : 0, Eigen::Matrix<double, 6, 6>::Zero ());  // frame × calibration
+        Eigen::Matrix<double, 6, 6> calib = Eigen::Matrix<double, 6, 6>::Zero ();
+        Eigen::VectorXd g = Eigen::VectorXd::Zero (n);
+        const Eigen::Matrix3d rc = rotationOf (Eigen::Vector3d (wc_[0], wc_[1], wc_[2]));
         for (std::size_t i : used)
         {
           const std::size_t f = s_.boundary[i].frame;
@@ -140,6 +170,17 @@ public:
           j << inv_b * v.cross (n), inv_b * n;  // d r / d(left rotation δ, translation)
           block[f].noalias () += w * j * j.transpose ();
           g.segment<6> (6 * f) += w * r * j;
+          if (joint)
+          {
+            // d r / d(the calibration's left rotation δ about the probe centre, its translation), in the probe frame.
+            const Eigen::Vector3d m = (rotationOf (omega (f)) * probe_to_output_[f].topLeftCorner<3, 3> ()).transpose () * n;
+            const Eigen::Vector3d u = rc * (xp_.row (i).transpose () - probe_centre_);
+            Eigen::Matrix<double, 6, 1> jc;
+            jc << inv_b * u.cross (m), inv_b * m;
+            calib.noalias () += w * jc * jc.transpose ();
+            coupling[f].noalias () += w * j * jc.transpose ();
+            g.segment<6> (n6) += w * r * jc;
+          }
         }
         std::vector<Eigen::Triplet<double>> h;
         for (std::size_t f = 0; f < frames (); ++f)
@@ -167,9 +208,25 @@ public:
         for (std::size_t f = 0; f < frames (); ++f)
           for (int a = 0; a < 6; ++a)
             for (int b = 0; b < 6; ++b)
+            {
               if (block[f] (a, b) != 0)
                 h.emplace_back (Eigen::Index (6 * f + a), Eigen::Index (6 * f + b), block[f] (a, b));
-        Eigen::SparseMatrix<double> hm (n6, n6);
+              if (joint && coupling[f] (a, b) != 0)
+              {
+                h.emplace_back (Eigen::Index (6 * f + a), n6 + b, coupling[f] (a, b));
+                h.emplace_back (n6 + b, Eigen::Index (6 * f + a), coupling[f] (a, b));
+              }
+            }
+        if (joint)
+        {
+          calib.diagonal () += (Eigen::Matrix<double, 6, 1> () << cr, cr, cr, ct, ct, ct).finished ();
+          g.segment<3> (n6) += cr * Eigen::Vector3d (wc_[0], wc_[1], wc_[2]);
+          g.segment<3> (n6 + 3) += ct * Eigen::Vector3d (tc_[0], tc_[1], tc_[2]);
+          for (int a = 0; a < 6; ++a)
+            for (int b = 0; b < 6; ++b)
+              h.emplace_back (n6 + a, n6 + b, calib (a, b));
+        }
+        Eigen::SparseMatrix<double> hm (n, n);
         hm.setFromTriplets (h.begin (), h.end ());
         const Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver (hm);
         if (solver.info () != Eigen::Success)
@@ -188,6 +245,18 @@ public:
             t_[3 * f + k] += step[Eigen::Index (6 * f + 3 + k)];
           }
           largest = std::max (largest, step.segment<3> (6 * f + 3).norm () + 50.0 * step.segment<3> (6 * f).norm ());
+        }
+        if (joint)
+        {
+          const Eigen::AngleAxisd aa (rotationOf (step.segment<3> (n6)) * rc);
+          const Eigen::Vector3d w = aa.angle () * aa.axis ();
+          for (int k = 0; k < 3; ++k)
+          {
+            wc_[std::size_t (k)] = w[k];
+            tc_[std::size_t (k)] += step[n6 + 3 + k];
+          }
+          largest = std::max (largest, step.segment<3> (n6 + 3).norm () + 50.0 * step.segment<3> (n6).norm ());
+          mapCalibration ();
         }
         if (largest < 1e-4)  // a tenth of a micrometre at 50 mm: converged
           break;
@@ -223,15 +292,19 @@ public:
     return spectrum;
   }
 
-  /** Per frame the RMS move of the image corners between two sets of corrections. */
-  std::vector<double> cornerChange (const std::vector<double> &omega_a, const std::vector<double> &t_a) const
+  /** Per frame the RMS move of the image corners between another set of corrections (frames' and calibration's)
+    * and the current one. */
+  std::vector<double> cornerChange (const std::vector<double> &omega_a, const std::vector<double> &t_a,
+                                    const std::array<double, 3> &wc_a, const std::array<double, 3> &tc_a) const
   {
     std::vector<double> out (frames ());
     const Eigen::Vector2d corners[4] = {{0, 0}, {double (w_), 0}, {0, double (h_)}, {double (w_), double (h_)}};
+    const Eigen::Matrix4d da = correctionMatrix (wc_a.data (), tc_a.data (), probe_centre_) * image_to_probe_,
+                          db = calibration () * image_to_probe_;
     for (std::size_t f = 0; f < frames (); ++f)
     {
-      const Eigen::Matrix4d a = correctionMatrix (&omega_a[3 * f], &t_a[3 * f], centre_[f]) * s_.image_to_output[f];
-      const Eigen::Matrix4d b = correction (f) * s_.image_to_output[f];
+      const Eigen::Matrix4d a = correctionMatrix (&omega_a[3 * f], &t_a[3 * f], centre_[f]) * probe_to_output_[f] * da;
+      const Eigen::Matrix4d b = correction (f) * probe_to_output_[f] * db;
       double sum = 0;
       for (const auto &c : corners)
         sum += (imageToFrame (a, c) - imageToFrame (b, c)).squaredNorm ();
@@ -261,6 +334,10 @@ private:
   const PoseRefinementOptions &o_;
   int w_, h_;
   Eigen::Matrix4d image_to_probe_;
+  std::vector<Eigen::Matrix4d> probe_to_output_;  ///< per frame: the input's image → output times ProbeToImage
+  Eigen::Vector3d probe_centre_;   ///< the image centre in the probe frame: the calibration correction's pivot
+  Eigen::MatrixX3d xp_;            ///< the boundary points in the probe frame (the input's ImageToProbe)
+  std::array<double, 3> wc_{{0, 0, 0}}, tc_{{0, 0, 0}};  ///< the calibration's correction (rad, mm)
   MaskToPointCloud::SequenceRuns runs_;  ///< the masks' pixels as runs: what the rounds vote with
   std::vector<std::size_t> run_frame_;   ///< per frame of runs_: its index in s_
   std::vector<double> omega_, t_;  ///< per frame: angle-axis (rad) and translation (mm) of the correction
@@ -305,6 +382,8 @@ PoseRefinementOptions::validate () const
   positive (max_distance_mm, "max_distance_mm");
   positive (boundary_sigma_mm, "boundary_sigma_mm");
   positive (robust_scale_mm, "robust_scale_mm");
+  positive (calibration_sigma_mm, "calibration_sigma_mm");
+  positive (calibration_sigma_deg, "calibration_sigma_deg");
   auto automatic = [] (double v, const char *name) {
     if (!((v > 0 && std::isfinite (v)) || v == -1))
       throw std::invalid_argument (std::string ("pose refinement: ") + name + " must be > 0 or -1 (automatic)");
@@ -424,12 +503,13 @@ refineSweepPoses (const MaskSequence &ms, const PoseRefinementOptions &options, 
     r.points = inliers;
     r.residual_mm = j;
     const std::vector<double> omega = fit.omega (), t = fit.translation ();
+    const std::array<double, 3> wc = fit.calibrationRotation (), tc = fit.calibrationTranslation ();
     fit.fit (*dist);
     pcl::PolygonMesh trial = fit.surface ();
     auto trial_dist = std::make_unique<PointToSurfaceDistance> (trial);
     std::size_t trial_inliers = 0;
     const double tj = fit.evaluate (*trial_dist, trial_inliers);
-    r.rms_corner_change_mm = rms (fit.cornerChange (omega, t));
+    r.rms_corner_change_mm = rms (fit.cornerChange (omega, t, wc, tc));
     r.accepted = tj < j * (1 - o.min_improvement);
     if (r.accepted)
     {
@@ -441,6 +521,9 @@ refineSweepPoses (const MaskSequence &ms, const PoseRefinementOptions &options, 
     {
       fit.omega () = omega;
       fit.translation () = t;
+      fit.calibrationRotation () = wc;
+      fit.calibrationTranslation () = tc;
+      fit.mapCalibration ();
     }
     r.residual_after_mm = j;
     res.rounds.push_back (r);
@@ -454,8 +537,13 @@ refineSweepPoses (const MaskSequence &ms, const PoseRefinementOptions &options, 
   res.refined = true;
   for (std::size_t f = 0; f < fit.frames (); ++f)
     res.corrections[f] = fit.correction (f);
+  if (o.refine_calibration)
+  {
+    res.image_to_probe_correction = fit.calibration ();
+    res.calibration_refined = true;
+  }
   const std::vector<double> zero (3 * fit.frames (), 0.0);
-  res.rms_corner_change_mm = rms (fit.cornerChange (zero, zero), &res.max_corner_change_mm);
+  res.rms_corner_change_mm = rms (fit.cornerChange (zero, zero, {{0, 0, 0}}, {{0, 0, 0}}), &res.max_corner_change_mm);
   return done ("");
 }
 
@@ -466,21 +554,25 @@ applyPoseCorrections (MaskSequence &ms, const PoseRefinementResult &r)
     throw std::invalid_argument ("pose corrections: " + std::to_string (r.frames.size ()) + " frames but " +
                                  std::to_string (r.corrections.size ()) + " corrections");
   const bool reference = ms.mapper.getCoordinateFrame () == MaskToPointCloud::Frame::Reference;
+  const Eigen::Matrix4d i2p = ms.mapper.getImageToProbe (), i2p_inverse = i2p.inverse ();
   for (std::size_t k = 0; k < r.frames.size (); ++k)
   {
     if (r.frames[k] >= ms.sequence.frames.size ())
       throw std::invalid_argument ("pose corrections: frame " + std::to_string (r.frames[k]) + " is not in the sequence");
     TrackedFrame &f = ms.sequence.frames[r.frames[k]];
     const Eigen::Matrix4d &c = r.corrections[k];
+    // The calibration's correction D (probe frame) goes into each frame's transform, so that the sequence keeps its
+    // ImageToProbe and Eq. 1 maps through D · ImageToProbe.
+    const Eigen::Matrix4d &d = r.image_to_probe_correction;
     if (reference && f.validTransform ("ImageToReference"))
-      f.transforms["ImageToReference"] = c * f.transforms["ImageToReference"];
+      f.transforms["ImageToReference"] = c * f.transforms["ImageToReference"] * i2p_inverse * d * i2p;
     else if (reference)
     {
       const Eigen::Matrix4d r2t = f.transforms.at ("ReferenceToTracker");
-      f.transforms["ProbeToTracker"] = r2t * c * r2t.inverse () * f.transforms.at ("ProbeToTracker");
+      f.transforms["ProbeToTracker"] = r2t * c * r2t.inverse () * f.transforms.at ("ProbeToTracker") * d;
     }
     else
-      f.transforms["ProbeToTracker"] = c * f.transforms.at ("ProbeToTracker");
+      f.transforms["ProbeToTracker"] = c * f.transforms.at ("ProbeToTracker") * d;
   }
 }
 
@@ -545,6 +637,12 @@ poseRefinementSummary (const PoseRefinementResult &r)
     s << ", image corners moved " << r.rms_corner_change_mm << " mm RMS (max " << r.max_corner_change_mm << ")";
   else
     s << ", poses unchanged";
+  if (r.calibration_refined)
+  {
+    const Eigen::AngleAxisd aa (Eigen::Matrix3d (r.image_to_probe_correction.topLeftCorner<3, 3> ()));
+    s << "; ImageToProbe corrected by " << r.image_to_probe_correction.topRightCorner<3, 1> ().norm () << " mm, "
+      << aa.angle () * 180.0 / M_PI << " deg";
+  }
   if (r.interrupted)
     s << " (stopped: the rounds so far kept)";
   return s.str ();
@@ -564,6 +662,22 @@ poseRefinementJson (const PoseRefinementResult &r, const PoseError &before, cons
   j.set ("rms_corner_change_mm", r.rms_corner_change_mm).set ("max_corner_change_mm", r.max_corner_change_mm);
   j.set ("seconds", r.seconds).set ("position_sigma_mm", r.position_sigma_mm).set ("rotation_sigma_deg", r.rotation_sigma_deg);
   j.set ("step_sigma_mm", r.step_sigma_mm).set ("step_sigma_deg", r.step_sigma_deg);
+  j.set ("calibration_refined", r.calibration_refined);
+  if (r.calibration_refined)
+  {
+    // D: the refined ImageToProbe is D · ImageToProbe (row-major 4 × 4), and its size.
+    Json c;
+    const Eigen::Matrix4d &d = r.image_to_probe_correction;
+    const Eigen::AngleAxisd aa (Eigen::Matrix3d (d.topLeftCorner<3, 3> ()));
+    std::ostringstream m;
+    m.precision (10);
+    for (int a = 0; a < 4; ++a)
+      for (int b = 0; b < 4; ++b)
+        m << (a || b ? " " : "") << d (a, b);
+    c.set ("matrix", m.str ()).set ("translation_mm", d.topRightCorner<3, 1> ().norm ());
+    c.set ("rotation_deg", aa.angle () * 180.0 / M_PI);
+    j.set ("image_to_probe_correction", c);
+  }
   Json rounds;  // keyed "1", "2", … as the self-calibration's
   for (std::size_t i = 0; i < r.rounds.size (); ++i)
   {

@@ -266,3 +266,56 @@ TEST (PoseRefinement, ABallKeepsItsPosesWithANote)
   ASSERT_EQ (v.observability_spectrum.size (), 6u);
   EXPECT_GT (v.observability_spectrum[2], 0.1);
 }
+
+TEST (PoseRefinement, TheJointCalibrationRecoversAnImageToProbeErrorOfAPerfectlyTrackedMultiViewSweep)
+{
+  // A wrong ImageToProbe misplaces each view by its own orientation; with perfect tracking the frames' own priors are
+  // tight (the smoothing moved nothing), so only the common correction can make the views agree. The refined
+  // calibration D · ImageToProbe moves the image corners closer to the true calibration's, the surface nearer the
+  // truth; without refine_calibration the frames cannot.
+  std::vector<SweepSettings> ss;
+  const std::vector<std::pair<double, double>> views{{0, 0}, {90, 0}, {45, 20}};
+  for (std::size_t k = 0; k < views.size (); ++k)
+  {
+    SweepSettings s;
+    s.pixel_spacing_mm = 0.4;
+    s.frame_spacing_mm = 1.0;
+    s.corruption = SweepCorruption::preset ("mild");
+    s.corruption.tracking_noise_mm = s.corruption.tracking_noise_deg = 0;
+    s.corruption.calibration_error_mm = 1.5;
+    s.corruption.calibration_error_deg = 1.0;
+    s.azimuth_deg = views[k].first;
+    s.roll_deg = views[k].second;
+    s.seed = 3 + k;
+    ss.push_back (s);
+  }
+  const SimulatedSweep sw = simulateSweeps (*Phantom::builtIn ("vertebra"), ss);
+  const MaskSequence ms = maskSequence (sw);
+  const int w = ms.sequence.width, h = ms.sequence.height;
+  auto corner_error = [&] (const Eigen::Matrix4d &i2p) {
+    double sum = 0;
+    for (const Eigen::Vector2d c : {Eigen::Vector2d (0, 0), Eigen::Vector2d (w, 0), Eigen::Vector2d (0, h), Eigen::Vector2d (w, h)})
+      sum += (imageToFrame (i2p, c) - imageToFrame (sw.image_to_probe_true, c)).squaredNorm ();
+    return std::sqrt (sum / 4);
+  };
+  PoseRefinementOptions o = coarseOptions ();
+  o.refine_calibration = true;
+  const PoseRefinementResult r = refineSweepPoses (ms, o);
+  ASSERT_TRUE (r.refined) << r.note;
+  ASSERT_TRUE (r.calibration_refined);
+  const double before = corner_error (sw.image_to_probe_reported),
+               after = corner_error (r.image_to_probe_correction * sw.image_to_probe_reported);
+  EXPECT_LT (after, 0.8 * before) << before << " -> " << after << " mm";  // 3.6 -> 2.6: what all views share is unseen
+  MaskSequence joint = ms;
+  applyPoseCorrections (joint, r);
+  MaskSequence frames_only = ms;
+  o.refine_calibration = false;
+  const PoseRefinementResult f = refineSweepPoses (ms, o);
+  EXPECT_FALSE (f.calibration_refined);
+  EXPECT_TRUE (f.image_to_probe_correction.isIdentity ());
+  applyPoseCorrections (frames_only, f);
+  const double e_joint = isoSurfaceError (joint, sw.ground_truth), e_frames = isoSurfaceError (frames_only, sw.ground_truth),
+               e_input = isoSurfaceError (ms, sw.ground_truth);
+  EXPECT_LT (e_joint, 0.7 * e_input) << e_input << " -> " << e_joint;
+  EXPECT_LT (e_joint, 0.8 * e_frames) << "frames only " << e_frames << ", joint " << e_joint;
+}

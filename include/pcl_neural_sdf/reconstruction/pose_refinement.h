@@ -70,6 +70,12 @@ struct PoseRefinementOptions
     * perfectly tracked one loses up to 5 %, while views from several directions gain 13–37 % (docs/method.md, "Pose
     * refinement"). What -refine_poses auto, the tools' default, sets. */
   bool only_several_views = false;
+  /** Also one correction of ImageToProbe common to all frames (a rigid motion in the probe frame, about the image
+    * centre), under a prior of calibration_sigma_mm / _deg per axis: what a calibration error adds to every frame
+    * alike, which the frames' own priors would otherwise pay for once per frame. Views from several directions make
+    * it observable (a single sweep's frames share one orientation, so it cannot be told from their poses). */
+  bool refine_calibration = false;
+  double calibration_sigma_mm = 2.0, calibration_sigma_deg = 2.0;
   std::uint64_t seed = 1;
   /** Throws std::invalid_argument naming the setting. */
   void validate () const;
@@ -90,6 +96,10 @@ struct PoseRefinementResult
 {
   std::vector<std::size_t> frames;              ///< the refined frames' indices in the sequence
   std::vector<Eigen::Matrix4d> corrections;     ///< per entry of `frames`
+  /** With refine_calibration: D, the refined ImageToProbe being D · ImageToProbe (applyPoseCorrections puts it in
+    * every frame's transform); identity otherwise. */
+  Eigen::Matrix4d image_to_probe_correction = Eigen::Matrix4d::Identity ();
+  bool calibration_refined = false;
   /** Input → refined image corners, per frame the RMS over its four corners; RMS and largest over the frames. */
   double rms_corner_change_mm = 0, max_corner_change_mm = 0;
   double residual_before_mm = 0, residual_after_mm = 0;  ///< J with the input's and with the refined poses
