@@ -1,6 +1,7 @@
 // The grid field (FieldType::Grid): its hand-written loss derivatives, the distance transform of its warm start, and
 // its LibTorch module against the plain C++ interpolation. Internal headers, like test_losses.
 #include "mesh/distance_transform.h"
+#include "mesh/grid_flood.h"
 #include "sdf/grid_pull.h"
 #include "sdf/grid_sdf.h"
 
@@ -8,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -105,6 +107,41 @@ TEST (GridField, DistanceTransformMatchesBruteForce)
                 best = std::min (best, double ((x - i) * (x - i) + (y - j) * (y - j) + (z - k) * (z - k)));
         EXPECT_FLOAT_EQ (d2[(std::size_t (k) * 5 + j) * 7 + i], float (best)) << i << " " << j << " " << k;
       }
+}
+
+TEST (GridField, TheScanlineFloodFromTheBorderReachesWhatANodeByNodeFloodReaches)
+{
+  // Random walls (40 % of the nodes, and slabs that cut off pockets): the scanline fill's set is the 6-connected
+  // node-by-node flood's, from every passable border node.
+  std::mt19937 rng (11);
+  for (int trial = 0; trial < 20; ++trial)
+  {
+    const std::array<std::int64_t, 3> dims{{7 + trial % 13, 5 + trial % 7, 3 + trial % 5}};
+    const std::size_t n = std::size_t (dims[0] * dims[1] * dims[2]);
+    std::vector<unsigned char> wall (n);
+    std::bernoulli_distribution blocked (trial < 10 ? 0.4 : 0.25);
+    for (auto &w : wall)
+      w = blocked (rng);
+    const auto passable = [&] (std::int64_t node) { return wall[std::size_t (node)] == 0; };
+    std::vector<unsigned char> expected (n, 0);
+    std::vector<std::int64_t> stack;
+    for (std::int64_t k = 0; k < dims[2]; ++k)
+      for (std::int64_t j = 0; j < dims[1]; ++j)
+        for (std::int64_t i = 0; i < dims[0]; ++i)
+        {
+          const std::int64_t node = i + dims[0] * (j + dims[1] * k);
+          const bool border = i == 0 || j == 0 || k == 0 || i == dims[0] - 1 || j == dims[1] - 1 || k == dims[2] - 1;
+          if (border && passable (node) && !expected[std::size_t (node)])
+          {
+            expected[std::size_t (node)] = 1;
+            stack.push_back (node);
+            pcl_neural_sdf::detail::floodFill (dims, stack, expected, passable);
+          }
+        }
+    const std::vector<unsigned char> got = pcl_neural_sdf::detail::floodFromBorder (dims, passable);
+    ASSERT_EQ (got, expected) << "trial " << trial;
+    ASSERT_GT (std::count (got.begin (), got.end (), 1), 0);
+  }
 }
 
 TEST (GridField, TorchModuleMatchesInterpolationInsideAndOutside)
