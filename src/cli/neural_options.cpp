@@ -122,6 +122,7 @@ meshingTable ()
   using O = MeshingOptions;
   OptionTable<O> t;
   t.number ("-resolution", &O::resolution, "marching-cubes cells along the padded box's largest side", 8, 2048, "resolution", P)
+      .number ("-mesh_max_cell", &O::max_cell, "marching-cubes cells no larger than this, mm: the resolution raised up to 2048 where needed (0 = off; the voxel size, e.g. 0.5, meshes a large bone at its data's resolution)", 0, 1e6, "max_cell", P)
       .number ("-padding", &O::padding, "box padding per side, fraction of the largest extent", 0, 1, "padding", P)
       .number ("-iso", &O::iso_level, "iso-level of the surface, input units (mm)", -1e6, 1e6, "iso_level", P)
       .number ("-band", &O::band_factor, "coarse-to-fine band, in cell diagonals", 0.01, 100, "band_factor", P)

@@ -100,6 +100,7 @@ void
 MeshingOptions::validate () const
 {
   require (resolution >= 8 && resolution <= 2048, "resolution must be in [8, 2048]");
+  require (max_cell >= 0 && std::isfinite (max_cell), "max_cell must be a cell size >= 0 in input units (0 = off)");
   require (padding >= 0, "padding must be >= 0");
   require (band_factor > 0, "band_factor must be > 0");
   require (min_piece_volume >= 0 && min_piece_volume <= 1e9, "min_piece_volume must be in [0, 1e9] point-spacing cubes");

@@ -3,8 +3,20 @@
 
 #include <pcl/point_types.h>
 
+#include <algorithm>
+#include <cmath>
+
 namespace pcl_neural_sdf
 {
+int
+meshingResolution (const MeshingOptions &o, double padded_extent)
+{
+  if (!(o.max_cell > 0) || !(padded_extent > 0))
+    return o.resolution;
+  const double cells = std::ceil (padded_extent / o.max_cell - 1e-9);
+  return int (std::clamp (cells, double (o.resolution), std::max (double (o.resolution), 2048.0)));
+}
+
 void
 meshField (const SdfField &field, const SdfOptions &options, pcl::PolygonMesh &mesh,
            SdfMesher::Report *report)
@@ -16,7 +28,7 @@ meshField (const SdfField &field, const SdfOptions &options, pcl::PolygonMesh &m
   const Eigen::Vector3d lo = n.pointToNormalised (n.box_min - Eigen::Vector3d::Constant (pad));
   const Eigen::Vector3d hi = n.pointToNormalised (n.box_max + Eigen::Vector3d::Constant (pad));
   SdfMesher mesher;
-  mesher.setResolution (options.meshing.resolution);
+  mesher.setResolution (meshingResolution (options.meshing, (n.box_max - n.box_min).maxCoeff () + 2 * pad));
   mesher.setIsoLevel (options.meshing.iso_level / n.scale);
   mesher.setBandFactor (options.meshing.band_factor);
   mesher.setCloseAtBoundary (options.meshing.close_at_boundary);

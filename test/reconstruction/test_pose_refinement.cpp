@@ -294,7 +294,7 @@ TEST (PoseRefinement, TheJointCalibrationRecoversAnImageToProbeErrorOfAPerfectly
   const int w = ms.sequence.width, h = ms.sequence.height;
   auto corner_error = [&] (const Eigen::Matrix4d &i2p) {
     double sum = 0;
-    for (const Eigen::Vector2d c : {Eigen::Vector2d (0, 0), Eigen::Vector2d (w, 0), Eigen::Vector2d (0, h), Eigen::Vector2d (w, h)})
+    for (const Eigen::Vector2d &c : {Eigen::Vector2d (0, 0), Eigen::Vector2d (w, 0), Eigen::Vector2d (0, h), Eigen::Vector2d (w, h)})
       sum += (imageToFrame (i2p, c) - imageToFrame (sw.image_to_probe_true, c)).squaredNorm ();
     return std::sqrt (sum / 4);
   };

@@ -167,6 +167,36 @@ TEST (Reconstruction, RemeshLoadedFieldWithoutTrainingAndOtherPointTypes)
   EXPECT_EQ (nis_n.getClassName (), "NeuralImplicitSurface");
 }
 
+TEST (Reconstruction, AMaximumCellRaisesTheMeshingResolutionOnlyWhereTheCellsWouldBeLarger)
+{
+  MeshingOptions m;  // 192 cells
+  EXPECT_EQ (meshingResolution (m, 264.0), 192);  // off
+  m.max_cell = 0.5;
+  EXPECT_EQ (meshingResolution (m, 264.0), 528);  // a 240 mm bone's padded box at 0.5 mm voxels
+  EXPECT_EQ (meshingResolution (m, 50.0), 192);   // never below the resolution
+  m.max_cell = 1e-3;
+  EXPECT_EQ (meshingResolution (m, 264.0), 2048);  // at most 2048
+  m.max_cell = -1;
+  EXPECT_THROW (m.validate (), std::invalid_argument);
+  // Through the reconstructor: a remesh at a cell a tenth of the cloud's extent has more faces than at 8 cells.
+  auto cloud = test_shapes::solidTorus (6, 2.5, 0.8, Eigen::Vector3d (0, 0, 0));
+  pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
+  SdfOptions o = tinyOptions ();
+  o.meshing.resolution = 8;
+  nis.setOptions (o);
+  nis.setInputCloud (cloud);
+  pcl::PolygonMesh coarse, fine;
+  nis.reconstruct (coarse);
+  o.meshing.max_cell = 0.2;  // the torus is 17 mm across: ~95 cells
+  pcl::NeuralImplicitSurface<pcl::PointXYZ> remesh;
+  remesh.setOptions (o);
+  remesh.setField (nis.getField ());
+  remesh.setTrainingEnabled (false);
+  remesh.setInputCloud (cloud);
+  remesh.reconstruct (fine);
+  EXPECT_GT (fine.polygons.size (), 10 * coarse.polygons.size ());
+}
+
 TEST (Reconstruction, BadInputIsAClearError)
 {
   pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;

@@ -233,6 +233,11 @@ struct ScheduleOptions
 struct MeshingOptions
 {
   int resolution = 192;           ///< grid cells along the padded box's largest extent (cubic voxels)
+  /** Cells no larger than this, input units (mm; 0 = off): the resolution is raised (up to 2048) where the padded
+    * box's largest extent over `resolution` is more. Off by default: on the simulated sweeps a mesh at the voxel size
+    * (0.5 mm instead of 192 cells' 0.7–1.25 mm) changed the grid learner's exact mean distance by −0.6 … +0.3 %, for 5×
+    * the triangles and +2.2 s of meshing on a 240 mm bone (docs/benchmarks.md, "Large sweeps"). */
+  double max_cell = 0;
   double padding = 0.05;          ///< box padding on each side, as a fraction of the cloud's largest extent
   double iso_level = 0.0;         ///< level of the extracted surface, input units
   double band_factor = 1.0;       ///< coarse-to-fine: refine cells with |sdf| < band_factor × cell diagonal

@@ -196,10 +196,14 @@ public:
   using std::runtime_error::runtime_error;
 };
 
+/** The marching cubes' cells along the padded box's largest side: o.resolution, raised to padded_extent / o.max_cell
+  * (at most 2048) where o.max_cell > 0 and that is more; input units. */
+int meshingResolution (const MeshingOptions &o, double padded_extent);
+
 /** Meshes a learned field over the bounding box of its training cloud grown by options.meshing.padding × its largest
-  * extent on each side, with the mesher settings of `options` (resolution, iso_level in input units, band_factor,
-  * close_at_boundary); vertices in the input frame. What NeuralImplicitSurface calls; use it to re-mesh a loaded
-  * field. Throws ReconstructionError. */
+  * extent on each side, with the mesher settings of `options` (resolution and max_cell: meshingResolution, iso_level
+  * in input units, band_factor, close_at_boundary); vertices in the input frame. What NeuralImplicitSurface calls;
+  * use it to re-mesh a loaded field. Throws ReconstructionError. */
 void meshField (const SdfField &field, const SdfOptions &options, pcl::PolygonMesh &mesh,
                 SdfMesher::Report *report = nullptr);
 
