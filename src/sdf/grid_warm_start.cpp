@@ -348,14 +348,6 @@ GridWarmStart::closedDistance (double close_spacings) const
 }
 
 SdfGrid
-GridWarmStart::start (double close_spacings, double blur_cells) const
-{
-  SdfGrid s = closedDistance (close_spacings);
-  blurStart (s, blur_cells);
-  return s;
-}
-
-SdfGrid
 GridWarmStart::chosenStart (TrainingReport *report, bool widest_holds_points) const
 {
   const GridOptions &o = options_.grid;

@@ -57,8 +57,6 @@ public:
   /** The signed distance closed by `close_spacings` point spacings: occupancy within r0 + close, inside, signed
     * distance moved inward by the closing. Throws EnclosesNoVolume where nothing is enclosed. */
   SdfGrid closedDistance (double close_spacings) const;
-  /** closedDistance blurred by `blur_cells`. */
-  SdfGrid start (double close_spacings, double blur_cells) const;
   /** The start at grid_close and grid_init_blur, or at the smaller closing (grid_close_min) where that gives the same
     * surface topology, or at the smaller blur (grid_blur_min) where both closings agree on a topology the larger
     * blur changed. What was chosen and why goes into `report`. With `widest_holds_points`, first
