@@ -49,7 +49,7 @@ public:
     * space); the signed distance to that interface (negative inside), blurred by grid_init_blur. `boundary`, when
     * given, gets the points next to the outside: the surface the pull loss aims at (a volumetric cloud's interior
     * tells a grid nothing about the surface; the network's warm start needs only the grid and passes none). Throws
-    * std::invalid_argument when the grid would exceed 2^27 nodes. */
+    * std::invalid_argument when the grid would exceed 2^28 nodes. */
   SdfGrid initialGrid (const PointMatrix &points, PointMatrix *boundary = nullptr, TrainingReport *report = nullptr,
                        const PointMatrix *normals = nullptr) const;
 

@@ -91,8 +91,8 @@ makeGridSdf (const std::map<std::string, std::string> &a)
     dims[i] = int (v);
     nodes *= v;
   }
-  if (nodes > double (1 << 27))
-    throw std::runtime_error ("field architecture: a grid of more than 2^27 nodes");
+  if (nodes > double (1 << 28))
+    throw std::runtime_error ("field architecture: a grid of more than 2^28 nodes");
   const double cell = number ("grid_cell");
   if (!(cell > 0))
     throw std::runtime_error ("field architecture: grid_cell must be > 0");

@@ -26,7 +26,7 @@ namespace detail
 {
 namespace
 {
-constexpr std::size_t kMaxNodes = std::size_t (1) << 27;
+constexpr std::size_t kMaxNodes = std::size_t (1) << 28;
 
 /** A normalised Gaussian of σ cells sampled at −⌈3σ⌉ … ⌈3σ⌉ cells. */
 std::vector<float>
@@ -227,7 +227,7 @@ GridWarmStart::GridWarmStart (const PointMatrix &points, const SdfOptions &optio
     char nodes[32];  // llround of 1e30 nodes printed -9223372036854775808
     std::snprintf (nodes, sizeof nodes, "%.3g", count);
     throw std::invalid_argument (std::string ("the grid field would have ") + nodes +
-                                 " nodes (more than 2^27): raise grid_cell (now " + std::to_string (o.grid.cell) +
+                                 " nodes (more than 2^28): raise grid_cell (now " + std::to_string (o.grid.cell) +
                                  " point spacings)");
   }
   // The field, its Adam moments and gradient, the warm start's distance transforms and blurs, the occupancy masks.

@@ -34,7 +34,7 @@ class GridWarmStart
 {
 public:
   /** Measures the point spacing and lays the lattice: a whole number of cells of grid_cell spacings, the padding
-    * around the cloud. Throws std::invalid_argument (fewer than 2 points, all coinciding, more than 2^27 nodes)
+    * around the cloud. Throws std::invalid_argument (fewer than 2 points, all coinciding, more than 2^28 nodes)
     * and std::runtime_error (above the memory limit) before allocating. */
   GridWarmStart (const PointMatrix &points, const SdfOptions &options);
 

@@ -100,7 +100,7 @@ TEST (Field, GridFieldSavesLoadsAndRefusesBadClouds)
   {
     EXPECT_NE (std::string (e.what ()).find ("grid.nsdf.big"), std::string::npos) << e.what ();
   }
-  // Continuing a grid field, and a grid of more than 2^27 nodes (two points 1 m apart at 0.01 mm): clear errors.
+  // Continuing a grid field, and a grid of more than 2^28 nodes (two points 1 m apart at 0.01 mm): clear errors.
   EXPECT_THROW (SdfTrainer (o).train (test_shapes::toMatrix (ball), f, nullptr), std::invalid_argument);
   PointMatrix far (60, 3);
   for (int i = 0; i < 60; ++i)
@@ -250,7 +250,7 @@ TEST (Field, WarmStartTakesTheSignFromTheOccupancy)
   TrainingReport skipped;
   SdfTrainer (o).train (test_shapes::toMatrix (odd), &skipped);
   EXPECT_EQ (skipped.warm_start_steps, 0);
-  EXPECT_NE (skipped.warm_start_skipped.find ("more than 2^27"), std::string::npos) << skipped.warm_start_skipped;
+  EXPECT_NE (skipped.warm_start_skipped.find ("more than 2^28"), std::string::npos) << skipped.warm_start_skipped;
   EXPECT_EQ (skipped.iterations_run, o.schedule.iterations);
 }
 
