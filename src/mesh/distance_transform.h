@@ -14,21 +14,9 @@ namespace pcl_neural_sdf
 {
 namespace detail
 {
-/** Calls fn (start, stride) for the first node of every line of nodes along axis a (x fastest). */
-template <typename Fn>
-void
-forEachLine (const std::array<int, 3> &dims, int a, Fn &&fn)
-{
-  const std::size_t strides[3] = {1, std::size_t (dims[0]), std::size_t (dims[0]) * dims[1]};
-  const int b = (a + 1) % 3, c = (a + 2) % 3;
-  for (int j = 0; j < dims[c]; ++j)
-    for (int i = 0; i < dims[b]; ++i)
-      fn (i * strides[b] + j * strides[c], strides[a]);
-}
-
-/** forEachLine on `threads` threads (0 = all cores): fn (scratch, start, stride) runs concurrently for different
-  * lines, each thread with its own default-constructed Scratch (the line buffers). The lines of one axis are
-  * independent, so the result is the serial one. */
+/** Calls fn (scratch, start, stride) for the first node of every line of nodes along axis a (x fastest), on
+  * `threads` threads (0 = all cores): concurrently for different lines, each thread with its own default-constructed
+  * Scratch (the line buffers). The lines of one axis are independent, so the result is the serial one. */
 template <typename Scratch, typename Fn>
 void
 forEachLineParallel (const std::array<int, 3> &dims, int a, int threads, Fn &&fn)
@@ -36,7 +24,7 @@ forEachLineParallel (const std::array<int, 3> &dims, int a, int threads, Fn &&fn
   const std::size_t strides[3] = {1, std::size_t (dims[0]), std::size_t (dims[0]) * dims[1]};
   const int b = (a + 1) % 3, c = (a + 2) % 3;
   const long lines = long (dims[b]) * dims[c];
-#ifdef _OPENMP  // the library is built with OpenMP; a test that includes this header for forEachLine need not be
+#ifdef _OPENMP  // the library is built with OpenMP; a test that includes this header need not be
 #pragma omp parallel num_threads(threads > 0 ? threads : omp_get_num_procs ())
 #else
   (void) threads;

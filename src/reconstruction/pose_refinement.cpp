@@ -114,9 +114,9 @@ public:
     * ISO-surface. */
   pcl::PolygonMesh surface ()
   {
+    const Eigen::Matrix4d refined_image_to_probe = calibration () * image_to_probe_;
     for (std::size_t k = 0; k < runs_.frames.size (); ++k)
-      runs_.frames[k].image_to_output =
-          correction (run_frame_[k]) * probe_to_output_[run_frame_[k]] * calibration () * image_to_probe_;
+      runs_.frames[k].image_to_output = correction (run_frame_[k]) * probe_to_output_[run_frame_[k]] * refined_image_to_probe;
     const OccupancyVolume v = majorityVoteOccupancy (runs_, w_, h_, image_to_probe_, o_.voxel_mm, o_.max_distance_mm);
     pcl::PolygonMesh mesh;
     iso_.reconstruct (v, mesh);

@@ -3,7 +3,6 @@
 #include "mesh/distance_transform.h"
 #include "mesh/grid_flood.h"
 #include "mesh/marching_cubes.h"
-#include "mesh/point_index.h"
 
 #include <pcl_neural_sdf/filters/oriented_normals.h>
 #include <pcl_neural_sdf/mesh/components.h>
@@ -186,19 +185,7 @@ GridWarmStart::GridWarmStart (const PointMatrix &points, const SdfOptions &optio
     PointMatrix sample ((points.rows () + stride - 1) / stride, 3);
     for (Eigen::Index i = 0; i < sample.rows (); ++i)
       sample.row (i) = points.row (i * stride);
-    std::vector<int> idx;
-    std::vector<float> dist;
-    PointIndex (points).knn (sample, 2, idx, dist, o.threads);
-    nn.resize (sample.rows ());
-    std::vector<float> positive;
-    for (Eigen::Index i = 0; i < sample.rows (); ++i)
-      if ((nn[i] = dist[std::size_t (2 * i + 1)]) > 0)
-        positive.push_back (nn[i]);
-    if (!positive.empty ())
-    {
-      std::nth_element (positive.begin (), positive.begin () + std::ptrdiff_t (positive.size () / 2), positive.end ());
-      median_nn = positive[positive.size () / 2];
-    }
+    nn = kthNeighbourDistance (points, sample, 1, o.threads, &median_nn);
   }
   if (median_nn <= 0)
     throw std::invalid_argument ("the point cloud's points all coincide");

@@ -83,21 +83,27 @@ nearestNeighbours (const PointMatrix &cloud, const PointMatrix &queries, int thr
 Eigen::VectorXf
 kthNeighbourDistance (const PointMatrix &cloud, int k, int threads, float *spacing)
 {
+  return kthNeighbourDistance (cloud, cloud, k, threads, spacing);
+}
+
+Eigen::VectorXf
+kthNeighbourDistance (const PointMatrix &cloud, const PointMatrix &of, int k, int threads, float *spacing)
+{
   if (cloud.rows () <= k)
     throw std::invalid_argument ("the point cloud has " + std::to_string (cloud.rows ()) + " points, fewer than k+1 = " +
                                  std::to_string (k + 1) + " needed for the k-th neighbour distance");
   // k+1 neighbours including the point itself (the reference queries 51 for k = 50).
   std::vector<int> idx;
   std::vector<float> dist;
-  detail::PointIndex (cloud).knn (cloud, k + 1, idx, dist, threadCount (threads));
-  Eigen::VectorXf out (cloud.rows ());
-  for (Eigen::Index i = 0; i < cloud.rows (); ++i)
+  detail::PointIndex (cloud).knn (of, k + 1, idx, dist, threadCount (threads));
+  Eigen::VectorXf out (of.rows ());
+  for (Eigen::Index i = 0; i < of.rows (); ++i)
     out[i] = dist[std::size_t (i) * (k + 1) + k];
   if (spacing)
   {
     std::vector<float> positive;
-    positive.reserve (std::size_t (cloud.rows ()));
-    for (Eigen::Index i = 0; i < cloud.rows (); ++i)
+    positive.reserve (std::size_t (of.rows ()));
+    for (Eigen::Index i = 0; i < of.rows (); ++i)
       for (int j = 1; j <= k; ++j)  // the first neighbour not on the point (0: itself)
         if (dist[std::size_t (i) * (k + 1) + j] > 0)
         {

@@ -757,7 +757,7 @@ bracketSdf (const V &p)
 
 namespace
 {
-/** Phantom::scaled. A mesh phantom keeps its own triangles as the truth (scaled), an analytic one is meshed anew. */
+/** Phantom::scaled. Its truth is the inner phantom's triangles, scaled. */
 class ScaledPhantom : public Phantom
 {
 public:

@@ -54,6 +54,9 @@ std::vector<int> nearestNeighbours (const PointMatrix &cloud, const PointMatrix 
   * nearest-neighbour distance from the same search: per point the nearest of its k neighbours not on it (duplicates
   * skipped), 0 when there is none. */
 Eigen::VectorXf kthNeighbourDistance (const PointMatrix &cloud, int k, int threads = 0, float *spacing = nullptr);
+/** The same for `of`, points of `cloud` (each finds itself first): a large cloud's spacing from a sample of it. */
+Eigen::VectorXf kthNeighbourDistance (const PointMatrix &cloud, const PointMatrix &of, int k, int threads = 0,
+                                      float *spacing = nullptr);
 
 /** The points of a cloud on its boundary (boundaryPoints). */
 struct CloudBoundary
