@@ -78,6 +78,7 @@ add_library(pcl_neural_sdf SHARED
   src/sdf/grid_sdf.cpp
   src/meshing/sdf_mesher.cpp
   src/meshing/mesh_trimming.cpp
+  src/meshing/mesh_projection.cpp
   src/evaluation/mesh_topology.cpp
   src/evaluation/surface_distance.cpp
   src/evaluation/gaussian_curvature.cpp

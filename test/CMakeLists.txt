@@ -24,7 +24,8 @@ target_include_directories(test_losses PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(test_losses PRIVATE ${TORCH_LIBRARIES})
 pns_test(test_evaluation evaluation/test_topology.cpp evaluation/test_surface_distance.cpp evaluation/test_curvature.cpp
   evaluation/test_contour_overlap.cpp)
-pns_test(test_meshing meshing/test_iso_surface.cpp meshing/test_sdf_mesher.cpp meshing/test_mesh_trimming.cpp)
+pns_test(test_meshing meshing/test_iso_surface.cpp meshing/test_sdf_mesher.cpp meshing/test_mesh_trimming.cpp
+         meshing/test_mesh_projection.cpp)
 pns_test(test_surface surface/test_neural_implicit_surface.cpp surface/test_torus_end_to_end.cpp)
 pns_test(test_simulation simulation/test_sweep_simulator.cpp simulation/test_phantom.cpp)
 pns_test(test_reconstruction reconstruction/test_freehand_reconstruction.cpp reconstruction/test_pose_refinement.cpp)

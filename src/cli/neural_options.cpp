@@ -131,7 +131,11 @@ meshingTable ()
       .number ("-min_piece", &O::min_piece_volume, "remove mesh pieces enclosing less than this many cubes of the point spacing (0 = keep all)", 0, 1e9, "min_piece_volume", P)
       .choice ("-trim", &O::trim, "cut the mesh back to the data: auto (where over a tenth of the faces lie beyond -trim_distance: an open scan) | on | off",
                {{"auto", TrimMode::Automatic}, {"on", TrimMode::On}, {"off", TrimMode::Off}}, "trim", P)
-      .number ("-trim_distance", &O::trim_distance, "faces farther than this many point spacings from every input point are trimmed", 1e-3, 1e6, "trim_distance", P);
+      .number ("-trim_distance", &O::trim_distance, "faces farther than this many point spacings from every input point are trimmed", 1e-3, 1e6, "trim_distance", P)
+      .choice ("-project", &O::project, "move the mesh's vertices onto the points' surface (a local quadratic fit): auto (a cloud read as surface points, not ultrasound voxels) | on | off",
+               {{"auto", ProjectionMode::Automatic}, {"on", ProjectionMode::On}, {"off", ProjectionMode::Off}}, "project", P)
+      .number ("-project_confidence", &O::project_confidence, "the projection's confidence-interval width, standard deviations: larger averages over more points (smoother, rounder)", 1e-3, 100, "project_confidence", P)
+      .number ("-project_max_radius", &O::project_max_radius, "the projection's largest neighbourhood, point spacings", 3, 1e3, "project_max_radius", P);
   return t;
 }
 
@@ -343,6 +347,11 @@ reportReconstruction (const pcl::NeuralImplicitSurface<PointT> &nis, const pcl::
                           "vertices the cut left non-manifold; an open scan: the mesh is open; -trim off keeps it closed)\n",
                   trim.faces_removed - trim.non_manifold_faces_removed, trim.faces_removed + trim.faces_kept,
                   trim.max_distance, trim.non_manifold_faces_removed);
+  const auto &pr = nis.getProjectionReport ();
+  if (pr.vertices_moved)
+    std::fprintf (stderr, "  projected onto the points: %zu vertices moved (mean %.3g, max %.3g), %zu kept (too few points or at the "
+                          "data's edge); noise %.3g, spacing %.3g (-project off keeps the field's mesh)\n",
+                  pr.vertices_moved, pr.mean_move, pr.max_move, pr.vertices_kept, pr.noise, pr.spacing);
   std::string extra;
   if (mr.cavities_filled)
     extra += ", " + std::to_string (mr.cavities_filled) + (mr.cavities_filled == 1 ? " cavity" : " cavities") + " filled";
@@ -385,7 +394,12 @@ addReconstructionJson (Json &j, const pcl::NeuralImplicitSurface<PointT> &nis, c
       .set ("field_evaluations", mr.evaluations)
       .set ("cavities_filled", mr.cavities_filled)
       .set ("pieces_removed", mr.pieces_removed)
-      .set ("faces_trimmed", nis.getTrimReport ().faces_removed);
+      .set ("faces_trimmed", nis.getTrimReport ().faces_removed)
+      .set ("vertices_projected", nis.getProjectionReport ().vertices_moved);
+  if (nis.getProjectionReport ().vertices_moved)
+    counts.set ("projection_noise", nis.getProjectionReport ().noise)
+        .set ("projection_mean_move", nis.getProjectionReport ().mean_move)
+        .set ("projection_max_move", nis.getProjectionReport ().max_move);
   if (tr.grid_close_used >= 0)
     counts.set ("grid_close_used", tr.grid_close_used);
   if (tr.grid_blur_used >= 0)

@@ -105,6 +105,8 @@ MeshingOptions::validate () const
   require (band_factor > 0, "band_factor must be > 0");
   require (min_piece_volume >= 0 && min_piece_volume <= 1e9, "min_piece_volume must be in [0, 1e9] point-spacing cubes");
   require (trim_distance > 0 && trim_distance <= 1e6, "trim_distance must be in (0, 1e6] point spacings");
+  require (project_confidence > 0 && project_confidence <= 100, "project_confidence must be in (0, 100]");
+  require (project_max_radius >= 3 && project_max_radius <= 1e3, "project_max_radius must be in [3, 1000] point spacings");
 }
 
 void

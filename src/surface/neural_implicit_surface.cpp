@@ -67,6 +67,28 @@ trimToData (const SdfField &field, const MeshingOptions &options, const PointMat
   mesh = std::move (trimmed);
   return rep;
 }
+
+MeshProjectionReport
+projectToData (const MeshingOptions &options, const std::string &cloud_kind, int threads, const PointMatrix &points,
+               pcl::PolygonMesh &mesh)
+{
+  const bool surface_points = cloud_kind == "surface" || cloud_kind == "oriented";
+  if (options.project == ProjectionMode::Off || (options.project == ProjectionMode::Automatic && !surface_points) ||
+      mesh.polygons.empty ())
+    return MeshProjectionReport ();
+  MeshProjectionOptions o;
+  o.confidence = options.project_confidence;
+  o.max_radius = options.project_max_radius;
+  o.threads = threads;
+  try
+  {
+    return projectMeshOntoPoints (mesh, points, o);
+  }
+  catch (const std::invalid_argument &e)
+  {
+    throw ReconstructionError (e.what ());
+  }
+}
 } // namespace pcl_neural_sdf
 
 PCL_INSTANTIATE_NeuralImplicitSurface (pcl::PointXYZ)

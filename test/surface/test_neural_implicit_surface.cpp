@@ -471,6 +471,22 @@ TEST (Reconstruction, ASurfaceCloudIsMeshedThroughTheMiddleOfItsPoints)
   EXPECT_EQ (tt.components, 1u);
   EXPECT_EQ (tt.genus, 1);
   EXPECT_LT (torusError (mesh), 0.1) << "mean |error|";
+  // The mesh was moved onto the points' surface (the grid is trilinear over a point spacing); without that step the
+  // same field's mesh is farther off, in the same pieces and genus.
+  const auto &pr = nis.getProjectionReport ();
+  EXPECT_GT (pr.vertices_moved, pr.vertices_kept * 10);
+  EXPECT_NEAR (pr.noise, 0.2, 0.05) << "the noise along the normal";
+  const double projected = torusError (mesh);
+  SdfOptions unprojected = nis.getOptions ();
+  unprojected.meshing.project = ProjectionMode::Off;
+  pcl::NeuralImplicitSurface<pcl::PointXYZ> off;
+  off.setOptions (unprojected);
+  off.setInputCloud (torus);
+  pcl::PolygonMesh field_mesh;
+  off.reconstruct (field_mesh);
+  EXPECT_EQ (off.getProjectionReport ().vertices_moved, 0u);
+  EXPECT_LT (projected, 0.8 * torusError (field_mesh));
+  EXPECT_EQ (computeMeshTopology (field_mesh).genus, 1);
 
   // Told it is a solid, the shell of noisy points is the object: its surface lies outside the points.
   SdfOptions o = nis.getOptions ();
@@ -479,6 +495,7 @@ TEST (Reconstruction, ASurfaceCloudIsMeshedThroughTheMiddleOfItsPoints)
   nis.setInputCloud (sphere);
   nis.reconstruct (mesh);
   EXPECT_EQ (nis.getTrainingReport ().cloud_kind, "volumetric");
+  EXPECT_EQ (nis.getProjectionReport ().vertices_moved, 0u) << "a solid's voxels are not a surface to project onto";
   EXPECT_GT (sphereError (mesh), surface_bias + 0.1) << "read as a solid, the surface should sit outside";
 }
 

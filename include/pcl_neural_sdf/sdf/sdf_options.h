@@ -52,6 +52,14 @@ enum class DiscriminatorInit
   Default     ///< LibTorch's Linear init (Kaiming-uniform): D starts near 0.5 and the adversarial term acts
 };
 
+/** Whether NeuralImplicitSurface moves its mesh onto the points (MeshingOptions::project). */
+enum class ProjectionMode
+{
+  Automatic,  ///< where the grid read the cloud as surface points ("surface" or "oriented"), not as voxels of a solid
+  On,
+  Off
+};
+
 /** Whether NeuralImplicitSurface cuts its mesh back to the data (MeshingOptions::trim). */
 enum class TrimMode
 {
@@ -258,6 +266,15 @@ struct MeshingOptions
     * points everywhere and loses nothing. Automatic: where more than a tenth of the faces are that far. */
   TrimMode trim = TrimMode::Automatic;
   double trim_distance = 3.0;     ///< point spacings (SdfField::pointSpacing)
+  /** Move the mesh's vertices onto the points' surface (projectMeshOntoPoints in meshing/mesh_projection.h): a
+    * quadratic fitted to the points around each vertex, on the largest neighbourhood the noise allows. The grid
+    * field is trilinear over cells of one point spacing and rounds what curves within a cell; on surface scans the
+    * projection took the exact CD-L1 from 2–7x pcl::Poisson's (given true normals) to 0.4–1.6x (docs/benchmarks.md,
+    * "Surface clouds"). Automatic: for a cloud the grid read as surface points; a volumetric cloud (ultrasound
+    * voxels: the surface is the solid's boundary, not a layer of points) keeps the field's mesh. */
+  ProjectionMode project = ProjectionMode::Automatic;
+  double project_confidence = 1.5;  ///< MeshProjectionOptions::confidence
+  double project_max_radius = 15.0; ///< MeshProjectionOptions::max_radius, point spacings
 
   void validate () const;
 };

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <pcl_neural_sdf/meshing/mesh_projection.h>
 #include <pcl_neural_sdf/meshing/mesh_trimming.h>
 #include <pcl_neural_sdf/meshing/sdf_mesher.h>
 #include <pcl_neural_sdf/sdf/sdf_field.h>
@@ -31,6 +32,9 @@ namespace pcl
   * The mesh comes out welded, closed and outward oriented, in the input cloud's own frame and units.
   * The learned field stays available (getField()) for evaluation, saving, and re-meshing without retraining
   * (setField() + reconstruct() with setTrainingEnabled(false)).
+  *
+  * On a cloud of surface points (a scan; not ultrasound voxels) the mesh's vertices are then moved onto the points'
+  * surface (MeshingOptions::project, getProjectionReport()): the grid field is trilinear within a point spacing.
   *
   * The mesh is closed unless the cloud is an open scan: where more than a tenth of its faces lie beyond 3 point
   * spacings of the points, it is cut back to the data (MeshingOptions::trim, getTrimReport()).
@@ -160,6 +164,9 @@ public:
   const pcl_neural_sdf::SdfMesher::Report &getMeshingReport () const { return meshing_report_; }
   /** What the last reconstruction trimmed (MeshingOptions::trim); faces_removed = 0 when it kept the mesh whole. */
   const pcl_neural_sdf::MeshTrimReport &getTrimReport () const { return trim_report_; }
+  /** What the last reconstruction's projection onto the points did (MeshingOptions::project); vertices_moved = 0 where
+    * it kept the field's mesh. */
+  const pcl_neural_sdf::MeshProjectionReport &getProjectionReport () const { return projection_report_; }
   double getMeshingSeconds () const { return meshing_s_; }
 
 protected:
@@ -183,6 +190,7 @@ private:
   pcl_neural_sdf::TrainingReport training_report_;
   pcl_neural_sdf::SdfMesher::Report meshing_report_;
   pcl_neural_sdf::MeshTrimReport trim_report_;
+  pcl_neural_sdf::MeshProjectionReport projection_report_;
   double meshing_s_ = 0;
 };
 } // namespace pcl
@@ -213,6 +221,12 @@ void meshField (const SdfField &field, const SdfOptions &options, pcl::PolygonMe
   * whole. Throws ReconstructionError where trimming would leave nothing. */
 MeshTrimReport trimToData (const SdfField &field, const MeshingOptions &options, const PointMatrix &points,
                            pcl::PolygonMesh &mesh);
+
+/** MeshingOptions::project applied to a mesh learned from `points` (input frame) whose grid reading was `cloud_kind`
+  * (TrainingReport::cloud_kind): projectMeshOntoPoints always (On), never (Off), or for a cloud of surface points
+  * ("surface" or "oriented"; Automatic). The report's vertices_moved is 0 where the mesh is kept. */
+MeshProjectionReport projectToData (const MeshingOptions &options, const std::string &cloud_kind, int threads,
+                                    const PointMatrix &points, pcl::PolygonMesh &mesh);
 } // namespace pcl_neural_sdf
 
 #ifdef PCL_NO_PRECOMPILE

@@ -67,6 +67,7 @@ pcl::NeuralImplicitSurface<PointInT>::performReconstruction (PolygonMesh &output
 {
   fallback_reason_.clear ();
   trim_report_ = pcl_neural_sdf::MeshTrimReport ();
+  projection_report_ = pcl_neural_sdf::MeshProjectionReport ();
   try
   {
     options_.validate ();
@@ -97,7 +98,11 @@ pcl::NeuralImplicitSurface<PointInT>::performReconstruction (PolygonMesh &output
     const auto t0 = std::chrono::steady_clock::now ();
     pcl_neural_sdf::meshField (field_, getOptionsUsed (), output, &meshing_report_);
     if (train_)  // the points a loaded field was learned from are not known
+    {
       trim_report_ = pcl_neural_sdf::trimToData (field_, getOptionsUsed ().meshing, pts, output);
+      projection_report_ = pcl_neural_sdf::projectToData (getOptionsUsed ().meshing, training_report_.cloud_kind,
+                                                          getOptionsUsed ().threads, pts, output);
+    }
     meshing_s_ = std::chrono::duration<double> (std::chrono::steady_clock::now () - t0).count ();
   }
   catch (const pcl_neural_sdf::ReconstructionError &)
