@@ -33,6 +33,7 @@ gridTable ()
       .choice ("-cloud_kind", &O::cloud_kind, "grid field: the cloud is auto (decided from the data) | volumetric (points filling a solid: voxels) | surface (points on a closed surface: a scan) | oriented (points with normals)",
                {{"auto", CloudKind::Automatic}, {"volumetric", CloudKind::Volumetric}, {"surface", CloudKind::Surface},
                 {"oriented", CloudKind::Oriented}}, "cloud_kind", P)
+      .number ("-surface_iterations", &O::surface_iterations, "grid field: at most this many pull steps on a cloud read as surface points, whose mesh is then projected onto them (0 = -iterations)", 0, 1e9, "surface_iterations", P)
       .number ("-grid_normal_k", &O::normal_neighbours, "grid field: neighbours per point of the normals estimated for a cloud without them, where it is read as an open scan", 3, 200, "grid_normal_neighbours", P)
       .number ("-grid_band", &O::target_band, "grid field: boundary points within this many cells of the warm start's surface are targets (0 = all)", 0, 1e6, "grid_target_band", P);
   return t;

@@ -364,10 +364,19 @@ SdfGrid
 GridPull::train (const PointMatrix &points, TrainingReport &rep, const ProgressCallback &callback,
                  int callback_interval, const PointMatrix *normals) const
 {
-  const SdfOptions &o = options_;
   const auto t_sampling = Clock::now ();
   PointMatrix boundary;
   SdfGrid g = initialGrid (points, &boundary, &rep, normals);
+  // A cloud of surface points gets its mesh moved onto the points after meshing (MeshingOptions::project): pull steps
+  // past GridOptions::surface_iterations did not change that mesh (docs/method.md, "Surface clouds").
+  SdfOptions capped = options_;
+  const bool surface_points = rep.cloud_kind == "surface" || rep.cloud_kind == "oriented";
+  if (surface_points && capped.grid.surface_iterations > 0 && capped.schedule.iterations > capped.grid.surface_iterations)
+  {
+    capped.schedule.iterations = capped.grid.surface_iterations;
+    capped.schedule.warmup_iterations = std::min (capped.schedule.warmup_iterations, capped.schedule.iterations / 2);
+  }
+  const SdfOptions &o = capped;
   requireMoreThanKnn (std::size_t (boundary.rows ()), "boundary points", o);
   const QuerySamples samples = QuerySampler (o).sample (boundary, o.seed);
   const CellQueries cq = CellQueries::inside (g, samples);

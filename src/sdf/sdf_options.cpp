@@ -71,6 +71,7 @@ void
 GridOptions::validate () const
 {
   require (cell >= 0.25 && cell <= 100, "grid_cell must be in [0.25, 100] point spacings");
+  require (surface_iterations >= 0, "surface_iterations must be >= 0 (0 = the schedule's)");
   require (lambda_smooth >= 0, "lambda_smooth must be >= 0");
   require (init_blur >= 0 && init_blur <= 10, "grid_init_blur must be in [0, 10] cells");
   require (sweep_blur >= 1 && sweep_blur <= 10, "grid_sweep_blur must be in [1, 10] (times grid_init_blur)");

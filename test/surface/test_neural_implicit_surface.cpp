@@ -461,6 +461,9 @@ TEST (Reconstruction, ASurfaceCloudIsMeshedThroughTheMiddleOfItsPoints)
   const MeshTopology ts = computeMeshTopology (mesh);
   EXPECT_EQ (ts.components, 1u);
   EXPECT_EQ (ts.genus, 0);
+  // A surface cloud's mesh is projected onto its points: it trains GridOptions::surface_iterations steps, not 400.
+  EXPECT_EQ (nis.getTrainingReport ().iterations_run, nis.getOptions ().grid.surface_iterations);
+  EXPECT_LT (nis.getOptions ().grid.surface_iterations, nis.getOptions ().schedule.iterations);
   const double surface_bias = sphereError (mesh);
   EXPECT_LT (std::fabs (surface_bias), 0.05) << "mean signed error " << surface_bias << " mm";
 
@@ -496,6 +499,7 @@ TEST (Reconstruction, ASurfaceCloudIsMeshedThroughTheMiddleOfItsPoints)
   nis.reconstruct (mesh);
   EXPECT_EQ (nis.getTrainingReport ().cloud_kind, "volumetric");
   EXPECT_EQ (nis.getProjectionReport ().vertices_moved, 0u) << "a solid's voxels are not a surface to project onto";
+  EXPECT_EQ (nis.getTrainingReport ().iterations_run, nis.getOptions ().schedule.iterations);
   EXPECT_GT (sphereError (mesh), surface_bias + 0.1) << "read as a solid, the surface should sit outside";
 }
 

@@ -210,6 +210,10 @@ struct GridOptions
     * where given, else estimated: estimateOrientedNormals) where neither encloses anything, or where a cloud without
     * normals reads as a solid but is no voxel lattice and its estimated normals agree on one side (a noisy open scan). */
   CloudKind cloud_kind = CloudKind::Automatic;
+  /** At most this many pull steps where the cloud is read as surface points ("surface" or "oriented"; 0 = the
+    * schedule's): their mesh is moved onto the points afterwards (MeshingOptions::project), and on the surface-scan
+    * matrix steps past 100 changed it by less than the seeds do (docs/benchmarks.md, "Surface clouds"). */
+  int surface_iterations = 100;
   /** Neighbours per point of the normals estimated for a cloud that has none (CloudKind::Oriented, or Automatic where
     * the points enclose nothing or close into a slab that is no voxel lattice: an open scan): PCA of that many points,
     * signs agreed along a spanning tree (estimateOrientedNormals). */
