@@ -212,7 +212,8 @@ struct GridOptions
   CloudKind cloud_kind = CloudKind::Automatic;
   /** At most this many pull steps where the cloud is read as surface points ("surface" or "oriented"; 0 = the
     * schedule's): their mesh is moved onto the points afterwards (MeshingOptions::project), and on the surface-scan
-    * matrix steps past 100 changed it by less than the seeds do (docs/benchmarks.md, "Surface clouds"). */
+    * matrix 100 steps gave 0.995x the 400 steps' exact CD-L1 (0.94–1.06x) in 30–60 % less time (docs/benchmarks.md,
+    * "Surface clouds"). */
   int surface_iterations = 100;
   /** Neighbours per point of the normals estimated for a cloud that has none (CloudKind::Oriented, or Automatic where
     * the points enclose nothing or close into a slab that is no voxel lattice: an open scan): PCA of that many points,
@@ -272,9 +273,9 @@ struct MeshingOptions
   double trim_distance = 3.0;     ///< point spacings (SdfField::pointSpacing)
   /** Move the mesh's vertices onto the points' surface (projectMeshOntoPoints in meshing/mesh_projection.h): a
     * quadratic fitted to the points around each vertex, on the largest neighbourhood the noise allows. The grid
-    * field is trilinear over cells of one point spacing and rounds what curves within a cell; on surface scans the
-    * projection took the exact CD-L1 from 2–7x pcl::Poisson's (given true normals) to 0.4–1.6x (docs/benchmarks.md,
-    * "Surface clouds"). Automatic: for a cloud the grid read as surface points; a volumetric cloud (ultrasound
+    * field is trilinear over cells of one point spacing and rounds what curves within a cell; with the projection
+    * the default is within 1.5x of pcl::Poisson given true normals on 15 of 18 closed test scans (5 before), better
+    * on 10 (docs/benchmarks.md, "Surface clouds"). Automatic: for a cloud the grid read as surface points; a volumetric cloud (ultrasound
     * voxels: the surface is the solid's boundary, not a layer of points) keeps the field's mesh. */
   ProjectionMode project = ProjectionMode::Automatic;
   double project_confidence = 1.5;  ///< MeshProjectionOptions::confidence
