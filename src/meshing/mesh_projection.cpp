@@ -174,6 +174,8 @@ projectMeshOntoPoints (pcl::PolygonMesh &mesh, const PointMatrix &points, const 
   o.validate ();
   if (points.rows () < 2)
     throw std::invalid_argument ("mesh projection needs at least 2 points");
+  if (!points.allFinite ())
+    throw std::invalid_argument ("mesh projection: the points include NaN or infinite coordinates");
   TriangleMesh m = TriangleMesh::fromPolygonMesh (mesh, true);
   MeshProjectionReport rep;
   if (m.faces.empty ())

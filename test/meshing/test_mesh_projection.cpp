@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 #include <stdexcept>
 
@@ -143,6 +144,9 @@ TEST (MeshProjection, TheResultDoesNotDependOnTheThreadsAndBadInputIsRefused)
   pcl::PolygonMesh m = start;
   EXPECT_THROW (projectMeshOntoPoints (m, PointMatrix (0, 3)), std::invalid_argument);
   EXPECT_THROW (projectMeshOntoPoints (m, PointMatrix::Zero (5, 3)), std::invalid_argument) << "coincident points";
+  PointMatrix with_nan = pts;
+  with_nan (7, 1) = std::numeric_limits<float>::quiet_NaN ();
+  EXPECT_THROW (projectMeshOntoPoints (m, with_nan), std::invalid_argument);
   o = MeshProjectionOptions ();
   o.max_radius = 1;
   EXPECT_THROW (projectMeshOntoPoints (m, pts, o), std::invalid_argument);

@@ -51,7 +51,8 @@ struct MeshProjectionReport
   * Noise-free points get small neighbourhoods (no averaging needed: the curvature is kept), noisy ones large (the
   * noise averaged out), sharp edges and thin walls small again (larger ones disagree). The connectivity is kept, so
   * a closed mesh stays closed. Vertices without enough points around them, or at the edge of the data (the points'
-  * centroid off to one side), are left where they are. Throws std::invalid_argument on no points or bad options. */
+  * centroid off to one side), are left where they are. Throws std::invalid_argument on fewer than 2 points, a
+  * non-finite point, points that all coincide, or bad options; the mesh is then unchanged. */
 MeshProjectionReport projectMeshOntoPoints (pcl::PolygonMesh &mesh, const PointMatrix &points,
                                             const MeshProjectionOptions &options = MeshProjectionOptions ());
 } // namespace pcl_neural_sdf
