@@ -120,21 +120,32 @@ vertexNormals (const TriangleMesh &m)
   return n;
 }
 
-/** The points within radii.back () of `p` in the frame (n, t1, t2) centred at p, ordered by the smallest radius
-  * whose disc holds them (a counting sort: fitHeights stops at the first point beyond its radius). */
+/** The points near one vertex (`near`), and the buffers that find them, reused from vertex to vertex. */
+struct Neighbourhood
+{
+  std::vector<Local> near, unordered;
+  std::vector<int> shell;
+  std::vector<std::size_t> counts;
+  pcl::Indices idx;
+  std::vector<float> d2;
+};
+
+/** The points within radii.back () of `p` in the frame (n, t1, t2) centred at p, into nb.near ordered by the
+  * smallest radius whose disc holds them (a counting sort: fitHeights stops at the first point beyond its radius). */
 void
 localPoints (const pcl::KdTreeFLANN<pcl::PointXYZ> &tree, const pcl::PointCloud<pcl::PointXYZ> &cloud,
-             const pcl::PointXYZ &p, const Eigen::Vector3d &n, const std::vector<double> &radii,
-             std::vector<Local> &out, std::vector<Local> &scratch, std::vector<int> &shell, pcl::Indices &idx,
-             std::vector<float> &d2)
+             const pcl::PointXYZ &p, const Eigen::Vector3d &n, const std::vector<double> &radii, Neighbourhood &nb)
 {
+  std::vector<Local> &scratch = nb.unordered, &out = nb.near;
+  std::vector<int> &shell = nb.shell;
+  std::vector<std::size_t> &counts = nb.counts;
   scratch.clear ();
   shell.clear ();
-  tree.radiusSearch (p, radii.back (), idx, d2);
+  tree.radiusSearch (p, radii.back (), nb.idx, nb.d2);
   const Eigen::Vector3d o = p.getVector3fMap ().cast<double> ();
   const Eigen::Vector3d t1 = n.unitOrthogonal (), t2 = n.cross (t1);
-  std::vector<std::size_t> counts (radii.size () + 1, 0);
-  for (const auto i : idx)
+  counts.assign (radii.size () + 1, 0);
+  for (const auto i : nb.idx)
   {
     const Eigen::Vector3d q = cloud[i].getVector3fMap ().cast<double> () - o;
     const double a = q.dot (t1), b = q.dot (t2), rho2 = a * a + b * b;
@@ -216,16 +227,13 @@ projectMeshOntoPoints (pcl::PolygonMesh &mesh, const PointMatrix &points, const 
     const std::size_t stride = std::max<std::size_t> (1, nv / 4000);
     const std::vector<double> radius (1, r);
     std::vector<double> residuals;
-    std::vector<Local> near, scratch;
-    std::vector<int> shell;
-    pcl::Indices idx;
-    std::vector<float> d2;
+    Neighbourhood nb;
     for (std::size_t v = 0; v < nv; v += stride)
     {
       if (normals[v].squaredNorm () == 0)
         continue;
-      localPoints (tree, *cloud, m.vertices[v], normals[v], radius, near, scratch, shell, idx, d2);
-      const HeightFit f = fitHeights (near, r, r, o.min_neighbours);
+      localPoints (tree, *cloud, m.vertices[v], normals[v], radius, nb);
+      const HeightFit f = fitHeights (nb.near, r, r, o.min_neighbours);
       if (f.ok)
         residuals.push_back (f.residual);
     }
@@ -244,10 +252,7 @@ projectMeshOntoPoints (pcl::PolygonMesh &mesh, const PointMatrix &points, const 
   std::vector<int> chosen (nv, -1);
 #pragma omp parallel num_threads(threads)
   {
-    std::vector<Local> near, scratch;
-    std::vector<int> shell;
-    pcl::Indices idx;
-    std::vector<float> d2;
+    Neighbourhood nb;
 #pragma omp for schedule(dynamic, 256)
     for (std::int64_t vi = 0; vi < std::int64_t (nv); ++vi)
     {
@@ -255,12 +260,12 @@ projectMeshOntoPoints (pcl::PolygonMesh &mesh, const PointMatrix &points, const 
       moved[v] = m.vertices[v].getVector3fMap ();
       if (normals[v].squaredNorm () == 0)
         continue;
-      localPoints (tree, *cloud, m.vertices[v], normals[v], rep.radii, near, scratch, shell, idx, d2);
+      localPoints (tree, *cloud, m.vertices[v], normals[v], rep.radii, nb);
       double lo = -HUGE_VAL, hi = HUGE_VAL, height = 0;
       int got = -1;
       for (std::size_t j = 0; j < rep.radii.size (); ++j)
       {
-        const HeightFit f = fitHeights (near, rep.radii[j], rep.slab, o.min_neighbours);
+        const HeightFit f = fitHeights (nb.near, rep.radii[j], rep.slab, o.min_neighbours);
         if (!f.ok)
         {
           if (got < 0)

@@ -370,8 +370,7 @@ GridPull::train (const PointMatrix &points, TrainingReport &rep, const ProgressC
   // A cloud of surface points gets its mesh moved onto the points after meshing (MeshingOptions::project): pull steps
   // past GridOptions::surface_iterations did not change that mesh (docs/method.md, "Surface clouds").
   SdfOptions capped = options_;
-  const bool surface_points = rep.cloud_kind == "surface" || rep.cloud_kind == "oriented";
-  if (surface_points && capped.grid.surface_iterations > 0 && capped.schedule.iterations > capped.grid.surface_iterations)
+  if (rep.surfacePoints () && capped.grid.surface_iterations > 0 && capped.schedule.iterations > capped.grid.surface_iterations)
   {
     capped.schedule.iterations = capped.grid.surface_iterations;
     capped.schedule.warmup_iterations = std::min (capped.schedule.warmup_iterations, capped.schedule.iterations / 2);

@@ -69,11 +69,10 @@ trimToData (const SdfField &field, const MeshingOptions &options, const PointMat
 }
 
 MeshProjectionReport
-projectToData (const MeshingOptions &options, const std::string &cloud_kind, int threads, const PointMatrix &points,
+projectToData (const MeshingOptions &options, const TrainingReport &training, int threads, const PointMatrix &points,
                pcl::PolygonMesh &mesh)
 {
-  const bool surface_points = cloud_kind == "surface" || cloud_kind == "oriented";
-  if (options.project == ProjectionMode::Off || (options.project == ProjectionMode::Automatic && !surface_points) ||
+  if (options.project == ProjectionMode::Off || (options.project == ProjectionMode::Automatic && !training.surfacePoints ()) ||
       mesh.polygons.empty ())
     return MeshProjectionReport ();
   MeshProjectionOptions o;

@@ -51,6 +51,10 @@ struct TrainingReport
   std::string cloud_kind;            ///< the grid field's reading of the cloud: "volumetric", "surface" or "oriented" (its normals; "" = no grid)
   double shell_radius = 0;           ///< surface: the shell's radius around the points, point spacings
   bool normals_estimated = false;    ///< oriented: the normals were estimated from the points (none were given)
+
+  /** The grid read the cloud as points on a surface (a scan), not as voxels of a solid: its mesh is projected onto
+    * the points (MeshingOptions::project) and it trains at most GridOptions::surface_iterations steps. */
+  bool surfacePoints () const { return cloud_kind == "surface" || cloud_kind == "oriented"; }
 };
 
 /** Thrown (by the grid field's trainer) when the cloud encloses no volume at the grid's spacing: the warm start has

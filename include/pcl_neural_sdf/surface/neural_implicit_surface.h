@@ -222,10 +222,10 @@ void meshField (const SdfField &field, const SdfOptions &options, pcl::PolygonMe
 MeshTrimReport trimToData (const SdfField &field, const MeshingOptions &options, const PointMatrix &points,
                            pcl::PolygonMesh &mesh);
 
-/** MeshingOptions::project applied to a mesh learned from `points` (input frame) whose grid reading was `cloud_kind`
-  * (TrainingReport::cloud_kind): projectMeshOntoPoints always (On), never (Off), or for a cloud of surface points
-  * ("surface" or "oriented"; Automatic). The report's vertices_moved is 0 where the mesh is kept. */
-MeshProjectionReport projectToData (const MeshingOptions &options, const std::string &cloud_kind, int threads,
+/** MeshingOptions::project applied to a mesh learned from `points` (input frame) by the training `training` reports:
+  * projectMeshOntoPoints always (On), never (Off), or for a cloud the grid read as surface points
+  * (TrainingReport::surfacePoints; Automatic). The report's vertices_moved is 0 where the mesh is kept. */
+MeshProjectionReport projectToData (const MeshingOptions &options, const TrainingReport &training, int threads,
                                     const PointMatrix &points, pcl::PolygonMesh &mesh);
 } // namespace pcl_neural_sdf
 

@@ -100,7 +100,7 @@ pcl::NeuralImplicitSurface<PointInT>::performReconstruction (PolygonMesh &output
     if (train_)  // the points a loaded field was learned from are not known
     {
       trim_report_ = pcl_neural_sdf::trimToData (field_, getOptionsUsed ().meshing, pts, output);
-      projection_report_ = pcl_neural_sdf::projectToData (getOptionsUsed ().meshing, training_report_.cloud_kind,
+      projection_report_ = pcl_neural_sdf::projectToData (getOptionsUsed ().meshing, training_report_,
                                                           getOptionsUsed ().threads, pts, output);
     }
     meshing_s_ = std::chrono::duration<double> (std::chrono::steady_clock::now () - t0).count ();
