@@ -2,6 +2,7 @@
 #include <pcl_neural_sdf/io/volume_io.h>
 #include "io/printable.h"
 #include "mesh/distance_transform.h"
+#include "mesh/large_buffer.h"
 #include <pcl_neural_sdf/mesh/memory_limit.h>
 
 #include <pcl/point_types.h>
@@ -13,16 +14,38 @@
 
 namespace pcl_neural_sdf
 {
+namespace
+{
+/** The centres of the voxels where keep (i, j, k) holds, x fastest: counted first, so the millions of a large
+  * volume's are written once into a buffer of their size. */
+template <typename Keep>
+std::vector<Eigen::Vector3d>
+selectedCentres (const OccupancyVolume &v, const Keep &keep)
+{
+  std::size_t count = 0;
+  for (int k = 0; k < v.dims.z (); ++k)
+    for (int j = 0; j < v.dims.y (); ++j)
+      for (int i = 0; i < v.dims.x (); ++i)
+        count += keep (i, j, k);
+  std::vector<Eigen::Vector3d> out;
+  out.reserve (count);
+  detail::adviseHugePages (out.data (), count * sizeof (Eigen::Vector3d));
+  for (int k = 0; k < v.dims.z (); ++k)
+    for (int j = 0; j < v.dims.y (); ++j)
+      for (int i = 0; i < v.dims.x (); ++i)
+        if (keep (i, j, k))
+          out.push_back (v.centre (i, j, k));
+  return out;
+}
+} // namespace
+
 std::vector<Eigen::Vector3d>
 OccupancyVolume::occupiedCentres (std::uint32_t min_count, bool boundary_only) const
 {
-  std::vector<Eigen::Vector3d> out;
-  for (int k = 0; k < dims.z (); ++k)
-    for (int j = 0; j < dims.y (); ++j)
-      for (int i = 0; i < dims.x (); ++i)
-        if (counts[index (i, j, k)] >= min_count && (!boundary_only || isBoundary (i, j, k, min_count)))
-          out.push_back (centre (i, j, k));
-  return out;
+  const auto keep = [&] (int i, int j, int k) {
+    return counts[index (i, j, k)] >= min_count && (!boundary_only || isBoundary (i, j, k, min_count));
+  };
+  return selectedCentres (*this, keep);
 }
 
 std::vector<Eigen::Vector3d>
@@ -31,20 +54,14 @@ OccupancyVolume::occupiedShell (std::uint32_t min_count, int depth) const
   if (depth < 1)
     return occupiedCentres (min_count, false);
   // The squared distance of every voxel centre to the nearest empty voxel's (exact; the volume's margin is empty).
-  std::vector<unsigned char> empty (counts.size ());
+  std::vector<unsigned char> empty = detail::largeVector<unsigned char> (counts.size ());
   for (std::size_t v = 0; v < counts.size (); ++v)
     empty[v] = counts[v] < min_count;
   const std::vector<float> d2 = detail::squaredDistanceTransform (empty, {{dims.x (), dims.y (), dims.z ()}});
-  std::vector<unsigned char> near (counts.size ());
+  std::vector<unsigned char> near = detail::largeVector<unsigned char> (counts.size ());
   for (std::size_t v = 0; v < counts.size (); ++v)
     near[v] = d2[v] <= float (depth) * float (depth);
-  std::vector<Eigen::Vector3d> out;
-  for (int k = 0; k < dims.z (); ++k)
-    for (int j = 0; j < dims.y (); ++j)
-      for (int i = 0; i < dims.x (); ++i)
-        if (counts[index (i, j, k)] >= min_count && near[index (i, j, k)])
-          out.push_back (centre (i, j, k));
-  return out;
+  return selectedCentres (*this, [&] (int i, int j, int k) { return counts[index (i, j, k)] >= min_count && near[index (i, j, k)]; });
 }
 
 bool
@@ -105,7 +122,7 @@ OccupancyVolume::removeSmallComponents (std::uint32_t min_count, std::size_t min
 {
   if (min_voxels < 2)
     return 0;
-  std::vector<std::uint8_t> seen (counts.size (), 0);
+  std::vector<std::uint8_t> seen = detail::largeVector<std::uint8_t> (counts.size (), 0);
   std::vector<std::size_t> component, stack;
   std::size_t removed = 0;
   for (std::size_t start = 0; start < counts.size (); ++start)

@@ -1,5 +1,6 @@
 #include <pcl_neural_sdf/freehand/majority_occupancy.h>
 #include "io/printable.h"
+#include "mesh/large_buffer.h"
 #include <pcl_neural_sdf/mesh/memory_limit.h>
 
 #include <algorithm>
@@ -56,8 +57,8 @@ vote (std::size_t frames, const Matrix &matrix, const Region &region, const Mask
   checkMemory (9.0 * v.dims.x () * v.dims.y () * v.dims.z (), "the majority-vote grid of " + std::to_string (v.dims.x ()) +
                    " x " + std::to_string (v.dims.y ()) + " x " + std::to_string (v.dims.z ()) + " voxels",
                "use a larger voxel size (-grid)");
-  v.counts.assign (std::size_t (v.dims.x ()) * v.dims.y () * v.dims.z (), 0);
-  std::vector<std::uint32_t> in (v.counts.size (), 0);
+  detail::assignLarge<std::uint32_t> (v.counts, std::size_t (v.dims.x ()) * v.dims.y () * v.dims.z (), 0);
+  std::vector<std::uint32_t> in = detail::largeVector<std::uint32_t> (v.counts.size (), 0);
   // The voxel of a pixel, clamped into the grid (scalar: this runs for every pixel of every frame's region).
   const int fx = v.first_index.x (), fy = v.first_index.y (), fz = v.first_index.z ();
   const int mx = v.dims.x () - 1, my = v.dims.y () - 1, mz = v.dims.z () - 1;

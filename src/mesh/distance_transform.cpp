@@ -1,5 +1,7 @@
 #include "mesh/distance_transform.h"
 
+#include "mesh/large_buffer.h"
+
 #include <algorithm>
 #include <limits>
 
@@ -42,17 +44,18 @@ distanceTransform1d (const double *f, int n, double *d, std::vector<int> &v, std
 } // namespace
 
 std::vector<float>
-squaredDistanceTransform (const std::vector<unsigned char> &feature, const std::array<int, 3> &dims, int threads)
+squaredDistanceTransform (const std::vector<unsigned char> &feature, const std::array<int, 3> &dims, int threads,
+                          bool complement)
 {
   // Squared distances in cells² are integers, exact in a float below 2^24 (4000 cells across): the volume is held in
   // floats (half the memory and traffic of doubles on a 10⁷-node lattice), each line in doubles.
   const std::size_t n = std::size_t (dims[0]) * dims[1] * dims[2];
   const float far_f = 1e20f;
   const double far = far_f;
-  std::vector<float> f (n);
+  std::vector<float> f = largeVector<float> (n);
 #pragma omp parallel for schedule(static) num_threads(threads > 0 ? threads : omp_get_num_procs ())
   for (std::ptrdiff_t i = 0; i < std::ptrdiff_t (n); ++i)
-    f[std::size_t (i)] = feature[std::size_t (i)] ? 0.f : far_f;
+    f[std::size_t (i)] = (feature[std::size_t (i)] != 0) != complement ? 0.f : far_f;
   struct Lines
   {
     std::vector<double> line, out, z;

@@ -22,7 +22,10 @@ void
 forEachLineParallel (const std::array<int, 3> &dims, int a, int threads, Fn &&fn)
 {
   const std::size_t strides[3] = {1, std::size_t (dims[0]), std::size_t (dims[0]) * dims[1]};
-  const int b = (a + 1) % 3, c = (a + 2) % 3;
+  // Consecutive lines one node apart along the lowest other axis (x, or y for the x lines): a thread's next line
+  // then reads the cache lines its last one loaded. Taking z next for the y lines put them a plane apart, and the
+  // y pass of a 56 M-node lattice took twice the time of the x and z passes.
+  const int b = a == 0 ? 1 : 0, c = a == 2 ? 1 : 2;
   const long lines = long (dims[b]) * dims[c];
 #ifdef _OPENMP  // the library is built with OpenMP; a test that includes this header need not be
 #pragma omp parallel num_threads(threads > 0 ? threads : omp_get_num_procs ())
@@ -40,9 +43,9 @@ forEachLineParallel (const std::array<int, 3> &dims, int a, int threads, Fn &&fn
 }
 
 /** Exact squared Euclidean distance transform (Felzenszwalb & Huttenlocher, linear time) of a binary grid, in cells²:
-  * for every node, the squared distance to the nearest node with `feature` set (a large value where there is none).
-  * `threads` as forEachLineParallel. */
+  * for every node, the squared distance to the nearest node with `feature` set (with `complement`: not set; a large
+  * value where there is none). `threads` as forEachLineParallel. */
 std::vector<float> squaredDistanceTransform (const std::vector<unsigned char> &feature, const std::array<int, 3> &dims,
-                                             int threads = 0);
+                                             int threads = 0, bool complement = false);
 } // namespace detail
 } // namespace pcl_neural_sdf

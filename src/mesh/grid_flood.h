@@ -2,6 +2,8 @@
 // (what the box border reaches through unoccupied nodes) and the mesher's cavity filling.
 #pragma once
 
+#include "mesh/large_buffer.h"
+
 #include <algorithm>
 #include <array>
 #include <cstdint>
@@ -48,7 +50,7 @@ std::vector<unsigned char>
 floodFromBorder (const std::array<std::int64_t, 3> &dims, const Passable &passable)
 {
   const std::int64_t nx = dims[0], ny = dims[1], nz = dims[2];
-  std::vector<unsigned char> reached (std::size_t (nx * ny * nz), 0);
+  std::vector<unsigned char> reached = largeVector<unsigned char> (std::size_t (nx * ny * nz), 0);
   std::vector<std::array<std::int64_t, 2>> stack;  // x, row (= j + ny·k)
   const auto open = [&] (std::int64_t node) { return !reached[std::size_t (node)] && passable (node); };
   const auto fill = [&] (std::int64_t x, std::int64_t row) {

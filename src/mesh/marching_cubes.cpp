@@ -23,7 +23,8 @@ namespace pcl_neural_sdf
 {
 void
 marchingCubes (const std::vector<float> &values, const int dims[3], const Eigen::Vector3d &origin, double spacing,
-               double iso, double out_scale, const Eigen::Vector3d &out_offset, pcl::PolygonMesh &mesh)
+               double iso, double out_scale, const Eigen::Vector3d &out_offset, pcl::PolygonMesh &mesh,
+               bool merge_exact)
 {
   auto image = vtkSmartPointer<vtkImageData>::New ();
   image->SetDimensions (dims[0], dims[1], dims[2]);
@@ -49,8 +50,17 @@ marchingCubes (const std::vector<float> &values, const int dims[3], const Eigen:
   clean->ConvertPolysToLinesOff ();
   clean->ConvertLinesToPointsOff ();
   clean->ConvertStripsToPolysOff ();
-  clean->Update ();
-  vtkPolyData *poly = clean->GetOutput ();
+  vtkPolyData *poly;
+  if (merge_exact)
+  {
+    clean->Update ();
+    poly = clean->GetOutput ();
+  }
+  else
+  {
+    mc->Update ();
+    poly = mc->GetOutput ();
+  }
 
   // Outward orientation: the signed volume of a closed, outward-oriented surface is positive.
   vtkPoints *pts = poly->GetPoints ();

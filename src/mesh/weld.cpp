@@ -27,10 +27,12 @@ weldMesh (const TriangleMesh &mesh, double weld_tolerance, std::size_t *merged, 
   const std::size_t n = cloud.size ();
 
   // Weld: vertices in the same cell of a grid of size tolerance (or at identical positions) merge.
+  // Each vertex maps to the first vertex with its key: sorted by (key, index), a run of equal keys maps to its head
+  // (a std::map of the keys took 0.2–0.5 s for the 10⁶ vertices of a 240 mm bone's lattice surface).
   std::vector<std::uint32_t> remap (n);
   std::size_t n_merged = 0;
   {
-    std::map<std::array<std::int64_t, 3>, std::uint32_t> seen;
+    std::vector<std::pair<std::array<std::int64_t, 3>, std::uint32_t>> keyed (n);
     const double q = weld_tolerance > 0 ? 1.0 / weld_tolerance : 0.0;
     for (std::size_t i = 0; i < n; ++i)
     {
@@ -49,9 +51,18 @@ weldMesh (const TriangleMesh &mesh, double weld_tolerance, std::size_t *merged, 
         };
         key = {bits (cloud[i].x), bits (cloud[i].y), bits (cloud[i].z)};
       }
-      auto it = seen.emplace (key, static_cast<std::uint32_t> (i)).first;
-      remap[i] = it->second;
-      n_merged += (remap[i] != i);
+      keyed[i] = {key, static_cast<std::uint32_t> (i)};
+    }
+    std::sort (keyed.begin (), keyed.end ());
+    for (std::size_t a = 0; a < n;)
+    {
+      std::size_t b = a + 1;
+      while (b < n && keyed[b].first == keyed[a].first)
+        ++b;
+      for (std::size_t c = a; c < b; ++c)
+        remap[keyed[c].second] = keyed[a].second;
+      n_merged += b - a - 1;
+      a = b;
     }
   }
   std::vector<std::array<std::uint32_t, 3>> tris;

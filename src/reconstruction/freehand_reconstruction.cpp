@@ -3,6 +3,7 @@
 #include <pcl_neural_sdf/freehand/majority_occupancy.h>
 #include <pcl_neural_sdf/io/atomic_file.h>
 #include "io/printable.h"
+#include "mesh/large_buffer.h"
 #include <pcl_neural_sdf/mesh/point_spread.h>
 #include <pcl_neural_sdf/io/cloud_io.h>
 #include <pcl_neural_sdf/meshing/iso_surface.h>
@@ -63,6 +64,7 @@ cloudOf (const std::vector<Eigen::Vector3d> &centres)
 {
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);
   cloud->reserve (centres.size ());
+  detail::adviseHugePages (cloud->points.data (), centres.size () * sizeof (pcl::PointXYZ));
   for (const auto &c : centres)
     cloud->push_back (pcl::PointXYZ (float (c.x ()), float (c.y ()), float (c.z ())));
   return cloud;

@@ -102,7 +102,7 @@ struct CellQueries
   * the box before: 1.1 GB on a 240 mm bone's 56 M-node lattice), with one slot number per node of the box. */
 struct TrainableNodes
 {
-  TrainableNodes (const SdfGrid &g, const CellQueries &cq) : slot (g.nodes (), -1)
+  TrainableNodes (const SdfGrid &g, const CellQueries &cq) : slot (largeVector<std::int32_t> (g.nodes (), -1))
   {
     const std::ptrdiff_t step[3] = {1, g.dims[0], std::ptrdiff_t (g.dims[0]) * g.dims[1]};
     const auto off = cornerOffsets (g);
@@ -181,6 +181,14 @@ SdfGrid::sample (const float *p, float *gradient) const
   }
   const std::size_t base = index (ijk[0], ijk[1], ijk[2]);
   const auto off = cornerOffsets (*this);
+  if (!gradient)  // the value alone (the warm start's blurs and checks sample millions): the same sum, in the same order
+  {
+    float a[8], s = 0;
+    cornerWeights (u, float (cell), a);
+    for (int c = 0; c < 8; ++c)
+      s += a[c] * values[base + off[c]];
+    return s + std::sqrt (outside[0] * outside[0] + outside[1] * outside[1] + outside[2] * outside[2]);
+  }
   float a[8], b[8][3], s = 0, g[3] = {0, 0, 0};
   cornerWeights (u, float (cell), a, b);
   for (int c = 0; c < 8; ++c)

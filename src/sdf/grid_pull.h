@@ -2,6 +2,8 @@
 // The pull loss and SCC with hand-written derivatives on trilinear SDF values, sparse Adam on the nodes a batch touches.
 #pragma once
 
+#include "mesh/large_buffer.h"
+
 #include <pcl_neural_sdf/mesh/point_matrix.h>
 #include <pcl_neural_sdf/sdf/sdf_options.h>
 #include <pcl_neural_sdf/sdf/sdf_trainer.h>
@@ -24,6 +26,23 @@ struct SdfGrid
   Eigen::Vector3d origin = Eigen::Vector3d::Zero ();
   double cell = 0;
   std::vector<float> values;
+
+  SdfGrid () = default;
+  /** Copies hold their values in huge pages (mesh/large_buffer.h): a warm start copies a box-sized grid per blur. */
+  SdfGrid (const SdfGrid &o) : dims (o.dims), origin (o.origin), cell (o.cell), values (largeCopy (o.values)) {}
+  SdfGrid &operator= (const SdfGrid &o)
+  {
+    if (this != &o)
+    {
+      dims = o.dims;
+      origin = o.origin;
+      cell = o.cell;
+      values = largeCopy (o.values);
+    }
+    return *this;
+  }
+  SdfGrid (SdfGrid &&) = default;
+  SdfGrid &operator= (SdfGrid &&) = default;
 
   std::size_t nodes () const { return std::size_t (dims[0]) * dims[1] * dims[2]; }
   std::size_t index (int i, int j, int k) const { return (std::size_t (k) * dims[1] + j) * dims[0] + i; }

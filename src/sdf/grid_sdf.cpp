@@ -1,5 +1,7 @@
 #include "sdf/grid_sdf.h"
 
+#include "mesh/large_buffer.h"
+
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -12,7 +14,9 @@ namespace detail
 GridSdf::GridSdf (const std::array<int, 3> &dims, const Eigen::Vector3d &origin, double cell)
   : dims_ (dims), origin_ (origin), cell_ (cell)
 {
-  grid_ = register_parameter ("grid", torch::zeros ({dims[2], dims[1], dims[0]}));
+  torch::Tensor grid = torch::empty ({dims[2], dims[1], dims[0]});
+  adviseHugePages (grid.data_ptr (), std::size_t (grid.numel ()) * sizeof (float));
+  grid_ = register_parameter ("grid", grid.zero_ ());
 }
 
 void

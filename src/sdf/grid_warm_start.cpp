@@ -16,6 +16,9 @@
 #include <limits>
 #include <cstdio>
 #include <omp.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 #include <stdexcept>
 #include <string>
 
@@ -88,7 +91,7 @@ blurThroughOccupancy (SdfGrid &g, double sigma, int threads)
     return;
   SdfGrid occ;
   occ.dims = g.dims;
-  occ.values.resize (g.values.size ());
+  assignLarge (occ.values, g.values.size ());
   for (std::size_t i = 0; i < g.values.size (); ++i)
     occ.values[i] = g.values[i] < 0 ? 1.f : 0.f;
   blurValues (occ, sigma, threads);
@@ -117,9 +120,12 @@ blurAlongTangent (SdfGrid &g, const Eigen::Vector3d &d, double sigma, int thread
     return;
   const std::vector<float> w = gaussianWeights (sigma);
   const int r = int (w.size () / 2);
-  const SdfGrid src = g;
+  const SdfGrid &src = g;
   const float reach = float ((r + 3) * g.cell);
   const Eigen::Vector3d step = d.normalized () * g.cell;
+  // The new values of a plane's nodes near the zero level, in node order, all planes read before any is written: a
+  // list of the band's values instead of a copy of the box.
+  std::vector<std::vector<float>> planes (std::size_t (g.dims[2]));
 #pragma omp parallel for schedule(dynamic, 1) num_threads(threads > 0 ? threads : omp_get_num_procs ())
   for (int k = 0; k < g.dims[2]; ++k)
     for (int j = 0; j < g.dims[1]; ++j)
@@ -147,8 +153,19 @@ blurAlongTangent (SdfGrid &g, const Eigen::Vector3d &d, double sigma, int thread
           const Eigen::Vector3f q = (p + double (o) * st).cast<float> ();
           acc += w[o + r] * src.sample (q.data ());
         }
-        g.values[node] = acc;
+        planes[std::size_t (k)].push_back (acc);
       }
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads > 0 ? threads : omp_get_num_procs ())
+  for (int k = 0; k < g.dims[2]; ++k)
+  {
+    // A node is written only after its own test, and the test reads that node alone: the same nodes as above.
+    const float *next = planes[std::size_t (k)].data ();
+    const std::size_t first = g.index (0, 0, k), last = first + std::size_t (g.dims[0]) * g.dims[1];
+    for (std::size_t node = first; node < last; ++node)
+      if (!(std::fabs (g.values[node]) > reach))
+        g.values[node] = *next++;
+    std::vector<float> ().swap (planes[std::size_t (k)]);
+  }
 }
 
 SurfaceTopology
@@ -156,7 +173,7 @@ zeroLevelTopology (const SdfGrid &g)
 {
   const int dims[3] = {g.dims[0], g.dims[1], g.dims[2]};
   pcl::PolygonMesh mesh;
-  marchingCubes (g.values, dims, g.origin, g.cell, 0.0, 1.0, Eigen::Vector3d::Zero (), mesh);
+  marchingCubes (g.values, dims, g.origin, g.cell, 0.0, 1.0, Eigen::Vector3d::Zero (), mesh, false);
   SurfaceTopology t;
   const TriangleMesh tm = TriangleMesh::fromPolygonMesh (mesh, true);
   if (tm.faces.empty ())
@@ -187,6 +204,11 @@ GridWarmStart::GridWarmStart (const PointMatrix &points, const SdfOptions &optio
       sample.row (i) = points.row (i * stride);
     nn = kthNeighbourDistance (points, sample, 1, o.threads, &median_nn);
   }
+#ifdef __GLIBC__
+  // The kd-tree's nodes were small blocks of the heap: hand their pages back (170 MB on a 7.7 M-point cloud) before
+  // the lattice's grids are allocated.
+  malloc_trim (0);
+#endif
   if (median_nn <= 0)
     throw std::invalid_argument ("the point cloud's points all coincide");
   spacing_ = median_nn;
@@ -254,7 +276,7 @@ GridWarmStart::forNodesNear (const float *p, double radius, Fn &&fn) const
 std::vector<unsigned char>
 GridWarmStart::occupancy (double radius) const
 {
-  std::vector<unsigned char> occupied (lattice_.nodes (), 0);
+  std::vector<unsigned char> occupied = largeVector<unsigned char> (lattice_.nodes (), 0);
   const int threads = options_.threads > 0 ? options_.threads : omp_get_num_procs ();
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (Eigen::Index p = 0; p < points_.rows (); ++p)
@@ -278,7 +300,7 @@ GridWarmStart::enclosureAt (double radius) const
   const std::vector<unsigned char> outside =
       floodFromBorder ({d[0], d[1], d[2]}, [&] (std::int64_t node) { return !e.occupied[node]; });
   const std::size_t n = lattice_.nodes ();
-  e.inside.assign (n, 0);
+  assignLarge<unsigned char> (e.inside, n, 0);
   std::size_t inside_count = 0;
   for (std::size_t i = 0; i < n; ++i)
     inside_count += e.inside[i] = !outside[i];
@@ -293,18 +315,20 @@ GridWarmStart::signedDistance (const std::vector<unsigned char> &inside, double 
 {
   const std::ptrdiff_t n = std::ptrdiff_t (lattice_.nodes ());
   const int threads = options_.threads > 0 ? options_.threads : omp_get_num_procs ();
-  std::vector<unsigned char> outside ((std::size_t (n)));
-#pragma omp parallel for schedule(static) num_threads(threads)
-  for (std::ptrdiff_t i = 0; i < n; ++i)
-    outside[i] = !inside[i];
-  const std::vector<float> to_inside = squaredDistanceTransform (inside, lattice_.dims, threads);
-  const std::vector<float> to_outside = squaredDistanceTransform (outside, lattice_.dims, threads);
-  SdfGrid s = lattice_;
-  s.values.resize (std::size_t (n));
   const double cell = lattice_.cell;
+  // The outside nodes' values are written over their distances to the inside, in place: two box-sized grids at a
+  // time, not three.
+  SdfGrid s = lattice_;
+  s.values = squaredDistanceTransform (inside, lattice_.dims, threads);
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (std::ptrdiff_t i = 0; i < n; ++i)
-    s.values[i] = float (cell * (inside[i] ? -(std::sqrt (to_outside[i]) - 0.5) : std::sqrt (to_inside[i]) - 0.5) + offset);
+    if (!inside[i])
+      s.values[i] = float (cell * (std::sqrt (s.values[i]) - 0.5) + offset);
+  const std::vector<float> to_outside = squaredDistanceTransform (inside, lattice_.dims, threads, true);
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (std::ptrdiff_t i = 0; i < n; ++i)
+    if (inside[i])
+      s.values[i] = float (cell * -(std::sqrt (to_outside[i]) - 0.5) + offset);
   return s;
 }
 
@@ -343,7 +367,9 @@ GridWarmStart::chosenStart (TrainingReport *report, bool widest_holds_points) co
   // arch cut); a noise tunnel is filled by the larger closing, so the two disagree there and the chosen start stays.
   const bool try_blur_min = try_close_min && o.blur_min >= 0 && o.blur_min < o.init_blur;
   const bool widest_is_blur_min = o.blur_min >= 0 && o.blur_min < o.init_blur;
-  // Each closing's distance transforms once, each blur from a copy of it: the transforms are most of the cost.
+  // Each closing's distance transforms once, each blur from a copy of it: the transforms are most of the cost. Each
+  // start's topology is taken as soon as it is built and a start no longer a candidate is freed at once: at most
+  // three box-sized grids at a time (a 240 mm bone's are 224 MB each).
   SdfGrid g = closedDistance (o.close);
   SurfaceTopology big_small_blur_t;
   if (try_blur_min || (widest_holds_points && widest_is_blur_min))
@@ -367,27 +393,36 @@ GridWarmStart::chosenStart (TrainingReport *report, bool widest_holds_points) co
   }
   if (!try_close_min)
     return g;
+  const SurfaceTopology big_t = zeroLevelTopology (g);
   // The smaller closing where it gives the same surface topology: the larger one is there for the gaps and thin
-  // plates the smaller leaves open, and elsewhere only fills the ripple's valleys and concavities.
+  // plates the smaller leaves open, and elsewhere only fills the ripple's valleys and concavities. The smaller blur
+  // (of the smaller closing) where both closings agree on a topology at it that the larger blur changed.
   SdfGrid small, small_blur;
-  SurfaceTopology small_blur_t;
+  SurfaceTopology small_t, small_blur_t;
+  bool take_small_blur = false;
   std::string why;
   try
   {
     small = closedDistance (o.close_min);
+    enclosure_ = Enclosure ();  // nothing after this asks for the smaller closing's occupancy again: 2 bytes a node
     if (try_blur_min)
     {
       small_blur = small;
       blurStart (small_blur, o.blur_min);
       small_blur_t = zeroLevelTopology (small_blur);
+      take_small_blur = small_blur_t == big_small_blur_t && !(small_blur_t == big_t);
+      if (take_small_blur)
+        g = SdfGrid ();  // neither the larger closing's start nor the smaller's at the larger blur is taken now
+      else
+        small_blur = SdfGrid ();
     }
     blurStart (small, o.init_blur);
+    small_t = zeroLevelTopology (small);
   }
   catch (const EnclosesNoVolume &)
   {
     why = "encloses nothing";
   }
-  const SurfaceTopology big_t = zeroLevelTopology (g);
   auto describe = [] (const SurfaceTopology &t) {
     return std::to_string (t.pieces) + (t.pieces == 1 ? " piece" : " pieces") + ", genus " + std::to_string (t.genus ());
   };
@@ -396,7 +431,6 @@ GridWarmStart::chosenStart (TrainingReport *report, bool widest_holds_points) co
   std::snprintf (big_c, sizeof big_c, "%g", o.close);
   if (why.empty ())
   {
-    const SurfaceTopology small_t = zeroLevelTopology (small);
     if (small_t == big_t)
     {
       g = std::move (small);
@@ -412,7 +446,7 @@ GridWarmStart::chosenStart (TrainingReport *report, bool widest_holds_points) co
   if (!why.empty () && report)
     report->grid_close_choice = std::string ("closing ") + small_c + " " + why + ", closing " + big_c + " " + describe (big_t);
   // g has the larger closing's topology either way (the smaller closing is taken only where they agree).
-  if (try_blur_min && why != "encloses nothing" && small_blur_t == big_small_blur_t && !(small_blur_t == big_t))
+  if (take_small_blur)
   {
     g = std::move (small_blur);
     if (report)
@@ -469,19 +503,15 @@ GridWarmStart::surfaceStart (TrainingReport *report) const
     const std::vector<unsigned char> &occupied = e.occupied, &enclosed_nodes = e.inside;
     // The cavity: enclosed and empty. The shell's nodes nearer the cavity than the outside are inside too, so the
     // interface is the shell's mid-surface, where the points are.
-    std::vector<unsigned char> cavity (n), outside (n);
+    std::vector<unsigned char> cavity = largeVector<unsigned char> (n);
     std::size_t cavity_count = 0;
     for (std::size_t i = 0; i < n; ++i)
-    {
-      cavity[i] = enclosed_nodes[i] && !occupied[i];
-      outside[i] = !enclosed_nodes[i];
-      cavity_count += cavity[i];
-    }
+      cavity_count += cavity[i] = enclosed_nodes[i] && !occupied[i];
     if (cavity_count == 0)
       continue;
     const std::vector<float> to_cavity = squaredDistanceTransform (cavity, lattice_.dims, options_.threads);
-    const std::vector<float> to_outside = squaredDistanceTransform (outside, lattice_.dims, options_.threads);
-    std::vector<unsigned char> inside (n);
+    const std::vector<float> to_outside = squaredDistanceTransform (enclosed_nodes, lattice_.dims, options_.threads, true);
+    std::vector<unsigned char> &inside = cavity;  // the cavity and the shell's nodes nearer it, in place
     for (std::size_t i = 0; i < n; ++i)
       inside[i] = cavity[i] || (enclosed_nodes[i] && to_cavity[i] < to_outside[i]);
     SdfGrid s = signedDistance (inside, 0.0);
@@ -548,8 +578,8 @@ GridWarmStart::orientedStart (const PointMatrix &normals, TrainingReport *report
   // point's plane alone flips where the nearest point is across a thin part or off by its noise). A kd-tree's exact
   // search for every node of the box is slow where nodes are far from all points; there only the sign matters.
   const double band = 3.0 * s.cell, h2 = std::pow (2.5 * spacing_, 2);
-  std::vector<float> weight (n, 0.f);  // > 0: a node within the band of a point
-  s.values.assign (n, 0.f);
+  std::vector<float> weight = largeVector (n, 0.f);  // > 0: a node within the band of a point
+  assignLarge (s.values, n, 0.f);
   for (Eigen::Index p = 0; p < points_.rows (); ++p)
     forNodesNear (points_.row (p).data (), band, [&] (std::size_t node) {
       const std::size_t i = node % std::size_t (s.dims[0]), j = (node / std::size_t (s.dims[0])) % std::size_t (s.dims[1]),
@@ -562,7 +592,7 @@ GridWarmStart::orientedStart (const PointMatrix &normals, TrainingReport *report
       return false;
     });
   // Farther: the side whose band nodes are nearer, at half the difference of the distances to either side's.
-  std::vector<unsigned char> outside (n, 0), inside (n, 0);
+  std::vector<unsigned char> outside = largeVector<unsigned char> (n, 0), inside = largeVector<unsigned char> (n, 0);
   for (std::size_t i = 0; i < n; ++i)
     if (weight[i] > 0)
     {

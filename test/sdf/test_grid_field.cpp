@@ -2,9 +2,14 @@
 // its LibTorch module against the plain C++ interpolation. Internal headers, like test_losses.
 #include "mesh/distance_transform.h"
 #include "mesh/grid_flood.h"
+#include "mesh/marching_cubes.h"
 #include "sdf/grid_pull.h"
 #include "sdf/grid_sdf.h"
+#include "sdf/grid_warm_start.h"
 
+#include <pcl_neural_sdf/mesh/components.h>
+#include <pcl_neural_sdf/mesh/triangle_mesh.h>
+#include <pcl_neural_sdf/mesh/weld.h>
 #include <pcl_neural_sdf/sdf/sdf_presets.h>
 
 #include <gtest/gtest.h>
@@ -107,6 +112,23 @@ TEST (GridField, DistanceTransformMatchesBruteForce)
                 best = std::min (best, double ((x - i) * (x - i) + (y - j) * (y - j) + (z - k) * (z - k)));
         EXPECT_FLOAT_EQ (d2[(std::size_t (k) * 5 + j) * 7 + i], float (best)) << i << " " << j << " " << k;
       }
+}
+
+TEST (GridField, TheComplementTransformIsTheTransformOfTheInvertedMaskOnAnyThreadCount)
+{
+  // Lines taken in another order, one thread or two: the same distances; with `complement` the distances to the
+  // nodes where the mask is not set.
+  const std::array<int, 3> dims{{13, 9, 11}};
+  const std::size_t n = 13 * 9 * 11;
+  std::mt19937 rng (5);
+  std::vector<unsigned char> mask (n), inverted (n);
+  for (std::size_t i = 0; i < n; ++i)
+    inverted[i] = !(mask[i] = rng () % 4 == 0);
+  const std::vector<float> direct = squaredDistanceTransform (inverted, dims, 1);
+  EXPECT_EQ (squaredDistanceTransform (mask, dims, 1, true), direct);
+  EXPECT_EQ (squaredDistanceTransform (mask, dims, 2, true), direct);
+  EXPECT_EQ (squaredDistanceTransform (inverted, dims, 2), direct);
+  EXPECT_GT (*std::max_element (direct.begin (), direct.end ()), 0.f);
 }
 
 TEST (GridField, TheScanlineFloodFromTheBorderReachesWhatANodeByNodeFloodReaches)
@@ -343,6 +365,118 @@ TEST (GridField, BlurAlongTheSweepSmoothsAlongItOnly)
   // Beyond the blur's reach (⌈3σ_extra⌉ + 3 = 10 cells) the values are the isotropic start's.
   const Eigen::Vector3f far = c + Eigen::Vector3f (0, 0, 18 * s);
   EXPECT_EQ (across.sample (far.data ()), none.sample (far.data ()));
+}
+
+TEST (GridField, BlurAlongTheSweepWritesEveryBandNodeFromTheValuesBeforeIt)
+{
+  // The blur keeps the band's new values in a list and writes them after every node is read: the result is that of
+  // blurring from a copy of the grid, bit for bit, on one thread or two.
+  const float s = 0.02f;
+  const Eigen::Vector3f c (0.0113f, -0.0391f, 0.0207f);
+  const SdfGrid start = cylinderWarmStart (Eigen::Vector3d::Zero (), s, c);
+  const Eigen::Vector3d d (0.3, 1, 0.2);
+  const double sigma = 1.5;
+  SdfGrid expected = start;
+  {
+    const int r = int (std::ceil (3 * sigma));
+    std::vector<float> w (2 * r + 1);
+    float sum = 0;
+    for (int i = -r; i <= r; ++i)
+      sum += w[i + r] = float (std::exp (-0.5 * i * i / (sigma * sigma)));
+    for (auto &x : w)
+      x /= sum;
+    const float reach = float ((r + 3) * start.cell);
+    const Eigen::Vector3d step = d.normalized () * start.cell;
+    for (int k = 0; k < start.dims[2]; ++k)
+      for (int j = 0; j < start.dims[1]; ++j)
+        for (int i = 0; i < start.dims[0]; ++i)
+        {
+          const std::size_t node = start.index (i, j, k);
+          if (std::fabs (start.values[node]) > reach)
+            continue;
+          const int ijk[3] = {i, j, k};
+          Eigen::Vector3d nrm;
+          for (int a = 0; a < 3; ++a)
+          {
+            int lo[3] = {i, j, k}, hi[3] = {i, j, k};
+            lo[a] = std::max (0, ijk[a] - 1);
+            hi[a] = std::min (start.dims[a] - 1, ijk[a] + 1);
+            nrm[a] = start.values[start.index (hi[0], hi[1], hi[2])] - start.values[start.index (lo[0], lo[1], lo[2])];
+          }
+          if (nrm.norm () > 0)
+            nrm.normalize ();
+          const Eigen::Vector3d st = step - step.dot (nrm) * nrm;
+          const Eigen::Vector3d p = start.origin + start.cell * Eigen::Vector3d (i, j, k);
+          float acc = 0;
+          for (int o = -r; o <= r; ++o)
+          {
+            const Eigen::Vector3f q = (p + double (o) * st).cast<float> ();
+            acc += w[o + r] * start.sample (q.data ());
+          }
+          expected.values[node] = acc;
+        }
+  }
+  for (const int threads : {1, 2})
+  {
+    SdfGrid got = start;
+    blurAlongTangent (got, d, sigma, threads);
+    ASSERT_EQ (got.values, expected.values) << threads << " thread(s)";
+  }
+  EXPECT_NE (expected.values, start.values);
+}
+
+TEST (GridField, TheTopologyCheckSkipsVtksMergeAndCountsTheSameSurface)
+{
+  // A sphere's distance rounded to half cells: many nodes exactly on the level, where marching cubes makes coincident
+  // points. Without VTK's exact merge the weld merges them: the same vertices (as a set), faces and pieces.
+  const int n = 24;
+  const int dims[3] = {n, n, n};
+  std::vector<float> values (std::size_t (n) * n * n);
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i)
+        values[(std::size_t (k) * n + j) * n + i] =
+            float (std::round (2 * (std::sqrt (double ((i - 11.3) * (i - 11.3) + (j - 12) * (j - 12) + (k - 11.7) * (k - 11.7))) - 7)) / 2);
+  EXPECT_GT (std::count (values.begin (), values.end (), 0.f), 100);
+  pcl::PolygonMesh merged, unmerged;
+  marchingCubes (values, dims, Eigen::Vector3d::Zero (), 1.0, 0.0, 1.0, Eigen::Vector3d::Zero (), merged);
+  marchingCubes (values, dims, Eigen::Vector3d::Zero (), 1.0, 0.0, 1.0, Eigen::Vector3d::Zero (), unmerged, false);
+  const TriangleMesh a = TriangleMesh::fromPolygonMesh (merged), b = TriangleMesh::fromPolygonMesh (unmerged);
+  ASSERT_GT (a.faces.size (), 100u);
+  EXPECT_EQ (a.vertices.size (), b.vertices.size ());
+  EXPECT_EQ (a.faces.size (), b.faces.size ());
+  std::size_t pieces_a = 0, pieces_b = 0;
+  componentLabels (a, pieces_a);
+  componentLabels (b, pieces_b);
+  EXPECT_EQ (pieces_a, 1u);
+  EXPECT_EQ (pieces_b, pieces_a);
+  auto sorted = [] (const TriangleMesh &m) {
+    std::vector<std::array<float, 3>> v;
+    for (const auto &p : m.vertices)
+      v.push_back ({p.x, p.y, p.z});
+    std::sort (v.begin (), v.end ());
+    return v;
+  };
+  EXPECT_EQ (sorted (a), sorted (b));
+}
+
+TEST (GridField, TheWeldMapsEachVertexToTheFirstAtItsPositionAndKeepsTheOrder)
+{
+  // Vertices 0 = 3 = 5 (−0 and +0 alike), 1 = 4; the faces through the duplicates map to the first; the triangle that
+  // collapses is dropped; the vertices faces use stay in their first order.
+  TriangleMesh m;
+  for (const auto &p : std::vector<std::array<float, 3>>{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {-0.f, 0, 0}, {1, 0, 0}, {0, -0.f, 0}, {0, 0, 1}})
+    m.vertices.push_back (pcl::PointXYZ (p[0], p[1], p[2]));
+  m.faces = {{{0, 1, 2}}, {{3, 4, 6}}, {{5, 2, 6}}, {{0, 3, 4}}};
+  std::size_t merged = 0, degenerate = 0;
+  const TriangleMesh w = weldMesh (m, 0.0, &merged, &degenerate);
+  EXPECT_EQ (merged, 3u);
+  EXPECT_EQ (degenerate, 1u);
+  ASSERT_EQ (w.vertices.size (), 4u);
+  EXPECT_EQ (w.vertices[3].z, 1.f);
+  ASSERT_EQ (w.faces.size (), 3u);
+  EXPECT_EQ (w.faces[1], (std::array<std::uint32_t, 3>{{0, 1, 3}}));
+  EXPECT_EQ (w.faces[2], (std::array<std::uint32_t, 3>{{0, 2, 3}}));
 }
 
 namespace
