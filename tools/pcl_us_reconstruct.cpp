@@ -118,6 +118,7 @@ run (const CommandLine &args)
 
   PhaseTimer timer;
   FreehandReconstruction r;
+  options.keep_images = !save_sequence.empty ();  // nothing else after Eq. 1 reads a pixel
   r.setOptions (options);
   r.setPhaseEvents (phasePrinter (timer));
   installInterruptHandler ();

@@ -61,14 +61,35 @@ squaredDistanceTransform (const std::vector<unsigned char> &feature, const std::
     std::vector<double> line, out, z;
     std::vector<int> v;
   };
-  for (int a = 0; a < 3; ++a)
+  // The x lines of a binary grid: the squared distance to the nearest feature of the line, by a scan each way (the
+  // lower envelope of parabolas of height 0 or far gives exactly these integers, or far on a line without one).
+  forEachLineParallel<Lines> (dims, 0, threads, [&] (Lines &, std::size_t start, std::size_t) {
+    const int len = dims[0];
+    float *line = f.data () + start;
+    int last = -1;
+    for (int i = 0; i < len; ++i)
+      if (line[i] == 0.f)
+        last = i;
+      else if (last >= 0)
+        line[i] = float (double (i - last) * (i - last));
+    last = -1;
+    for (int i = len - 1; i >= 0; --i)
+      if (line[i] == 0.f)
+        last = i;
+      else if (last >= 0)
+        line[i] = std::min (line[i], float (double (last - i) * (last - i)));
+  });
+  for (int a = 1; a < 3; ++a)
   {
     const int len = dims[a];
     forEachLineParallel<Lines> (dims, a, threads, [&] (Lines &s, std::size_t start, std::size_t stride) {
       s.line.resize (len);
       s.out.resize (len);
+      bool any = false;
       for (int i = 0; i < len; ++i)
-        s.line[i] = f[start + i * stride];
+        any |= (s.line[i] = f[start + i * stride]) < far;
+      if (!any)  // nothing within reach of this line: it stays far
+        return;
       distanceTransform1d (s.line.data (), len, s.out.data (), s.v, s.z);
       for (int i = 0; i < len; ++i)
         f[start + i * stride] = float (std::min (s.out[i], far));

@@ -299,7 +299,11 @@ FreehandReconstruction::computeVoxelCloud ()
     // The selected pixels as runs along the rows; the points themselves only where the rule counts points (union).
     started ("eq1", "Mapping mask pixels to 3D (Eq. 1)");
     mask_points_.reset ();
-    naming (input_name_, [&] { runs_ = std::make_shared<const MaskToPointCloud::SequenceRuns> (sequence_->mapper.runs (sequence_->sequence)); });
+    if (!runs_ || options_.keep_images)  // runs of frames whose pixels are gone are kept, not recomputed
+      naming (input_name_, [&] { runs_ = std::make_shared<const MaskToPointCloud::SequenceRuns> (sequence_->mapper.runs (sequence_->sequence)); });
+    if (!options_.keep_images)
+      for (TrackedFrame &f : sequence_->sequence.frames)
+        std::vector<std::uint8_t> ().swap (f.pixels);
     const MaskToPointCloud::Stats &st = report_.mask_stats = runs_->stats;
     if (rule == OccupancyRule::union_)
       mask_points_ = MaskToPointCloud::toCloud (*runs_);

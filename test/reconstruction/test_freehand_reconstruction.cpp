@@ -102,6 +102,35 @@ TEST (FreehandReconstruction, IsoSurfaceOfASequenceIsTheClosedSphereWithEveryPha
   EXPECT_EQ (rep.seconds ("training"), 0.0);
 }
 
+TEST (FreehandReconstruction, FramesFreedOfTheirPixelsAfterEq1GiveTheSameMesh)
+{
+  // keep_images false: the frames' pixels are freed once Eq. 1 has their runs; the mesh is the one with them kept,
+  // the poses stay, and voxelising again reuses the runs.
+  pcl::PolygonMesh kept, freed;
+  FreehandReconstructionOptions o = FreehandReconstructionOptions::preset ("iso");
+  FreehandReconstruction a;
+  a.setOptions (o);
+  a.setInputSequence (sphereSequence ());
+  a.reconstruct (kept);
+  EXPECT_FALSE (a.getSequence ()->sequence.frames.front ().pixels.empty ());
+  o.keep_images = false;
+  FreehandReconstruction b;
+  b.setOptions (o);
+  b.setInputSequence (sphereSequence ());
+  b.reconstruct (freed);
+  EXPECT_EQ (freed.polygons.size (), kept.polygons.size ());
+  EXPECT_EQ (freed.cloud.data, kept.cloud.data);
+  for (const TrackedFrame &f : b.getSequence ()->sequence.frames)
+  {
+    ASSERT_TRUE (f.pixels.empty ());
+    EXPECT_NE (f.validTransform ("ProbeToTracker"), nullptr);
+  }
+  const std::size_t voxels = b.getVoxelCloud ()->size ();
+  b.computeVoxelCloud ();
+  EXPECT_EQ (b.getVoxelCloud ()->size (), voxels);
+  EXPECT_EQ (b.getReport ().mask_points, a.getReport ().mask_points);
+}
+
 TEST (FreehandReconstruction, VoxelOptionsChangeTheCloudAsTheyShould)
 {
   auto voxels = [] (const VoxelisationOptions &v) {

@@ -74,6 +74,11 @@ struct FreehandReconstructionOptions
     * SdfPresets::fallback (small_network for auto on a CPU; none, an error, for every other preset). */
   std::optional<SdfOptions> learner_fallback = SdfPresets::fallbackOptions ("auto");
   IsoSurfaceOptions iso;
+  /** A sequence's frames keep their pixels after Eq. 1. With false they are freed once Eq. 1 has the masks' runs (the
+    * vote and every later step read those): a 240 mm bone's 505 frames of 1240 × 391 pixels are 245 MB, the same
+    * bone at ×1.5 its 823 MB. getSequence () then holds the poses and no pixels, and computeVoxelCloud () again
+    * reuses the runs. */
+  bool keep_images = true;
 
   /** "iso" (the ISO-surface), or a learner preset of SdfPresets (auto, grid, small_network, funsr, paper,
     * neural_pull, scc_only, adl_only) with the neural method and that preset's fallback; the other settings keep
@@ -160,6 +165,7 @@ public:
   pcl::PointCloud<pcl::PointXYZ>::ConstPtr getMaskPoints () const;
   pcl::PointCloud<pcl::PointXYZ>::ConstPtr getVoxelCloud () const { return voxel_cloud_; }
   const OccupancyVolume &getOccupancy () const { return volume_; }
+  /** The input sequence (its frames without pixels once Eq. 1 ran with keep_images false). */
   const MaskSequence *getSequence () const { return sequence_ ? sequence_.get () : nullptr; }
   /** The learner of the last neural run: its field (save, re-mesh), training and meshing reports. */
   const pcl::NeuralImplicitSurface<pcl::PointXYZ> &getNeuralSurface () const { return *neural_; }
