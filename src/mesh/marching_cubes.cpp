@@ -21,10 +21,11 @@
 
 namespace pcl_neural_sdf
 {
-void
-marchingCubes (const std::vector<float> &values, const int dims[3], const Eigen::Vector3d &origin, double spacing,
-               double iso, double out_scale, const Eigen::Vector3d &out_offset, pcl::PolygonMesh &mesh,
-               bool merge_exact)
+namespace
+{
+/** VTK's flying edges of the volume (its output points: float). */
+vtkSmartPointer<vtkFlyingEdges3D>
+flyingEdges (const std::vector<float> &values, const int dims[3], const Eigen::Vector3d &origin, double spacing, double iso)
 {
   auto image = vtkSmartPointer<vtkImageData>::New ();
   image->SetDimensions (dims[0], dims[1], dims[2]);
@@ -43,6 +44,41 @@ marchingCubes (const std::vector<float> &values, const int dims[3], const Eigen:
   mc->ComputeNormalsOff ();
   mc->ComputeGradientsOff ();
   mc->ComputeScalarsOff ();
+  return mc;
+}
+} // namespace
+
+TriangleMesh
+marchingCubesForCounts (const std::vector<float> &values, const int dims[3], const Eigen::Vector3d &origin,
+                        double spacing, double iso)
+{
+  auto mc = flyingEdges (values, dims, origin, spacing, iso);
+  mc->Update ();
+  vtkPolyData *poly = mc->GetOutput ();
+  TriangleMesh m;
+  vtkPoints *pts = poly->GetPoints ();
+  const vtkIdType npts = pts ? pts->GetNumberOfPoints () : 0;
+  m.vertices.resize (std::size_t (npts));
+  for (vtkIdType i = 0; i < npts; ++i)
+  {
+    double p[3];
+    pts->GetPoint (i, p);  // as marchingCubes reads them, and rounds them to float
+    m.vertices[std::size_t (i)] = pcl::PointXYZ (static_cast<float> (p[0]), static_cast<float> (p[1]), static_cast<float> (p[2]));
+  }
+  m.faces.reserve (std::size_t (poly->GetNumberOfPolys ()));
+  auto ids = vtkSmartPointer<vtkIdList>::New ();
+  vtkCellArray *cells = poly->GetPolys ();
+  for (cells->InitTraversal (); cells->GetNextCell (ids);)
+    if (ids->GetNumberOfIds () == 3)
+      m.faces.push_back ({std::uint32_t (ids->GetId (0)), std::uint32_t (ids->GetId (1)), std::uint32_t (ids->GetId (2))});
+  return weldMesh (m);
+}
+
+void
+marchingCubes (const std::vector<float> &values, const int dims[3], const Eigen::Vector3d &origin, double spacing,
+               double iso, double out_scale, const Eigen::Vector3d &out_offset, pcl::PolygonMesh &mesh)
+{
+  auto mc = flyingEdges (values, dims, origin, spacing, iso);
   auto clean = vtkSmartPointer<vtkCleanPolyData>::New ();
   clean->SetInputConnection (mc->GetOutputPort ());
   clean->PointMergingOn ();
@@ -50,17 +86,8 @@ marchingCubes (const std::vector<float> &values, const int dims[3], const Eigen:
   clean->ConvertPolysToLinesOff ();
   clean->ConvertLinesToPointsOff ();
   clean->ConvertStripsToPolysOff ();
-  vtkPolyData *poly;
-  if (merge_exact)
-  {
-    clean->Update ();
-    poly = clean->GetOutput ();
-  }
-  else
-  {
-    mc->Update ();
-    poly = mc->GetOutput ();
-  }
+  clean->Update ();
+  vtkPolyData *poly = clean->GetOutput ();
 
   // Outward orientation: the signed volume of a closed, outward-oriented surface is positive.
   vtkPoints *pts = poly->GetPoints ();

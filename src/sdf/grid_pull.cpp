@@ -181,14 +181,8 @@ SdfGrid::sample (const float *p, float *gradient) const
   }
   const std::size_t base = index (ijk[0], ijk[1], ijk[2]);
   const auto off = cornerOffsets (*this);
-  if (!gradient)  // the value alone (the warm start's blurs and checks sample millions): the same sum, in the same order
-  {
-    float a[8], s = 0;
-    cornerWeights (u, float (cell), a);
-    for (int c = 0; c < 8; ++c)
-      s += a[c] * values[base + off[c]];
-    return s + std::sqrt (outside[0] * outside[0] + outside[1] * outside[1] + outside[2] * outside[2]);
-  }
+  if (!gradient)
+    return value (p);
   float a[8], b[8][3], s = 0, g[3] = {0, 0, 0};
   cornerWeights (u, float (cell), a, b);
   for (int c = 0; c < 8; ++c)

@@ -10,7 +10,9 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <vector>
 
@@ -49,6 +51,30 @@ struct SdfGrid
   /** Trilinear value at p (normalised); clamped to the grid, plus the distance to the grid's box outside it. The
     * gradient (optional) is that of the trilinear interpolant. */
   float sample (const float *p, float *gradient = nullptr) const;
+  /** sample (p) without the gradient, inline: the warm start's blurs and checks take 10⁸ of them on a large lattice.
+    * The same operations in the same order, so the same float. */
+  float value (const float *p) const
+  {
+    int ijk[3];
+    float u[3], outside[3];
+    for (int a = 0; a < 3; ++a)
+    {
+      const double x = (double (p[a]) - origin[a]) / cell, xc = std::clamp (x, 0.0, double (dims[a] - 1));
+      ijk[a] = std::min (int (xc), dims[a] - 2);
+      u[a] = float (xc - ijk[a]);
+      outside[a] = float ((x - xc) * cell);
+    }
+    const float *c = values.data () + index (ijk[0], ijk[1], ijk[2]);
+    const std::size_t dy = std::size_t (dims[0]), dz = std::size_t (dims[0]) * dims[1];
+    const float v[8] = {c[0], c[1], c[dy], c[dy + 1], c[dz], c[dz + 1], c[dz + dy], c[dz + dy + 1]};
+    float s = 0;
+    for (int k = 0; k < 8; ++k)
+    {
+      const float wx = (k & 1) ? u[0] : 1.f - u[0], wy = ((k >> 1) & 1) ? u[1] : 1.f - u[1], wz = (k >> 2) ? u[2] : 1.f - u[2];
+      s += wx * wy * wz * v[k];
+    }
+    return s + std::sqrt (outside[0] * outside[0] + outside[1] * outside[1] + outside[2] * outside[2]);
+  }
 };
 
 /** One query's loss: pull ‖q − s·n − t‖ (or its square) + λ_scc·(1 − cos(∇s, q′ − t)), with s and ∇s trilinear in

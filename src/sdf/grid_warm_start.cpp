@@ -55,25 +55,28 @@ blurValues (SdfGrid &g, double sigma, int threads)
   const int r = int (w.size () / 2);
   struct Lines
   {
-    std::vector<float> line, out;
+    std::vector<float> padded, out;
   };
   for (int a = 0; a < 3; ++a)
   {
     const int n = g.dims[a];
     forEachLineParallel<Lines> (g.dims, a, threads, [&] (Lines &s, std::size_t start, std::size_t stride) {
-      s.line.resize (n);
-      s.out.resize (n);
-      for (int i = 0; i < n; ++i)
-        s.line[i] = g.values[start + i * stride];
-      for (int i = 0; i < n; ++i)
+      // The line with r copies of its end nodes each side (the clamped edge), and each tap added to all nodes in
+      // turn: every node's sum is w[0]·x[i − r] + … + w[2r]·x[i + r] in that order, as one node at a time, and the
+      // loop over the nodes vectorises.
+      s.padded.resize (std::size_t (n + 2 * r));
+      s.out.assign (std::size_t (n), 0.f);
+      for (int i = -r; i < n + r; ++i)
+        s.padded[std::size_t (i + r)] = g.values[start + std::size_t (std::clamp (i, 0, n - 1)) * stride];
+      float *out = s.out.data ();
+      for (int o = 0; o <= 2 * r; ++o)
       {
-        float acc = 0;
-        for (int o = -r; o <= r; ++o)
-          acc += w[o + r] * s.line[std::clamp (i + o, 0, n - 1)];
-        s.out[i] = acc;
+        const float wo = w[std::size_t (o)], *x = s.padded.data () + o;
+        for (int i = 0; i < n; ++i)
+          out[i] += wo * x[i];
       }
       for (int i = 0; i < n; ++i)
-        g.values[start + i * stride] = s.out[i];
+        g.values[start + i * stride] = out[i];
     });
   }
 }
@@ -151,7 +154,7 @@ blurAlongTangent (SdfGrid &g, const Eigen::Vector3d &d, double sigma, int thread
         for (int o = -r; o <= r; ++o)
         {
           const Eigen::Vector3f q = (p + double (o) * st).cast<float> ();
-          acc += w[o + r] * src.sample (q.data ());
+          acc += w[o + r] * src.value (q.data ());
         }
         planes[std::size_t (k)].push_back (acc);
       }
@@ -172,10 +175,8 @@ SurfaceTopology
 zeroLevelTopology (const SdfGrid &g)
 {
   const int dims[3] = {g.dims[0], g.dims[1], g.dims[2]};
-  pcl::PolygonMesh mesh;
-  marchingCubes (g.values, dims, g.origin, g.cell, 0.0, 1.0, Eigen::Vector3d::Zero (), mesh, false);
   SurfaceTopology t;
-  const TriangleMesh tm = TriangleMesh::fromPolygonMesh (mesh, true);
+  const TriangleMesh tm = marchingCubesForCounts (g.values, dims, g.origin, g.cell, 0.0);
   if (tm.faces.empty ())
     return t;
   componentLabels (tm, t.pieces);
@@ -470,7 +471,7 @@ GridWarmStart::requirePointsInside (const SdfGrid &g) const
   // the only inside, the blur dissolves it and leaves the points outside (an open hemisphere: 0 %).
   std::size_t points_inside = 0;
   for (Eigen::Index p = 0; p < points_.rows (); ++p)
-    points_inside += g.sample (points_.row (p).data ()) < 0;
+    points_inside += g.value (points_.row (p).data ()) < 0;
   if (10 * points_inside < std::size_t (points_.rows ()))
     throw EnclosesNoVolume ("the point cloud encloses no volume at the grid's spacing (" +
                             std::to_string (int (100.0 * double (points_inside) / double (points_.rows ()))) +
@@ -525,7 +526,7 @@ GridWarmStart::surfaceStart (TrainingReport *report) const
     // shell's radius that closed around them); a spurious pocket between gaps of too small a shell leaves them far.
     std::vector<float> off (std::size_t (points_.rows ()));
     for (Eigen::Index p = 0; p < points_.rows (); ++p)
-      off[std::size_t (p)] = std::fabs (s.sample (points_.row (p).data ()));
+      off[std::size_t (p)] = std::fabs (s.value (points_.row (p).data ()));
     std::nth_element (off.begin (), off.begin () + std::ptrdiff_t (off.size () / 2), off.end ());
     if (!(off[off.size () / 2] <= 0.5 * radius))
       continue;
@@ -547,7 +548,7 @@ GridWarmStart::pullTargets (const SdfGrid &g, bool every_point) const
   const double band = options_.grid.target_band * lattice_.cell;
   std::vector<Eigen::Index> keep;
   for (Eigen::Index p = 0; p < points_.rows (); ++p)
-    if ((band <= 0 || std::fabs (g.sample (points_.row (p).data ())) <= band) &&
+    if ((band <= 0 || std::fabs (g.value (points_.row (p).data ())) <= band) &&
         (every_point || forNodesNear (points_.row (p).data (), rb_, [&] (std::size_t node) { return near[node] == 0; })))
       keep.push_back (p);
   PointMatrix targets (Eigen::Index (keep.size ()), 3);

@@ -425,7 +425,7 @@ TEST (GridField, BlurAlongTheSweepWritesEveryBandNodeFromTheValuesBeforeIt)
   EXPECT_NE (expected.values, start.values);
 }
 
-TEST (GridField, TheTopologyCheckSkipsVtksMergeAndCountsTheSameSurface)
+TEST (GridField, TheTopologyChecksTrianglesAreTheMeshersCounted)
 {
   // A sphere's distance rounded to half cells: many nodes exactly on the level, where marching cubes makes coincident
   // points. Without VTK's exact merge the weld merges them: the same vertices (as a set), faces and pieces.
@@ -438,10 +438,10 @@ TEST (GridField, TheTopologyCheckSkipsVtksMergeAndCountsTheSameSurface)
         values[(std::size_t (k) * n + j) * n + i] =
             float (std::round (2 * (std::sqrt (double ((i - 11.3) * (i - 11.3) + (j - 12) * (j - 12) + (k - 11.7) * (k - 11.7))) - 7)) / 2);
   EXPECT_GT (std::count (values.begin (), values.end (), 0.f), 100);
-  pcl::PolygonMesh merged, unmerged;
-  marchingCubes (values, dims, Eigen::Vector3d::Zero (), 1.0, 0.0, 1.0, Eigen::Vector3d::Zero (), merged);
-  marchingCubes (values, dims, Eigen::Vector3d::Zero (), 1.0, 0.0, 1.0, Eigen::Vector3d::Zero (), unmerged, false);
-  const TriangleMesh a = TriangleMesh::fromPolygonMesh (merged), b = TriangleMesh::fromPolygonMesh (unmerged);
+  pcl::PolygonMesh merged;
+  marchingCubes (values, dims, Eigen::Vector3d (0.5, -2, 1), 0.7, 0.0, 1.0, Eigen::Vector3d::Zero (), merged);
+  const TriangleMesh a = TriangleMesh::fromPolygonMesh (merged);
+  const TriangleMesh b = marchingCubesForCounts (values, dims, Eigen::Vector3d (0.5, -2, 1), 0.7, 0.0);
   ASSERT_GT (a.faces.size (), 100u);
   EXPECT_EQ (a.vertices.size (), b.vertices.size ());
   EXPECT_EQ (a.faces.size (), b.faces.size ());
