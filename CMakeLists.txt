@@ -41,6 +41,7 @@ add_library(pcl_neural_sdf SHARED
   src/mesh/vtk_poly_data.cpp
   src/mesh/vtk_messages.cpp
   src/mesh/marching_cubes.cpp
+  src/mesh/point_bins.cpp
   src/mesh/distance_transform.cpp
   src/io/atomic_file.cpp
   src/io/file_read.cpp

@@ -3,6 +3,8 @@
 #include "mesh/distance_transform.h"
 #include "mesh/grid_flood.h"
 #include "mesh/marching_cubes.h"
+#include "mesh/point_bins.h"
+#include "mesh/point_index.h"
 #include "sdf/grid_pull.h"
 #include "sdf/grid_sdf.h"
 #include "sdf/grid_warm_start.h"
@@ -129,6 +131,65 @@ TEST (GridField, TheComplementTransformIsTheTransformOfTheInvertedMaskOnAnyThrea
   EXPECT_EQ (squaredDistanceTransform (mask, dims, 2, true), direct);
   EXPECT_EQ (squaredDistanceTransform (inverted, dims, 2), direct);
   EXPECT_GT (*std::max_element (direct.begin (), direct.end ()), 0.f);
+}
+
+TEST (GridField, BinnedSecondNearestDistancesAreTheKdTreesFloats)
+{
+  // A lattice with duplicated points, a noisy surface with a far outlier, a random solid: for queries among the
+  // points, off them and outside the box, the kd-tree's second distance bit for bit (the outlier and the query
+  // outside the box answered by the tree).
+  std::mt19937 rng (17);
+  std::normal_distribution<float> noise (0.f, 0.01f);
+  std::uniform_real_distribution<float> unit (-1.f, 1.f);
+  std::vector<PointMatrix> clouds;
+  {
+    PointMatrix lattice (40 * 30 * 20 + 500, 3);
+    Eigen::Index r = 0;
+    for (int k = 0; k < 20; ++k)
+      for (int j = 0; j < 30; ++j)
+        for (int i = 0; i < 40; ++i)
+          lattice.row (r++) = Eigen::RowVector3f (0.013f * float (i) - 0.2f, 0.013f * float (j) + 0.1f, 0.013f * float (k));
+    for (int d = 0; d < 500; ++d)
+      lattice.row (r++) = lattice.row (Eigen::Index (rng () % 24000));
+    clouds.push_back (lattice);
+  }
+  {
+    PointMatrix sphere (30001, 3);
+    for (Eigen::Index i = 0; i < 30000; ++i)
+    {
+      Eigen::Vector3f d (unit (rng), unit (rng), unit (rng));
+      d = d.normalized () * 0.5f + Eigen::Vector3f (noise (rng), noise (rng), noise (rng));
+      sphere.row (i) = d.transpose ();
+    }
+    sphere.row (30000) = Eigen::RowVector3f (40.f, -3.f, 7.f);
+    clouds.push_back (sphere);
+  }
+  {
+    PointMatrix solid (50000, 3);
+    for (Eigen::Index i = 0; i < solid.rows (); ++i)
+      solid.row (i) = Eigen::RowVector3f (unit (rng), 0.3f * unit (rng), 0.6f * unit (rng));
+    clouds.push_back (solid);
+  }
+  for (std::size_t c = 0; c < clouds.size (); ++c)
+  {
+    const PointMatrix &cloud = clouds[c];
+    PointMatrix queries (2003, 3);
+    for (Eigen::Index i = 0; i < 2000; ++i)
+      queries.row (i) = cloud.row ((i * 7919) % cloud.rows ());
+    queries.row (2000) = cloud.row (cloud.rows () - 1);
+    queries.row (2001) = 0.5f * (cloud.row (3) + cloud.row (cloud.rows () / 2));
+    queries.row (2002) = Eigen::RowVector3f (-60.f, 2.f, 2.f);
+    std::vector<int> idx;
+    std::vector<float> dist;
+    PointIndex (cloud).knn (queries, 2, idx, dist, 1);
+    for (const int threads : {1, 2})
+    {
+      const Eigen::VectorXf binned = secondNearestDistances (cloud, queries, threads);
+      ASSERT_EQ (binned.size (), queries.rows ());
+      for (Eigen::Index i = 0; i < queries.rows (); ++i)
+        ASSERT_EQ (binned[i], dist[std::size_t (2 * i + 1)]) << "cloud " << c << ", query " << i << ", " << threads << " thread(s)";
+    }
+  }
 }
 
 TEST (GridField, TheScanlineFloodFromTheBorderReachesWhatANodeByNodeFloodReaches)
