@@ -4,6 +4,10 @@
 #include <pcl_neural_sdf/io/atomic_file.h>
 #include "io/printable.h"
 #include "mesh/large_buffer.h"
+
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 #include <pcl_neural_sdf/mesh/point_spread.h>
 #include <pcl_neural_sdf/io/cloud_io.h>
 #include <pcl_neural_sdf/meshing/iso_surface.h>
@@ -302,8 +306,13 @@ FreehandReconstruction::computeVoxelCloud ()
     if (!runs_ || options_.keep_images)  // runs of frames whose pixels are gone are kept, not recomputed
       naming (input_name_, [&] { runs_ = std::make_shared<const MaskToPointCloud::SequenceRuns> (sequence_->mapper.runs (sequence_->sequence)); });
     if (!options_.keep_images)
+    {
       for (TrackedFrame &f : sequence_->sequence.frames)
         std::vector<std::uint8_t> ().swap (f.pixels);
+#ifdef __GLIBC__
+      malloc_trim (0);  // frames of half a megabyte each lie in the heap, whose free middle stays mapped until trimmed
+#endif
+    }
     const MaskToPointCloud::Stats &st = report_.mask_stats = runs_->stats;
     if (rule == OccupancyRule::union_)
       mask_points_ = MaskToPointCloud::toCloud (*runs_);

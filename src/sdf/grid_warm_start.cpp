@@ -30,6 +30,7 @@ namespace detail
 namespace
 {
 constexpr std::size_t kMaxNodes = std::size_t (1) << 28;
+std::size_t large_lattice_nodes = std::size_t (1) << 24;
 
 /** A normalised Gaussian of σ cells sampled at −⌈3σ⌉ … ⌈3σ⌉ cells. */
 std::vector<float>
@@ -45,6 +46,13 @@ gaussianWeights (double sigma)
   return w;
 }
 } // namespace
+
+std::size_t
+setLargeLatticeNodes (std::size_t nodes)
+{
+  std::swap (nodes, large_lattice_nodes);
+  return nodes;
+}
 
 /** Separable Gaussian blur (σ in cells, edges clamped), in place. */
 void
@@ -359,7 +367,7 @@ GridWarmStart::blurStart (SdfGrid &s, double blur_cells) const
 }
 
 SdfGrid
-GridWarmStart::closedDistance (double close_spacings) const
+GridWarmStart::closedDistance (double close_spacings, bool keep_enclosure) const
 {
   // A closing of radius R: occupy within r0 + R, then move the signed distance of that set inward by R.
   const double close = close_spacings * spacing_;
@@ -367,7 +375,11 @@ GridWarmStart::closedDistance (double close_spacings) const
   if (e.inside.empty ())
     throw EnclosesNoVolume ("the point cloud encloses no volume at the grid's spacing (a surface cloud with holes?): "
                             "use a network preset (small_network, funsr) or a larger grid_cell");
-  return signedDistance (e.inside, close);
+  if (keep_enclosure)
+    return signedDistance (e.inside, close);
+  const std::vector<unsigned char> inside = std::move (enclosure_.inside);
+  enclosure_ = Enclosure ();
+  return signedDistance (inside, close);
 }
 
 SdfGrid
@@ -406,6 +418,22 @@ GridWarmStart::chosenStart (TrainingReport *report, bool widest_holds_points) co
   if (!try_close_min)
     return g;
   const SurfaceTopology big_t = zeroLevelTopology (g);
+  // A large lattice (10⁸ nodes: 0.4 GB a grid) keeps the larger closing's inside, not its start, while the smaller
+  // closing is built, and builds that start again where it is taken: the same grid, one grid less at the peak.
+  std::vector<unsigned char> big_inside;
+  if (lattice_.nodes () >= large_lattice_nodes && enclosure_.radius == r0_ + o.close * spacing_ && !enclosure_.inside.empty ())
+  {
+    big_inside = std::move (enclosure_.inside);
+    enclosure_ = Enclosure ();
+    g = SdfGrid ();
+  }
+  const auto big_start = [&] {
+    if (g.values.empty ())
+    {
+      g = signedDistance (big_inside, o.close * spacing_);
+      blurStart (g, o.init_blur);
+    }
+  };
   // The smaller closing where it gives the same surface topology: the larger one is there for the gaps and thin
   // plates the smaller leaves open, and elsewhere only fills the ripple's valleys and concavities. The smaller blur
   // (of the smaller closing) where both closings agree on a topology at it that the larger blur changed.
@@ -415,8 +443,7 @@ GridWarmStart::chosenStart (TrainingReport *report, bool widest_holds_points) co
   std::string why;
   try
   {
-    small = closedDistance (o.close_min);
-    enclosure_ = Enclosure ();  // nothing after this asks for the smaller closing's occupancy again: 2 bytes a node
+    small = closedDistance (o.close_min, false);  // nothing after this asks for the smaller closing's enclosure
     if (try_blur_min)
     {
       small_blur = small;
@@ -471,6 +498,7 @@ GridWarmStart::chosenStart (TrainingReport *report, bool widest_holds_points) co
       report->grid_close_choice += buf;
     }
   }
+  big_start ();  // the larger closing's start, where it is taken and was freed
   return g;
 }
 

@@ -29,6 +29,11 @@ void blurThroughOccupancy (SdfGrid &g, double sigma, int threads = 0);
 /** A Gaussian of σ cells along the part of direction d tangent to the level sets, near the zero level, in place. */
 void blurAlongTangent (SdfGrid &g, const Eigen::Vector3d &d, double sigma, int threads);
 
+/** Lattices of at least this many nodes (2^24 unless set) keep the larger closing's inside instead of its start while
+  * the smaller closing is built, and build that start again where it is taken. Returns the previous value (tests set
+  * it to 0 to check that the start built again is the same). */
+std::size_t setLargeLatticeNodes (std::size_t nodes);
+
 /** The warm start of one cloud (normalised coordinates) under one set of options. */
 class GridWarmStart
 {
@@ -55,8 +60,9 @@ public:
   /** Blurs a start by `blur_cells` as the options say (the distance or the occupancy; more along the sweep). */
   void blurStart (SdfGrid &s, double blur_cells) const;
   /** The signed distance closed by `close_spacings` point spacings: occupancy within r0 + close, inside, signed
-    * distance moved inward by the closing. Throws EnclosesNoVolume where nothing is enclosed. */
-  SdfGrid closedDistance (double close_spacings) const;
+    * distance moved inward by the closing. Throws EnclosesNoVolume where nothing is enclosed. Without
+    * `keep_enclosure` the enclosure is not kept for later calls, and its occupancy is freed before the distance. */
+  SdfGrid closedDistance (double close_spacings, bool keep_enclosure = true) const;
   /** The start at grid_close and grid_init_blur, or at the smaller closing (grid_close_min) where that gives the same
     * surface topology, or at the smaller blur (grid_blur_min) where both closings agree on a topology the larger
     * blur changed. What was chosen and why goes into `report`. With `widest_holds_points`, first

@@ -58,14 +58,27 @@ SdfTrainer::train (const PointMatrix &points, const PointMatrix &normals, Traini
 }
 
 SdfField
+SdfTrainer::train (PointMatrix &&points, TrainingReport *report) const
+{
+  return trainWith (points, nullptr, SdfField (), report, &points);
+}
+
+SdfField
+SdfTrainer::train (PointMatrix &&points, const PointMatrix &normals, TrainingReport *report) const
+{
+  const PointMatrix unit = unitNormals (normals, points.rows ());
+  return trainWith (points, &unit, SdfField (), report, &points);
+}
+
+SdfField
 SdfTrainer::train (const PointMatrix &points, const SdfField &start, TrainingReport *report) const
 {
   return trainWith (points, nullptr, start, report);
 }
 
 SdfField
-SdfTrainer::trainWith (const PointMatrix &points, const PointMatrix *normals, const SdfField &start,
-                       TrainingReport *report) const
+SdfTrainer::trainWith (const PointMatrix &points, const PointMatrix *normals, const SdfField &start, TrainingReport *report,
+                       PointMatrix *release) const
 {
   const SdfOptions &o = options_;
   o.validate ();
@@ -86,8 +99,10 @@ SdfTrainer::trainWith (const PointMatrix &points, const PointMatrix *normals, co
   auto impl = std::make_shared<SdfField::Impl> ();
   impl->norm = norm;
   impl->device = device;
-  impl->model = detail::FieldTrainer::make (setup)->train (norm.toNormalised (points),
-                                                            start.empty () ? nullptr : start.impl ()->model.get (), rep);
+  PointMatrix normalised = norm.toNormalised (points);
+  if (release)
+    PointMatrix ().swap (*release);
+  impl->model = detail::FieldTrainer::make (setup)->train (normalised, start.empty () ? nullptr : start.impl ()->model.get (), rep);
   impl->point_spacing = rep.point_spacing;
   return SdfField (impl);
 }

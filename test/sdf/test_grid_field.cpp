@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <set>
 
 using namespace pcl_neural_sdf;
 using namespace pcl_neural_sdf::detail;
@@ -598,6 +599,52 @@ TEST (GridField, SmallerBlurWhereBothClosingsKeepAThinRingTheLargerBlurCuts)
       EXPECT_EQ (g.values, h.values);
     }
   }
+}
+
+TEST (GridField, ALargeLatticesStartBuiltAgainIsTheStartKept)
+{
+  // A large lattice frees the larger closing's start while the smaller is built and builds it again where it is
+  // taken: with every lattice "large", the same start and report, whichever closing and blur are taken (a thin ring
+  // the larger blur cuts, a thick one, a plate 4 voxels thick with 4-voxel holes that only the larger closing
+  // bridges).
+  const float s = 0.02f;
+  SdfOptions o = SdfPresets::get ("grid");
+  o.threads = 1;
+  std::vector<PointMatrix> clouds{blockWithRing (1.5, s), blockWithRing (4.0, s)};
+  {
+    std::vector<Eigen::Vector3f> centres;
+    const auto in_hole = [] (int i, int j) {
+      for (const int ci : {12, 47})
+        for (const int cj : {12, 47})
+          if (i >= ci - 2 && i < ci + 2 && j >= cj - 2 && j < cj + 2)
+            return true;
+      return i >= 23 && i < 37 && j >= 23 && j < 37;
+    };
+    for (int i = 0; i < 60; ++i)
+      for (int j = 0; j < 60; ++j)
+        if (!in_hole (i, j))
+          for (int k = 0; k < 4; ++k)
+            centres.push_back (s * Eigen::Vector3f (float (i - 30), float (j - 30), float (k)));
+    PointMatrix pts (Eigen::Index (centres.size ()), 3);
+    for (std::size_t r = 0; r < centres.size (); ++r)
+      pts.row (Eigen::Index (r)) = centres[r];
+    clouds.push_back (pts);
+  }
+  std::set<double> closings;
+  for (std::size_t c = 0; c < clouds.size (); ++c)
+  {
+    TrainingReport kept, rebuilt;
+    const SdfGrid a = GridPull (o).initialGrid (clouds[c], nullptr, &kept);
+    const std::size_t before = setLargeLatticeNodes (0);
+    const SdfGrid b = GridPull (o).initialGrid (clouds[c], nullptr, &rebuilt);
+    setLargeLatticeNodes (before);
+    EXPECT_EQ (a.values, b.values) << "cloud " << c;
+    EXPECT_EQ (kept.grid_close_choice, rebuilt.grid_close_choice);
+    EXPECT_EQ (kept.grid_close_used, rebuilt.grid_close_used);
+    EXPECT_EQ (kept.grid_blur_used, rebuilt.grid_blur_used);
+    closings.insert (kept.grid_close_used);
+  }
+  EXPECT_EQ (closings.size (), 2u) << "one closing taken everywhere: the start built again is not tested";
 }
 
 TEST (GridField, AGridTooLargeIsRefusedWithItsSizeNotAnOverflow)

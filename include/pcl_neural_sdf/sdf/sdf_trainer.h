@@ -96,9 +96,15 @@ public:
   /** Continues training an existing field (same normalisation) for options.schedule.iterations more steps. */
   SdfField train (const PointMatrix &points, const SdfField &start, TrainingReport *report) const;
 
+  /** As above, the points handed over: freed once normalised, so a large cloud is held once while the field learns
+    * (7.7 M points: 93 MB less). */
+  SdfField train (PointMatrix &&points, TrainingReport *report = nullptr) const;
+  SdfField train (PointMatrix &&points, const PointMatrix &normals, TrainingReport *report) const;
+
 private:
-  SdfField trainWith (const PointMatrix &points, const PointMatrix *normals, const SdfField &start,
-                      TrainingReport *report) const;
+  /** `release`: the points' own matrix, emptied once they are normalised (the rvalue overloads). */
+  SdfField trainWith (const PointMatrix &points, const PointMatrix *normals, const SdfField &start, TrainingReport *report,
+                      PointMatrix *release = nullptr) const;
   SdfOptions options_;
   ProgressCallback callback_;
   int callback_interval_ = 10;

@@ -53,11 +53,17 @@ public:
   using ConstPtr = shared_ptr<const NeuralImplicitSurface<PointInT>>;
   using SurfaceReconstruction<PointInT>::input_;
   using SurfaceReconstruction<PointInT>::indices_;
+  using SurfaceReconstruction<PointInT>::reconstruct;
 
   NeuralImplicitSurface ();
   ~NeuralImplicitSurface () override = default;
 
   std::string getClassName () const override { return "NeuralImplicitSurface"; }
+
+  /** SurfaceReconstruction::reconstruct without its copy of the input cloud into output.cloud and its reserve of two
+    * polygons a point, which the mesh replaces (7.7 M voxel centres: 124 MB copied, 371 MB reserved, for a mesh of
+    * 120 000 triangles). */
+  void reconstruct (PolygonMesh &output) override;
 
   // ---- all settings at once, and the named presets ------------------------------------------------------
   /** Replaces every setting and drops the fallback (setFallbackOptions): the learner asked for is the one used. */

@@ -63,6 +63,24 @@ pcl::NeuralImplicitSurface<PointInT>::inputNormals () const
 }
 
 template <typename PointInT> void
+pcl::NeuralImplicitSurface<PointInT>::reconstruct (PolygonMesh &output)
+{
+  // As SurfaceReconstruction::reconstruct (its header, its empty mesh where initCompute fails; no search tree: none
+  // is used), less the copy and the reserve.
+  output.header = input_->header;
+  if (!this->initCompute ())
+  {
+    output.cloud.width = output.cloud.height = 0;
+    output.cloud.data.clear ();
+    output.polygons.clear ();
+    return;
+  }
+  output.polygons.clear ();
+  performReconstruction (output);
+  this->deinitCompute ();
+}
+
+template <typename PointInT> void
 pcl::NeuralImplicitSurface<PointInT>::performReconstruction (PolygonMesh &output)
 {
   fallback_reason_.clear ();
@@ -74,13 +92,15 @@ pcl::NeuralImplicitSurface<PointInT>::performReconstruction (PolygonMesh &output
     pcl_neural_sdf::PointMatrix pts;
     if (train_)
     {
-      pts = inputMatrix ();
       const pcl_neural_sdf::PointMatrix normals = inputNormals ();
       pcl_neural_sdf::SdfTrainer trainer (options_);
       trainer.setProgressCallback (callback_, callback_interval_);
+      // The trainer is handed its own copy of the points and frees it once normalised (a large cloud held once while
+      // the field learns); the trimming and the projection read them again after.
       try
       {
-        field_ = normals.rows () ? trainer.train (pts, normals, &training_report_) : trainer.train (pts, &training_report_);
+        field_ = normals.rows () ? trainer.train (inputMatrix (), normals, &training_report_)
+                                 : trainer.train (inputMatrix (), &training_report_);
       }
       catch (const pcl_neural_sdf::EnclosesNoVolume &e)
       {
@@ -90,8 +110,9 @@ pcl::NeuralImplicitSurface<PointInT>::performReconstruction (PolygonMesh &output
         fallback_->validate ();
         fallback_reason_ = e.what ();
         trainer.setOptions (*fallback_);
-        field_ = trainer.train (pts, &training_report_);
+        field_ = trainer.train (inputMatrix (), &training_report_);
       }
+      pts = inputMatrix ();
     }
     else if (field_.empty ())
       throw pcl_neural_sdf::ReconstructionError ("training is disabled but no field was set (setField)");
