@@ -11,31 +11,47 @@ namespace detail
 {
 namespace
 {
-/** One line of the 1-D transform: d[q] = min_p (q − p)² + f[p] (lower envelope of parabolas). */
+/** One line of the 1-D transform: d[q] = min_p (q − p)² + f[p] (lower envelope of parabolas). The boundaries between
+  * the envelope's parabolas are kept as fractions zn / zd (zd > 0; ±∞ as ±1 / 0) and compared by cross-multiplying,
+  * not divided: the squared distances are integers, so numerators and denominators are exact in a double and every
+  * comparison is the one the divisions made (their rounding, 10⁻⁹ at most, is below the 1 / (4n²) that separates two
+  * different such fractions), without a division's latency on each parabola. */
 void
-distanceTransform1d (const double *f, int n, double *d, std::vector<int> &v, std::vector<double> &z)
+distanceTransform1d (const double *f, int n, double *d, std::vector<int> &v, std::vector<double> &zn, std::vector<double> &zd)
 {
   v.resize (n);
-  z.resize (n + 1);
+  zn.resize (n + 1);
+  zd.resize (n + 1);
   int k = 0;
   v[0] = 0;
-  z[0] = -std::numeric_limits<double>::infinity ();
-  z[1] = std::numeric_limits<double>::infinity ();
+  zn[0] = -1;
+  zd[0] = 0;
+  zn[1] = 1;
+  zd[1] = 0;
   for (int q = 1; q < n; ++q)
   {
-    auto meet = [&] (int p) { return ((f[q] + double (q) * q) - (f[p] + double (p) * p)) / (2.0 * (q - p)); };
-    double s = meet (v[k]);
-    while (s <= z[k])  // z[0] = −∞ ends it
-      s = meet (v[--k]);
+    const double fq = f[q] + double (q) * q;
+    double num, den;
+    for (;;)  // z[0] = −∞ ends it
+    {
+      const int p = v[k];
+      num = fq - (f[p] + double (p) * p);
+      den = 2.0 * (q - p);
+      if (!(num * zd[k] <= zn[k] * den))
+        break;
+      --k;
+    }
     ++k;
     v[k] = q;
-    z[k] = s;
-    z[k + 1] = std::numeric_limits<double>::infinity ();
+    zn[k] = num;
+    zd[k] = den;
+    zn[k + 1] = 1;
+    zd[k + 1] = 0;
   }
   k = 0;
   for (int q = 0; q < n; ++q)
   {
-    while (z[k + 1] < q)
+    while (zn[k + 1] < q * zd[k + 1])
       ++k;
     d[q] = double (q - v[k]) * (q - v[k]) + f[v[k]];
   }
@@ -58,7 +74,7 @@ squaredDistanceTransform (const std::vector<unsigned char> &feature, const std::
     f[std::size_t (i)] = (feature[std::size_t (i)] != 0) != complement ? 0.f : far_f;
   struct Lines
   {
-    std::vector<double> line, out, z;
+    std::vector<double> line, out, zn, zd;
     std::vector<int> v;
   };
   // The x lines of a binary grid: the squared distance to the nearest feature of the line, by a scan each way (the
@@ -90,7 +106,7 @@ squaredDistanceTransform (const std::vector<unsigned char> &feature, const std::
         any |= (s.line[i] = f[start + i * stride]) < far;
       if (!any)  // nothing within reach of this line: it stays far
         return;
-      distanceTransform1d (s.line.data (), len, s.out.data (), s.v, s.z);
+      distanceTransform1d (s.line.data (), len, s.out.data (), s.v, s.zn, s.zd);
       for (int i = 0; i < len; ++i)
         f[start + i * stride] = float (std::min (s.out[i], far));
     });
