@@ -259,8 +259,10 @@ GridWarmStart::GridWarmStart (const PointMatrix &points, const SdfOptions &optio
                                  " nodes (more than 2^28): raise grid_cell (now " + std::to_string (o.grid.cell) +
                                  " point spacings)");
   }
-  // The field, its Adam moments and gradient, the warm start's distance transforms and blurs, the occupancy masks.
-  checkMemory (double (g.nodes ()) * 48, "the grid field of " + std::to_string (g.nodes ()) + " nodes",
+  // At most three box-sized float grids at a time (the starts, the distance transforms; in training the field, its
+  // node slots and its module's copy) and the occupancy masks: a 240 mm bone's 56 M-node lattice took 0.63 GB above
+  // what its warm start began with, 11 bytes a node.
+  checkMemory (double (g.nodes ()) * 16, "the grid field of " + std::to_string (g.nodes ()) + " nodes",
                "raise grid_cell (now " + std::to_string (o.grid.cell) + " point spacings)");
   // Occupied: within r0 of a point (0.9 spacing covers a lattice's nodes; 0.9 cell keeps a thin shell closed).
   // rb (boundary points: a node within rb that no point is near): 1.7 cells covers every offset of a voxelised
