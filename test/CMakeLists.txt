@@ -17,6 +17,7 @@ target_include_directories(test_io PRIVATE ${PROJECT_SOURCE_DIR}/src)  # the per
 pns_test(test_filters filters/test_voxel_occupancy.cpp filters/test_oriented_normals.cpp)
 pns_test(test_freehand freehand/test_eq1.cpp freehand/test_majority_occupancy.cpp freehand/test_pose_smoothing.cpp
   freehand/test_sweep_direction.cpp freehand/test_mask_sequence.cpp)
+target_link_libraries(test_freehand PRIVATE OpenMP::OpenMP_CXX)  # the vote on one thread and on all
 pns_test(test_sdf sdf/test_sampling.cpp sdf/test_field.cpp sdf/test_presets.cpp)
 # test_losses reaches into the library's internal LibTorch headers; the others use the public API only.
 pns_test(test_losses sdf/test_losses.cpp sdf/test_grid_field.cpp)

@@ -69,10 +69,18 @@ vote (std::size_t frames, const Matrix &matrix, const Region &region, const Mask
     const int k = std::min (mz, std::max (0, int (std::floor (pt.z () / voxel)) - fz));
     return std::size_t (i) + sy * std::size_t (j) + sz * std::size_t (k);
   };
-  for (std::size_t f = 0; f < frames; ++f)
+  // Frames on all cores: the counts are sums of integers, the same in any order.
+  std::uint32_t *const in_counts = in.data (), *const all_counts = v.counts.data ();
+#pragma omp parallel for schedule(dynamic, 2)
+  for (std::ptrdiff_t fi = 0; fi < std::ptrdiff_t (frames); ++fi)
   {
+    const std::size_t f = std::size_t (fi);
     const Eigen::Matrix4d &a = matrix (f);
-    mask_pixels (f, [&] (int x, int y) { ++in[bin (imageToFrame (a, Eigen::Vector2d (x, y)))]; });
+    mask_pixels (f, [&] (int x, int y) {
+      const std::size_t b = bin (imageToFrame (a, Eigen::Vector2d (x, y)));
+#pragma omp atomic
+      ++in_counts[b];
+    });
     const Eigen::Vector4i &box = region (f);
     const Eigen::Vector3d du = a.block<3, 1> (0, 0);
     for (int y = box[1]; y <= box[3]; ++y)
@@ -85,13 +93,15 @@ vote (std::size_t frames, const Matrix &matrix, const Region &region, const Mask
         const std::size_t b = bin (pt);
         if (b != last)
         {
-          v.counts[last] += std::uint32_t (run);
+#pragma omp atomic
+          all_counts[last] += std::uint32_t (run);
           last = b;
           run = 0;
         }
         ++run;
       }
-      v.counts[last] += std::uint32_t (run);
+#pragma omp atomic
+      all_counts[last] += std::uint32_t (run);
     }
   }
   for (std::size_t k = 0; k < in.size (); ++k)

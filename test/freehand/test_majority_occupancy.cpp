@@ -14,6 +14,8 @@
 
 #include <gtest/gtest.h>
 
+#include <omp.h>
+
 #include <pcl/conversions.h>
 #include <pcl/io/vtk_lib_io.h>
 #include <Eigen/Geometry>
@@ -117,4 +119,10 @@ TEST (MajorityOccupancy, RunsAlongTheRowsVoteAsEveryMaskPixelListed)
   EXPECT_EQ (listed.first_index, from_runs.first_index);
   EXPECT_EQ (listed.counts, from_runs.counts);
   EXPECT_GT (std::count (from_runs.counts.begin (), from_runs.counts.end (), 1u), 1000);
+  // The frames vote on all cores: the same counts on one thread.
+  const int threads = omp_get_max_threads ();
+  omp_set_num_threads (1);
+  const OccupancyVolume serial = majorityVoteOccupancy (sw.sequence, mapper, 0.5);
+  omp_set_num_threads (threads);
+  EXPECT_EQ (serial.counts, from_runs.counts);
 }
