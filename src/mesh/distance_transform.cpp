@@ -3,7 +3,6 @@
 #include "mesh/large_buffer.h"
 
 #include <algorithm>
-#include <limits>
 
 namespace pcl_neural_sdf
 {

@@ -47,16 +47,22 @@ sampleSpacing (const PointMatrix &cloud, Eigen::Index &sample_size, int threads)
   std::vector<int> idx;
   std::vector<float> dist;
   PointIndex (sample).knn (sample, 2, idx, dist, threads);
-  std::vector<float> positive;
+  std::vector<float> second (std::size_t (sample.rows ()));
   for (Eigen::Index i = 0; i < sample.rows (); ++i)
-    if (dist[std::size_t (2 * i + 1)] > 0)
-      positive.push_back (dist[std::size_t (2 * i + 1)]);
-  if (positive.empty ())
-    return 0.f;
-  std::nth_element (positive.begin (), positive.begin () + std::ptrdiff_t (positive.size () / 2), positive.end ());
-  return positive[positive.size () / 2];
+    second[std::size_t (i)] = dist[std::size_t (2 * i + 1)];
+  return medianOfPositive (std::move (second));
 }
 } // namespace
+
+float
+medianOfPositive (std::vector<float> values)
+{
+  values.erase (std::remove_if (values.begin (), values.end (), [] (float v) { return !(v > 0); }), values.end ());
+  if (values.empty ())
+    return 0.f;
+  std::nth_element (values.begin (), values.begin () + std::ptrdiff_t (values.size () / 2), values.end ());
+  return values[values.size () / 2];
+}
 
 Eigen::VectorXf
 secondNearestDistances (const PointMatrix &cloud, const PointMatrix &queries, int threads)

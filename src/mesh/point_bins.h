@@ -7,6 +7,8 @@
 
 #include <Eigen/Core>
 
+#include <vector>
+
 namespace pcl_neural_sdf
 {
 namespace detail
@@ -17,5 +19,9 @@ namespace detail
   * nearest the bins within 3 of its own do not settle (an outlier) is answered by the kd-tree. `threads` 0: all
   * cores. Needs at least 2 points. */
 Eigen::VectorXf secondNearestDistances (const PointMatrix &cloud, const PointMatrix &queries, int threads = 0);
+
+/** The median of the positive values (the upper one of an even count; 0 where none is): a cloud's point spacing from
+  * its nearest-neighbour distances, a point's duplicates (distance 0) left out. */
+float medianOfPositive (std::vector<float> values);
 } // namespace detail
 } // namespace pcl_neural_sdf

@@ -169,6 +169,8 @@ private:
 float
 SdfGrid::sample (const float *p, float *gradient) const
 {
+  if (!gradient)
+    return value (p);
   int ijk[3];
   float u[3], outside[3];
   bool clamped[3];
@@ -181,8 +183,6 @@ SdfGrid::sample (const float *p, float *gradient) const
   }
   const std::size_t base = index (ijk[0], ijk[1], ijk[2]);
   const auto off = cornerOffsets (*this);
-  if (!gradient)
-    return value (p);
   float a[8], b[8][3], s = 0, g[3] = {0, 0, 0};
   cornerWeights (u, float (cell), a, b);
   for (int c = 0; c < 8; ++c)
@@ -193,9 +193,8 @@ SdfGrid::sample (const float *p, float *gradient) const
       g[i] += b[c][i] * v;
   }
   const float out = std::sqrt (outside[0] * outside[0] + outside[1] * outside[1] + outside[2] * outside[2]);
-  if (gradient)
-    for (int i = 0; i < 3; ++i)
-      gradient[i] = (clamped[i] ? 0.f : g[i]) + (out > 0 ? outside[i] / out : 0.f);
+  for (int i = 0; i < 3; ++i)
+    gradient[i] = (clamped[i] ? 0.f : g[i]) + (out > 0 ? outside[i] / out : 0.f);
   return s + out;
 }
 

@@ -214,19 +214,11 @@ GridWarmStart::GridWarmStart (const PointMatrix &points, const SdfOptions &optio
     for (Eigen::Index i = 0; i < sample.rows (); ++i)
       sample.row (i) = points.row (i * stride);
     nn = secondNearestDistances (points, sample, o.threads);
-    std::vector<float> positive;  // as kthNeighbourDistance's spacing: the median of the distances off the point
-    for (Eigen::Index i = 0; i < nn.size (); ++i)
-      if (nn[i] > 0)
-        positive.push_back (nn[i]);
-    if (!positive.empty ())
-    {
-      std::nth_element (positive.begin (), positive.begin () + std::ptrdiff_t (positive.size () / 2), positive.end ());
-      median_nn = positive[positive.size () / 2];
-    }
+    median_nn = medianOfPositive (std::vector<float> (nn.data (), nn.data () + nn.size ()));  // as kthNeighbourDistance's
   }
 #ifdef __GLIBC__
-  // The kd-tree's nodes were small blocks of the heap: hand their pages back (170 MB on a 7.7 M-point cloud) before
-  // the lattice's grids are allocated.
+  // The free pages in the middle of the heap, left by what ran before, go back before the lattice's grids are
+  // allocated: the 240 mm bone's sweep peaked 70 MB higher without this.
   malloc_trim (0);
 #endif
   if (median_nn <= 0)

@@ -1,5 +1,6 @@
 #include <pcl_neural_sdf/sdf/query_sampling.h>
 
+#include "mesh/point_bins.h"
 #include "mesh/point_index.h"
 
 #include <Eigen/Eigenvalues>
@@ -110,12 +111,7 @@ kthNeighbourDistance (const PointMatrix &cloud, const PointMatrix &of, int k, in
           positive.push_back (dist[std::size_t (i) * (k + 1) + j]);
           break;
         }
-    *spacing = 0;
-    if (!positive.empty ())
-    {
-      std::nth_element (positive.begin (), positive.begin () + positive.size () / 2, positive.end ());
-      *spacing = positive[positive.size () / 2];
-    }
+    *spacing = detail::medianOfPositive (std::move (positive));
   }
   return out;
 }
