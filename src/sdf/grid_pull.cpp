@@ -10,6 +10,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include <omp.h>
+
 namespace pcl_neural_sdf
 {
 namespace detail
@@ -97,72 +99,99 @@ struct CellQueries
   }
 };
 
-/** The nodes training can change, numbered: each query's 8 cell corners and (smoothness) their 6 neighbours, the
-  * border mirrored. The gradient, the Adam moments and the step stamps are held for these only (16 bytes a node of
-  * the box before: 1.1 GB on a 240 mm bone's 56 M-node lattice), with one slot number per node of the box. */
+/** The nodes training can change, numbered in node order: each query's 8 cell corners and (smoothness) their 6
+  * neighbours, the border mirrored. Training works on these alone — their values, gradient, Adam moments and step
+  * stamps, and each query's 56 slot numbers — and writes the values back into the grid at the end: compact arrays
+  * walked forwards by a batch sorted by cell, instead of lookups across the box (a 240 mm bone's lattice is 56 M
+  * nodes, 224 MB a grid; the step spent most of its time waiting on memory). */
 struct TrainableNodes
 {
-  TrainableNodes (const SdfGrid &g, const CellQueries &cq) : slot (largeVector<std::int32_t> (g.nodes (), -1))
+  static constexpr int kSlots = 8 + 8 * 6;  ///< per query: corner k, then its neighbours −x +x −y +y −z +z
+
+  TrainableNodes (const SdfGrid &g, const CellQueries &cq)
   {
+    std::vector<std::int32_t> slot = largeVector<std::int32_t> (g.nodes (), -1);
     const std::ptrdiff_t step[3] = {1, g.dims[0], std::ptrdiff_t (g.dims[0]) * g.dims[1]};
     const auto off = cornerOffsets (g);
-    const auto add = [&] (std::size_t node) {
-      if (slot[node] < 0)
-      {
-        slot[node] = std::int32_t (node_of.size ());
-        node_of.push_back (node);
-      }
-    };
-    for (const std::size_t base : cq.cell_base)
-    {
+    const auto queryNodes = [&] (std::size_t base, std::size_t out[kSlots]) {
       const int ijk0[3] = {int (base % g.dims[0]), int ((base / g.dims[0]) % g.dims[1]), int (base / step[2])};
       for (int k = 0; k < 8; ++k)
       {
         const std::size_t node = base + off[k];
-        add (node);
+        out[k] = node;
         const int ijk[3] = {ijk0[0] + (k & 1), ijk0[1] + ((k >> 1) & 1), ijk0[2] + (k >> 2)};
+        int m = 0;
         for (int a = 0; a < 3; ++a)
           for (int sgn = -1; sgn <= 1; sgn += 2)
           {
             const int x = ijk[a] + sgn;
-            add ((x < 0 || x >= g.dims[a]) ? node - sgn * step[a] : node + sgn * step[a]);
+            out[8 + 6 * k + m++] = (x < 0 || x >= g.dims[a]) ? node - sgn * step[a] : node + sgn * step[a];
           }
       }
+    };
+    std::size_t nodes[kSlots];
+    for (const std::size_t base : cq.cell_base)
+    {
+      queryNodes (base, nodes);
+      for (const std::size_t node : nodes)
+        slot[node] = 0;
     }
-    if (node_of.size () > std::size_t (std::numeric_limits<std::int32_t>::max ()))
-      throw std::invalid_argument ("the grid field's queries touch more than 2^31 nodes");
+    for (std::size_t node = 0; node < slot.size (); ++node)
+      if (slot[node] >= 0)
+      {
+        if (node_of.size () >= std::size_t (std::numeric_limits<std::int32_t>::max ()))
+          throw std::invalid_argument ("the grid field's queries touch more than 2^31 nodes");
+        slot[node] = std::int32_t (node_of.size ());
+        node_of.push_back (node);
+      }
+    query_slots.resize (cq.cell_base.size () * kSlots);
+    for (std::size_t q = 0; q < cq.cell_base.size (); ++q)
+    {
+      queryNodes (cq.cell_base[q], nodes);
+      for (int i = 0; i < kSlots; ++i)
+        query_slots[q * kSlots + std::size_t (i)] = slot[nodes[i]];
+    }
+    value.resize (node_of.size ());
+    for (std::size_t s = 0; s < node_of.size (); ++s)
+      value[s] = g.values[node_of[s]];
   }
-  std::vector<std::int32_t> slot;     ///< per node of the box: its number, or −1
-  std::vector<std::size_t> node_of;  ///< per number: the node
+
+  /** The trained values into the grid. */
+  void writeBack (SdfGrid &g) const
+  {
+    for (std::size_t s = 0; s < node_of.size (); ++s)
+      g.values[node_of[s]] = value[s];
+  }
+
+  std::vector<std::size_t> node_of;         ///< per number: the node
+  std::vector<std::int32_t> query_slots;    ///< kSlots per query
+  std::vector<float> value;                 ///< per number
 };
 
 /** Sparse Adam over the nodes a step touched (LibTorch's SparseAdam: moments of untouched nodes stay as they are). */
 struct SparseAdam
 {
-  SparseAdam (const TrainableNodes &nodes, double b1, double b2)
-    : m (nodes.node_of.size (), 0.f), v (nodes.node_of.size (), 0.f), beta1 (b1), beta2 (b2), nodes_ (nodes)
-  {
-  }
-  /** grad and touched are per slot. */
+  SparseAdam (std::size_t slots, double b1, double b2) : m (slots, 0.f), v (slots, 0.f), beta1 (b1), beta2 (b2) {}
+  /** values, grad and touched are per slot. */
   void step (std::vector<float> &values, std::vector<float> &grad, const std::vector<std::int32_t> &touched, double lr,
-             int t)
+             int t, int threads)
   {
     const double bc1 = 1 - std::pow (beta1, t), bc2 = 1 - std::pow (beta2, t);
     const float b1 = float (beta1), b2 = float (beta2), step_size = float (lr / bc1), inv_bc2 = float (1 / bc2);
-    for (const std::int32_t slot : touched)
+    // Each slot on its own: any split over threads gives the same values.
+#pragma omp parallel for schedule(static) num_threads(threads)
+    for (std::ptrdiff_t i = 0; i < std::ptrdiff_t (touched.size ()); ++i)
     {
+      const std::int32_t slot = touched[std::size_t (i)];
       const float gr = grad[slot];
       m[slot] = b1 * m[slot] + (1 - b1) * gr;
       v[slot] = b2 * v[slot] + (1 - b2) * gr * gr;
-      values[nodes_.node_of[slot]] -= step_size * m[slot] / (std::sqrt (v[slot] * inv_bc2) + 1e-8f);
+      values[slot] -= step_size * m[slot] / (std::sqrt (v[slot] * inv_bc2) + 1e-8f);
       grad[slot] = 0;
     }
   }
   std::vector<float> m, v;
   double beta1, beta2;
-
-private:
-  const TrainableNodes &nodes_;
 };
 } // namespace
 
@@ -256,20 +285,19 @@ queryLossGradient (const float c[8], const float u[3], float h, const float q[3]
 
 namespace
 {
-/** One step's gradient of the pull loss, SCC and smoothness with respect to the nodes, summed into `grad` over the
-  * batch's queries; `touched` lists the nodes that got a share (what sparse Adam updates). */
+/** One step's gradient of the pull loss, SCC and smoothness with respect to the trainable nodes' values, summed into
+  * `grad` over the batch's queries; `touched` lists the slots that got a share (what sparse Adam updates). */
 class GridGradient
 {
 public:
   GridGradient (const SdfGrid &g, const CellQueries &cq, const TrainableNodes &nodes, const SdfOptions &o,
                 double lambda_scc)
-    : grad (nodes.node_of.size (), 0.f), g_ (g), cq_ (cq), slot_ (nodes.slot), o_ (o), lambda_scc_ (lambda_scc),
-      off_ (cornerOffsets (g)), step_{1, g.dims[0], std::ptrdiff_t (g.dims[0]) * g.dims[1]}, h_ (float (g.cell)),
-      stamp_ (nodes.node_of.size (), -1)
+    : grad (nodes.node_of.size (), 0.f), g_ (g), cq_ (cq), nodes_ (nodes), o_ (o), lambda_scc_ (lambda_scc),
+      h_ (float (g.cell)), stamp_ (nodes.node_of.size (), -1)
   {
   }
 
-  /** Clears the step's touched list; iteration `it` stamps the nodes it touches. */
+  /** Clears the step's touched list; iteration `it` stamps the slots it touches. */
   void begin (int it, float scale)
   {
     it_ = it;
@@ -279,31 +307,82 @@ public:
     used = 0;
   }
 
-  /** Query b's share (nothing where the field's gradient vanishes in its cell). */
-  void addQuery (std::int64_t b)
+  /** The batch's shares (idx sorted by cell), summed into grad. Each query's share (nothing where the field's gradient
+    * vanishes in its cell) is worked out on all threads; then each thread adds into the slots of its own stretch,
+    * taking the queries in the batch's order: every slot gets the same terms in the same order whatever the threads
+    * (the values are only read until the step). */
+  void addBatch (const std::vector<std::int64_t> &idx, int threads)
   {
-    const std::size_t base = cq_.cell_base[b];
-    float c[8], dc[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-    for (int k = 0; k < 8; ++k)
-      c[k] = g_.values[base + off_[k]];
-    const float *u = &cq_.local[3 * b], *q = &cq_.qt[6 * b], *t = q + 3;
-    double pull, scc;
-    if (!queryLossGradient (c, u, h_, q, t, o_.losses.squared_pull, lambda_scc_, scale_, dc, pull, scc))
-      return;
-    ++used;
-    pull_sum += pull;
-    scc_sum += scc;
-    const int ijk0[3] = {int (base % g_.dims[0]), int ((base / g_.dims[0]) % g_.dims[1]), int (base / step_[2])};
-    float weight[8];
-    if (o_.grid.lambda_smooth > 0)
-      cornerWeights (u, h_, weight);
-    for (int k = 0; k < 8; ++k)
+    const bool smooth = o_.grid.lambda_smooth > 0;
+    const std::size_t n = idx.size ();
+    shares_.resize (n);
+#pragma omp parallel for schedule(static) num_threads(threads)
+    for (std::ptrdiff_t p = 0; p < std::ptrdiff_t (n); ++p)
+      share (idx[std::size_t (p)], smooth, shares_[std::size_t (p)]);
+    for (const Share &sh : shares_)
+      if (sh.used)
+      {
+        ++used;
+        pull_sum += sh.pull;
+        scc_sum += sh.scc;
+        if (smooth)
+          for (int k = 0; k < 8; ++k)
+            smooth_sum += sh.smooth[k];
+      }
+    // Stretches of the box cut at the batch's quantiles, as slots (numbered in node order); a query's corners and
+    // their neighbours lie within nodes [base − dz, base + 2dz + dy + 1].
+    const int parts = int (std::max<std::size_t> (1, std::min<std::size_t> (std::size_t (threads), n)));
+    const std::size_t dy = std::size_t (g_.dims[0]), dz = dy * std::size_t (g_.dims[1]);
+    std::vector<std::size_t> cut (std::size_t (parts) + 1, 0), slot_cut (std::size_t (parts) + 1, 0);
+    cut[std::size_t (parts)] = g_.values.size ();
+    slot_cut[std::size_t (parts)] = nodes_.node_of.size ();
+    for (int t = 1; t < parts; ++t)
     {
-      const std::size_t node = base + off_[k];
-      grad[touch (node)] += dc[k];
-      if (o_.grid.lambda_smooth > 0)
-        addSmoothness (node, {ijk0[0] + (k & 1), ijk0[1] + ((k >> 1) & 1), ijk0[2] + (k >> 2)}, weight[k]);
+      cut[std::size_t (t)] = cq_.cell_base[idx[n * std::size_t (t) / std::size_t (parts)]];
+      slot_cut[std::size_t (t)] = std::size_t (std::lower_bound (nodes_.node_of.begin (), nodes_.node_of.end (), cut[std::size_t (t)]) -
+                                               nodes_.node_of.begin ());
     }
+    const std::size_t below = dz, above = 2 * dz + dy + 1;
+    touched_parts_.resize (std::size_t (parts));
+#pragma omp parallel for schedule(static, 1) num_threads(parts)
+    for (int t = 0; t < parts; ++t)
+    {
+      const std::size_t lo = cut[std::size_t (t)], hi = cut[std::size_t (t) + 1];
+      const std::int32_t slo = std::int32_t (slot_cut[std::size_t (t)]), shi = std::int32_t (slot_cut[std::size_t (t) + 1]);
+      std::vector<std::int32_t> &mine = touched_parts_[std::size_t (t)];
+      mine.clear ();
+      const auto first = std::lower_bound (idx.begin (), idx.end (), lo, [&] (std::int64_t b, std::size_t v) {
+        return cq_.cell_base[b] + above < v;
+      });
+      for (auto it = first; it != idx.end () && cq_.cell_base[*it] < hi + below; ++it)
+      {
+        const Share &sh = shares_[std::size_t (it - idx.begin ())];
+        if (!sh.used)
+          continue;
+        const std::int32_t *slots = &nodes_.query_slots[std::size_t (*it) * TrainableNodes::kSlots];
+        for (int k = 0; k < 8; ++k)
+        {
+          const std::int32_t c = slots[k];
+          const bool own = c >= slo && c < shi;
+          if (own)
+            grad[touch (c, mine)] += sh.dc[k];
+          if (!smooth)
+            continue;
+          // Smoothness at the corner, (∇²s · cell)² weighted by its trilinear weight: its gradient reaches the
+          // corner and its 6 neighbours.
+          if (own)
+            grad[c] -= 6.f * sh.coef[k];
+          for (int i = 0; i < 6; ++i)
+          {
+            const std::int32_t nb = slots[8 + 6 * k + i];
+            if (nb >= slo && nb < shi)
+              grad[touch (nb, mine)] += sh.coef[k];
+          }
+        }
+      }
+    }
+    for (const std::vector<std::int32_t> &mine : touched_parts_)
+      touched.insert (touched.end (), mine.begin (), mine.end ());
   }
 
   std::vector<float> grad;            ///< per slot (TrainableNodes)
@@ -312,50 +391,63 @@ public:
   std::size_t used = 0;
 
 private:
-  /** The node's slot, listed in touched the first time a step reaches it. */
-  std::int32_t touch (std::size_t node)
+  /** The slot, put on `list` the first time a step reaches it. */
+  std::int32_t touch (std::int32_t slot, std::vector<std::int32_t> &list)
   {
-    const std::int32_t slot = slot_[node];
-    if (stamp_[slot] != it_)
+    if (stamp_[std::size_t (slot)] != it_)
     {
-      stamp_[slot] = it_;
-      touched.push_back (slot);
+      stamp_[std::size_t (slot)] = it_;
+      list.push_back (slot);
     }
     return slot;
   }
 
-  /** Smoothness at a query's corner, weighted by its trilinear weight w: (∇²s · cell)², the 6-neighbour Laplacian
-    * with the border mirrored; its gradient reaches the corner and its neighbours. */
-  void addSmoothness (std::size_t node, const std::array<int, 3> &ijk, float w)
+  /** What one query adds: the loss terms, ∂/∂corner, and per corner its smoothness term and the coefficient of its
+    * Laplacian's gradient. */
+  struct Share
   {
-    std::size_t nb[6];
-    int m = 0;
-    for (int a = 0; a < 3; ++a)
-      for (int sgn = -1; sgn <= 1; sgn += 2)
-      {
-        const int x = ijk[a] + sgn;
-        nb[m++] = (x < 0 || x >= g_.dims[a]) ? node - sgn * step_[a] : node + sgn * step_[a];
-      }
-    float lap = -6.f * g_.values[node];
-    for (int i = 0; i < 6; ++i)
-      lap += g_.values[nb[i]];
-    lap /= h_;
-    smooth_sum += w * lap * lap;
-    const float coef = float (o_.grid.lambda_smooth) * scale_ * w * 2.f * lap / h_;
-    grad[slot_[node]] -= 6.f * coef;
-    for (int i = 0; i < 6; ++i)
-      grad[touch (nb[i])] += coef;
+    bool used = false;
+    double pull = 0, scc = 0;
+    float dc[8], smooth[8], coef[8];
+  };
+
+  void share (std::int64_t b, bool smooth, Share &sh) const
+  {
+    const std::int32_t *slots = &nodes_.query_slots[std::size_t (b) * TrainableNodes::kSlots];
+    const float *value = nodes_.value.data ();
+    float c[8];
+    for (int k = 0; k < 8; ++k)
+    {
+      c[k] = value[slots[k]];
+      sh.dc[k] = 0;
+    }
+    const float *u = &cq_.local[3 * b], *q = &cq_.qt[6 * b], *t = q + 3;
+    sh.used = queryLossGradient (c, u, h_, q, t, o_.losses.squared_pull, lambda_scc_, scale_, sh.dc, sh.pull, sh.scc);
+    if (!sh.used || !smooth)
+      return;
+    float weight[8];
+    cornerWeights (u, h_, weight);
+    for (int k = 0; k < 8; ++k)
+    {
+      float lap = -6.f * c[k];
+      for (int i = 0; i < 6; ++i)
+        lap += value[slots[8 + 6 * k + i]];
+      lap /= h_;
+      const float w = weight[k];
+      sh.smooth[k] = w * lap * lap;
+      sh.coef[k] = float (o_.grid.lambda_smooth) * scale_ * w * 2.f * lap / h_;
+    }
   }
 
   const SdfGrid &g_;
   const CellQueries &cq_;
-  const std::vector<std::int32_t> &slot_;
+  const TrainableNodes &nodes_;
   const SdfOptions &o_;
   double lambda_scc_;
-  std::array<std::ptrdiff_t, 8> off_;
-  std::ptrdiff_t step_[3];
   float h_;
   std::vector<int> stamp_;
+  std::vector<Share> shares_;
+  std::vector<std::vector<std::int32_t>> touched_parts_;
   int it_ = -1;
   float scale_ = 1;
 };
@@ -390,9 +482,10 @@ GridPull::train (const PointMatrix &points, TrainingReport &rep, const ProgressC
   rep.lambda_scc = o.losses.use_scc ? o.losses.sccWeight (samples.spacing) : 0.0;
   rep.sampling_s = secondsSince (t_sampling);
 
-  const TrainableNodes nodes (g, cq);
+  const int threads = o.threads > 0 ? o.threads : omp_get_num_procs ();
+  TrainableNodes nodes (g, cq);
   GridGradient gradient (g, cq, nodes, o, rep.lambda_scc);
-  SparseAdam adam (nodes, o.schedule.adam_beta1, o.schedule.adam_beta2);
+  SparseAdam adam (nodes.node_of.size (), o.schedule.adam_beta1, o.schedule.adam_beta2);
   BatchSelector batches (std::int64_t (nq), o, o.seed + 1);
   LearningRateSchedule schedule (o);
   std::vector<std::int64_t> idx;
@@ -408,9 +501,8 @@ GridPull::train (const PointMatrix &points, TrainingReport &rep, const ProgressC
     std::sort (idx.begin (), idx.end (),
                [&] (std::int64_t a, std::int64_t b) { return cq.cell_base[a] < cq.cell_base[b]; });
     gradient.begin (it, 1.f / float (idx.size ()));
-    for (const std::int64_t b : idx)
-      gradient.addQuery (b);
-    adam.step (g.values, gradient.grad, gradient.touched, lr, it + 1);
+    gradient.addBatch (idx, threads);
+    adam.step (nodes.value, gradient.grad, gradient.touched, lr, it + 1, threads);
 
     const double inv = gradient.used ? 1.0 / double (gradient.used) : 0.0;
     prog.loss_pull = gradient.pull_sum * inv;
@@ -422,6 +514,7 @@ GridPull::train (const PointMatrix &points, TrainingReport &rep, const ProgressC
     if (!finishStep (it, schedule, prog, rep, callback, callback_interval, t_train))
       break;
   }
+  nodes.writeBack (g);
   prog.elapsed_s = secondsSince (t_train);
   rep.last = prog;
   rep.training_s = prog.elapsed_s;

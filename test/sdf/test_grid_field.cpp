@@ -669,3 +669,27 @@ TEST (GridField, AGridTooLargeIsRefusedWithItsSizeNotAnOverflow)
     EXPECT_EQ (what.find ("-9223372036854775808"), std::string::npos) << what;
   }
 }
+
+TEST (GridField, TrainingOnSeveralThreadsGivesTheOneThreadsValues)
+{
+  // Each query's share is worked out on all threads and every node's sum is taken by one thread in the batch's order:
+  // the trained grid is the same float for float on 1, 2 or 3 threads (3: stretches of unequal batches).
+  const PointMatrix pts = blockWithRing (2.5, 0.02f);
+  SdfOptions o = SdfPresets::get ("grid");
+  o.schedule.iterations = 40;
+  o.schedule.warmup_iterations = 5;
+  ASSERT_GT (o.grid.lambda_smooth, 0) << "the smoothness's scatter is part of what is compared";
+  const auto trained = [&] (int threads) {
+    SdfOptions t = o;
+    t.threads = threads;
+    TrainingReport rep;
+    return GridPull (t).train (pts, rep, [] (const TrainingProgress &) { return true; }, 1000);
+  };
+  o.threads = 1;
+  const SdfGrid start = GridPull (o).initialGrid (pts);
+  const SdfGrid one = trained (1);
+  ASSERT_EQ (one.values.size (), start.values.size ());
+  EXPECT_NE (one.values, start.values) << "training changed nothing: the test proves nothing";
+  for (const int threads : {2, 3})
+    EXPECT_EQ (trained (threads).values, one.values) << threads << " threads";
+}
