@@ -159,3 +159,54 @@ MaskToPointCloud::compute (const TrackedSequence &seq, Stats *stats) const
 }
 
 } // namespace pcl_neural_sdf
+
+namespace pcl_neural_sdf
+{
+PointSpread
+MaskToPointCloud::SequenceRuns::spread () const
+{
+  const std::size_t count = stats.points;
+  if (count == 0)
+    return PointSpreadMeasure (0, {}).result ();
+  // The samples measurePointSpread would take: every step-th point in forEachPoint's order.
+  const std::size_t step = PointSpreadMeasure::sampleStep (count);
+  std::vector<Eigen::Vector3d> samples;
+  std::size_t index = 0;  // of the run's first point
+  float p[3];
+  for (const FrameRuns &f : frames)
+    for (const PixelRun &r : f.runs)
+    {
+      const std::size_t n = std::size_t (r.x1 - r.x0 + 1);
+      for (std::size_t k = (step - index % step) % step; k < n; k += step)
+      {
+        point (f, r.y, r.x0 + int (k), p);
+        PointSpreadMeasure::sample (samples, p);
+      }
+      index += n;
+    }
+  const bool none = samples.empty ();
+  PointSpreadMeasure m (count, std::move (samples));
+  if (none)
+    return m.result ();
+  float q[3];
+  for (const FrameRuns &f : frames)
+    for (const PixelRun &r : f.runs)
+    {
+      point (f, r.y, r.x0, p);
+      point (f, r.y, r.x1, q);
+      if (m.within (p) && m.within (q))
+      {
+        m.add (p);
+        if (r.x1 != r.x0)
+          m.add (q);
+      }
+      else  // a run with a far or non-finite end: each of its points counted
+        for (int x = r.x0; x <= r.x1; ++x)
+        {
+          point (f, r.y, x, p);
+          m.add (p);
+        }
+    }
+  return m.result ();
+}
+} // namespace pcl_neural_sdf

@@ -35,29 +35,32 @@ measurePointSpread (const float *xyz, std::size_t count, std::size_t stride)
   });
 }
 
-PointSpread
-measurePointSpread (std::size_t count, const PointVisitor &visit)
+std::size_t
+PointSpreadMeasure::sampleStep (std::size_t count)
 {
-  PointSpread s;
+  return std::max<std::size_t> (1, count / kMaxSamples);
+}
+
+void
+PointSpreadMeasure::sample (std::vector<Eigen::Vector3d> &samples, const float *xyz)
+{
+  const Eigen::Vector3d q (xyz[0], xyz[1], xyz[2]);
+  if (q.allFinite ())
+    samples.push_back (q);
+}
+
+PointSpreadMeasure::PointSpreadMeasure (std::size_t count, std::vector<Eigen::Vector3d> samples)
+{
+  PointSpread &s = s_;
   s.points = count;
   if (count == 0)
-    return s;
-  const std::size_t step = std::max<std::size_t> (1, count / kMaxSamples);
-  std::vector<Eigen::Vector3d> samples;
-  std::size_t i = 0;
-  visit ([&] (const float *p) {
-    if (i++ % step == 0)
-    {
-      const Eigen::Vector3d q (p[0], p[1], p[2]);
-      if (q.allFinite ())
-        samples.push_back (q);
-    }
-  });
+    return;
   if (samples.empty ())
   {
     s.non_finite = count;
-    return s;
+    return;
   }
+  empty_ = false;
   // Percentiles per axis.
   std::vector<double> axis (samples.size ());
   const std::size_t lo_rank = std::size_t (0.005 * double (samples.size () - 1));
@@ -72,7 +75,6 @@ measurePointSpread (std::size_t count, const PointVisitor &visit)
     s.core_max[a] = axis[hi_rank];
   }
   // Principal axes of the core points (the far ones would turn them).
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero ();
   std::size_t core = 0;
   const auto inCore = [&] (const Eigen::Vector3d &p) {
     return (p.array () >= s.core_min.array ()).all () && (p.array () <= s.core_max.array ()).all ();
@@ -80,47 +82,86 @@ measurePointSpread (std::size_t count, const PointVisitor &visit)
   for (const Eigen::Vector3d &p : samples)
     if (inCore (p))
     {
-      mean += p;
+      mean_ += p;
       ++core;
     }
-  mean /= double (std::max<std::size_t> (core, 1));
+  mean_ /= double (std::max<std::size_t> (core, 1));
   Eigen::Matrix3d cov = Eigen::Matrix3d::Zero ();
   for (const Eigen::Vector3d &p : samples)
     if (inCore (p))
-      cov += (p - mean) * (p - mean).transpose ();
+      cov += (p - mean_) * (p - mean_).transpose ();
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig (cov);
-  const Eigen::Matrix3d axes = eig.eigenvectors ();  // ascending eigenvalues: column 2 is the longest axis
-  // Every point: the box, the far ones, the extents along the axes.
+  axes_ = eig.eigenvectors ();  // ascending eigenvalues: column 2 is the longest axis
   const double core_span = (s.core_max - s.core_min).maxCoeff ();
-  const Eigen::Vector3d far_lo = s.core_min.array () - kFarFactor * core_span,
-                        far_hi = s.core_max.array () + kFarFactor * core_span;
+  far_lo_ = s.core_min.array () - kFarFactor * core_span;
+  far_hi_ = s.core_max.array () + kFarFactor * core_span;
   s.box_min = Eigen::Vector3d::Constant (std::numeric_limits<double>::max ());
   s.box_max = -s.box_min;
-  Eigen::Vector3d proj_min = s.box_min, proj_max = s.box_max;
-  double largest = 0;
-  visit ([&] (const float *xyz) {
-    const Eigen::Vector3d p (xyz[0], xyz[1], xyz[2]);
-    if (!p.allFinite ())
-    {
-      ++s.non_finite;
-      return;
-    }
-    s.box_min = s.box_min.cwiseMin (p);
-    s.box_max = s.box_max.cwiseMax (p);
-    largest = std::max (largest, p.cwiseAbs ().maxCoeff ());
-    if ((p.array () < far_lo.array ()).any () || (p.array () > far_hi.array ()).any ())
-    {
-      ++s.far_points;
-      return;
-    }
-    const Eigen::Vector3d q = axes.transpose () * (p - mean);
-    proj_min = proj_min.cwiseMin (q);
-    proj_max = proj_max.cwiseMax (q);
-  });
-  const Eigen::Vector3d extent = proj_max - proj_min;
+  proj_min_ = s.box_min;
+  proj_max_ = s.box_max;
+}
+
+bool
+PointSpreadMeasure::within (const float *xyz) const
+{
+  const Eigen::Vector3d p (xyz[0], xyz[1], xyz[2]);
+  return p.allFinite () && !(p.array () < far_lo_.array ()).any () && !(p.array () > far_hi_.array ()).any ();
+}
+
+void
+PointSpreadMeasure::add (const float *xyz, std::size_t weight)
+{
+  if (empty_)
+    return;
+  PointSpread &s = s_;
+  const Eigen::Vector3d p (xyz[0], xyz[1], xyz[2]);
+  if (!p.allFinite ())
+  {
+    s.non_finite += weight;
+    return;
+  }
+  s.box_min = s.box_min.cwiseMin (p);
+  s.box_max = s.box_max.cwiseMax (p);
+  largest_ = std::max (largest_, p.cwiseAbs ().maxCoeff ());
+  if ((p.array () < far_lo_.array ()).any () || (p.array () > far_hi_.array ()).any ())
+  {
+    s.far_points += weight;
+    return;
+  }
+  const Eigen::Vector3d q = axes_.transpose () * (p - mean_);
+  proj_min_ = proj_min_.cwiseMin (q);
+  proj_max_ = proj_max_.cwiseMax (q);
+}
+
+PointSpread
+PointSpreadMeasure::result () const
+{
+  PointSpread s = s_;
+  if (empty_)
+    return s;
+  const Eigen::Vector3d extent = proj_max_ - proj_min_;
   s.principal_extent = Eigen::Vector3d (extent[2], extent[1], extent[0]);
-  s.rounding = 8 * double (std::numeric_limits<float>::epsilon ()) * largest;
+  s.rounding = 8 * double (std::numeric_limits<float>::epsilon ()) * largest_;
   return s;
+}
+
+PointSpread
+measurePointSpread (std::size_t count, const PointVisitor &visit)
+{
+  if (count == 0)
+    return PointSpreadMeasure (0, {}).result ();
+  const std::size_t step = PointSpreadMeasure::sampleStep (count);
+  std::vector<Eigen::Vector3d> samples;
+  std::size_t i = 0;
+  visit ([&] (const float *p) {
+    if (i++ % step == 0)
+      PointSpreadMeasure::sample (samples, p);
+  });
+  const bool none = samples.empty ();
+  PointSpreadMeasure m (count, std::move (samples));
+  if (!none)
+    visit ([&] (const float *xyz) { m.add (xyz); });
+  return m.result ();
 }
 
 void

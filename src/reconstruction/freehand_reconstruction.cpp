@@ -324,7 +324,7 @@ FreehandReconstruction::computeVoxelCloud ()
   static_assert (sizeof (pcl::PointXYZ) == 4 * sizeof (float), "x y z and a pad");
   const PointSpread spread =
       mask_points_ ? measurePointSpread (reinterpret_cast<const float *> (mask_points_->points.data ()), mask_points_->size (), 4)
-                   : measurePointSpread (runs_->stats.points, [&] (const std::function<void (const float *)> &fn) { runs_->forEachPoint (fn); });
+                   : runs_->spread ();
   if (sequence_)
   {
     // No ultrasound sweep spans metres: frames that do are tracking glitches or wrong units, and a grid over them is

@@ -24,6 +24,8 @@
 #include <cctype>
 #include <cstdio>
 #include <fstream>
+#include <functional>
+#include <limits>
 #include <set>
 #include <tuple>
 #include <sstream>
@@ -125,4 +127,61 @@ TEST (MajorityOccupancy, RunsAlongTheRowsVoteAsEveryMaskPixelListed)
   const OccupancyVolume serial = majorityVoteOccupancy (sw.sequence, mapper, 0.5);
   omp_set_num_threads (threads);
   EXPECT_EQ (serial.counts, from_runs.counts);
+}
+
+TEST (MajorityOccupancy, TheRunsSpreadIsThatOfEveryPoint)
+{
+  // The sweep's spread is taken from the sampled points and each run's ends (an affine map along a row is monotone
+  // in every coordinate): the same box, core, far and non-finite counts as measuring every point, the principal
+  // extents within float rounding. One frame cut to a run moved 10 km away (far), one to a run with a NaN matrix.
+  SweepSettings s;
+  s.frame_spacing_mm = 1.0;
+  const auto sw = simulateSweep (*Phantom::builtIn ("torus"), s);
+  MaskToPointCloud mapper;
+  mapper.setImageToProbe (sw.image_to_probe_reported);
+  MaskToPointCloud::SequenceRuns runs = mapper.runs (sw.sequence);
+  ASSERT_GT (runs.frames.size (), 10u);
+  const auto keepOneRun = [&] (std::size_t k) {
+    for (std::size_t j = k; j < runs.frames.size (); ++j)
+      if (!runs.frames[j].runs.empty ())
+      {
+        runs.frames[j].runs.resize (1);
+        return j;
+      }
+    return runs.frames.size ();
+  };
+  const std::size_t far = keepOneRun (3), nan = keepOneRun (far + 2);
+  ASSERT_LT (nan, runs.frames.size ());
+  runs.frames[far].image_to_output (0, 3) += 1e7;
+  runs.frames[nan].image_to_output (1, 1) = std::numeric_limits<double>::quiet_NaN ();
+  runs.stats.points = 0;
+  for (const auto &f : runs.frames)
+    for (const auto &r : f.runs)
+      runs.stats.points += std::size_t (r.x1 - r.x0 + 1);
+  for (const bool odd : {false, true})
+  {
+    SCOPED_TRACE (odd ? "with the far and NaN runs" : "the sweep alone");
+    MaskToPointCloud::SequenceRuns r = runs;
+    if (!odd)
+    {
+      r.frames[far].runs.clear ();
+      r.frames[nan].runs.clear ();
+      r.stats.points -= std::size_t (runs.frames[far].runs[0].x1 - runs.frames[far].runs[0].x0 + 1) +
+                        std::size_t (runs.frames[nan].runs[0].x1 - runs.frames[nan].runs[0].x0 + 1);
+    }
+    const PointSpread every = measurePointSpread (r.stats.points, [&] (const std::function<void (const float *)> &fn) { r.forEachPoint (fn); });
+    const PointSpread ends = r.spread ();
+    EXPECT_EQ (ends.points, every.points);
+    EXPECT_EQ (ends.box_min, every.box_min);
+    EXPECT_EQ (ends.box_max, every.box_max);
+    EXPECT_EQ (ends.core_min, every.core_min);
+    EXPECT_EQ (ends.core_max, every.core_max);
+    EXPECT_EQ (ends.far_points, every.far_points);
+    EXPECT_EQ (ends.non_finite, every.non_finite);
+    EXPECT_EQ (ends.rounding, every.rounding);
+    for (int a = 0; a < 3; ++a)
+      EXPECT_NEAR (ends.principal_extent[a], every.principal_extent[a], 1e-6 * every.principal_extent[0]);
+    EXPECT_EQ (every.far_points, odd ? std::size_t (runs.frames[far].runs[0].x1 - runs.frames[far].runs[0].x0 + 1) : 0u);
+    EXPECT_EQ (every.non_finite > 0, odd);
+  }
 }

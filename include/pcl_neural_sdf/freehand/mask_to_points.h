@@ -1,6 +1,7 @@
 #pragma once
 
 #include <pcl_neural_sdf/io/tracked_sequence.h>
+#include <pcl_neural_sdf/mesh/point_spread.h>
 
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -88,10 +89,21 @@ public:
         for (const PixelRun &r : f.runs)
           for (int x = r.x0; x <= r.x1; ++x)
           {
-            const Eigen::Vector3d v = imageToFrame (f.image_to_output, Eigen::Vector2d (x, r.y));
-            const float p[3] = {float (v.x ()), float (v.y ()), float (v.z ())};
+            float p[3];
+            point (f, r.y, x, p);
             fn (p);
           }
+    }
+    /** measurePointSpread of every Eq. 1 point, from the sampled points and each run's ends: along a row an affine
+      * map is monotone in each coordinate, also in floats, so the box, the far points and the non-finite ones are
+      * those of every point, the principal extents within float rounding of them. */
+    PointSpread spread () const;
+    static void point (const FrameRuns &f, int y, int x, float p[3])
+    {
+      const Eigen::Vector3d v = imageToFrame (f.image_to_output, Eigen::Vector2d (x, y));
+      p[0] = float (v.x ());
+      p[1] = float (v.y ());
+      p[2] = float (v.z ());
     }
   };
 

@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <functional>
+#include <vector>
 
 namespace pcl_neural_sdf
 {
@@ -37,6 +38,34 @@ using PointVisitor = std::function<void (const std::function<void (const float *
 /** The same for `count` points that `visit` produces (twice) instead of an array: points computed on the fly, e.g. a
   * sweep's Eq. 1 points, which are never held all at once. */
 PointSpread measurePointSpread (std::size_t count, const PointVisitor &visit);
+
+/** measurePointSpread's two passes, for a caller that produces the points itself and knows which of them can be
+  * extreme (the ends of a row of pixels mapped by an affine map): first every sampleStep ()-th point of the set's
+  * order, then add () each point that may lie on the box or the principal extents — all of them where unsure. */
+class PointSpreadMeasure
+{
+public:
+  /** The samples' stride for a set of `count` points (at most 10⁶ samples). */
+  static std::size_t sampleStep (std::size_t count);
+  /** Adds the point to `samples` where it is finite. Out of line on purpose: GCC 12 at -O3 took the doubles a float
+    * point was rounded from for two of its coordinates where it could see both (a caller's float xyz[3] from doubles,
+    * then a Vector3d of it), so samples depended on the caller's inlining. */
+  static void sample (std::vector<Eigen::Vector3d> &samples, const float *xyz);
+  /** `count` points in all; `samples`: the finite ones of every sampleStep (count)-th. */
+  PointSpreadMeasure (std::size_t count, std::vector<Eigen::Vector3d> samples);
+  /** Finite and within the far limits: what add () would take into the box. */
+  bool within (const float *xyz) const;
+  /** A point of the second pass (the non-finite and far ones counted, `weight` times). */
+  void add (const float *xyz, std::size_t weight = 1);
+  PointSpread result () const;
+
+private:
+  PointSpread s_;
+  Eigen::Matrix3d axes_ = Eigen::Matrix3d::Identity ();
+  Eigen::Vector3d mean_ = Eigen::Vector3d::Zero (), far_lo_, far_hi_, proj_min_, proj_max_;
+  double largest_ = 0;
+  bool empty_ = true;
+};
 
 /** Throws std::invalid_argument when no closed surface can be fitted to the points: all in one plane ("lie in one
   * plane: thickness 0 over a span of 40"), on one line, or a few far outside the rest (more than 1000 times the
