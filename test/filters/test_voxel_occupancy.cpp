@@ -22,6 +22,7 @@
 #include <cctype>
 #include <cstdio>
 #include <fstream>
+#include <random>
 #include <set>
 #include <tuple>
 #include <sstream>
@@ -96,6 +97,71 @@ TEST (VoxelFilter, SmallComponentsAreSpeckleAndDropped)
   vg.setMinimumComponentSize (218);  // larger than everything: nothing is left
   vg.filter (out);
   EXPECT_TRUE (out.empty ());
+}
+
+namespace
+{
+/** The small components' voxels by a voxel-by-voxel flood of 26 neighbours: the oracle for the labelling by runs. */
+std::vector<std::uint32_t>
+floodedWithoutSmallComponents (const OccupancyVolume &v, std::uint32_t min_count, std::size_t min_voxels)
+{
+  std::vector<std::uint32_t> counts = v.counts;
+  std::vector<char> seen (counts.size (), 0);
+  for (std::size_t start = 0; start < counts.size (); ++start)
+  {
+    if (seen[start] || counts[start] < min_count)
+      continue;
+    std::vector<std::size_t> component, stack (1, start);
+    seen[start] = 1;
+    while (!stack.empty ())
+    {
+      const std::size_t c = stack.back ();
+      stack.pop_back ();
+      component.push_back (c);
+      const int i = int (c % v.dims.x ()), j = int ((c / v.dims.x ()) % v.dims.y ()), k = int (c / (std::size_t (v.dims.x ()) * v.dims.y ()));
+      for (int dk = -1; dk <= 1; ++dk)
+        for (int dj = -1; dj <= 1; ++dj)
+          for (int di = -1; di <= 1; ++di)
+            if (v.count (i + di, j + dj, k + dk) >= min_count && min_count > 0)
+            {
+              const std::size_t n = v.index (i + di, j + dj, k + dk);
+              if (!seen[n])
+              {
+                seen[n] = 1;
+                stack.push_back (n);
+              }
+            }
+    }
+    if (component.size () < min_voxels)
+      for (const std::size_t c : component)
+        counts[c] = 0;
+  }
+  return counts;
+}
+} // namespace
+
+TEST (VoxelFilter, SmallComponentsByRunsAreThoseOfAFloodOfEveryVoxel)
+{
+  // Random volumes of several densities (blobs joined by edges and corners only, lines of one voxel, runs against
+  // the volume's faces): the voxels emptied by the labelling by runs are those a 26-neighbour flood empties.
+  std::mt19937 rng (7);
+  for (const double density : {0.05, 0.2, 0.35, 0.6})
+    for (const std::size_t min_voxels : {2u, 5u, 40u})
+    {
+      OccupancyVolume v;
+      v.dims = Eigen::Vector3i (23, 17, 11);
+      v.counts.assign (std::size_t (v.dims.prod ()), 0);
+      std::bernoulli_distribution on (density);
+      std::uniform_int_distribution<std::uint32_t> count (1, 3);
+      for (auto &c : v.counts)
+        c = on (rng) ? count (rng) : 0;
+      const std::vector<std::uint32_t> expected = floodedWithoutSmallComponents (v, 2, min_voxels);
+      std::size_t emptied = 0;
+      for (std::size_t i = 0; i < expected.size (); ++i)
+        emptied += expected[i] != v.counts[i];
+      EXPECT_EQ (v.removeSmallComponents (2, min_voxels), emptied) << "density " << density << ", " << min_voxels << " voxels";
+      EXPECT_EQ (v.counts, expected) << "density " << density << ", " << min_voxels << " voxels";
+    }
 }
 
 TEST (VoxelFilter, SurfacePointCloudHasNoInteriorVoxels)
