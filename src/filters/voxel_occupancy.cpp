@@ -49,20 +49,30 @@ OccupancyVolume::occupiedCentres (std::uint32_t min_count, bool boundary_only) c
   return selectedCentres (*this, keep);
 }
 
+std::vector<unsigned char>
+OccupancyVolume::occupiedShellMask (std::uint32_t min_count, int depth) const
+{
+  std::vector<unsigned char> in = detail::largeVector<unsigned char> (counts.size ());
+  if (depth < 1)
+  {
+    for (std::size_t v = 0; v < counts.size (); ++v)
+      in[v] = counts[v] >= min_count;
+    return in;
+  }
+  // The squared distance of every voxel centre to the nearest empty voxel's (exact; the volume's margin is empty).
+  for (std::size_t v = 0; v < counts.size (); ++v)
+    in[v] = counts[v] < min_count;
+  const std::vector<float> d2 = detail::squaredDistanceTransform (in, {{dims.x (), dims.y (), dims.z ()}});
+  for (std::size_t v = 0; v < counts.size (); ++v)
+    in[v] = counts[v] >= min_count && d2[v] <= float (depth) * float (depth);
+  return in;
+}
+
 std::vector<Eigen::Vector3d>
 OccupancyVolume::occupiedShell (std::uint32_t min_count, int depth) const
 {
-  if (depth < 1)
-    return occupiedCentres (min_count, false);
-  // The squared distance of every voxel centre to the nearest empty voxel's (exact; the volume's margin is empty).
-  std::vector<unsigned char> empty = detail::largeVector<unsigned char> (counts.size ());
-  for (std::size_t v = 0; v < counts.size (); ++v)
-    empty[v] = counts[v] < min_count;
-  const std::vector<float> d2 = detail::squaredDistanceTransform (empty, {{dims.x (), dims.y (), dims.z ()}});
-  std::vector<unsigned char> near = detail::largeVector<unsigned char> (counts.size ());
-  for (std::size_t v = 0; v < counts.size (); ++v)
-    near[v] = d2[v] <= float (depth) * float (depth);
-  return selectedCentres (*this, [&] (int i, int j, int k) { return counts[index (i, j, k)] >= min_count && near[index (i, j, k)]; });
+  const std::vector<unsigned char> in = occupiedShellMask (min_count, depth);
+  return selectedCentres (*this, [&] (int i, int j, int k) { return in[index (i, j, k)] != 0; });
 }
 
 bool

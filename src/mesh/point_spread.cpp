@@ -29,10 +29,19 @@ number (double v)
 PointSpread
 measurePointSpread (const float *xyz, std::size_t count, std::size_t stride)
 {
-  return measurePointSpread (count, [&] (const std::function<void (const float *)> &fn) {
+  // The visitor's passes without a std::function call a point (a 240 mm bone's 7.7 M voxels: 0.3 s of calls).
+  if (count == 0)
+    return PointSpreadMeasure (0, {}).result ();
+  const std::size_t step = PointSpreadMeasure::sampleStep (count);
+  std::vector<Eigen::Vector3d> samples;
+  for (std::size_t i = 0; i < count; i += step)
+    PointSpreadMeasure::sample (samples, xyz + i * stride);
+  const bool none = samples.empty ();
+  PointSpreadMeasure m (count, std::move (samples));
+  if (!none)
     for (std::size_t i = 0; i < count; ++i)
-      fn (xyz + i * stride);
-  });
+      m.add (xyz + i * stride);
+  return m.result ();
 }
 
 std::size_t

@@ -367,10 +367,30 @@ FreehandReconstruction::learnerCloud (const SdfOptions &learner) const
       learner.field != FieldType::Grid || learner.grid.cloud_kind != CloudKind::Volumetric)
     return voxel_cloud_;
   const int depth = int (std::ceil ((2 * learner.grid.target_band + 4) * std::max (1.0, learner.grid.cell)));
-  const std::vector<Eigen::Vector3d> shell = volume_.occupiedShell (1, depth);
-  if (shell.size () == voxel_cloud_->size ())
+  // The voxel cloud is every occupied voxel's centre in the volume's order: the shell's points are those flagged.
+  const std::vector<unsigned char> in = volume_.occupiedShellMask (1, depth);
+  std::size_t kept = 0, occupied = 0;
+  for (std::size_t v = 0; v < in.size (); ++v)
+  {
+    kept += in[v];
+    occupied += volume_.counts[v] >= 1;
+  }
+  if (kept == voxel_cloud_->size ())
     return voxel_cloud_;
-  return cloudOf (shell);
+  if (occupied != voxel_cloud_->size ())  // not the volume's centres (a cloud set from outside): from the centres
+    return cloudOf (volume_.occupiedShell (1, depth));
+  pcl::PointCloud<pcl::PointXYZ>::Ptr shell (new pcl::PointCloud<pcl::PointXYZ>);
+  shell->reserve (kept);
+  detail::adviseHugePages (shell->points.data (), kept * sizeof (pcl::PointXYZ));
+  std::size_t point = 0;
+  for (std::size_t v = 0; v < in.size (); ++v)
+    if (volume_.counts[v] >= 1)
+    {
+      if (in[v])
+        shell->push_back ((*voxel_cloud_)[point]);
+      ++point;
+    }
+  return shell;
 }
 
 void

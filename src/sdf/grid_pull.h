@@ -51,18 +51,27 @@ struct SdfGrid
   /** Trilinear value at p (normalised); clamped to the grid, plus the distance to the grid's box outside it. The
     * gradient (optional) is that of the trilinear interpolant. */
   float sample (const float *p, float *gradient = nullptr) const;
-  /** sample (p) without the gradient, inline: the warm start's blurs and checks take 10⁸ of them on a large lattice.
-    * The same operations in the same order, so the same float. */
+  /** sample (p) without the gradient, inline: the warm start's checks take 10⁸ of them on a large lattice. The same
+    * operations in the same order, so the same float. */
   float value (const float *p) const
+  {
+    double x[3];
+    for (int a = 0; a < 3; ++a)
+      x[a] = (double (p[a]) - origin[a]) / cell;
+    return valueAtCell (x);
+  }
+  /** The same at x in cell units (node (i, j, k) at x = (i, j, k)): the blur along the sweep steps through cells
+    * (no division a coordinate, no rounding of its positions to floats). */
+  float valueAtCell (const double x[3]) const
   {
     int ijk[3];
     float u[3], outside[3];
     for (int a = 0; a < 3; ++a)
     {
-      const double x = (double (p[a]) - origin[a]) / cell, xc = std::clamp (x, 0.0, double (dims[a] - 1));
+      const double xc = std::clamp (x[a], 0.0, double (dims[a] - 1));
       ijk[a] = std::min (int (xc), dims[a] - 2);
       u[a] = float (xc - ijk[a]);
-      outside[a] = float ((x - xc) * cell);
+      outside[a] = float ((x[a] - xc) * cell);
     }
     const float *c = values.data () + index (ijk[0], ijk[1], ijk[2]);
     const std::size_t dy = std::size_t (dims[0]), dz = std::size_t (dims[0]) * dims[1];
@@ -73,6 +82,8 @@ struct SdfGrid
       const float wx = (k & 1) ? u[0] : 1.f - u[0], wy = ((k >> 1) & 1) ? u[1] : 1.f - u[1], wz = (k >> 2) ? u[2] : 1.f - u[2];
       s += wx * wy * wz * v[k];
     }
+    if (outside[0] == 0 && outside[1] == 0 && outside[2] == 0)
+      return s;  // s + √0: s is never −0 (a sum from +0)
     return s + std::sqrt (outside[0] * outside[0] + outside[1] * outside[1] + outside[2] * outside[2]);
   }
 };

@@ -119,7 +119,7 @@ blurThroughOccupancy (SdfGrid &g, double sigma, int threads)
 }
 
 /** A Gaussian of σ cells along the part of d (unit) tangent to the level sets, in place: a node within (⌈3σ⌉ + 3)
-  * cells of the zero level takes the weighted mean of the trilinear values at node + k·cell·t, k = −⌈3σ⌉ … ⌈3σ⌉,
+  * cells of the zero level takes the weighted mean of the trilinear values at node + k·t (in cells), k = −⌈3σ⌉ … ⌈3σ⌉,
   * t = d − (d·n)n with n the field's normal there (central differences). Tangent only, because a blur across a
   * face moves it where the face is part of something thin (a 3 mm lamina across the sweep thins), and jitter that
   * moves frames within their planes does not move a face whose normal is the sweep's (docs/changelog.md, "Blurring
@@ -134,7 +134,7 @@ blurAlongTangent (SdfGrid &g, const Eigen::Vector3d &d, double sigma, int thread
   const int r = int (w.size () / 2);
   const SdfGrid &src = g;
   const float reach = float ((r + 3) * g.cell);
-  const Eigen::Vector3d step = d.normalized () * g.cell;
+  const Eigen::Vector3d step = d.normalized ();  // a cell along d, in cells
   // The new values of a plane's nodes near the zero level, in node order, all planes read before any is written: a
   // list of the band's values instead of a copy of the box.
   std::vector<std::vector<float>> planes (std::size_t (g.dims[2]));
@@ -146,7 +146,6 @@ blurAlongTangent (SdfGrid &g, const Eigen::Vector3d &d, double sigma, int thread
         const std::size_t node = g.index (i, j, k);
         if (std::fabs (src.values[node]) > reach)
           continue;
-        const Eigen::Vector3d p = g.origin + g.cell * Eigen::Vector3d (i, j, k);
         const int ijk[3] = {i, j, k};
         Eigen::Vector3d n;
         for (int a = 0; a < 3; ++a)
@@ -162,8 +161,8 @@ blurAlongTangent (SdfGrid &g, const Eigen::Vector3d &d, double sigma, int thread
         float acc = 0;
         for (int o = -r; o <= r; ++o)
         {
-          const Eigen::Vector3f q = (p + double (o) * st).cast<float> ();
-          acc += w[o + r] * src.value (q.data ());
+          const double x[3] = {i + o * st[0], j + o * st[1], k + o * st[2]};
+          acc += w[o + r] * src.valueAtCell (x);
         }
         planes[std::size_t (k)].push_back (acc);
       }

@@ -448,7 +448,7 @@ TEST (GridField, BlurAlongTheSweepWritesEveryBandNodeFromTheValuesBeforeIt)
     for (auto &x : w)
       x /= sum;
     const float reach = float ((r + 3) * start.cell);
-    const Eigen::Vector3d step = d.normalized () * start.cell;
+    const Eigen::Vector3d step = d.normalized ();
     for (int k = 0; k < start.dims[2]; ++k)
       for (int j = 0; j < start.dims[1]; ++j)
         for (int i = 0; i < start.dims[0]; ++i)
@@ -468,12 +468,11 @@ TEST (GridField, BlurAlongTheSweepWritesEveryBandNodeFromTheValuesBeforeIt)
           if (nrm.norm () > 0)
             nrm.normalize ();
           const Eigen::Vector3d st = step - step.dot (nrm) * nrm;
-          const Eigen::Vector3d p = start.origin + start.cell * Eigen::Vector3d (i, j, k);
           float acc = 0;
           for (int o = -r; o <= r; ++o)
           {
-            const Eigen::Vector3f q = (p + double (o) * st).cast<float> ();
-            acc += w[o + r] * start.sample (q.data ());
+            const double x[3] = {i + o * st[0], j + o * st[1], k + o * st[2]};
+            acc += w[o + r] * start.valueAtCell (x);
           }
           expected.values[node] = acc;
         }

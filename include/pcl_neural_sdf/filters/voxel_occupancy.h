@@ -49,6 +49,8 @@ struct OccupancyVolume
     * a solid's outer layers, all a flood fill from outside and a band of that depth around the surface see (the grid
     * learner's warm start and targets), a number that grows with the surface. depth < 1 gives every occupied voxel. */
   std::vector<Eigen::Vector3d> occupiedShell (std::uint32_t min_count, int depth) const;
+  /** The same as a flag per voxel (1 = in the shell), in counts' order. */
+  std::vector<unsigned char> occupiedShellMask (std::uint32_t min_count, int depth) const;
 
   /** Builds the volume of `points` (x y z rows) on the grid of the given spacing and origin, with a one-voxel empty
     * margin. Throws std::invalid_argument on spacing <= 0, no points or non-finite coordinates. */
