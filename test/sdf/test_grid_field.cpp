@@ -692,3 +692,47 @@ TEST (GridField, TrainingOnSeveralThreadsGivesTheOneThreadsValues)
   for (const int threads : {2, 3})
     EXPECT_EQ (trained (threads).values, one.values) << threads << " threads";
 }
+
+TEST (GridField, AVoxelCloudsOccupancyFromItsNodesIsTheSpheresAroundItsPoints)
+{
+  // On a voxel cloud (its centres on the lattice's nodes) the occupancy at the warm start's radii is one distance
+  // transform of the points' nodes; it must be the nodes within the radius of a point, as the test of a sphere of
+  // nodes around every point finds them. Off the nodes (jittered by 0.2 cell) the spheres are tested, with the same
+  // result as brute force.
+  const float s = 0.02f;
+  const PointMatrix lattice = blockWithRing (2.5, s);
+  PointMatrix jittered = lattice;
+  std::mt19937 rng (5);
+  std::uniform_real_distribution<float> jitter (-0.2f * s, 0.2f * s);
+  for (Eigen::Index i = 0; i < jittered.size (); ++i)
+    jittered.data ()[i] += jitter (rng);
+  SdfOptions o = SdfPresets::get ("grid");
+  o.threads = 2;
+  for (const bool on_nodes : {true, false})
+  {
+    const PointMatrix &pts = on_nodes ? lattice : jittered;
+    const GridWarmStart w (pts, o);
+    const SdfGrid &g = w.lattice ();
+    for (const double cells : {0.9, 1.9, 2.9, 2.0})
+    {
+      SCOPED_TRACE ((on_nodes ? "on the nodes, " : "jittered, ") + std::to_string (cells) + " cells");
+      const double radius = cells * g.cell;
+      EXPECT_EQ (w.occupancyFromNodes (radius), on_nodes && cells != 2.0) << "2 cells: a node's distance is the radius";
+      const std::vector<unsigned char> occ = w.occupancy (radius);
+      std::vector<unsigned char> brute (g.nodes (), 0);
+      for (Eigen::Index p = 0; p < pts.rows (); ++p)
+        for (int k = 0; k < g.dims[2]; ++k)
+          for (int j = 0; j < g.dims[1]; ++j)
+            for (int i = 0; i < g.dims[0]; ++i)
+            {
+              const double dx = g.origin[0] + i * g.cell - pts (p, 0), dy = g.origin[1] + j * g.cell - pts (p, 1),
+                           dz = g.origin[2] + k * g.cell - pts (p, 2);
+              if (dx * dx + dy * dy + dz * dz <= radius * radius)
+                brute[g.index (i, j, k)] = 1;
+            }
+      ASSERT_EQ (occ.size (), brute.size ());
+      EXPECT_EQ (occ, brute);
+      EXPECT_GE (std::count (occ.begin (), occ.end (), 1), pts.rows ());
+    }
+  }
+}
