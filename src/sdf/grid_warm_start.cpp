@@ -286,59 +286,11 @@ GridWarmStart::forNodesNear (const float *p, double radius, Fn &&fn) const
   return false;
 }
 
-bool
-GridWarmStart::occupancyFromNodes (double radius) const
-{
-  const SdfGrid &g = lattice_;
-  if (!on_lattice_)
-    return false;
-  if (point_node_offset_ < 0)
-  {
-    // Each point's nearest node (inside the box: the margin is 3 cells at least) and how far off it the point is.
-    point_nodes_.assign ((g.nodes () + 63) / 64, 0);
-    double worst = 0;
-    for (Eigen::Index p = 0; p < points_.rows (); ++p)
-    {
-      int ijk[3];
-      double off = 0;
-      for (int a = 0; a < 3; ++a)
-      {
-        const double x = (double (points_ (p, a)) - g.origin[a]) / g.cell;
-        ijk[a] = std::clamp (int (std::lround (x)), 0, g.dims[a] - 1);
-        off += (x - ijk[a]) * (x - ijk[a]);
-      }
-      worst = std::max (worst, off);
-      const std::size_t node = g.index (ijk[0], ijk[1], ijk[2]);
-      point_nodes_[node / 64] |= std::uint64_t (1) << (node % 64);
-    }
-    point_node_offset_ = std::sqrt (worst);
-  }
-  // Node n is within the radius R of a point p = m + δ (m its node) exactly when |n − m|² ≤ R² (cells), where
-  // |n − m|², a whole number, is farther from R² than |n − p|² can differ from it: 2 (R + |δ|) |δ| + |δ|².
-  const double r = radius / g.cell, r2 = r * r, d = point_node_offset_;
-  const double gap = std::min (r2 - std::floor (r2), std::ceil (r2) - r2);
-  return 2 * (r + d) * d + d * d + 1e-9 < gap;
-}
-
 std::vector<unsigned char>
 GridWarmStart::occupancy (double radius) const
 {
-  const SdfGrid &g = lattice_;
-  const int threads = options_.threads > 0 ? options_.threads : omp_get_num_procs ();
-  if (occupancyFromNodes (radius))
-  {
-    const double r = radius / g.cell;
-    std::vector<unsigned char> occupied = largeVector<unsigned char> (g.nodes ());
-    for (std::size_t n = 0; n < occupied.size (); ++n)
-      occupied[n] = (point_nodes_[n / 64] >> (n % 64)) & 1;
-    const std::vector<float> d2 = squaredDistanceTransform (occupied, g.dims, threads);
-    const float within = float (std::floor (r * r));  // whole numbers: exact in floats
-#pragma omp parallel for schedule(static) num_threads(threads)
-    for (std::ptrdiff_t n = 0; n < std::ptrdiff_t (occupied.size ()); ++n)
-      occupied[std::size_t (n)] = d2[std::size_t (n)] <= within;
-    return occupied;
-  }
   std::vector<unsigned char> occupied = largeVector<unsigned char> (lattice_.nodes (), 0);
+  const int threads = options_.threads > 0 ? options_.threads : omp_get_num_procs ();
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (Eigen::Index p = 0; p < points_.rows (); ++p)
     forNodesNear (points_.row (p).data (), radius, [&] (std::size_t node) {

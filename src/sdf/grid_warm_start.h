@@ -13,7 +13,6 @@
 
 #include <array>
 #include <cstddef>
-#include <cstdint>
 #include <vector>
 
 namespace pcl_neural_sdf
@@ -46,10 +45,6 @@ public:
 
   /** Nodes within `radius` (normalised units) of a point. */
   std::vector<unsigned char> occupancy (double radius) const;
-  /** Whether occupancy (radius) is one distance transform of the points' nearest nodes (points on the nodes, a voxel
-    * cloud's centres, and no node's distance from a point near enough to the radius for the offset to matter): the
-    * same nodes as testing a sphere of nodes around every point, 0.75 s instead of 1.2 s on 56 M nodes. */
-  bool occupancyFromNodes (double radius) const;
   /** The occupancy within `radius` and the nodes the box border does not reach through unoccupied nodes
     * (6-connected); `inside` is empty when there are none (or all are). */
   struct Enclosure
@@ -113,11 +108,6 @@ private:
   double r0_ = 0, rb_ = 0;
   bool on_lattice_ = false;
   mutable Enclosure enclosure_;  ///< the last one computed
-  /** The points' nearest nodes, a bit each (1 bit a node: 7 MB for 56 M nodes), and the largest distance of a point
-    * from its node in cells (−1: not yet looked at): where every point sits on a node, an occupancy is one distance
-    * transform of these, not a sphere of nodes tested around every point. */
-  mutable std::vector<std::uint64_t> point_nodes_;
-  mutable double point_node_offset_ = -1;
 };
 
 } // namespace detail
