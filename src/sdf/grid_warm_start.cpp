@@ -135,16 +135,29 @@ blurAlongTangent (SdfGrid &g, const Eigen::Vector3d &d, double sigma, int thread
   const SdfGrid &src = g;
   const float reach = float ((r + 3) * g.cell);
   const Eigen::Vector3d step = d.normalized ();  // a cell along d, in cells
-  // The new values of a plane's nodes near the zero level, in node order, all planes read before any is written: a
-  // list of the band's values instead of a copy of the box.
-  std::vector<std::vector<float>> planes (std::size_t (g.dims[2]));
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads > 0 ? threads : omp_get_num_procs ())
-  for (int k = 0; k < g.dims[2]; ++k)
-    for (int j = 0; j < g.dims[1]; ++j)
-      for (int i = 0; i < g.dims[0]; ++i)
+  // A node of plane k reads planes k − r … k + r + 1 (its taps, trilinear, and its normal's differences): plane k's new
+  // values wait in a ring of r + 2 planes and go in once plane k + r is done, when nothing left reads its old ones.
+  // A copy of the box or a list of the band's values (most of a thin bone's box) was a third grid at the warm start's
+  // peak.
+  const int nx = g.dims[0], ny = g.dims[1], nz = g.dims[2];
+  const std::size_t plane = std::size_t (nx) * std::size_t (ny);
+  const int ring = std::min (nz, r + 2);
+  std::vector<float> pending (std::size_t (ring) * plane);
+  const int nt = threads > 0 ? threads : omp_get_num_procs ();
+  const auto flush = [&] (int k) {
+    std::copy_n (pending.data () + std::size_t (k % ring) * plane, plane, g.values.data () + std::size_t (k) * plane);
+  };
+  for (int k = 0; k < nz; ++k)
+  {
+    float *out = pending.data () + std::size_t (k % ring) * plane;
+#pragma omp parallel for schedule(dynamic, 4) num_threads(nt)
+    for (int j = 0; j < ny; ++j)
+      for (int i = 0; i < nx; ++i)
       {
         const std::size_t node = g.index (i, j, k);
-        if (std::fabs (src.values[node]) > reach)
+        float &o = out[std::size_t (j) * nx + i];
+        o = src.values[node];
+        if (std::fabs (o) > reach)
           continue;
         const int ijk[3] = {i, j, k};
         Eigen::Vector3d n;
@@ -159,24 +172,18 @@ blurAlongTangent (SdfGrid &g, const Eigen::Vector3d &d, double sigma, int thread
           n.normalize ();
         const Eigen::Vector3d st = step - step.dot (n) * n;  // n = 0 (a flat spot): along d itself
         float acc = 0;
-        for (int o = -r; o <= r; ++o)
+        for (int t = -r; t <= r; ++t)
         {
-          const double x[3] = {i + o * st[0], j + o * st[1], k + o * st[2]};
-          acc += w[o + r] * src.valueAtCell (x);
+          const double x[3] = {i + t * st[0], j + t * st[1], k + t * st[2]};
+          acc += w[t + r] * src.valueAtCell (x);
         }
-        planes[std::size_t (k)].push_back (acc);
+        o = acc;
       }
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads > 0 ? threads : omp_get_num_procs ())
-  for (int k = 0; k < g.dims[2]; ++k)
-  {
-    // A node is written only after its own test, and the test reads that node alone: the same nodes as above.
-    const float *next = planes[std::size_t (k)].data ();
-    const std::size_t first = g.index (0, 0, k), last = first + std::size_t (g.dims[0]) * g.dims[1];
-    for (std::size_t node = first; node < last; ++node)
-      if (!(std::fabs (g.values[node]) > reach))
-        g.values[node] = *next++;
-    std::vector<float> ().swap (planes[std::size_t (k)]);
+    if (k - r - 1 >= 0)
+      flush (k - r - 1);
   }
+  for (int k = std::max (0, nz - r - 1); k < nz; ++k)
+    flush (k);
 }
 
 SurfaceTopology
