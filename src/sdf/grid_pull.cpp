@@ -18,6 +18,7 @@ namespace detail
 {
 namespace
 {
+
 /** The cell of p: its lowest corner and local coordinates, for p inside the grid's box. */
 void
 locate (const SdfGrid &g, const float *p, int ijk[3], float u[3])
@@ -315,23 +316,32 @@ public:
   {
     const bool smooth = o_.grid.lambda_smooth > 0;
     const std::size_t n = idx.size ();
+    // One thread takes each query's share and adds it at once; several work the shares out first, then add them
+    // in stretches (below).
+    const int parts = int (std::max<std::size_t> (1, std::min<std::size_t> (std::size_t (threads), n)));
+    if (parts == 1)
+    {
+      Share sh;
+      for (const std::int64_t b : idx)
+      {
+        share (b, smooth, sh);
+        if (sh.used)
+        {
+          sum (sh, smooth);
+          add (sh, b, smooth, 0, std::int32_t (nodes_.node_of.size ()), touched);
+        }
+      }
+      return;
+    }
     shares_.resize (n);
 #pragma omp parallel for schedule(static) num_threads(threads)
     for (std::ptrdiff_t p = 0; p < std::ptrdiff_t (n); ++p)
       share (idx[std::size_t (p)], smooth, shares_[std::size_t (p)]);
     for (const Share &sh : shares_)
       if (sh.used)
-      {
-        ++used;
-        pull_sum += sh.pull;
-        scc_sum += sh.scc;
-        if (smooth)
-          for (int k = 0; k < 8; ++k)
-            smooth_sum += sh.smooth[k];
-      }
+        sum (sh, smooth);
     // Stretches of the box cut at the batch's quantiles, as slots (numbered in node order); a query's corners and
     // their neighbours lie within nodes [base − dz, base + 2dz + dy + 1].
-    const int parts = int (std::max<std::size_t> (1, std::min<std::size_t> (std::size_t (threads), n)));
     const std::size_t dy = std::size_t (g_.dims[0]), dz = dy * std::size_t (g_.dims[1]);
     std::vector<std::size_t> cut (std::size_t (parts) + 1, 0), slot_cut (std::size_t (parts) + 1, 0);
     cut[std::size_t (parts)] = g_.values.size ();
@@ -348,7 +358,6 @@ public:
     for (int t = 0; t < parts; ++t)
     {
       const std::size_t lo = cut[std::size_t (t)], hi = cut[std::size_t (t) + 1];
-      const std::int32_t slo = std::int32_t (slot_cut[std::size_t (t)]), shi = std::int32_t (slot_cut[std::size_t (t) + 1]);
       std::vector<std::int32_t> &mine = touched_parts_[std::size_t (t)];
       mine.clear ();
       const auto first = std::lower_bound (idx.begin (), idx.end (), lo, [&] (std::int64_t b, std::size_t v) {
@@ -357,28 +366,8 @@ public:
       for (auto it = first; it != idx.end () && cq_.cell_base[*it] < hi + below; ++it)
       {
         const Share &sh = shares_[std::size_t (it - idx.begin ())];
-        if (!sh.used)
-          continue;
-        const std::int32_t *slots = &nodes_.query_slots[std::size_t (*it) * TrainableNodes::kSlots];
-        for (int k = 0; k < 8; ++k)
-        {
-          const std::int32_t c = slots[k];
-          const bool own = c >= slo && c < shi;
-          if (own)
-            grad[touch (c, mine)] += sh.dc[k];
-          if (!smooth)
-            continue;
-          // Smoothness at the corner, (∇²s · cell)² weighted by its trilinear weight: its gradient reaches the
-          // corner and its 6 neighbours.
-          if (own)
-            grad[c] -= 6.f * sh.coef[k];
-          for (int i = 0; i < 6; ++i)
-          {
-            const std::int32_t nb = slots[8 + 6 * k + i];
-            if (nb >= slo && nb < shi)
-              grad[touch (nb, mine)] += sh.coef[k];
-          }
-        }
+        if (sh.used)
+          add (sh, *it, smooth, std::int32_t (slot_cut[std::size_t (t)]), std::int32_t (slot_cut[std::size_t (t) + 1]), mine);
       }
     }
     for (const std::vector<std::int32_t> &mine : touched_parts_)
@@ -410,6 +399,42 @@ private:
     double pull = 0, scc = 0;
     float dc[8], smooth[8], coef[8];
   };
+
+  /** The step's loss sums, in the batch's order. */
+  void sum (const Share &sh, bool smooth)
+  {
+    ++used;
+    pull_sum += sh.pull;
+    scc_sum += sh.scc;
+    if (smooth)
+      for (int k = 0; k < 8; ++k)
+        smooth_sum += sh.smooth[k];
+  }
+
+  /** Query b's share added into the slots in [slo, shi), the new ones put on `list`. */
+  void add (const Share &sh, std::int64_t b, bool smooth, std::int32_t slo, std::int32_t shi, std::vector<std::int32_t> &list)
+  {
+    const std::int32_t *slots = &nodes_.query_slots[std::size_t (b) * TrainableNodes::kSlots];
+    for (int k = 0; k < 8; ++k)
+    {
+      const std::int32_t c = slots[k];
+      const bool own = c >= slo && c < shi;
+      if (own)
+        grad[touch (c, list)] += sh.dc[k];
+      if (!smooth)
+        continue;
+      // Smoothness at the corner, (∇²s · cell)² weighted by its trilinear weight: its gradient reaches the corner and
+      // its 6 neighbours.
+      if (own)
+        grad[c] -= 6.f * sh.coef[k];
+      for (int i = 0; i < 6; ++i)
+      {
+        const std::int32_t nb = slots[8 + 6 * k + i];
+        if (nb >= slo && nb < shi)
+          grad[touch (nb, list)] += sh.coef[k];
+      }
+    }
+  }
 
   void share (std::int64_t b, bool smooth, Share &sh) const
   {
