@@ -375,7 +375,9 @@ FreehandReconstruction::learnerCloud (const SdfOptions &learner) const
     kept += in[v];
     occupied += volume_.counts[v] >= 1;
   }
-  if (kept == voxel_cloud_->size ())
+  // Where the shell is nearly every voxel (a thin bone) the voxel cloud itself: the deeper voxels change nothing, and
+  // a copy of 9 in 10 voxels would be held beside it (124 MB for a 240 mm bone, 0.4 GB three times larger).
+  if (10 * kept >= 9 * voxel_cloud_->size ())
     return voxel_cloud_;
   if (occupied != voxel_cloud_->size ())  // not the volume's centres (a cloud set from outside): from the centres
     return cloudOf (volume_.occupiedShell (1, depth));

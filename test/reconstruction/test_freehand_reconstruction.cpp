@@ -204,17 +204,39 @@ TEST (FreehandReconstruction, TheGridLearnerMeshesASolidFromItsOuterLayersAsFrom
   ASSERT_GT (from_all.polygons.size (), 1000u);
   ASSERT_EQ (from_all.polygons.size (), from_outer.polygons.size ());
   EXPECT_EQ (from_all.cloud.data, from_outer.cloud.data) << "the vertices differ";
-  // The default path of a sweep gives its learner those voxels.
+  // The default path of a sweep gives its learner those voxels where they are fewer than nine in ten (a ball of
+  // 30 mm, 60 voxels' radius), and the voxel cloud itself where they are most of it (the 12 mm ball, 24 voxels): a
+  // copy of nearly every voxel would only be held beside it.
   FreehandReconstructionOptions def;
   def.learner.schedule.iterations = 60;
   def.learner.threads = 1;
+  SweepSettings big_settings;
+  big_settings.pixel_spacing_mm = 0.5;
+  big_settings.frame_spacing_mm = 0.5;
+  big_settings.corruption = SweepCorruption::preset ("none");  // no holes inside: its interior is deep
+  const SimulatedSweep big = simulateSweep (*Phantom::scaled (Phantom::builtIn ("sphere"), 2.5), big_settings);
+  TrackedSequence big_seq = big.sequence;
+  for (auto &f : big_seq.frames)
+  {
+    f.transforms["ImageToProbe"] = big.image_to_probe_reported;
+    f.transform_ok["ImageToProbe"] = true;
+  }
   FreehandReconstruction d;
   d.setOptions (def);
-  d.setInputSequence (sphereSequence ());
+  d.setInputSequence (makeMaskSequence (big_seq, "big sphere", MaskSequenceOptions ()));
   pcl::PolygonMesh piped;
   d.reconstruct (piped);
+  ASSERT_LT (10 * d.getOccupancy ().occupiedShell (1, 10).size (), 9 * d.getVoxelCloud ()->size ());
   EXPECT_EQ (d.getNeuralSurface ().getTrainingReport ().input_points, d.getOccupancy ().occupiedShell (1, 10).size ());
-  EXPECT_LT (d.getNeuralSurface ().getTrainingReport ().input_points, d.getVoxelCloud ()->size ());
+  FreehandReconstruction c;
+  c.setOptions (def);
+  c.setInputSequence (sphereSequence ());
+  pcl::PolygonMesh small_mesh;
+  c.reconstruct (small_mesh);
+  const std::size_t small_shell = c.getOccupancy ().occupiedShell (1, 10).size ();
+  ASSERT_LT (small_shell, c.getVoxelCloud ()->size ()) << "every voxel in the shell: the test proves nothing";
+  ASSERT_GE (10 * small_shell, 9 * c.getVoxelCloud ()->size ());
+  EXPECT_EQ (c.getNeuralSurface ().getTrainingReport ().input_points, c.getVoxelCloud ()->size ());
 }
 
 TEST (FreehandReconstruction, NeuralMethodOnACloudTrainsStopsOnRequestAndMeshesInTheCloudsFrame)
