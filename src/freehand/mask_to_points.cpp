@@ -166,8 +166,6 @@ PointSpread
 MaskToPointCloud::SequenceRuns::spread () const
 {
   const std::size_t count = stats.points;
-  if (count == 0)
-    return PointSpreadMeasure (0, {}).result ();
   // The samples measurePointSpread would take: every step-th point in forEachPoint's order.
   const std::size_t step = PointSpreadMeasure::sampleStep (count);
   std::vector<Eigen::Vector3d> samples;

@@ -30,8 +30,6 @@ PointSpread
 measurePointSpread (const float *xyz, std::size_t count, std::size_t stride)
 {
   // The visitor's passes without a std::function call a point (a 240 mm bone's 7.7 M voxels: 0.3 s of calls).
-  if (count == 0)
-    return PointSpreadMeasure (0, {}).result ();
   const std::size_t step = PointSpreadMeasure::sampleStep (count);
   std::vector<Eigen::Vector3d> samples;
   for (std::size_t i = 0; i < count; i += step)
@@ -111,14 +109,20 @@ PointSpreadMeasure::PointSpreadMeasure (std::size_t count, std::vector<Eigen::Ve
 }
 
 bool
+PointSpreadMeasure::far (const Eigen::Vector3d &p) const
+{
+  return (p.array () < far_lo_.array ()).any () || (p.array () > far_hi_.array ()).any ();
+}
+
+bool
 PointSpreadMeasure::within (const float *xyz) const
 {
   const Eigen::Vector3d p (xyz[0], xyz[1], xyz[2]);
-  return p.allFinite () && !(p.array () < far_lo_.array ()).any () && !(p.array () > far_hi_.array ()).any ();
+  return p.allFinite () && !far (p);
 }
 
 void
-PointSpreadMeasure::add (const float *xyz, std::size_t weight)
+PointSpreadMeasure::add (const float *xyz)
 {
   if (empty_)
     return;
@@ -126,15 +130,15 @@ PointSpreadMeasure::add (const float *xyz, std::size_t weight)
   const Eigen::Vector3d p (xyz[0], xyz[1], xyz[2]);
   if (!p.allFinite ())
   {
-    s.non_finite += weight;
+    ++s.non_finite;
     return;
   }
   s.box_min = s.box_min.cwiseMin (p);
   s.box_max = s.box_max.cwiseMax (p);
   largest_ = std::max (largest_, p.cwiseAbs ().maxCoeff ());
-  if ((p.array () < far_lo_.array ()).any () || (p.array () > far_hi_.array ()).any ())
+  if (far (p))
   {
-    s.far_points += weight;
+    ++s.far_points;
     return;
   }
   const Eigen::Vector3d q = axes_.transpose () * (p - mean_);
@@ -157,8 +161,6 @@ PointSpreadMeasure::result () const
 PointSpread
 measurePointSpread (std::size_t count, const PointVisitor &visit)
 {
-  if (count == 0)
-    return PointSpreadMeasure (0, {}).result ();
   const std::size_t step = PointSpreadMeasure::sampleStep (count);
   std::vector<Eigen::Vector3d> samples;
   std::size_t i = 0;

@@ -367,20 +367,16 @@ FreehandReconstruction::learnerCloud (const SdfOptions &learner) const
       learner.field != FieldType::Grid || learner.grid.cloud_kind != CloudKind::Volumetric)
     return voxel_cloud_;
   const int depth = int (std::ceil ((2 * learner.grid.target_band + 4) * std::max (1.0, learner.grid.cell)));
-  // The voxel cloud is every occupied voxel's centre in the volume's order: the shell's points are those flagged.
+  // The voxel cloud of a majority vote without boundary_only is every occupied voxel's centre in the volume's order
+  // (voxeliseByMajority): the shell's points are those flagged.
   const std::vector<unsigned char> in = volume_.occupiedShellMask (1, depth);
-  std::size_t kept = 0, occupied = 0;
-  for (std::size_t v = 0; v < in.size (); ++v)
-  {
-    kept += in[v];
-    occupied += volume_.counts[v] >= 1;
-  }
+  std::size_t kept = 0;
+  for (const unsigned char flag : in)
+    kept += flag;
   // Where the shell is nearly every voxel (a thin bone) the voxel cloud itself: the deeper voxels change nothing, and
   // a copy of 9 in 10 voxels would be held beside it (124 MB for a 240 mm bone, 0.4 GB three times larger).
   if (10 * kept >= 9 * voxel_cloud_->size ())
     return voxel_cloud_;
-  if (occupied != voxel_cloud_->size ())  // not the volume's centres (a cloud set from outside): from the centres
-    return cloudOf (volume_.occupiedShell (1, depth));
   pcl::PointCloud<pcl::PointXYZ>::Ptr shell (new pcl::PointCloud<pcl::PointXYZ>);
   shell->reserve (kept);
   detail::adviseHugePages (shell->points.data (), kept * sizeof (pcl::PointXYZ));

@@ -257,8 +257,8 @@ GridWarmStart::GridWarmStart (const PointMatrix &points, const SdfOptions &optio
                                  " nodes (more than 2^28): raise grid_cell (now " + std::to_string (o.grid.cell) +
                                  " point spacings)");
   }
-  // At most three box-sized float grids at a time (the starts, the distance transforms; in training the field, its
-  // node slots and its module's copy) and the occupancy masks: a 240 mm bone's 56 M-node lattice took 0.63 GB above
+  // At most three box-sized float grids at a time (the starts, the distance transforms; in training the field and
+  // its module's copy) and the occupancy masks: a 240 mm bone's 56 M-node lattice took 0.63 GB above
   // what its warm start began with, 11 bytes a node.
   checkMemory (double (g.nodes ()) * 16, "the grid field of " + std::to_string (g.nodes ()) + " nodes",
                "raise grid_cell (now " + std::to_string (o.grid.cell) + " point spacings)");

@@ -79,13 +79,26 @@ TEST (MajorityOccupancy, UndoesTheDilationOfTrackingNoise)
   EXPECT_THROW (majorityVoteOccupancy (empty, m2p, 0.5), std::invalid_argument);
 }
 
+namespace
+{
+/** A torus swept at the simulator's defaults but 1 mm between frames. */
+const SimulatedSweep &
+torusSweep ()
+{
+  static const SimulatedSweep sw = [] {
+    SweepSettings s;
+    s.frame_spacing_mm = 1.0;
+    return simulateSweep (*Phantom::builtIn ("torus"), s);
+  }();
+  return sw;
+}
+} // namespace
+
 TEST (MajorityOccupancy, RunsAlongTheRowsVoteAsEveryMaskPixelListed)
 {
   // The pipeline votes from each frame's selected pixels as row runs (no Eq. 1 cloud held); the same counts as the
   // frames' pixel lists, and the runs map to compute ()'s points in its order. A torus sweep, labels and a clip.
-  SweepSettings s;
-  s.frame_spacing_mm = 1.0;
-  const auto sw = simulateSweep (*Phantom::builtIn ("torus"), s);
+  const SimulatedSweep &sw = torusSweep ();
   MaskToPointCloud mapper;
   mapper.setImageToProbe (sw.image_to_probe_reported);
   mapper.setFrameInterval (2);
@@ -134,9 +147,7 @@ TEST (MajorityOccupancy, TheRunsSpreadIsThatOfEveryPoint)
   // The sweep's spread is taken from the sampled points and each run's ends (an affine map along a row is monotone
   // in every coordinate): the same box, core, far and non-finite counts as measuring every point, the principal
   // extents within float rounding. One frame cut to a run moved 10 km away (far), one to a run with a NaN matrix.
-  SweepSettings s;
-  s.frame_spacing_mm = 1.0;
-  const auto sw = simulateSweep (*Phantom::builtIn ("torus"), s);
+  const SimulatedSweep &sw = torusSweep ();
   MaskToPointCloud mapper;
   mapper.setImageToProbe (sw.image_to_probe_reported);
   MaskToPointCloud::SequenceRuns runs = mapper.runs (sw.sequence);

@@ -55,11 +55,13 @@ public:
   PointSpreadMeasure (std::size_t count, std::vector<Eigen::Vector3d> samples);
   /** Finite and within the far limits: what add () would take into the box. */
   bool within (const float *xyz) const;
-  /** A point of the second pass (the non-finite and far ones counted, `weight` times). */
-  void add (const float *xyz, std::size_t weight = 1);
+  /** A point of the second pass (the non-finite and far ones counted). */
+  void add (const float *xyz);
   PointSpread result () const;
 
 private:
+  bool far (const Eigen::Vector3d &p) const;
+
   PointSpread s_;
   Eigen::Matrix3d axes_ = Eigen::Matrix3d::Identity ();
   Eigen::Vector3d mean_ = Eigen::Vector3d::Zero (), far_lo_, far_hi_, proj_min_, proj_max_;
