@@ -47,6 +47,47 @@ openHemisphere (double r, std::size_t n)
   return cloud;
 }
 
+/** Points on the surface of a box centred at 0 with half extents h (a plate where h.z is small: a sheet-metal part),
+  * area-uniform over its six faces, with Gaussian noise σ per axis; `normals`, where given, gets each point's face
+  * normal. */
+inline pcl::PointCloud<pcl::PointXYZ>::Ptr
+boxSurface (const Eigen::Vector3d &h, std::size_t n, double sigma, unsigned seed, std::vector<Eigen::Vector3d> *normals = nullptr)
+{
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);
+  std::mt19937 rng (seed);
+  std::uniform_real_distribution<double> unit (-1.0, 1.0), pick (0.0, 1.0);
+  std::normal_distribution<double> noise (0.0, sigma > 0 ? sigma : 1.0);
+  const double area[3] = {h.y () * h.z (), h.x () * h.z (), h.x () * h.y ()};  // the faces normal to x, y, z
+  const double total = area[0] + area[1] + area[2];
+  while (cloud->size () < n)
+  {
+    const double a = pick (rng) * total;
+    const int axis = a < area[0] ? 0 : a < area[0] + area[1] ? 1 : 2;
+    const double side = pick (rng) < 0.5 ? -1.0 : 1.0;
+    Eigen::Vector3d p (unit (rng) * h.x (), unit (rng) * h.y (), unit (rng) * h.z ());
+    p[axis] = side * h[axis];
+    if (normals)
+    {
+      Eigen::Vector3d nrm = Eigen::Vector3d::Zero ();
+      nrm[axis] = side;
+      normals->push_back (nrm);
+    }
+    if (sigma > 0)
+      p += Eigen::Vector3d (noise (rng), noise (rng), noise (rng));
+    cloud->push_back (pcl::PointXYZ (float (p.x ()), float (p.y ()), float (p.z ())));
+  }
+  return cloud;
+}
+
+/** Unsigned distance from p to the surface of the box centred at 0 with half extents h. */
+inline double
+boxDistance (const Eigen::Vector3d &p, const Eigen::Vector3d &h)
+{
+  const Eigen::Vector3d q = p.cwiseAbs () - h;
+  const double outside = q.cwiseMax (0.0).norm (), inside = std::min (q.maxCoeff (), 0.0);
+  return std::fabs (outside + inside);
+}
+
 /** Unsigned distance from p to the torus surface. */
 inline double
 torusDistance (const Eigen::Vector3d &p, double R, double r, const Eigen::Vector3d &c)

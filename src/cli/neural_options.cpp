@@ -326,10 +326,15 @@ reportReconstruction (const pcl::NeuralImplicitSurface<PointT> &nis, const pcl::
       std::fprintf (stderr, "  warning: warm start skipped: %s\n", tr.warm_start_skipped.c_str ());
     if (tr.cloud_kind == "oriented")
       std::fprintf (stderr, "  grid warm start: the points' tangent planes, by %s\n",
-                    tr.normals_estimated ? "normals estimated from the points (an open scan without normals)" : "the cloud's normals");
-    if (tr.cloud_kind == "surface")
+                    tr.normals_estimated ? "normals estimated from the points" : "the cloud's normals");
+    if (tr.noise_spacings >= 0)
+      std::fprintf (stderr, "  the points' spread along their estimated normals: %.2f point spacings\n", tr.noise_spacings);
+    if (tr.cloud_kind == "surface" && tr.shell_radius > 0)
       std::fprintf (stderr, "  grid warm start: a surface cloud (the mid-surface of a shell of %g point spacings around the points)\n",
                     tr.shell_radius);
+    if (tr.cloud_kind == "surface" && tr.shell_radius == 0)
+      std::fprintf (stderr, "  grid warm start: a surface cloud closed into a solid (no cavity at the closing), its zero level "
+                            "moved %.2g point spacings inward to the points' median\n", tr.level_shift);
     if (!tr.grid_close_choice.empty ())
       std::fprintf (stderr, "  grid closing: %g point spacings, blur %g cells (%s)\n", tr.grid_close_used, tr.grid_blur_used,
                     tr.grid_close_choice.c_str ());
@@ -411,6 +416,10 @@ addReconstructionJson (Json &j, const pcl::NeuralImplicitSurface<PointT> &nis, c
     counts.set ("normals", tr.normals_estimated ? "estimated" : "given");
   if (tr.shell_radius > 0)
     counts.set ("shell_radius", tr.shell_radius);
+  if (tr.cloud_kind == "surface" && tr.shell_radius == 0)
+    counts.set ("level_shift", tr.level_shift);
+  if (tr.noise_spacings >= 0)
+    counts.set ("noise_spacings", tr.noise_spacings);
   addTopologyJson (counts, topo);
   if (!nis.getFallbackReason ().empty ())
     j.set ("fallback_reason", nis.getFallbackReason ());

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <limits>
 #include <queue>
 #include <stdexcept>
 #include <string>
@@ -21,34 +22,59 @@ namespace
   * on another sheet (55°). */
 constexpr float kOffPlane = 0.57f;
 
-/** The PCA normal of every point from its k neighbours (rows of `idx`). */
+/** The PCA normal of every point from its nearest neighbours (rows of `idx`, k each, nearest first), at the scale
+  * of least surface variation λ0 / (λ0 + λ1 + λ2) among the nearest k, 3k/4 and k/2 (Pauly et al. 2002), a smaller
+  * one taken only where its variation is under a quarter of the larger's: noise alone favours the most neighbours
+  * (fewer give about twice the variation, and a noisier normal; a margin of one half still cost the one-sided scans at
+  * 0.5 mm of noise 2–6 %), a second sheet within reach (the far face of a thin plate) or a crease gives many times
+  * more. `spread` gets each point's standard deviation along its normal, √λ0, at the scale taken. */
 PointMatrix
-pcaNormals (const PointMatrix &points, const std::vector<int> &idx, int k)
+pcaNormals (const PointMatrix &points, const std::vector<int> &idx, int k, std::vector<float> *spread)
 {
   const Eigen::Index n = points.rows ();
+  const int scales[3] = {std::max (3, (k + 1) / 2), std::max (3, (3 * k + 3) / 4), k};
   PointMatrix normals (n, 3);
+  if (spread)
+    spread->assign (std::size_t (n), 0.f);
   for (Eigen::Index i = 0; i < n; ++i)
   {
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero ();
-    for (int j = 0; j < k; ++j)
-      mean += points.row (idx[std::size_t (i) * k + j]).transpose ().cast<double> ();
-    mean /= k;
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero ();
-    for (int j = 0; j < k; ++j)
+    // Moments about the point itself, so that the sums stay well conditioned far from the origin.
+    const Eigen::Vector3d origin = points.row (i).transpose ().cast<double> ();
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero ();
+    Eigen::Matrix3d outer = Eigen::Matrix3d::Zero ();
+    double variation[3], least[3];
+    Eigen::Vector3d normal[3];
+    for (int j = 0, s = 0; j < k; ++j)
     {
-      const Eigen::Vector3d d = points.row (idx[std::size_t (i) * k + j]).transpose ().cast<double> () - mean;
-      cov += d * d.transpose ();
+      const Eigen::Vector3d d = points.row (idx[std::size_t (i) * k + j]).transpose ().cast<double> () - origin;
+      sum += d;
+      outer += d * d.transpose ();
+      for (; s < 3 && scales[s] == j + 1; ++s)
+      {
+        const double m = double (j + 1);
+        const Eigen::Matrix3d cov = outer / m - (sum / m) * (sum / m).transpose ();
+        // Eigenvalues ascending: the first eigenvector is the direction of least spread.
+        const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig (cov);
+        const double total = eig.eigenvalues ().sum ();
+        variation[s] = total > 0 ? eig.eigenvalues ()[0] / total : 0.0;
+        least[s] = std::max (0.0, eig.eigenvalues ()[0]);
+        normal[s] = eig.eigenvectors ().col (0);
+      }
     }
-    // Eigenvalues ascending: the first eigenvector is the direction of least spread.
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig (cov);
-    normals.row (i) = eig.eigenvectors ().col (0).cast<float> ().transpose ();
+    int best = 2;
+    for (int s = 1; s >= 0; --s)
+      if (variation[s] < 0.25 * variation[best])
+        best = s;
+    normals.row (i) = normal[best].cast<float> ().transpose ();
+    if (spread)
+      (*spread)[std::size_t (i)] = float (std::sqrt (least[best]));
   }
   return normals;
 }
 } // namespace
 
 PointMatrix
-estimateOrientedNormals (const PointMatrix &points, int k, int threads)
+estimateOrientedNormals (const PointMatrix &points, int k, int threads, std::vector<float> *spread)
 {
   const Eigen::Index n = points.rows ();
   if (k < 3)
@@ -59,7 +85,7 @@ estimateOrientedNormals (const PointMatrix &points, int k, int threads)
   std::vector<int> idx;
   std::vector<float> dist;
   detail::PointIndex (points).knn (points, k, idx, dist, threads);
-  PointMatrix normals = pcaNormals (points, idx, k);
+  PointMatrix normals = pcaNormals (points, idx, k, spread);
 
   // Prim's minimum spanning tree over the k-neighbour graph (made symmetric: an edge is usable from either end), one
   // piece of the graph at a time, each started at its outermost point; a normal is flipped to agree with the one it

@@ -597,6 +597,36 @@ GridWarmStart::pullTargets (const SdfGrid &g, bool every_point) const
 }
 
 void
+GridWarmStart::levelThroughPoints (SdfGrid &g, PointMatrix *boundary, TrainingReport *report) const
+{
+  std::vector<float> at (std::size_t (points_.rows ()));
+  for (Eigen::Index p = 0; p < points_.rows (); ++p)
+    at[std::size_t (p)] = g.value (points_.row (p).data ());
+  std::nth_element (at.begin (), at.begin () + std::ptrdiff_t (at.size () / 2), at.end ());
+  const float median = at[at.size () / 2];
+  for (float &v : g.values)
+    v -= median;
+  if (report)
+  {
+    report->cloud_kind = "surface";
+    report->shell_radius = 0;
+    report->level_shift = -double (median) / spacing_;
+  }
+  if (boundary)
+    *boundary = pullTargets (g, true);
+}
+
+double
+GridWarmStart::shareNearSurface (const SdfGrid &g) const
+{
+  const double band = (options_.grid.target_band > 0 ? options_.grid.target_band : 3.0) * lattice_.cell;
+  std::size_t near = 0;
+  for (Eigen::Index p = 0; p < points_.rows (); ++p)
+    near += std::fabs (g.value (points_.row (p).data ())) <= band;
+  return double (near) / double (std::max<Eigen::Index> (1, points_.rows ()));
+}
+
+void
 GridWarmStart::reportReading (TrainingReport *report, const char *kind, double shell_radius) const
 {
   if (!report)
@@ -707,6 +737,17 @@ readFromPoints (const GridWarmStart &warm, CloudKind kind, PointMatrix *boundary
 }
 } // namespace
 
+namespace
+{
+/** A scan's normals' spread over the point spacing below which its normals are its reading (see initialGrid). */
+constexpr double kCleanScan = 0.2;
+/** The same for a scan that closes into a solid with no cavity (a thin part). */
+constexpr double kThinScan = 0.6;
+/** The share of a scan's points more near the closing's solid's surface than near the shell's mid-surface above
+  * which the mid-surface has lost a part. */
+constexpr double kLostPart = 0.03;
+} // namespace
+
 SdfGrid
 GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, TrainingReport *report,
                        const PointMatrix *normals) const
@@ -735,6 +776,23 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
   {
     if (normals && normals->colwise ().mean ().norm () >= 0.2f)
       return oriented ();
+    // A scan (not a lattice of voxel centres) without normals gets estimated ones, and their spread along the normal
+    // against the point spacing: about 0 on a clean scan (a CAD part's samples: 0–0.11 on the test shapes), 0.28–0.55
+    // at 0.1 mm of noise, 0.76–0.88 at 0.5 mm. Where it is clean its normals are the better reading: a thin arch or a
+    // plate's two faces, which a closing merges at the spacing of 10 000 points, keep apart.
+    PointMatrix estimated;
+    double noise = 1;  // the spread over the spacing; 1 where not measured
+    if (!normals && !warm.onLattice ())
+    {
+      std::vector<float> spread;
+      estimated = estimateOrientedNormals (points, options_.grid.normal_neighbours, options_.threads, &spread);
+      std::nth_element (spread.begin (), spread.begin () + std::ptrdiff_t (spread.size () / 2), spread.end ());
+      noise = spread[spread.size () / 2] / warm.spacing ();
+      if (report)
+        report->noise_spacings = noise;
+      if (noise < kCleanScan)
+        return oriented_by (estimated);
+    }
     bool solid = false;
     SdfGrid g;
     try
@@ -743,16 +801,52 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
     }
     catch (const EnclosesNoVolume &)
     {
-      return oriented ();  // nothing enclosed: an open scan after all
+      return estimated.rows () ? oriented_by (estimated) : oriented ();  // nothing enclosed: an open scan after all
     }
     // A noisy open scan closes into a slab that holds its points, as a solid's voxels do; but its points are samples,
     // not a lattice of voxel centres, and their normals, estimated, agree on one side (a solid's lattice gives PCA
-    // normals that mean nothing, hence the lattice test first).
-    if (solid && !normals && !warm.onLattice ())
+    // normals that mean nothing, hence the lattice test first). A scan closed into a solid with no cavity is thinner
+    // than the closing everywhere (a plate, or a narrow tube under noise): its normals tell the faces apart where the
+    // noise leaves them (0.1 mm on a 1.5 mm plate); the closing's solid, its level moved to the points, is what is
+    // left under more noise.
+    if (solid && !normals && !warm.onLattice () &&
+        (noise < kThinScan || estimated.colwise ().mean ().norm () >= 0.2f))
+      return oriented_by (estimated);
+    if (warm.onLattice ())
+      return g;
+    if (solid)
     {
-      const PointMatrix estimated = estimate ();
-      if (estimated.colwise ().mean ().norm () >= 0.2f)
-        return oriented_by (estimated);
+      warm.levelThroughPoints (g, boundary, report);
+      return g;
+    }
+    // A closed shell's mid-surface drops a part thinner than the shell, with no cavity of its own (an atlas's arch
+    // under 0.5 mm of noise): its points are left far from the start's surface. The closing's solid keeps it; its
+    // level moved to the points, it is taken where it has more points near its surface.
+    TrainingReport closed;
+    try
+    {
+      SdfGrid s = warm.chosenStart (&closed, true);
+      warm.requirePointsInside (s);
+      warm.levelThroughPoints (s, nullptr, &closed);
+      const double near_mid = warm.shareNearSurface (g), near_closed = warm.shareNearSurface (s);
+      if (near_closed > near_mid + kLostPart)
+      {
+        g = std::move (s);
+        if (report)
+        {
+          report->cloud_kind = closed.cloud_kind;
+          report->shell_radius = closed.shell_radius;
+          report->level_shift = closed.level_shift;
+          report->grid_close_used = closed.grid_close_used;
+          report->grid_blur_used = closed.grid_blur_used;
+          report->grid_close_choice = closed.grid_close_choice;
+        }
+        if (boundary)
+          *boundary = warm.pullTargets (g, true);
+      }
+    }
+    catch (const EnclosesNoVolume &)
+    {
     }
     return g;
   }

@@ -81,6 +81,12 @@ public:
     * n·(x − p), blurred by grid_init_blur. The sign comes from the normals (unit, one per point, pointing out of the
     * object), so it needs no inside: an open scan (one view, a wall) gets one as a closed one does. */
   SdfGrid orientedStart (const PointMatrix &normals, TrainingReport *report) const;
+  /** A scan (points on a surface, not on a lattice) read as a solid: the closing's solid holds its points, so its
+    * zero level runs along their outer side. Moves the level through the points' median (every point a pull target,
+    * the reading "surface"), as a closed shell's mid-surface start has it. */
+  void levelThroughPoints (SdfGrid &start, PointMatrix *boundary, TrainingReport *report) const;
+  /** The share of the points within the pull targets' band (grid_target_band cells) of a start's zero level. */
+  double shareNearSurface (const SdfGrid &start) const;
   /** Throws EnclosesNoVolume when fewer than 10 % of the points lie inside the start (a surface with holes). */
   void requirePointsInside (const SdfGrid &start) const;
   /** Whether the points lie on a lattice (at least half their nearest-neighbour distances within 1 % of the median):

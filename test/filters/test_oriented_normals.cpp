@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <random>
+#include <vector>
 #include <stdexcept>
 
 using namespace pcl_neural_sdf;
@@ -78,6 +79,24 @@ TEST (OrientedNormals, AnOpenScansNormalsAgreeAndIntegrateToWhatIsMissing)
   }
   EXPECT_EQ (outward, std::size_t (n.rows ()));
   EXPECT_GT (n.colwise ().mean ().norm (), 0.4f);  // a half sphere's unit normals average 0.5 long
+}
+
+TEST (OrientedNormals, AThinPlatesFacesKeepTheirOwnNormalsWhereTheNeighboursReachTheFarFace)
+{
+  // A 50 × 35 × 1.5 mm plate of 10 000 points: 20 neighbours reach 1.5 mm, the far face. Their PCA normal then means
+  // nothing (the spread across the plate, ±0.75 mm, is that along it); the nearest 10 lie on one face.
+  std::vector<Eigen::Vector3d> truth;
+  const PointMatrix plate = test_shapes::toMatrix (*test_shapes::boxSurface ({25, 17.5, 0.75}, 10000, 0.0, 11, &truth));
+  const PointMatrix n = estimateOrientedNormals (plate, 20, 1);
+  std::size_t face = 0, right = 0;
+  for (Eigen::Index i = 0; i < n.rows (); ++i)
+    if (truth[std::size_t (i)].z () != 0 && std::fabs (plate (i, 0)) < 23 && std::fabs (plate (i, 1)) < 15.5)
+    {
+      ++face;  // on a face, 2 mm or more from the rim
+      right += n.row (i).cast<double> ().dot (truth[std::size_t (i)]) > 0.95;
+    }
+  ASSERT_GT (face, 7000u);
+  EXPECT_GT (double (right), 0.97 * double (face)) << right << " of " << face << " face normals outward, within 18°";
 }
 
 TEST (OrientedNormals, TooFewPointsOrNeighboursAreRefused)

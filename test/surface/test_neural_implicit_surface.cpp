@@ -7,10 +7,12 @@
 #include <pcl_neural_sdf/evaluation/surface_distance.h>
 #include <pcl_neural_sdf/sdf/sdf_trainer.h>
 #include <pcl_neural_sdf/sdf/query_sampling.h>
+#include <pcl_neural_sdf/simulation/phantom.h>
 #include <pcl_neural_sdf/surface/neural_implicit_surface.h>
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include <cstdio>
@@ -501,6 +503,73 @@ TEST (Reconstruction, ASurfaceCloudIsMeshedThroughTheMiddleOfItsPoints)
   EXPECT_EQ (nis.getProjectionReport ().vertices_moved, 0u) << "a solid's voxels are not a surface to project onto";
   EXPECT_EQ (nis.getTrainingReport ().iterations_run, nis.getOptions ().schedule.iterations);
   EXPECT_GT (sphereError (mesh), surface_bias + 0.1) << "read as a solid, the surface should sit outside";
+}
+
+TEST (Reconstruction, AThinPlatesTwoFacesAreKeptApartByTheirNormals)
+{
+  // A 50 × 35 × 1.5 mm plate of 10 000 points: a closing of the point spacing merges its faces into one slab with holes
+  // (it was read so: genus 22 noise-free, a crumpled mid-sheet at 0.1 mm). Clean, or with noise the faces' normals
+  // still tell apart, it is read from its estimated normals: a closed piece of genus 0 on the plate, with all but a
+  // stray bubble at the rim of the faces (one sampling of four at 10 000 points has one).
+  const Eigen::Vector3d half (25, 17.5, 0.75);
+  for (const double sigma : {0.0, 0.1})
+  {
+    pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
+    nis.setThreads (1);
+    nis.setInputCloud (test_shapes::boxSurface (half, 10000, sigma, 11));
+    pcl::PolygonMesh mesh;
+    nis.reconstruct (mesh);
+    EXPECT_EQ (nis.getTrainingReport ().cloud_kind, "oriented") << "noise " << sigma;
+    EXPECT_TRUE (nis.getTrainingReport ().normals_estimated);
+    EXPECT_LT (nis.getTrainingReport ().noise_spacings, 0.6) << "noise " << sigma;
+    const MeshTopology t = computeMeshTopology (mesh);
+    EXPECT_TRUE (t.watertight) << "noise " << sigma;
+    ASSERT_GE (t.components, 1u);
+    const auto largest = std::max_element (t.component_faces.begin (), t.component_faces.end ()) - t.component_faces.begin ();
+    EXPECT_GT (double (t.component_faces[std::size_t (largest)]), 0.98 * double (t.faces)) << "noise " << sigma;
+    EXPECT_EQ (t.component_genus[std::size_t (largest)], 0) << "noise " << sigma;
+    double mean = 0;
+    const auto v = test_shapes::meshVertices (mesh);
+    for (const auto &p : v)
+      mean += test_shapes::boxDistance (p.getVector3fMap ().cast<double> (), half) / double (v.size ());
+    EXPECT_LT (mean, sigma > 0 ? 0.06 : 0.03) << "noise " << sigma;
+  }
+}
+
+TEST (Reconstruction, ANoisyScanClosedIntoASolidIsMeshedThroughItsPointsAndKeepsItsThinParts)
+{
+  // 10 000 points with 0.5 mm of noise. On the carotid's narrow tubes no shell's mid-surface closes: the closing's solid
+  // holds the points and its surface ran along their outer side (0.73 mm off). On the atlas the shell's mid-surface
+  // closes round the lateral masses but drops the thin arches (3 pieces, genus 1). Both now start from the closing's
+  // solid with its level moved in to the points' median, and are projected onto the points.
+  for (const char *name : {"carotid", "atlas"})
+  {
+    const auto phantom = Phantom::builtIn (name);
+    const PointMatrix clean = sampleSurface (phantom->groundTruthMesh (0.5), 10000, 11);
+    std::mt19937 rng (12);
+    std::normal_distribution<float> noise (0.f, 0.5f);
+    pcl::PointCloud<pcl::PointXYZ>::Ptr cloud (new pcl::PointCloud<pcl::PointXYZ>);
+    for (Eigen::Index i = 0; i < clean.rows (); ++i)
+      cloud->push_back (pcl::PointXYZ (clean (i, 0) + noise (rng), clean (i, 1) + noise (rng), clean (i, 2) + noise (rng)));
+    pcl::NeuralImplicitSurface<pcl::PointXYZ> nis;
+    nis.setThreads (1);
+    nis.setInputCloud (cloud);
+    pcl::PolygonMesh mesh;
+    nis.reconstruct (mesh);
+    const TrainingReport &r = nis.getTrainingReport ();
+    EXPECT_EQ (r.cloud_kind, "surface") << name;
+    EXPECT_EQ (r.shell_radius, 0.0) << name << ": the closing's solid, not a shell's mid-surface";
+    EXPECT_GT (r.level_shift, 0.5) << name;
+    EXPECT_GT (nis.getProjectionReport ().vertices_moved, 0u) << name;
+    const MeshTopology t = computeMeshTopology (mesh);
+    EXPECT_EQ (t.components, 1u) << name;
+    EXPECT_EQ (t.genus, phantom->expectedGenus ()) << name;
+    double mean = 0;
+    const auto v = test_shapes::meshVertices (mesh);
+    for (const auto &p : v)
+      mean += std::fabs (phantom->sdf (p.getVector3fMap ().cast<double> ())) / double (v.size ());
+    EXPECT_LT (mean, 0.3) << name << ": mean |distance| of the vertices to the phantom";
+  }
 }
 
 namespace

@@ -50,6 +50,8 @@ struct TrainingReport
   double grid_blur_used = -1;        ///< the grid field's warm-start blur, cells (grid_init_blur or grid_blur_min); -1 = none
   std::string cloud_kind;            ///< the grid field's reading of the cloud: "volumetric", "surface" or "oriented" (its normals; "" = no grid)
   double shell_radius = 0;           ///< surface: the shell's radius around the points, point spacings
+  double noise_spacings = -1;        ///< a scan without normals: its points' spread along their normals, point spacings (-1 = not measured)
+  double level_shift = 0;            ///< surface read as a solid: its zero level moved inward by this, point spacings
   bool normals_estimated = false;    ///< oriented: the normals were estimated from the points (none were given)
 
   /** The grid read the cloud as points on a surface (a scan), not as voxels of a solid: its mesh is projected onto
