@@ -208,16 +208,21 @@ struct GridOptions
     * more than a tenth of what the volumetric start's occupancy encloses is empty, or where the volumetric start
     * encloses nothing and a wider shell does (docs/method.md, "Surface clouds"); oriented (by the points' normals,
     * where given, else estimated: estimateOrientedNormals) where neither encloses anything, or where a cloud without
-    * normals reads as a solid but is no voxel lattice and its estimated normals agree on one side (a noisy open scan). */
+    * normals reads as a solid but is no voxel lattice and its estimated normals agree on one side (a noisy open scan).
+    * A scan without normals (no voxel lattice) is also oriented where it is clean (its points' spread along their
+    * estimated normals under 0.2 point spacings), or closes into a solid without a cavity (a thin part) under 0.6;
+    * closing into a solid above that, or where the closing's solid keeps more of its points near its surface than
+    * the shell's mid-surface (a thin arch the shell drops), it is a surface cloud started from that solid with its
+    * zero level moved to the points' median (docs/method.md, "Which reading a scan gets"). */
   CloudKind cloud_kind = CloudKind::Automatic;
   /** At most this many pull steps where the cloud is read as surface points ("surface" or "oriented"; 0 = the
     * schedule's): their mesh is moved onto the points afterwards (MeshingOptions::project), and on the surface-scan
     * matrix 100 steps gave 0.995x the 400 steps' exact CD-L1 (0.94–1.06x) in 30–60 % less time (docs/benchmarks.md,
     * "Surface clouds"). */
   int surface_iterations = 100;
-  /** Neighbours per point of the normals estimated for a cloud that has none (CloudKind::Oriented, or Automatic where
-    * the points enclose nothing or close into a slab that is no voxel lattice: an open scan): PCA of that many points,
-    * signs agreed along a spanning tree (estimateOrientedNormals). */
+  /** Neighbours per point of the normals estimated for a cloud that has none (CloudKind::Oriented, or Automatic on a
+    * cloud that is no voxel lattice): PCA of that many points or fewer (the scale of least variation), signs agreed
+    * along a spanning tree (estimateOrientedNormals). */
   int normal_neighbours = 20;
 
   void validate () const;
