@@ -822,14 +822,17 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
     // A closed shell's mid-surface drops a part thinner than the shell, with no cavity of its own (an atlas's arch
     // under 0.5 mm of noise): its points are left far from the start's surface. The closing's solid keeps it; its
     // level moved to the points, it is taken where it has more points near its surface.
+    // (Where the mid-surface already has all but kLostPart of the points near it, the solid cannot have more.)
+    const double near_mid = warm.shareNearSurface (g);
+    if (near_mid >= 1.0 - kLostPart)
+      return g;
     TrainingReport closed;
     try
     {
       SdfGrid s = warm.chosenStart (&closed, true);
       warm.requirePointsInside (s);
       warm.levelThroughPoints (s, nullptr, &closed);
-      const double near_mid = warm.shareNearSurface (g), near_closed = warm.shareNearSurface (s);
-      if (near_closed > near_mid + kLostPart)
+      if (warm.shareNearSurface (s) > near_mid + kLostPart)
       {
         g = std::move (s);
         if (report)
