@@ -22,6 +22,7 @@
 #endif
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace pcl_neural_sdf
 {
@@ -44,6 +45,14 @@ gaussianWeights (double sigma)
   for (auto &x : w)
     x /= sum;
   return w;
+}
+
+/** The median of non-empty `values` (the upper one of an even count), in O(n). */
+float
+medianOf (std::vector<float> values)
+{
+  std::nth_element (values.begin (), values.begin () + std::ptrdiff_t (values.size () / 2), values.end ());
+  return values[values.size () / 2];
 }
 } // namespace
 
@@ -566,8 +575,7 @@ GridWarmStart::surfaceStart (TrainingReport *report) const
     std::vector<float> off (std::size_t (points_.rows ()));
     for (Eigen::Index p = 0; p < points_.rows (); ++p)
       off[std::size_t (p)] = std::fabs (s.value (points_.row (p).data ()));
-    std::nth_element (off.begin (), off.begin () + std::ptrdiff_t (off.size () / 2), off.end ());
-    if (!(off[off.size () / 2] <= 0.5 * radius))
+    if (!(medianOf (std::move (off)) <= 0.5 * radius))
       continue;
     reportReading (report, "surface", radius / spacing_);
     return s;
@@ -602,8 +610,7 @@ GridWarmStart::levelThroughPoints (SdfGrid &g, PointMatrix *boundary, TrainingRe
   std::vector<float> at (std::size_t (points_.rows ()));
   for (Eigen::Index p = 0; p < points_.rows (); ++p)
     at[std::size_t (p)] = g.value (points_.row (p).data ());
-  std::nth_element (at.begin (), at.begin () + std::ptrdiff_t (at.size () / 2), at.end ());
-  const float median = at[at.size () / 2];
+  const float median = medianOf (std::move (at));
   for (float &v : g.values)
     v -= median;
   if (report)
@@ -786,8 +793,7 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
     {
       std::vector<float> spread;
       estimated = estimateOrientedNormals (points, options_.grid.normal_neighbours, options_.threads, &spread);
-      std::nth_element (spread.begin (), spread.begin () + std::ptrdiff_t (spread.size () / 2), spread.end ());
-      noise = spread[spread.size () / 2] / warm.spacing ();
+      noise = medianOf (std::move (spread)) / warm.spacing ();
       if (report)
         report->noise_spacings = noise;
       if (noise < kCleanScan)
@@ -809,11 +815,10 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
     // than the closing everywhere (a plate, or a narrow tube under noise): its normals tell the faces apart where the
     // noise leaves them (0.1 mm on a 1.5 mm plate); the closing's solid, its level moved to the points, is what is
     // left under more noise.
-    if (solid && !normals && !warm.onLattice () &&
-        (noise < kThinScan || estimated.colwise ().mean ().norm () >= 0.2f))
-      return oriented_by (estimated);
     if (warm.onLattice ())
       return g;
+    if (solid && !normals && (noise < kThinScan || estimated.colwise ().mean ().norm () >= 0.2f))
+      return oriented_by (estimated);
     if (solid)
     {
       warm.levelThroughPoints (g, boundary, report);
@@ -826,7 +831,7 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
     const double near_mid = warm.shareNearSurface (g);
     if (near_mid >= 1.0 - kLostPart)
       return g;
-    TrainingReport closed;
+    TrainingReport closed = report ? *report : TrainingReport ();
     try
     {
       SdfGrid s = warm.chosenStart (&closed, true);
@@ -836,14 +841,7 @@ GridPull::initialGrid (const PointMatrix &points, PointMatrix *boundary, Trainin
       {
         g = std::move (s);
         if (report)
-        {
-          report->cloud_kind = closed.cloud_kind;
-          report->shell_radius = closed.shell_radius;
-          report->level_shift = closed.level_shift;
-          report->grid_close_used = closed.grid_close_used;
-          report->grid_blur_used = closed.grid_blur_used;
-          report->grid_close_choice = closed.grid_close_choice;
-        }
+          *report = std::move (closed);  // the mid-surface's report with the solid's reading over it
         if (boundary)
           *boundary = warm.pullTargets (g, true);
       }
